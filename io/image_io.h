@@ -1,0 +1,39 @@
+// Image files through OpenImageIO (PNG, JPEG, TIFF, EXR, ...), as cv::Mat.
+//
+// Channel order in rayspace is the file's own: RGB or RGBA, not OpenCV's BGR.
+// Pixel values keep the file's meaning when read as float: 8/16-bit files map to
+// [0, 1]; float files (EXR depth maps) are read unchanged.
+#pragma once
+
+#include <filesystem>
+
+#include <opencv2/core.hpp>
+
+namespace rayspace::io {
+
+enum class PixelType { kUint8, kUint16, kHalf, kFloat };
+
+// Reads `path`. kUint8 -> CV_8UC(n), kUint16 -> CV_16UC(n), kFloat -> CV_32FC(n)
+// (kHalf reads as float). Throws InputError naming the file if it is missing or
+// unreadable.
+cv::Mat ReadImage(const std::filesystem::path& path, PixelType type = PixelType::kFloat);
+
+// Width, height and channel count of `path` without reading the pixels.
+struct ImageHeader {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+};
+ImageHeader ReadImageHeader(const std::filesystem::path& path);
+
+// Writes `image` (CV_8U, CV_16U or CV_32F; 1 to 6 channels, RGB(A) order) to
+// `path` atomically, in the format its extension names, converting the pixel
+// values to `file_type` (float [0,1] <-> integer full range). Throws InputError if
+// the format cannot hold `file_type` (e.g. PNG half) or the file cannot be written.
+void WriteImage(const std::filesystem::path& path, const cv::Mat& image, PixelType file_type);
+
+// The default file pixel type for an extension: EXR -> half, TIFF -> uint16,
+// everything else -> uint8.
+PixelType DefaultPixelTypeFor(const std::filesystem::path& path);
+
+}  // namespace rayspace::io

@@ -1,0 +1,26 @@
+include(GoogleTest)
+# One test executable per module folder: tests/<module>/*_test.cc -> <module>_tests.
+# Test data paths: RAYSPACE_SOURCE_DIR points at the checkout (examples/, tests/data).
+function(rayspace_test_folder folder)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cc)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${folder}_tests ${sources})
+  target_link_libraries(${folder}_tests PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main
+    rayspace_warnings)
+  target_compile_definitions(${folder}_tests PRIVATE
+    RAYSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RAYSPACE_BINARY="$<TARGET_FILE:rayspace>")
+  add_dependencies(${folder}_tests rayspace)
+  gtest_discover_tests(${folder}_tests DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS ${folder})
+endfunction()
+
+rayspace_test_folder(io DEPS rayspace_io)
+rayspace_test_folder(glc DEPS rayspace_glc rayspace_glc_io)
+rayspace_test_folder(calib DEPS rayspace_calib)
+rayspace_test_folder(scene DEPS rayspace_scene)
+rayspace_test_folder(mosaic DEPS rayspace_mosaic)
+rayspace_test_folder(e2e DEPS rayspace_mosaic)
