@@ -1,0 +1,107 @@
+// A calibrated sequence: an ordered list of views (camera, image, optional depth
+// map and mask), what kind of sequence it is, and free-form metadata.
+//
+// File format (JSON, version 1). Paths are relative to the file's folder (absolute
+// paths are kept as they are); in memory they are absolute.
+//
+//   {
+//     "version": 1,
+//     "kind": "flight_path" | "turntable" | "unordered",
+//     "turntable": {"center": [x, y, z], "axis": [x, y, z]},   // kind turntable only
+//     "metadata": {...},                                       // anything, optional
+//     "views": [
+//       {"id": "000000",                     // optional, default: the index; unique
+//        "image": "images/000000.png",
+//        "depth": "depth/000000.exr",        // optional: float z along the optical axis, 0 = none
+//        "mask": "masks/000000.png",         // optional
+//        "width": 640, "height": 480,
+//        "intrinsics": {"fx": 500, "fy": 500, "cx": 319.5, "cy": 239.5, "skew": 0,
+//                       "distortion": [k1, k2, p1, p2, k3]},   // 0, 4, 5 or 8 numbers
+//        "world_from_cam": [[r00, r01, r02, tx], [r10, ...], [...], [0, 0, 0, 1]]},
+//       ...]
+//   }
+//
+// world_from_cam is 4x4 row-major (an array of 4 rows, or 16 numbers), mapping
+// camera coordinates (x right, y down, z forward) to world coordinates (z up);
+// pixel centre of the top-left pixel at (0,0). See calib/camera.h.
+//
+// Validation on load, each error an InputError "FILE: field: what is wrong":
+// unsupported version or kind, missing or non-finite fields, width/height <= 0,
+// fx/fy <= 0, principal point more than one image size outside the image,
+// |skew| > 10 fx, distortion size not 0/4/5/8, rotation not orthonormal
+// (|R^T R - I| > 1e-6) or det(R) != +1, bottom row not (0 0 0 1), duplicate ids,
+// missing image/depth/mask files, and image/depth/mask sizes that disagree with
+// the camera (read from the file header only).
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "calib/camera.h"
+
+namespace rayspace::calib {
+
+inline constexpr int kSequenceVersion = 1;
+
+enum class SequenceKind { kFlightPath, kTurntable, kUnordered };
+std::string_view ToString(SequenceKind kind);  // "flight_path", "turntable", "unordered"
+// Throws InputError naming `where` for an unknown name.
+SequenceKind ParseSequenceKind(std::string_view name, std::string_view where);
+
+struct Turntable {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // unit
+};
+
+struct View {
+  std::string id;
+  Camera camera;
+  std::filesystem::path image;  // absolute after load
+  std::optional<std::filesystem::path> depth, mask;
+};
+
+struct Sequence {
+  SequenceKind kind = SequenceKind::kUnordered;
+  std::optional<Turntable> turntable;
+  std::vector<View> views;
+  nlohmann::json metadata = nlohmann::json::object();
+};
+
+struct LoadOptions {
+  // Check that image/depth/mask files exist and match the camera size. Off for
+  // tools that write the images afterwards (a renderer given only cameras).
+  bool check_files = true;
+};
+
+// Reads and validates `file`. Throws InputError naming the file and the field.
+Sequence LoadSequence(const std::filesystem::path& file, const LoadOptions& options = {});
+
+// The same from parsed JSON; `where` names the source in errors ("views.json"),
+// relative paths are resolved against `base_dir`.
+Sequence SequenceFromJson(const nlohmann::json& json, const std::filesystem::path& base_dir,
+                          std::string_view where, const LoadOptions& options = {});
+
+// JSON of `sequence` with paths relative to `base_dir` where they lie below it
+// (otherwise absolute).
+nlohmann::json SequenceToJson(const Sequence& sequence, const std::filesystem::path& base_dir);
+
+// Writes `sequence` to `file` atomically (paths relative to the file's folder).
+// Validates the in-memory sequence (not the files) first; throws InputError.
+void SaveSequence(const Sequence& sequence, const std::filesystem::path& file);
+
+// Validation of one camera, shared with the importers; `where` is the field
+// prefix ("views.json: views[3]"). Throws InputError.
+void ValidateCamera(const Camera& camera, std::string_view where);
+
+// Views for generated cameras: ids "000000", "000001", ...; images
+// "<base_dir>/images/<id>.png"; depth "<base_dir>/depth/<id>.exr" if `with_depth`.
+std::vector<View> ViewsForCameras(const std::vector<Camera>& cameras,
+                                  const std::filesystem::path& base_dir, bool with_depth);
+
+}  // namespace rayspace::calib
