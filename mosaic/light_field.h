@@ -1,0 +1,125 @@
+// LightField: radiance of arbitrary world rays resampled from a calibrated
+// sequence of source views (unstructured lumigraph rendering, Buehler et al.
+// 2001, as the paper's "querying a light field", sec. 4.2 and 5.1).
+//
+// For a wanted ray r (origin o, direction d):
+//  1. Candidate views, cheaply: the ray's point P0 on the plane z = plane_z is
+//     looked up in a 2D bucket grid of the views' footprints on that plane
+//     (views whose footprint is unbounded — oblique views seeing the horizon —
+//     are always candidates; rays that miss the plane test every view).
+//  2. The scene point on the depth proxy:
+//     - kPlane: P = the ray's intersection with z = plane_z (for every view).
+//     - kDepthMaps: for each of the best candidate views (by angle at P0), the
+//       first intersection of r with that view's depth surface: the part of r
+//       in front of the camera and within the view's depth range is projected
+//       into the view (an epipolar segment) and marched at <= 1 pixel steps,
+//       comparing the ray's z along the optical axis with the view's depth
+//       (bilinear within continuous 2x2 cells, nearest across depth
+//       discontinuities); the first crossing is refined by bisection. A hit on
+//       a discontinuity "curtain" (the ray's z matches neither side) means the
+//       view does not see what the ray sees there: that view is dropped. The
+//       ray's surface is the nearest valid hit; views whose hit is farther
+//       (more than 1% + 2 pixels' footprint) see something else and are dropped
+//       (occlusion handled by each view's own depth).
+//  3. Weights (ULR): theta_i = angle between d and the view's ray to P
+//     (P - C_i); the k smallest are kept, w_i = (1 - theta_i / theta_thr) /
+//     max(theta_i, 1e-6) with theta_thr the (k+1)-th smallest angle (or
+//     1.5 theta_k + 1e-4 if there is none), normalised to sum 1. The colour is
+//     sum w_i * bilinear(image_i, project_i(P)). k = 1 gives the single best
+//     view (weight 1). With depth maps the per-view P_i is used for projection.
+//  4. No view sees the ray (no candidate projects P inside its image, or every
+//     depth intersection is invalid): alpha 0, rgb 0, depth 0. Otherwise alpha
+//     1 and depth = t of P (hit = o + t d).
+//
+// Image memory. Source images are read through a private OpenImageIO
+// ImageCache (its own small budget, whole-image get_pixels), copied into
+// rayspace's own buffers — 8-bit RGB colour and float depth, one block per view
+// — and held in an LRU of at most `cache_bytes` (a block in use by a running
+// Sample call is pinned, so memory may exceed the budget by the blocks one batch
+// needs at once, at most 2 * (views + 1) per concurrent batch). After a block is
+// copied the file is invalidated in the OIIO cache, so pixels are never held
+// twice. Untiled JPEG/PNG sources cannot be read partially without decoding
+// from the top, so they would thrash a small tile cache; we therefore decode
+// each image once per residency as a whole-image block, and resample from our
+// buffers in a tight loop (no per-sample TextureSystem lookups). Rays of one
+// batch that are coherent (the tiler sends tiles) touch the same few views, so
+// a budget of a few images suffices for a flight sequence of any length.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/sequence.h"
+#include "glc/ray.h"
+#include "mosaic/view_sampler.h"
+#include "scene/radiance.h"
+
+namespace rayspace::mosaic {
+
+enum class DepthProxy {
+  kPlane,      // the plane z = plane_z (world, metres)
+  kDepthMaps,  // each view's depth map (every view must have one)
+};
+
+struct LightFieldOptions {
+  int views = 2;                          // k >= 1: views blended per ray
+  DepthProxy proxy = DepthProxy::kPlane;
+  double plane_z = 0;                     // kPlane (and candidate pre-selection)
+  size_t cache_bytes = size_t{512} << 20; // LRU budget for decoded images (> 0)
+};
+
+struct LightFieldStats {
+  size_t resident_bytes = 0;       // decoded blocks held now
+  size_t peak_resident_bytes = 0;  // maximum ever held
+  int64_t loads = 0;               // blocks decoded (misses)
+  int64_t hits = 0;                // block requests served from the LRU
+};
+
+class LightField : public scene::RadianceSource, public ViewSampler {
+ public:
+  // Validates the sequence (at least one view; with kDepthMaps every view has a
+  // depth map) and the options (views >= 1, cache_bytes > 0, finite plane_z):
+  // InputError naming the option or "views[i].depth". Reads image headers only
+  // (sizes are checked against the cameras: InputError naming the file); pixels
+  // are decoded lazily. With kDepthMaps the depth ranges of all views are read
+  // once at construction (one pass per depth map, then released).
+  LightField(const calib::Sequence& sequence, const LightFieldOptions& options);
+  ~LightField() override;
+  LightField(const LightField&) = delete;
+  LightField& operator=(const LightField&) = delete;
+
+  // See the file comment. Thread-safe; deterministic per ray.
+  void Sample(std::span<const glc::Ray> rays, std::span<scene::RaySample> out) const override;
+
+  // Copy path: bilinear samples of view `view_index`'s image at its pixels
+  // (centre of the top-left pixel at (0,0); samples in [-0.5, size - 0.5] are
+  // clamped to the border pixels, outside gives alpha 0). depth is 0.
+  // RAYSPACE_CHECK on view_index out of range or size mismatch.
+  void SampleView(size_t view_index, std::span<const Eigen::Vector2d> pixels,
+                  std::span<scene::RaySample> out) const override;
+
+  // The k views (with weights, normalised) that Sample would blend for `ray`,
+  // best first; empty if none sees it. For tests and tools.
+  struct ViewWeight {
+    int view = -1;
+    double weight = 0;
+    double angle_rad = 0;
+  };
+  std::vector<ViewWeight> SelectViews(const glc::Ray& ray) const;
+
+  size_t ViewCount() const;
+  const calib::Sequence& sequence() const;
+  const LightFieldOptions& options() const;
+  LightFieldStats Stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rayspace::mosaic

@@ -1,0 +1,76 @@
+// Tiling check (paper sec. 4.1, Table 2) and the layout map (Figure 10).
+//
+// Every covered triangle of a RayMesh (all three vertices covered) is a GLC in
+// the mesh's one TwoPlaneFrame, with the three vertex rays as generators; it is
+// classified with glc::Classify. Two covered triangles that share an edge (two
+// vertex indices) represent two GLCs sharing two rays; Table 2
+// (glc::MayShareEdge) says which type pairs can do that while keeping the image
+// C0 continuous. Pairs it forbids are violations, reported with both triangle
+// ids, their types and the pixel position of the shared edge's midpoint.
+//
+// Note on "two different pinholes": Table 2 lets pinhole touch pinhole only if
+// they are the same camera; two triangles of one source view share their centre
+// and are fine. Pairs of equal type are checked by MayShareEdge like any other.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "glc/classify.h"
+
+namespace rayspace::mosaic {
+
+struct RayMesh;  // mosaic/mesh.h
+
+inline constexpr int kGlcTypeCount = 8;  // glc::GlcType values
+
+struct TilingViolation {
+  int triangle_a = -1, triangle_b = -1;  // indices into RayMesh::triangles
+  glc::GlcType type_a{}, type_b{};
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // midpoint of the shared edge (output pixels)
+};
+
+struct TilingReport {
+  // Per triangle (same indexing as RayMesh::triangles): its type, or none for an
+  // uncovered triangle (some vertex not covered).
+  std::vector<std::optional<glc::GlcType>> types;
+  std::array<int64_t, kGlcTypeCount> counts{};  // covered triangles per type (index = enum value)
+  int64_t covered_triangles = 0;
+  int64_t uncovered_triangles = 0;
+  int64_t checked_edges = 0;                    // shared edges between covered triangles
+  std::vector<TilingViolation> violations;
+};
+
+// Classifies every covered triangle and checks every shared edge (see the file
+// comment). Parallel over triangles (TBB); the report does not depend on the
+// thread count (violations sorted by (triangle_a, triangle_b), triangle_a <
+// triangle_b). RAYSPACE_CHECK on a malformed mesh (vertex index out of range,
+// positions/vertices sizes differ).
+TilingReport CheckTiling(const RayMesh& mesh);
+
+// JSON summary: {"triangles": {"covered", "uncovered", "per_type": {name: n}},
+// "checked_edges", "violation_count", "violations": [{"triangles": [a, b],
+// "types": [..], "pixel": [x, y]}] (at most `max_listed` listed)}.
+nlohmann::json TilingReportToJson(const TilingReport& report, size_t max_listed = 100);
+
+// RGB colour of a type on the layout map (8-bit): pinhole blue (0,0,255),
+// xslit red (255,0,0), pushbroom green (0,200,0) as in Figure 10; orthographic
+// cyan, pencil orange, twisted orthographic magenta, bilinear yellow, epi grey.
+cv::Vec3b LayoutColor(glc::GlcType type);
+
+// The layout map: a CV_8UC4 RGBA image of the mesh's output size, each covered
+// triangle filled with its type's colour (alpha 255), uncovered pixels black and
+// transparent (alpha 0), violations marked with white circles, and a legend
+// (colour swatch + type name + triangle count, for every type present) drawn in
+// the top-left corner on an opaque dark background. Thin triangle edges are not
+// drawn (types are the information). Deterministic.
+cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report);
+
+}  // namespace rayspace::mosaic
