@@ -66,6 +66,8 @@ enum class Pattern {
   kWindows,   // facade: window grid, windows accent with frames, floors every period
   kGrid,      // thin accent lines (width period * duty) on base, both directions
   kImage,     // image texture (bilinear, repeat), uv in [0,1], v up (OBJ convention)
+  kCityGround,  // uv = world xy (m): 10 m roads every `period` m within |x|,|y| <= 100,
+                // lane paint, zebra crossings, tiled sidewalks, grass (base) elsewhere
 };
 
 struct Material {
