@@ -1,0 +1,137 @@
+// Layout: what a multiperspective image is made of — an output size, a mesh cell
+// size, the calibrated sequence it draws on, an optional explicit two-plane
+// frame, radiance-lookup options, the uncovered-pixel policy, and a list of
+// fragments (GLC images cropped by a polygon and placed by an affine map).
+// Paper sec. 4.2 ("image layout").
+//
+// File format (JSON, version 1; docs/readme/mosaic.md has the full reference and
+// examples/layouts/ has examples). Paths are relative to the layout file.
+//
+//   {
+//     "version": 1,
+//     "sequence": "../seq/views.json",
+//     "output": {"width": 1600, "height": 600},
+//     "mesh": {"cell_px": 16},                      // optional, default 16
+//     "frame": {"origin": [x,y,z], "normal": [x,y,z], "spacing": 80},  // optional
+//     "radiance": {"proxy": "auto"|"depth_maps"|"plane", "plane_z": 0, "views": 2},
+//     "uncovered": "transparent" | [r, g, b],       // optional, default transparent
+//     "supersampling": 1,                            // optional, per axis
+//     "fragments": [
+//       {"name": "key0",                             // optional, default "fragment<i>"
+//        "source": {"view": "0003"},                 // a source view (pinhole GLC)
+//        "crop": [[x, y], ...],                      // optional polygon, fragment pixels
+//        "placement": {"translate": [tx, ty], "rotate_deg": 0,
+//                      "scale": 1 | [sx, sy]}        // or {"matrix": [[a,b,tx],[c,d,ty]]}
+//       },
+//       {"source": {"pushbroom": {"from_view": "0000", "to_view": "0040",
+//                                 "size": [800, 480], "focal_px": 500}}, ...},
+//       {"source": {"xslit": {"from_view": "0000", "to_view": "0040",
+//                             "size": [800, 480], "focal_px": 500,
+//                             "second_slit_distance": 300}}, ...},
+//       {"source": {"glc": {"size": [w, h], "generators": [
+//           {"pixel": [x, y], "origin": [x,y,z], "direction": [x,y,z]}, x3]}}}]
+//   }
+//
+// Placement: output_pixel = translate + R(rotate_deg) * diag(scale) * fragment_pixel
+// (scale first, then rotation, then translation), or an explicit 2x3 matrix. Any
+// invertible affine map is allowed (affine relations are kept, sec. 4.2).
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+namespace rayspace::mosaic {
+
+inline constexpr int kLayoutVersion = 1;
+
+enum class FragmentKind {
+  kView,       // a source view: pinhole GLC, rays = calib::PixelToRay of its pixels
+  kPushbroom,  // synthesised from a flight segment (see fragment.h)
+  kXslit,      // synthesised from a flight segment and a second slit (see fragment.h)
+  kGlc,        // three explicit generator rays at three fragment pixels
+};
+std::string_view ToString(FragmentKind kind);  // "view", "pushbroom", "xslit", "glc"
+
+struct GlcGenerator {
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();      // fragment pixels
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();     // world
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ(); // world, not necessarily unit
+};
+
+struct FragmentSpec {
+  std::string name;
+  FragmentKind kind = FragmentKind::kView;
+  std::string view;                   // kView: view id
+  std::string from_view, to_view;     // kPushbroom, kXslit: flight segment between view centres
+  double focal_px = 0;                // kPushbroom, kXslit: across-track focal; 0 = from_view's fy
+  double second_slit_distance = 0;    // kXslit: metres along from_view's optical axis (!= 0)
+  int width = 0, height = 0;          // kPushbroom, kXslit, kGlc: fragment size (kView: the camera's)
+  std::array<GlcGenerator, 3> generators;  // kGlc
+  std::vector<Eigen::Vector2d> crop;  // polygon in fragment pixels; empty = whole fragment
+  Eigen::Affine2d output_from_fragment = Eigen::Affine2d::Identity();
+};
+
+struct FrameSpec {                    // an explicit mosaic TwoPlaneFrame
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();    // world, on the uv plane
+  Eigen::Vector3d normal = -Eigen::Vector3d::UnitZ();  // frame z: from uv plane towards st plane
+  double spacing = 1;                                  // world distance between the planes (> 0)
+};
+
+enum class ProxyChoice { kAuto, kDepthMaps, kPlane };  // kAuto: depth maps if every view has one
+std::string_view ToString(ProxyChoice proxy);          // "auto", "depth_maps", "plane"
+
+struct RadianceSpec {
+  ProxyChoice proxy = ProxyChoice::kAuto;
+  double plane_z = 0;  // world z of the proxy plane (and of the light field's candidate search)
+  int views = 2;       // k: views blended per ray
+};
+
+struct Layout {
+  std::filesystem::path sequence;    // absolute after LoadLayout
+  int width = 0, height = 0;         // output pixels
+  int cell_px = 16;                  // mesh cell size in pixels (speed/accuracy knob)
+  std::optional<FrameSpec> frame;    // none: chosen from the rays (see frame.h)
+  RadianceSpec radiance;
+  bool uncovered_transparent = true;  // else opaque uncovered_rgb
+  Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();
+  int supersampling = 1;             // per axis, 1..16
+  std::vector<FragmentSpec> fragments;
+  // Names the layout in errors ("layouts/demo.json"); set by LoadLayout.
+  std::string where = "layout";
+};
+
+// output_pixel = translate + R(rotate_deg) * diag(scale) * fragment_pixel.
+Eigen::Affine2d MakePlacement(const Eigen::Vector2d& translate, double rotate_deg = 0,
+                              const Eigen::Vector2d& scale = Eigen::Vector2d::Ones());
+
+// Reads and validates a layout file. Throws InputError "FILE: field: what" for a
+// missing/unsupported version, zero or negative output size, cell_px < 1,
+// supersampling outside 1..16, unknown fragment kind, crop polygon with < 3
+// points, self-crossing or of zero area, non-finite numbers, singular placement,
+// bad frame (zero normal, spacing <= 0), views < 1. Views are resolved later
+// (ValidateLayoutAgainstSequence / MeshBuilder).
+Layout LoadLayout(const std::filesystem::path& file);
+
+// The same from parsed JSON; `where` names the source in errors, relative paths
+// resolve against `base_dir`.
+Layout LayoutFromJson(const nlohmann::json& json, const std::filesystem::path& base_dir,
+                      std::string_view where);
+
+// Validation of an in-memory layout (the checks of LoadLayout that do not need
+// the JSON). Throws InputError naming layout.where and the field.
+void ValidateLayout(const Layout& layout);
+
+// JSON with the sequence path relative to `base_dir` where it lies below it.
+nlohmann::json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir);
+
+// Validates, then writes atomically (sequence path relative to the file's folder).
+void SaveLayout(const Layout& layout, const std::filesystem::path& file);
+
+}  // namespace rayspace::mosaic
