@@ -1,0 +1,117 @@
+// Classification of a GLC into the 8 types of Table 1 (paper eq. 1-4), with the
+// singular geometry (centre, slits, direction) in world coordinates.
+//
+// Method. The type depends only on the three generator lines and the planes'
+// normal (not on where the planes sit or how far apart they are). Classify
+//  1. writes every generator as a position x_i at a reference depth and a slope
+//     d_i = (dx/dz, dy/dz) in a frame whose z axis is the normal;
+//  2. removes the mean position and mean slope (a translation and a shear of
+//     space, which preserve every type), moves the reference depth to the "waist"
+//     where the generator triangle is smallest, and scales positions by the data's
+//     length scale and slopes by their spread, so that every number is O(1);
+//  3. picks a nearby depth where the triangle is well conditioned and forms the
+//     affine direction field (d - mean d) = M (x - mean x) of DESIGN.md. The
+//     characteristic equation is then det(I + l M) = det(M) l^2 + tr(M) l + 1
+//     (times C), so the type is the eigenstructure of M (Table 1):
+//       M = m I (edge-parallel): pinhole (m != 0) or orthographic (m = 0);
+//       distinct real eigenvalues: xslit (both != 0) or pushbroom (one = 0);
+//       one defective double eigenvalue: pencil (!= 0) or twisted orthographic (0);
+//       complex eigenvalues: bilinear;
+//     and a ray pencil that is singular at every depth (all rays in one plane) is
+//     EPI.
+// Every "= 0" is decided against a tolerance of kClassifyTolerance in these
+// normalised units (plus the rounding level of the input coordinates), and the
+// value and tolerance of each decision are reported.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "glc/glc.h"
+
+namespace rayspace::glc {
+
+enum class GlcType {
+  kPinhole,
+  kOrthographic,
+  kPushbroom,
+  kXslit,
+  kPencil,
+  kTwistedOrthographic,
+  kBilinear,
+  kEpi
+};
+inline constexpr std::array<GlcType, 8> kAllGlcTypes = {
+    GlcType::kPinhole, GlcType::kOrthographic, GlcType::kPushbroom,
+    GlcType::kXslit,   GlcType::kPencil,       GlcType::kTwistedOrthographic,
+    GlcType::kBilinear, GlcType::kEpi};
+
+// "pinhole", "orthographic", "pushbroom", "xslit", "pencil",
+// "twisted_orthographic", "bilinear", "epi".
+std::string_view ToString(GlcType type);
+// Inverse of ToString; none for an unknown name.
+std::optional<GlcType> GlcTypeFromString(std::string_view name);
+
+// Relative tolerance of every "= 0" decision, in the normalised units described
+// above (slopes relative to their spread, positions relative to the data's size).
+// Reason: a million times the rounding of doubles, so that configurations that are
+// exactly degenerate before a rigid motion or a scaling by 1e-6..1e6 stay so after
+// it, while a relative perturbation of 1e-7 is seen.
+inline constexpr double kClassifyTolerance = 1e-9;
+
+// One "= 0" decision: |value| <= tolerance means "zero".
+struct Decision {
+  double value = 0;      // the normalised quantity tested against zero
+  double tolerance = 0;  // the threshold used
+  bool IsZero() const { return !(std::abs(value) > tolerance); }
+  // |value| / tolerance: <= 1 decided zero; the further from 1, the clearer.
+  double Margin() const { return tolerance > 0 ? std::abs(value) / tolerance : 0.0; }
+};
+
+struct Line {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();      // world
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitX();  // world, unit
+};
+
+struct Classification {
+  GlcType type = GlcType::kEpi;
+
+  // Normalised characteristic equation a t^2 + b t + c = 0 with c = 1 (a = det M,
+  // b = tr M in normalised units, t = normalised depth from the reference depth);
+  // zero for EPI and orthographic without a regular triangle.
+  double a = 0, b = 0, c = 0;
+  double discriminant = 0;  // b^2 - 4ac
+
+  // Real roots of the characteristic equation as depths in glc.frame coordinates
+  // (uv plane 0, st plane 1), ascending: 2 for xslit, 1 for pushbroom, pencil and
+  // pinhole (the double root), 0 otherwise.
+  int root_count = 0;
+  std::array<double, 2> roots = {0, 0};
+
+  // The decisions, in the order they are made (later ones are meaningful only when
+  // reached; unreached ones keep value = tolerance = 0).
+  Decision direction_spread;  // slopes all equal -> orthographic (or no GLC)
+  Decision singular_pencil;   // triangle degenerate at every depth -> EPI
+  Decision edge_parallel;     // traceless part of M = 0 (eq. 4)
+  Decision double_root;       // eigenvalue discriminant of M = 0
+  Decision zero_root;         // an eigenvalue of M = 0 (A = 0, a root at infinity)
+
+  std::optional<Eigen::Vector3d> center;     // pinhole, world
+  std::optional<Eigen::Vector3d> direction;  // orthographic, world, unit
+  std::vector<Line> slits;                   // 2 xslit, 1 pushbroom / pencil, world
+};
+
+// Classifies; none when the generators define no GLC: their (s,t,u,v) are
+// collinear or coincide in ray space (within the tolerance), or a number is not
+// finite. Cheap: fixed-size arithmetic, the only allocation is `slits`.
+std::optional<Classification> TryClassify(const Glc& glc);
+// As TryClassify; throws InputError("generators are collinear in ray space ...")
+// when the generators define no GLC.
+Classification Classify(const Glc& glc);
+
+}  // namespace rayspace::glc
