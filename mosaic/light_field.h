@@ -86,8 +86,7 @@ class LightField : public scene::RadianceSource, public ViewSampler {
   // depth map) and the options (views >= 1, cache_bytes > 0, finite plane_z):
   // InputError naming the option or "views[i].depth". Reads image headers only
   // (sizes are checked against the cameras: InputError naming the file); pixels
-  // are decoded lazily. With kDepthMaps the depth ranges of all views are read
-  // once at construction (one pass per depth map, then released).
+  // (and each depth map's depth range) are decoded lazily, on first use.
   LightField(const calib::Sequence& sequence, const LightFieldOptions& options);
   ~LightField() override;
   LightField(const LightField&) = delete;
