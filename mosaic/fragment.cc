@@ -1,0 +1,294 @@
+#include "mosaic/fragment.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/error.h"
+
+namespace rayspace::mosaic {
+namespace {
+
+// Tolerance of the polygon predicates, in pixels: far below any pixel-level
+// quantity, far above rounding of coordinates up to ~1e6 px.
+constexpr double kPolygonEps = 1e-9;
+
+double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                       const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+bool OnSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return std::min(a.x(), b.x()) - kPolygonEps <= p.x() && p.x() <= std::max(a.x(), b.x()) + kPolygonEps &&
+         std::min(a.y(), b.y()) - kPolygonEps <= p.y() && p.y() <= std::max(a.y(), b.y()) + kPolygonEps;
+}
+
+bool SegmentsIntersect(const Eigen::Vector2d& p1, const Eigen::Vector2d& p2,
+                       const Eigen::Vector2d& q1, const Eigen::Vector2d& q2) {
+  const double d1 = Cross(q2 - q1, p1 - q1), d2 = Cross(q2 - q1, p2 - q1);
+  const double d3 = Cross(p2 - p1, q1 - p1), d4 = Cross(p2 - p1, q2 - p1);
+  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) {
+    return true;
+  }
+  if (d1 == 0 && OnSegment(p1, q1, q2)) return true;
+  if (d2 == 0 && OnSegment(p2, q1, q2)) return true;
+  if (d3 == 0 && OnSegment(q1, p1, p2)) return true;
+  if (d4 == 0 && OnSegment(q2, p1, p2)) return true;
+  return false;
+}
+
+bool CrossingInside(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p) {
+  bool inside = false;
+  for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const Eigen::Vector2d& a = polygon[i];
+    const Eigen::Vector2d& b = polygon[j];
+    if ((a.y() > p.y()) != (b.y() > p.y())) {
+      const double x = a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+      if (p.x() < x) inside = !inside;
+    }
+  }
+  return inside;
+}
+
+double BoundaryDistance(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p) {
+  double best = INFINITY;
+  for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    best = std::min(best, SegmentDistance(p, polygon[j], polygon[i]));
+  }
+  return best;
+}
+
+const calib::View* FindView(const calib::Sequence& sequence, const std::string& id, int* index) {
+  for (size_t i = 0; i < sequence.views.size(); ++i) {
+    if (sequence.views[i].id == id) {
+      *index = static_cast<int>(i);
+      return &sequence.views[i];
+    }
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+double PolygonArea(const std::vector<Eigen::Vector2d>& polygon) {
+  double twice = 0;
+  for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    twice += Cross(polygon[j], polygon[i]);
+  }
+  return twice / 2;
+}
+
+bool PolygonSelfIntersects(const std::vector<Eigen::Vector2d>& polygon) {
+  const size_t n = polygon.size();
+  if (n < 3) return false;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d& a1 = polygon[i];
+    const Eigen::Vector2d& a2 = polygon[(i + 1) % n];
+    if ((a2 - a1).norm() < kPolygonEps) return true;  // repeated point
+    for (size_t j = i + 1; j < n; ++j) {
+      if (j == i + 1 || (i == 0 && j == n - 1)) continue;  // adjacent edges share a vertex
+      if (SegmentsIntersect(a1, a2, polygon[j], polygon[(j + 1) % n])) return true;
+    }
+  }
+  // Adjacent edges folding back onto each other (a spike) also overlap.
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d& prev = polygon[(i + n - 1) % n];
+    const Eigen::Vector2d& cur = polygon[i];
+    const Eigen::Vector2d& next = polygon[(i + 1) % n];
+    const Eigen::Vector2d u = prev - cur, v = next - cur;
+    if (std::abs(Cross(u, v)) <= kPolygonEps * u.norm() * v.norm() && u.dot(v) > 0) return true;
+  }
+  return false;
+}
+
+bool PointInPolygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& point) {
+  if (CrossingInside(polygon, point)) return true;
+  return BoundaryDistance(polygon, point) <= kPolygonEps;
+}
+
+bool PointStrictlyInPolygon(const std::vector<Eigen::Vector2d>& polygon,
+                            const Eigen::Vector2d& point) {
+  return CrossingInside(polygon, point) && BoundaryDistance(polygon, point) > kPolygonEps;
+}
+
+std::vector<Eigen::Vector2d> TransformPolygon(const Eigen::Affine2d& transform,
+                                              const std::vector<Eigen::Vector2d>& polygon) {
+  std::vector<Eigen::Vector2d> out;
+  out.reserve(polygon.size());
+  for (const auto& p : polygon) out.push_back(transform * p);
+  return out;
+}
+
+bool PolygonIntersectsRect(const std::vector<Eigen::Vector2d>& polygon, double x0, double y0,
+                           double x1, double y1) {
+  const std::vector<Eigen::Vector2d> rect = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+  for (const auto& p : polygon) {
+    if (p.x() >= x0 && p.x() <= x1 && p.y() >= y0 && p.y() <= y1) return true;
+  }
+  for (const auto& c : rect) {
+    if (PointInPolygon(polygon, c)) return true;
+  }
+  for (size_t i = 0; i < polygon.size(); ++i) {
+    const auto& a = polygon[i];
+    const auto& b = polygon[(i + 1) % polygon.size()];
+    for (size_t j = 0; j < 4; ++j) {
+      if (SegmentsIntersect(a, b, rect[j], rect[(j + 1) % 4])) return true;
+    }
+  }
+  return false;
+}
+
+Fragment ResolveFragment(const Layout& layout, size_t index, const calib::Sequence& sequence) {
+  RAYSPACE_CHECK(index < layout.fragments.size());
+  const FragmentSpec& spec = layout.fragments[index];
+  const std::string where = layout.where + ": fragments[" + std::to_string(index) + "]";
+  const std::string source_where = where + ".source." + std::string(ToString(spec.kind));
+  Fragment fragment;
+  fragment.name = spec.name;
+  fragment.kind = spec.kind;
+  fragment.output_from_fragment = spec.output_from_fragment;
+
+  auto find = [&](const std::string& id, const std::string& field, int* view_index) {
+    const calib::View* view = FindView(sequence, id, view_index);
+    if (view == nullptr) {
+      throw InputError(field + ": unknown view \"" + id + "\" (the sequence " +
+                       layout.sequence.string() + " has " + std::to_string(sequence.views.size()) +
+                       " views" +
+                       (sequence.views.empty()
+                            ? std::string()
+                            : ", ids \"" + sequence.views.front().id + "\" .. \"" +
+                                  sequence.views.back().id + "\"") +
+                       ")");
+    }
+    return view;
+  };
+
+  switch (spec.kind) {
+    case FragmentKind::kView: {
+      const calib::View* view = find(spec.view, where + ".source.view", &fragment.view_index);
+      fragment.camera = view->camera;
+      fragment.width = view->camera.width;
+      fragment.height = view->camera.height;
+      break;
+    }
+    case FragmentKind::kPushbroom:
+    case FragmentKind::kXslit: {
+      int from_index = -1, to_index = -1;
+      const calib::View* from = find(spec.from_view, source_where + ".from_view", &from_index);
+      const calib::View* to = find(spec.to_view, source_where + ".to_view", &to_index);
+      const Eigen::Vector3d c0 = calib::CameraCenter(from->camera);
+      const Eigen::Vector3d c1 = calib::CameraCenter(to->camera);
+      const Eigen::Vector3d d0 = calib::OpticalAxis(from->camera);
+      const Eigen::Vector3d flight = c1 - c0;
+      if (flight.norm() < 1e-9 * std::max(1.0, c0.norm())) {
+        throw InputError(source_where + ": from_view and to_view have the same centre");
+      }
+      const Eigen::Vector3d across_raw = d0.cross(flight);
+      if (across_raw.norm() < 1e-6 * flight.norm()) {
+        throw InputError(source_where +
+                         ": the flight segment is parallel to from_view's optical axis");
+      }
+      const Eigen::Vector3d across = across_raw.normalized();
+      const double f = spec.focal_px > 0 ? spec.focal_px : from->camera.intrinsics.fy;
+      const int w = spec.width, h = spec.height;
+      fragment.width = w;
+      fragment.height = h;
+      const double half = (h - 1) / 2.0;
+      auto point1 = [&](double x) -> Eigen::Vector3d { return c0 + x / (w - 1) * flight; };
+      const std::array<Eigen::Vector2d, 3> pixels = {Eigen::Vector2d(0, 0),
+                                                     Eigen::Vector2d(w - 1, 0),
+                                                     Eigen::Vector2d(0, h - 1)};
+      for (int g = 0; g < 3; ++g) {
+        const Eigen::Vector2d& p = pixels[g];
+        GlcGenerator& gen = fragment.generators[g];
+        gen.pixel = p;
+        gen.origin = point1(p.x());
+        if (spec.kind == FragmentKind::kPushbroom) {
+          gen.direction = d0 + (p.y() - half) / f * across;
+        } else {
+          const double distance = spec.second_slit_distance;
+          const Eigen::Vector3d q = (c0 + c1) / 2 + distance * d0;
+          const Eigen::Vector3d p2 = q + (p.y() - half) / f * std::abs(distance) * across;
+          gen.direction = (distance > 0 ? 1.0 : -1.0) * (p2 - gen.origin);
+        }
+      }
+      break;
+    }
+    case FragmentKind::kGlc:
+      fragment.generators = spec.generators;
+      fragment.width = spec.width;
+      fragment.height = spec.height;
+      break;
+  }
+
+  const double x1 = fragment.width - 0.5, y1 = fragment.height - 0.5;
+  if (spec.crop.empty()) {
+    fragment.crop = {{-0.5, -0.5}, {x1, -0.5}, {x1, y1}, {-0.5, y1}};
+  } else {
+    for (size_t i = 0; i < spec.crop.size(); ++i) {
+      const Eigen::Vector2d& p = spec.crop[i];
+      if (p.x() < -0.5 - 1e-9 || p.y() < -0.5 - 1e-9 || p.x() > x1 + 1e-9 || p.y() > y1 + 1e-9) {
+        throw InputError(where + ".crop[" + std::to_string(i) + "]: point (" +
+                         std::to_string(p.x()) + ", " + std::to_string(p.y()) +
+                         ") outside the fragment [-0.5, " + std::to_string(x1) + "] x [-0.5, " +
+                         std::to_string(y1) + "]");
+      }
+    }
+    fragment.crop = spec.crop;
+  }
+  return fragment;
+}
+
+std::vector<glc::Ray> RepresentativeRays(const Fragment& fragment) {
+  std::vector<Eigen::Vector2d> pixels = fragment.crop;
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (const auto& p : fragment.crop) centroid += p;
+  pixels.push_back(centroid / static_cast<double>(fragment.crop.size()));
+  std::vector<glc::Ray> rays;
+  if (fragment.kind == FragmentKind::kView) {
+    for (const auto& p : pixels) {
+      if (auto ray = calib::TryPixelToRay(fragment.camera, p)) rays.push_back(*ray);
+    }
+  } else {
+    for (const auto& g : fragment.generators) rays.push_back({g.origin, g.direction.normalized()});
+  }
+  return rays;
+}
+
+FragmentRays::FragmentRays(const Fragment& fragment, const glc::TwoPlaneFrame& frame,
+                           std::string where)
+    : fragment_(&fragment), frame_(frame), glc_map_(Eigen::Matrix<double, 4, 3>::Zero()) {
+  if (fragment.kind == FragmentKind::kView) return;
+  // stuv(p) = sum_i bary_i(p) G_i: with P = [p_i; 1] (3x3), bary = P^-1 (x, y, 1).
+  Eigen::Matrix3d pixels;
+  Eigen::Matrix<double, 4, 3> rays;
+  for (int i = 0; i < 3; ++i) {
+    const GlcGenerator& g = fragment.generators[i];
+    pixels.col(i) << g.pixel.x(), g.pixel.y(), 1.0;
+    const auto stuv = glc::TryToTwoPlane(frame, {g.origin, g.direction});
+    if (!stuv) {
+      throw InputError(where + ": generator " + std::to_string(i) +
+                       " is (nearly) parallel to the mosaic's two-plane frame (angle to the "
+                       "normal close to 90 degrees); give an explicit \"frame\" in the layout");
+    }
+    rays.col(i) = *stuv;
+  }
+  glc_map_ = rays * pixels.inverse();
+}
+
+std::optional<Eigen::Vector4d> FragmentRays::At(const Eigen::Vector2d& p) const {
+  if (fragment_->kind == FragmentKind::kView) {
+    const auto ray = calib::TryPixelToRay(fragment_->camera, p);
+    if (!ray) return std::nullopt;
+    return glc::TryToTwoPlane(frame_, *ray);
+  }
+  return glc_map_ * Eigen::Vector3d(p.x(), p.y(), 1.0);
+}
+
+}  // namespace rayspace::mosaic
