@@ -8,9 +8,12 @@
 // C0 continuous. Pairs it forbids are violations, reported with both triangle
 // ids, their types and the pixel position of the shared edge's midpoint.
 //
-// Note on "two different pinholes": Table 2 lets pinhole touch pinhole only if
-// they are the same camera; two triangles of one source view share their centre
-// and are fine. Pairs of equal type are checked by MayShareEdge like any other.
+// Same-type pairs. Table 2 forbids two *different* pinholes (or orthographic
+// cameras) from sharing an edge, but two triangles of one camera are one GLC cut
+// in two: a pinhole pair is allowed iff the centres agree (within 1e-6 of the
+// frame scale, max(spacing, centre distance from the frame origin)), an
+// orthographic pair iff the directions agree (1e-6 rad). Every other pair is
+// decided by glc::MayShareEdge.
 #pragma once
 
 #include <array>
@@ -44,7 +47,8 @@ struct TilingReport {
   std::array<int64_t, kGlcTypeCount> counts{};  // covered triangles per type (index = enum value)
   int64_t covered_triangles = 0;
   int64_t uncovered_triangles = 0;
-  int64_t checked_edges = 0;                    // shared edges between covered triangles
+  std::vector<int> unclassified;                // covered triangles that are no GLC (collinear rays)
+  int64_t checked_edges = 0;                    // shared edges between classified triangles
   std::vector<TilingViolation> violations;
 };
 
