@@ -1,7 +1,7 @@
 // Synthetic sequences: render a scene from generated camera paths and write what
 // the rest of rayspace consumes:
-//   DIR/images/NNNN.png   8-bit RGB colour (supersampled)
-//   DIR/depth/NNNN.exr    32-bit float z-depth along the optical axis, 0 = miss
+//   DIR/images/NNNNNN.png  8-bit RGB colour (supersampled)
+//   DIR/depth/NNNNNN.exr   32-bit float z-depth along the optical axis, 0 = miss
 //   DIR/views.json        calib::SaveSequence format, cameras exact, metadata
 //                         {generator: "rayspace synth", scene, seed, supersampling}
 // Output directory policy: DIR must not exist or be empty, unless `force`; with
@@ -23,6 +23,7 @@
 #include "calib/path.h"
 #include "calib/sequence.h"
 #include "scene/radiance.h"
+#include "scene/scene.h"
 
 namespace rayspace::scene {
 
@@ -35,7 +36,7 @@ struct SynthOutputOptions {
 
 // Renders every camera and writes the sequence (see the file comment). `sequence`
 // supplies kind, turntable and metadata; its views are replaced by the rendered
-// ones (ids "0000", "0001", ...). Returns the sequence as written (absolute paths).
+// ones (ids "000000", "000001", ..., see calib::ViewsForCameras). Returns the sequence as written (absolute paths).
 calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
                                        const std::vector<calib::Camera>& cameras,
                                        calib::Sequence sequence,
@@ -62,6 +63,6 @@ struct TurntableSynthOptions {
 calib::Sequence SynthesizeTurntable(const TurntableSynthOptions& options);
 
 // A built-in scene by name, or an OBJ file if `name` ends in ".obj".
-std::unique_ptr<class Scene> LoadSceneByName(const std::string& name, uint64_t seed);
+std::unique_ptr<Scene> LoadSceneByName(const std::string& name, uint64_t seed);
 
 }  // namespace rayspace::scene

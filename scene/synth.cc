@@ -1,0 +1,112 @@
+// Synthetic sequences (synth.h).
+#include "scene/synth.h"
+
+#include <string>
+#include <system_error>
+
+#include "base/error.h"
+#include "io/atomic_file.h"
+#include "io/image_io.h"
+#include "io/progress.h"
+#include "scene/render_view.h"
+
+namespace rayspace::scene {
+namespace {
+
+void CheckSupersampling(int supersampling) {
+  if (supersampling < 1 || supersampling > 16) {
+    throw InputError("--supersampling: expected 1 to 16 samples per axis, got " +
+                     std::to_string(supersampling));
+  }
+}
+
+nlohmann::json BaseMetadata(const std::string& scene_name, uint64_t seed, int supersampling,
+                            const Scene& scene) {
+  const Eigen::AlignedBox3d bounds = scene.Bounds();
+  nlohmann::json metadata;
+  metadata["generator"] = "rayspace synth";
+  metadata["scene"] = scene_name;
+  metadata["seed"] = seed;
+  metadata["supersampling"] = supersampling;
+  metadata["triangles"] = scene.TriangleCount();
+  metadata["scene_bounds"] = {{"min", {bounds.min().x(), bounds.min().y(), bounds.min().z()}},
+                              {"max", {bounds.max().x(), bounds.max().y(), bounds.max().z()}}};
+  return metadata;
+}
+
+}  // namespace
+
+void CheckOutputDirectory(const std::filesystem::path& directory, bool force) {
+  if (directory.empty()) throw InputError("-o: an output directory is required");
+  std::error_code error;
+  const auto status = std::filesystem::status(directory, error);
+  if (!std::filesystem::exists(status)) return;
+  if (!std::filesystem::is_directory(status)) {
+    throw InputError("-o " + directory.string() + ": exists and is not a directory");
+  }
+  if (!force && !std::filesystem::is_empty(directory, error)) {
+    throw InputError("-o " + directory.string() +
+                     ": directory is not empty (use --force to write into it)");
+  }
+}
+
+std::unique_ptr<Scene> LoadSceneByName(const std::string& name, uint64_t seed) {
+  const std::filesystem::path path(name);
+  if (path.extension() == ".obj" || path.extension() == ".OBJ") return LoadObjScene(path);
+  return MakeBuiltinScene(name, seed);
+}
+
+calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
+                                       const std::vector<calib::Camera>& cameras,
+                                       calib::Sequence sequence,
+                                       const SynthOutputOptions& output) {
+  CheckSupersampling(output.supersampling);
+  CheckOutputDirectory(output.directory, output.force);
+  if (cameras.empty()) throw InputError("camera path: no cameras to render");
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    calib::ValidateCamera(cameras[i], "camera path: camera " + std::to_string(i));
+  }
+  const std::filesystem::path directory = std::filesystem::absolute(output.directory);
+  sequence.views = calib::ViewsForCameras(cameras, directory, /*with_depth=*/true);
+  io::EnsureDirectory(directory / "images");
+  io::EnsureDirectory(directory / "depth");
+
+  io::Progress progress("synth", static_cast<int64_t>(cameras.size()), output.quiet);
+  ViewRenderOptions render_options;
+  render_options.supersampling = output.supersampling;
+  for (const calib::View& view : sequence.views) {
+    const ViewRender render = RenderView(source, view.camera, render_options);
+    io::WriteImage(view.image, render.rgb, io::PixelType::kUint8);
+    io::WriteImage(*view.depth, render.depth, io::PixelType::kFloat);
+    progress.Advance();
+  }
+  // Last, so that an interrupted run leaves no loadable, incomplete sequence.
+  calib::SaveSequence(sequence, directory / "views.json");
+  return sequence;
+}
+
+calib::Sequence SynthesizeFlight(const FlightSynthOptions& options) {
+  // Validate everything before the (slow) scene build and before any output.
+  CheckSupersampling(options.output.supersampling);
+  CheckOutputDirectory(options.output.directory, options.output.force);
+  const std::vector<calib::Camera> cameras = calib::GenerateFlightPath(options.path);
+  const std::unique_ptr<Scene> scene = LoadSceneByName(options.scene, options.seed);
+  calib::Sequence sequence;
+  sequence.kind = calib::SequenceKind::kFlightPath;
+  sequence.metadata = BaseMetadata(options.scene, options.seed, options.output.supersampling, *scene);
+  return WriteSyntheticSequence(*scene, cameras, std::move(sequence), options.output);
+}
+
+calib::Sequence SynthesizeTurntable(const TurntableSynthOptions& options) {
+  CheckSupersampling(options.output.supersampling);
+  CheckOutputDirectory(options.output.directory, options.output.force);
+  const std::vector<calib::Camera> cameras = calib::GenerateTurntable(options.path);
+  const std::unique_ptr<Scene> scene = LoadSceneByName(options.scene, options.seed);
+  calib::Sequence sequence;
+  sequence.kind = calib::SequenceKind::kTurntable;
+  sequence.turntable = calib::Turntable{options.path.center, options.path.axis.normalized()};
+  sequence.metadata = BaseMetadata(options.scene, options.seed, options.output.supersampling, *scene);
+  return WriteSyntheticSequence(*scene, cameras, std::move(sequence), options.output);
+}
+
+}  // namespace rayspace::scene
