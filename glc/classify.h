@@ -95,11 +95,14 @@ struct Classification {
 
   // The decisions, in the order they are made (later ones are meaningful only when
   // reached; unreached ones keep value = tolerance = 0).
-  Decision direction_spread;  // slopes all equal -> orthographic (or no GLC)
+  Decision direction_spread;  // slope spread / (1 + |slope|) = 0 -> orthographic
+  Decision waist;             // smallest triangle / uv triangle = 0 -> rays share a
+                              // point -> pinhole
+  Decision collinear;         // generators collinear in ray space -> no GLC
   Decision singular_pencil;   // triangle degenerate at every depth -> EPI
-  Decision edge_parallel;     // traceless part of M = 0 (eq. 4)
-  Decision double_root;       // eigenvalue discriminant of M = 0
-  Decision zero_root;         // an eigenvalue of M = 0 (A = 0, a root at infinity)
+  Decision edge_parallel;     // traceless part of M = 0 (eq. 4, after the waist test)
+  Decision double_root;       // eigenvalue discriminant of M = 0 (discriminant = 0)
+  Decision zero_root;         // an eigenvalue of M = 0 (A = 0: a root at infinity)
 
   std::optional<Eigen::Vector3d> center;     // pinhole, world
   std::optional<Eigen::Vector3d> direction;  // orthographic, world, unit
