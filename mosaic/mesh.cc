@@ -225,8 +225,8 @@ MeshBuilder::MeshBuilder(const Layout& layout, const calib::Sequence& sequence)
   m.mesh = MakeGrid(layout.width, layout.height, layout.cell_px, frame);
   for (size_t f = 0; f < m.fragments.size(); ++f) {
     m.rays.emplace_back(m.fragments[f], frame, m.FragmentWhere(f) + ".source");
-    m.mesh.fragments.push_back(
-        {m.fragments[f].name, m.fragments[f].view_index, m.fragments[f].output_from_fragment});
+    m.mesh.fragments.push_back({m.fragments[f].name, m.fragments[f].view_index,
+                                m.fragments[f].camera, m.fragments[f].output_from_fragment});
     m.CheckInsideImage(f, m.PlacedPolygon(f));
   }
   for (size_t f = 0; f < m.fragments.size(); ++f) m.contributions.push_back(m.Evaluate(f));

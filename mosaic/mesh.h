@@ -46,6 +46,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "calib/camera.h"
 #include "glc/ray.h"
 
 namespace rayspace::calib {
@@ -66,6 +67,7 @@ struct VertexRay {               // the generator ray attached to one mesh verte
 struct MeshFragmentInfo {
   std::string name;
   int view_index = -1;  // >= 0: a source view of the sequence (copy path possible)
+  calib::Camera camera;  // view_index >= 0: that view's camera
   Eigen::Affine2d output_from_fragment = Eigen::Affine2d::Identity();  // placement
 };
 

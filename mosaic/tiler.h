@@ -9,11 +9,13 @@
 // rays calib::PixelToRay(placement^-1(q)), the very rays the copy shows.
 //
 // Pixels: centre of the top-left pixel at (0,0). Supersampling N: N x N samples
-// at offsets (i + 0.5)/N - 0.5 from the centre, box filter. Output RGBA float:
-// rgb = mean of the samples' rgb over covered samples (a sample is covered if its
-// triangle's three vertices are covered), alpha = mean of (covered ? sample alpha
-// : 0). Pixels with no covered sample follow the uncovered policy: (0,0,0,0)
-// (transparent), or an opaque colour.
+// at offsets (i + 0.5)/N - 0.5 from the centre, box filter. A sample is covered
+// if its triangle's three vertices are covered. Output RGBA float with
+// associated (premultiplied) alpha, OpenImageIO's convention (PNG writers
+// de-associate on write): the mean over the N^2 samples of (alpha * rgb, alpha),
+// where a covered sample gives the source's (rgb, alpha) and an uncovered one the
+// uncovered policy's: (0, 0) = transparent (the default), or (colour, 1). Where
+// alpha = 1 this is plain colour.
 //
 // Parallel over 64x64 tiles (TBB); each tile makes one RadianceSource::Sample
 // call and one ViewSampler::SampleView call per view it copies from. Every
@@ -39,7 +41,7 @@ struct RenderOptions {
   int supersampling = 1;              // per axis, 1..16
   bool uncovered_transparent = true;  // else uncovered_rgb, alpha 1
   Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();
-  bool use_copy_path = true;          // copy-path triangles through the ViewSampler (if given)
+  bool use_copy_path = true;          // false: every triangle by interpolated rays
   bool export_rays = false;           // fill RenderResult::rays
   int tile_px = 64;                   // tile edge (pixels)
   int strip_rows = 1024;              // RenderToFiles: rows rendered and written at once

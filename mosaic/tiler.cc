@@ -1,0 +1,383 @@
+#include "mosaic/tiler.h"
+
+#include <OpenImageIO/imageio.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+
+#include "base/error.h"
+#include "io/atomic_file.h"
+#include "io/progress.h"
+
+namespace rayspace::mosaic {
+namespace {
+
+using Matrix63 = Eigen::Matrix<double, 6, 3>;
+using Matrix23 = Eigen::Matrix<double, 2, 3>;
+
+// What the tiler needs per triangle, computed once per render.
+struct TriangleJob {
+  enum Kind : uint8_t { kUncovered, kRay, kCopy } kind = kUncovered;
+  Matrix63 world_ray;  // kRay: (origin, direction) world = world_ray * (x, y, 1)
+  Matrix23 source;     // kCopy: source-view pixel = source * (x, y, 1)
+  int fragment = -1;   // kCopy
+};
+
+std::vector<TriangleJob> PrepareTriangles(const RayMesh& mesh, bool allow_copy) {
+  std::vector<TriangleJob> jobs(mesh.triangles.size());
+  tbb::parallel_for(size_t{0}, mesh.triangles.size(), [&](size_t t) {
+    const auto& tri = mesh.triangles[t];
+    TriangleJob& job = jobs[t];
+    if (!mesh.vertices[tri[0]].covered || !mesh.vertices[tri[1]].covered ||
+        !mesh.vertices[tri[2]].covered) {
+      return;
+    }
+    const int copy = allow_copy ? CopyFragment(mesh, static_cast<int>(t)) : -1;
+    if (copy >= 0) {
+      job.kind = TriangleJob::kCopy;
+      job.fragment = copy;
+      job.source = mesh.fragments[copy].output_from_fragment.inverse().matrix().topRows<2>();
+      return;
+    }
+    // FromTwoPlane is affine in (s,t,u,v), and (s,t,u,v) is affine in the pixel
+    // within the triangle, so the world ray is too: fit it at the three vertices.
+    job.kind = TriangleJob::kRay;
+    Eigen::Matrix3d pixels;
+    Matrix63 rays;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector2d& p = mesh.positions[tri[k]];
+      pixels.col(k) << p.x(), p.y(), 1.0;
+      const glc::Ray ray = glc::FromTwoPlane(mesh.frame, mesh.vertices[tri[k]].stuv);
+      rays.col(k) << ray.origin, ray.direction;
+    }
+    job.world_ray = rays * pixels.inverse();
+  });
+  return jobs;
+}
+
+struct TileStats {
+  RenderStats stats;
+};
+
+// Renders one tile [x0,x1) x [y0,y1) (absolute output rows) into rgba/rays rows
+// offset by `row_begin`.
+void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
+                const scene::RadianceSource& source, const ViewSampler* sampler,
+                const RenderOptions& options, int x0, int x1, int y0, int y1, int row_begin,
+                cv::Mat* rgba, cv::Mat* rays, RenderStats* stats) {
+  const int n = options.supersampling;
+  const int tw = x1 - x0, th = y1 - y0;
+  const int samples_per_pixel = n * n;
+  const size_t sample_count = static_cast<size_t>(tw) * th * samples_per_pixel;
+  // Per sample: where its answer is (ray batch or a view batch), -1 = uncovered.
+  struct SampleRef {
+    int batch;  // -1 uncovered, 0 ray batch, 1 + g view group g
+    int index;
+  };
+  std::vector<SampleRef> refs(sample_count, {-1, 0});
+  std::vector<glc::Ray> ray_batch;
+  ray_batch.reserve(sample_count);
+  std::map<int, int> group_of_fragment;  // fragment -> view group (ordered: deterministic)
+  std::vector<int> group_fragment;
+  std::vector<std::vector<Eigen::Vector2d>> group_pixels;
+  const bool copy_via_sampler = sampler != nullptr;
+
+  for (int py = 0; py < th; ++py) {
+    for (int sy = 0; sy < n; ++sy) {
+      const double y = y0 + py + (sy + 0.5) / n - 0.5;
+      // Walk the samples of this sub-row left to right, stepping the affine maps.
+      int current = -1;
+      Eigen::Matrix<double, 6, 1> ray_value;
+      Eigen::Vector2d source_value;
+      const double step = 1.0 / n;
+      for (int k = 0; k < tw * n; ++k) {
+        const double x = x0 + (k + 0.5) / n - 0.5;
+        const int triangle = TriangleAt(mesh, x, y);
+        const TriangleJob& job = jobs[triangle];
+        const bool same = triangle == current;
+        current = triangle;
+        const size_t sample = (static_cast<size_t>(py) * tw + k / n) * samples_per_pixel +
+                              sy * n + k % n;
+        if (job.kind == TriangleJob::kUncovered) continue;
+        if (job.kind == TriangleJob::kRay) {
+          if (same) {
+            ray_value += step * job.world_ray.col(0);
+          } else {
+            ray_value = job.world_ray * Eigen::Vector3d(x, y, 1.0);
+          }
+          refs[sample] = {0, static_cast<int>(ray_batch.size())};
+          ray_batch.push_back({ray_value.head<3>(), ray_value.tail<3>()});
+          continue;
+        }
+        if (same) {
+          source_value += step * job.source.col(0);
+        } else {
+          source_value = job.source * Eigen::Vector3d(x, y, 1.0);
+        }
+        if (copy_via_sampler) {
+          auto [it, inserted] =
+              group_of_fragment.try_emplace(job.fragment, static_cast<int>(group_fragment.size()));
+          if (inserted) {
+            group_fragment.push_back(job.fragment);
+            group_pixels.emplace_back();
+          }
+          refs[sample] = {1 + it->second, static_cast<int>(group_pixels[it->second].size())};
+          group_pixels[it->second].push_back(source_value);
+        } else {
+          // No view images: look up the view's exact rays (what the copy would show).
+          const auto ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera, source_value);
+          if (!ray) continue;
+          refs[sample] = {0, static_cast<int>(ray_batch.size())};
+          ray_batch.push_back(*ray);
+        }
+      }
+    }
+  }
+
+  std::vector<scene::RaySample> ray_out(ray_batch.size());
+  if (!ray_batch.empty()) source.Sample(ray_batch, ray_out);
+  std::vector<std::vector<scene::RaySample>> group_out(group_pixels.size());
+  for (size_t g = 0; g < group_pixels.size(); ++g) {
+    group_out[g].resize(group_pixels[g].size());
+    sampler->SampleView(mesh.fragments[group_fragment[g]].view_index, group_pixels[g],
+                        group_out[g]);
+  }
+  stats->rays_sampled += static_cast<int64_t>(ray_batch.size());
+  for (const auto& pixels : group_pixels) stats->view_samples += static_cast<int64_t>(pixels.size());
+
+  const float inverse_count = 1.0f / static_cast<float>(samples_per_pixel);
+  const Eigen::Vector3f uncovered_rgb =
+      options.uncovered_transparent ? Eigen::Vector3f::Zero() : options.uncovered_rgb;
+  const float uncovered_alpha = options.uncovered_transparent ? 0.0f : 1.0f;
+  for (int py = 0; py < th; ++py) {
+    auto* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin);
+    for (int px = 0; px < tw; ++px) {
+      Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
+      float alpha = 0;
+      int covered = 0, copied = 0;
+      const size_t base = (static_cast<size_t>(py) * tw + px) * samples_per_pixel;
+      for (int s = 0; s < samples_per_pixel; ++s) {
+        const SampleRef& ref = refs[base + s];
+        if (ref.batch < 0) {
+          rgb += uncovered_alpha * uncovered_rgb;
+          alpha += uncovered_alpha;
+          continue;
+        }
+        const scene::RaySample& answer =
+            ref.batch == 0 ? ray_out[ref.index] : group_out[ref.batch - 1][ref.index];
+        rgb += answer.alpha * answer.rgb;
+        alpha += answer.alpha;
+        ++covered;
+        copied += ref.batch > 0;
+      }
+      out[x0 + px] = cv::Vec4f(rgb.x() * inverse_count, rgb.y() * inverse_count,
+                               rgb.z() * inverse_count, alpha * inverse_count);
+      ++stats->pixels;
+      if (covered == 0) {
+        ++stats->uncovered_pixels;
+      } else if (copied == covered) {
+        ++stats->copy_pixels;
+      } else {
+        ++stats->ray_pixels;
+      }
+    }
+  }
+
+  if (rays != nullptr) {
+    for (int py = 0; py < th; ++py) {
+      const double y = y0 + py;
+      float* out = rays->ptr<float>(y0 + py - row_begin);
+      for (int px = 0; px < tw; ++px) {
+        const double x = x0 + px;
+        const TriangleJob& job = jobs[TriangleAt(mesh, x, y)];
+        float* o = out + 6 * (x0 + px);
+        std::fill(o, o + 6, 0.0f);
+        std::optional<glc::Ray> ray;
+        if (job.kind == TriangleJob::kRay) {
+          const Eigen::Matrix<double, 6, 1> value = job.world_ray * Eigen::Vector3d(x, y, 1.0);
+          ray = glc::Ray{value.head<3>(), value.tail<3>()};
+        } else if (job.kind == TriangleJob::kCopy) {
+          ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera,
+                                     job.source * Eigen::Vector3d(x, y, 1.0));
+        }
+        if (!ray || ray->direction.norm() == 0) continue;
+        const Eigen::Vector3d d = ray->direction.normalized();
+        for (int c = 0; c < 3; ++c) {
+          o[c] = static_cast<float>(ray->origin[c]);
+          o[3 + c] = static_cast<float>(d[c]);
+        }
+      }
+    }
+  }
+}
+
+void CheckOptions(const RenderOptions& options) {
+  if (options.supersampling < 1 || options.supersampling > 16) {
+    throw InputError("--samples: supersampling must be in 1..16, got " +
+                     std::to_string(options.supersampling));
+  }
+  RAYSPACE_CHECK(options.tile_px >= 1 && options.strip_rows >= 1);
+}
+
+std::string Lower(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return text;
+}
+
+OIIO::TypeDesc OiioType(io::PixelType type) {
+  switch (type) {
+    case io::PixelType::kUint8: return OIIO::TypeDesc::UINT8;
+    case io::PixelType::kUint16: return OIIO::TypeDesc::UINT16;
+    case io::PixelType::kHalf: return OIIO::TypeDesc::HALF;
+    case io::PixelType::kFloat: return OIIO::TypeDesc::FLOAT;
+  }
+  return OIIO::TypeDesc::FLOAT;
+}
+
+// An open scanline writer into a temporary file.
+struct StripWriter {
+  std::unique_ptr<OIIO::ImageOutput> output;
+  std::string name;  // destination, for errors
+  void Open(const std::filesystem::path& temporary, const std::string& destination, int width,
+            int height, int channels, io::PixelType type) {
+    name = destination;
+    output = OIIO::ImageOutput::create(temporary.string());
+    if (!output) throw InputError(destination + ": no image writer for this extension");
+    OIIO::ImageSpec spec(width, height, channels, OiioType(type));
+    if (!output->open(temporary.string(), spec)) {
+      throw InputError(destination + ": cannot write image (" + output->geterror() + ")");
+    }
+  }
+  void Write(int y_begin, int y_end, const cv::Mat& rows) {
+    const cv::Mat contiguous = rows.isContinuous() ? rows : rows.clone();
+    if (!output->write_scanlines(y_begin, y_end, 0, OIIO::TypeDesc::FLOAT, contiguous.data)) {
+      throw InputError(name + ": cannot write image (" + output->geterror() + ")");
+    }
+  }
+  void Close() {
+    if (!output->close()) throw InputError(name + ": cannot write image (" + output->geterror() + ")");
+  }
+};
+
+}  // namespace
+
+RenderResult RenderRows(const RayMesh& mesh, const scene::RadianceSource& source,
+                        const ViewSampler* sampler, const RenderOptions& options, int row_begin,
+                        int row_end) {
+  CheckOptions(options);
+  RAYSPACE_CHECK(0 <= row_begin && row_begin <= row_end && row_end <= mesh.height,
+                 "rows " << row_begin << ".." << row_end << " of " << mesh.height);
+  RAYSPACE_CHECK(mesh.width > 0 && mesh.height > 0 && !mesh.triangles.empty());
+  const std::vector<TriangleJob> jobs = PrepareTriangles(mesh, options.use_copy_path);
+  RenderResult result;
+  const int rows = row_end - row_begin;
+  result.rgba = cv::Mat(rows, mesh.width, CV_32FC4, cv::Scalar::all(0));
+  if (options.export_rays) result.rays = cv::Mat(rows, mesh.width, CV_32FC(6), cv::Scalar::all(0));
+
+  // Tiles aligned to absolute multiples of tile_px so that strips and whole
+  // images split work identically (not needed for correctness: every pixel is a
+  // pure function of the inputs).
+  const int t = options.tile_px;
+  const int tiles_x = (mesh.width + t - 1) / t;
+  const int first_tile_row = row_begin / t;
+  const int last_tile_row = rows == 0 ? first_tile_row : (row_end - 1) / t + 1;
+  const int tile_rows = last_tile_row - first_tile_row;
+  std::vector<RenderStats> tile_stats(static_cast<size_t>(tiles_x) * std::max(tile_rows, 0));
+  io::Progress progress("render", static_cast<int64_t>(tile_stats.size()), options.quiet);
+  tbb::parallel_for(size_t{0}, tile_stats.size(), [&](size_t tile) {
+    const int tx = static_cast<int>(tile % tiles_x);
+    const int ty = first_tile_row + static_cast<int>(tile / tiles_x);
+    const int x0 = tx * t, x1 = std::min(mesh.width, x0 + t);
+    const int y0 = std::max(row_begin, ty * t), y1 = std::min(row_end, ty * t + t);
+    if (y0 < y1) {
+      RenderTile(mesh, jobs, source, sampler, options, x0, x1, y0, y1, row_begin,
+                 &result.rgba, options.export_rays ? &result.rays : nullptr, &tile_stats[tile]);
+    }
+    progress.Advance();
+  });
+  for (const RenderStats& s : tile_stats) {
+    result.stats.pixels += s.pixels;
+    result.stats.copy_pixels += s.copy_pixels;
+    result.stats.ray_pixels += s.ray_pixels;
+    result.stats.uncovered_pixels += s.uncovered_pixels;
+    result.stats.rays_sampled += s.rays_sampled;
+    result.stats.view_samples += s.view_samples;
+  }
+  for (const TriangleJob& job : jobs) result.stats.copy_triangles += job.kind == TriangleJob::kCopy;
+  return result;
+}
+
+RenderResult Render(const RayMesh& mesh, const scene::RadianceSource& source,
+                    const ViewSampler* sampler, const RenderOptions& options) {
+  return RenderRows(mesh, source, sampler, options, 0, mesh.height);
+}
+
+RenderStats RenderToFiles(const RayMesh& mesh, const scene::RadianceSource& source,
+                          const ViewSampler* sampler, const RenderOptions& options,
+                          const RenderFiles& files) {
+  CheckOptions(options);
+  // Formats first, so that a bad name fails before any work.
+  const io::PixelType type = files.image_type.value_or(io::DefaultPixelTypeFor(files.image));
+  const std::string extension = Lower(files.image.extension().string());
+  if ((extension == ".png") && (type == io::PixelType::kHalf || type == io::PixelType::kFloat)) {
+    throw InputError(files.image.string() + ": PNG files hold 8/16-bit integers, not float");
+  }
+  if (extension == ".jpg" || extension == ".jpeg") {
+    throw InputError(files.image.string() +
+                     ": JPEG has no alpha channel; write PNG, TIFF or EXR");
+  }
+  if (!std::unique_ptr<OIIO::ImageOutput>(OIIO::ImageOutput::create(files.image.string()))) {
+    throw InputError(files.image.string() + ": no image writer for the extension \"" +
+                     extension + "\"");
+  }
+  if (files.rays && Lower(files.rays->extension().string()) != ".exr") {
+    throw InputError(files.rays->string() + ": --export-rays writes a 6-channel float EXR; "
+                     "name it *.exr");
+  }
+  RenderOptions strip_options = options;
+  strip_options.export_rays = files.rays.has_value();
+  strip_options.quiet = true;  // one bar over the strips instead
+  io::Progress progress("render", mesh.height, options.quiet);
+  RenderStats total;
+  auto render_all = [&](const std::filesystem::path& image_tmp,
+                        const std::filesystem::path* rays_tmp) {
+    StripWriter image_writer, rays_writer;
+    image_writer.Open(image_tmp, files.image.string(), mesh.width, mesh.height, 4, type);
+    if (rays_tmp) {
+      rays_writer.Open(*rays_tmp, files.rays->string(), mesh.width, mesh.height, 6,
+                       io::PixelType::kFloat);
+    }
+    for (int y = 0; y < mesh.height; y += options.strip_rows) {
+      const int y1 = std::min(mesh.height, y + options.strip_rows);
+      const RenderResult strip = RenderRows(mesh, source, sampler, strip_options, y, y1);
+      image_writer.Write(y, y1, strip.rgba);
+      if (rays_tmp) rays_writer.Write(y, y1, strip.rays);
+      progress.Advance(y1 - y);
+      total.pixels += strip.stats.pixels;
+      total.copy_pixels += strip.stats.copy_pixels;
+      total.ray_pixels += strip.stats.ray_pixels;
+      total.uncovered_pixels += strip.stats.uncovered_pixels;
+      total.rays_sampled += strip.stats.rays_sampled;
+      total.view_samples += strip.stats.view_samples;
+      total.copy_triangles = strip.stats.copy_triangles;
+    }
+    image_writer.Close();
+    if (rays_tmp) rays_writer.Close();
+  };
+  io::WriteFileAtomic(files.image, [&](const std::filesystem::path& image_tmp) {
+    if (files.rays) {
+      io::WriteFileAtomic(*files.rays, [&](const std::filesystem::path& rays_tmp) {
+        render_all(image_tmp, &rays_tmp);
+      });
+    } else {
+      render_all(image_tmp, nullptr);
+    }
+  });
+  return total;
+}
+
+}  // namespace rayspace::mosaic
