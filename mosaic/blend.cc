@@ -59,12 +59,16 @@ OverlapGeometry::OverlapGeometry(std::vector<Polygon> polygons)
   for (size_t f = 0; f < n; ++f) {
     for (const auto& p : polygons_[f]) boxes[f].extend(p);
   }
-  // Split every edge of polygon g where the other polygons cross it, then give
-  // each piece to the exclusive boundaries it belongs to.
+  // Split every edge of polygon g where the other polygons cross it. A piece
+  // belongs to the boundary of E_f if, just beside it on one side, f is the only
+  // polygon: test points a tiny step off the piece's midpoint on both sides (this
+  // also handles collinear, overlapping edges, where midpoint tests fail).
   for (size_t g = 0; g < n; ++g) {
     const Polygon& pg = polygons_[g];
+    const double orientation = PolygonArea(pg) >= 0 ? 1.0 : -1.0;
     for (size_t e = 0; e < pg.size(); ++e) {
       const Eigen::Vector2d a = pg[e], b = pg[(e + 1) % pg.size()];
+      if ((b - a).norm() == 0) continue;
       Eigen::AlignedBox2d edge_box;
       edge_box.extend(a);
       edge_box.extend(b);
@@ -75,18 +79,26 @@ OverlapGeometry::OverlapGeometry(std::vector<Polygon> polygons)
       std::vector<double> ts = {0.0, 1.0};
       for (size_t h : near) AddCrossings(a, b, polygons_[h], &ts);
       std::sort(ts.begin(), ts.end());
+      // Inward unit normal (interior on the left of a->b for positive area).
+      const Eigen::Vector2d direction = (b - a).normalized();
+      const Eigen::Vector2d inward = orientation * Eigen::Vector2d(-direction.y(), direction.x());
       for (size_t k = 0; k + 1 < ts.size(); ++k) {
         if (ts[k + 1] - ts[k] < 1e-12) continue;
         const Eigen::Vector2d p0 = a + ts[k] * (b - a), p1 = a + ts[k + 1] * (b - a);
         const Eigen::Vector2d mid = (p0 + p1) / 2;
-        std::vector<size_t> inside;  // polygons (other than g) strictly containing mid
-        for (size_t h : near) {
-          if (PointStrictlyInPolygon(polygons_[h], mid)) inside.push_back(h);
-        }
-        if (inside.empty()) {
-          exclusive_[g].push_back({p0, p1});  // on g's boundary, in no other: edge of E_g
-        } else if (inside.size() == 1) {
-          exclusive_[inside[0]].push_back({p0, p1});  // g's edge inside f alone: edge of E_f
+        // Side step: far below a pixel, far above rounding of pixel coordinates.
+        const double step = std::min(1e-6 * std::max(1.0, mid.norm() * 1e-3), (p1 - p0).norm() / 4);
+        for (const double side : {1.0, -1.0}) {
+          const Eigen::Vector2d probe = mid + side * step * inward;
+          int owner = side > 0 ? static_cast<int>(g) : -1;
+          int count = side > 0 ? 1 : 0;
+          for (size_t h : near) {
+            if (PointInPolygon(polygons_[h], probe)) {
+              owner = static_cast<int>(h);
+              ++count;
+            }
+          }
+          if (count == 1) exclusive_[owner].push_back({p0, p1});
         }
       }
     }

@@ -1,0 +1,130 @@
+// Small in-memory stand-ins for the mosaic tests: a textured ground plane as a
+// RadianceSource, source-view images rendered from it as a ViewSampler, and
+// nadir cameras over it.
+#pragma once
+
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "calib/camera.h"
+#include "calib/sequence.h"
+#include "mosaic/view_sampler.h"
+#include "scene/radiance.h"
+
+namespace rayspace::mosaic::testing {
+
+// Smooth colour on the world plane z = 0 (periods of tens of pixels at the
+// test cameras' scale, so bilinear resampling error stays small).
+inline Eigen::Vector3f GroundColor(double x, double y) {
+  return {static_cast<float>(0.5 + 0.4 * std::sin(0.7 * x + 0.2 * y)),
+          static_cast<float>(0.5 + 0.4 * std::cos(0.5 * y - 0.3 * x)),
+          static_cast<float>(0.5 + 0.3 * std::sin(0.4 * (x + y)))};
+}
+
+class GroundPlane : public scene::RadianceSource {
+ public:
+  void Sample(std::span<const glc::Ray> rays, std::span<scene::RaySample> out) const override {
+    for (size_t i = 0; i < rays.size(); ++i) {
+      const glc::Ray& ray = rays[i];
+      out[i] = {};
+      if (ray.direction.z() >= 0 || ray.origin.z() <= 0) continue;
+      const double t = -ray.origin.z() / ray.direction.z();
+      const Eigen::Vector3d hit = ray.origin + t * ray.direction;
+      out[i].rgb = GroundColor(hit.x(), hit.y());
+      out[i].alpha = 1;
+      out[i].depth = static_cast<float>(t);
+    }
+  }
+};
+
+// Camera at `center` looking straight down: image x = world +x, image y = world -y.
+inline calib::Camera NadirCamera(const Eigen::Vector3d& center, int width, int height,
+                                 double focal_px) {
+  calib::Camera camera;
+  camera.width = width;
+  camera.height = height;
+  camera.intrinsics.fx = camera.intrinsics.fy = focal_px;
+  camera.intrinsics.cx = (width - 1) / 2.0;
+  camera.intrinsics.cy = (height - 1) / 2.0;
+  Eigen::Matrix3d rotation;
+  rotation.col(0) = Eigen::Vector3d::UnitX();
+  rotation.col(1) = -Eigen::Vector3d::UnitY();
+  rotation.col(2) = -Eigen::Vector3d::UnitZ();
+  camera.world_from_cam = Eigen::Isometry3d::Identity();
+  camera.world_from_cam.linear() = rotation;
+  camera.world_from_cam.translation() = center;
+  return camera;
+}
+
+inline calib::Sequence MakeSequence(const std::vector<calib::Camera>& cameras) {
+  calib::Sequence sequence;
+  sequence.kind = calib::SequenceKind::kFlightPath;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    calib::View view;
+    char id[16];
+    std::snprintf(id, sizeof(id), "%04zu", i);
+    view.id = id;
+    view.camera = cameras[i];
+    view.image = "/nonexistent/" + view.id + ".png";
+    sequence.views.push_back(view);
+  }
+  return sequence;
+}
+
+// The views' images rendered from a source (point samples at pixel centres) and
+// bilinear lookups into them, with the LightField's border rule.
+class ImageViews : public ViewSampler {
+ public:
+  ImageViews(const scene::RadianceSource& source, const calib::Sequence& sequence) {
+    for (const auto& view : sequence.views) {
+      const calib::Camera& camera = view.camera;
+      cv::Mat image(camera.height, camera.width, CV_32FC3);
+      std::vector<glc::Ray> rays;
+      for (int y = 0; y < camera.height; ++y) {
+        for (int x = 0; x < camera.width; ++x) {
+          rays.push_back(calib::PixelToRay(camera, Eigen::Vector2d(x, y)));
+        }
+      }
+      std::vector<scene::RaySample> samples(rays.size());
+      source.Sample(rays, samples);
+      for (int y = 0; y < camera.height; ++y) {
+        for (int x = 0; x < camera.width; ++x) {
+          const auto& rgb = samples[static_cast<size_t>(y) * camera.width + x].rgb;
+          image.at<cv::Vec3f>(y, x) = cv::Vec3f(rgb.x(), rgb.y(), rgb.z());
+        }
+      }
+      images_.push_back(image);
+    }
+  }
+  const cv::Mat& image(size_t i) const { return images_[i]; }
+
+  void SampleView(size_t view_index, std::span<const Eigen::Vector2d> pixels,
+                  std::span<scene::RaySample> out) const override {
+    const cv::Mat& image = images_.at(view_index);
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      out[i] = {};
+      const double x = pixels[i].x(), y = pixels[i].y();
+      if (!(x >= -0.5 && y >= -0.5 && x <= image.cols - 0.5 && y <= image.rows - 0.5)) continue;
+      const double cx = std::clamp(x, 0.0, image.cols - 1.0);
+      const double cy = std::clamp(y, 0.0, image.rows - 1.0);
+      const int x0 = std::min(static_cast<int>(cx), image.cols - 1);
+      const int y0 = std::min(static_cast<int>(cy), image.rows - 1);
+      const int x1 = std::min(x0 + 1, image.cols - 1), y1 = std::min(y0 + 1, image.rows - 1);
+      const float fx = static_cast<float>(cx - x0), fy = static_cast<float>(cy - y0);
+      const cv::Vec3f c = (1 - fy) * ((1 - fx) * image.at<cv::Vec3f>(y0, x0) +
+                                      fx * image.at<cv::Vec3f>(y0, x1)) +
+                          fy * ((1 - fx) * image.at<cv::Vec3f>(y1, x0) +
+                                fx * image.at<cv::Vec3f>(y1, x1));
+      out[i].rgb = {c[0], c[1], c[2]};
+      out[i].alpha = 1;
+    }
+  }
+
+ private:
+  std::vector<cv::Mat> images_;
+};
+
+}  // namespace rayspace::mosaic::testing
