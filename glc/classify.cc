@@ -287,7 +287,10 @@ std::optional<Classification> TryClassify(const Glc& glc) {
   // The eigenvalues are mean +- sqrt(delta).
   result.double_root = {delta / (m_norm * m_norm), 2.0 * tolerance};
   if (result.double_root.IsZero()) {
-    result.zero_root = {mean / m_norm, tolerance};
+    // A defective double eigenvalue is known only to the square root of the
+    // tolerance (eigenvalues of a Jordan block move as sqrt of a perturbation), so it
+    // is zero when its square is below the discriminant's tolerance.
+    result.zero_root = {(mean * mean) / (m_norm * m_norm), 2.0 * tolerance};
     if (result.zero_root.IsZero()) {
       result.type = GlcType::kTwistedOrthographic;
       return result;

@@ -102,7 +102,8 @@ struct Classification {
   Decision singular_pencil;   // triangle degenerate at every depth -> EPI
   Decision edge_parallel;     // traceless part of M = 0 (eq. 4, after the waist test)
   Decision double_root;       // eigenvalue discriminant of M = 0 (discriminant = 0)
-  Decision zero_root;         // an eigenvalue of M = 0 (A = 0: a root at infinity)
+  Decision zero_root;         // an eigenvalue of M = 0 (A = 0: a root at infinity);
+                              // for a double root its square (sqrt sensitivity)
 
   std::optional<Eigen::Vector3d> center;     // pinhole, world
   std::optional<Eigen::Vector3d> direction;  // orthographic, world, unit

@@ -80,10 +80,19 @@ inline Glc RandomGlc(GlcType type, std::mt19937_64& rng, bool integer) {
     case GlcType::kEpi: {
       // All rays in the plane y = alpha x + gamma z + beta.
       const double alpha = entry(), gamma = entry(), beta = entry();
+      // Each line is given by its x at z=0 (u) and z=1 (s); the three (u, s) must not
+      // be collinear or the rays form only a 1-parameter family.
+      std::array<Eigen::Vector2d, 3> us;
+      do {
+        for (auto& p : us) {
+          p = integer ? Eigen::Vector2d(small_int(rng) * 2 + small_int(rng), small_int(rng))
+                      : Eigen::Vector2d(3 * real(rng), 3 * real(rng));
+        }
+      } while (std::abs((us[1] - us[0]).x() * (us[2] - us[0]).y() -
+                        (us[1] - us[0]).y() * (us[2] - us[0]).x()) < (integer ? 0.5 : 1.0));
       Glc glc;
       for (int i = 0; i < 3; ++i) {
-        const double u = uv[i].x();
-        const double s = u + (integer ? double(small_int(rng)) : real(rng));
+        const double u = us[i].x(), s = us[i].y();
         glc.rays[i] << s, alpha * s + gamma + beta, u, alpha * u + beta;
       }
       return glc;
