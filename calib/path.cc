@@ -114,6 +114,18 @@ class WaypointCurve {
   std::vector<double> table_s_;
 };
 
+// cos and sin of an angle in degrees, exact at multiples of 90 degrees (so a
+// nadir or level camera has exactly axis-aligned axes, not 6e-17 residues).
+Eigen::Vector2d CosSinDeg(double deg) {
+  const double quarter = deg / 90.0;
+  if (quarter == std::round(quarter)) {
+    const long k = ((static_cast<long>(std::round(quarter)) % 4) + 4) % 4;
+    static constexpr double kCos[4] = {1, 0, -1, 0}, kSin[4] = {0, 1, 0, -1};
+    return {kCos[k], kSin[k]};
+  }
+  return {std::cos(deg * kDegToRad), std::sin(deg * kDegToRad)};
+}
+
 void RequireFinite(double value, const char* name) {
   if (!std::isfinite(value)) throw InputError(std::string(name) + ": must be finite");
 }
@@ -200,8 +212,13 @@ Intrinsics MakeIntrinsics(const ImageOptions& options) {
 
 double FlightPathLength(const FlightPathOptions& options) { return MakeCurve(options).length; }
 
-Eigen::Vector3d FlightPathPoint(const FlightPathOptions& options, double s) {
-  return MakeCurve(options).at(s).point;
+std::vector<Eigen::Vector3d> FlightPathPoints(const FlightPathOptions& options,
+                                              const std::vector<double>& s) {
+  const Curve curve = MakeCurve(options);
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(s.size());
+  for (double si : s) points.push_back(curve.at(si).point);
+  return points;
 }
 
 std::vector<Camera> GenerateFlightPath(const FlightPathOptions& options) {
@@ -227,8 +244,8 @@ std::vector<Camera> GenerateFlightPath(const FlightPathOptions& options) {
     throw InputError("frames: give a frame count > 0 or a spacing > 0");
   }
 
-  const double pitch = options.pitch_deg * kDegToRad;
-  const double offset = options.heading_offset_deg * kDegToRad;
+  const Eigen::Vector2d pitch = CosSinDeg(options.pitch_deg);
+  const Eigen::Vector2d offset = CosSinDeg(options.heading_offset_deg);
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   std::vector<Camera> cameras;
   cameras.reserve(s.size());
@@ -239,9 +256,10 @@ std::vector<Camera> GenerateFlightPath(const FlightPathOptions& options) {
       throw InputError("flight path: the path is vertical at arc length " + std::to_string(si) +
                        " m; the heading is undefined");
     }
-    const Eigen::Vector2d h = Eigen::Rotation2Dd(offset) * horizontal.normalized();
+    const Eigen::Vector2d d = horizontal.normalized();
+    const Eigen::Vector2d h(offset.x() * d.x() - offset.y() * d.y(), offset.y() * d.x() + offset.x() * d.y());
     const Eigen::Vector3d forward(h.x(), h.y(), 0);
-    const Eigen::Vector3d z = std::cos(pitch) * forward - std::sin(pitch) * up;
+    const Eigen::Vector3d z = pitch.x() * forward - pitch.y() * up;
     const Eigen::Vector3d x = forward.cross(up).normalized();
     const Eigen::Vector3d y = z.cross(x);
     Camera camera;
@@ -282,15 +300,15 @@ std::vector<Camera> GenerateTurntable(const TurntableOptions& options) {
   const double range = options.end_deg - options.start_deg;
   const bool full_turn = std::abs(std::abs(range) - 360.0) < 1e-9;
   const int n = options.frame_count;
-  const double elevation = options.elevation_deg * kDegToRad;
+  const Eigen::Vector2d elevation = CosSinDeg(options.elevation_deg);
   std::vector<Camera> cameras;
   cameras.reserve(n);
   for (int i = 0; i < n; ++i) {
     const double step = full_turn ? range / n : (n == 1 ? 0.0 : range / (n - 1));
-    const double angle = (options.start_deg + i * step) * kDegToRad;
-    const Eigen::Vector3d radial = std::cos(angle) * e1 + std::sin(angle) * e2;
+    const Eigen::Vector2d angle = CosSinDeg(options.start_deg + i * step);
+    const Eigen::Vector3d radial = angle.x() * e1 + angle.y() * e2;
     const Eigen::Vector3d center =
-        options.center + options.radius * (std::cos(elevation) * radial + std::sin(elevation) * axis);
+        options.center + options.radius * (elevation.x() * radial + elevation.y() * axis);
     Camera camera;
     camera.width = options.image.width;
     camera.height = options.image.height;
@@ -299,6 +317,75 @@ std::vector<Camera> GenerateTurntable(const TurntableOptions& options) {
     cameras.push_back(camera);
   }
   return cameras;
+}
+
+namespace {
+
+nlohmann::json ImageJson(const ImageOptions& image) {
+  return {{"width", image.width}, {"height", image.height}, {"focal_px", image.focal_px},
+          {"horizontal_fov_deg", image.horizontal_fov_deg}};
+}
+
+nlohmann::json XyJson(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }
+
+}  // namespace
+
+Sequence MakeFlightPathSequence(const FlightPathOptions& options,
+                                const std::filesystem::path& base_dir, bool with_depth) {
+  Sequence sequence;
+  sequence.kind = SequenceKind::kFlightPath;
+  sequence.views = ViewsForCameras(GenerateFlightPath(options), base_dir, with_depth);
+  nlohmann::json generator = {{"type", "flight_path"},
+                              {"frame_count", options.frame_count},
+                              {"spacing", options.spacing},
+                              {"pitch_deg", options.pitch_deg},
+                              {"heading_offset_deg", options.heading_offset_deg},
+                              {"length", FlightPathLength(options)},
+                              {"image", ImageJson(options.image)}};
+  switch (options.shape) {
+    case FlightShape::kLine:
+      generator["shape"] = "line";
+      generator["from"] = XyJson(options.from);
+      generator["to"] = XyJson(options.to);
+      generator["altitude"] = options.altitude;
+      break;
+    case FlightShape::kArc:
+      generator["shape"] = "arc";
+      generator["arc_center"] = XyJson(options.arc_center);
+      generator["arc_radius"] = options.arc_radius;
+      generator["arc_start_deg"] = options.arc_start_deg;
+      generator["arc_end_deg"] = options.arc_end_deg;
+      generator["altitude"] = options.altitude;
+      break;
+    case FlightShape::kWaypoints: {
+      generator["shape"] = "waypoints";
+      nlohmann::json points = nlohmann::json::array();
+      for (const auto& p : options.waypoints) points.push_back({p.x(), p.y(), p.z()});
+      generator["waypoints"] = points;
+      break;
+    }
+  }
+  sequence.metadata["generator"] = generator;
+  return sequence;
+}
+
+Sequence MakeTurntableSequence(const TurntableOptions& options,
+                               const std::filesystem::path& base_dir, bool with_depth) {
+  Sequence sequence;
+  sequence.kind = SequenceKind::kTurntable;
+  sequence.views = ViewsForCameras(GenerateTurntable(options), base_dir, with_depth);
+  sequence.turntable = Turntable{options.center, options.axis.normalized()};
+  sequence.metadata["generator"] = {
+      {"type", "turntable"},
+      {"center", {options.center.x(), options.center.y(), options.center.z()}},
+      {"axis", {options.axis.x(), options.axis.y(), options.axis.z()}},
+      {"radius", options.radius},
+      {"elevation_deg", options.elevation_deg},
+      {"start_deg", options.start_deg},
+      {"end_deg", options.end_deg},
+      {"frame_count", options.frame_count},
+      {"image", ImageJson(options.image)}};
+  return sequence;
 }
 
 }  // namespace rayspace::calib

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "calib/camera.h"
+#include "calib/sequence.h"
 
 namespace rayspace::calib {
 
@@ -62,8 +63,9 @@ struct FlightPathOptions {
 // Throws InputError for impossible options (naming the option).
 std::vector<Camera> GenerateFlightPath(const FlightPathOptions& options);
 
-// The flight curve's point at arc length s in [0, FlightPathLength] (clamped).
-Eigen::Vector3d FlightPathPoint(const FlightPathOptions& options, double s);
+// The flight curve's points at arc lengths s in [0, FlightPathLength] (clamped).
+std::vector<Eigen::Vector3d> FlightPathPoints(const FlightPathOptions& options,
+                                              const std::vector<double>& s);
 double FlightPathLength(const FlightPathOptions& options);
 
 // A turntable: cameras on a circle of `radius` around `axis` through `center`,
@@ -84,5 +86,13 @@ struct TurntableOptions {
   ImageOptions image;
 };
 std::vector<Camera> GenerateTurntable(const TurntableOptions& options);
+
+// The generated cameras as a sequence (kind flight_path / turntable with its
+// centre and axis) whose views are named as ViewsForCameras does below
+// `base_dir`; the options are recorded in metadata["generator"].
+Sequence MakeFlightPathSequence(const FlightPathOptions& options,
+                                const std::filesystem::path& base_dir, bool with_depth);
+Sequence MakeTurntableSequence(const TurntableOptions& options,
+                               const std::filesystem::path& base_dir, bool with_depth);
 
 }  // namespace rayspace::calib

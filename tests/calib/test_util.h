@@ -9,6 +9,14 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+// EXPECT_CONTAINS(text, part): `part` occurs in `text`.
+#define EXPECT_CONTAINS(text, part)                                         \
+  do {                                                                      \
+    const std::string contains_text_ = (text);                              \
+    EXPECT_NE(contains_text_.find(part), std::string::npos)                 \
+        << "expected to contain: " << (part) << "\n  actual: " << contains_text_; \
+  } while (false)
+
 namespace rayspace::calib::testing {
 
 // A folder under the system temp dir, unique per test, removed at the end.
