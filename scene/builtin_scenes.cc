@@ -129,7 +129,7 @@ SceneDescription MakeCity(uint64_t seed) {
           const Eigen::Vector3d lo(lx0 + inset, ly0 + inset, 0);
           const double u = rng.Uniform();
           const double height_max = 60 - 35 * r;  // 60 m downtown, ~25 m at the edge
-          const double height = std::clamp(5 + (height_max - 5) * std::pow(u, 1.5), 5.0, 60.0);
+          const double height = std::clamp(5 + (height_max - 5) * std::pow(u, 1.2), 5.0, 60.0);
           const Eigen::Vector3d hi(lx1 - inset, ly1 - inset, height);
           const int facade = facade_materials[rng.Int(0, static_cast<int>(facade_materials.size()) - 1)];
           const int roof = roofs[rng.Int(0, 3)];
@@ -183,7 +183,7 @@ void AddTeapot(SceneDescription& d, const Eigen::Vector3d& offset, double yaw_ra
   const int body = AddMaterial(d, Make(Pattern::kGlyphs, {0.95f, 0.95f, 0.92f},
                                        {0.1f, 0.2f, 0.6f}, 0.03, 0.5, seed + 11));
   Mesh& mesh = NewMesh(d, "teapot", body);
-  constexpr double kScale = 0.16;
+  constexpr double kScale = 0.2;
   constexpr double kCenterX = 0.2625;  // middle of Newell's x range [-3, 3.525]
   const Eigen::Matrix3d yaw = Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).matrix();
   auto to_world = [&](const std::array<double, 3>& p) {

@@ -23,16 +23,16 @@
 //          tilted forward up to ~30 degrees, horizontal FOV ~60 degrees. From 80 m
 //          a 60 m tower is 4x closer than the ground: strong parallax/occlusion.
 //  "teapot": the Utah teapot (Newell's 32 bicubic Bezier patches, 306 control
-//          points) tessellated, scaled to ~1 m wide, resting on a textured disc
-//          stand; object centred at the origin, z up, within |x|,|y| <= 0.8 m and
-//          z in [-0.45, 0.45] m (stand top at z = -0.4).
-//  "figure": a creature with a distinct head (sphere with eyes), body (ellipsoid)
-//          and tail (tapered bent tube), on four legs, on the same stand; same
-//          extents as the teapot.
-//  "turntable": teapot and figure side by side on one larger stand (|x|,|y| <= 1.3
-//          m).
-//  Recommended turntable: centre (0,0,0), axis +z, radius 3.5 m, elevation
-//  ~20 degrees, horizontal FOV ~40 degrees.
+//          points) tessellated (14x14 per patch), scaled by 0.2 (1.3 m from spout to
+//          handle, 0.63 m tall), standing on a textured disc stand of radius 0.8 m
+//          (top at z = -0.25, bottom at z = -0.3); centred at the origin, z up.
+//  "figure": a four-legged creature with a distinct head (sphere with eyes and
+//          snout), body (ellipsoid) and tail (tapered curled tube), facing +x, on
+//          the same stand; x in [-0.6, 0.6], z in [-0.3, 0.45].
+//  "turntable": teapot and figure side by side on one stand of radius 1.3 m.
+//  Recommended turntable: centre (0,0,0), axis +z, radius 3.5 m (5 m for
+//  "turntable"), elevation ~20 degrees, horizontal FOV ~40 degrees (the CLI
+//  defaults).
 //
 // Textures on the built-ins are procedural with detail that exposes resampling
 // errors: sharp edges, fine stripes, checkers, text-like glyph rows, window grids.

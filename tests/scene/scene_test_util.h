@@ -1,0 +1,60 @@
+// Helpers shared by the scene tests.
+#pragma once
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "calib/camera.h"
+
+namespace rayspace::scene::testing {
+
+// A fresh, empty directory under the system temp dir, removed at destruction.
+class TempDir {
+ public:
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = std::filesystem::temp_directory_path() /
+            ("rayspace_scene_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
+             std::to_string(std::random_device{}()));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// A pinhole camera at `center` looking at `target` (world z up), square pixels,
+// principal point at the image centre.
+inline calib::Camera LookAtCamera(const Eigen::Vector3d& center, const Eigen::Vector3d& target,
+                                  int width, int height, double horizontal_fov_deg,
+                                  const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ()) {
+  calib::Camera camera;
+  camera.width = width;
+  camera.height = height;
+  const double f = calib::FocalFromHorizontalFov(width, horizontal_fov_deg * M_PI / 180.0);
+  camera.intrinsics.fx = camera.intrinsics.fy = f;
+  camera.intrinsics.cx = (width - 1) / 2.0;
+  camera.intrinsics.cy = (height - 1) / 2.0;
+  camera.world_from_cam = calib::LookAt(center, target - center, up);
+  return camera;
+}
+
+// PSNR (dB) of two float images with values in [0, 1].
+inline double Psnr(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  diff = diff.mul(diff);
+  const cv::Scalar sum = cv::sum(diff);
+  const double mse = (sum[0] + sum[1] + sum[2] + sum[3]) / (static_cast<double>(a.total()) * a.channels());
+  return mse == 0 ? 1e9 : 10.0 * std::log10(1.0 / mse);
+}
+
+}  // namespace rayspace::scene::testing
