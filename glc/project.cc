@@ -19,9 +19,16 @@ std::optional<Projection> Project(const Glc& glc, const Eigen::Vector3d& point_i
   edges.col(0) = q[0] - q[2];
   edges.col(1) = q[1] - q[2];
   const double det = edges.determinant();
-  const double size = edges.squaredNorm();
-  // A triangle whose area is below kProjectTolerance of its squared size is a segment
-  // or a point: the depth of a slit or centre.
+  // Size reference: the triangle at depth z and at the two planes, so that a triangle
+  // that collapsed to a point (a pinhole's centre) is not judged against itself.
+  Eigen::Matrix2d uv_edges, st_edges;
+  for (int c = 0; c < 2; ++c) {
+    uv_edges.col(c) = glc.rays[c].tail<2>() - glc.rays[2].tail<2>();
+    st_edges.col(c) = glc.rays[c].head<2>() - glc.rays[2].head<2>();
+  }
+  const double size = edges.squaredNorm() + uv_edges.squaredNorm() + st_edges.squaredNorm();
+  // A triangle whose area is below kProjectTolerance of that squared size is a
+  // segment or a point: the depth of a slit or centre.
   if (!(std::abs(det) > kProjectTolerance * size)) return std::nullopt;
   const Eigen::Vector2d rhs = p.head<2>() - q[2];
   const double a = (rhs.x() * edges(1, 1) - rhs.y() * edges(0, 1)) / det;
