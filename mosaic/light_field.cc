@@ -406,16 +406,25 @@ bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block
   Eigen::Vector2d px;
   double z;
   double previous_lambda = 0;
-  double f_prev = f(0, &px, &z);
-  if (f_prev >= 0) return false;  // the ray starts behind this view's surface
+  // in_front: the previous step was in front of the view's surface. Behind it
+  // (at the start, or after a curtain) the view does not know what the ray
+  // meets; we continue to where the ray comes out in front again and take the
+  // next crossing (a surface hidden from this view may be missed there; other
+  // views that see it report a nearer hit, which wins).
+  bool in_front = f(0, &px, &z) < 0;
   for (int i = 1; i <= steps; ++i) {
     const double lambda = static_cast<double>(i) / steps;
     const double fi = f(lambda, &px, &z);
-    if (!(fi >= 0)) {  // still in front (or no surface: -inf)
+    if (!(fi >= 0)) {  // in front (or no surface: -inf)
       previous_lambda = lambda;
-      f_prev = fi;
+      in_front = true;
       continue;
     }
+    if (!in_front) {
+      previous_lambda = lambda;
+      continue;
+    }
+    in_front = false;
     // Refine the crossing by bisection (12 halvings of <= 1 pixel).
     double lo = previous_lambda, hi = lambda;
     for (int it = 0; it < 12; ++it) {
@@ -423,9 +432,10 @@ bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block
       (f(mid, &px, &z) >= 0 ? hi : lo) = mid;
     }
     const double residual = f(hi, &px, &z);
-    // A crossing with a jump (the ray passes a discontinuity "curtain" behind
-    // an edge) is not a surface this view sees.
-    if (!(std::abs(residual) <= 0.01 * z)) return false;
+    previous_lambda = lambda;
+    // A crossing with a jump (the ray passes behind a discontinuity "curtain"
+    // at an edge) is not a surface this view sees: march on.
+    if (!(std::abs(residual) <= 0.01 * z)) continue;
     if (!InsideImage(g, px)) return false;
     *t_hit = (z - a.z()) / b.z();
     *pixel_hit = px;
@@ -474,10 +484,15 @@ void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned, std::vector<i
       if (!((g.cam_from_world * (reference - g.center)).z() > 0)) continue;
       order.emplace_back(AngleBetween(d, reference - g.center), v);
     }
-    const size_t m = std::min(order.size(), static_cast<size_t>(k + 2));
-    std::partial_sort(order.begin(), order.begin() + m, order.end());
+    // Intersect in order of the pre-rank: at least the best k + 2; more (up to
+    // kMaxIntersections) while fewer than k + 1 views have a valid hit, so that
+    // a point hidden from the nearest views is still found in farther ones.
+    std::sort(order.begin(), order.end());
+    constexpr size_t kMaxIntersections = 16;
+    const size_t wanted_hits = static_cast<size_t>(k) + 1;
     double t_first = std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i < m; ++i) {
+    for (size_t i = 0; i < order.size() && i < kMaxIntersections; ++i) {
+      if (i >= static_cast<size_t>(k) + 2 && ranked.size() >= wanted_hits) break;
       const int v = order[i].second;
       double t;
       Eigen::Vector2d px;

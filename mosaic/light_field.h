@@ -9,18 +9,20 @@
 //     are always candidates; rays that miss the plane test every view).
 //  2. The scene point on the depth proxy:
 //     - kPlane: P = the ray's intersection with z = plane_z (for every view).
-//     - kDepthMaps: for each of the best candidate views (by angle at P0), the
-//       first intersection of r with that view's depth surface: the part of r
-//       in front of the camera and within the view's depth range is projected
-//       into the view (an epipolar segment) and marched at <= 1 pixel steps,
-//       comparing the ray's z along the optical axis with the view's depth
-//       (bilinear within continuous 2x2 cells, nearest across depth
-//       discontinuities); the first crossing is refined by bisection. A hit on
-//       a discontinuity "curtain" (the ray's z matches neither side) means the
-//       view does not see what the ray sees there: that view is dropped. The
-//       ray's surface is the nearest valid hit; views whose hit is farther
-//       (more than 1% + 2 pixels' footprint) see something else and are dropped
-//       (occlusion handled by each view's own depth).
+//     - kDepthMaps: for each of the best candidate views (by angle at P0; the
+//       best k + 2, and farther ones, up to 16, while fewer than k + 1 have a
+//       valid hit), the first intersection of r with that view's depth surface:
+//       the part of r in front of the camera and within the view's depth range
+//       is projected into the view (an epipolar segment) and marched at
+//       <= 1 pixel steps, comparing the ray's z along the optical axis with the
+//       view's depth (bilinear within continuous 2x2 cells, nearest across
+//       depth discontinuities); the first crossing is refined by bisection. A
+//       crossing of a discontinuity "curtain" (the ray's z matches neither
+//       side) is not a surface the view sees: the ray passes into space hidden
+//       from the view, and marching continues to the next crossing after the
+//       ray comes out in front of the surface again. The ray's surface is the nearest valid hit; views whose hit is
+//       farther (by more than 1% of their distance) see past something the ray
+//       meets and are dropped (occlusion handled by each view's own depth).
 //  3. Weights (ULR): theta_i = angle between d and the view's ray to P
 //     (P - C_i); the k smallest are kept, w_i = (1 - theta_i / theta_thr) /
 //     max(theta_i, 1e-6) with theta_thr the (k+1)-th smallest angle (or
@@ -36,7 +38,9 @@
 // rayspace's own buffers — 8-bit RGB colour and float depth, one block per view
 // — and held in an LRU of at most `cache_bytes` (a block in use by a running
 // Sample call is pinned, so memory may exceed the budget by the blocks one batch
-// needs at once, at most 2 * (views + 1) per concurrent batch). After a block is
+// needs at once: the colour blocks of the views it blends and, with depth maps,
+// the depth blocks of the views it intersects, at most k + 16 per concurrent
+// batch). After a block is
 // copied the file is invalidated in the OIIO cache, so pixels are never held
 // twice. Untiled JPEG/PNG sources cannot be read partially without decoding
 // from the top, so they would thrash a small tile cache; we therefore decode
