@@ -194,6 +194,14 @@ Eigen::Isometry3d LookAt(const Eigen::Vector3d& center, const Eigen::Vector3d& o
   return world_from_cam;
 }
 
+Eigen::Vector2d FromCornerPixelConvention(const Eigen::Vector2d& pixel_corner_origin) {
+  return pixel_corner_origin - Eigen::Vector2d(0.5, 0.5);
+}
+
+Eigen::Vector2d ToCornerPixelConvention(const Eigen::Vector2d& pixel) {
+  return pixel + Eigen::Vector2d(0.5, 0.5);
+}
+
 double FocalFromHorizontalFov(int width, double fov_rad) {
   if (!(fov_rad > 0 && fov_rad < M_PI)) {
     throw InputError("field of view: expected 0 < fov < 180 degrees");

@@ -138,6 +138,13 @@ UndistortionMaps ComputeUndistortionMaps(const Camera& camera);
 Eigen::Isometry3d LookAt(const Eigen::Vector3d& center, const Eigen::Vector3d& optical_axis,
                          const Eigen::Vector3d& up);
 
+// Pixel-centre conventions. COLMAP (and NeRF tools derived from it) put the
+// centre of the top-left pixel at (0.5, 0.5); rayspace and OpenCV at (0, 0).
+// Every importer converts through these two functions and nowhere else:
+// rayspace = corner-convention - (0.5, 0.5).
+Eigen::Vector2d FromCornerPixelConvention(const Eigen::Vector2d& pixel_corner_origin);
+Eigen::Vector2d ToCornerPixelConvention(const Eigen::Vector2d& pixel);
+
 // Camera matrix focal length for a horizontal field of view: fx = width/2 / tan(fov/2).
 double FocalFromHorizontalFov(int width, double fov_rad);
 

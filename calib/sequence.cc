@@ -271,17 +271,19 @@ Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::st
     if (const json* mask = io::OptionalField(entry, "mask", v_where)) {
       view.mask = ResolvePath(*mask, base_dir, v_where + ".mask");
     }
-    if (options.check_files) {
-      CheckImageFile(view.image, camera, v_where + ".image");
-      if (view.depth) CheckImageFile(*view.depth, camera, v_where + ".depth");
-      if (view.mask) CheckImageFile(*view.mask, camera, v_where + ".mask");
-    }
+    if (options.check_files) CheckViewFiles(view, v_where);
     sequence.views.push_back(std::move(view));
   }
   if (sequence.kind == SequenceKind::kTurntable && !sequence.turntable) {
     Fail(top + "turntable", "missing (required with \"kind\": \"turntable\")");
   }
   return sequence;
+}
+
+void CheckViewFiles(const View& view, std::string_view where) {
+  CheckImageFile(view.image, view.camera, std::string(where) + ".image");
+  if (view.depth) CheckImageFile(*view.depth, view.camera, std::string(where) + ".depth");
+  if (view.mask) CheckImageFile(*view.mask, view.camera, std::string(where) + ".mask");
 }
 
 Sequence LoadSequence(const fs::path& file, const LoadOptions& options) {

@@ -99,6 +99,10 @@ void SaveSequence(const Sequence& sequence, const std::filesystem::path& file);
 // prefix ("views.json: views[3]"). Throws InputError.
 void ValidateCamera(const Camera& camera, std::string_view where);
 
+// The file checks of LoadSequence for one view: image (and depth, mask if set)
+// exist and their sizes match the camera; `where` is the view's field prefix.
+void CheckViewFiles(const View& view, std::string_view where);
+
 // Views for generated cameras: ids "000000", "000001", ...; images
 // "<base_dir>/images/<id>.png"; depth "<base_dir>/depth/<id>.exr" if `with_depth`.
 std::vector<View> ViewsForCameras(const std::vector<Camera>& cameras,
