@@ -1,0 +1,49 @@
+// `rayspace render LAYOUT -o OUT`: render a multiperspective image from a layout
+// (mosaic/render_job.h).
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include "cli/command.h"
+#include "mosaic/render_job.h"
+
+namespace rayspace::cli {
+namespace {
+
+void Add(CLI::App& app) {
+  auto* job = new mosaic::RenderJob();  // lives as long as the process
+  auto* layout_map = new std::string();
+  auto* ground_truth = new std::string();
+  auto* export_rays = new std::string();
+  auto* samples = new int(1);
+  app.add_option("layout", job->layout, "Layout JSON (see docs: layout format)")->required();
+  app.add_option("-o,--output", job->output, "Output image (PNG 8/16-bit, TIFF 16-bit, EXR)")
+      ->required();
+  app.add_option("--layout-map", *layout_map, "Also write the triangle-type map (PNG)");
+  app.add_option("--ground-truth", *ground_truth,
+                 "Also ray trace the same rays in the sequence's synthetic scene");
+  app.add_option("--export-rays", *export_rays,
+                 "Also write per-pixel rays: 6-channel float EXR (origin xyz, direction xyz)");
+  CLI::Option* samples_option = app.add_option(
+      "--samples", *samples, "Supersampling per axis, 1-16 (default: the layout's)");
+  app.add_option("--strip-rows", job->strip_rows, "Rows rendered and written at once")
+      ->capture_default_str();
+  app.add_flag("--fail-on-violations", job->fail_on_violations,
+               "Exit with an error if the tiling breaks Table 2");
+  const CommonOptions* common = &AddCommonOptions(app);
+  app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common] {
+    if (!layout_map->empty()) job->layout_map = *layout_map;
+    if (!ground_truth->empty()) job->ground_truth = *ground_truth;
+    if (!export_rays->empty()) job->export_rays = *export_rays;
+    if (samples_option->count() > 0) job->supersampling = *samples;
+    job->quiet = common->quiet;
+    const mosaic::RenderJobResult result = mosaic::RunRenderJob(*job);
+    if (!common->quiet) std::cerr << result.summary.dump(2) << "\n";
+  });
+}
+
+const bool registered = RegisterCommand(
+    {"render", "Render a multiperspective image from a layout of GLC fragments", &Add});
+
+}  // namespace
+}  // namespace rayspace::cli
