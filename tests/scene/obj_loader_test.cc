@@ -113,5 +113,17 @@ TEST(ObjLoaderTest, UnreadableTextureAndMissingMtlAreErrors) {
   EXPECT_NE(message.find("quad.mtl"), std::string::npos) << message;
 }
 
+TEST(ObjLoaderTest, ExamplePlazaLoads) {
+  const auto scene = LoadObjScene(std::filesystem::path(RAYSPACE_SOURCE_DIR) /
+                                  "examples/scenes/plaza/plaza.obj");
+  EXPECT_EQ(scene->TriangleCount(), 2u + 2u + 10u);
+  // The sign (y = 0, x in [-2, 2], z in [0.5, 4.5]) is hit from -y at t = 10.
+  const auto hit = scene->Intersect({{0, -10, 2.5}, {0, 1, 0}});
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->t, 10.0, 1e-9);
+  EXPECT_NEAR(hit->uv.x(), 0.5, 1e-6);
+  EXPECT_NEAR(hit->uv.y(), 0.5, 1e-6);
+}
+
 }  // namespace
 }  // namespace rayspace::scene
