@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "base/error.h"
 
@@ -150,6 +151,7 @@ Fragment ResolveFragment(const Layout& layout, size_t index, const calib::Sequen
   const std::string where = layout.where + ": fragments[" + std::to_string(index) + "]";
   const std::string source_where = where + ".source." + std::string(ToString(spec.kind));
   Fragment fragment;
+  std::function<glc::Ray(const Eigen::Vector2d&)> world_ray;  // kPushbroom, kXslit
   fragment.name = spec.name;
   fragment.kind = spec.kind;
   fragment.output_from_fragment = spec.output_from_fragment;
@@ -200,23 +202,26 @@ Fragment ResolveFragment(const Layout& layout, size_t index, const calib::Sequen
       fragment.width = w;
       fragment.height = h;
       const double half = (h - 1) / 2.0;
-      auto point1 = [&](double x) -> Eigen::Vector3d { return c0 + x / (w - 1) * flight; };
+      const bool pushbroom = spec.kind == FragmentKind::kPushbroom;
+      const double distance = spec.second_slit_distance;
+      const Eigen::Vector3d q = (c0 + c1) / 2 + distance * d0;
+      world_ray = [=](const Eigen::Vector2d& p) {
+        glc::Ray ray;
+        ray.origin = c0 + p.x() / (w - 1) * flight;
+        if (pushbroom) {
+          ray.direction = d0 + (p.y() - half) / f * across;
+        } else {
+          const Eigen::Vector3d p2 = q + (p.y() - half) / f * std::abs(distance) * across;
+          ray.direction = (distance > 0 ? 1.0 : -1.0) * (p2 - ray.origin);
+        }
+        return ray;
+      };
       const std::array<Eigen::Vector2d, 3> pixels = {Eigen::Vector2d(0, 0),
                                                      Eigen::Vector2d(w - 1, 0),
                                                      Eigen::Vector2d(0, h - 1)};
       for (int g = 0; g < 3; ++g) {
-        const Eigen::Vector2d& p = pixels[g];
-        GlcGenerator& gen = fragment.generators[g];
-        gen.pixel = p;
-        gen.origin = point1(p.x());
-        if (spec.kind == FragmentKind::kPushbroom) {
-          gen.direction = d0 + (p.y() - half) / f * across;
-        } else {
-          const double distance = spec.second_slit_distance;
-          const Eigen::Vector3d q = (c0 + c1) / 2 + distance * d0;
-          const Eigen::Vector3d p2 = q + (p.y() - half) / f * std::abs(distance) * across;
-          gen.direction = (distance > 0 ? 1.0 : -1.0) * (p2 - gen.origin);
-        }
+        const glc::Ray ray = world_ray(pixels[g]);
+        fragment.generators[g] = {pixels[g], ray.origin, ray.direction};
       }
       break;
     }
@@ -242,6 +247,15 @@ Fragment ResolveFragment(const Layout& layout, size_t index, const calib::Sequen
     }
     fragment.crop = spec.crop;
   }
+  if (world_ray) {
+    Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+    for (const auto& p : fragment.crop) {
+      fragment.representative.push_back(world_ray(p));
+      centroid += p;
+    }
+    fragment.representative.push_back(world_ray(centroid / double(fragment.crop.size())));
+    for (auto& ray : fragment.representative) ray.direction.normalize();
+  }
   return fragment;
 }
 
@@ -250,6 +264,7 @@ std::vector<glc::Ray> RepresentativeRays(const Fragment& fragment) {
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
   for (const auto& p : fragment.crop) centroid += p;
   pixels.push_back(centroid / static_cast<double>(fragment.crop.size()));
+  if (!fragment.representative.empty()) return fragment.representative;
   std::vector<glc::Ray> rays;
   if (fragment.kind == FragmentKind::kView) {
     for (const auto& p : pixels) {

@@ -51,6 +51,9 @@ struct Fragment {
   int width = 0, height = 0;                // fragment pixels
   std::vector<Eigen::Vector2d> crop;        // closed polygon in fragment pixels (>= 3 points)
   Eigen::Affine2d output_from_fragment = Eigen::Affine2d::Identity();
+  // kPushbroom/kXslit: the world rays of the formulas above at the crop's corners
+  // and centroid (symmetric, unlike the generators; used to choose the frame).
+  std::vector<glc::Ray> representative;
 };
 
 // Resolves `spec` (fragment `index` of `layout`) against the sequence: view ids to
