@@ -69,7 +69,15 @@ std::unique_ptr<Scene> LoadObjScene(const std::filesystem::path& obj_file) {
   std::istringstream warnings(reader.Warning());
   for (std::string line; std::getline(warnings, line);) {
     if (line.find("not found") != std::string::npos || line.find("Failed to") != std::string::npos) {
-      throw InputError(file + ": " + FirstLine(line));
+      // "Material file [ x.mtl ] not found in a path : DIR" -> "... not found in DIR".
+      std::string text = FirstLine(line);
+      const size_t in_path = text.find(" in a path :");
+      if (in_path != std::string::npos) {
+        text = text.substr(0, in_path) + " (searched " +
+               (obj_file.parent_path().empty() ? std::string(".") : obj_file.parent_path().string()) +
+               ")";
+      }
+      throw InputError(file + ": mtllib: " + text);
     }
   }
   const tinyobj::attrib_t& attrib = reader.GetAttrib();
