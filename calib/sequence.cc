@@ -45,7 +45,9 @@ Eigen::Vector3d ReadVector3(const json& value, std::string_view where) {
 json Vector3Json(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 // 4x4 row-major: 4 rows of 4 numbers, or 16 numbers.
-Eigen::Matrix4d ReadMatrix4(const json& value, std::string_view where) {
+}  // namespace
+
+Eigen::Matrix4d Matrix4FromJson(const json& value, std::string_view where) {
   if (!value.is_array() || (value.size() != 4 && value.size() != 16)) {
     Fail(where, "expected a 4x4 row-major matrix (4 rows of 4 numbers, or 16 numbers)");
   }
@@ -67,7 +69,7 @@ Eigen::Matrix4d ReadMatrix4(const json& value, std::string_view where) {
 }
 
 // Checks a world_from_cam matrix and returns it as a rigid transform.
-Eigen::Isometry3d PoseFromMatrix(const Eigen::Matrix4d& m, std::string_view where) {
+Eigen::Isometry3d RigidPoseFromMatrix(const Eigen::Matrix4d& m, std::string_view where) {
   if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > kBottomRowTolerance) {
     Fail(where, "last row must be [0, 0, 0, 1]");
   }
@@ -83,6 +85,8 @@ Eigen::Isometry3d PoseFromMatrix(const Eigen::Matrix4d& m, std::string_view wher
   pose.translation() = m.topRightCorner<3, 1>();
   return pose;
 }
+
+namespace {
 
 json MatrixJson(const Eigen::Isometry3d& pose) {
   const Eigen::Matrix4d m = pose.matrix();
@@ -205,7 +209,7 @@ void ValidateCamera(const Camera& camera, std::string_view where) {
     if (!std::isfinite(in.distortion[i])) Fail(io::IndexName(d_where, i), "must be finite");
   }
   const std::string pose_where = io::FieldName(where, "world_from_cam");
-  PoseFromMatrix(camera.world_from_cam.matrix(), pose_where);
+  RigidPoseFromMatrix(camera.world_from_cam.matrix(), pose_where);
 }
 
 Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::string_view where,
@@ -260,8 +264,8 @@ Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::st
     camera.height = io::RequireInt(io::RequireField(entry, "height", v_where), v_where + ".height");
     camera.intrinsics = ReadIntrinsics(io::RequireField(entry, "intrinsics", v_where), v_where + ".intrinsics");
     const std::string pose_where = v_where + ".world_from_cam";
-    const Eigen::Matrix4d m = ReadMatrix4(io::RequireField(entry, "world_from_cam", v_where), pose_where);
-    camera.world_from_cam = PoseFromMatrix(m, pose_where);
+    const Eigen::Matrix4d m = Matrix4FromJson(io::RequireField(entry, "world_from_cam", v_where), pose_where);
+    camera.world_from_cam = RigidPoseFromMatrix(m, pose_where);
     ValidateCamera(camera, v_where);
 
     view.image = ResolvePath(io::RequireField(entry, "image", v_where), base_dir, v_where + ".image");

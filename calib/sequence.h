@@ -99,6 +99,13 @@ void SaveSequence(const Sequence& sequence, const std::filesystem::path& file);
 // prefix ("views.json: views[3]"). Throws InputError.
 void ValidateCamera(const Camera& camera, std::string_view where);
 
+// A 4x4 row-major matrix from JSON (4 rows of 4 numbers, or 16 numbers), and
+// its check as a rigid pose (bottom row 0 0 0 1, orthonormal rotation to 1e-6,
+// det +1; the rotation is projected onto the nearest rotation). Shared with the
+// importers; throw InputError naming `where`.
+Eigen::Matrix4d Matrix4FromJson(const nlohmann::json& value, std::string_view where);
+Eigen::Isometry3d RigidPoseFromMatrix(const Eigen::Matrix4d& matrix, std::string_view where);
+
 // The file checks of LoadSequence for one view: image (and depth, mask if set)
 // exist and their sizes match the camera; `where` is the view's field prefix.
 void CheckViewFiles(const View& view, std::string_view where);
