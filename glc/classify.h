@@ -3,25 +3,32 @@
 //
 // Method. The type depends only on the three generator lines and the planes'
 // normal (not on where the planes sit or how far apart they are). Classify
-//  1. writes every generator as a position x_i at a reference depth and a slope
-//     d_i = (dx/dz, dy/dz) in a frame whose z axis is the normal;
-//  2. removes the mean position and mean slope (a translation and a shear of
-//     space, which preserve every type), moves the reference depth to the "waist"
-//     where the generator triangle is smallest, and scales positions by the data's
-//     length scale and slopes by their spread, so that every number is O(1);
-//  3. picks a nearby depth where the triangle is well conditioned and forms the
-//     affine direction field (d - mean d) = M (x - mean x) of DESIGN.md. The
-//     characteristic equation is then det(I + l M) = det(M) l^2 + tr(M) l + 1
-//     (times C), so the type is the eigenstructure of M (Table 1):
-//       M = m I (edge-parallel): pinhole (m != 0) or orthographic (m = 0);
-//       distinct real eigenvalues: xslit (both != 0) or pushbroom (one = 0);
+//  1. writes every generator as a position x_i at frame depth 0 and a slope
+//     d_i = (s-u, t-v), and works with their differences in an orthonormal basis of
+//     the generators' sum-zero space (so permutations change nothing), which also
+//     removes the mean position and mean slope (a translation and a shear of
+//     space; both preserve every type);
+//  2. slopes all equal (spread below tolerance relative to 1 + |slope|):
+//     orthographic;
+//  3. moves to the "waist", the depth where the generator triangle is smallest;
+//     a waist below tolerance relative to the uv triangle: all rays share a point,
+//     pinhole (the centre is the waist);
+//  4. scales positions by the waist size and slopes by their spread, so that every
+//     number is O(1); rejects collinear generators; detects EPI (a common left null
+//     vector: all rays in one plane, the triangle a segment at every depth);
+//  5. picks a nearby depth with the best-conditioned triangle and forms the affine
+//     direction field (d - mean d) = M (x - mean x) of DESIGN.md there. The
+//     characteristic equation (eq. 1-3) is then C det(I + l M) = C (det(M) l^2 +
+//     tr(M) l + 1), so the type is the eigenstructure of M (Table 1):
+//       distinct real eigenvalues: xslit (both != 0) or pushbroom (one = 0, A = 0);
 //       one defective double eigenvalue: pencil (!= 0) or twisted orthographic (0);
 //       complex eigenvalues: bilinear;
-//     and a ray pencil that is singular at every depth (all rays in one plane) is
-//     EPI.
-// Every "= 0" is decided against a tolerance of kClassifyTolerance in these
-// normalised units (plus the rounding level of the input coordinates), and the
-// value and tolerance of each decision are reported.
+//     and M = m I (edge-parallel, eq. 4) would be pinhole / orthographic, already
+//     caught by steps 2-3.
+// Every "= 0" is decided against kClassifyTolerance in these normalised units plus
+// the rounding level of the input coordinates, and the value and tolerance of each
+// decision are reported. The roots are the depths where the swept triangle
+// degenerates; the slits lie at those depths, parallel to the planes.
 #pragma once
 
 #include <array>
