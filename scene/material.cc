@@ -62,9 +62,10 @@ Eigen::Vector3f Glyphs(const Material& m, const Eigen::Vector2d& uv) {
   return ink ? m.accent_rgb : m.base_rgb;
 }
 
-// Facade: floors of height `period` (v), bays of width `period` (u). A window
-// spans 20%..80% of the bay and 25%..80% of the floor inside a dark frame of 4%
-// of the period; each window is dark glass (accent) or lit (warm), hashed.
+// Facade: floors of height `period` (v), bays of width `period` (u). A window is
+// duty * period wide (centred in the bay) and spans 25%..80% of the floor, inside
+// a dark frame 4% of the period wide; each window is dark glass (accent, with a
+// mullion) or lit (warm), hashed from the seed and the bay/floor indices.
 Eigen::Vector3f Windows(const Material& m, const Eigen::Vector2d& uv) {
   const Cell bay = Split(uv.x(), m.period), floor = Split(uv.y(), m.period);
   const double x = bay.fraction, y = floor.fraction;

@@ -77,6 +77,25 @@ TEST(RenderViewTest, GroundDepthIsAltitudeOverCosine) {
   }
 }
 
+TEST(RenderViewTest, DistortedCameraDepthFollowsTheUndistortedRays) {
+  Material m;
+  const Scene scene(Plane(1000, m));
+  calib::Camera camera = LookAtCamera({0, 0, 50}, {0, 30, 0}, 48, 32, 70);
+  camera.intrinsics.distortion = {-0.2, 0.05, 0.001, -0.002, 0.0};
+  const ViewRender render = RenderView(scene, camera, {1});
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) {
+      const auto xy = calib::PixelToNormalized(camera.intrinsics, Eigen::Vector2d(x, y));
+      ASSERT_TRUE(xy.has_value());
+      const Eigen::Vector3d d_world = camera.world_from_cam.linear() * Eigen::Vector3d(xy->x(), xy->y(), 1);
+      const double expected = 50 / -d_world.z();
+      ASSERT_NEAR(render.depth.at<float>(y, x), expected, 2e-6 * expected) << x << "," << y;
+    }
+  }
+  // Distortion matters here: the corner pixel's depth differs from the pinhole one.
+  EXPECT_GT(std::abs(render.depth.at<float>(0, 0) - GroundDepth(camera, 0, 0)), 0.1);
+}
+
 TEST(RenderViewTest, DepthOfBoxRoofAndMissesAreZero) {
   SceneDescription d;
   d.materials.push_back(Material{});
