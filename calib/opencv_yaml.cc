@@ -120,6 +120,7 @@ void WriteOpenCvIntrinsics(const fs::path& file, const Camera& camera, const jso
     if (d.empty()) d.assign(5, 0.0);
     out << "distortion_coefficients" << cv::Mat(d, true);
     text = out.releaseAndGetString();
+    if (!text.empty() && text.back() != '\n') text += '\n';
   } catch (const cv::Exception& e) {
     throw InputError(file.string() + ": cannot write as OpenCV FileStorage (" + FirstLine(e.what()) + ")");
   }

@@ -5,6 +5,10 @@
 #include <vector>
 
 #include "base/error.h"
+#include "calib/checkerboard.h"
+#include "calib/colmap.h"
+#include "calib/nerf.h"
+#include "calib/opencv_yaml.h"
 #include "calib/path.h"
 #include "calib/sequence.h"
 #include "calib/show.h"
@@ -140,9 +144,100 @@ void AddShowCommand(CLI::App& calib) {
   });
 }
 
+void AddImportCommand(CLI::App& calib) {
+  struct Import {
+    fs::path colmap, nerf, opencv, poses, images, output;
+    bool no_check_files = false;
+  };
+  auto* state = new Import();
+  CLI::App* import = calib.add_subcommand(
+      "import", "Convert a COLMAP model, a NeRF transforms.json or OpenCV intrinsics + poses to a sequence");
+  auto* colmap = import->add_option("--colmap", state->colmap,
+                                    "COLMAP model folder (cameras/images .txt or .bin)");
+  auto* nerf = import->add_option("--nerf", state->nerf, "NeRF transforms.json");
+  auto* opencv = import->add_option("--opencv", state->opencv,
+                                    "OpenCV FileStorage intrinsics (camera_matrix, distortion_coefficients)");
+  colmap->excludes(nerf)->excludes(opencv);
+  nerf->excludes(opencv);
+  import->add_option("--poses", state->poses, "With --opencv: JSON pose list (see docs)")->needs(opencv);
+  import->add_option("--images", state->images, "With --colmap: folder the image names are relative to")
+      ->needs(colmap);
+  import->add_flag("--no-check-files", state->no_check_files, "Do not require the images to exist");
+  import->add_option("-o,--output", state->output, "Output sequence file (views.json)")->required();
+  AddCommonOptions(*import);
+  import->callback([state] {
+    const bool check = !state->no_check_files;
+    calib::Sequence sequence;
+    if (!state->colmap.empty()) {
+      calib::ColmapImportOptions options;
+      options.image_dir = state->images;
+      options.check_files = check;
+      sequence = calib::ImportColmap(state->colmap, options);
+    } else if (!state->nerf.empty()) {
+      sequence = calib::ImportNerf(state->nerf, {.check_files = check});
+    } else if (!state->opencv.empty()) {
+      if (state->poses.empty()) throw InputError("--opencv needs --poses POSES.json");
+      sequence = calib::ImportOpenCv(state->opencv, state->poses, {.check_files = check});
+    } else {
+      throw InputError("import: give one of --colmap DIR, --nerf FILE, --opencv FILE --poses FILE");
+    }
+    calib::SaveSequence(sequence, state->output);
+  });
+}
+
+void AddCheckerboardCommand(CLI::App& calib) {
+  struct Board {
+    calib::CheckerboardOptions options;
+    std::vector<std::string> images;
+    std::string board = "9x6";
+    fs::path output;
+    bool quiet = false;
+  };
+  auto* state = new Board();
+  auto& o = state->options;
+  CLI::App* cmd = calib.add_subcommand("checkerboard", "Calibrate intrinsics from checkerboard images");
+  cmd->add_option("--images", state->images, "Images or quoted glob patterns ('data/left*.jpg')")->required();
+  cmd->add_option("--board", state->board, "Inner corners WxH")->capture_default_str();
+  cmd->add_option("--square", o.square_size, "Square size [m]")->capture_default_str();
+  cmd->add_option("--distortion-terms", o.distortion_terms, "4 (k1 k2 p1 p2), 5 (+k3) or 8 (rational)")
+      ->capture_default_str();
+  cmd->add_option("--fix-aspect-ratio", o.aspect_ratio, "Fix fx/fy to this ratio (CALIB_FIX_ASPECT_RATIO)");
+  cmd->add_flag("--zero-tangential", o.zero_tangential, "CALIB_ZERO_TANGENT_DIST");
+  cmd->add_flag("--fix-principal-point", o.fix_principal_point, "CALIB_FIX_PRINCIPAL_POINT");
+  cmd->add_option("--subpixel-window", o.subpixel_window, "cornerSubPix half window [px]")->capture_default_str();
+  cmd->add_option("--max-view-rms", o.max_view_rms_px,
+                  "Reject views above this RMS [px] and recalibrate (0 = keep all)")->capture_default_str();
+  cmd->add_option("-o,--output", state->output, "cam.json (sequence of the views) or cam.yml/.yaml/.xml")
+      ->required();
+  const CommonOptions& common = AddCommonOptions(*cmd);
+  cmd->callback([state, &common, cmd] {
+    Board& s = *state;
+    const size_t x = s.board.find_first_of("xX");
+    int w = 0, h = 0;
+    try {
+      if (x == std::string::npos) throw std::invalid_argument("no x");
+      size_t used_w = 0, used_h = 0;
+      w = std::stoi(s.board.substr(0, x), &used_w);
+      h = std::stoi(s.board.substr(x + 1), &used_h);
+      if (used_w != x || used_h != s.board.size() - x - 1) throw std::invalid_argument("trailing");
+    } catch (const std::exception&) {
+      throw InputError("--board: expected WxH inner corners such as 9x6, got \"" + s.board + "\"");
+    }
+    s.options.board_width = w;
+    s.options.board_height = h;
+    s.options.fix_aspect_ratio = cmd->count("--fix-aspect-ratio") > 0;
+    s.options.images = calib::ExpandImagePatterns(s.images);
+    const calib::CheckerboardResult result = calib::CalibrateCheckerboard(s.options);
+    calib::WriteCalibration(result, s.options, s.output);
+    if (!common.quiet) std::cerr << calib::CalibrationReport(result);
+  });
+}
+
 void AddCalibCommand(CLI::App& app) {
   app.require_subcommand(1);
   AddPathCommands(app);
+  AddImportCommand(app);
+  AddCheckerboardCommand(app);
   AddShowCommand(app);
 }
 
