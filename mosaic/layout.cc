@@ -378,7 +378,13 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
 }
 
 Layout LoadLayout(const std::filesystem::path& file) {
-  const json value = io::ReadJsonFile(file);
+  json value;
+  try {
+    value = io::ReadJsonFile(file);
+  } catch (const json::exception& error) {
+    // e.g. a number that overflows a double ("1e999"): still the user's file.
+    throw InputError(file.string() + ": " + error.what());
+  }
   return LayoutFromJson(value, std::filesystem::absolute(file).parent_path(), file.string());
 }
 

@@ -1,0 +1,278 @@
+// Layout files: the examples parse, save/load round trips, and every bad layout
+// is an InputError naming the file and the field (and, through the CLI, exit
+// code 2 with nothing written).
+#include "mosaic/layout.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sys/wait.h>
+
+#include "base/error.h"
+#include "calib/sequence.h"
+#include "io/image_io.h"
+#include "mosaic/mesh.h"
+#include "tests/mosaic/test_doubles.h"
+
+namespace rayspace::mosaic {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("rayspace_layout_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
+
+// A valid layout with `fragment` as its only fragment.
+std::string LayoutText(const std::string& fragment, const std::string& output = R"({"width": 64, "height": 48})") {
+  return R"({"version": 1, "sequence": "seq/views.json", "output": )" + output +
+         R"(, "mesh": {"cell_px": 8}, "fragments": [)" + fragment + "]}";
+}
+
+// Expects LoadLayout to throw an InputError whose message contains the file name
+// and every one of `parts`.
+void ExpectBad(const std::string& text, const std::vector<std::string>& parts) {
+  const fs::path dir = TempDir("bad");
+  const fs::path file = dir / "bad_layout.json";
+  WriteText(file, text);
+  try {
+    LoadLayout(file);
+    ADD_FAILURE() << "no error for " << text;
+  } catch (const InputError& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("bad_layout.json"), std::string::npos) << message;
+    for (const auto& part : parts) EXPECT_NE(message.find(part), std::string::npos) << message;
+  }
+}
+
+TEST(Layout, ExamplesParse) {
+  int count = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(RAYSPACE_SOURCE_DIR) / "examples/layouts")) {
+    if (entry.path().extension() != ".json") continue;
+    const Layout layout = LoadLayout(entry.path());
+    EXPECT_GT(layout.width, 0);
+    EXPECT_FALSE(layout.fragments.empty());
+    EXPECT_TRUE(layout.sequence.is_absolute());
+    ++count;
+  }
+  EXPECT_GE(count, 3);
+}
+
+TEST(Layout, ParsesEveryFieldAndRoundTrips) {
+  const fs::path dir = TempDir("roundtrip");
+  WriteText(dir / "a.json", R"({
+    "version": 1, "sequence": "seq/views.json",
+    "output": {"width": 300, "height": 200}, "mesh": {"cell_px": 12},
+    "frame": {"origin": [0, 0, 80], "normal": [0, 0, -2], "spacing": 80},
+    "radiance": {"proxy": "plane", "plane_z": 1.5, "views": 3},
+    "uncovered": [0.1, 0.2, 0.3], "supersampling": 2,
+    "fragments": [
+      {"name": "k", "source": {"view": "0003"}, "crop": [[0, 0], [10, 0], [5, 8]],
+       "placement": {"translate": [5, 6], "rotate_deg": 30, "scale": [2, 0.5]}},
+      {"source": {"pushbroom": {"from_view": "0", "to_view": "9", "size": [100, 50], "focal_px": 300}},
+       "placement": {"matrix": [[1, 0.2, 3], [0, 1, 4]]}},
+      {"source": {"xslit": {"from_view": "0", "to_view": "9", "size": [100, 50],
+                            "second_slit_distance": -40}}},
+      {"source": {"glc": {"size": [20, 20], "generators": [
+        {"pixel": [0, 0], "origin": [0, 0, 0], "direction": [0, 0, 1]},
+        {"pixel": [19, 0], "origin": [1, 0, 0], "direction": [0, 0, 1]},
+        {"pixel": [0, 19], "origin": [0, 1, 0], "direction": [0.1, 0, 1]}]}}}]})");
+  const Layout a = LoadLayout(dir / "a.json");
+  EXPECT_EQ(a.sequence, (dir / "seq/views.json").lexically_normal());
+  EXPECT_EQ(a.width, 300);
+  EXPECT_EQ(a.cell_px, 12);
+  ASSERT_TRUE(a.frame.has_value());
+  EXPECT_EQ(a.frame->spacing, 80);
+  EXPECT_EQ(a.radiance.proxy, ProxyChoice::kPlane);
+  EXPECT_EQ(a.radiance.views, 3);
+  EXPECT_FALSE(a.uncovered_transparent);
+  EXPECT_EQ(a.supersampling, 2);
+  ASSERT_EQ(a.fragments.size(), 4u);
+  EXPECT_EQ(a.fragments[0].name, "k");
+  EXPECT_EQ(a.fragments[1].name, "fragment1");
+  EXPECT_EQ(a.fragments[1].kind, FragmentKind::kPushbroom);
+  EXPECT_EQ(a.fragments[2].kind, FragmentKind::kXslit);
+  EXPECT_EQ(a.fragments[2].second_slit_distance, -40);
+  EXPECT_EQ(a.fragments[3].kind, FragmentKind::kGlc);
+  // translate + R(30) diag(2, 0.5) p
+  const Eigen::Vector2d p(1, 1);
+  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+  const Eigen::Vector2d expected(5 + c * 2 - s * 0.5, 6 + s * 2 + c * 0.5);
+  EXPECT_NEAR((a.fragments[0].output_from_fragment * p - expected).norm(), 0, 1e-12);
+  EXPECT_NEAR((a.fragments[1].output_from_fragment * p - Eigen::Vector2d(4.2, 5)).norm(), 0, 1e-12);
+
+  SaveLayout(a, dir / "sub" / "b.json");
+  const Layout b = LoadLayout(dir / "sub" / "b.json");
+  EXPECT_EQ(b.sequence, a.sequence);
+  EXPECT_EQ(LayoutToJson(a, dir), LayoutToJson(b, dir));
+}
+
+TEST(Layout, BadLayoutsNameTheField) {
+  const std::string view = R"({"source": {"view": "0000"}})";
+  ExpectBad(R"({"sequence": "s.json", "output": {"width": 1, "height": 1}, "fragments": []})",
+            {"version", "missing"});
+  ExpectBad(R"({"version": 7, "sequence": "s.json"})", {"version", "unsupported"});
+  ExpectBad(LayoutText(view, R"({"width": 0, "height": 48})"), {"output", "at least 1"});
+  ExpectBad(LayoutText(view, R"({"width": 64, "height": -3})"), {"output"});
+  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [5, 5]]})"),
+            {"fragments[0].crop", "at least 3 points"});
+  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [10, 10], [10, 0], [0, 10]]})"),
+            {"fragments[0].crop", "crosses itself"});
+  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [5, 0], [10, 0]]})"),
+            {"fragments[0].crop"});
+  // JSON has no NaN literal: overflowing numbers (inf) and non-numbers stand in.
+  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placement": {"translate": [1e999, 0]}})"),
+            {"1e999"});  // overflow is a parse error: named by its text
+  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placement": {"translate": ["NaN", 0]}})"),
+            {"fragments[0].placement.translate[0]", "finite"});
+  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placement": {"rotate_deg": "nan"}})"),
+            {"fragments[0].placement.rotate_deg", "finite"});
+  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placement": {"matrix": [[1, 0, 0], [null, 1, 0]]}})"),
+            {"fragments[0].placement.matrix[1][0]"});
+  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placement": {"scale": 0}})"),
+            {"fragments[0].placement", "singular"});
+  ExpectBad(LayoutText(R"({"source": {"spherical": {}}})"), {"fragments[0].source", "spherical"});
+  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placment": {}})"),
+            {"fragments[0].placment", "unknown field"});
+  ExpectBad(LayoutText(R"({"source": {"xslit": {"from_view": "0", "to_view": "1", "size": [10, 10], "second_slit_distance": 0}}})"),
+            {"fragments[0].source.xslit.second_slit_distance"});
+  ExpectBad(LayoutText(R"({"source": {"glc": {"size": [10, 10], "generators": [
+      {"pixel": [0, 0], "origin": [0, 0, 0], "direction": [0, 0, 1]},
+      {"pixel": [5, 5], "origin": [1, 0, 0], "direction": [0, 0, 1]},
+      {"pixel": [9, 9], "origin": [0, 1, 0], "direction": [0, 0, 1]}]}}})"),
+            {"fragments[0].source.glc.generators", "collinear"});
+  ExpectBad(R"({"version": 1, "sequence": "s.json", "output": {"width": 4, "height": 4}, "fragments": []})",
+            {"fragments", "no fragments"});
+  ExpectBad(LayoutText(view) + "x", {});  // JSON syntax error names the file
+}
+
+TEST(Layout, BadReferencesToTheSequenceNameTheField) {
+  const calib::Sequence sequence =
+      testing::MakeSequence({testing::NadirCamera({0, 0, 10}, 32, 24, 30)});
+  Layout layout;
+  layout.where = "my_layout.json";
+  layout.width = 64;
+  layout.height = 48;
+  FragmentSpec f;
+  f.view = "nope";
+  layout.fragments.push_back(f);
+  try {
+    BuildMesh(layout, sequence);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("my_layout.json: fragments[0].source.view: unknown view \"nope\""),
+              std::string::npos)
+        << e.what();
+  }
+  layout.fragments[0].view = "0000";
+  layout.fragments[0].output_from_fragment = MakePlacement({200, 10});
+  try {
+    BuildMesh(layout, sequence);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("my_layout.json: fragments[0].placement"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("entirely outside"), std::string::npos) << e.what();
+  }
+  layout.fragments[0].output_from_fragment = MakePlacement({10, 10});
+  layout.fragments[0].crop = {{0, 0}, {40, 0}, {0, 10}};  // beyond the 32 px wide view
+  EXPECT_THROW(BuildMesh(layout, sequence), InputError);
+  layout.fragments[0].crop.clear();
+  layout.fragments[0].output_from_fragment.matrix()(1, 1) = std::nan("");
+  EXPECT_THROW(BuildMesh(layout, sequence), InputError);
+  // A view looking 150 degrees away from a nadir one cannot share its frame: the
+  // mean direction is 75 degrees from both, their fields of view reach past 85.
+  calib::Camera side = testing::NadirCamera({0, 0, 10}, 32, 24, 30);
+  side.world_from_cam.linear() = Eigen::AngleAxisd(2.6, Eigen::Vector3d::UnitX()).matrix() *
+                                 side.world_from_cam.linear();
+  const calib::Sequence two = testing::MakeSequence({testing::NadirCamera({0, 0, 10}, 32, 24, 30), side});
+  layout.fragments[0].output_from_fragment = Eigen::Affine2d::Identity();
+  FragmentSpec g;
+  g.view = "0001";
+  layout.fragments.push_back(g);
+  try {
+    BuildMesh(layout, two);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("my_layout.json: fragments["), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("degrees with the mosaic frame's normal"), std::string::npos);
+  }
+}
+
+// --- Through the CLI: exit code 2, one line, nothing written ---------------------
+
+int RunCommand(const std::string& command, std::string* stderr_text) {
+  const fs::path log = fs::temp_directory_path() / "rayspace_layout_test_stderr.txt";
+  const int status = std::system((command + " 2> " + log.string()).c_str());
+  std::ifstream in(log);
+  stderr_text->assign(std::istreambuf_iterator<char>(in), {});
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(RenderCommand, BadLayoutsExitWithCode2AndWriteNothing) {
+  const fs::path dir = TempDir("cli");
+  // A tiny real sequence: two nadir views with images on disk.
+  const testing::GroundPlane ground;
+  calib::Sequence sequence = testing::MakeSequence(
+      {testing::NadirCamera({0, 0, 20}, 48, 32, 40), testing::NadirCamera({6, 0, 20}, 48, 32, 40)});
+  const testing::ImageViews images(ground, sequence);
+  fs::create_directories(dir / "seq/images");
+  for (size_t i = 0; i < sequence.views.size(); ++i) {
+    sequence.views[i].image = dir / "seq/images" / (sequence.views[i].id + ".png");
+    io::WriteImage(sequence.views[i].image, images.image(i), io::PixelType::kUint8);
+  }
+  calib::SaveSequence(sequence, dir / "seq/views.json");
+
+  const std::string binary = RAYSPACE_BINARY;
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  std::string err;
+  // (Each run starts the executable, so only a few cases here; the rest are
+  // covered in-process above.) A good layout first: it renders.
+  WriteText(dir / "good.json", LayoutText(R"({"source": {"view": "0000"}},
+      {"source": {"view": "0001"}, "placement": {"translate": [10, 2]}})"));
+  ASSERT_EQ(RunCommand(binary + " render " + (dir / "good.json").string() + " -o " +
+                    (out / "good.png").string() + " --export-rays " + (out / "rays.exr").string() +
+                    " --layout-map " + (out / "map.png").string() + " -q",
+                &err),
+            0)
+      << err;
+  EXPECT_TRUE(fs::exists(out / "good.png"));
+  EXPECT_TRUE(fs::exists(out / "rays.exr"));
+  EXPECT_TRUE(fs::exists(out / "map.png"));
+  fs::remove_all(out);
+  fs::create_directories(out);
+
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {LayoutText(R"({"source": {"view": "9999"}})"), "fragments[0].source.view"},
+      {LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [1, 1]]})"), "fragments[0].crop"},
+      {LayoutText(R"({"source": {"view": "0000"}, "placement": {"translate": ["NaN", 0]}})"),
+       "fragments[0].placement.translate[0]"},
+      {LayoutText(R"({"source": {"view": "0000"}, "placement": {"translate": [-500, 0]}})"),
+       "fragments[0].placement"},
+  };
+  for (size_t i = 0; i < cases.size(); ++i) {
+    const fs::path layout = dir / ("bad" + std::to_string(i) + ".json");
+    WriteText(layout, cases[i].first);
+    const int code = RunCommand(binary + " render " + layout.string() + " -o " + (out / "p.png").string() +
+                             " --export-rays " + (out / "r.exr").string() + " --layout-map " +
+                             (out / "m.png").string() + " -q",
+                         &err);
+    EXPECT_EQ(code, 2) << cases[i].first << "\n" << err;
+    EXPECT_NE(err.find(layout.filename().string()), std::string::npos) << err;
+    EXPECT_NE(err.find(cases[i].second), std::string::npos) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_TRUE(fs::is_empty(out)) << "case " << i << " wrote something";
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rayspace::mosaic
