@@ -40,7 +40,7 @@ SceneDescription PlaneScene(double half, bool lit = false) {
 TEST(SceneTest, PlaneHitMatchesAnalyticRayPlaneIntersection) {
   const Scene scene(PlaneScene(100));
   const Eigen::Vector3d origin(3, -4, 50);
-  for (const Eigen::Vector3d direction :
+  for (const Eigen::Vector3d& direction :
        {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0.3, -0.2, -1), Eigen::Vector3d(-1, 0.5, -0.7)}) {
     const auto hit = scene.Intersect({origin, direction});
     ASSERT_TRUE(hit.has_value());
@@ -197,7 +197,9 @@ TEST(SceneTest, SampleIsIndependentOfBatching) {
     // Intersect agrees with Sample.
     const auto hit = scene->Intersect(rays[i]);
     ASSERT_EQ(hit.has_value(), all[i].alpha > 0);
-    if (hit) EXPECT_FLOAT_EQ(static_cast<float>(hit->t), all[i].depth);
+    if (hit) {
+      EXPECT_FLOAT_EQ(static_cast<float>(hit->t), all[i].depth);
+    }
   }
   EXPECT_GT(hits, 900);  // steep rays from 90 m over the city mostly hit
 }
