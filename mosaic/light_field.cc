@@ -395,7 +395,7 @@ bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block
   auto point = [&](double lambda, double* z) {
     const double inv_z = (1 - lambda) * ia + lambda * ib;
     *z = 1 / inv_z;
-    return Eigen::Vector3d(((1 - lambda) * ia * qa + lambda * ib * qb) * *z);
+    return Eigen::Vector3d(((1 - lambda) * qa + lambda * qb) * *z);  // q: x/z, linear in the image
   };
   // f = ray z - surface z: negative in front of the surface.
   auto f = [&](double lambda, Eigen::Vector2d* px, double* z) {
@@ -647,7 +647,7 @@ std::vector<LightField::ViewWeight> LightField::SelectViews(const glc::Ray& ray)
   impl_->Select(ray, pinned, scratch, chosen, weights);
   std::vector<ViewWeight> result;
   for (size_t i = 0; i < chosen.size(); ++i) {
-    result.push_back({chosen[i].view, weights[i], chosen[i].angle});
+    result.push_back({chosen[i].view, weights[i], chosen[i].angle, chosen[i].t, chosen[i].pixel});
   }
   return result;
 }

@@ -112,6 +112,8 @@ class LightField : public scene::RadianceSource, public ViewSampler {
     int view = -1;
     double weight = 0;
     double angle_rad = 0;
+    double t = 0;                                     // ray parameter of the scene point
+    Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // where the view is sampled
   };
   std::vector<ViewWeight> SelectViews(const glc::Ray& ray) const;
 

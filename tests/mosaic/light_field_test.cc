@@ -299,6 +299,38 @@ TEST_F(LightFieldTest, DepthMapsBeatThePlaneOnATwoDepthScene) {
   EXPECT_GT(plane.plateau_depth, 0.3);
 }
 
+TEST_F(LightFieldTest, DepthMapsSampleEachViewWhereItSeesTheHit) {
+  // Oblique novel rays onto the plateau and the ground: every selected view must
+  // be sampled at the projection of the true hit point, and report its t.
+  LightFieldOptions options;
+  options.proxy = DepthProxy::kDepthMaps;
+  options.views = 3;
+  const LightField field(*sequence_, options);
+  int checked = 0;
+  for (double x = -14; x <= 14; x += 0.7) {
+    for (double y : {-12.0, -3.0, 0.5, 6.0}) {
+      // Origins far off the path, rays 20-30 degrees from the vertical.
+      const Eigen::Vector3d origin(x + 9, y + 12, kAltitude + 7);
+      const Eigen::Vector3d target(x, y, 0);
+      const glc::Ray ray{origin, 2.5 * (target - origin)};  // not unit
+      const Truth truth = TraceAnalytic(ray);
+      const Eigen::Vector3d hit = ray.origin + truth.t * ray.direction;
+      const double rim = std::abs(std::max(std::abs(hit.x()), std::abs(hit.y())) - kPlateauHalf);
+      if (rim < 1.0 || BestClearance(*sequence_, hit) < kMarginal) continue;
+      for (const auto& selected : field.SelectViews(ray)) {
+        const auto& camera = sequence_->views[selected.view].camera;
+        if (Clearance(camera, hit) < kMarginal) continue;  // this view: at an edge
+        const auto expected = calib::WorldToPixel(camera, hit);
+        ASSERT_TRUE(expected);
+        EXPECT_LT((selected.pixel - *expected).norm(), 0.05) << x << " " << y;
+        EXPECT_NEAR(selected.t, truth.t, 1e-3 * truth.t);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 100);
+}
+
 TEST_F(LightFieldTest, DepthMapsHandleOcclusion) {
   // Oblique rays that pass beside the plateau and hit the ground behind it (as
   // seen from the flight line): most source views see the plateau where the

@@ -1,0 +1,49 @@
+// `rayspace demo [-o DIR]`: the embedded default — a multiperspective panorama of
+// a virtual flight over the built-in city, rendered from the light field and
+// compared with its ray-traced ground truth (mosaic/demo.h).
+#include <iostream>
+
+#include "cli/command.h"
+#include "mosaic/demo.h"
+
+namespace rayspace::cli {
+namespace {
+
+void Add(CLI::App& app) {
+  auto* options = new mosaic::DemoOptions();  // lives as long as the process
+  auto* output = new std::string(options->output.string());
+  app.add_option("-o,--output", *output, "Output directory")->capture_default_str();
+  app.add_option("--seed", options->seed, "City seed")->capture_default_str();
+  app.add_option("--width", options->image_width, "Source view width (pixels)")
+      ->capture_default_str();
+  app.add_option("--height", options->image_height, "Source view height (pixels)")
+      ->capture_default_str();
+  app.add_option("--spacing", options->frame_spacing, "Metres between source views")
+      ->capture_default_str();
+  app.add_flag("!--no-snap", options->snap_spacing_to_pixels,
+               "Do not round the spacing to whole ground pixels");
+  app.add_option("--key-views", options->key_views, "Pinhole key views in the panorama")
+      ->capture_default_str();
+  app.add_option("--cell", options->cell_px, "Mesh cell size (pixels)")->capture_default_str();
+  app.add_option("--views-per-ray", options->views_per_ray,
+                 "Light-field views blended per ray")
+      ->capture_default_str();
+  const CommonOptions* common = &AddCommonOptions(app);
+  app.callback([options, output, common] {
+    options->output = *output;
+    options->quiet = common->quiet;
+    const mosaic::DemoResult result = mosaic::RunDemo(*options);
+    if (!common->quiet) {
+      std::cerr << "rayspace demo: wrote " << *output << " (psnr_db "
+                << result.report["psnr_db"].get<double>() << " with depth maps, "
+                << result.report["psnr_db_plane_proxy"].get<double>() << " with a plane; "
+                << result.report["timings_s"]["total_s"].get<double>() << " s)\n";
+    }
+  });
+}
+
+const bool registered = RegisterCommand(
+    {"demo", "Multiperspective panorama of a virtual flight over the built-in city", &Add});
+
+}  // namespace
+}  // namespace rayspace::cli
