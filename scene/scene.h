@@ -16,12 +16,13 @@
 //  "city": ground plane z=0 over [-100,100] x [-100,100] m (ground extends to
 //          [-400,400]^2 so oblique views do not see its edge), roads 10 m wide on
 //          a 40 m grid (x, y = -80, -40, 0, 40, 80) with lane markings and
-//          zebra crossings, 3 m sidewalks, per-block buildings of 5..60 m height
+//          zebra crossings, 3 m sidewalks, per-block buildings 5 m to at most 60 m tall
 //          (seeded) with window-grid facades and textured roofs.
-//          Recommended flight: altitude 60..120 m (e.g. 80 m), straight line along
-//          +x over y = 0 from x = -80 to x = 80, camera looking down (nadir) or
-//          tilted forward up to ~30 degrees, horizontal FOV ~60 degrees. From 80 m
-//          a 60 m tower is 4x closer than the ground: strong parallax/occlusion.
+//          Recommended flight (= calib::FlightPathOptions defaults): altitude
+//          80 m (60..120 m works), straight line along +x over y = 0 from
+//          x = -100 to x = 100, camera looking down (nadir) or tilted up to ~45
+//          degrees, horizontal FOV ~60 degrees. From 80 m
+//          a 50 m roof is 2.7x closer than the ground: strong parallax/occlusion.
 //  "teapot": the Utah teapot (Newell's 32 bicubic Bezier patches, 306 control
 //          points) tessellated (14x14 per patch), scaled by 0.2 (1.3 m from spout to
 //          handle, 0.63 m tall), standing on a textured disc stand of radius 0.8 m
