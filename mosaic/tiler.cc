@@ -58,8 +58,21 @@ std::vector<TriangleJob> PrepareTriangles(const RayMesh& mesh, bool allow_copy) 
   return jobs;
 }
 
-struct TileStats {
-  RenderStats stats;
+// Per sample: where its answer is. batch -1 = uncovered, 0 = the ray batch,
+// 1 + g = view group g.
+struct SampleRef {
+  int batch;
+  int index;
+};
+
+// Per-thread buffers reused from tile to tile (allocation and page faults of
+// fresh per-tile vectors cost more than the rasterisation itself).
+struct TileScratch {
+  std::vector<SampleRef> refs;
+  std::vector<glc::Ray> ray_batch;
+  std::vector<scene::RaySample> ray_out;
+  std::vector<std::vector<Eigen::Vector2d>> group_pixels;
+  std::vector<std::vector<scene::RaySample>> group_out;
 };
 
 // Renders one tile [x0,x1) x [y0,y1) (absolute output rows) into rgba/rays rows
@@ -72,17 +85,16 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
   const int tw = x1 - x0, th = y1 - y0;
   const int samples_per_pixel = n * n;
   const size_t sample_count = static_cast<size_t>(tw) * th * samples_per_pixel;
-  // Per sample: where its answer is (ray batch or a view batch), -1 = uncovered.
-  struct SampleRef {
-    int batch;  // -1 uncovered, 0 ray batch, 1 + g view group g
-    int index;
-  };
-  std::vector<SampleRef> refs(sample_count, {-1, 0});
-  std::vector<glc::Ray> ray_batch;
-  ray_batch.reserve(sample_count);
+  thread_local TileScratch scratch;
+  std::vector<SampleRef>& refs = scratch.refs;
+  refs.assign(sample_count, {-1, 0});
+  std::vector<glc::Ray>& ray_batch = scratch.ray_batch;
+  ray_batch.clear();
   std::map<int, int> group_of_fragment;  // fragment -> view group (ordered: deterministic)
   std::vector<int> group_fragment;
-  std::vector<std::vector<Eigen::Vector2d>> group_pixels;
+  std::vector<std::vector<Eigen::Vector2d>>& group_pixels = scratch.group_pixels;
+  for (auto& pixels : group_pixels) pixels.clear();
+  size_t groups = 0;  // group_pixels[0, groups) are in use
   const bool copy_via_sampler = sampler != nullptr;
 
   for (int py = 0; py < th; ++py) {
@@ -90,6 +102,7 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
       const double y = y0 + py + (sy + 0.5) / n - 0.5;
       // Walk the samples of this sub-row left to right, stepping the affine maps.
       int current = -1;
+      int current_group = -1;  // view group of the current copy triangle
       Eigen::Matrix<double, 6, 1> ray_value;
       Eigen::Vector2d source_value;
       const double step = 1.0 / n;
@@ -118,14 +131,19 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
           source_value = job.source * Eigen::Vector3d(x, y, 1.0);
         }
         if (copy_via_sampler) {
-          auto [it, inserted] =
-              group_of_fragment.try_emplace(job.fragment, static_cast<int>(group_fragment.size()));
-          if (inserted) {
-            group_fragment.push_back(job.fragment);
-            group_pixels.emplace_back();
+          if (!same) {
+            auto [it, inserted] = group_of_fragment.try_emplace(
+                job.fragment, static_cast<int>(group_fragment.size()));
+            if (inserted) {
+              group_fragment.push_back(job.fragment);
+              if (groups == group_pixels.size()) group_pixels.emplace_back();
+              ++groups;
+            }
+            current_group = it->second;
           }
-          refs[sample] = {1 + it->second, static_cast<int>(group_pixels[it->second].size())};
-          group_pixels[it->second].push_back(source_value);
+          refs[sample] = {1 + current_group,
+                          static_cast<int>(group_pixels[current_group].size())};
+          group_pixels[current_group].push_back(source_value);
         } else {
           // No view images: look up the view's exact rays (what the copy would show).
           const auto ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera, source_value);
@@ -137,16 +155,18 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
     }
   }
 
-  std::vector<scene::RaySample> ray_out(ray_batch.size());
+  std::vector<scene::RaySample>& ray_out = scratch.ray_out;
+  ray_out.resize(ray_batch.size());
   if (!ray_batch.empty()) source.Sample(ray_batch, ray_out);
-  std::vector<std::vector<scene::RaySample>> group_out(group_pixels.size());
-  for (size_t g = 0; g < group_pixels.size(); ++g) {
+  std::vector<std::vector<scene::RaySample>>& group_out = scratch.group_out;
+  if (group_out.size() < groups) group_out.resize(groups);
+  for (size_t g = 0; g < groups; ++g) {
     group_out[g].resize(group_pixels[g].size());
     sampler->SampleView(mesh.fragments[group_fragment[g]].view_index, group_pixels[g],
                         group_out[g]);
+    stats->view_samples += static_cast<int64_t>(group_pixels[g].size());
   }
   stats->rays_sampled += static_cast<int64_t>(ray_batch.size());
-  for (const auto& pixels : group_pixels) stats->view_samples += static_cast<int64_t>(pixels.size());
 
   const float inverse_count = 1.0f / static_cast<float>(samples_per_pixel);
   const Eigen::Vector3f uncovered_rgb =
