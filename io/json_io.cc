@@ -37,6 +37,9 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
   } catch (const nlohmann::json::parse_error& error) {
     throw InputError((path == "-" ? std::string("<stdin>") : path.string()) +
                      ": invalid JSON at byte " + std::to_string(error.byte));
+  } catch (const nlohmann::json::exception& error) {  // e.g. out_of_range for 1e999
+    throw InputError((path == "-" ? std::string("<stdin>") : path.string()) +
+                     ": invalid JSON (" + error.what() + ")");
   }
 }
 

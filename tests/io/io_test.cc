@@ -101,6 +101,8 @@ TEST_F(IoTest, JsonErrorsNameFileAndField) {
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("bad.json: invalid JSON at byte"), std::string::npos);
   }
+  WriteTextFileAtomic(file, "{\"fx\": 1e999}");
+  EXPECT_THROW(ReadJsonFile(file), InputError);  // a number out of double's range
   const nlohmann::json value = nlohmann::json::parse(R"({"views": [{"fx": "abc", "n": 2.5}]})");
   const std::string where = IndexName(FieldName("f.json: ", "views"), 0);
   EXPECT_EQ(where, "f.json: views[0]");
