@@ -24,7 +24,7 @@ endif()
 
 # --- Dependencies (all Debian packages; see scripts/install-deps.sh) ----------
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d)  # images go through OpenImageIO
 find_package(Ceres REQUIRED)
 find_package(OpenImageIO REQUIRED)
 find_package(embree 3 REQUIRED)
