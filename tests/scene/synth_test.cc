@@ -164,6 +164,30 @@ TEST(SynthCliTest, FlightWritesALoadableSequence) {
   EXPECT_NE(err.find("--force"), std::string::npos) << err;
 }
 
+std::string FileBytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST(SynthCliTest, SameOutputForOneAndTwoThreads) {
+  testing::TempDir tmp;
+  std::string err;
+  const std::string args = " --frames 2 --width 40 --height 30 --pitch 50 -s 2 -q -o ";
+  ASSERT_EQ(RunRayspace("synth flight -j 1" + args + (tmp.path() / "j1").string(), &err), 0) << err;
+  ASSERT_EQ(RunRayspace("synth flight -j 2" + args + (tmp.path() / "j2").string(), &err), 0) << err;
+  for (const char* id : {"000000", "000001"}) {
+    const auto png = std::filesystem::path("images") / (std::string(id) + ".png");
+    EXPECT_EQ(FileBytes(tmp.path() / "j1" / png), FileBytes(tmp.path() / "j2" / png)) << id;
+    // EXR headers carry a capture date, so compare the pixels.
+    const auto exr = std::filesystem::path("depth") / (std::string(id) + ".exr");
+    const cv::Mat d1 = io::ReadImage(tmp.path() / "j1" / exr), d2 = io::ReadImage(tmp.path() / "j2" / exr);
+    ASSERT_EQ(d1.size(), d2.size());
+    EXPECT_EQ(cv::norm(d1, d2, cv::NORM_INF), 0.0) << id;
+  }
+  // Paths in views.json are relative to its folder, so the files are equal too.
+  EXPECT_EQ(FileBytes(tmp.path() / "j1" / "views.json"), FileBytes(tmp.path() / "j2" / "views.json"));
+}
+
 TEST(SynthCliTest, MissingObjIsAOneLineInputError) {
   testing::TempDir tmp;
   std::string err;
