@@ -3,6 +3,8 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
+#include <utility>
 #include <string>
 #include <unordered_map>
 
@@ -79,29 +81,58 @@ TilingReport CheckTiling(const RayMesh& mesh) {
     }
   }
 
-  // 2. Shared edges: two triangles with the same two vertex indices.
-  std::unordered_map<uint64_t, int> first_owner;
+  // 2. Shared edges: two triangles whose edges have the same end positions.
+  auto position_key = [&](int v) {
+    const Eigen::Vector2d& p = mesh.positions[v];
+    return std::pair<int64_t, int64_t>(std::llround(p.x() * 1024.0), std::llround(p.y() * 1024.0));
+  };
+  struct EdgeKey {
+    std::pair<int64_t, int64_t> a, b;
+    bool operator==(const EdgeKey&) const = default;
+  };
+  struct EdgeHash {
+    size_t operator()(const EdgeKey& k) const {
+      uint64_t h = 1469598103934665603ull;
+      for (int64_t x : {k.a.first, k.a.second, k.b.first, k.b.second}) {
+        h = (h ^ static_cast<uint64_t>(x)) * 1099511628211ull;
+      }
+      return static_cast<size_t>(h);
+    }
+  };
+  struct Owner {
+    int triangle;
+    int p, q;  // vertex indices, ordered like the key
+  };
+  std::unordered_map<EdgeKey, Owner, EdgeHash> first_owner;
   first_owner.reserve(n * 2);
   for (size_t i = 0; i < n; ++i) {
     if (!report.types[i]) continue;
     const auto& tri = mesh.triangles[i];
     for (int e = 0; e < 3; ++e) {
-      const int p = tri[e], q = tri[(e + 1) % 3];
-      const uint64_t key = (static_cast<uint64_t>(std::min(p, q)) << 32) |
-                           static_cast<uint32_t>(std::max(p, q));
-      auto [it, inserted] = first_owner.emplace(key, static_cast<int>(i));
+      int p = tri[e], q = tri[(e + 1) % 3];
+      auto kp = position_key(p), kq = position_key(q);
+      if (kq < kp) {
+        std::swap(kp, kq);
+        std::swap(p, q);
+      }
+      if (kp == kq) continue;  // degenerate edge
+      auto [it, inserted] = first_owner.emplace(EdgeKey{kp, kq}, Owner{static_cast<int>(i), p, q});
       if (inserted) continue;
-      const int other = it->second;
+      const Owner other = it->second;
       ++report.checked_edges;
-      const glc::GlcType ta = *report.types[other], tb = *report.types[i];
-      if (!Compatible(mesh.frame, ta, singular[other], tb, singular[i])) {
-      TilingViolation violation;
-      violation.triangle_a = std::min(other, static_cast<int>(i));
-      violation.triangle_b = std::max(other, static_cast<int>(i));
-      violation.type_a = *report.types[violation.triangle_a];
-      violation.type_b = *report.types[violation.triangle_b];
-      violation.pixel = 0.5 * (mesh.positions[p] + mesh.positions[q]);
-      report.violations.push_back(violation);
+      if (mesh.vertices[other.p].stuv != mesh.vertices[p].stuv ||
+          mesh.vertices[other.q].stuv != mesh.vertices[q].stuv) {
+        ++report.torn_edges;
+      }
+      const glc::GlcType ta = *report.types[other.triangle], tb = *report.types[i];
+      if (!Compatible(mesh.frame, ta, singular[other.triangle], tb, singular[i])) {
+        TilingViolation violation;
+        violation.triangle_a = std::min(other.triangle, static_cast<int>(i));
+        violation.triangle_b = std::max(other.triangle, static_cast<int>(i));
+        violation.type_a = *report.types[violation.triangle_a];
+        violation.type_b = *report.types[violation.triangle_b];
+        violation.pixel = 0.5 * (mesh.positions[p] + mesh.positions[q]);
+        report.violations.push_back(violation);
       }
     }
   }
@@ -130,6 +161,7 @@ nlohmann::json TilingReportToJson(const TilingReport& report, size_t max_listed)
             {"unclassified", report.unclassified.size()},
             {"per_type", per_type}}},
           {"checked_edges", report.checked_edges},
+          {"torn_edges", report.torn_edges},
           {"violation_count", report.violations.size()},
           {"violations", violations}};
 }

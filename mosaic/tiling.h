@@ -2,11 +2,20 @@
 //
 // Every covered triangle of a RayMesh (all three vertices covered) is a GLC in
 // the mesh's one TwoPlaneFrame, with the three vertex rays as generators; it is
-// classified with glc::Classify. Two covered triangles that share an edge (two
-// vertex indices) represent two GLCs sharing two rays; Table 2
-// (glc::MayShareEdge) says which type pairs can do that while keeping the image
-// C0 continuous. Pairs it forbids are violations, reported with both triangle
-// ids, their types and the pixel position of the shared edge's midpoint.
+// classified with glc::Classify. Two covered triangles that share an edge
+// represent two GLCs sharing two rays; Table 2 (glc::MayShareEdge) says which
+// type pairs can do that while keeping the image C0 continuous. Pairs it forbids
+// are violations, reported with both triangle ids, their types and the pixel
+// position of the shared edge's midpoint.
+//
+// Edges are matched by their endpoints' output positions (to 1/1024 px), not
+// only by vertex indices, so a mesh that duplicates a vertex with a different
+// ray at the same position (a tear: the image is not C0 there) is caught: the
+// edge is counted in `torn_edges` and its two triangles are checked like any
+// other pair (two different pinholes across a tear are a violation). With exact
+// shared rays Table 2 cannot be violated geometrically (two shared rays fix
+// their relation: parallel, intersecting or skew); on a proper mesh a violation
+// means the classification of neighbours disagrees near a type boundary.
 //
 // Same-type pairs. Table 2 forbids two *different* pinholes (or orthographic
 // cameras) from sharing an edge, but two triangles of one camera are one GLC cut
@@ -49,6 +58,7 @@ struct TilingReport {
   int64_t uncovered_triangles = 0;
   std::vector<int> unclassified;                // covered triangles that are no GLC (collinear rays)
   int64_t checked_edges = 0;                    // shared edges between classified triangles
+  int64_t torn_edges = 0;                       // shared edges whose end rays differ (not C0)
   std::vector<TilingViolation> violations;
 };
 

@@ -1,0 +1,176 @@
+// Tiler throughput (output megapixels per second) next to cv::remap on the same
+// output size in the same run: the copy path (a warp of one source view) and
+// light-field lookups with 1 and 2 blended views (plane and depth-map proxy).
+// Counters: MPix_per_s (this benchmark), remap_MPix_per_s (cv::remap INTER_LINEAR
+// of an 8-bit RGB image with float maps, measured once at start-up),
+// ratio_to_remap = MPix_per_s / remap_MPix_per_s (1 = remap's speed).
+//
+// The fixture synthesises a small nadir flight over the city (5 views of
+// 640x480, supersampling 1) into a temporary folder once.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+
+#include <opencv2/imgproc.hpp>
+
+#include "calib/path.h"
+#include "io/image_io.h"
+#include "mosaic/layout.h"
+#include "mosaic/light_field.h"
+#include "mosaic/mesh.h"
+#include "mosaic/tiler.h"
+#include "scene/scene.h"
+#include "scene/synth.h"
+
+namespace rayspace::mosaic {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kWidth = 640, kHeight = 480;
+
+struct Fixture {
+  fs::path dir;
+  calib::Sequence sequence;
+  RayMesh copy_mesh;  // one source view, identity placement: all copy path
+  double remap_mpix_per_s = 0;
+
+  Fixture() {
+    dir = fs::temp_directory_path() / ("rayspace_tiler_bench_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const auto city = scene::MakeBuiltinScene("city", 1);
+    calib::FlightPathOptions path;
+    path.from = {-10, 0};
+    path.to = {10, 0};
+    path.altitude = 80;
+    path.frame_count = 5;
+    path.heading_offset_deg = 90;
+    path.image.width = kWidth;
+    path.image.height = kHeight;
+    calib::Sequence seq;
+    seq.kind = calib::SequenceKind::kFlightPath;
+    seq.metadata = {{"scene", "city"}, {"seed", 1u}};
+    scene::SynthOutputOptions output;
+    output.directory = dir;
+    output.supersampling = 1;
+    output.quiet = true;
+    sequence = scene::WriteSyntheticSequence(*city, calib::GenerateFlightPath(path), seq, output);
+
+    Layout layout;
+    layout.sequence = dir / "views.json";
+    layout.width = kWidth;
+    layout.height = kHeight;
+    layout.cell_px = 16;
+    FragmentSpec fragment;
+    fragment.kind = FragmentKind::kView;
+    fragment.view = sequence.views[2].id;
+    // A sub-pixel shift so that the copy path truly interpolates, like remap.
+    fragment.output_from_fragment = MakePlacement(Eigen::Vector2d(0.37, 0.21));
+    fragment.crop = {{-0.5, -0.5}, {kWidth - 0.5, -0.5}, {kWidth - 0.5, kHeight - 0.5},
+                     {-0.5, kHeight - 0.5}};
+    layout.fragments.push_back(fragment);
+    copy_mesh = BuildMesh(layout, sequence);
+
+    // cv::remap of the same view with the same sub-pixel shift.
+    const cv::Mat image = io::ReadImage(sequence.views[2].image, io::PixelType::kUint8);
+    cv::Mat map_x(kHeight, kWidth, CV_32FC1), map_y(kHeight, kWidth, CV_32FC1);
+    for (int y = 0; y < kHeight; ++y) {
+      for (int x = 0; x < kWidth; ++x) {
+        map_x.at<float>(y, x) = static_cast<float>(x - 0.37);
+        map_y.at<float>(y, x) = static_cast<float>(y - 0.21);
+      }
+    }
+    cv::Mat out;
+    cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR);  // warm-up
+    constexpr int kRepeats = 30;
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < kRepeats; ++i) cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    remap_mpix_per_s = kRepeats * kWidth * kHeight / seconds / 1e6;
+  }
+  ~Fixture() { fs::remove_all(dir); }
+};
+
+Fixture& GetFixture() {
+  static Fixture fixture;
+  return fixture;
+}
+
+void SetCounters(benchmark::State& state, int64_t pixels_per_iteration) {
+  const Fixture& f = GetFixture();
+  state.counters["MPix_per_s"] = benchmark::Counter(
+      static_cast<double>(pixels_per_iteration) / 1e6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["remap_MPix_per_s"] = f.remap_mpix_per_s;
+}
+
+// ratio_to_remap needs the measured rate: computed from the state's timing.
+void FinishRatio(benchmark::State& state, int64_t pixels, double seconds) {
+  const double rate = pixels / seconds / 1e6;
+  state.counters["ratio_to_remap"] = rate / GetFixture().remap_mpix_per_s;
+}
+
+void BM_Remap(benchmark::State& state) {
+  const Fixture& f = GetFixture();
+  const cv::Mat image = io::ReadImage(f.sequence.views[2].image, io::PixelType::kUint8);
+  cv::Mat map_x(kHeight, kWidth, CV_32FC1), map_y(kHeight, kWidth, CV_32FC1);
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = 0; x < kWidth; ++x) {
+      map_x.at<float>(y, x) = static_cast<float>(x - 0.37);
+      map_y.at<float>(y, x) = static_cast<float>(y - 0.21);
+    }
+  }
+  cv::Mat out;
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR);
+    benchmark::DoNotOptimize(out.data);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  SetCounters(state, kWidth * kHeight);
+  FinishRatio(state, kWidth * kHeight * state.iterations(), seconds);
+}
+BENCHMARK(BM_Remap)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// mode: 0 copy path, 1 light field with the plane proxy, 2 with depth maps.
+void BM_Tiler(benchmark::State& state) {
+  const Fixture& f = GetFixture();
+  const int mode = static_cast<int>(state.range(0));
+  LightFieldOptions options;
+  options.views = static_cast<int>(state.range(1));
+  options.proxy = mode == 2 ? DepthProxy::kDepthMaps : DepthProxy::kPlane;
+  const LightField field(f.sequence, options);
+  RenderOptions render;
+  render.quiet = true;
+  render.use_copy_path = mode == 0;
+  const ViewSampler* sampler = mode == 0 ? &field : nullptr;
+  (void)Render(f.copy_mesh, field, sampler, render);  // warm the image cache
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const RenderResult result = Render(f.copy_mesh, field, sampler, render);
+    benchmark::DoNotOptimize(result.rgba.data);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  SetCounters(state, kWidth * kHeight);
+  FinishRatio(state, kWidth * kHeight * state.iterations(), seconds);
+  state.SetLabel(mode == 0 ? "copy path" : mode == 1 ? "light field, plane" : "light field, depth maps");
+}
+BENCHMARK(BM_Tiler)
+    ->ArgNames({"mode", "views"})
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->Args({2, 1})
+    ->Args({2, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+}  // namespace
+}  // namespace rayspace::mosaic
+
+BENCHMARK_MAIN();

@@ -1,0 +1,198 @@
+// End to end: a reduced `rayspace demo` (small images, few views) — the light
+// field panorama against the ray-traced ground truth of the same rays, the
+// output files, re-rendering its layout with `rayspace render`, and bad output.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "base/error.h"
+#include "calib/sequence.h"
+#include "io/image_io.h"
+#include "io/json_io.h"
+#include "mosaic/demo.h"
+#include "mosaic/layout.h"
+
+namespace rayspace::mosaic {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  return fs::temp_directory_path() / ("rayspace_e2e_" + name + "_" + std::to_string(::getpid()));
+}
+
+// The reduced configuration: 160x120 views every ~10 m, 4 key views.
+DemoOptions SmallDemo(const fs::path& output) {
+  DemoOptions options;
+  options.output = output;
+  options.image_width = 160;
+  options.image_height = 120;
+  options.frame_spacing = 10;
+  options.key_views = 4;
+  options.quiet = true;
+  return options;
+}
+
+struct CommandResult {
+  int exit_code;
+  std::string stderr_text;
+};
+
+CommandResult RunRayspace(const std::string& arguments, const fs::path& scratch) {
+  const fs::path err = scratch / "stderr.txt";
+  const std::string command =
+      std::string(RAYSPACE_BINARY) + " " + arguments + " 2> " + err.string() + " > /dev/null";
+  const int status = std::system(command.c_str());
+  std::ifstream in(err);
+  std::stringstream text;
+  text << in.rdbuf();
+  return {WEXITSTATUS(status), text.str()};
+}
+
+class DemoTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(TempDir("demo"));
+    fs::remove_all(*dir_);
+    report_ = new nlohmann::json(RunDemo(SmallDemo(*dir_)).report);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete report_;
+  }
+  static fs::path* dir_;
+  static nlohmann::json* report_;
+};
+fs::path* DemoTest::dir_ = nullptr;
+nlohmann::json* DemoTest::report_ = nullptr;
+
+TEST_F(DemoTest, LightFieldPanoramaMatchesTheRayTracedTruth) {
+  const nlohmann::json& r = *report_;
+  // Measured 30.6 dB (depth maps) and 27.2 dB (plane z = 0) at this size; the
+  // full-size demo gives 37.0 / 27.0 dB. Bound with ~1.5 dB of slack.
+  EXPECT_GE(r["psnr_db"].get<double>(), 29.0);
+  EXPECT_GT(r["psnr_db"].get<double>(), r["psnr_db_plane_proxy"].get<double>() + 2.0)
+      << "depth maps must beat a single plane where buildings stand";
+  // Holes: covered pixels that no source view sees (alpha 0 by contract). At
+  // 160x120 a few depth-edge pixels have every candidate on a depth curtain
+  // (55 of 45600 measured); the full-size demo has none.
+  EXPECT_LT(r["light_field_holes"].get<int64_t>(), r["covered_pixels"].get<int64_t>() / 200);
+  // Pinhole regions are copies of their source view: only 8-bit rounding.
+  EXPECT_LT(r["accuracy"]["pinhole_vs_source_max_abs_8bit"].get<double>(), 0.01);
+  EXPECT_GE(r["accuracy"]["depth_maps"]["pinhole_regions"]["psnr_db"].get<double>(), 50.0);
+  // Figure 10: pinholes joined by cross-slits, and a valid tiling.
+  EXPECT_GT(r["triangles_per_type"]["pinhole"].get<int>(), 0);
+  EXPECT_GT(r["triangles_per_type"]["xslit"].get<int>(), 0);
+  EXPECT_EQ(r["table2_violations"], 0);
+  EXPECT_EQ(r["tiling"]["torn_edges"], 0);
+  EXPECT_EQ(r["sizes"]["views"], 16);
+  EXPECT_TRUE(r["timings_s"].contains("total_s"));
+}
+
+TEST_F(DemoTest, OutputFilesExistAndParse) {
+  const fs::path& dir = *dir_;
+  const nlohmann::json report = io::ReadJsonFile(dir / "report.json");
+  EXPECT_EQ(report["psnr_db"], (*report_)["psnr_db"]);
+  const int width = report["sizes"]["panorama"][0], height = report["sizes"]["panorama"][1];
+  for (const char* name : {"panorama.png", "panorama_plane.png", "ground_truth.png",
+                           "layout_map.png"}) {
+    const io::ImageHeader header = io::ReadImageHeader(dir / name);
+    EXPECT_EQ(header.width, width) << name;
+    EXPECT_EQ(header.height, height) << name;
+    EXPECT_EQ(header.channels, 4) << name;
+  }
+  const io::ImageHeader rays = io::ReadImageHeader(dir / "rays.exr");
+  EXPECT_EQ(rays.channels, 6);
+  EXPECT_EQ(rays.width, width);
+  const Layout layout = LoadLayout(dir / "layout.json");
+  EXPECT_EQ(layout.width, width);
+  EXPECT_EQ(layout.fragments.size(), 4u);
+  EXPECT_EQ(fs::weakly_canonical(layout.sequence),
+            fs::weakly_canonical(dir / "sequence" / "views.json"));
+  const calib::Sequence sequence = calib::LoadSequence(dir / "sequence" / "views.json");
+  EXPECT_EQ(sequence.views.size(), 16u);
+  EXPECT_TRUE(sequence.views[0].depth);
+  // The staging folder is gone.
+  for (const auto& entry : fs::directory_iterator(dir.parent_path())) {
+    EXPECT_EQ(entry.path().filename().string().find(dir.filename().string() + ".partial"),
+              std::string::npos);
+  }
+}
+
+TEST_F(DemoTest, LayoutReRendersWithRayspaceRender) {
+  const fs::path out = TempDir("rerender");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const CommandResult result =
+      RunRayspace("render " + (*dir_ / "layout.json").string() + " -o " + (out / "again.png").string() +
+              " -q",
+          out);
+  ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
+  const cv::Mat again = io::ReadImage(out / "again.png", io::PixelType::kUint8);
+  const cv::Mat panorama = io::ReadImage(*dir_ / "panorama.png", io::PixelType::kUint8);
+  ASSERT_EQ(again.size(), panorama.size());
+  cv::Mat diff;
+  cv::absdiff(again, panorama, diff);
+  double max_diff = 0;
+  cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
+  EXPECT_LE(max_diff, 1.0) << "the same layout and sources give the same panorama";
+  fs::remove_all(out);
+}
+
+TEST(DemoOutputTest, BadOutputGivesOneLineErrorAndWritesNothing) {
+  const fs::path scratch = TempDir("bad");
+  fs::remove_all(scratch);
+  fs::create_directories(scratch);
+  // -o names an existing file.
+  const fs::path file = scratch / "a_file";
+  { std::ofstream(file) << "keep"; }
+  CommandResult result = RunRayspace("demo -q --width 64 --height 48 -o " + file.string(), scratch);
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(result.stderr_text.find("a_file"), std::string::npos) << result.stderr_text;
+  EXPECT_NE(result.stderr_text.find("not a directory"), std::string::npos) << result.stderr_text;
+  EXPECT_EQ(std::count(result.stderr_text.begin(), result.stderr_text.end(), '\n'), 1);
+  // A bad option: nothing is created.
+  const fs::path never = scratch / "never";
+  result = RunRayspace("demo -q --key-views 1 -o " + never.string(), scratch);
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(result.stderr_text.find("key_views"), std::string::npos) << result.stderr_text;
+  EXPECT_FALSE(fs::exists(never));
+  // An unwritable directory (root may write anywhere: then only the above).
+  if (::geteuid() != 0) {
+    const fs::path locked = scratch / "locked";
+    fs::create_directories(locked);
+    fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
+    result = RunRayspace("demo -q --width 64 --height 48 -o " + (locked / "out").string(), scratch);
+    EXPECT_EQ(result.exit_code, 2) << result.stderr_text;
+    EXPECT_TRUE(fs::is_empty(locked));
+    fs::permissions(locked, fs::perms::owner_all);
+  }
+  // Nothing but our scratch files.
+  size_t entries = 0;
+  for (const auto& entry : fs::directory_iterator(scratch)) {
+    (void)entry;
+    ++entries;
+  }
+  EXPECT_LE(entries, 3u);  // a_file, stderr.txt (, locked)
+  fs::remove_all(scratch);
+}
+
+TEST(DemoOutputTest, BadOptionsAreInputErrors) {
+  DemoOptions options = SmallDemo(TempDir("opts"));
+  options.crop_fraction = 0;
+  EXPECT_THROW(RunDemo(options), InputError);
+  options = SmallDemo(TempDir("opts"));
+  options.frame_spacing = 1000;  // fewer views than key views
+  EXPECT_THROW(RunDemo(options), InputError);
+  EXPECT_FALSE(fs::exists(TempDir("opts")));
+}
+
+}  // namespace
+}  // namespace rayspace::mosaic
