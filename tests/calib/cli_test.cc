@@ -13,6 +13,7 @@
 #include "calib/path.h"
 #include "base/error.h"
 #include "io/image_io.h"
+#include "io/json_io.h"
 #include "tests/calib/test_util.h"
 
 namespace rayspace::calib {
@@ -63,6 +64,22 @@ TEST(CalibCli, PathShowAndPlot) {
   const io::ImageHeader header = io::ReadImageHeader(dir / "plot.png");
   EXPECT_EQ(header.width, 1200);
   EXPECT_EQ(header.height, 600);
+}
+
+TEST(CalibCli, ExamplesAreWhatTheGeneratorWrites) {
+  // examples/sequences/*.json were written by these commands; they must not rot.
+  testing::TempDir dir;
+  const fs::path examples = fs::path(RAYSPACE_SOURCE_DIR) / "examples/sequences";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"flight_example.json", "calib path flight --frames 5 --depth --width 320 --height 240"},
+      {"turntable_example.json",
+       "calib path turntable --frames 8 --radius 4 --elevation 25 --width 320 --height 240"}};
+  for (const auto& [name, args] : cases) {
+    SCOPED_TRACE(name);
+    const CommandResult run = Rayspace(dir, args + " -o '" + (dir / name).string() + "'");
+    ASSERT_EQ(run.code, 0) << run.err;
+    EXPECT_EQ(io::ReadJsonFile(dir / name), io::ReadJsonFile(examples / name));
+  }
 }
 
 TEST(CalibCli, BadInputIsOneLineExitTwoNoOutput) {
