@@ -249,8 +249,13 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
       for (int b = 0; b < 3; ++b) cam_from_board(a, b) = r(a, b);
     }
     const Eigen::Vector3d t(c.tvecs[v].at<double>(0), c.tvecs[v].at<double>(1), c.tvecs[v].at<double>(2));
-    view.camera.world_from_cam.linear() = cam_from_board.transpose();
-    view.camera.world_from_cam.translation() = -cam_from_board.transpose() * t;
+    Eigen::Isometry3d board_from_cam = Eigen::Isometry3d::Identity();
+    board_from_cam.linear() = cam_from_board.transpose();
+    board_from_cam.translation() = -cam_from_board.transpose() * t;
+    // World z up: the board lies on z = 0 with the cameras above it.
+    Eigen::Isometry3d world_from_board = Eigen::Isometry3d::Identity();
+    world_from_board.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+    view.camera.world_from_cam = world_from_board * board_from_cam;
     sequence.views.push_back(std::move(view));
   }
   nlohmann::json rejected = nlohmann::json::array();
@@ -263,7 +268,7 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
                                       {"fix_aspect_ratio", options.fix_aspect_ratio},
                                       {"distortion_terms", options.distortion_terms},
                                       {"rejected", rejected},
-                                      {"world", "board frame: corner (i,j) at (i,j,0) * square_size, z into the board"}};
+                                      {"world", "board on z = 0: inner corner (i,j) at (i, -j, 0) * square_size, cameras at z > 0"}};
   return result;
 }
 

@@ -2,10 +2,12 @@
 // detection with sub-pixel refinement and calibrateCamera, as OpenCV's own
 // calibration sample does it (samples/cpp/calibration.cpp).
 //
-// Board frame (the world of the calibrated views): inner corner (i, j) (i along
-// the board's width, j along its height, row-major as findChessboardCorners
-// orders them) is at (i * square, j * square, 0); z points into the board, away
-// from the cameras. Units are the unit of `square_size` (metres by convention).
+// World of the calibrated views (z up, as everywhere in rayspace): the board lies
+// on z = 0, inner corner (i, j) (i along the board's width, j along its height,
+// row-major as findChessboardCorners orders them) at (i, -j, 0) * square_size,
+// and the cameras are above it (z > 0). (OpenCV's board frame is this rotated by
+// 180 degrees about x: (i, j, 0) with z into the board.) Units are those of
+// square_size (metres by convention).
 #pragma once
 
 #include <filesystem>

@@ -76,11 +76,15 @@ TEST(Checkerboard, MatchesOpenCvsOwnCalibration) {
   // left02 is the worst view in both (reference 1.18 px).
   const auto worst = std::max_element(result.view_rms_px.begin(), result.view_rms_px.end());
   EXPECT_EQ(result.sequence.views[worst - result.view_rms_px.begin()].id, "left02.jpg");
-  // Every camera is in front of the board (board z points away from the cameras)
-  // and sees the board's first corner.
+  // Every camera is above the board (world z up, board on z = 0), looks down at
+  // it, and sees all four outer inner-corners.
   for (const View& view : result.sequence.views) {
-    EXPECT_LT(CameraCenter(view.camera).z(), 0) << view.id;
-    EXPECT_TRUE(WorldToPixel(view.camera, Eigen::Vector3d::Zero())) << view.id;
+    EXPECT_GT(CameraCenter(view.camera).z(), 0) << view.id;
+    EXPECT_LT(OpticalAxis(view.camera).z(), 0) << view.id;
+    for (const Eigen::Vector3d& corner : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.2, 0, 0),
+                                          Eigen::Vector3d(0, -0.125, 0), Eigen::Vector3d(0.2, -0.125, 0)}) {
+      EXPECT_TRUE(WorldToPixel(view.camera, corner)) << view.id;
+    }
   }
 
   // Outputs: a sequence file that loads with its images checked, and OpenCV YAML.
