@@ -21,12 +21,28 @@ using Matrix23 = Eigen::Matrix<double, 2, 3>;
 // What the tiler needs per triangle, computed once per render.
 struct TriangleJob {
   enum Kind : uint8_t { kUncovered, kRay, kCopy } kind = kUncovered;
-  Matrix63 world_ray;  // kRay: (origin, direction) world = world_ray * (x, y, 1)
+  // kRay: (origin, direction) world = world_ray * q / denominator . q, q = (x, y, 1)
+  // (denominator = (0, 0, 1) without sampling weights).
+  Matrix63 world_ray;
+  Eigen::RowVector3d denominator = Eigen::RowVector3d(0, 0, 1);
   Matrix23 source;     // kCopy: source-view pixel = source * (x, y, 1)
   int fragment = -1;   // kCopy
 };
 
-std::vector<TriangleJob> PrepareTriangles(const RayMesh& mesh, bool allow_copy) {
+std::vector<TriangleJob> PrepareTriangles(const RayMesh& mesh, bool allow_copy,
+                                          const std::vector<double>& weights) {
+  // FromTwoPlane is affine in (s,t,u,v): world = A stuv + b.
+  Eigen::Matrix<double, 6, 4> affine;
+  Eigen::Matrix<double, 6, 1> offset;
+  {
+    const glc::Ray zero = glc::FromTwoPlane(mesh.frame, Eigen::Vector4d::Zero());
+    offset << zero.origin, zero.direction;
+    for (int k = 0; k < 4; ++k) {
+      const glc::Ray ray = glc::FromTwoPlane(mesh.frame, Eigen::Vector4d::Unit(k));
+      affine.col(k) << ray.origin, ray.direction;
+      affine.col(k) -= offset;
+    }
+  }
   std::vector<TriangleJob> jobs(mesh.triangles.size());
   tbb::parallel_for(size_t{0}, mesh.triangles.size(), [&](size_t t) {
     const auto& tri = mesh.triangles[t];
@@ -45,6 +61,23 @@ std::vector<TriangleJob> PrepareTriangles(const RayMesh& mesh, bool allow_copy) 
     // FromTwoPlane is affine in (s,t,u,v), and (s,t,u,v) is affine in the pixel
     // within the triangle, so the world ray is too: fit it at the three vertices.
     job.kind = TriangleJob::kRay;
+    if (!weights.empty()) {
+      // stuv(q) = (R W B q) / (w^T B q) with B the barycentric map.
+      Eigen::Matrix3d pixels;
+      Eigen::Matrix<double, 4, 3> stuv;
+      Eigen::Vector3d w;
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector2d& p = mesh.positions[tri[k]];
+        pixels.col(k) << p.x(), p.y(), 1.0;
+        stuv.col(k) = mesh.vertices[tri[k]].stuv;
+        w[k] = weights[tri[k]];
+      }
+      const Eigen::Matrix3d barycentric = pixels.inverse();
+      const Eigen::Matrix<double, 4, 3> numerator = stuv * w.asDiagonal() * barycentric;
+      job.denominator = w.transpose() * barycentric;
+      job.world_ray = affine * numerator + offset * job.denominator;
+      return;
+    }
     Eigen::Matrix3d pixels;
     Matrix63 rays;
     for (int k = 0; k < 3; ++k) {
@@ -96,6 +129,7 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
   for (auto& pixels : group_pixels) pixels.clear();
   size_t groups = 0;  // group_pixels[0, groups) are in use
   const bool copy_via_sampler = sampler != nullptr;
+  const bool weighted = !options.sampling_weights.empty();
 
   for (int py = 0; py < th; ++py) {
     for (int sy = 0; sy < n; ++sy) {
@@ -104,6 +138,7 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
       int current = -1;
       int current_group = -1;  // view group of the current copy triangle
       Eigen::Matrix<double, 6, 1> ray_value;
+      double ray_denominator = 1;
       Eigen::Vector2d source_value;
       const double step = 1.0 / n;
       for (int k = 0; k < tw * n; ++k) {
@@ -118,11 +153,18 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
         if (job.kind == TriangleJob::kRay) {
           if (same) {
             ray_value += step * job.world_ray.col(0);
+            ray_denominator += step * job.denominator[0];
           } else {
             ray_value = job.world_ray * Eigen::Vector3d(x, y, 1.0);
+            ray_denominator = job.denominator.dot(Eigen::Vector3d(x, y, 1.0));
           }
           refs[sample] = {0, static_cast<int>(ray_batch.size())};
-          ray_batch.push_back({ray_value.head<3>(), ray_value.tail<3>()});
+          if (weighted) {
+            const Eigen::Matrix<double, 6, 1> ray = ray_value / ray_denominator;
+            ray_batch.push_back({ray.head<3>(), ray.tail<3>()});
+          } else {
+            ray_batch.push_back({ray_value.head<3>(), ray_value.tail<3>()});
+          }
           continue;
         }
         if (same) {
@@ -217,7 +259,8 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
         std::fill(o, o + 6, 0.0f);
         std::optional<glc::Ray> ray;
         if (job.kind == TriangleJob::kRay) {
-          const Eigen::Matrix<double, 6, 1> value = job.world_ray * Eigen::Vector3d(x, y, 1.0);
+          const Eigen::Vector3d q(x, y, 1.0);
+          const Eigen::Matrix<double, 6, 1> value = job.world_ray * q / job.denominator.dot(q);
           ray = glc::Ray{value.head<3>(), value.tail<3>()};
         } else if (job.kind == TriangleJob::kCopy) {
           ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera,
@@ -292,7 +335,15 @@ RenderResult RenderRows(const RayMesh& mesh, const scene::RadianceSource& source
   RAYSPACE_CHECK(0 <= row_begin && row_begin <= row_end && row_end <= mesh.height,
                  "rows " << row_begin << ".." << row_end << " of " << mesh.height);
   RAYSPACE_CHECK(mesh.width > 0 && mesh.height > 0 && !mesh.triangles.empty());
-  const std::vector<TriangleJob> jobs = PrepareTriangles(mesh, options.use_copy_path);
+  RAYSPACE_CHECK(options.sampling_weights.empty() ||
+                     options.sampling_weights.size() == mesh.vertices.size(),
+                 "sampling weights: " << options.sampling_weights.size() << " for "
+                                      << mesh.vertices.size() << " vertices");
+  for (double w : options.sampling_weights) {
+    RAYSPACE_CHECK(std::isfinite(w) && w > 0, "sampling weight " << w << " (must be > 0)");
+  }
+  const std::vector<TriangleJob> jobs =
+      PrepareTriangles(mesh, options.use_copy_path, options.sampling_weights);
   RenderResult result;
   const int rows = row_end - row_begin;
   result.rgba = cv::Mat(rows, mesh.width, CV_32FC4, cv::Scalar::all(0));

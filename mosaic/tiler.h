@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <vector>
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -43,6 +44,11 @@ struct RenderOptions {
   Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();
   bool use_copy_path = true;          // false: every triangle by interpolated rays
   bool export_rays = false;           // fill RenderResult::rays
+  // Sampling-plane weights w_i per mesh vertex (mosaic/sampling.h; empty =
+  // uniform in (s,t,u,v)): a pixel with barycentric coordinates a_i in its
+  // triangle takes sum a_i w_i r_i / sum a_i w_i (projective in the pixel; both
+  // parts are stepped incrementally). Copy triangles are unaffected.
+  std::vector<double> sampling_weights;
   int tile_px = 64;                   // tile edge (pixels)
   int strip_rows = 1024;              // RenderToFiles: rows rendered and written at once
   bool quiet = false;                 // progress bar off

@@ -8,6 +8,8 @@
 #include <random>
 
 #include "base/error.h"
+#include "glc/classify.h"
+#include "glc/glc.h"
 #include "mosaic/fragment.h"
 #include "mosaic/layout.h"
 #include "tests/mosaic/test_doubles.h"
@@ -274,6 +276,39 @@ TEST(MeshBuilder, SourceViewVerticesAreExactPixelRays) {
     EXPECT_NEAR((d - expected.direction).norm(), 0, 1e-12);
   }
   EXPECT_GT(covered, 20);
+}
+
+// Synthesised fragments are true GLCs of their kind: every triangle of a
+// pushbroom fragment classifies as pushbroom, of an xslit fragment as xslit.
+TEST(MeshBuilder, PushbroomAndXslitFragmentsClassifyAsSuch) {
+  const calib::Sequence sequence = testing::MakeSequence(
+      {testing::NadirCamera({-30, 5, 80}, 64, 48, 60), testing::NadirCamera({30, 5, 80}, 64, 48, 60)});
+  for (const auto& [kind, expected] :
+       {std::pair{FragmentKind::kPushbroom, glc::GlcType::kPushbroom},
+        std::pair{FragmentKind::kXslit, glc::GlcType::kXslit}}) {
+    Layout layout;
+    layout.where = "test.json";
+    layout.width = 120;
+    layout.height = 60;
+    layout.cell_px = 10;
+    FragmentSpec f;
+    f.kind = kind;
+    f.from_view = "0000";
+    f.to_view = "0001";
+    f.width = 120;
+    f.height = 60;
+    f.second_slit_distance = 150;
+    layout.fragments.push_back(f);
+    const RayMesh mesh = BuildMesh(layout, sequence);
+    int classified = 0;
+    for (const auto& tri : mesh.triangles) {
+      glc::Glc camera{mesh.frame, {mesh.vertices[tri[0]].stuv, mesh.vertices[tri[1]].stuv,
+                                   mesh.vertices[tri[2]].stuv}};
+      EXPECT_EQ(glc::Classify(camera).type, expected) << ToString(kind);
+      ++classified;
+    }
+    EXPECT_EQ(classified, 12 * 6 * 2);
+  }
 }
 
 }  // namespace

@@ -226,6 +226,56 @@ TEST(Tiler, SupersamplingAveragesSubpixelSamples) {
   EXPECT_THROW(Render(mesh, fx.ground, nullptr, RenderOptions{.supersampling = 17}), InputError);
 }
 
+TEST(Tiler, SamplingWeightsGiveTheWeightedRayPerPixel) {
+  Fixture fx;
+  const RayMesh mesh = BlendedMesh(fx);
+  RenderOptions options;
+  options.quiet = true;
+  options.export_rays = true;
+  options.use_copy_path = false;
+  const RenderResult uniform = Render(mesh, fx.ground, &fx.views, options);
+  // Equal weights change nothing (up to rounding of the division).
+  options.sampling_weights.assign(mesh.vertices.size(), 3.0);
+  const RenderResult equal = Render(mesh, fx.ground, &fx.views, options);
+  EXPECT_LT(cv::norm(uniform.rays.reshape(1), equal.rays.reshape(1), cv::NORM_INF), 1e-4);
+  // Varying weights: every pixel's ray is sum a_i w_i r_i / sum a_i w_i.
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    options.sampling_weights[v] = 1.0 + 0.5 * std::sin(0.37 * static_cast<double>(v));
+  }
+  const RenderResult weighted = Render(mesh, fx.ground, &fx.views, options);
+  int checked = 0;
+  for (int y = 0; y < mesh.height; y += 3) {
+    for (int x = 0; x < mesh.width; x += 3) {
+      const int t = TriangleAt(mesh, x, y);
+      const auto& tri = mesh.triangles[t];
+      if (!mesh.vertices[tri[0]].covered || !mesh.vertices[tri[1]].covered ||
+          !mesh.vertices[tri[2]].covered) {
+        continue;
+      }
+      Eigen::Matrix3d pixels;
+      for (int k = 0; k < 3; ++k) pixels.col(k) << mesh.positions[tri[k]], 1.0;
+      const Eigen::Vector3d a = pixels.inverse() * Eigen::Vector3d(x, y, 1);
+      Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+      double norm = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double w = options.sampling_weights[tri[k]];
+        sum += a[k] * w * mesh.vertices[tri[k]].stuv;
+        norm += a[k] * w;
+      }
+      const glc::Ray want = glc::FromTwoPlane(mesh.frame, sum / norm);
+      const Eigen::Vector3d d = want.direction.normalized();
+      const float* r = weighted.rays.ptr<float>(y) + 6 * x;
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_NEAR(r[c], want.origin[c], 1e-4);
+        ASSERT_NEAR(r[3 + c], d[c], 1e-6);
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 500);
+  EXPECT_GT(cv::norm(uniform.rays.reshape(1), weighted.rays.reshape(1), cv::NORM_INF), 1e-3);
+}
+
 TEST(Tiler, UncoveredPolicy) {
   Fixture fx;
   // The view placed in the left part of a wider output: the rest is uncovered.
