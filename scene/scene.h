@@ -29,7 +29,7 @@
 //          (top at z = -0.25, bottom at z = -0.3); centred at the origin, z up.
 //  "figure": a four-legged creature with a distinct head (sphere with eyes and
 //          snout), body (ellipsoid) and tail (tapered curled tube), facing +x, on
-//          the same stand; x in [-0.6, 0.6], z in [-0.3, 0.45].
+//          the same stand; x in about [-0.65, 0.55], z up to about 0.5.
 //  "turntable": teapot and figure side by side on one stand of radius 1.3 m.
 //  Recommended turntable: centre (0,0,0), axis +z, radius 3.5 m (5 m for
 //  "turntable"), elevation ~20 degrees, horizontal FOV ~40 degrees (the CLI
