@@ -90,6 +90,9 @@ void WriteImage(const std::filesystem::path& path, const cv::Mat& image, PixelTy
   const cv::Mat contiguous = image.isContinuous() ? image : image.clone();
   OIIO::ImageSpec spec(contiguous.cols, contiguous.rows, contiguous.channels(),
                        OiioType(file_type));
+  // Same inputs, same output bytes: OpenImageIO would stamp the current time into
+  // EXR and TIFF headers; a fixed empty value keeps files reproducible.
+  spec.attribute("DateTime", "");
   WriteFileAtomic(path, [&](const std::filesystem::path& temporary) {
     auto output = OIIO::ImageOutput::create(temporary.string());
     if (!output) throw InputError(path.string() + ": no image writer for this extension");

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <limits>
 
+#include <OpenImageIO/imageio.h>
 #include <opencv2/core.hpp>
 
 #include "base/error.h"
@@ -74,6 +75,18 @@ TEST_F(IoTest, ImagesRoundTripInEveryWrittenFormat) {
     EXPECT_EQ(header.height, 7);
   }
   EXPECT_EQ(FileCount(), 5u);  // no temporaries left
+}
+
+TEST_F(IoTest, FilesCarryNoTimeOfWriting) {
+  // Same inputs, same output bytes: OpenImageIO would stamp the time of writing
+  // into EXR and TIFF headers ("DateTime"); rayspace writes it empty.
+  cv::Mat image(3, 3, CV_32FC1, cv::Scalar(0.25));
+  for (const char* name : {"x.exr", "x.tif"}) {
+    WriteImage(dir_ / name, image, PixelType::kFloat);
+    auto input = OIIO::ImageInput::open((dir_ / name).string());
+    ASSERT_TRUE(input) << name;
+    EXPECT_EQ(input->spec().get_string_attribute("DateTime"), "") << name;
+  }
 }
 
 TEST_F(IoTest, FloatIntoPngIsRefusedAndWritesNothing) {
