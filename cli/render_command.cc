@@ -30,6 +30,8 @@ void Add(CLI::App& app) {
       ->capture_default_str();
   app.add_flag("--fail-on-violations", job->fail_on_violations,
                "Exit with an error if the tiling breaks Table 2");
+  app.add_flag("--sampling-planes", job->sampling_planes,
+               "Fit sampling planes to the scene depth (paper sec. 5) and render with them");
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common] {
     if (!layout_map->empty()) job->layout_map = *layout_map;

@@ -13,6 +13,7 @@
 #include "mosaic/layout.h"
 #include "mosaic/light_field.h"
 #include "mosaic/mesh.h"
+#include "mosaic/sampling.h"
 #include "scene/scene.h"
 #include "scene/synth.h"
 
@@ -156,6 +157,24 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   options.strip_rows = job.strip_rows;
   options.quiet = job.quiet;
 
+  if (job.sampling_planes) {
+    start = Clock::now();
+    const auto depths = VertexSceneDepths(mesh, light_field);
+    const SamplingFit fit =
+        FitSamplingDepths(mesh, depths, ReferenceDepth(mesh, sequence), SamplingOptions{});
+    options.sampling_weights = fit.weights;
+    const DistortionStats before = MeasureDistortion(mesh, {}, depths);
+    const DistortionStats after = MeasureDistortion(mesh, fit.weights, depths);
+    result.summary["sampling_planes"] = {
+        {"model", std::string(ToString(fit.model))},
+        {"parameters", fit.parameters},
+        {"median_relative_error", fit.median_relative_error},
+        {"log_scale_stddev_before", before.log_scale_stddev},
+        {"log_scale_stddev_after", after.log_scale_stddev},
+        {"within_triangle_mean_before", before.within_triangle_mean},
+        {"within_triangle_mean_after", after.within_triangle_mean}};
+    timings["sampling_fit_s"] = Seconds(start);
+  }
   if (job.layout_map) {
     io::WriteImage(*job.layout_map, DrawLayoutMap(mesh, result.tiling), io::PixelType::kUint8);
   }

@@ -22,6 +22,10 @@ struct RenderJob {
   std::optional<std::filesystem::path> export_rays;      // 6-channel float EXR
   std::optional<int> supersampling;                      // overrides the layout's
   bool fail_on_violations = false;                       // Table 2 violations -> InputError
+  // Fit sampling planes (mosaic/sampling.h) to the light field's depth at the
+  // vertices and render with them; the summary reports the model and the
+  // distortion before and after.
+  bool sampling_planes = false;
   int strip_rows = 1024;                                 // rows rendered and written at once
   size_t cache_bytes = size_t{512} << 20;                // light field image budget
   bool quiet = false;
