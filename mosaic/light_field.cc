@@ -20,7 +20,8 @@
 namespace rayspace::mosaic {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+// OIIO's own cache: it only stages decodes that we copy into our blocks.
+constexpr int kOiioStagingMB = 32;
 
 // A view's geometry, flattened for the inner loops.
 struct ViewGeometry {
@@ -91,6 +92,9 @@ inline Eigen::Vector3f BilinearRgb(const Block& b, double x, double y) {
 // invent "curtain" surfaces. 3% keeps facades seen more than ~4 degrees off
 // grazing continuous (their per-pixel depth step is < 2% at 50 m and f = 550 px).
 constexpr float kDiscontinuity = 0.03f;
+
+// Views after the first with a valid hit search only t in [1 -+ kHitWindow] t_first.
+constexpr double kHitWindow = 0.05;
 
 // Depth of the view's surface at pixel (x, y): bilinear inside a continuous cell
 // with 4 valid samples, nearest sample otherwise; +inf where there is no surface
@@ -173,8 +177,8 @@ struct LightField::Impl {
   };
   void Select(const glc::Ray& ray, Pinned& pinned, std::vector<int>& scratch,
               std::vector<Candidate>& chosen, std::vector<double>& weights) const;
-  bool IntersectDepth(const glc::Ray& ray, int view, const Block& depth, double* t,
-                      Eigen::Vector2d* pixel) const;
+  bool IntersectDepth(const glc::Ray& ray, int view, const Block& depth, double t_min,
+                      double t_max, double* t, Eigen::Vector2d* pixel) const;
 };
 
 BlockPtr LightField::Impl::Load(int key) const {
@@ -232,9 +236,10 @@ BlockPtr LightField::Impl::Load(int key) const {
     }
     block->bytes = pixels * 3;
   }
-  // Our block now holds the pixels: drop OIIO's copy (an untiled file is one
-  // whole-image tile in its cache) so they are not held twice.
-  oiio->invalidate(name, true);
+  // Our block now holds the pixels. OIIO's own copy (an untiled file is one
+  // whole-image tile) stays in its small cache until OIIO evicts it; we do not
+  // invalidate it here (invalidating a file whose tile is still referenced trips
+  // OIIO 2.4's memory accounting).
   if (!ok) {
     (void)oiio->geterror();
     throw InputError(path.string() + ": cannot decode pixels");
@@ -370,7 +375,8 @@ void LightField::Impl::Candidates(const glc::Ray& ray, std::vector<int>& out) co
 }
 
 bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block& depth,
-                                      double* t_hit, Eigen::Vector2d* pixel_hit) const {
+                                      double t_min, double t_max, double* t_hit,
+                                      Eigen::Vector2d* pixel_hit) const {
   if (depth.depth_max <= 0) return false;
   const ViewGeometry& g = geometry[view];
   // The ray in the camera frame: X(t) = a + t b.
@@ -382,7 +388,8 @@ bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block
   if (std::abs(b.z()) < 1e-12 * b.norm()) return false;  // parallel to the image plane
   double t0 = (z_lo - a.z()) / b.z(), t1 = (z_hi - a.z()) / b.z();
   if (t0 > t1) std::swap(t0, t1);
-  t0 = std::max(t0, 0.0);
+  t0 = std::max(t0, t_min);
+  t1 = std::min(t1, t_max);
   if (!(t1 > t0)) return false;
   const Eigen::Vector3d xa = a + t0 * b, xb = a + t1 * b;
   if (!(xa.z() > 0) || !(xb.z() > 0)) return false;
@@ -496,7 +503,14 @@ void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned, std::vector<i
       const int v = order[i].second;
       double t;
       Eigen::Vector2d px;
-      if (!IntersectDepth(ray, v, Get(pinned, 2 * v + 1), &t, &px)) continue;
+      // After the first valid hit, the other views only search a window of
+      // +-kHitWindow around it (the best view sees along nearly the same ray, so
+      // a nearer surface would have been its hit): a short epipolar march.
+      const bool have_hit = std::isfinite(t_first);
+      const double t_min = have_hit ? (1 - kHitWindow) * t_first : 0.0;
+      const double t_max = have_hit ? (1 + kHitWindow) * t_first
+                                    : std::numeric_limits<double>::infinity();
+      if (!IntersectDepth(ray, v, Get(pinned, 2 * v + 1), t_min, t_max, &t, &px)) continue;
       const Eigen::Vector3d p = ray.origin + t * d;
       ranked.push_back({v, AngleBetween(d, p - geometry[v].center), t, px});
       t_first = std::min(t_first, t);
@@ -584,7 +598,7 @@ LightField::LightField(const calib::Sequence& sequence, const LightFieldOptions&
   impl_->BuildFootprints();
   impl_->oiio = OIIO::ImageCache::create(/*shared=*/false);
   // OIIO's own cache only stages one decode at a time (we copy and invalidate).
-  impl_->oiio->attribute("max_memory_MB", 64.0f);
+  impl_->oiio->attribute("max_memory_MB", static_cast<float>(kOiioStagingMB));
   impl_->oiio->attribute("autotile", 0);
   impl_->oiio->attribute("forcefloat", 0);
 }

@@ -23,6 +23,10 @@
 //       ray comes out in front of the surface again. The ray's surface is the nearest valid hit; views whose hit is
 //       farther (by more than 1% of their distance) see past something the ray
 //       meets and are dropped (occlusion handled by each view's own depth).
+//       Speed: the first view (in pre-rank order) with a valid hit marches the
+//       whole depth range; the others only t in [0.95, 1.05] t_first (the
+//       best view sees along nearly the same ray, so a surface nearer than its
+//       hit would have been its hit).
 //  3. Weights (ULR): theta_i = angle between d and the view's ray to P
 //     (P - C_i); the k smallest are kept, w_i = (1 - theta_i / theta_thr) /
 //     max(theta_i, 1e-6) with theta_thr the (k+1)-th smallest angle (or
@@ -34,15 +38,13 @@
 //     1 and depth = t of P (hit = o + t d).
 //
 // Image memory. Source images are read through a private OpenImageIO
-// ImageCache (its own small budget, whole-image get_pixels), copied into
+// ImageCache (its own budget of 32 MB, whole-image get_pixels), copied into
 // rayspace's own buffers — 8-bit RGB colour and float depth, one block per view
 // — and held in an LRU of at most `cache_bytes` (a block in use by a running
 // Sample call is pinned, so memory may exceed the budget by the blocks one batch
 // needs at once: the colour blocks of the views it blends and, with depth maps,
 // the depth blocks of the views it intersects, at most k + 16 per concurrent
-// batch). After a block is
-// copied the file is invalidated in the OIIO cache, so pixels are never held
-// twice. Untiled JPEG/PNG sources cannot be read partially without decoding
+// batch). OIIO's cache holds at most its 32 MB of staged decodes on top. Untiled JPEG/PNG sources cannot be read partially without decoding
 // from the top, so they would thrash a small tile cache; we therefore decode
 // each image once per residency as a whole-image block, and resample from our
 // buffers in a tight loop (no per-sample TextureSystem lookups). Rays of one
