@@ -143,7 +143,15 @@ Curve MakeCurve(const FlightPathOptions& options) {
       if (!options.from.allFinite() || !options.to.allFinite()) throw InputError("line: from/to must be finite");
       RequireFinite(options.altitude, "altitude");
       const Eigen::Vector3d from(options.from.x(), options.from.y(), options.altitude);
-      const Eigen::Vector3d to(options.to.x(), options.to.y(), options.altitude);
+      Eigen::Vector3d to(options.to.x(), options.to.y(), options.altitude);
+      if (options.line_length != 0) {
+        if (!(options.line_length > 0) || !std::isfinite(options.line_length)) {
+          throw InputError("line length: must be > 0");
+        }
+        RequireFinite(options.line_heading_deg, "heading");
+        const Eigen::Vector2d h = CosSinDeg(options.line_heading_deg);
+        to = from + options.line_length * Eigen::Vector3d(h.x(), h.y(), 0);
+      }
       curve.length = (to - from).norm();
       if (!(curve.length > 0)) throw InputError("line: from and to must differ");
       const Eigen::Vector3d direction = (to - from) / curve.length;
@@ -347,6 +355,10 @@ Sequence MakeFlightPathSequence(const FlightPathOptions& options,
       generator["shape"] = "line";
       generator["from"] = XyJson(options.from);
       generator["to"] = XyJson(options.to);
+      if (options.line_length != 0) {
+        generator["line_length"] = options.line_length;
+        generator["line_heading_deg"] = options.line_heading_deg;
+      }
       generator["altitude"] = options.altitude;
       break;
     case FlightShape::kArc:

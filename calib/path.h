@@ -43,6 +43,10 @@ struct FlightPathOptions {
   Eigen::Vector2d from{-100, 0};
   Eigen::Vector2d to{100, 0};
   double altitude = 80;  // metres, z of the line and the arc
+  // Alternatively (line_length > 0): the line starts at `from` and runs
+  // line_length metres along the heading line_heading_deg; `to` is ignored.
+  double line_length = 0;
+  double line_heading_deg = 0;
   // kArc.
   Eigen::Vector2d arc_center{0, 0};
   double arc_radius = 100;

@@ -57,6 +57,10 @@ void AddPathCommands(CLI::App& calib) {
       ->capture_default_str();
   flight->add_option("--from", f.from, "Line start X,Y [m]")->delimiter(',')->expected(2);
   flight->add_option("--to", f.to, "Line end X,Y [m]")->delimiter(',')->expected(2);
+  flight->add_option("--length", f.options.line_length,
+                     "Line length [m] from --from along --heading (instead of --to)");
+  flight->add_option("--heading", f.options.line_heading_deg,
+                     "Line heading [deg from +x towards +y] (with --length)")->capture_default_str();
   flight->add_option("--altitude", f.options.altitude, "Altitude (z) of line and arc [m]")->capture_default_str();
   flight->add_option("--arc-center", f.arc_center, "Arc centre X,Y [m]")->delimiter(',')->expected(2);
   flight->add_option("--arc-radius", f.options.arc_radius, "Arc radius [m]")->capture_default_str();

@@ -66,6 +66,25 @@ TEST(FlightPath, ObliqueAndHeadingOffset) {
   EXPECT_NEAR(CameraCenter(cameras[1]).y(), 25, kExact);
 }
 
+TEST(FlightPath, LineByHeadingAndLength) {
+  FlightPathOptions options;
+  options.from = {10, 20};
+  options.line_length = 50;
+  options.line_heading_deg = 90;  // +y
+  options.frame_count = 6;
+  const auto cameras = GenerateFlightPath(options);
+  ASSERT_EQ(cameras.size(), 6u);
+  EXPECT_EQ(CameraCenter(cameras.back()), Eigen::Vector3d(10, 70, 80));  // exact at 90 degrees
+  // Nadir, image up along +y.
+  EXPECT_LT((-cameras[0].world_from_cam.linear().col(1) - Eigen::Vector3d::UnitY()).norm(), kExact);
+  options.line_heading_deg = 30;
+  const Eigen::Vector3d end = CameraCenter(GenerateFlightPath(options).back());
+  EXPECT_NEAR(end.x(), 10 + 50 * std::cos(M_PI / 6), 1e-12);
+  EXPECT_NEAR(end.y(), 20 + 50 * std::sin(M_PI / 6), 1e-12);
+  options.line_length = -1;
+  EXPECT_THROW(GenerateFlightPath(options), InputError);
+}
+
 TEST(FlightPath, Spacing) {
   FlightPathOptions options;
   options.frame_count = 0;
