@@ -26,6 +26,11 @@ void Add(CLI::App& app) {
                  "Also write per-pixel rays: 6-channel float EXR (origin xyz, direction xyz)");
   CLI::Option* samples_option = app.add_option(
       "--samples", *samples, "Supersampling per axis, 1-16 (default: the layout's)");
+  auto* pixel_type = new std::string();
+  app.add_option("--pixel-type", *pixel_type,
+                 "Output pixel type: uint8, uint16, half, float (default: PNG uint8, TIFF "
+                 "uint16, EXR half)")
+      ->check(CLI::IsMember({"uint8", "uint16", "half", "float"}));
   app.add_option("--strip-rows", job->strip_rows, "Rows rendered and written at once")
       ->capture_default_str();
   app.add_flag("--fail-on-violations", job->fail_on_violations,
@@ -33,7 +38,12 @@ void Add(CLI::App& app) {
   app.add_flag("--sampling-planes", job->sampling_planes,
                "Fit sampling planes to the scene depth (paper sec. 5) and render with them");
   const CommonOptions* common = &AddCommonOptions(app);
-  app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common] {
+  app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common,
+                pixel_type] {
+    if (*pixel_type == "uint8") job->pixel_type = io::PixelType::kUint8;
+    if (*pixel_type == "uint16") job->pixel_type = io::PixelType::kUint16;
+    if (*pixel_type == "half") job->pixel_type = io::PixelType::kHalf;
+    if (*pixel_type == "float") job->pixel_type = io::PixelType::kFloat;
     if (!layout_map->empty()) job->layout_map = *layout_map;
     if (!ground_truth->empty()) job->ground_truth = *ground_truth;
     if (!export_rays->empty()) job->export_rays = *export_rays;

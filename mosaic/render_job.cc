@@ -61,6 +61,14 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     }
   }
   if (job.ground_truth) CheckImagePath(*job.ground_truth, "--ground-truth");
+  if (job.pixel_type == io::PixelType::kHalf || job.pixel_type == io::PixelType::kFloat) {
+    for (const auto* path : {&job.output, job.ground_truth ? &*job.ground_truth : nullptr}) {
+      if (path != nullptr && Lower(path->extension().string()) == ".png") {
+        throw InputError("--pixel-type: " + path->string() +
+                         ": PNG files hold 8/16-bit integers, not float");
+      }
+    }
+  }
   if (job.export_rays && Lower(job.export_rays->extension().string()) != ".exr") {
     throw InputError("--export-rays " + job.export_rays->string() +
                      ": writes a 6-channel float EXR; name it *.exr");
@@ -181,6 +189,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   start = Clock::now();
   RenderFiles files;
   files.image = job.output;
+  files.image_type = job.pixel_type;
   files.rays = job.export_rays;
   result.panorama = RenderToFiles(mesh, light_field, &light_field, options, files);
   timings["render_s"] = Seconds(start);
@@ -188,6 +197,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     start = Clock::now();
     RenderFiles truth_files;
     truth_files.image = *job.ground_truth;
+    truth_files.image_type = job.pixel_type;
     result.ground_truth = RenderToFiles(mesh, *truth, nullptr, options, truth_files);
     timings["ground_truth_s"] = Seconds(start);
   }

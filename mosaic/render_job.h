@@ -21,6 +21,7 @@ struct RenderJob {
   std::optional<std::filesystem::path> ground_truth;     // ray-traced image of the same rays
   std::optional<std::filesystem::path> export_rays;      // 6-channel float EXR
   std::optional<int> supersampling;                      // overrides the layout's
+  std::optional<io::PixelType> pixel_type;               // output and ground truth; none: by extension
   bool fail_on_violations = false;                       // Table 2 violations -> InputError
   // Fit sampling planes (mosaic/sampling.h) to the light field's depth at the
   // vertices and render with them; the summary reports the model and the
