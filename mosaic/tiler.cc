@@ -29,8 +29,11 @@ struct TriangleJob {
   int fragment = -1;   // kCopy
 };
 
+// Jobs for triangles [first, last) (a strip's cell rows: memory stays bounded
+// by the strip, not the mesh).
 std::vector<TriangleJob> PrepareTriangles(const RayMesh& mesh, bool allow_copy,
-                                          const std::vector<double>& weights) {
+                                          const std::vector<double>& weights, size_t first,
+                                          size_t last) {
   // FromTwoPlane is affine in (s,t,u,v): world = A stuv + b.
   Eigen::Matrix<double, 6, 4> affine;
   Eigen::Matrix<double, 6, 1> offset;
@@ -43,10 +46,10 @@ std::vector<TriangleJob> PrepareTriangles(const RayMesh& mesh, bool allow_copy,
       affine.col(k) -= offset;
     }
   }
-  std::vector<TriangleJob> jobs(mesh.triangles.size());
-  tbb::parallel_for(size_t{0}, mesh.triangles.size(), [&](size_t t) {
+  std::vector<TriangleJob> jobs(last - first);
+  tbb::parallel_for(first, last, [&](size_t t) {
     const auto& tri = mesh.triangles[t];
-    TriangleJob& job = jobs[t];
+    TriangleJob& job = jobs[t - first];
     if (!mesh.vertices[tri[0]].covered || !mesh.vertices[tri[1]].covered ||
         !mesh.vertices[tri[2]].covered) {
       return;
@@ -110,7 +113,7 @@ struct TileScratch {
 
 // Renders one tile [x0,x1) x [y0,y1) (absolute output rows) into rgba/rays rows
 // offset by `row_begin`.
-void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
+void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs, int first,
                 const scene::RadianceSource& source, const ViewSampler* sampler,
                 const RenderOptions& options, int x0, int x1, int y0, int y1, int row_begin,
                 cv::Mat* rgba, cv::Mat* rays, RenderStats* stats) {
@@ -144,7 +147,7 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
       for (int k = 0; k < tw * n; ++k) {
         const double x = x0 + (k + 0.5) / n - 0.5;
         const int triangle = TriangleAt(mesh, x, y);
-        const TriangleJob& job = jobs[triangle];
+        const TriangleJob& job = jobs[triangle - first];
         const bool same = triangle == current;
         current = triangle;
         const size_t sample = (static_cast<size_t>(py) * tw + k / n) * samples_per_pixel +
@@ -254,7 +257,7 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
       float* out = rays->ptr<float>(y0 + py - row_begin);
       for (int px = 0; px < tw; ++px) {
         const double x = x0 + px;
-        const TriangleJob& job = jobs[TriangleAt(mesh, x, y)];
+        const TriangleJob& job = jobs[TriangleAt(mesh, x, y) - first];
         float* o = out + 6 * (x0 + px);
         std::fill(o, o + 6, 0.0f);
         std::optional<glc::Ray> ray;
@@ -275,6 +278,19 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs,
       }
     }
   }
+}
+
+int64_t CountCopyTriangles(const RayMesh& mesh, const RenderOptions& options) {
+  if (!options.use_copy_path) return 0;
+  int64_t count = 0;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    if (mesh.vertices[tri[0]].covered && mesh.vertices[tri[1]].covered &&
+        mesh.vertices[tri[2]].covered && CopyFragment(mesh, static_cast<int>(t)) >= 0) {
+      ++count;
+    }
+  }
+  return count;
 }
 
 void CheckOptions(const RenderOptions& options) {
@@ -342,8 +358,14 @@ RenderResult RenderRows(const RayMesh& mesh, const scene::RadianceSource& source
   for (double w : options.sampling_weights) {
     RAYSPACE_CHECK(std::isfinite(w) && w > 0, "sampling weight " << w << " (must be > 0)");
   }
-  const std::vector<TriangleJob> jobs =
-      PrepareTriangles(mesh, options.use_copy_path, options.sampling_weights);
+  // Cell rows that samples of rows [row_begin, row_end) can fall in (samples lie
+  // within half a pixel of the pixel centres; TriangleAt clamps to the grid).
+  const int cell_row_begin = std::clamp(row_begin / mesh.cell_px, 0, mesh.cells_y - 1);
+  const int cell_row_end = std::clamp(row_end / mesh.cell_px + 1, cell_row_begin + 1, mesh.cells_y);
+  const int first = 2 * cell_row_begin * mesh.cells_x;
+  const int last = 2 * cell_row_end * mesh.cells_x;
+  const std::vector<TriangleJob> jobs = PrepareTriangles(
+      mesh, options.use_copy_path, options.sampling_weights, first, last);
   RenderResult result;
   const int rows = row_end - row_begin;
   result.rgba = cv::Mat(rows, mesh.width, CV_32FC4, cv::Scalar::all(0));
@@ -365,7 +387,7 @@ RenderResult RenderRows(const RayMesh& mesh, const scene::RadianceSource& source
     const int x0 = tx * t, x1 = std::min(mesh.width, x0 + t);
     const int y0 = std::max(row_begin, ty * t), y1 = std::min(row_end, ty * t + t);
     if (y0 < y1) {
-      RenderTile(mesh, jobs, source, sampler, options, x0, x1, y0, y1, row_begin,
+      RenderTile(mesh, jobs, first, source, sampler, options, x0, x1, y0, y1, row_begin,
                  &result.rgba, options.export_rays ? &result.rays : nullptr, &tile_stats[tile]);
     }
     progress.Advance();
@@ -378,7 +400,7 @@ RenderResult RenderRows(const RayMesh& mesh, const scene::RadianceSource& source
     result.stats.rays_sampled += s.rays_sampled;
     result.stats.view_samples += s.view_samples;
   }
-  for (const TriangleJob& job : jobs) result.stats.copy_triangles += job.kind == TriangleJob::kCopy;
+  result.stats.copy_triangles = CountCopyTriangles(mesh, options);
   return result;
 }
 
