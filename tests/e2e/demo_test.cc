@@ -184,6 +184,29 @@ TEST(DemoOutputTest, BadOutputGivesOneLineErrorAndWritesNothing) {
   fs::remove_all(scratch);
 }
 
+std::string FileBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
+
+TEST(DemoDeterminismTest, SameBytesForOneAndTwoThreads) {
+  const fs::path scratch = TempDir("threads");
+  fs::remove_all(scratch);
+  fs::create_directories(scratch);
+  const std::string small = " -q --width 96 --height 72 --spacing 15 --key-views 3 -o ";
+  ASSERT_EQ(RunRayspace("demo -j 1" + small + (scratch / "one").string(), scratch).exit_code, 0);
+  ASSERT_EQ(RunRayspace("demo -j 2" + small + (scratch / "two").string(), scratch).exit_code, 0);
+  for (const char* name : {"panorama.png", "ground_truth.png", "layout_map.png", "rays.exr",
+                           "layout.json"}) {
+    const std::string one = FileBytes(scratch / "one" / name);
+    EXPECT_FALSE(one.empty()) << name;
+    EXPECT_EQ(one, FileBytes(scratch / "two" / name)) << name;
+  }
+  fs::remove_all(scratch);
+}
+
 TEST(DemoOutputTest, BadOptionsAreInputErrors) {
   DemoOptions options = SmallDemo(TempDir("opts"));
   options.crop_fraction = 0;
