@@ -14,10 +14,6 @@ namespace {
 // coordinates, far below a pixel.
 constexpr double kOnBoundaryPx = 1e-9;
 
-double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return a.x() * b.y() - a.y() * b.x();
-}
-
 // Parameters t in (0,1) along a->b where it crosses the edges of `polygon`.
 void AddCrossings(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                   const std::vector<Eigen::Vector2d>& polygon, std::vector<double>* ts) {
@@ -38,14 +34,6 @@ void AddCrossings(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
     const double t = (v - a).dot(r) / len2;
     if (t > 0 && t < 1 && (a + t * r - v).norm() < kOnBoundaryPx) ts->push_back(t);
   }
-}
-
-double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
-                       const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - p).norm();
 }
 
 }  // namespace

@@ -13,18 +13,6 @@ namespace {
 // quantity, far above rounding of coordinates up to ~1e6 px.
 constexpr double kPolygonEps = 1e-9;
 
-double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return a.x() * b.y() - a.y() * b.x();
-}
-
-double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
-                       const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (a + t * ab - p).norm();
-}
-
 bool OnSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return std::min(a.x(), b.x()) - kPolygonEps <= p.x() && p.x() <= std::max(a.x(), b.x()) + kPolygonEps &&
          std::min(a.y(), b.y()) - kPolygonEps <= p.y() && p.y() <= std::max(a.y(), b.y()) + kPolygonEps;
@@ -76,6 +64,19 @@ const calib::View* FindView(const calib::Sequence& sequence, const std::string& 
 }
 
 }  // namespace
+
+double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                       const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
 
 double PolygonArea(const std::vector<Eigen::Vector2d>& polygon) {
   double twice = 0;

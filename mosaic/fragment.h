@@ -85,6 +85,12 @@ class FragmentRays {
 
 // --- Polygon helpers (pixels) ------------------------------------------------
 
+// z of the 3D cross product of (a, 0) and (b, 0).
+double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b);
+// Distance from p to the segment [a, b] (a point if a == b).
+double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                       const Eigen::Vector2d& b);
+
 // Signed area (positive for positive orientation in x right / y down numbers).
 double PolygonArea(const std::vector<Eigen::Vector2d>& polygon);
 // True if two non-adjacent edges intersect (touching included).
