@@ -115,7 +115,10 @@ struct AnimationJob {
 // Loads and resolves the spec, builds and checks every frame's mesh (all input
 // errors surface here, before anything is written), then renders the frames into
 // a staging folder next to output_dir and moves them, with report.json, into
-// output_dir at the end (nothing is left behind on failure). Throws InputError
+// output_dir at the end (nothing is left behind on failure). With an opaque
+// "uncovered" colour in the base layout, each frame is composited over it
+// (pixels the light field does not see, alpha < 1, get the colour), so frames
+// are opaque; with the default transparent policy they keep their alpha. Throws InputError
 // if output_dir exists and is not an empty directory (unless force). Returns the
 // report (also written to output_dir/report.json):
 //   {"version", "spec", "layout", "sequence", "frames", "output": {width, height},
