@@ -89,6 +89,11 @@ Eigen::Vector2d AnchorPixel(const calib::Camera& camera, const Eigen::Vector3d& 
   return *pixel;
 }
 
+// "FILE: key" for a top-level field of the spec (the layout's error style).
+std::string Top(std::string_view where, std::string_view key) {
+  return std::string(where) + ": " + std::string(key);
+}
+
 }  // namespace
 
 std::string FrameFileName(const std::string& pattern, int frame) {
@@ -111,33 +116,33 @@ AnimationSpec AnimationSpecFromJson(const nlohmann::json& json,
   spec.where = where;
   if (!json.is_object()) throw InputError(where + ": expected a JSON object");
   const int version =
-      io::RequireInt(io::RequireField(json, "version", where), io::FieldName(where, "version"));
+      io::RequireInt(io::RequireField(json, "version", where), Top(where, "version"));
   if (version != kAnimationVersion) {
-    throw InputError(io::FieldName(where, "version") + ": unsupported version " +
+    throw InputError(Top(where, "version") + ": unsupported version " +
                      std::to_string(version) + " (expected " +
                      std::to_string(kAnimationVersion) + ")");
   }
   const std::string layout = io::RequireString(io::RequireField(json, "layout", where),
-                                               io::FieldName(where, "layout"));
-  if (layout.empty()) throw InputError(io::FieldName(where, "layout") + ": empty path");
+                                               Top(where, "layout"));
+  if (layout.empty()) throw InputError(Top(where, "layout") + ": empty path");
   spec.layout = std::filesystem::absolute(base_dir / layout).lexically_normal();
 
   spec.frame_count =
-      io::RequireInt(io::RequireField(json, "frames", where), io::FieldName(where, "frames"));
+      io::RequireInt(io::RequireField(json, "frames", where), Top(where, "frames"));
   if (spec.frame_count < 1) {
-    throw InputError(io::FieldName(where, "frames") + ": must be at least 1, got " +
+    throw InputError(Top(where, "frames") + ": must be at least 1, got " +
                      std::to_string(spec.frame_count));
   }
   if (spec.frame_count > 100000) {
-    throw InputError(io::FieldName(where, "frames") + ": at most 100000, got " +
+    throw InputError(Top(where, "frames") + ": at most 100000, got " +
                      std::to_string(spec.frame_count));
   }
   if (const nlohmann::json* output = io::OptionalField(json, "output", where)) {
-    spec.output_pattern = io::RequireString(*output, io::FieldName(where, "output"));
+    spec.output_pattern = io::RequireString(*output, Top(where, "output"));
   }
-  CheckPattern(spec.output_pattern, io::FieldName(where, "output"));
+  CheckPattern(spec.output_pattern, Top(where, "output"));
 
-  const std::string animate_where = io::FieldName(where, "animate");
+  const std::string animate_where = Top(where, "animate");
   const nlohmann::json& animate =
       io::RequireArray(io::RequireField(json, "animate", where), animate_where);
   if (animate.empty()) throw InputError(animate_where + ": expected at least one fragment");
@@ -203,7 +208,7 @@ int SweepView(const FragmentSweep& sweep, int frame, int frame_count) {
 ResolvedAnimation ResolveAnimation(const AnimationSpec& spec) {
   ResolvedAnimation result;
   result.spec = spec;
-  const std::string layout_where = io::FieldName(spec.where, "layout");
+  const std::string layout_where = Top(spec.where, "layout");
   if (!std::filesystem::is_regular_file(spec.layout)) {
     throw InputError(layout_where + ": " + spec.layout.string() + ": no such file");
   }
@@ -212,7 +217,7 @@ ResolvedAnimation ResolveAnimation(const AnimationSpec& spec) {
   const int view_count = static_cast<int>(result.sequence.views.size());
   for (size_t i = 0; i < spec.sweeps.size(); ++i) {
     const FragmentSweep& sweep = spec.sweeps[i];
-    const std::string entry_where = io::IndexName(io::FieldName(spec.where, "animate"), i);
+    const std::string entry_where = io::IndexName(Top(spec.where, "animate"), i);
     int index = -1;
     for (size_t f = 0; f < result.base.fragments.size(); ++f) {
       if (result.base.fragments[f].name == sweep.fragment) index = static_cast<int>(f);
@@ -287,7 +292,7 @@ Layout FrameLayout(const ResolvedAnimation& animation, int frame) {
           [&](const calib::View& v) { return v.id == fragment.view; });
       RAYSPACE_CHECK(base_view != animation.sequence.views.end(), "resolved view vanished");
       const std::string where = io::FieldName(
-          io::IndexName(io::FieldName(animation.spec.where, "animate"), i), "anchor");
+          io::IndexName(Top(animation.spec.where, "animate"), i), "anchor");
       const Eigen::Vector2d p0 = AnchorPixel(base_view->camera, *sweep.anchor, where, "base view");
       const Eigen::Vector2d pv = AnchorPixel(view.camera, *sweep.anchor, where, "view");
       const Eigen::Vector2d shift = pv - p0;
