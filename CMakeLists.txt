@@ -17,7 +17,8 @@ option(RAYSPACE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 # Warnings for project targets only (third-party headers are SYSTEM includes).
 add_library(rayspace_warnings INTERFACE)
 target_compile_options(rayspace_warnings INTERFACE -Wall -Wextra -Wpedantic
-  -Wno-deprecated-enum-enum-conversion)  # OpenCV 4.6 headers under C++20
+  -Wno-deprecated-enum-enum-conversion  # OpenCV 4.6 headers under C++20
+  -Wno-maybe-uninitialized)  # GCC 12 false positives inside Eigen's fixed-size SVD/LU
 if(RAYSPACE_WERROR)
   target_compile_options(rayspace_warnings INTERFACE -Werror)
 endif()
