@@ -18,7 +18,8 @@ option(RAYSPACE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 add_library(rayspace_warnings INTERFACE)
 target_compile_options(rayspace_warnings INTERFACE -Wall -Wextra -Wpedantic
   -Wno-deprecated-enum-enum-conversion  # OpenCV 4.6 headers under C++20
-  -Wno-maybe-uninitialized)  # GCC 12 false positives inside Eigen's fixed-size SVD/LU
+  -Wno-maybe-uninitialized  # GCC 12 false positives inside Eigen's fixed-size SVD/LU
+  -Wno-restrict)  # GCC 12 false positive on "literal" + std::string (GCC bug 105329)
 if(RAYSPACE_WERROR)
   target_compile_options(rayspace_warnings INTERFACE -Werror)
 endif()

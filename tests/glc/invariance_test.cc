@@ -81,7 +81,9 @@ TEST(InvarianceTest, PermutationsAndPlaneShifts) {
       ASSERT_EQ(c.type, type) << "shifted: " << Describe(c);
       // The singular geometry is the same in world coordinates.
       const Classification before = Classify(glc);
-      if (before.center) EXPECT_LT((*before.center - *c.center).norm(), 1e-8 * spacing + 1e-8);
+      if (before.center) {
+        EXPECT_LT((*before.center - *c.center).norm(), 1e-8 * spacing + 1e-8);
+      }
       ASSERT_EQ(before.slits.size(), c.slits.size());
     }
   }
