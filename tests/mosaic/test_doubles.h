@@ -64,7 +64,7 @@ inline calib::Sequence MakeSequence(const std::vector<calib::Camera>& cameras) {
   sequence.kind = calib::SequenceKind::kFlightPath;
   for (size_t i = 0; i < cameras.size(); ++i) {
     calib::View view;
-    char id[16];
+    char id[32];
     std::snprintf(id, sizeof(id), "%04zu", i);
     view.id = id;
     view.camera = cameras[i];

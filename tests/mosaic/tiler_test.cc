@@ -223,7 +223,9 @@ TEST(Tiler, SupersamplingAveragesSubpixelSamples) {
   }
   const cv::Vec4f got = result.rgba.at<cv::Vec4f>(20, 10);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], sum[c] / 9, 1e-5);
-  EXPECT_THROW(Render(mesh, fx.ground, nullptr, RenderOptions{.supersampling = 17}), InputError);
+  RenderOptions too_many;
+  too_many.supersampling = 17;
+  EXPECT_THROW(Render(mesh, fx.ground, nullptr, too_many), InputError);
 }
 
 TEST(Tiler, SamplingWeightsGiveTheWeightedRayPerPixel) {
