@@ -6,6 +6,7 @@
 #include "mosaic/animation.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 
@@ -22,7 +23,8 @@ namespace fs = std::filesystem;
 constexpr int kSize = 64;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rayspace_animation_test_" + name);
+  const fs::path dir = fs::temp_directory_path() /
+                       ("rayspace_animation_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

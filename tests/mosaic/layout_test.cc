@@ -4,6 +4,7 @@
 #include "mosaic/layout.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <fstream>
@@ -21,7 +22,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rayspace_layout_test_" + name);
+  const fs::path dir = fs::temp_directory_path() /
+                       ("rayspace_layout_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -209,7 +211,8 @@ TEST(Layout, BadReferencesToTheSequenceNameTheField) {
 // --- Through the CLI: exit code 2, one line, nothing written ---------------------
 
 int RunCommand(const std::string& command, std::string* stderr_text) {
-  const fs::path log = fs::temp_directory_path() / "rayspace_layout_test_stderr.txt";
+  const fs::path log = fs::temp_directory_path() /
+                       ("rayspace_layout_test_stderr_" + std::to_string(::getpid()) + ".txt");
   const int status = std::system((command + " 2> " + log.string()).c_str());
   std::ifstream in(log);
   stderr_text->assign(std::istreambuf_iterator<char>(in), {});

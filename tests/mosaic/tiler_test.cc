@@ -3,6 +3,7 @@
 #include "mosaic/tiler.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <tbb/task_arena.h>
 
 #include <filesystem>
@@ -41,7 +42,8 @@ Layout OneViewLayout(const Eigen::Affine2d& placement, int width, int height, in
 }
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("rayspace_tiler_test_" + name);
+  const fs::path dir = fs::temp_directory_path() /
+                       ("rayspace_tiler_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
