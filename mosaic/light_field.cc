@@ -67,24 +67,7 @@ using BlockPtr = std::shared_ptr<const Block>;
 
 // Bilinear colour at pixel (x, y) (clamped to the border pixels).
 inline Eigen::Vector3f BilinearRgb(const Block& b, double x, double y) {
-  x = std::clamp(x, 0.0, static_cast<double>(b.width - 1));
-  y = std::clamp(y, 0.0, static_cast<double>(b.height - 1));
-  const int x0 = std::min(static_cast<int>(x), b.width - 2 < 0 ? 0 : b.width - 2);
-  const int y0 = std::min(static_cast<int>(y), b.height - 2 < 0 ? 0 : b.height - 2);
-  const int x1 = std::min(x0 + 1, b.width - 1), y1 = std::min(y0 + 1, b.height - 1);
-  const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
-  const uint8_t* p00 = &b.rgb[(static_cast<size_t>(y0) * b.width + x0) * 3];
-  const uint8_t* p10 = &b.rgb[(static_cast<size_t>(y0) * b.width + x1) * 3];
-  const uint8_t* p01 = &b.rgb[(static_cast<size_t>(y1) * b.width + x0) * 3];
-  const uint8_t* p11 = &b.rgb[(static_cast<size_t>(y1) * b.width + x1) * 3];
-  const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay,
-              w11 = ax * ay;
-  constexpr float kScale = 1.0f / 255.0f;
-  Eigen::Vector3f c;
-  for (int ch = 0; ch < 3; ++ch) {
-    c[ch] = (w00 * p00[ch] + w10 * p10[ch] + w01 * p01[ch] + w11 * p11[ch]) * kScale;
-  }
-  return c;
+  return BilinearRgb8(b.rgb.data(), b.width, b.height, x, y);
 }
 
 // Depth cells whose 4 samples differ by more than this fraction of the nearest
@@ -461,8 +444,10 @@ void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned, std::vector<i
   const Eigen::Vector3d d = ray.direction;
   if (!(d.squaredNorm() > 0) || !d.allFinite() || !ray.origin.allFinite()) return;
 
-  std::vector<Candidate> ranked;  // small: candidates of one grid cell
-  ranked.reserve(scratch.size());
+  // Small (the candidates of one grid cell); reused from ray to ray of a thread
+  // (an allocation per ray cost more than the plane proxy's projection).
+  thread_local std::vector<Candidate> ranked;
+  ranked.clear();
   const double dz = d.z();
   const double t_plane = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
   const bool hits_plane = t_plane > 0;
@@ -484,8 +469,8 @@ void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned, std::vector<i
     // intersect the best few views' depth surfaces.
     Eigen::Vector3d reference = p_plane;
     if (!hits_plane) reference = ray.origin + d.normalized() * 100.0;
-    std::vector<std::pair<double, int>> order;
-    order.reserve(scratch.size());
+    thread_local std::vector<std::pair<double, int>> order;  // reused, like `ranked`
+    order.clear();
     for (int v : scratch) {
       const ViewGeometry& g = geometry[v];
       if (!((g.cam_from_world * (reference - g.center)).z() > 0)) continue;
@@ -651,6 +636,18 @@ void LightField::SampleView(size_t view_index, std::span<const Eigen::Vector2d> 
     s.alpha = 1;
     s.depth = 0;
   }
+}
+
+PinnedViewImage LightField::PinViewImage(size_t view_index) const {
+  RAYSPACE_CHECK(view_index < impl_->geometry.size(),
+                 "view " << view_index << " of " << impl_->geometry.size());
+  const BlockPtr block = impl_->Acquire(static_cast<int>(2 * view_index));
+  PinnedViewImage image;
+  image.rgb = block->rgb.data();
+  image.width = block->width;
+  image.height = block->height;
+  image.hold = block;
+  return image;
 }
 
 std::vector<LightField::ViewWeight> LightField::SelectViews(const glc::Ray& ray) const {

@@ -11,6 +11,7 @@
 #include "base/error.h"
 #include "io/atomic_file.h"
 #include "io/progress.h"
+#include "mosaic/light_field.h"
 
 namespace rayspace::mosaic {
 namespace {
@@ -94,21 +95,20 @@ std::vector<TriangleJob> PrepareTriangles(const RayMesh& mesh, bool allow_copy,
   return jobs;
 }
 
-// Per sample: where its answer is. batch -1 = uncovered, 0 = the ray batch,
-// 1 + g = view group g.
-struct SampleRef {
-  int batch;
-  int index;
-};
-
 // Per-thread buffers reused from tile to tile (allocation and page faults of
 // fresh per-tile vectors cost more than the rasterisation itself).
 struct TileScratch {
-  std::vector<SampleRef> refs;
+  std::vector<int8_t> kind;                // per sample: -1 uncovered, 0 ray, 1 copy
+  std::vector<scene::RaySample> values;    // per sample: its answer (covered samples)
+  std::vector<int> column_cell;            // per sample column: grid cell column i
+  std::vector<double> column_fraction;     // per sample column: (x - x_i) / w_i
   std::vector<glc::Ray> ray_batch;
+  std::vector<int> ray_sample;             // sample of each ray in ray_batch
   std::vector<scene::RaySample> ray_out;
-  std::vector<std::vector<Eigen::Vector2d>> group_pixels;
-  std::vector<std::vector<scene::RaySample>> group_out;
+  std::vector<std::vector<Eigen::Vector2d>> group_pixels;  // generic ViewSampler
+  std::vector<std::vector<int>> group_sample;
+  std::vector<scene::RaySample> group_out;
+  std::vector<std::pair<int, PinnedViewImage>> images;    // LightField: fragment -> image
 };
 
 // Renders one tile [x0,x1) x [y0,y1) (absolute output rows) into rgba/rays rows
@@ -122,31 +122,66 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs, int f
   const int samples_per_pixel = n * n;
   const size_t sample_count = static_cast<size_t>(tw) * th * samples_per_pixel;
   thread_local TileScratch scratch;
-  std::vector<SampleRef>& refs = scratch.refs;
-  refs.assign(sample_count, {-1, 0});
+  std::vector<int8_t>& kind = scratch.kind;
+  kind.assign(sample_count, -1);
+  std::vector<scene::RaySample>& values = scratch.values;
+  if (values.size() < sample_count) values.resize(sample_count);
   std::vector<glc::Ray>& ray_batch = scratch.ray_batch;
   ray_batch.clear();
+  std::vector<int>& ray_sample = scratch.ray_sample;
+  ray_sample.clear();
   std::map<int, int> group_of_fragment;  // fragment -> view group (ordered: deterministic)
   std::vector<int> group_fragment;
-  std::vector<std::vector<Eigen::Vector2d>>& group_pixels = scratch.group_pixels;
+  auto& group_pixels = scratch.group_pixels;
+  auto& group_sample = scratch.group_sample;
   for (auto& pixels : group_pixels) pixels.clear();
+  for (auto& samples : group_sample) samples.clear();
   size_t groups = 0;  // group_pixels[0, groups) are in use
+  // A LightField's images are read directly (pinned for the tile); another
+  // ViewSampler through SampleView, one call per view.
+  const auto* field = dynamic_cast<const LightField*>(sampler);
+  auto& images = scratch.images;
+  images.clear();
   const bool copy_via_sampler = sampler != nullptr;
   const bool weighted = !options.sampling_weights.empty();
+  int64_t view_samples = 0;
+
+  // TriangleAt, split into its x part (per sample column, the same for every
+  // row of the tile) and its y part (per sub-row): the same expressions, so the
+  // same triangles.
+  const int columns = tw * n;
+  const double c = mesh.cell_px;
+  scratch.column_cell.resize(columns);
+  scratch.column_fraction.resize(columns);
+  for (int k = 0; k < columns; ++k) {
+    const double x = x0 + (k + 0.5) / n - 0.5;
+    const int i = std::clamp(static_cast<int>(std::floor((x + 0.5) / c)), 0, mesh.cells_x - 1);
+    const double w = std::min((i + 1) * c, static_cast<double>(mesh.width)) - i * c;
+    scratch.column_cell[k] = i;
+    scratch.column_fraction[k] = (x - (-0.5 + i * c)) / w;
+  }
+  const int* column_cell = scratch.column_cell.data();
+  const double* column_fraction = scratch.column_fraction.data();
 
   for (int py = 0; py < th; ++py) {
     for (int sy = 0; sy < n; ++sy) {
       const double y = y0 + py + (sy + 0.5) / n - 0.5;
+      const int j = std::clamp(static_cast<int>(std::floor((y + 0.5) / c)), 0, mesh.cells_y - 1);
+      const double h = std::min((j + 1) * c, static_cast<double>(mesh.height)) - j * c;
+      const double row_fraction = (y - (-0.5 + j * c)) / h;
+      const int row_triangle = 2 * j * mesh.cells_x;
       // Walk the samples of this sub-row left to right, stepping the affine maps.
       int current = -1;
-      int current_group = -1;  // view group of the current copy triangle
+      int current_group = -1;             // view group of the current copy triangle
+      const PinnedViewImage* image = nullptr;  // LightField image of the current copy triangle
       Eigen::Matrix<double, 6, 1> ray_value;
       double ray_denominator = 1;
       Eigen::Vector2d source_value;
       const double step = 1.0 / n;
-      for (int k = 0; k < tw * n; ++k) {
+      for (int k = 0; k < columns; ++k) {
         const double x = x0 + (k + 0.5) / n - 0.5;
-        const int triangle = TriangleAt(mesh, x, y);
+        const int triangle =
+            row_triangle + 2 * column_cell[k] + (row_fraction <= column_fraction[k] ? 0 : 1);
         const TriangleJob& job = jobs[triangle - first];
         const bool same = triangle == current;
         current = triangle;
@@ -161,7 +196,8 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs, int f
             ray_value = job.world_ray * Eigen::Vector3d(x, y, 1.0);
             ray_denominator = job.denominator.dot(Eigen::Vector3d(x, y, 1.0));
           }
-          refs[sample] = {0, static_cast<int>(ray_batch.size())};
+          kind[sample] = 0;
+          ray_sample.push_back(static_cast<int>(sample));
           if (weighted) {
             const Eigen::Matrix<double, 6, 1> ray = ray_value / ray_denominator;
             ray_batch.push_back({ray.head<3>(), ray.tail<3>()});
@@ -175,42 +211,73 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs, int f
         } else {
           source_value = job.source * Eigen::Vector3d(x, y, 1.0);
         }
-        if (copy_via_sampler) {
+        if (field != nullptr) {
+          if (!same) {
+            image = nullptr;
+            for (const auto& [fragment, pinned] : images) {
+              if (fragment == job.fragment) image = &pinned;
+            }
+            if (image == nullptr) {
+              images.emplace_back(job.fragment,
+                                  field->PinViewImage(mesh.fragments[job.fragment].view_index));
+              image = &images.back().second;
+            }
+          }
+          const double sx = source_value.x(), sy_px = source_value.y();
+          scene::RaySample& value = values[sample];
+          kind[sample] = 1;
+          ++view_samples;
+          if (!(sx >= -0.5 && sy_px >= -0.5 && sx <= image->width - 0.5 &&
+                sy_px <= image->height - 0.5)) {
+            value = scene::RaySample{};
+            continue;
+          }
+          value.rgb = BilinearRgb8(image->rgb, image->width, image->height, sx, sy_px);
+          value.alpha = 1;
+          value.depth = 0;
+        } else if (copy_via_sampler) {
           if (!same) {
             auto [it, inserted] = group_of_fragment.try_emplace(
                 job.fragment, static_cast<int>(group_fragment.size()));
             if (inserted) {
               group_fragment.push_back(job.fragment);
-              if (groups == group_pixels.size()) group_pixels.emplace_back();
+              if (groups == group_pixels.size()) {
+                group_pixels.emplace_back();
+                group_sample.emplace_back();
+              }
               ++groups;
             }
             current_group = it->second;
           }
-          refs[sample] = {1 + current_group,
-                          static_cast<int>(group_pixels[current_group].size())};
+          kind[sample] = 1;
           group_pixels[current_group].push_back(source_value);
+          group_sample[current_group].push_back(static_cast<int>(sample));
         } else {
           // No view images: look up the view's exact rays (what the copy would show).
           const auto ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera, source_value);
           if (!ray) continue;
-          refs[sample] = {0, static_cast<int>(ray_batch.size())};
+          kind[sample] = 0;
+          ray_sample.push_back(static_cast<int>(sample));
           ray_batch.push_back(*ray);
         }
       }
     }
   }
+  images.clear();  // unpin
 
   std::vector<scene::RaySample>& ray_out = scratch.ray_out;
   ray_out.resize(ray_batch.size());
   if (!ray_batch.empty()) source.Sample(ray_batch, ray_out);
-  std::vector<std::vector<scene::RaySample>>& group_out = scratch.group_out;
-  if (group_out.size() < groups) group_out.resize(groups);
+  for (size_t r = 0; r < ray_batch.size(); ++r) values[ray_sample[r]] = ray_out[r];
+  std::vector<scene::RaySample>& group_out = scratch.group_out;
   for (size_t g = 0; g < groups; ++g) {
-    group_out[g].resize(group_pixels[g].size());
+    group_out.resize(group_pixels[g].size());
     sampler->SampleView(mesh.fragments[group_fragment[g]].view_index, group_pixels[g],
-                        group_out[g]);
-    stats->view_samples += static_cast<int64_t>(group_pixels[g].size());
+                        group_out);
+    for (size_t i = 0; i < group_out.size(); ++i) values[group_sample[g][i]] = group_out[i];
+    view_samples += static_cast<int64_t>(group_pixels[g].size());
   }
+  stats->view_samples += view_samples;
   stats->rays_sampled += static_cast<int64_t>(ray_batch.size());
 
   const float inverse_count = 1.0f / static_cast<float>(samples_per_pixel);
@@ -225,18 +292,17 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs, int f
       int covered = 0, copied = 0;
       const size_t base = (static_cast<size_t>(py) * tw + px) * samples_per_pixel;
       for (int s = 0; s < samples_per_pixel; ++s) {
-        const SampleRef& ref = refs[base + s];
-        if (ref.batch < 0) {
+        const int8_t sample_kind = kind[base + s];
+        if (sample_kind < 0) {
           rgb += uncovered_alpha * uncovered_rgb;
           alpha += uncovered_alpha;
           continue;
         }
-        const scene::RaySample& answer =
-            ref.batch == 0 ? ray_out[ref.index] : group_out[ref.batch - 1][ref.index];
+        const scene::RaySample& answer = values[base + s];
         rgb += answer.alpha * answer.rgb;
         alpha += answer.alpha;
         ++covered;
-        copied += ref.batch > 0;
+        copied += sample_kind;
       }
       out[x0 + px] = cv::Vec4f(rgb.x() * inverse_count, rgb.y() * inverse_count,
                                rgb.z() * inverse_count, alpha * inverse_count);
@@ -327,6 +393,7 @@ struct StripWriter {
     output = OIIO::ImageOutput::create(temporary.string());
     if (!output) throw InputError(destination + ": no image writer for this extension");
     OIIO::ImageSpec spec(width, height, channels, OiioType(type));
+    spec.attribute("DateTime", "");  // no timestamp: same inputs, same bytes
     if (!output->open(temporary.string(), spec)) {
       throw InputError(destination + ": cannot write image (" + output->geterror() + ")");
     }
@@ -368,7 +435,8 @@ RenderResult RenderRows(const RayMesh& mesh, const scene::RadianceSource& source
       mesh, options.use_copy_path, options.sampling_weights, first, last);
   RenderResult result;
   const int rows = row_end - row_begin;
-  result.rgba = cv::Mat(rows, mesh.width, CV_32FC4, cv::Scalar::all(0));
+  // Every pixel is written by exactly one tile: no zero fill.
+  result.rgba = cv::Mat(rows, mesh.width, CV_32FC4);
   if (options.export_rays) result.rays = cv::Mat(rows, mesh.width, CV_32FC(6), cv::Scalar::all(0));
 
   // Tiles aligned to absolute multiples of tile_px so that strips and whole
