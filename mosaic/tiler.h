@@ -18,8 +18,9 @@
 // alpha = 1 this is plain colour.
 //
 // Parallel over 64x64 tiles (TBB); each tile makes one RadianceSource::Sample
-// call and one ViewSampler::SampleView call per view it copies from. Every
-// pixel is a pure function of the mesh and the sources, so the output does not
+// call; copied pixels are sampled from the view's pinned 8-bit image directly
+// when the sampler is a LightField (LightField::PinViewImage), else through one
+// ViewSampler::SampleView call per view the tile copies from. Every pixel is a pure function of the mesh and the sources, so the output does not
 // depend on the thread count or on strip boundaries.
 #pragma once
 
