@@ -5,6 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+# Same configuration as scripts/test.sh, so the two commands share one build.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DRAYSPACE_WERROR=ON >/dev/null
 cmake --build build -j "$(nproc)" --target rayspace
 build/cli/rayspace demo -o out/demo "$@"
