@@ -39,7 +39,7 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
                      ": invalid JSON at byte " + std::to_string(error.byte));
   } catch (const nlohmann::json::exception& error) {  // e.g. out_of_range for 1e999
     throw InputError((path == "-" ? std::string("<stdin>") : path.string()) +
-                     ": invalid JSON (" + error.what() + ")");
+                     ": invalid JSON: " + error.what() + " (numbers must be finite doubles)");
   }
 }
 

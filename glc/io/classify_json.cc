@@ -156,15 +156,8 @@ void ClassifyFile(const std::filesystem::path& input,
                   const std::optional<std::filesystem::path>& output,
                   const ClassifyJsonOptions& options) {
   const std::string source = input == "-" ? std::string("<stdin>") : input.string();
-  json data;
-  try {
-    data = json_io::ReadJsonFile(input);
-  } catch (const json::exception& error) {
-    // Syntax errors arrive as InputError; a number too large for a double
-    // (1e999) is reported by the parser as out_of_range.
-    throw InputError(source + ": invalid JSON: " + error.what() +
-                     " (numbers must be finite doubles)");
-  }
+  // Syntax errors and numbers too large for a double (1e999) arrive as InputError.
+  const json data = json_io::ReadJsonFile(input);
   const ordered_json result = ClassifyJson(data, source, options);
   if (output) {
     json_io::WriteTextFileAtomic(*output, result.dump(2) + "\n");
