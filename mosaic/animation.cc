@@ -402,17 +402,9 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     for (int f = 0; f < spec.frame_count; ++f) {
       const auto frame_start = Clock::now();
       const Frame& frame = frames[f];
-      RenderResult render = Render(frame.mesh, light_field, &light_field, options);
-      if (!options.uncovered_transparent) {
-        // An opaque background colour in the layout: rays the light field does
-        // not see (alpha < 1, e.g. sky rays in a blended seam, where no depth map
-        // has a surface) are composited over it, so the frames are opaque.
-        const cv::Vec4f background(options.uncovered_rgb.x(), options.uncovered_rgb.y(),
-                                   options.uncovered_rgb.z(), 1.0f);
-        render.rgba.forEach<cv::Vec4f>([&](cv::Vec4f& pixel, const int*) {
-          pixel += (1.0f - pixel[3]) * background;  // associated alpha
-        });
-      }
+      // An opaque "uncovered" colour in the layout also fills rays the light field
+      // does not see (the tiler composites over it), so the frames are opaque.
+      const RenderResult render = Render(frame.mesh, light_field, &light_field, options);
       const std::string name = FrameFileName(spec.output_pattern, f);
       io::WriteImage(staging / name, render.rgba, io::PixelType::kUint8);
       const double render_s = Seconds(frame_start);

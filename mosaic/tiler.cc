@@ -298,9 +298,12 @@ void RenderTile(const RayMesh& mesh, const std::vector<TriangleJob>& jobs, int f
           alpha += uncovered_alpha;
           continue;
         }
+        // An opaque background colour also fills what the source does not see
+        // (alpha < 1, e.g. sky rays a light field finds no surface for), so an
+        // opaque layout renders opaque everywhere; associated alpha.
         const scene::RaySample& answer = values[base + s];
-        rgb += answer.alpha * answer.rgb;
-        alpha += answer.alpha;
+        rgb += answer.alpha * answer.rgb + (1.0f - answer.alpha) * uncovered_alpha * uncovered_rgb;
+        alpha += answer.alpha + (1.0f - answer.alpha) * uncovered_alpha;
         ++covered;
         copied += sample_kind;
       }

@@ -14,8 +14,10 @@
 // associated (premultiplied) alpha, OpenImageIO's convention (PNG writers
 // de-associate on write): the mean over the N^2 samples of (alpha * rgb, alpha),
 // where a covered sample gives the source's (rgb, alpha) and an uncovered one the
-// uncovered policy's: (0, 0) = transparent (the default), or (colour, 1). Where
-// alpha = 1 this is plain colour.
+// uncovered policy's: (0, 0) = transparent (the default), or (colour, 1). With an
+// opaque colour, a covered sample's missing alpha (1 - alpha: rays the source does
+// not see, such as sky in a light field) is filled with it too, so the output is
+// opaque everywhere. Where alpha = 1 this is plain colour.
 //
 // Parallel over 64x64 tiles (TBB); each tile makes one RadianceSource::Sample
 // call; copied pixels are sampled from the view's pinned 8-bit image directly
