@@ -231,26 +231,20 @@ BlockPtr LightField::Impl::Load(int key) const {
 }
 
 BlockPtr LightField::Impl::Acquire(int key) const {
-  {
+  // A resident block, marked most recently used; null if not resident.
+  const auto find_resident = [&]() -> BlockPtr {
     std::lock_guard lock(mutex);
     auto it = entries.find(key);
-    if (it != entries.end()) {
-      lru.splice(lru.begin(), lru, it->second.position);
-      ++hits;
-      return it->second.block;
-    }
-  }
-  // Decode outside the cache lock; one loader per key.
+    if (it == entries.end()) return nullptr;
+    lru.splice(lru.begin(), lru, it->second.position);
+    ++hits;
+    return it->second.block;
+  };
+  if (BlockPtr block = find_resident()) return block;
+  // Decode outside the cache lock; one loader per key (check again under it:
+  // another thread may have loaded the block meanwhile).
   std::lock_guard load_lock(*load_mutex[key]);
-  {
-    std::lock_guard lock(mutex);
-    auto it = entries.find(key);
-    if (it != entries.end()) {
-      lru.splice(lru.begin(), lru, it->second.position);
-      ++hits;
-      return it->second.block;
-    }
-  }
+  if (BlockPtr block = find_resident()) return block;
   BlockPtr block = Load(key);
   std::lock_guard lock(mutex);
   ++loads;
