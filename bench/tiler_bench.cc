@@ -19,13 +19,13 @@
 #include "calib/path.h"
 #include "io/image_io.h"
 #include "mosaic/layout.h"
-#include "mosaic/light_field.h"
-#include "mosaic/mesh.h"
-#include "mosaic/tiler.h"
+#include "lightfield/light_field.h"
+#include "mosaic/ray_mesh.h"
+#include "render/tiler.h"
 #include "scene/scene.h"
 #include "scene/synth.h"
 
-namespace rayspace::mosaic {
+namespace rayspace::render {
 namespace {
 
 namespace fs = std::filesystem;
@@ -35,7 +35,7 @@ constexpr int kWidth = 640, kHeight = 480;
 struct Fixture {
   fs::path dir;
   calib::Sequence sequence;
-  RayMesh copy_mesh;  // one source view, identity placement: all copy path
+  mosaic::RayMesh copy_mesh;  // one source view, identity placement: all copy path
   double remap_mpix_per_s = 0;
 
   Fixture() {
@@ -59,20 +59,20 @@ struct Fixture {
     output.quiet = true;
     sequence = scene::WriteSyntheticSequence(*city, calib::GenerateFlightPath(path), seq, output);
 
-    Layout layout;
+    mosaic::Layout layout;
     layout.sequence = dir / "views.json";
     layout.width = kWidth;
     layout.height = kHeight;
     layout.cell_px = 16;
-    FragmentSpec fragment;
-    fragment.kind = FragmentKind::kView;
+    mosaic::FragmentSpec fragment;
+    fragment.kind = mosaic::FragmentKind::kView;
     fragment.view = sequence.views[2].id;
     // A sub-pixel shift so that the copy path truly interpolates, like remap.
-    fragment.output_from_fragment = MakePlacement(Eigen::Vector2d(0.37, 0.21));
+    fragment.output_from_fragment = mosaic::MakePlacement(Eigen::Vector2d(0.37, 0.21));
     fragment.crop = {{-0.5, -0.5}, {kWidth - 0.5, -0.5}, {kWidth - 0.5, kHeight - 0.5},
                      {-0.5, kHeight - 0.5}};
     layout.fragments.push_back(fragment);
-    copy_mesh = BuildMesh(layout, sequence);
+    copy_mesh = mosaic::BuildMesh(layout, sequence);
 
     // cv::remap of the same view with the same sub-pixel shift.
     const cv::Mat image = io::ReadImage(sequence.views[2].image, io::PixelType::kUint8);
@@ -140,10 +140,10 @@ BENCHMARK(BM_Remap)->Unit(benchmark::kMillisecond)->UseRealTime();
 void BM_Tiler(benchmark::State& state) {
   const Fixture& f = GetFixture();
   const int mode = static_cast<int>(state.range(0));
-  LightFieldOptions options;
+  lightfield::LightFieldOptions options;
   options.views = static_cast<int>(state.range(1));
-  options.proxy = mode == 2 ? DepthProxy::kDepthMaps : DepthProxy::kPlane;
-  const LightField field(f.sequence, options);
+  options.proxy = mode == 2 ? lightfield::DepthProxy::kDepthMaps : lightfield::DepthProxy::kPlane;
+  const lightfield::LightField field(f.sequence, options);
   RenderOptions render;
   render.quiet = true;
   render.use_copy_path = mode == 0;
@@ -171,6 +171,6 @@ BENCHMARK(BM_Tiler)
     ->UseRealTime();
 
 }  // namespace
-}  // namespace rayspace::mosaic
+}  // namespace rayspace::render
 
 BENCHMARK_MAIN();

@@ -4,13 +4,13 @@
 #include <string>
 
 #include "cli/command.h"
-#include "mosaic/animation.h"
+#include "apps/animation.h"
 
 namespace rayspace::cli {
 namespace {
 
 void Add(CLI::App& app) {
-  auto* job = new mosaic::AnimationJob();  // lives as long as the process
+  auto* job = new apps::AnimationJob();  // lives as long as the process
   app.add_option("spec", job->spec, "Animation spec JSON (see docs: turntable)")->required();
   app.add_option("-o,--output", job->output_dir,
                  "Output directory (frames and report.json); must be new or empty")
@@ -19,7 +19,7 @@ void Add(CLI::App& app) {
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, common] {
     job->quiet = common->quiet;
-    const nlohmann::json report = mosaic::RunAnimation(*job);
+    const nlohmann::json report = apps::RunAnimation(*job);
     if (!common->quiet) {
       std::cerr << "animate: " << report["frames"].get<int>() << " frames, "
                 << report["violations_total"].get<int64_t>() << " Table 2 violations, "

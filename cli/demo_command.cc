@@ -4,13 +4,13 @@
 #include <iostream>
 
 #include "cli/command.h"
-#include "mosaic/demo.h"
+#include "apps/demo.h"
 
 namespace rayspace::cli {
 namespace {
 
 void Add(CLI::App& app) {
-  auto* options = new mosaic::DemoOptions();  // lives as long as the process
+  auto* options = new apps::DemoOptions();  // lives as long as the process
   auto* output = new std::string(options->output.string());
   app.add_option("-o,--output", *output, "Output directory")->capture_default_str();
   app.add_option("--seed", options->seed, "City seed")->capture_default_str();
@@ -32,7 +32,7 @@ void Add(CLI::App& app) {
   app.callback([options, output, common] {
     options->output = *output;
     options->quiet = common->quiet;
-    const mosaic::DemoResult result = mosaic::RunDemo(*options);
+    const apps::DemoResult result = apps::RunDemo(*options);
     if (!common->quiet) {
       std::cerr << "rayspace demo: wrote " << *output << " (psnr_db "
                 << result.report["psnr_db"].get<double>() << " with depth maps, "

@@ -5,13 +5,13 @@
 #include <string>
 
 #include "cli/command.h"
-#include "mosaic/render_job.h"
+#include "apps/render_job.h"
 
 namespace rayspace::cli {
 namespace {
 
 void Add(CLI::App& app) {
-  auto* job = new mosaic::RenderJob();  // lives as long as the process
+  auto* job = new apps::RenderJob();  // lives as long as the process
   auto* layout_map = new std::string();
   auto* ground_truth = new std::string();
   auto* export_rays = new std::string();
@@ -49,7 +49,7 @@ void Add(CLI::App& app) {
     if (!export_rays->empty()) job->export_rays = *export_rays;
     if (samples_option->count() > 0) job->supersampling = *samples;
     job->quiet = common->quiet;
-    const mosaic::RenderJobResult result = mosaic::RunRenderJob(*job);
+    const apps::RenderJobResult result = apps::RunRenderJob(*job);
     if (!common->quiet) std::cerr << result.summary.dump(2) << "\n";
   });
 }

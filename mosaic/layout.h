@@ -4,8 +4,9 @@
 // fragments (GLC images cropped by a polygon and placed by an affine map).
 // Paper sec. 4.2 ("image layout").
 //
-// File format (JSON, version 1; docs/readme/mosaic.md has the full reference and
-// examples/layouts/ has examples). Paths are relative to the layout file.
+// File format: mosaic/io/layout_json.h reads and writes it (JSON, version 1;
+// docs/layout.md has the full reference, examples/layouts/ has examples). Paths
+// are relative to the layout file.
 //
 //   {
 //     "version": 1,
@@ -45,7 +46,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <nlohmann/json.hpp>
 
 namespace rayspace::mosaic {
 
@@ -111,27 +111,8 @@ struct Layout {
 Eigen::Affine2d MakePlacement(const Eigen::Vector2d& translate, double rotate_deg = 0,
                               const Eigen::Vector2d& scale = Eigen::Vector2d::Ones());
 
-// Reads and validates a layout file. Throws InputError "FILE: field: what" for a
-// missing/unsupported version, zero or negative output size, cell_px < 1,
-// supersampling outside 1..16, unknown fragment kind, crop polygon with < 3
-// points, self-crossing or of zero area, non-finite numbers, singular placement,
-// bad frame (zero normal, spacing <= 0), views < 1. Views are resolved later
-// (ValidateLayoutAgainstSequence / MeshBuilder).
-Layout LoadLayout(const std::filesystem::path& file);
-
-// The same from parsed JSON; `where` names the source in errors, relative paths
-// resolve against `base_dir`.
-Layout LayoutFromJson(const nlohmann::json& json, const std::filesystem::path& base_dir,
-                      std::string_view where);
-
 // Validation of an in-memory layout (the checks of LoadLayout that do not need
 // the JSON). Throws InputError naming layout.where and the field.
 void ValidateLayout(const Layout& layout);
-
-// JSON with the sequence path relative to `base_dir` where it lies below it.
-nlohmann::json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir);
-
-// Validates, then writes atomically (sequence path relative to the file's folder).
-void SaveLayout(const Layout& layout, const std::filesystem::path& file);
 
 }  // namespace rayspace::mosaic

@@ -12,13 +12,14 @@
 #include <string>
 
 #include "base/error.h"
+#include "mosaic/io/layout_json.h"
 #include "calib/sequence.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
-#include "mosaic/demo.h"
+#include "apps/demo.h"
 #include "mosaic/layout.h"
 
-namespace rayspace::mosaic {
+namespace rayspace::apps {
 namespace {
 
 namespace fs = std::filesystem;
@@ -111,7 +112,7 @@ TEST_F(DemoTest, OutputFilesExistAndParse) {
   const io::ImageHeader rays = io::ReadImageHeader(dir / "rays.exr");
   EXPECT_EQ(rays.channels, 6);
   EXPECT_EQ(rays.width, width);
-  const Layout layout = LoadLayout(dir / "layout.json");
+  const mosaic::Layout layout = mosaic::LoadLayout(dir / "layout.json");
   EXPECT_EQ(layout.width, width);
   EXPECT_EQ(layout.fragments.size(), 4u);
   EXPECT_EQ(fs::weakly_canonical(layout.sequence),
@@ -218,4 +219,4 @@ TEST(DemoOutputTest, BadOptionsAreInputErrors) {
 }
 
 }  // namespace
-}  // namespace rayspace::mosaic
+}  // namespace rayspace::apps

@@ -11,9 +11,10 @@
 #include <sys/wait.h>
 
 #include "base/error.h"
+#include "mosaic/io/layout_json.h"
 #include "calib/sequence.h"
 #include "io/image_io.h"
-#include "mosaic/mesh.h"
+#include "mosaic/ray_mesh.h"
 #include "tests/mosaic/test_doubles.h"
 
 namespace rayspace::mosaic {

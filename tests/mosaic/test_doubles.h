@@ -11,7 +11,7 @@
 
 #include "calib/camera.h"
 #include "calib/sequence.h"
-#include "mosaic/view_sampler.h"
+#include "render/source_image.h"
 #include "scene/radiance.h"
 
 namespace rayspace::mosaic::testing {
@@ -76,7 +76,7 @@ inline calib::Sequence MakeSequence(const std::vector<calib::Camera>& cameras) {
 
 // The views' images rendered from a source (point samples at pixel centres) and
 // bilinear lookups into them, with the LightField's border rule.
-class ImageViews : public ViewSampler {
+class ImageViews : public render::ViewSampler {
  public:
   ImageViews(const scene::RadianceSource& source, const calib::Sequence& sequence) {
     for (const auto& view : sequence.views) {

@@ -1,0 +1,134 @@
+// Faux animation from a turntable sequence (paper sec. 6.2-6.3, Figure 12): a base
+// layout whose fragments are source views (e.g. head, body and tail of the
+// figure, overlapping so that Algorithm 1 blends the seams), and a list of
+// fragments whose source view sweeps over a range of turntable views while the
+// others keep theirs. Every frame is an ordinary layout: its ray mesh is built
+// by MeshBuilder (the library has no "change the source view" update, so the
+// mesh is rebuilt per frame; MeshStats::ray_evaluations says how many vertex
+// rays that took), checked against Table 2 (CheckTiling) and rendered by the
+// tiler from the LightField (copy path for the unblended source-view regions).
+//
+// Spec file (JSON, version 1). Paths are relative to the spec file.
+//
+//   {
+//     "version": 1,
+//     "layout": "figure_parts.json",         // base layout (mosaic/layout.h)
+//     "frames": 24,                          // >= 1
+//     "output": "frame_%04d.png",            // optional; one %d / %0Nd, a file name
+//     "animate": [                           // >= 1 entries, distinct fragments
+//       {"fragment": "head",                 // a fragment name of the base layout;
+//                                            // its source must be a view
+//        "views": [3, 9],                    // first and last view INDEX (0-based,
+//                                            // into the sequence's views)
+//        "motion": "ping_pong",              // optional: "ping_pong" (default) or "once"
+//        "anchor": [0.31, 0, 0.22]}          // optional world point kept in place
+//     ]
+//   }
+//
+// View of an animated fragment at frame f of N (views [a, b]):
+//   once:      t = f / (N - 1)            (t = 0 for N = 1)
+//   ping_pong: t = 1 - |1 - 2 f / N|      (a seamless loop: a -> b -> back towards a)
+//   view = a + round(t (b - a)).
+// Anchor: with p_0 and p_v the anchor's pixels in the base view and in view v
+// (calib::ProjectToPixel), the frame's fragment is view v with placement
+// A' = A * translate(p_0 - p_v) and crop translated by p_v - p_0, so the anchor
+// lands on the same output pixel and the crop covers the same output region as
+// in the base layout (the head stays attached to the body while it turns).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "calib/sequence.h"
+#include "mosaic/layout.h"
+
+namespace rayspace::apps {
+
+inline constexpr int kAnimationVersion = 1;
+
+enum class SweepMotion { kPingPong, kOnce };
+
+struct FragmentSweep {
+  std::string fragment;  // fragment name in the base layout
+  int from_view = 0;     // view indices into the sequence
+  int to_view = 0;
+  SweepMotion motion = SweepMotion::kPingPong;
+  std::optional<Eigen::Vector3d> anchor;  // world
+};
+
+struct AnimationSpec {
+  std::filesystem::path layout;  // absolute after LoadAnimationSpec
+  int frame_count = 0;
+  std::string output_pattern = "frame_%04d.png";
+  std::vector<FragmentSweep> sweeps;
+  std::string where = "animation";  // names the spec in errors
+};
+
+// Reads and validates the spec's own fields: InputError "FILE: field: what" for a
+// missing or unsupported version, frames < 1, a bad output pattern, an empty
+// "animate", a repeated fragment, an unknown motion, a non-finite anchor.
+// Fragment names and view indices are checked against the base layout and its
+// sequence by ResolveAnimation.
+AnimationSpec LoadAnimationSpec(const std::filesystem::path& file);
+AnimationSpec AnimationSpecFromJson(const nlohmann::json& json,
+                                    const std::filesystem::path& base_dir, std::string_view where);
+
+// The file name of frame `frame` (the pattern's %d / %0Nd replaced).
+std::string FrameFileName(const std::string& pattern, int frame);
+
+// The view index of a sweep at frame f of N (formula in the file comment).
+int SweepView(const FragmentSweep& sweep, int frame, int frame_count);
+
+// The base layout and sequence with every sweep resolved to a fragment index.
+// Throws InputError naming the spec and field for an unknown fragment name, a
+// fragment whose source is not a view, a view index outside the sequence, or
+// an anchor that does not project into the base view or a swept view.
+struct ResolvedAnimation {
+  AnimationSpec spec;
+  mosaic::Layout base;
+  calib::Sequence sequence;
+  std::vector<int> fragment_index;  // per sweep, into base.fragments
+};
+ResolvedAnimation ResolveAnimation(const AnimationSpec& spec);
+
+// The layout of frame `frame`: the base layout with each swept fragment's view
+// (and, with an anchor, placement and crop) replaced. Its `where` names the spec
+// and the frame, so mesh-building errors name them.
+mosaic::Layout FrameLayout(const ResolvedAnimation& animation, int frame);
+// The view index of every sweep at `frame` (same order as spec.sweeps).
+std::vector<int> FrameViews(const ResolvedAnimation& animation, int frame);
+
+struct AnimationJob {
+  std::filesystem::path spec;
+  std::filesystem::path output_dir;
+  bool force = false;                     // allow a non-empty output_dir
+  size_t cache_bytes = size_t{512} << 20;  // light field image budget
+  bool quiet = false;
+};
+
+// Loads and resolves the spec, builds and checks every frame's mesh (all input
+// errors surface here, before anything is written), then renders the frames into
+// a staging folder next to output_dir and moves them, with report.json, into
+// output_dir at the end (nothing is left behind on failure). With an opaque
+// "uncovered" colour in the base layout, each frame is composited over it
+// (pixels the light field does not see, alpha < 1, get the colour), so frames
+// are opaque; with the default transparent policy they keep their alpha. Throws InputError
+// if output_dir exists and is not an empty directory (unless force). Returns the
+// report (also written to output_dir/report.json):
+//   {"version", "spec", "layout", "sequence", "frames", "output": {width, height},
+//    "mesh_update": "rebuild", "violations_total",
+//    "frames_list": [{"frame", "file", "views": {name: index}, "seconds",
+//                     "mesh": {"ray_evaluations", "covered_vertices",
+//                              "blended_vertices", "triangles"},
+//                     "render": {"copy_pixels", "ray_pixels", "uncovered_pixels"},
+//                     "tiling": TilingReportToJson(..., 10)}],
+//    "timings": {"prepare_s", "render_s", "seconds_per_frame"}}
+nlohmann::json RunAnimation(const AnimationJob& job);
+
+}  // namespace rayspace::apps

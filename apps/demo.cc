@@ -1,0 +1,396 @@
+#include "apps/demo.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "base/error.h"
+#include "mosaic/io/layout_map.h"
+#include "mosaic/io/tiling_report_json.h"
+#include "mosaic/io/layout_json.h"
+#include "calib/camera.h"
+#include "calib/path.h"
+#include "calib/sequence.h"
+#include "io/atomic_file.h"
+#include "io/image_io.h"
+#include "io/json_io.h"
+#include "mosaic/layout.h"
+#include "lightfield/light_field.h"
+#include "mosaic/ray_mesh.h"
+#include "render/tiler.h"
+#include "mosaic/tiling_check.h"
+#include "scene/scene.h"
+#include "scene/synth.h"
+
+namespace rayspace::apps {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+void CheckOptions(const DemoOptions& o) {
+  auto require = [](bool ok, const std::string& message) {
+    if (!ok) throw InputError("demo: " + message);
+  };
+  require(o.image_width >= 16 && o.image_height >= 16, "image size: expected at least 16x16");
+  require(std::isfinite(o.horizontal_fov_deg) && o.horizontal_fov_deg > 1 &&
+              o.horizontal_fov_deg < 150,
+          "horizontal_fov_deg: expected 1..150");
+  require(std::isfinite(o.altitude) && o.altitude > 0, "altitude: expected > 0");
+  require(std::isfinite(o.flight_from_x) && std::isfinite(o.flight_to_x) &&
+              o.flight_to_x > o.flight_from_x,
+          "flight: expected from_x < to_x");
+  require(std::isfinite(o.frame_spacing) && o.frame_spacing > 0, "frame_spacing: expected > 0");
+  require(o.key_views >= 2, "key_views: expected 2 or more");
+  require(o.crop_fraction > 0 && o.crop_fraction <= 1, "crop_fraction: expected in (0, 1]");
+  require(o.cell_px >= 1, "cell_px: expected 1 or more");
+  require(o.views_per_ray >= 1, "views_per_ray: expected 1 or more");
+  require(o.source_supersampling >= 1 && o.source_supersampling <= 16,
+          "source_supersampling: expected 1..16");
+  require(o.truth_supersampling >= 1 && o.truth_supersampling <= 16,
+          "truth_supersampling: expected 1..16");
+  const int frames =
+      static_cast<int>(std::lround((o.flight_to_x - o.flight_from_x) / o.frame_spacing)) + 1;
+  require(frames >= o.key_views, "frame_spacing: the flight has " + std::to_string(frames) +
+                                     " views, fewer than key_views");
+  require(frames <= 5000, "frame_spacing: more than 5000 views");
+}
+
+// DIR must be a writable directory or creatable.
+void CheckOutput(const fs::path& dir) {
+  if (dir.empty()) throw InputError("demo: -o: empty output directory");
+  std::error_code error;
+  const fs::file_status status = fs::status(dir, error);
+  if (fs::exists(status)) {
+    if (!fs::is_directory(status)) {
+      throw InputError("-o " + dir.string() + ": exists and is not a directory");
+    }
+    if (::access(dir.c_str(), W_OK) != 0) {
+      throw InputError("-o " + dir.string() + ": directory is not writable");
+    }
+  }
+}
+
+// Removes the staging folder unless released.
+struct StagingGuard {
+  fs::path path;
+  bool armed = true;
+  ~StagingGuard() {
+    if (!armed) return;
+    std::error_code ignored;
+    fs::remove_all(path, ignored);
+  }
+};
+
+struct Psnr {
+  double db = 0;
+  int64_t pixels = 0;
+  double mse = 0;
+};
+
+Psnr ComputePsnr(const cv::Mat& image, const cv::Mat& truth, const cv::Mat& mask) {
+  double sum = 0;
+  int64_t n = 0;
+  for (int y = 0; y < image.rows; ++y) {
+    const auto* a = image.ptr<cv::Vec4f>(y);
+    const auto* b = truth.ptr<cv::Vec4f>(y);
+    const auto* m = mask.ptr<uint8_t>(y);
+    for (int x = 0; x < image.cols; ++x) {
+      if (!m[x]) continue;
+      for (int c = 0; c < 3; ++c) {
+        const double d = std::clamp(a[x][c], 0.0f, 1.0f) - std::clamp(b[x][c], 0.0f, 1.0f);
+        sum += d * d;
+      }
+      ++n;
+    }
+  }
+  Psnr p;
+  p.pixels = n;
+  if (n == 0) return p;
+  p.mse = sum / (3.0 * n);
+  p.db = p.mse > 0 ? 10 * std::log10(1.0 / p.mse) : 99.0;
+  return p;
+}
+
+nlohmann::json PsnrJson(const Psnr& p) {
+  return {{"psnr_db", p.db}, {"pixels", p.pixels}, {"mse", p.mse}};
+}
+
+}  // namespace
+
+DemoResult RunDemo(const DemoOptions& options) {
+  CheckOptions(options);
+  const fs::path dir = fs::absolute(options.output).lexically_normal();
+  CheckOutput(dir);
+  nlohmann::json timings = nlohmann::json::object();
+  const auto total_start = Clock::now();
+
+  // --- 0. Staging folder for the sequence (sibling of DIR). ------------------
+  const fs::path staging =
+      dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
+  {
+    std::error_code ignored;
+    fs::remove_all(staging, ignored);
+  }
+  io::EnsureDirectory(staging);
+  StagingGuard guard{staging};
+
+  // --- 1. Synthesise the flight. ------------------------------------------
+  auto start = Clock::now();
+  const std::unique_ptr<scene::Scene> city = scene::MakeBuiltinScene("city", options.seed);
+  timings["scene_build_s"] = SecondsSince(start);
+  start = Clock::now();
+  calib::FlightPathOptions path;
+  path.shape = calib::FlightShape::kLine;
+  // Snap the spacing so that the ground moves by a whole number of pixels from
+  // view to view: then the key views' integer placements align the ground
+  // exactly and ground rays of the transitions land on source pixel centres.
+  const double focal_px = calib::FocalFromHorizontalFov(
+      options.image_width, options.horizontal_fov_deg * 3.14159265358979323846 / 180.0);
+  const double ground_px = options.snap_spacing_to_pixels
+                               ? std::max(1.0, std::round(options.frame_spacing * focal_px /
+                                                          options.altitude))
+                               : options.frame_spacing * focal_px / options.altitude;
+  const double spacing = ground_px * options.altitude / focal_px;
+  const int frame_count = static_cast<int>(std::lround(
+                              (options.flight_to_x - options.flight_from_x) / spacing)) + 1;
+  path.from = Eigen::Vector2d(options.flight_from_x, 0);
+  path.to = Eigen::Vector2d(options.flight_from_x + (frame_count - 1) * spacing, 0);
+  path.altitude = options.altitude;
+  path.frame_count = frame_count;
+  path.pitch_deg = 90;           // nadir
+  path.heading_offset_deg = 90;  // image right = direction of travel
+  path.image.width = options.image_width;
+  path.image.height = options.image_height;
+  path.image.horizontal_fov_deg = options.horizontal_fov_deg;
+  const std::vector<calib::Camera> cameras = calib::GenerateFlightPath(path);
+  calib::Sequence sequence;
+  sequence.kind = calib::SequenceKind::kFlightPath;
+  sequence.metadata = {{"generator", "rayspace demo"},
+                       {"scene", "city"},
+                       {"seed", options.seed},
+                       {"supersampling", options.source_supersampling}};
+  scene::SynthOutputOptions synth_output;
+  synth_output.directory = staging / "sequence";
+  synth_output.supersampling = options.source_supersampling;
+  synth_output.quiet = options.quiet;
+  sequence = scene::WriteSyntheticSequence(*city, cameras, std::move(sequence), synth_output);
+  timings["synth_s"] = SecondsSince(start);
+
+  // --- 2. Layout: key views, cropped, placed so that the ground lines up. ---
+  start = Clock::now();
+  const int frames = static_cast<int>(sequence.views.size());
+  std::vector<int> keys;
+  for (int j = 0; j < options.key_views; ++j) {
+    keys.push_back(static_cast<int>(
+        std::lround(static_cast<double>(j) * (frames - 1) / (options.key_views - 1))));
+  }
+  const calib::Camera& first = sequence.views[keys[0]].camera;
+  const int w = options.image_width, h = options.image_height;
+  const int crop_w = std::max(2, static_cast<int>(std::lround(options.crop_fraction * w)));
+  const double crop_x0 = -0.5 + std::floor((w - crop_w) / 2.0);
+  std::vector<double> offsets;  // output x of each key view's pixel x (integer)
+  for (int key : keys) {
+    const calib::Camera& camera = sequence.views[key].camera;
+    const Eigen::Vector3d center = calib::CameraCenter(camera);
+    const Eigen::Vector3d ground(center.x(), center.y(), 0);
+    const auto in_first = calib::ProjectToPixel(first, ground);
+    const auto in_key = calib::ProjectToPixel(camera, ground);
+    RAYSPACE_CHECK(in_first && in_key, "nadir views see the ground");
+    const Eigen::Vector2d shift = *in_first - *in_key;
+    RAYSPACE_CHECK(std::abs(shift.y()) < 1.0, "flight along image x, shift " << shift.transpose());
+    offsets.push_back(std::round(shift.x()));
+  }
+  const double min_offset = *std::min_element(offsets.begin(), offsets.end());
+  const double max_offset = *std::max_element(offsets.begin(), offsets.end());
+  mosaic::Layout layout;
+  layout.where = "demo layout";
+  layout.sequence = staging / "sequence" / "views.json";
+  layout.width = static_cast<int>(max_offset - min_offset) + crop_w;
+  layout.height = h;
+  layout.cell_px = options.cell_px;
+  layout.radiance.proxy = mosaic::ProxyChoice::kDepthMaps;
+  layout.radiance.plane_z = 0;
+  layout.radiance.views = options.views_per_ray;
+  layout.supersampling = 1;
+  nlohmann::json key_json = nlohmann::json::array();
+  for (size_t j = 0; j < keys.size(); ++j) {
+    mosaic::FragmentSpec fragment;
+    fragment.name = "key" + std::to_string(j);
+    fragment.kind = mosaic::FragmentKind::kView;
+    fragment.view = sequence.views[keys[j]].id;
+    fragment.crop = {{crop_x0, -0.5}, {crop_x0 + crop_w, -0.5}, {crop_x0 + crop_w, h - 0.5},
+                     {crop_x0, h - 0.5}};
+    // Fragment pixel x -> output x = x + offset - min_offset - (crop_x0 + 0.5).
+    fragment.output_from_fragment =
+        mosaic::MakePlacement(Eigen::Vector2d(offsets[j] - min_offset - (crop_x0 + 0.5), 0));
+    layout.fragments.push_back(fragment);
+    key_json.push_back({{"view", fragment.view},
+                        {"x_m", calib::CameraCenter(sequence.views[keys[j]].camera).x()},
+                        {"output_x0", offsets[j] - min_offset}});
+  }
+  mosaic::ValidateLayout(layout);
+
+  // --- 3. Mesh, tiling check, layout map. ---------------------------------
+  const mosaic::RayMesh mesh = mosaic::BuildMesh(layout, sequence);
+  timings["mesh_s"] = SecondsSince(start);
+  start = Clock::now();
+  const mosaic::TilingReport tiling = mosaic::CheckTiling(mesh);
+  const cv::Mat layout_map = mosaic::DrawLayoutMap(mesh, tiling);
+  timings["tiling_check_s"] = SecondsSince(start);
+
+  // --- 4. Renders. ---------------------------------------------------------
+  render::RenderOptions render_options;
+  render_options.supersampling = 1;
+  render_options.quiet = options.quiet;
+  render_options.export_rays = true;
+  start = Clock::now();
+  lightfield::LightFieldOptions depth_options;
+  depth_options.proxy = lightfield::DepthProxy::kDepthMaps;
+  depth_options.views = options.views_per_ray;
+  const lightfield::LightField depth_field(sequence, depth_options);
+  const render::RenderResult panorama = render::Render(mesh, depth_field, &depth_field, render_options);
+  timings["render_depth_maps_s"] = SecondsSince(start);
+  const lightfield::LightFieldStats depth_stats = depth_field.Stats();
+
+  start = Clock::now();
+  render_options.export_rays = false;
+  lightfield::LightFieldOptions plane_options;
+  plane_options.proxy = lightfield::DepthProxy::kPlane;
+  plane_options.plane_z = 0;
+  plane_options.views = options.views_per_ray;
+  const lightfield::LightField plane_field(sequence, plane_options);
+  const render::RenderResult plane = render::Render(mesh, plane_field, &plane_field, render_options);
+  timings["render_plane_s"] = SecondsSince(start);
+
+  start = Clock::now();
+  render::RenderOptions truth_options = render_options;
+  truth_options.supersampling = options.truth_supersampling;
+  const render::RenderResult truth = render::Render(mesh, *city, nullptr, truth_options);
+  timings["ground_truth_s"] = SecondsSince(start);
+
+  // --- 5. Accuracy. --------------------------------------------------------
+  start = Clock::now();
+  cv::Mat all(mesh.height, mesh.width, CV_8U, cv::Scalar(0));
+  cv::Mat pinhole = all.clone(), transition = all.clone();
+  int64_t holes = 0;
+  double pinhole_max_abs = 0;  // vs the source view's own pixels, 8-bit units
+  std::vector<cv::Mat> key_images(keys.size());
+  for (int y = 0; y < mesh.height; ++y) {
+    for (int x = 0; x < mesh.width; ++x) {
+      if (truth.rgba.at<cv::Vec4f>(y, x)[3] < 0.999f) continue;  // not fully covered
+      all.at<uint8_t>(y, x) = 1;
+      if (panorama.rgba.at<cv::Vec4f>(y, x)[3] < 0.5f) ++holes;
+      const int tri = mosaic::TriangleAt(mesh, x, y);
+      const int copy = mosaic::CopyFragment(mesh, tri);
+      if (copy < 0) {
+        transition.at<uint8_t>(y, x) = 1;
+        continue;
+      }
+      pinhole.at<uint8_t>(y, x) = 1;
+      // The copy is a warp by an integer translation: the very source pixel.
+      cv::Mat& image = key_images[copy];
+      if (image.empty()) {
+        image = io::ReadImage(sequence.views[keys[copy]].image, io::PixelType::kUint8);
+      }
+      const Eigen::Vector2d source =
+          mesh.fragments[copy].output_from_fragment.inverse() * Eigen::Vector2d(x, y);
+      const int sx = static_cast<int>(std::lround(source.x()));
+      const int sy = static_cast<int>(std::lround(source.y()));
+      if (sx < 0 || sy < 0 || sx >= image.cols || sy >= image.rows) continue;
+      const cv::Vec3b s = image.at<cv::Vec3b>(sy, sx);
+      const cv::Vec4f p = panorama.rgba.at<cv::Vec4f>(y, x);
+      for (int c = 0; c < 3; ++c) {
+        pinhole_max_abs = std::max(pinhole_max_abs, std::abs(p[c] * 255.0 - s[c]));
+      }
+    }
+  }
+  const Psnr psnr_all = ComputePsnr(panorama.rgba, truth.rgba, all);
+  const Psnr psnr_pinhole = ComputePsnr(panorama.rgba, truth.rgba, pinhole);
+  const Psnr psnr_transition = ComputePsnr(panorama.rgba, truth.rgba, transition);
+  const Psnr plane_all = ComputePsnr(plane.rgba, truth.rgba, all);
+  const Psnr plane_transition = ComputePsnr(plane.rgba, truth.rgba, transition);
+  timings["accuracy_s"] = SecondsSince(start);
+
+  nlohmann::json report;
+  report["psnr_db"] = psnr_all.db;
+  report["psnr_db_plane_proxy"] = plane_all.db;
+  report["covered_pixels"] = psnr_all.pixels;
+  report["light_field_holes"] = holes;
+  report["accuracy"] = {
+      {"depth_maps",
+       {{"all", PsnrJson(psnr_all)},
+        {"pinhole_regions", PsnrJson(psnr_pinhole)},
+        {"transition_regions", PsnrJson(psnr_transition)}}},
+      {"plane_z0",
+       {{"all", PsnrJson(plane_all)}, {"transition_regions", PsnrJson(plane_transition)}}},
+      {"pinhole_vs_source_max_abs_8bit", pinhole_max_abs}};
+  nlohmann::json per_type = nlohmann::json::object();
+  for (glc::GlcType type : glc::kAllGlcTypes) {
+    per_type[std::string(glc::ToString(type))] = tiling.counts[static_cast<int>(type)];
+  }
+  report["triangles_per_type"] = per_type;
+  report["table2_violations"] = tiling.violations.size();
+  report["tiling"] = mosaic::TilingReportToJson(tiling);
+  report["sizes"] = {{"panorama", {mesh.width, mesh.height}},
+                     {"source_views", {options.image_width, options.image_height}},
+                     {"views", frames},
+                     {"key_views", key_json},
+                     {"cell_px", options.cell_px},
+                     {"triangles", mesh.triangles.size()}};
+  report["light_field"] = {{"views_per_ray", options.views_per_ray},
+                           {"proxy", "depth_maps"},
+                           {"peak_resident_bytes", depth_stats.peak_resident_bytes},
+                           {"block_loads", depth_stats.loads}};
+  report["render_stats"] = {{"copy_pixels", panorama.stats.copy_pixels},
+                            {"ray_pixels", panorama.stats.ray_pixels},
+                            {"uncovered_pixels", panorama.stats.uncovered_pixels}};
+  report["options"] = {{"seed", options.seed},
+                       {"altitude_m", options.altitude},
+                       {"frame_spacing_m", spacing},
+                       {"frame_spacing_ground_px", ground_px},
+                       {"snap_spacing_to_pixels", options.snap_spacing_to_pixels},
+                       {"source_supersampling", options.source_supersampling},
+                       {"truth_supersampling", options.truth_supersampling},
+                       {"crop_fraction", options.crop_fraction}};
+
+  // --- 6. Write: move the sequence in, then the files (each atomic). --------
+  start = Clock::now();
+  io::EnsureDirectory(dir);
+  const fs::path final_sequence = dir / "sequence";
+  {
+    std::error_code error;
+    fs::remove_all(final_sequence, error);
+    fs::rename(staging / "sequence", final_sequence, error);
+    if (error) {
+      throw InputError(final_sequence.string() + ": cannot move the sequence there: " +
+                       error.message());
+    }
+  }
+  layout.sequence = final_sequence / "views.json";
+  layout.where = (dir / "layout.json").string();
+  mosaic::SaveLayout(layout, dir / "layout.json");
+  io::WriteImage(dir / "panorama.png", panorama.rgba, io::PixelType::kUint8);
+  io::WriteImage(dir / "panorama_plane.png", plane.rgba, io::PixelType::kUint8);
+  io::WriteImage(dir / "ground_truth.png", truth.rgba, io::PixelType::kUint8);
+  io::WriteImage(dir / "layout_map.png", layout_map, io::PixelType::kUint8);
+  io::WriteImage(dir / "rays.exr", panorama.rays, io::PixelType::kFloat);
+  timings["write_s"] = SecondsSince(start);
+  timings["total_s"] = SecondsSince(total_start);
+  report["timings_s"] = timings;
+  io::WriteJsonFileAtomic(dir / "report.json", report);
+  return DemoResult{report};
+}
+
+}  // namespace rayspace::apps

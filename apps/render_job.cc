@@ -1,0 +1,221 @@
+#include "apps/render_job.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+#include <memory>
+
+#include "base/error.h"
+#include "mosaic/io/layout_map.h"
+#include "mosaic/io/tiling_report_json.h"
+#include "mosaic/io/layout_json.h"
+#include "calib/sequence.h"
+#include "io/image_io.h"
+#include "mosaic/layout.h"
+#include "lightfield/light_field.h"
+#include "mosaic/ray_mesh.h"
+#include "mosaic/sampling_plane.h"
+#include "scene/scene.h"
+#include "scene/synth.h"
+
+namespace rayspace::apps {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string Lower(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return text;
+}
+
+void CheckImagePath(const std::filesystem::path& path, const std::string& option) {
+  if (path.empty()) throw InputError(option + ": empty path");
+  const std::string extension = Lower(path.extension().string());
+  if (extension == ".jpg" || extension == ".jpeg") {
+    throw InputError(option + " " + path.string() + ": JPEG has no alpha channel; use PNG, TIFF or EXR");
+  }
+  if (!std::unique_ptr<OIIO::ImageOutput>(OIIO::ImageOutput::create(path.string()))) {
+    throw InputError(option + " " + path.string() + ": no image writer for the extension \"" +
+                     extension + "\"");
+  }
+}
+
+nlohmann::json StatsJson(const render::RenderStats& s) {
+  return {{"pixels", s.pixels},           {"copy_pixels", s.copy_pixels},
+          {"ray_pixels", s.ray_pixels},   {"uncovered_pixels", s.uncovered_pixels},
+          {"rays_sampled", s.rays_sampled}, {"view_samples", s.view_samples},
+          {"copy_triangles", s.copy_triangles}};
+}
+
+}  // namespace
+
+RenderJobResult RunRenderJob(const RenderJob& job) {
+  using Clock = std::chrono::steady_clock;
+  // --- Outputs first: nothing is rendered for a name that cannot be written.
+  CheckImagePath(job.output, "-o");
+  if (job.layout_map) {
+    if (Lower(job.layout_map->extension().string()) != ".png") {
+      throw InputError("--layout-map " + job.layout_map->string() + ": expected a .png file");
+    }
+  }
+  if (job.ground_truth) CheckImagePath(*job.ground_truth, "--ground-truth");
+  if (job.pixel_type == io::PixelType::kHalf || job.pixel_type == io::PixelType::kFloat) {
+    for (const auto* path : {&job.output, job.ground_truth ? &*job.ground_truth : nullptr}) {
+      if (path != nullptr && Lower(path->extension().string()) == ".png") {
+        throw InputError("--pixel-type: " + path->string() +
+                         ": PNG files hold 8/16-bit integers, not float");
+      }
+    }
+  }
+  if (job.export_rays && Lower(job.export_rays->extension().string()) != ".exr") {
+    throw InputError("--export-rays " + job.export_rays->string() +
+                     ": writes a 6-channel float EXR; name it *.exr");
+  }
+  {
+    std::vector<std::filesystem::path> outputs = {job.output};
+    if (job.layout_map) outputs.push_back(*job.layout_map);
+    if (job.ground_truth) outputs.push_back(*job.ground_truth);
+    if (job.export_rays) outputs.push_back(*job.export_rays);
+    for (size_t i = 0; i < outputs.size(); ++i) {
+      for (size_t k = i + 1; k < outputs.size(); ++k) {
+        if (std::filesystem::absolute(outputs[i]).lexically_normal() ==
+            std::filesystem::absolute(outputs[k]).lexically_normal()) {
+          throw InputError(outputs[i].string() + ": the same file is named by two outputs");
+        }
+      }
+    }
+  }
+  if (job.supersampling && (*job.supersampling < 1 || *job.supersampling > 16)) {
+    throw InputError("--samples: must be in 1..16, got " + std::to_string(*job.supersampling));
+  }
+  if (job.strip_rows < 1) throw InputError("--strip-rows: must be at least 1");
+
+  RenderJobResult result;
+  nlohmann::json timings;
+  // --- Inputs.
+  auto start = Clock::now();
+  const mosaic::Layout layout = mosaic::LoadLayout(job.layout);
+  const calib::Sequence sequence = calib::LoadSequence(layout.sequence);
+  mosaic::MeshBuilder builder(layout, sequence);
+  const mosaic::RayMesh& mesh = builder.mesh();
+  timings["mesh_s"] = Seconds(start);
+
+  lightfield::LightFieldOptions light_options;
+  light_options.views = layout.radiance.views;
+  light_options.plane_z = layout.radiance.plane_z;
+  light_options.cache_bytes = job.cache_bytes;
+  const bool all_depth = std::all_of(sequence.views.begin(), sequence.views.end(),
+                                     [](const calib::View& v) { return v.depth.has_value(); });
+  switch (layout.radiance.proxy) {
+    case mosaic::ProxyChoice::kAuto:
+      light_options.proxy = all_depth ? lightfield::DepthProxy::kDepthMaps : lightfield::DepthProxy::kPlane;
+      break;
+    case mosaic::ProxyChoice::kDepthMaps:
+      if (!all_depth) {
+        throw InputError(layout.where + ": radiance.proxy: depth_maps, but the sequence " +
+                         layout.sequence.string() + " has views without a depth map");
+      }
+      light_options.proxy = lightfield::DepthProxy::kDepthMaps;
+      break;
+    case mosaic::ProxyChoice::kPlane: light_options.proxy = lightfield::DepthProxy::kPlane; break;
+  }
+
+  // Ground truth needs the synthetic scene the sequence was rendered from.
+  std::unique_ptr<scene::Scene> truth;
+  if (job.ground_truth) {
+    const nlohmann::json& metadata = sequence.metadata;
+    const std::string where = layout.sequence.string() + ": metadata";
+    if (!metadata.is_object() || !metadata.contains("scene") || !metadata["scene"].is_string()) {
+      throw InputError("--ground-truth: " + where +
+                       ".scene: missing (only sequences written by `rayspace synth` have a "
+                       "scene to ray trace)");
+    }
+    if (!metadata.contains("seed") || !metadata["seed"].is_number_unsigned()) {
+      throw InputError("--ground-truth: " + where + ".seed: missing or not an unsigned integer");
+    }
+    start = Clock::now();
+    truth = scene::LoadSceneByName(metadata["scene"].get<std::string>(),
+                                   metadata["seed"].get<uint64_t>());
+    timings["scene_build_s"] = Seconds(start);
+  }
+
+  // --- Tiling check (Table 2) and the layout map.
+  start = Clock::now();
+  result.tiling = mosaic::CheckTiling(mesh);
+  timings["tiling_s"] = Seconds(start);
+  if (job.fail_on_violations && !result.tiling.violations.empty()) {
+    const mosaic::TilingViolation& v = result.tiling.violations.front();
+    throw InputError(layout.where + ": the tiling has " +
+                     std::to_string(result.tiling.violations.size()) +
+                     " Table 2 violations, the first between triangles " +
+                     std::to_string(v.triangle_a) + " (" + std::string(glc::ToString(v.type_a)) +
+                     ") and " + std::to_string(v.triangle_b) + " (" +
+                     std::string(glc::ToString(v.type_b)) + ") at pixel (" +
+                     std::to_string(v.pixel.x()) + ", " + std::to_string(v.pixel.y()) + ")");
+  }
+
+  const lightfield::LightField light_field(sequence, light_options);
+
+  render::RenderOptions options;
+  options.supersampling = job.supersampling.value_or(layout.supersampling);
+  options.uncovered_transparent = layout.uncovered_transparent;
+  options.uncovered_rgb = layout.uncovered_rgb;
+  options.strip_rows = job.strip_rows;
+  options.quiet = job.quiet;
+
+  if (job.sampling_planes) {
+    start = Clock::now();
+    const auto depths = mosaic::VertexSceneDepths(mesh, light_field);
+    const mosaic::SamplingFit fit =
+        mosaic::FitSamplingDepths(mesh, depths, mosaic::ReferenceDepth(mesh, sequence), mosaic::SamplingOptions{});
+    options.sampling_weights = fit.weights;
+    const mosaic::DistortionStats before = mosaic::MeasureDistortion(mesh, {}, depths);
+    const mosaic::DistortionStats after = mosaic::MeasureDistortion(mesh, fit.weights, depths);
+    result.summary["sampling_planes"] = {
+        {"model", std::string(ToString(fit.model))},
+        {"parameters", fit.parameters},
+        {"median_relative_error", fit.median_relative_error},
+        {"log_scale_stddev_before", before.log_scale_stddev},
+        {"log_scale_stddev_after", after.log_scale_stddev},
+        {"within_triangle_mean_before", before.within_triangle_mean},
+        {"within_triangle_mean_after", after.within_triangle_mean}};
+    timings["sampling_fit_s"] = Seconds(start);
+  }
+  if (job.layout_map) {
+    io::WriteImage(*job.layout_map, mosaic::DrawLayoutMap(mesh, result.tiling), io::PixelType::kUint8);
+  }
+  start = Clock::now();
+  render::RenderFiles files;
+  files.image = job.output;
+  files.image_type = job.pixel_type;
+  files.rays = job.export_rays;
+  result.panorama = render::RenderToFiles(mesh, light_field, &light_field, options, files);
+  timings["render_s"] = Seconds(start);
+  if (truth) {
+    start = Clock::now();
+    render::RenderFiles truth_files;
+    truth_files.image = *job.ground_truth;
+    truth_files.image_type = job.pixel_type;
+    result.ground_truth = render::RenderToFiles(mesh, *truth, nullptr, options, truth_files);
+    timings["ground_truth_s"] = Seconds(start);
+  }
+
+  result.summary["output"] = {{"width", mesh.width}, {"height", mesh.height}};
+  result.summary["mesh"] = {{"cell_px", mesh.cell_px},
+                            {"triangles", mesh.triangles.size()},
+                            {"covered_vertices", builder.stats().covered_vertices},
+                            {"blended_vertices", builder.stats().blended_vertices}};
+  result.summary["tiling"] = mosaic::TilingReportToJson(result.tiling, 20);
+  result.summary["panorama"] = StatsJson(result.panorama);
+  if (result.ground_truth) result.summary["ground_truth"] = StatsJson(*result.ground_truth);
+  result.summary["proxy"] = light_options.proxy == lightfield::DepthProxy::kDepthMaps ? "depth_maps" : "plane";
+  result.summary["timings"] = timings;
+  return result;
+}
+
+}  // namespace rayspace::apps

@@ -1,0 +1,49 @@
+// `rayspace render` as one library call: load a layout and its sequence, build
+// the ray mesh, check the tiling, render from the light field (and optionally
+// the ray-traced ground truth of the very same rays), write the files.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "render/tiler.h"
+#include "mosaic/tiling_check.h"
+
+namespace rayspace::apps {
+
+struct RenderJob {
+  std::filesystem::path layout;                          // layout JSON
+  std::filesystem::path output;                          // RGBA image (PNG/TIFF/EXR)
+  std::optional<std::filesystem::path> layout_map;       // PNG: triangle types (Figure 10)
+  std::optional<std::filesystem::path> ground_truth;     // ray-traced image of the same rays
+  std::optional<std::filesystem::path> export_rays;      // 6-channel float EXR
+  std::optional<int> supersampling;                      // overrides the layout's
+  std::optional<io::PixelType> pixel_type;               // output and ground truth; none: by extension
+  bool fail_on_violations = false;                       // Table 2 violations -> InputError
+  // Fit sampling planes (mosaic/sampling.h) to the light field's depth at the
+  // vertices and render with them; the summary reports the model and the
+  // distortion before and after.
+  bool sampling_planes = false;
+  int strip_rows = 1024;                                 // rows rendered and written at once
+  size_t cache_bytes = size_t{512} << 20;                // light field image budget
+  bool quiet = false;
+};
+
+struct RenderJobResult {
+  render::RenderStats panorama;
+  std::optional<render::RenderStats> ground_truth;
+  mosaic::TilingReport tiling;
+  nlohmann::json summary;  // counts, stats and stage timings (seconds)
+};
+
+// Everything that can be checked is checked before the first file is written:
+// output formats, the layout (InputError naming the layout file and field), the
+// sequence, the light field options, and for --ground-truth the sequence's
+// metadata (scene name + seed, as written by `rayspace synth`). Violations of
+// Table 2 are reported (and with fail_on_violations are an InputError).
+RenderJobResult RunRenderJob(const RenderJob& job);
+
+}  // namespace rayspace::apps

@@ -1,0 +1,3 @@
+# The light field radiance source: view selection, depth proxies, source images.
+rayspace_module(rayspace_lightfield DEPS rayspace_render rayspace_calib rayspace_scene
+  rayspace_io TBB::tbb ${OpenCV_LIBS})

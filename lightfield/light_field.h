@@ -1,0 +1,173 @@
+// LightField: radiance of arbitrary world rays resampled from a calibrated
+// sequence of source views (unstructured lumigraph rendering, Buehler et al.
+// 2001, as the paper's "querying a light field", sec. 4.2 and 5.1).
+//
+// For a wanted ray r (origin o, direction d):
+//  1. Candidate views, cheaply: the ray's point P0 on the plane z = plane_z is
+//     looked up in a 2D bucket grid of the views' footprints on that plane
+//     (views whose footprint is unbounded — oblique views seeing the horizon —
+//     are always candidates; rays that miss the plane test every view).
+//  2. The scene point on the depth proxy:
+//     - kPlane: P = the ray's intersection with z = plane_z (for every view).
+//     - kDepthMaps: for each of the best candidate views (by angle at P0; the
+//       best k + 2, and farther ones, up to 16, while fewer than k + 1 have a
+//       valid hit), the first intersection of r with that view's depth surface:
+//       the part of r in front of the camera and within the view's depth range
+//       is projected into the view (an epipolar segment) and marched at
+//       <= 1 pixel steps, comparing the ray's z along the optical axis with the
+//       view's depth (bilinear within continuous 2x2 cells, nearest across
+//       depth discontinuities); the first crossing is refined by bisection. A
+//       crossing of a discontinuity "curtain" (the ray's z matches neither
+//       side) is not a surface the view sees: the ray passes into space hidden
+//       from the view, and marching continues to the next crossing after the
+//       ray comes out in front of the surface again. The ray's surface is the nearest valid hit; views whose hit is
+//       farther (by more than 1% of their distance) see past something the ray
+//       meets and are dropped (occlusion handled by each view's own depth).
+//       Speed: the first view (in pre-rank order) with a valid hit marches the
+//       whole depth range; the others only t in [0.95, 1.05] t_first (the
+//       best view sees along nearly the same ray, so a surface nearer than its
+//       hit would have been its hit).
+//  3. Weights (ULR): theta_i = angle between d and the view's ray to P
+//     (P - C_i); the k smallest are kept, w_i = (1 - theta_i / theta_thr) /
+//     max(theta_i, 1e-6) with theta_thr the (k+1)-th smallest angle (or
+//     1.5 theta_k + 1e-4 if there is none), normalised to sum 1. The colour is
+//     sum w_i * bilinear(image_i, project_i(P)). k = 1 gives the single best
+//     view (weight 1). With depth maps the per-view P_i is used for projection.
+//  4. No view sees the ray (no candidate projects P inside its image, or every
+//     depth intersection is invalid): alpha 0, rgb 0, depth 0. Otherwise alpha
+//     1 and depth = t of P (hit = o + t d).
+//
+// Image memory. Source images are read through a private OpenImageIO
+// ImageCache (its own budget of 32 MB, whole-image get_pixels), copied into
+// rayspace's own buffers — 8-bit RGB colour and float depth, one block per view
+// — and held in an LRU of at most `cache_bytes` (a block in use by a running
+// Sample call is pinned, so memory may exceed the budget by the blocks one batch
+// needs at once: the colour blocks of the views it blends and, with depth maps,
+// the depth blocks of the views it intersects, at most k + 16 per concurrent
+// batch). OIIO's cache holds at most its 32 MB of staged decodes on top. Untiled JPEG/PNG sources cannot be read partially without decoding
+// from the top, so they would thrash a small tile cache; we therefore decode
+// each image once per residency as a whole-image block, and resample from our
+// buffers in a tight loop (no per-sample TextureSystem lookups). Rays of one
+// batch that are coherent (the tiler sends tiles) touch the same few views, so
+// a budget of a few images suffices for a flight sequence of any length.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/sequence.h"
+#include "glc/ray.h"
+#include "render/source_image.h"
+#include "scene/radiance.h"
+
+namespace rayspace::lightfield {
+
+enum class DepthProxy {
+  kPlane,      // the plane z = plane_z (world, metres)
+  kDepthMaps,  // each view's depth map (every view must have one)
+};
+
+struct LightFieldOptions {
+  int views = 2;                          // k >= 1: views blended per ray
+  DepthProxy proxy = DepthProxy::kPlane;
+  double plane_z = 0;                     // kPlane (and candidate pre-selection)
+  size_t cache_bytes = size_t{512} << 20; // LRU budget for decoded images (> 0)
+};
+
+struct LightFieldStats {
+  size_t resident_bytes = 0;       // decoded blocks held now
+  size_t peak_resident_bytes = 0;  // maximum ever held
+  int64_t loads = 0;               // blocks decoded (misses)
+  int64_t hits = 0;                // block requests served from the LRU
+};
+
+// Bilinear colour of an 8-bit RGB image (row-major, 3 bytes per pixel, rows of
+// 3 * width bytes) at pixel (x, y), centre of the top-left pixel at (0,0),
+// clamped to the border pixels; channels in [0, 1]. The one formula behind
+// LightField::SampleView, LightField::Sample and the tiler's copy path.
+inline Eigen::Vector3f render::BilinearRgb8(const uint8_t* rgb, int width, int height, double x,
+                                    double y) {
+  x = std::clamp(x, 0.0, static_cast<double>(width - 1));
+  y = std::clamp(y, 0.0, static_cast<double>(height - 1));
+  const int x0 = std::min(static_cast<int>(x), width - 2 < 0 ? 0 : width - 2);
+  const int y0 = std::min(static_cast<int>(y), height - 2 < 0 ? 0 : height - 2);
+  const int x1 = std::min(x0 + 1, width - 1), y1 = std::min(y0 + 1, height - 1);
+  const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
+  const uint8_t* p00 = rgb + (static_cast<size_t>(y0) * width + x0) * 3;
+  const uint8_t* p10 = rgb + (static_cast<size_t>(y0) * width + x1) * 3;
+  const uint8_t* p01 = rgb + (static_cast<size_t>(y1) * width + x0) * 3;
+  const uint8_t* p11 = rgb + (static_cast<size_t>(y1) * width + x1) * 3;
+  const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay,
+              w11 = ax * ay;
+  constexpr float kScale = 1.0f / 255.0f;
+  Eigen::Vector3f c;
+  for (int ch = 0; ch < 3; ++ch) {
+    c[ch] = (w00 * p00[ch] + w10 * p10[ch] + w01 * p01[ch] + w11 * p11[ch]) * kScale;
+  }
+  return c;
+}
+
+// One view's decoded 8-bit RGB image, held in memory (pinned in LightField's
+// LRU) while this object lives. Read with BilinearRgb8.
+struct render::PinnedViewImage {
+  std::shared_ptr<const void> hold;
+  const uint8_t* rgb = nullptr;  // row-major, 3 bytes per pixel, 3 * width per row
+  int width = 0, height = 0;
+};
+
+class LightField : public scene::RadianceSource, public render::ViewSampler {
+ public:
+  // Validates the sequence (at least one view; with kDepthMaps every view has a
+  // depth map) and the options (views >= 1, cache_bytes > 0, finite plane_z):
+  // InputError naming the option or "views[i].depth". Reads image headers only
+  // (sizes are checked against the cameras: InputError naming the file); pixels
+  // (and each depth map's depth range) are decoded lazily, on first use.
+  LightField(const calib::Sequence& sequence, const LightFieldOptions& options);
+  ~LightField() override;
+  LightField(const LightField&) = delete;
+  LightField& operator=(const LightField&) = delete;
+
+  // See the file comment. Thread-safe; deterministic per ray.
+  void Sample(std::span<const glc::Ray> rays, std::span<scene::RaySample> out) const override;
+
+  // Copy path: bilinear samples of view `view_index`'s image at its pixels
+  // (centre of the top-left pixel at (0,0); samples in [-0.5, size - 0.5] are
+  // clamped to the border pixels, outside gives alpha 0). depth is 0.
+  // RAYSPACE_CHECK on view_index out of range or size mismatch.
+  void SampleView(size_t view_index, std::span<const Eigen::Vector2d> pixels,
+                  std::span<scene::RaySample> out) const override;
+
+  // The fast form of SampleView for callers that sample many pixels of one view
+  // (the tiler's copy path): the view's image, decoded if needed and pinned.
+  // SampleView(view, {p}) equals BilinearRgb8 at p (alpha 1) inside
+  // [-0.5, size - 0.5], alpha 0 outside. RAYSPACE_CHECK on view_index out of range.
+  render::PinnedViewImage render::PinViewImage(size_t view_index) const;
+
+  // The k views (with weights, normalised) that Sample would blend for `ray`,
+  // best first; empty if none sees it. For tests and tools.
+  struct ViewWeight {
+    int view = -1;
+    double weight = 0;
+    double angle_rad = 0;
+    double t = 0;                                     // ray parameter of the scene point
+    Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // where the view is sampled
+  };
+  std::vector<ViewWeight> SelectViews(const glc::Ray& ray) const;
+
+  size_t ViewCount() const;
+  const calib::Sequence& sequence() const;
+  const LightFieldOptions& options() const;
+  LightFieldStats Stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rayspace::lightfield

@@ -1,0 +1,345 @@
+#include "mosaic/io/layout_json.h"
+
+#include <cmath>
+#include <numbers>
+#include <set>
+
+#include "base/error.h"
+#include "io/json_io.h"
+#include "io/atomic_file.h"
+
+namespace rayspace::mosaic {
+namespace {
+
+using io::FieldName;
+using io::IndexName;
+using nlohmann::json;
+
+Eigen::Vector2d ReadVec2(const json& value, const std::string& where) {
+  io::RequireArray(value, where, 2);
+  return {io::RequireFiniteNumber(value[0], IndexName(where, 0)),
+          io::RequireFiniteNumber(value[1], IndexName(where, 1))};
+}
+
+Eigen::Vector3d ReadVec3(const json& value, const std::string& where) {
+  io::RequireArray(value, where, 3);
+  return {io::RequireFiniteNumber(value[0], IndexName(where, 0)),
+          io::RequireFiniteNumber(value[1], IndexName(where, 1)),
+          io::RequireFiniteNumber(value[2], IndexName(where, 2))};
+}
+
+void RequireKnownKeys(const json& object, const std::set<std::string>& keys,
+                      const std::string& where) {
+  for (const auto& [key, value] : object.items()) {
+    if (!keys.count(key)) throw InputError(FieldName(where, key) + ": unknown field");
+  }
+}
+
+Eigen::Affine2d ReadPlacement(const json& value, const std::string& where) {
+  if (!value.is_object()) throw InputError(where + ": expected an object");
+  if (const json* matrix = io::OptionalField(value, "matrix", where)) {
+    RequireKnownKeys(value, {"matrix"}, where);
+    const std::string w = FieldName(where, "matrix");
+    io::RequireArray(*matrix, w, 2);
+    Eigen::Affine2d placement = Eigen::Affine2d::Identity();
+    for (int r = 0; r < 2; ++r) {
+      const std::string row = IndexName(w, r);
+      io::RequireArray((*matrix)[r], row, 3);
+      for (int c = 0; c < 3; ++c) {
+        placement.matrix()(r, c) = io::RequireFiniteNumber((*matrix)[r][c], IndexName(row, c));
+      }
+    }
+    return placement;
+  }
+  RequireKnownKeys(value, {"translate", "rotate_deg", "scale"}, where);
+  Eigen::Vector2d translate = Eigen::Vector2d::Zero();
+  double rotate_deg = 0;
+  Eigen::Vector2d scale = Eigen::Vector2d::Ones();
+  if (const json* t = io::OptionalField(value, "translate", where)) {
+    translate = ReadVec2(*t, FieldName(where, "translate"));
+  }
+  if (const json* r = io::OptionalField(value, "rotate_deg", where)) {
+    rotate_deg = io::RequireFiniteNumber(*r, FieldName(where, "rotate_deg"));
+  }
+  if (const json* s = io::OptionalField(value, "scale", where)) {
+    const std::string w = FieldName(where, "scale");
+    if (s->is_array()) {
+      scale = ReadVec2(*s, w);
+    } else {
+      scale.setConstant(io::RequireFiniteNumber(*s, w));
+    }
+  }
+  return MakePlacement(translate, rotate_deg, scale);
+}
+
+std::array<int, 2> ReadSize(const json& value, const std::string& where) {
+  io::RequireArray(value, where, 2);
+  return {io::RequireInt(value[0], IndexName(where, 0)),
+          io::RequireInt(value[1], IndexName(where, 1))};
+}
+
+FragmentSpec ReadFragment(const json& value, size_t index, const std::string& where) {
+  if (!value.is_object()) throw InputError(where + ": expected an object");
+  RequireKnownKeys(value, {"name", "source", "crop", "placement"}, where);
+  FragmentSpec spec;
+  spec.name = "fragment" + std::to_string(index);
+  if (const json* name = io::OptionalField(value, "name", where)) {
+    spec.name = io::RequireString(*name, FieldName(where, "name"));
+  }
+  const std::string source_where = FieldName(where, "source");
+  const json& source = io::RequireField(value, "source", where);
+  if (!source.is_object() || source.size() != 1) {
+    throw InputError(source_where +
+                     ": expected an object with exactly one of view, pushbroom, xslit, glc");
+  }
+  const std::string kind = source.begin().key();
+  const json& body = source.begin().value();
+  const std::string body_where = FieldName(source_where, kind);
+  if (kind == "view") {
+    spec.kind = FragmentKind::kView;
+    spec.view = io::RequireString(body, body_where);
+  } else if (kind == "pushbroom" || kind == "xslit") {
+    spec.kind = kind == "pushbroom" ? FragmentKind::kPushbroom : FragmentKind::kXslit;
+    std::set<std::string> keys = {"from_view", "to_view", "size", "focal_px"};
+    if (spec.kind == FragmentKind::kXslit) keys.insert("second_slit_distance");
+    if (!body.is_object()) throw InputError(body_where + ": expected an object");
+    RequireKnownKeys(body, keys, body_where);
+    spec.from_view = io::RequireString(io::RequireField(body, "from_view", body_where),
+                                       FieldName(body_where, "from_view"));
+    spec.to_view = io::RequireString(io::RequireField(body, "to_view", body_where),
+                                     FieldName(body_where, "to_view"));
+    const auto size = ReadSize(io::RequireField(body, "size", body_where),
+                               FieldName(body_where, "size"));
+    spec.width = size[0];
+    spec.height = size[1];
+    if (const json* f = io::OptionalField(body, "focal_px", body_where)) {
+      spec.focal_px = io::RequireFiniteNumber(*f, FieldName(body_where, "focal_px"));
+    }
+    if (spec.kind == FragmentKind::kXslit) {
+      spec.second_slit_distance =
+          io::RequireFiniteNumber(io::RequireField(body, "second_slit_distance", body_where),
+                                  FieldName(body_where, "second_slit_distance"));
+    }
+  } else if (kind == "glc") {
+    spec.kind = FragmentKind::kGlc;
+    if (!body.is_object()) throw InputError(body_where + ": expected an object");
+    RequireKnownKeys(body, {"size", "generators"}, body_where);
+    const auto size = ReadSize(io::RequireField(body, "size", body_where),
+                               FieldName(body_where, "size"));
+    spec.width = size[0];
+    spec.height = size[1];
+    const std::string gw = FieldName(body_where, "generators");
+    const json& generators = io::RequireArray(io::RequireField(body, "generators", body_where),
+                                              gw, 3);
+    for (size_t i = 0; i < 3; ++i) {
+      const std::string w = IndexName(gw, i);
+      const json& g = generators[i];
+      if (!g.is_object()) throw InputError(w + ": expected an object");
+      RequireKnownKeys(g, {"pixel", "origin", "direction"}, w);
+      spec.generators[i].pixel = ReadVec2(io::RequireField(g, "pixel", w), FieldName(w, "pixel"));
+      spec.generators[i].origin =
+          ReadVec3(io::RequireField(g, "origin", w), FieldName(w, "origin"));
+      spec.generators[i].direction =
+          ReadVec3(io::RequireField(g, "direction", w), FieldName(w, "direction"));
+    }
+  } else {
+    throw InputError(source_where + ": unknown fragment source \"" + kind +
+                     "\" (expected view, pushbroom, xslit or glc)");
+  }
+  if (const json* crop = io::OptionalField(value, "crop", where)) {
+    const std::string w = FieldName(where, "crop");
+    io::RequireArray(*crop, w);
+    for (size_t i = 0; i < crop->size(); ++i) {
+      spec.crop.push_back(ReadVec2((*crop)[i], IndexName(w, i)));
+    }
+    if (spec.crop.size() < 3) {
+      throw InputError(w + ": a crop polygon needs at least 3 points, got " +
+                       std::to_string(spec.crop.size()));
+    }
+  }
+  if (const json* placement = io::OptionalField(value, "placement", where)) {
+    spec.output_from_fragment = ReadPlacement(*placement, FieldName(where, "placement"));
+  }
+  return spec;
+}
+
+json Vec(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
+json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+}  // namespace
+
+Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
+                      std::string_view where_view) {
+  const std::string where(where_view);
+  const std::string top = where + ": ";
+  if (!value.is_object()) throw InputError(where + ": expected a JSON object");
+  RequireKnownKeys(value,
+                   {"version", "sequence", "output", "mesh", "frame", "radiance", "uncovered",
+                    "supersampling", "fragments", "comment"},
+                   top);
+  const int version = io::RequireInt(io::RequireField(value, "version", top), top + "version");
+  if (version != kLayoutVersion) {
+    throw InputError(top + "version: unsupported layout version " + std::to_string(version) +
+                     " (expected " + std::to_string(kLayoutVersion) + ")");
+  }
+  Layout layout;
+  layout.where = where;
+  const std::filesystem::path sequence =
+      io::RequireString(io::RequireField(value, "sequence", top), top + "sequence");
+  if (sequence.empty()) throw InputError(top + "sequence: empty path");
+  layout.sequence = sequence.is_absolute() ? sequence : (base_dir / sequence).lexically_normal();
+
+  const json& output = io::RequireField(value, "output", top);
+  RequireKnownKeys(output, {"width", "height"}, top + "output");
+  layout.width = io::RequireInt(io::RequireField(output, "width", top + "output"),
+                                top + "output.width");
+  layout.height = io::RequireInt(io::RequireField(output, "height", top + "output"),
+                                 top + "output.height");
+  if (const json* mesh = io::OptionalField(value, "mesh", top)) {
+    RequireKnownKeys(*mesh, {"cell_px"}, top + "mesh");
+    if (const json* cell = io::OptionalField(*mesh, "cell_px", top + "mesh")) {
+      layout.cell_px = io::RequireInt(*cell, top + "mesh.cell_px");
+    }
+  }
+  if (const json* frame = io::OptionalField(value, "frame", top)) {
+    const std::string w = top + "frame";
+    RequireKnownKeys(*frame, {"origin", "normal", "spacing"}, w);
+    FrameSpec spec;
+    spec.origin = ReadVec3(io::RequireField(*frame, "origin", w), w + ".origin");
+    spec.normal = ReadVec3(io::RequireField(*frame, "normal", w), w + ".normal");
+    spec.spacing = io::RequireFiniteNumber(io::RequireField(*frame, "spacing", w), w + ".spacing");
+    layout.frame = spec;
+  }
+  if (const json* radiance = io::OptionalField(value, "radiance", top)) {
+    const std::string w = top + "radiance";
+    RequireKnownKeys(*radiance, {"proxy", "plane_z", "views"}, w);
+    if (const json* proxy = io::OptionalField(*radiance, "proxy", w)) {
+      const std::string name = io::RequireString(*proxy, w + ".proxy");
+      if (name == "auto") {
+        layout.radiance.proxy = ProxyChoice::kAuto;
+      } else if (name == "depth_maps") {
+        layout.radiance.proxy = ProxyChoice::kDepthMaps;
+      } else if (name == "plane") {
+        layout.radiance.proxy = ProxyChoice::kPlane;
+      } else {
+        throw InputError(w + ".proxy: unknown proxy \"" + name +
+                         "\" (expected auto, depth_maps or plane)");
+      }
+    }
+    if (const json* z = io::OptionalField(*radiance, "plane_z", w)) {
+      layout.radiance.plane_z = io::RequireFiniteNumber(*z, w + ".plane_z");
+    }
+    if (const json* k = io::OptionalField(*radiance, "views", w)) {
+      layout.radiance.views = io::RequireInt(*k, w + ".views");
+    }
+  }
+  if (const json* uncovered = io::OptionalField(value, "uncovered", top)) {
+    if (uncovered->is_string()) {
+      if (uncovered->get<std::string>() != "transparent") {
+        throw InputError(top + "uncovered: expected \"transparent\" or [r, g, b]");
+      }
+    } else {
+      const Eigen::Vector3d rgb = ReadVec3(*uncovered, top + "uncovered");
+      layout.uncovered_transparent = false;
+      layout.uncovered_rgb = rgb.cast<float>();
+    }
+  }
+  if (const json* ss = io::OptionalField(value, "supersampling", top)) {
+    layout.supersampling = io::RequireInt(*ss, top + "supersampling");
+  }
+  const json& fragments = io::RequireArray(io::RequireField(value, "fragments", top),
+                                           top + "fragments");
+  for (size_t i = 0; i < fragments.size(); ++i) {
+    layout.fragments.push_back(ReadFragment(fragments[i], i, IndexName(top + "fragments", i)));
+  }
+  ValidateLayout(layout);
+  return layout;
+}
+
+Layout LoadLayout(const std::filesystem::path& file) {
+  json value;
+  try {
+    value = io::ReadJsonFile(file);
+  } catch (const json::exception& error) {
+    // e.g. a number that overflows a double ("1e999"): still the user's file.
+    throw InputError(file.string() + ": " + error.what());
+  }
+  return LayoutFromJson(value, std::filesystem::absolute(file).parent_path(), file.string());
+}
+
+json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
+  json out;
+  out["version"] = kLayoutVersion;
+  std::filesystem::path sequence = layout.sequence;
+  if (!base_dir.empty() && sequence.is_absolute()) {
+    const std::filesystem::path relative =
+        sequence.lexically_relative(std::filesystem::absolute(base_dir));
+    if (!relative.empty()) sequence = relative;
+  }
+  out["sequence"] = sequence.generic_string();
+  out["output"] = {{"width", layout.width}, {"height", layout.height}};
+  out["mesh"] = {{"cell_px", layout.cell_px}};
+  if (layout.frame) {
+    out["frame"] = {{"origin", Vec(layout.frame->origin)},
+                    {"normal", Vec(layout.frame->normal)},
+                    {"spacing", layout.frame->spacing}};
+  }
+  out["radiance"] = {{"proxy", std::string(ToString(layout.radiance.proxy))},
+                     {"plane_z", layout.radiance.plane_z},
+                     {"views", layout.radiance.views}};
+  if (layout.uncovered_transparent) {
+    out["uncovered"] = "transparent";
+  } else {
+    out["uncovered"] = json::array(
+        {layout.uncovered_rgb.x(), layout.uncovered_rgb.y(), layout.uncovered_rgb.z()});
+  }
+  out["supersampling"] = layout.supersampling;
+  json fragments = json::array();
+  for (const FragmentSpec& f : layout.fragments) {
+    json fragment;
+    fragment["name"] = f.name;
+    json source;
+    switch (f.kind) {
+      case FragmentKind::kView: source["view"] = f.view; break;
+      case FragmentKind::kPushbroom:
+      case FragmentKind::kXslit: {
+        json body = {{"from_view", f.from_view},
+                     {"to_view", f.to_view},
+                     {"size", json::array({f.width, f.height})}};
+        if (f.focal_px > 0) body["focal_px"] = f.focal_px;
+        if (f.kind == FragmentKind::kXslit) body["second_slit_distance"] = f.second_slit_distance;
+        source[std::string(ToString(f.kind))] = body;
+        break;
+      }
+      case FragmentKind::kGlc: {
+        json generators = json::array();
+        for (const auto& g : f.generators) {
+          generators.push_back(
+              {{"pixel", Vec(g.pixel)}, {"origin", Vec(g.origin)}, {"direction", Vec(g.direction)}});
+        }
+        source["glc"] = {{"size", json::array({f.width, f.height})}, {"generators", generators}};
+        break;
+      }
+    }
+    fragment["source"] = source;
+    if (!f.crop.empty()) {
+      json crop = json::array();
+      for (const auto& p : f.crop) crop.push_back(Vec(p));
+      fragment["crop"] = crop;
+    }
+    const auto& m = f.output_from_fragment.matrix();
+    fragment["placement"] = {
+        {"matrix", json::array({json::array({m(0, 0), m(0, 1), m(0, 2)}),
+                                json::array({m(1, 0), m(1, 1), m(1, 2)})})}};
+    fragments.push_back(fragment);
+  }
+  out["fragments"] = fragments;
+  return out;
+}
+
+void SaveLayout(const Layout& layout, const std::filesystem::path& file) {
+  ValidateLayout(layout);
+  io::WriteJsonFileAtomic(file, LayoutToJson(layout, std::filesystem::absolute(file).parent_path()));
+}
+
+}  // namespace rayspace::mosaic

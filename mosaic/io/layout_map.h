@@ -1,0 +1,26 @@
+// The layout map of a ray mesh (paper Figure 10): GLC types as colours.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "glc/classify.h"
+#include "mosaic/tiling_check.h"
+
+namespace rayspace::mosaic {
+
+struct RayMesh;  // mosaic/ray_mesh.h
+
+// RGB colour of a type on the layout map (8-bit): pinhole blue (0,0,255),
+// xslit red (255,0,0), pushbroom green (0,200,0) as in Figure 10; orthographic
+// cyan, pencil orange, twisted orthographic magenta, bilinear yellow, epi grey.
+cv::Vec3b LayoutColor(glc::GlcType type);
+
+// The layout map: a CV_8UC4 RGBA image of the mesh's output size, each covered
+// triangle filled with its type's colour (alpha 255), uncovered pixels black and
+// transparent (alpha 0), violations marked with white circles, and a legend
+// (colour swatch + type name + triangle count, for every type present) drawn in
+// the top-left corner on an opaque dark background. Thin triangle edges are not
+// drawn (types are the information). Deterministic.
+cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report);
+
+}  // namespace rayspace::mosaic

@@ -1,0 +1,304 @@
+#include "mosaic/ray_mesh.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "base/error.h"
+#include "calib/sequence.h"
+#include "mosaic/ray_blending.h"
+#include "mosaic/fragment.h"
+#include "mosaic/mosaic_frame.h"
+#include "mosaic/layout.h"
+
+namespace rayspace::mosaic {
+
+RayMesh MakeGrid(int width, int height, int cell_px, const glc::TwoPlaneFrame& frame) {
+  RAYSPACE_CHECK(width >= 1 && height >= 1 && cell_px >= 1,
+                 width << " x " << height << ", cell " << cell_px);
+  RayMesh mesh;
+  mesh.width = width;
+  mesh.height = height;
+  mesh.frame = frame;
+  mesh.cell_px = cell_px;
+  mesh.cells_x = (width + cell_px - 1) / cell_px;
+  mesh.cells_y = (height + cell_px - 1) / cell_px;
+  const int nx = mesh.cells_x + 1, ny = mesh.cells_y + 1;
+  mesh.positions.resize(static_cast<size_t>(nx) * ny);
+  mesh.vertices.assign(mesh.positions.size(), VertexRay{});
+  for (int j = 0; j < ny; ++j) {
+    const double y = -0.5 + std::min(j * cell_px, height);
+    for (int i = 0; i < nx; ++i) {
+      mesh.positions[VertexIndex(mesh, i, j)] = {-0.5 + std::min(i * cell_px, width), y};
+    }
+  }
+  mesh.triangles.reserve(static_cast<size_t>(mesh.cells_x) * mesh.cells_y * 2);
+  for (int j = 0; j < mesh.cells_y; ++j) {
+    for (int i = 0; i < mesh.cells_x; ++i) {
+      const int v00 = VertexIndex(mesh, i, j), v10 = VertexIndex(mesh, i + 1, j);
+      const int v01 = VertexIndex(mesh, i, j + 1), v11 = VertexIndex(mesh, i + 1, j + 1);
+      mesh.triangles.push_back({v00, v10, v11});
+      mesh.triangles.push_back({v00, v11, v01});
+    }
+  }
+  return mesh;
+}
+
+Eigen::Matrix<double, 4, 3> TriangleRayMap(const RayMesh& mesh, int triangle) {
+  RAYSPACE_CHECK(triangle >= 0 && triangle < static_cast<int>(mesh.triangles.size()));
+  const auto& t = mesh.triangles[triangle];
+  Eigen::Matrix3d pixels;
+  Eigen::Matrix<double, 4, 3> rays;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector2d& p = mesh.positions[t[k]];
+    pixels.col(k) << p.x(), p.y(), 1.0;
+    rays.col(k) = mesh.vertices[t[k]].stuv;
+  }
+  const double det = pixels.determinant();
+  RAYSPACE_CHECK(std::abs(det) > 1e-12, "degenerate triangle " << triangle);
+  return rays * pixels.inverse();
+}
+
+int TriangleAt(const RayMesh& mesh, double x, double y) {
+  const double c = mesh.cell_px;
+  const int i = std::clamp(static_cast<int>(std::floor((x + 0.5) / c)), 0, mesh.cells_x - 1);
+  const int j = std::clamp(static_cast<int>(std::floor((y + 0.5) / c)), 0, mesh.cells_y - 1);
+  const double x0 = -0.5 + i * c, y0 = -0.5 + j * c;
+  const double w = std::min((i + 1) * c, static_cast<double>(mesh.width)) - i * c;
+  const double h = std::min((j + 1) * c, static_cast<double>(mesh.height)) - j * c;
+  const bool upper = (y - y0) / h <= (x - x0) / w;
+  return 2 * (j * mesh.cells_x + i) + (upper ? 0 : 1);
+}
+
+int CopyFragment(const RayMesh& mesh, int triangle) {
+  const auto& t = mesh.triangles[triangle];
+  const int f = mesh.vertices[t[0]].single_fragment;
+  if (f < 0 || mesh.vertices[t[1]].single_fragment != f ||
+      mesh.vertices[t[2]].single_fragment != f) {
+    return -1;
+  }
+  return mesh.fragments[f].view_index >= 0 ? f : -1;
+}
+
+// --- MeshBuilder -------------------------------------------------------------
+
+struct MeshBuilder::Impl {
+  std::string where;
+  std::vector<Fragment> fragments;
+  std::vector<FragmentRays> rays;
+  // Per fragment: (vertex, stuv) for every vertex it covers, ascending vertex.
+  std::vector<std::vector<std::pair<int, Eigen::Vector4d>>> contributions;
+  RayMesh mesh;
+  MeshStats stats;
+
+  std::string FragmentWhere(size_t f) const {
+    return where + ": fragments[" + std::to_string(f) + "]";
+  }
+
+  std::vector<Eigen::Vector2d> PlacedPolygon(size_t f) const {
+    return TransformPolygon(fragments[f].output_from_fragment, fragments[f].crop);
+  }
+
+  void CheckInsideImage(size_t f, const std::vector<Eigen::Vector2d>& placed) const {
+    if (!PolygonIntersectsRect(placed, -0.5, -0.5, mesh.width - 0.5, mesh.height - 0.5)) {
+      Eigen::AlignedBox2d box;
+      for (const auto& p : placed) box.extend(p);
+      std::ostringstream message;
+      message << FragmentWhere(f) << ".placement: the placed fragment (bounding box x "
+              << box.min().x() << ".." << box.max().x() << ", y " << box.min().y() << ".."
+              << box.max().y() << ") lies entirely outside the " << mesh.width << " x "
+              << mesh.height << " output image";
+      throw InputError(message.str());
+    }
+  }
+
+  // The vertices fragment f covers and its rays there.
+  std::vector<std::pair<int, Eigen::Vector4d>> Evaluate(size_t f) {
+    const auto placed = PlacedPolygon(f);
+    Eigen::AlignedBox2d box;
+    for (const auto& p : placed) box.extend(p);
+    const double c = mesh.cell_px;
+    const int i0 = std::max(0, static_cast<int>(std::floor((box.min().x() + 0.5) / c)));
+    const int i1 = std::min(mesh.cells_x, static_cast<int>(std::ceil((box.max().x() + 0.5) / c)));
+    const int j0 = std::max(0, static_cast<int>(std::floor((box.min().y() + 0.5) / c)));
+    const int j1 = std::min(mesh.cells_y, static_cast<int>(std::ceil((box.max().y() + 0.5) / c)));
+    std::vector<int> covered;
+    for (int j = j0; j <= j1; ++j) {
+      for (int i = i0; i <= i1; ++i) {
+        const int v = VertexIndex(mesh, i, j);
+        if (PointInPolygon(placed, mesh.positions[v])) covered.push_back(v);
+      }
+    }
+    const Eigen::Affine2d fragment_from_output = fragments[f].output_from_fragment.inverse();
+    std::vector<std::pair<int, Eigen::Vector4d>> out(covered.size());
+    std::vector<char> failed(covered.size(), 0);
+    tbb::parallel_for(size_t{0}, covered.size(), [&](size_t k) {
+      const int v = covered[k];
+      const auto stuv = rays[f].At(fragment_from_output * mesh.positions[v]);
+      out[k] = {v, stuv.value_or(Eigen::Vector4d::Zero())};
+      failed[k] = !stuv;
+    });
+    for (size_t k = 0; k < covered.size(); ++k) {
+      if (failed[k]) {
+        const Eigen::Vector2d p = fragment_from_output * mesh.positions[covered[k]];
+        std::ostringstream message;
+        message << FragmentWhere(f) << ": the ray at fragment pixel (" << p.x() << ", "
+                << p.y() << ") has no two-plane coordinates in the mosaic frame (parallel "
+                << "to its planes, or outside the lens model)";
+        throw InputError(message.str());
+      }
+    }
+    stats.ray_evaluations += static_cast<int64_t>(out.size());
+    return out;
+  }
+
+  // Re-blends `vertices` (all of them if empty and `all`).
+  void Blend(const std::vector<int>& vertices) {
+    std::vector<std::vector<Eigen::Vector2d>> polygons;
+    for (size_t f = 0; f < fragments.size(); ++f) polygons.push_back(PlacedPolygon(f));
+    const OverlapGeometry geometry(std::move(polygons));
+    // cover[v] = the fragments covering v with their rays, in layout order.
+    std::vector<std::vector<std::pair<int, const Eigen::Vector4d*>>> cover(vertices.size());
+    std::vector<int> slot(mesh.vertices.size(), -1);
+    for (size_t k = 0; k < vertices.size(); ++k) slot[vertices[k]] = static_cast<int>(k);
+    for (size_t f = 0; f < fragments.size(); ++f) {
+      for (const auto& [v, stuv] : contributions[f]) {
+        if (slot[v] >= 0) cover[slot[v]].push_back({static_cast<int>(f), &stuv});
+      }
+    }
+    tbb::parallel_for(size_t{0}, vertices.size(), [&](size_t k) {
+      VertexRay& vertex = mesh.vertices[vertices[k]];
+      const auto& list = cover[k];
+      vertex = VertexRay{};
+      if (list.empty()) return;
+      vertex.covered = true;
+      if (list.size() == 1) {
+        vertex.stuv = *list[0].second;
+        vertex.single_fragment = list[0].first;
+        return;
+      }
+      std::vector<double> distances;
+      for (const auto& [f, stuv] : list) {
+        distances.push_back(geometry.DistanceToExclusive(f, mesh.positions[vertices[k]]));
+      }
+      const std::vector<double> weights = BlendWeights(distances);
+      int nonzero = 0;
+      size_t last = 0;
+      for (size_t i = 0; i < list.size(); ++i) {
+        vertex.stuv += weights[i] * *list[i].second;
+        if (weights[i] > 0) {
+          ++nonzero;
+          last = i;
+        }
+      }
+      if (nonzero == 1) {  // exactly that fragment's ray, not a rounded sum
+        vertex.stuv = *list[last].second;
+        vertex.single_fragment = list[last].first;
+      }
+    });
+    stats.reblended_vertices = static_cast<int64_t>(vertices.size());
+    stats.covered_vertices = 0;
+    stats.blended_vertices = 0;
+    std::vector<int> count(mesh.vertices.size(), 0);
+    for (const auto& list : contributions) {
+      for (const auto& entry : list) ++count[entry.first];
+    }
+    for (size_t v = 0; v < count.size(); ++v) {
+      stats.covered_vertices += count[v] > 0;
+      stats.blended_vertices += count[v] > 1;
+    }
+  }
+};
+
+MeshBuilder::MeshBuilder(const Layout& layout, const calib::Sequence& sequence)
+    : impl_(std::make_unique<Impl>()) {
+  ValidateLayout(layout);
+  Impl& m = *impl_;
+  m.where = layout.where;
+  for (size_t f = 0; f < layout.fragments.size(); ++f) {
+    m.fragments.push_back(ResolveFragment(layout, f, sequence));
+  }
+  const glc::TwoPlaneFrame frame = ChooseFrame(layout, m.fragments);
+  m.mesh = MakeGrid(layout.width, layout.height, layout.cell_px, frame);
+  for (size_t f = 0; f < m.fragments.size(); ++f) {
+    m.rays.emplace_back(m.fragments[f], frame, m.FragmentWhere(f) + ".source");
+    m.mesh.fragments.push_back({m.fragments[f].name, m.fragments[f].view_index,
+                                m.fragments[f].camera, m.fragments[f].output_from_fragment});
+    m.CheckInsideImage(f, m.PlacedPolygon(f));
+  }
+  for (size_t f = 0; f < m.fragments.size(); ++f) m.contributions.push_back(m.Evaluate(f));
+  std::vector<int> all(m.mesh.vertices.size());
+  for (size_t v = 0; v < all.size(); ++v) all[v] = static_cast<int>(v);
+  m.Blend(all);
+}
+
+MeshBuilder::~MeshBuilder() = default;
+MeshBuilder::MeshBuilder(MeshBuilder&&) noexcept = default;
+MeshBuilder& MeshBuilder::operator=(MeshBuilder&&) noexcept = default;
+
+const RayMesh& MeshBuilder::mesh() const { return impl_->mesh; }
+const MeshStats& MeshBuilder::stats() const { return impl_->stats; }
+
+void MeshBuilder::SetPlacement(size_t index, const Eigen::Affine2d& output_from_fragment) {
+  Impl& m = *impl_;
+  RAYSPACE_CHECK(index < m.fragments.size());
+  const std::string where = m.FragmentWhere(index) + ".placement";
+  const Eigen::Matrix<double, 2, 3> matrix = output_from_fragment.matrix().topRows<2>();
+  if (!matrix.allFinite()) throw InputError(where + ": non-finite number (NaN or inf)");
+  const double det = matrix.leftCols<2>().determinant();
+  if (!(std::abs(det) > 1e-12 * std::max(matrix.leftCols<2>().squaredNorm(), 1e-300))) {
+    throw InputError(where + ": singular transform");
+  }
+  Fragment& fragment = m.fragments[index];
+  const Eigen::Affine2d old_placement = fragment.output_from_fragment;
+  const auto old_polygon = m.PlacedPolygon(index);
+  fragment.output_from_fragment = output_from_fragment;
+  const auto new_polygon = m.PlacedPolygon(index);
+  std::vector<std::pair<int, Eigen::Vector4d>> fresh;
+  try {
+    m.CheckInsideImage(index, new_polygon);
+    fresh = m.Evaluate(index);
+  } catch (...) {
+    fragment.output_from_fragment = old_placement;
+    throw;
+  }
+  // Fragments whose exclusive part may change: those whose bounding box meets the
+  // moved fragment's old or new one.
+  Eigen::AlignedBox2d moved;
+  for (const auto& p : old_polygon) moved.extend(p);
+  for (const auto& p : new_polygon) moved.extend(p);
+  std::vector<char> affected(m.fragments.size(), 0);
+  affected[index] = 1;
+  for (size_t g = 0; g < m.fragments.size(); ++g) {
+    Eigen::AlignedBox2d box;
+    for (const auto& p : m.PlacedPolygon(g)) box.extend(p);
+    if (box.intersects(moved)) affected[g] = 1;
+  }
+  // Vertices to re-blend: the moved fragment's old and new ones, and vertices
+  // covered by two or more fragments one of which is affected.
+  std::set<int> reblend;
+  for (const auto& entry : m.contributions[index]) reblend.insert(entry.first);
+  m.contributions[index] = std::move(fresh);
+  for (const auto& entry : m.contributions[index]) reblend.insert(entry.first);
+  std::vector<int> count(m.mesh.vertices.size(), 0), any_affected(m.mesh.vertices.size(), 0);
+  for (size_t g = 0; g < m.fragments.size(); ++g) {
+    for (const auto& entry : m.contributions[g]) {
+      ++count[entry.first];
+      if (affected[g]) any_affected[entry.first] = 1;
+    }
+  }
+  for (size_t v = 0; v < count.size(); ++v) {
+    if (count[v] >= 2 && any_affected[v]) reblend.insert(static_cast<int>(v));
+  }
+  m.mesh.fragments[index].output_from_fragment = output_from_fragment;
+  m.Blend(std::vector<int>(reblend.begin(), reblend.end()));
+}
+
+RayMesh BuildMesh(const Layout& layout, const calib::Sequence& sequence) {
+  return MeshBuilder(layout, sequence).mesh();
+}
+
+}  // namespace rayspace::mosaic

@@ -1,0 +1,489 @@
+#include "mosaic/sampling_plane.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include <Eigen/Dense>
+
+#include "base/error.h"
+#include "calib/camera.h"
+#include "calib/sequence.h"
+#include "glc/ray.h"
+
+namespace rayspace::mosaic {
+namespace {
+
+// Barycentric map of a triangle: a(q) = B (x, y, 1).
+Eigen::Matrix3d BarycentricMap(const RayMesh& mesh, int triangle) {
+  const auto& tri = mesh.triangles[static_cast<size_t>(triangle)];
+  Eigen::Matrix3d corners;
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector2d& p = mesh.positions[static_cast<size_t>(tri[static_cast<size_t>(i)])];
+    corners.col(i) << p.x(), p.y(), 1.0;
+  }
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(corners);
+  RAYSPACE_CHECK(lu.isInvertible(), "degenerate mesh triangle " << triangle);
+  return lu.inverse();
+}
+
+// Frame-coordinate point of 2PP ray `stuv` at frame depth z.
+template <typename T>
+Eigen::Matrix<T, 3, 1> PointAtDepth(const Eigen::Vector4d& stuv, const T& z) {
+  return {T(stuv[2]) + z * T(stuv[0] - stuv[2]), T(stuv[3]) + z * T(stuv[1] - stuv[3]), z};
+}
+
+// --- Ceres cost functors (residuals are relative depth errors, dimensionless) ---
+
+// Single plane z = a x + b y + c (frame coordinates): the depth where vertex ray
+// (s,t,u,v) meets it, z = (c + a u + b v) / (1 - a (s-u) - b (t-v)), against the
+// scene depth z*, divided by the depth scale (z* - z_ref).
+struct PlaneDepthResidual {
+  template <typename T>
+  bool operator()(const T* plane, T* residual) const {
+    const T denominator =
+        T(1) - plane[0] * T(stuv[0] - stuv[2]) - plane[1] * T(stuv[1] - stuv[3]);
+    const T z = (plane[2] + plane[0] * T(stuv[2]) + plane[1] * T(stuv[3])) / denominator;
+    residual[0] = (z - T(scene_z)) / T(scale);
+    return true;
+  }
+  static ceres::CostFunction* Create(const Eigen::Vector4d& stuv, double scene_z, double scale) {
+    return new ceres::AutoDiffCostFunction<PlaneDepthResidual, 1, 3>(
+        new PlaneDepthResidual{stuv, scene_z, scale});
+  }
+  Eigen::Vector4d stuv;
+  double scene_z;
+  double scale;
+};
+
+// Bilinear grid: z = sum_k b_k c_k over the 4 control depths around the vertex.
+struct BilinearDepthResidual {
+  template <typename T>
+  bool operator()(const T* c0, const T* c1, const T* c2, const T* c3, T* residual) const {
+    const T z = T(b[0]) * c0[0] + T(b[1]) * c1[0] + T(b[2]) * c2[0] + T(b[3]) * c3[0];
+    residual[0] = (z - T(scene_z)) / T(scale);
+    return true;
+  }
+  static ceres::CostFunction* Create(const std::array<double, 4>& b, double scene_z,
+                                     double scale) {
+    return new ceres::AutoDiffCostFunction<BilinearDepthResidual, 1, 1, 1, 1, 1>(
+        new BilinearDepthResidual{b, scene_z, scale});
+  }
+  std::array<double, 4> b;
+  double scene_z;
+  double scale;
+};
+
+// One depth parameter against a target: the per-vertex data term and the weak
+// prior that keeps vertices without scene depth well posed.
+struct DepthResidual {
+  template <typename T>
+  bool operator()(const T* z, T* residual) const {
+    residual[0] = T(weight) * (z[0] - T(target)) / T(scale);
+    return true;
+  }
+  static ceres::CostFunction* Create(double target, double scale, double weight) {
+    return new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
+        new DepthResidual{target, scale, weight});
+  }
+  double target;
+  double scale;
+  double weight;
+};
+
+// Neighbour difference, relative to the median depth scale.
+struct SmoothnessResidual {
+  template <typename T>
+  bool operator()(const T* za, const T* zb, T* residual) const {
+    residual[0] = T(weight) * (za[0] - zb[0]) / T(scale);
+    return true;
+  }
+  static ceres::CostFunction* Create(double scale, double weight) {
+    return new ceres::AutoDiffCostFunction<SmoothnessResidual, 1, 1, 1>(
+        new SmoothnessResidual{scale, weight});
+  }
+  double scale;
+  double weight;
+};
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
+ceres::Solver::Options SolverOptions(const SamplingOptions& options, bool sparse) {
+  ceres::Solver::Options solver;
+  solver.max_num_iterations = 50;
+  solver.num_threads = std::max(1, options.threads);
+  solver.logging_type = ceres::SILENT;
+  solver.minimizer_progress_to_stdout = false;
+  if (sparse) {
+    solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
+      solver.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    } else {
+      solver.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+    }
+  } else {
+    solver.linear_solver_type = ceres::DENSE_QR;
+  }
+  return solver;
+}
+
+// What the fits share: the vertices with data and their depth scales.
+struct FitData {
+  const RayMesh& mesh;
+  std::span<const std::optional<double>> scene_depths;
+  double reference_z;
+  double min_gap;        // sampling depths stay this far beyond z_ref
+  double median_scale;   // median of z* - z_ref
+  std::vector<int> data_vertices;
+
+  double Scale(int vertex) const {
+    return std::max(*scene_depths[static_cast<size_t>(vertex)] - reference_z, min_gap);
+  }
+  double MedianRelativeError(const std::vector<double>& depths) const {
+    std::vector<double> errors;
+    errors.reserve(data_vertices.size());
+    for (const int v : data_vertices) {
+      errors.push_back(std::abs(depths[static_cast<size_t>(v)] -
+                                *scene_depths[static_cast<size_t>(v)]) /
+                       Scale(v));
+    }
+    return Median(std::move(errors));
+  }
+};
+
+std::vector<double> FitSinglePlane(const FitData& data, const SamplingOptions& options) {
+  std::vector<double> scene_z;
+  for (const int v : data.data_vertices) scene_z.push_back(*data.scene_depths[static_cast<size_t>(v)]);
+  std::array<double, 3> plane = {0.0, 0.0, Median(scene_z)};
+  ceres::Problem problem;
+  for (const int v : data.data_vertices) {
+    problem.AddResidualBlock(
+        PlaneDepthResidual::Create(data.mesh.vertices[static_cast<size_t>(v)].stuv,
+                                   *data.scene_depths[static_cast<size_t>(v)], data.Scale(v)),
+        new ceres::HuberLoss(options.huber_delta), plane.data());
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(SolverOptions(options, false), &problem, &summary);
+
+  std::vector<double> depths(data.mesh.vertices.size(), plane[2]);
+  for (size_t v = 0; v < depths.size(); ++v) {
+    const Eigen::Vector4d& r = data.mesh.vertices[v].stuv;
+    const double denominator = 1 - plane[0] * (r[0] - r[2]) - plane[1] * (r[1] - r[3]);
+    const double z = (plane[2] + plane[0] * r[2] + plane[1] * r[3]) / denominator;
+    // A plane nearly containing a ray gives no usable depth there: fall back to c.
+    depths[v] = std::isfinite(z) && std::abs(denominator) > 1e-6 ? z : plane[2];
+    depths[v] = std::max(depths[v], data.reference_z + data.min_gap);
+  }
+  return depths;
+}
+
+std::vector<double> FitCoarseGrid(const FitData& data, const std::vector<double>& start,
+                                  const SamplingOptions& options) {
+  const RayMesh& mesh = data.mesh;
+  const int long_side = std::max(mesh.width, mesh.height);
+  const int cells_long = std::max(1, options.coarse_cells);
+  const int gx = std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.width) / long_side)));
+  const int gy = std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.height) / long_side)));
+  const double cell_w = mesh.width / double(gx), cell_h = mesh.height / double(gy);
+  const double start_depth = Median(start);
+  std::vector<double> controls(static_cast<size_t>((gx + 1) * (gy + 1)), start_depth);
+  auto control = [&](int i, int j) { return &controls[static_cast<size_t>(j * (gx + 1) + i)]; };
+
+  struct Cell {
+    int i, j;
+    std::array<double, 4> b;  // weights of (i,j), (i+1,j), (i,j+1), (i+1,j+1)
+  };
+  auto cell_of = [&](const Eigen::Vector2d& p) {
+    const double fx = std::clamp((p.x() + 0.5) / cell_w, 0.0, double(gx));
+    const double fy = std::clamp((p.y() + 0.5) / cell_h, 0.0, double(gy));
+    const int i = std::min(static_cast<int>(fx), gx - 1), j = std::min(static_cast<int>(fy), gy - 1);
+    const double dx = fx - i, dy = fy - j;
+    return Cell{i, j, {(1 - dx) * (1 - dy), dx * (1 - dy), (1 - dx) * dy, dx * dy}};
+  };
+
+  ceres::Problem problem;
+  for (const int v : data.data_vertices) {
+    const Cell c = cell_of(mesh.positions[static_cast<size_t>(v)]);
+    problem.AddResidualBlock(
+        BilinearDepthResidual::Create(c.b, *data.scene_depths[static_cast<size_t>(v)],
+                                      data.Scale(v)),
+        new ceres::HuberLoss(options.huber_delta), control(c.i, c.j), control(c.i + 1, c.j),
+        control(c.i, c.j + 1), control(c.i + 1, c.j + 1));
+  }
+  for (int j = 0; j <= gy; ++j) {
+    for (int i = 0; i <= gx; ++i) {
+      problem.AddResidualBlock(DepthResidual::Create(start_depth, data.median_scale, 1e-3),
+                               nullptr, control(i, j));
+      if (i < gx) {
+        problem.AddResidualBlock(SmoothnessResidual::Create(data.median_scale, options.smoothness),
+                                 nullptr, control(i, j), control(i + 1, j));
+      }
+      if (j < gy) {
+        problem.AddResidualBlock(SmoothnessResidual::Create(data.median_scale, options.smoothness),
+                                 nullptr, control(i, j), control(i, j + 1));
+      }
+      problem.SetParameterLowerBound(control(i, j), 0, data.reference_z + data.min_gap);
+    }
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(SolverOptions(options, false), &problem, &summary);
+
+  std::vector<double> depths(mesh.vertices.size());
+  for (size_t v = 0; v < depths.size(); ++v) {
+    const Cell c = cell_of(mesh.positions[v]);
+    depths[v] = c.b[0] * *control(c.i, c.j) + c.b[1] * *control(c.i + 1, c.j) +
+                c.b[2] * *control(c.i, c.j + 1) + c.b[3] * *control(c.i + 1, c.j + 1);
+  }
+  return depths;
+}
+
+std::vector<double> FitPerVertex(const FitData& data, const std::vector<double>& start,
+                                 const SamplingOptions& options) {
+  const RayMesh& mesh = data.mesh;
+  std::vector<double> depths = start;
+  ceres::Problem problem;
+  for (size_t v = 0; v < depths.size(); ++v) {
+    if (!mesh.vertices[v].covered) continue;
+    const auto& scene_z = data.scene_depths[v];
+    if (scene_z) {
+      problem.AddResidualBlock(DepthResidual::Create(*scene_z, data.Scale(static_cast<int>(v)), 1.0),
+                               new ceres::HuberLoss(options.huber_delta), &depths[v]);
+    }
+    problem.AddResidualBlock(DepthResidual::Create(start[v], data.median_scale, 1e-3), nullptr,
+                             &depths[v]);
+    problem.SetParameterLowerBound(&depths[v], 0, data.reference_z + data.min_gap);
+  }
+  // Smoothness along the grid edges between covered vertices.
+  for (int j = 0; j <= mesh.cells_y; ++j) {
+    for (int i = 0; i <= mesh.cells_x; ++i) {
+      const int a = VertexIndex(mesh, i, j);
+      if (!mesh.vertices[static_cast<size_t>(a)].covered) continue;
+      for (const auto& [di, dj] : {std::pair{1, 0}, std::pair{0, 1}}) {
+        if (i + di > mesh.cells_x || j + dj > mesh.cells_y) continue;
+        const int b = VertexIndex(mesh, i + di, j + dj);
+        if (!mesh.vertices[static_cast<size_t>(b)].covered) continue;
+        problem.AddResidualBlock(SmoothnessResidual::Create(data.median_scale, options.smoothness),
+                                 nullptr, &depths[static_cast<size_t>(a)],
+                                 &depths[static_cast<size_t>(b)]);
+      }
+    }
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(SolverOptions(options, true), &problem, &summary);
+  return depths;
+}
+
+int CoarseGridParameters(const RayMesh& mesh, const SamplingOptions& options) {
+  const int long_side = std::max(mesh.width, mesh.height);
+  const int cells_long = std::max(1, options.coarse_cells);
+  const int gx = std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.width) / long_side)));
+  const int gy = std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.height) / long_side)));
+  return (gx + 1) * (gy + 1);
+}
+
+}  // namespace
+
+std::string_view ToString(SamplingModel model) {
+  switch (model) {
+    case SamplingModel::kSinglePlane: return "single_plane";
+    case SamplingModel::kCoarseGrid: return "coarse_grid";
+    case SamplingModel::kPerVertex: return "per_vertex";
+  }
+  return "unknown";
+}
+
+TriangleSamplingMap MakeTriangleSamplingMap(const RayMesh& mesh, const SamplingWeights& weights,
+                                            int triangle) {
+  const Eigen::Matrix3d barycentric = BarycentricMap(mesh, triangle);
+  const auto& tri = mesh.triangles[static_cast<size_t>(triangle)];
+  Eigen::Matrix<double, 4, 3> rays;
+  Eigen::Vector3d w = Eigen::Vector3d::Ones();
+  for (int i = 0; i < 3; ++i) {
+    const auto vertex = static_cast<size_t>(tri[static_cast<size_t>(i)]);
+    rays.col(i) = mesh.vertices[vertex].stuv;
+    if (!weights.empty()) w[i] = weights[vertex];
+  }
+  TriangleSamplingMap map;
+  map.numerator = rays * w.asDiagonal() * barycentric;
+  map.denominator = w.transpose() * barycentric;
+  return map;
+}
+
+Eigen::Vector4d SampledRay(const RayMesh& mesh, const SamplingWeights& weights, int triangle,
+                           const Eigen::Vector2d& pixel) {
+  const TriangleSamplingMap map = MakeTriangleSamplingMap(mesh, weights, triangle);
+  const Eigen::Vector3d q(pixel.x(), pixel.y(), 1.0);
+  return map.numerator * q / map.denominator.dot(q);
+}
+
+std::vector<std::optional<double>> VertexSceneDepths(const RayMesh& mesh,
+                                                     const scene::RadianceSource& depth_source) {
+  std::vector<glc::Ray> rays;
+  std::vector<size_t> which;
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    if (!mesh.vertices[v].covered) continue;
+    rays.push_back(glc::FromTwoPlane(mesh.frame, mesh.vertices[v].stuv));
+    which.push_back(v);
+  }
+  std::vector<scene::RaySample> samples(rays.size());
+  depth_source.Sample(rays, samples);
+  std::vector<std::optional<double>> depths(mesh.vertices.size());
+  for (size_t k = 0; k < rays.size(); ++k) {
+    if (samples[k].alpha <= 0 || !(samples[k].depth > 0)) continue;
+    const Eigen::Vector3d hit = rays[k].origin + double(samples[k].depth) * rays[k].direction;
+    depths[which[k]] = glc::FrameFromWorld(mesh.frame, hit).z();
+  }
+  return depths;
+}
+
+double ReferenceDepth(const RayMesh& mesh, const calib::Sequence& sequence) {
+  RAYSPACE_CHECK(!sequence.views.empty(), "ReferenceDepth of an empty sequence");
+  double sum = 0;
+  for (const calib::View& view : sequence.views) {
+    sum += glc::FrameFromWorld(mesh.frame, calib::CameraCenter(view.camera)).z();
+  }
+  return sum / static_cast<double>(sequence.views.size());
+}
+
+SamplingFit FitSamplingDepths(const RayMesh& mesh,
+                              std::span<const std::optional<double>> scene_depths,
+                              double reference_z, const SamplingOptions& options) {
+  RAYSPACE_CHECK(scene_depths.size() == mesh.vertices.size(),
+                 "one scene depth (or none) per vertex");
+  FitData data{mesh, scene_depths, reference_z, 0, 0, {}};
+  std::vector<double> scales;
+  for (size_t v = 0; v < scene_depths.size(); ++v) {
+    if (mesh.vertices[v].covered && scene_depths[v] && *scene_depths[v] > reference_z) {
+      data.data_vertices.push_back(static_cast<int>(v));
+      scales.push_back(*scene_depths[v] - reference_z);
+    }
+  }
+  if (data.data_vertices.empty()) {
+    throw InputError("sampling planes: no mesh vertex sees the scene in front of the cameras");
+  }
+  data.median_scale = Median(scales);
+  // Reason: sampling points must stay strictly beyond the centres of projection
+  // (w_i > 0); 1e-3 of the typical depth keeps w_i well away from 0.
+  data.min_gap = 1e-3 * data.median_scale;
+
+  SamplingFit fit;
+  fit.reference_z = reference_z;
+  fit.vertices_with_depth = static_cast<int>(data.data_vertices.size());
+  auto accept = [&](SamplingModel model, int parameters, std::vector<double> depths) {
+    const double error = data.MedianRelativeError(depths);
+    fit.trials.push_back({model, parameters, error});
+    fit.model = model;
+    fit.parameters = parameters;
+    fit.median_relative_error = error;
+    fit.depths = std::move(depths);
+    return options.force_model ? *options.force_model == model : error <= options.tolerance;
+  };
+
+  // Fit only as many parameters as the scene needs: one plane, then a coarse
+  // grid, then one depth per vertex.
+  std::vector<double> plane = FitSinglePlane(data, options);
+  bool done = (!options.force_model || *options.force_model == SamplingModel::kSinglePlane) &&
+              accept(SamplingModel::kSinglePlane, 3, plane);
+  if (!done) {
+    std::vector<double> grid = FitCoarseGrid(data, plane, options);
+    done = (!options.force_model || *options.force_model == SamplingModel::kCoarseGrid) &&
+           accept(SamplingModel::kCoarseGrid, CoarseGridParameters(mesh, options), grid);
+    if (!done) {
+      int covered = 0;
+      for (const VertexRay& v : mesh.vertices) covered += v.covered ? 1 : 0;
+      accept(SamplingModel::kPerVertex, covered, FitPerVertex(data, grid, options));
+    }
+  }
+
+  fit.weights.resize(fit.depths.size());
+  for (size_t v = 0; v < fit.depths.size(); ++v) {
+    fit.weights[v] = std::max(fit.depths[v] - reference_z, data.min_gap);
+  }
+  return fit;
+}
+
+DistortionStats MeasureDistortion(const RayMesh& mesh, const SamplingWeights& weights,
+                                  std::span<const std::optional<double>> scene_depths) {
+  RAYSPACE_CHECK(scene_depths.size() == mesh.vertices.size(),
+                 "one scene depth (or none) per vertex");
+  // Interior sample points (barycentric): away from the edges so that the
+  // central differences below stay inside the triangle.
+  static const std::array<Eigen::Vector3d, 6> kSamples = {
+      Eigen::Vector3d(4, 1, 1) / 6, Eigen::Vector3d(1, 4, 1) / 6, Eigen::Vector3d(1, 1, 4) / 6,
+      Eigen::Vector3d(1, 2, 2) / 5, Eigen::Vector3d(2, 1, 2) / 5, Eigen::Vector3d(2, 2, 1) / 5};
+  constexpr double kStepPx = 0.25;
+
+  DistortionStats stats;
+  std::vector<double> log_scales;
+  double within_sum = 0;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    std::array<Eigen::Vector3d, 3> scene_points;
+    std::array<Eigen::Vector2d, 3> corners;
+    bool usable = true;
+    for (int i = 0; i < 3; ++i) {
+      const auto v = static_cast<size_t>(tri[static_cast<size_t>(i)]);
+      if (!mesh.vertices[v].covered || !scene_depths[v]) {
+        usable = false;
+        break;
+      }
+      scene_points[static_cast<size_t>(i)] = PointAtDepth(mesh.vertices[v].stuv, *scene_depths[v]);
+      corners[static_cast<size_t>(i)] = mesh.positions[v];
+    }
+    if (!usable) continue;
+    // The scene plane through the three scene points (frame coordinates).
+    const Eigen::Vector3d normal =
+        (scene_points[1] - scene_points[0]).cross(scene_points[2] - scene_points[0]);
+    if (normal.norm() < 1e-12 * (scene_points[1] - scene_points[0]).squaredNorm()) continue;
+    const TriangleSamplingMap map = MakeTriangleSamplingMap(mesh, weights, static_cast<int>(t));
+    auto scene_point = [&](const Eigen::Vector2d& q) -> std::optional<Eigen::Vector3d> {
+      const Eigen::Vector3d h(q.x(), q.y(), 1.0);
+      const Eigen::Vector4d r = map.numerator * h / map.denominator.dot(h);
+      const Eigen::Vector3d origin(r[2], r[3], 0), direction(r[0] - r[2], r[1] - r[3], 1);
+      const double along = normal.dot(direction);
+      if (std::abs(along) < 1e-12 * normal.norm() * direction.norm()) return std::nullopt;
+      const double z = normal.dot(scene_points[0] - origin) / along;
+      return origin + z * direction;
+    };
+    double min_scale = std::numeric_limits<double>::infinity(), max_scale = 0;
+    for (const Eigen::Vector3d& b : kSamples) {
+      const Eigen::Vector2d q = b[0] * corners[0] + b[1] * corners[1] + b[2] * corners[2];
+      const auto px = scene_point(q + Eigen::Vector2d(kStepPx, 0));
+      const auto mx = scene_point(q - Eigen::Vector2d(kStepPx, 0));
+      const auto py = scene_point(q + Eigen::Vector2d(0, kStepPx));
+      const auto my = scene_point(q - Eigen::Vector2d(0, kStepPx));
+      if (!px || !mx || !py || !my) continue;
+      const Eigen::Vector3d jx = (*px - *mx) / (2 * kStepPx), jy = (*py - *my) / (2 * kStepPx);
+      // Frame units -> world metres: frame coordinates are world / spacing.
+      const double scale = std::sqrt(jx.cross(jy).norm()) * mesh.frame.spacing;
+      if (!(scale > 0) || !std::isfinite(scale)) continue;
+      min_scale = std::min(min_scale, scale);
+      max_scale = std::max(max_scale, scale);
+      log_scales.push_back(std::log(scale));
+    }
+    if (!(max_scale > 0)) continue;
+    const double within = max_scale / min_scale - 1;
+    within_sum += within;
+    stats.within_triangle_max = std::max(stats.within_triangle_max, within);
+    ++stats.triangles;
+  }
+  if (stats.triangles > 0) stats.within_triangle_mean = within_sum / stats.triangles;
+  if (log_scales.size() > 1) {
+    double mean = 0;
+    for (const double l : log_scales) mean += l;
+    mean /= static_cast<double>(log_scales.size());
+    double variance = 0;
+    for (const double l : log_scales) variance += (l - mean) * (l - mean);
+    stats.log_scale_stddev = std::sqrt(variance / static_cast<double>(log_scales.size() - 1));
+  }
+  return stats;
+}
+
+}  // namespace rayspace::mosaic

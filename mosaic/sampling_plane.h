@@ -1,0 +1,127 @@
+// Sampling planes (paper section 5): which ray each pixel of a GLC triangle gets.
+//
+// A GLC fixes a set of rays, not how they spread over the image. The tiler's
+// default spreads them uniformly in (s,t,u,v): a pixel with barycentric
+// coordinates (a0, a1, a2) in its image triangle takes sum_i a_i r_i. Section 5
+// instead spreads them uniformly on a *sampling plane*: vertex i's ray meets its
+// sampling plane at frame depth z_i (frame coordinates, see glc/ray.h), and the
+// pixel takes the ray whose weights are proportional to a_i (z_i - z_ref):
+//
+//   r(pixel) = sum_i a_i w_i r_i / sum_i a_i w_i,   w_i = z_i - z_ref > 0.
+//
+// z_ref is the frame depth of the centres of projection (the flight's altitude
+// plane; the mosaic frame's uv plane passes through the mean camera centre, so
+// it is usually 0). For a pinhole triangle whose centre lies on z = z_ref this is
+// exactly uniform sampling of the plane through the three points
+// r_i(z_i): the homography of Figure 7(a). The weights depend only on a
+// triangle's own vertices, so two triangles still produce the same rays along a
+// shared edge (C0 is kept), and every triangle's rays stay in its GLC.
+//
+// Planes close to the scene remove projective distortion: the local
+// scene-to-image scale becomes uniform inside each triangle. FitSamplingDepths
+// fits the z_i to the scene's depth at the vertices (from a 3D model or a light
+// field's depth, through RadianceSource::Sample) with Ceres: a robust (Huber)
+// relative-depth term per vertex and a smoothness term between neighbours. It
+// fits only as many parameters as the scene needs: one plane for the whole image
+// if one plane explains the depth to `tolerance`, else a coarse bilinear grid of
+// depths, else one depth per vertex. MeasureDistortion reports the spread of the
+// local scale before and after, so the improvement is measured, not asserted.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "mosaic/ray_mesh.h"
+#include "scene/radiance.h"
+
+namespace rayspace::calib {
+struct Sequence;
+}
+
+namespace rayspace::mosaic {
+
+// Per-vertex sampling weights w_i (same indexing as RayMesh::vertices); empty
+// means uniform (the affine default).
+using SamplingWeights = std::vector<double>;
+
+// The pixel-to-ray map of one triangle under `weights`: the ray at output pixel
+// q = (x, y) is (numerator * (x, y, 1)) / (denominator . (x, y, 1)). Both are
+// affine in the pixel, so the tiler steps them incrementally along a scanline.
+// With empty weights the denominator is (0, 0, 1) and this is TriangleRayMap.
+struct TriangleSamplingMap {
+  Eigen::Matrix<double, 4, 3> numerator;
+  Eigen::RowVector3d denominator;
+};
+TriangleSamplingMap MakeTriangleSamplingMap(const RayMesh& mesh, const SamplingWeights& weights,
+                                            int triangle);
+
+// The ray (s,t,u,v) of output pixel `pixel` inside `triangle` under `weights`.
+Eigen::Vector4d SampledRay(const RayMesh& mesh, const SamplingWeights& weights, int triangle,
+                           const Eigen::Vector2d& pixel);
+
+enum class SamplingModel { kSinglePlane, kCoarseGrid, kPerVertex };
+std::string_view ToString(SamplingModel model);  // "single_plane", "coarse_grid", "per_vertex"
+
+struct SamplingOptions {
+  // Frame depth of the centres of projection; none: ReferenceDepth of the sequence.
+  std::optional<double> reference_z;
+  // A model is accepted when the median relative depth error |z_i - z*_i| /
+  // (z*_i - z_ref) over vertices with a scene depth is at most this.
+  double tolerance = 0.02;
+  double huber_delta = 0.05;      // relative depth error where the loss turns linear
+  double smoothness = 0.1;        // weight of neighbour differences (relative depth units)
+  int coarse_cells = 4;           // coarse grid: cells along the longer image side
+  std::optional<SamplingModel> force_model;  // skip the selection
+  int threads = 1;                // Ceres threads
+};
+
+struct SamplingFit {
+  SamplingModel model = SamplingModel::kSinglePlane;
+  int parameters = 0;                 // depths fitted by the chosen model
+  double reference_z = 0;
+  double median_relative_error = 0;   // of the chosen model (see tolerance)
+  std::vector<double> depths;         // z_i per vertex (frame coordinates)
+  SamplingWeights weights;            // w_i = z_i - z_ref per vertex
+  // What each model tried reached, in order (single plane first).
+  struct Trial {
+    SamplingModel model;
+    int parameters;
+    double median_relative_error;
+  };
+  std::vector<Trial> trials;
+  int vertices_with_depth = 0;
+};
+
+// Frame depth (glc::FrameFromWorld z) of the scene at every covered vertex: the
+// vertex ray traced or looked up in `depth_source` (RaySample::depth). None where
+// the source reports a miss (alpha 0) or the vertex is uncovered.
+std::vector<std::optional<double>> VertexSceneDepths(const RayMesh& mesh,
+                                                     const scene::RadianceSource& depth_source);
+
+// Mean frame depth of the sequence's camera centres (the usual z_ref).
+double ReferenceDepth(const RayMesh& mesh, const calib::Sequence& sequence);
+
+// Fits sampling depths to `scene_depths` (VertexSceneDepths). Throws InputError
+// if no vertex has a scene depth in front of z_ref.
+SamplingFit FitSamplingDepths(const RayMesh& mesh,
+                              std::span<const std::optional<double>> scene_depths,
+                              double reference_z, const SamplingOptions& options);
+
+// Local scene-to-image scale (metres of scene per pixel, sqrt of the Jacobian
+// determinant of pixel -> scene point on the plane through the triangle's three
+// scene points), sampled at 6 interior points of every covered triangle whose
+// vertices all have a scene depth.
+struct DistortionStats {
+  int triangles = 0;
+  double within_triangle_mean = 0;  // mean over triangles of max/min scale - 1
+  double within_triangle_max = 0;   // max over triangles of max/min scale - 1
+  double log_scale_stddev = 0;      // spread of log(scale) over all samples
+};
+DistortionStats MeasureDistortion(const RayMesh& mesh, const SamplingWeights& weights,
+                                  std::span<const std::optional<double>> scene_depths);
+
+}  // namespace rayspace::mosaic

@@ -1,0 +1,73 @@
+// Tiling check (paper sec. 4.1, Table 2). The layout map (Figure 10) that shows
+// its result is drawn by mosaic/io/layout_map.h.
+//
+// Every covered triangle of a RayMesh (all three vertices covered) is a GLC in
+// the mesh's one TwoPlaneFrame, with the three vertex rays as generators; it is
+// classified with glc::Classify. Two covered triangles that share an edge
+// represent two GLCs sharing two rays; Table 2 (glc::MayShareEdge) says which
+// type pairs can do that while keeping the image C0 continuous. Pairs it forbids
+// are violations, reported with both triangle ids, their types and the pixel
+// position of the shared edge's midpoint.
+//
+// Edges are matched by their endpoints' output positions (to 1/1024 px), not
+// only by vertex indices, so a mesh that duplicates a vertex with a different
+// ray at the same position (a tear: the image is not C0 there) is caught: the
+// edge is counted in `torn_edges` and its two triangles are checked like any
+// other pair (two different pinholes across a tear are a violation). With exact
+// shared rays Table 2 cannot be violated geometrically (two shared rays fix
+// their relation: parallel, intersecting or skew); on a proper mesh a violation
+// means the classification of neighbours disagrees near a type boundary.
+//
+// Same-type pairs. Table 2 forbids two *different* pinholes (or orthographic
+// cameras) from sharing an edge, but two triangles of one camera are one GLC cut
+// in two: a pinhole pair is allowed iff the centres agree (within 1e-6 of the
+// frame scale, max(spacing, centre distance from the frame origin)), an
+// orthographic pair iff the directions agree (1e-6 rad). Every other pair is
+// decided by glc::MayShareEdge.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "glc/classify.h"
+
+namespace rayspace::mosaic {
+
+struct RayMesh;  // mosaic/ray_mesh.h
+
+inline constexpr int kGlcTypeCount = 8;  // glc::GlcType values
+// Index of a type into TilingReport::counts.
+inline int TypeIndex(glc::GlcType type) { return static_cast<int>(type); }
+
+struct TilingViolation {
+  int triangle_a = -1, triangle_b = -1;  // indices into RayMesh::triangles
+  glc::GlcType type_a{}, type_b{};
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // midpoint of the shared edge (output pixels)
+};
+
+struct TilingReport {
+  // Per triangle (same indexing as RayMesh::triangles): its type, or none for an
+  // uncovered triangle (some vertex not covered).
+  std::vector<std::optional<glc::GlcType>> types;
+  std::array<int64_t, kGlcTypeCount> counts{};  // covered triangles per type (index = enum value)
+  int64_t covered_triangles = 0;
+  int64_t uncovered_triangles = 0;
+  std::vector<int> unclassified;                // covered triangles that are no GLC (collinear rays)
+  int64_t checked_edges = 0;                    // shared edges between classified triangles
+  int64_t torn_edges = 0;                       // shared edges whose end rays differ (not C0)
+  std::vector<TilingViolation> violations;
+};
+
+// Classifies every covered triangle and checks every shared edge (see the file
+// comment). Parallel over triangles (TBB); the report does not depend on the
+// thread count (violations sorted by (triangle_a, triangle_b), triangle_a <
+// triangle_b). RAYSPACE_CHECK on a malformed mesh (vertex index out of range,
+// positions/vertices sizes differ).
+TilingReport CheckTiling(const RayMesh& mesh);
+
+}  // namespace rayspace::mosaic

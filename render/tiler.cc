@@ -1,0 +1,547 @@
+#include "render/tiler.h"
+
+#include <OpenImageIO/imageio.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+
+#include "base/error.h"
+#include "io/atomic_file.h"
+#include "io/progress.h"
+#include "lightfield/light_field.h"
+
+namespace rayspace::render {
+namespace {
+
+using Matrix63 = Eigen::Matrix<double, 6, 3>;
+using Matrix23 = Eigen::Matrix<double, 2, 3>;
+
+// What the tiler needs per triangle, computed once per render.
+struct TriangleJob {
+  enum Kind : uint8_t { kUncovered, kRay, kCopy } kind = kUncovered;
+  // kRay: (origin, direction) world = world_ray * q / denominator . q, q = (x, y, 1)
+  // (denominator = (0, 0, 1) without sampling weights).
+  Matrix63 world_ray;
+  Eigen::RowVector3d denominator = Eigen::RowVector3d(0, 0, 1);
+  Matrix23 source;     // kCopy: source-view pixel = source * (x, y, 1)
+  int fragment = -1;   // kCopy
+};
+
+// Jobs for triangles [first, last) (a strip's cell rows: memory stays bounded
+// by the strip, not the mesh).
+std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allow_copy,
+                                          const std::vector<double>& weights, size_t first,
+                                          size_t last) {
+  // FromTwoPlane is affine in (s,t,u,v): world = A stuv + b.
+  Eigen::Matrix<double, 6, 4> affine;
+  Eigen::Matrix<double, 6, 1> offset;
+  {
+    const glc::Ray zero = glc::FromTwoPlane(mesh.frame, Eigen::Vector4d::Zero());
+    offset << zero.origin, zero.direction;
+    for (int k = 0; k < 4; ++k) {
+      const glc::Ray ray = glc::FromTwoPlane(mesh.frame, Eigen::Vector4d::Unit(k));
+      affine.col(k) << ray.origin, ray.direction;
+      affine.col(k) -= offset;
+    }
+  }
+  std::vector<TriangleJob> jobs(last - first);
+  tbb::parallel_for(first, last, [&](size_t t) {
+    const auto& tri = mesh.triangles[t];
+    TriangleJob& job = jobs[t - first];
+    if (!mesh.vertices[tri[0]].covered || !mesh.vertices[tri[1]].covered ||
+        !mesh.vertices[tri[2]].covered) {
+      return;
+    }
+    const int copy = allow_copy ? mosaic::CopyFragment(mesh, static_cast<int>(t)) : -1;
+    if (copy >= 0) {
+      job.kind = TriangleJob::kCopy;
+      job.fragment = copy;
+      job.source = mesh.fragments[copy].output_from_fragment.inverse().matrix().topRows<2>();
+      return;
+    }
+    // FromTwoPlane is affine in (s,t,u,v), and (s,t,u,v) is affine in the pixel
+    // within the triangle, so the world ray is too: fit it at the three vertices.
+    job.kind = TriangleJob::kRay;
+    if (!weights.empty()) {
+      // stuv(q) = (R W B q) / (w^T B q) with B the barycentric map.
+      Eigen::Matrix3d pixels;
+      Eigen::Matrix<double, 4, 3> stuv;
+      Eigen::Vector3d w;
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector2d& p = mesh.positions[tri[k]];
+        pixels.col(k) << p.x(), p.y(), 1.0;
+        stuv.col(k) = mesh.vertices[tri[k]].stuv;
+        w[k] = weights[tri[k]];
+      }
+      const Eigen::Matrix3d barycentric = pixels.inverse();
+      const Eigen::Matrix<double, 4, 3> numerator = stuv * w.asDiagonal() * barycentric;
+      job.denominator = w.transpose() * barycentric;
+      job.world_ray = affine * numerator + offset * job.denominator;
+      return;
+    }
+    Eigen::Matrix3d pixels;
+    Matrix63 rays;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector2d& p = mesh.positions[tri[k]];
+      pixels.col(k) << p.x(), p.y(), 1.0;
+      const glc::Ray ray = glc::FromTwoPlane(mesh.frame, mesh.vertices[tri[k]].stuv);
+      rays.col(k) << ray.origin, ray.direction;
+    }
+    job.world_ray = rays * pixels.inverse();
+  });
+  return jobs;
+}
+
+// Per-thread buffers reused from tile to tile (allocation and page faults of
+// fresh per-tile vectors cost more than the rasterisation itself).
+struct TileScratch {
+  std::vector<int8_t> kind;                // per sample: -1 uncovered, 0 ray, 1 copy
+  std::vector<scene::RaySample> values;    // per sample: its answer (covered samples)
+  std::vector<int> column_cell;            // per sample column: grid cell column i
+  std::vector<double> column_fraction;     // per sample column: (x - x_i) / w_i
+  std::vector<glc::Ray> ray_batch;
+  std::vector<int> ray_sample;             // sample of each ray in ray_batch
+  std::vector<scene::RaySample> ray_out;
+  std::vector<std::vector<Eigen::Vector2d>> group_pixels;  // generic ViewSampler
+  std::vector<std::vector<int>> group_sample;
+  std::vector<scene::RaySample> group_out;
+  std::vector<std::pair<int, PinnedViewImage>> images;    // lightfield::LightField: fragment -> image
+};
+
+// Renders one tile [x0,x1) x [y0,y1) (absolute output rows) into rgba/rays rows
+// offset by `row_begin`.
+void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& jobs, int first,
+                const scene::RadianceSource& source, const ViewSampler* sampler,
+                const RenderOptions& options, int x0, int x1, int y0, int y1, int row_begin,
+                cv::Mat* rgba, cv::Mat* rays, RenderStats* stats) {
+  const int n = options.supersampling;
+  const int tw = x1 - x0, th = y1 - y0;
+  const int samples_per_pixel = n * n;
+  const size_t sample_count = static_cast<size_t>(tw) * th * samples_per_pixel;
+  thread_local TileScratch scratch;
+  std::vector<int8_t>& kind = scratch.kind;
+  kind.assign(sample_count, -1);
+  std::vector<scene::RaySample>& values = scratch.values;
+  if (values.size() < sample_count) values.resize(sample_count);
+  std::vector<glc::Ray>& ray_batch = scratch.ray_batch;
+  ray_batch.clear();
+  std::vector<int>& ray_sample = scratch.ray_sample;
+  ray_sample.clear();
+  std::map<int, int> group_of_fragment;  // fragment -> view group (ordered: deterministic)
+  std::vector<int> group_fragment;
+  auto& group_pixels = scratch.group_pixels;
+  auto& group_sample = scratch.group_sample;
+  for (auto& pixels : group_pixels) pixels.clear();
+  for (auto& samples : group_sample) samples.clear();
+  size_t groups = 0;  // group_pixels[0, groups) are in use
+  // A LightField's images are read directly (pinned for the tile); another
+  // ViewSampler through SampleView, one call per view.
+  const auto* field = dynamic_cast<const lightfield::LightField*>(sampler);
+  auto& images = scratch.images;
+  images.clear();
+  const bool copy_via_sampler = sampler != nullptr;
+  const bool weighted = !options.sampling_weights.empty();
+  int64_t view_samples = 0;
+
+  // TriangleAt, split into its x part (per sample column, the same for every
+  // row of the tile) and its y part (per sub-row): the same expressions, so the
+  // same triangles.
+  const int columns = tw * n;
+  const double c = mesh.cell_px;
+  scratch.column_cell.resize(columns);
+  scratch.column_fraction.resize(columns);
+  for (int k = 0; k < columns; ++k) {
+    const double x = x0 + (k + 0.5) / n - 0.5;
+    const int i = std::clamp(static_cast<int>(std::floor((x + 0.5) / c)), 0, mesh.cells_x - 1);
+    const double w = std::min((i + 1) * c, static_cast<double>(mesh.width)) - i * c;
+    scratch.column_cell[k] = i;
+    scratch.column_fraction[k] = (x - (-0.5 + i * c)) / w;
+  }
+  const int* column_cell = scratch.column_cell.data();
+  const double* column_fraction = scratch.column_fraction.data();
+
+  for (int py = 0; py < th; ++py) {
+    for (int sy = 0; sy < n; ++sy) {
+      const double y = y0 + py + (sy + 0.5) / n - 0.5;
+      const int j = std::clamp(static_cast<int>(std::floor((y + 0.5) / c)), 0, mesh.cells_y - 1);
+      const double h = std::min((j + 1) * c, static_cast<double>(mesh.height)) - j * c;
+      const double row_fraction = (y - (-0.5 + j * c)) / h;
+      const int row_triangle = 2 * j * mesh.cells_x;
+      // Walk the samples of this sub-row left to right, stepping the affine maps.
+      int current = -1;
+      int current_group = -1;             // view group of the current copy triangle
+      const PinnedViewImage* image = nullptr;  // lightfield::LightField image of the current copy triangle
+      Eigen::Matrix<double, 6, 1> ray_value;
+      double ray_denominator = 1;
+      Eigen::Vector2d source_value;
+      const double step = 1.0 / n;
+      for (int k = 0; k < columns; ++k) {
+        const double x = x0 + (k + 0.5) / n - 0.5;
+        const int triangle =
+            row_triangle + 2 * column_cell[k] + (row_fraction <= column_fraction[k] ? 0 : 1);
+        const TriangleJob& job = jobs[triangle - first];
+        const bool same = triangle == current;
+        current = triangle;
+        const size_t sample = (static_cast<size_t>(py) * tw + k / n) * samples_per_pixel +
+                              sy * n + k % n;
+        if (job.kind == TriangleJob::kUncovered) continue;
+        if (job.kind == TriangleJob::kRay) {
+          if (same) {
+            ray_value += step * job.world_ray.col(0);
+            ray_denominator += step * job.denominator[0];
+          } else {
+            ray_value = job.world_ray * Eigen::Vector3d(x, y, 1.0);
+            ray_denominator = job.denominator.dot(Eigen::Vector3d(x, y, 1.0));
+          }
+          kind[sample] = 0;
+          ray_sample.push_back(static_cast<int>(sample));
+          if (weighted) {
+            const Eigen::Matrix<double, 6, 1> ray = ray_value / ray_denominator;
+            ray_batch.push_back({ray.head<3>(), ray.tail<3>()});
+          } else {
+            ray_batch.push_back({ray_value.head<3>(), ray_value.tail<3>()});
+          }
+          continue;
+        }
+        if (same) {
+          source_value += step * job.source.col(0);
+        } else {
+          source_value = job.source * Eigen::Vector3d(x, y, 1.0);
+        }
+        if (field != nullptr) {
+          if (!same) {
+            image = nullptr;
+            for (const auto& [fragment, pinned] : images) {
+              if (fragment == job.fragment) image = &pinned;
+            }
+            if (image == nullptr) {
+              images.emplace_back(job.fragment,
+                                  field->PinViewImage(mesh.fragments[job.fragment].view_index));
+              image = &images.back().second;
+            }
+          }
+          const double sx = source_value.x(), sy_px = source_value.y();
+          scene::RaySample& value = values[sample];
+          kind[sample] = 1;
+          ++view_samples;
+          if (!(sx >= -0.5 && sy_px >= -0.5 && sx <= image->width - 0.5 &&
+                sy_px <= image->height - 0.5)) {
+            value = scene::RaySample{};
+            continue;
+          }
+          value.rgb = BilinearRgb8(image->rgb, image->width, image->height, sx, sy_px);
+          value.alpha = 1;
+          value.depth = 0;
+        } else if (copy_via_sampler) {
+          if (!same) {
+            auto [it, inserted] = group_of_fragment.try_emplace(
+                job.fragment, static_cast<int>(group_fragment.size()));
+            if (inserted) {
+              group_fragment.push_back(job.fragment);
+              if (groups == group_pixels.size()) {
+                group_pixels.emplace_back();
+                group_sample.emplace_back();
+              }
+              ++groups;
+            }
+            current_group = it->second;
+          }
+          kind[sample] = 1;
+          group_pixels[current_group].push_back(source_value);
+          group_sample[current_group].push_back(static_cast<int>(sample));
+        } else {
+          // No view images: look up the view's exact rays (what the copy would show).
+          const auto ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera, source_value);
+          if (!ray) continue;
+          kind[sample] = 0;
+          ray_sample.push_back(static_cast<int>(sample));
+          ray_batch.push_back(*ray);
+        }
+      }
+    }
+  }
+  images.clear();  // unpin
+
+  std::vector<scene::RaySample>& ray_out = scratch.ray_out;
+  ray_out.resize(ray_batch.size());
+  if (!ray_batch.empty()) source.Sample(ray_batch, ray_out);
+  for (size_t r = 0; r < ray_batch.size(); ++r) values[ray_sample[r]] = ray_out[r];
+  std::vector<scene::RaySample>& group_out = scratch.group_out;
+  for (size_t g = 0; g < groups; ++g) {
+    group_out.resize(group_pixels[g].size());
+    sampler->SampleView(mesh.fragments[group_fragment[g]].view_index, group_pixels[g],
+                        group_out);
+    for (size_t i = 0; i < group_out.size(); ++i) values[group_sample[g][i]] = group_out[i];
+    view_samples += static_cast<int64_t>(group_pixels[g].size());
+  }
+  stats->view_samples += view_samples;
+  stats->rays_sampled += static_cast<int64_t>(ray_batch.size());
+
+  const float inverse_count = 1.0f / static_cast<float>(samples_per_pixel);
+  const Eigen::Vector3f uncovered_rgb =
+      options.uncovered_transparent ? Eigen::Vector3f::Zero() : options.uncovered_rgb;
+  const float uncovered_alpha = options.uncovered_transparent ? 0.0f : 1.0f;
+  for (int py = 0; py < th; ++py) {
+    auto* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin);
+    for (int px = 0; px < tw; ++px) {
+      Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
+      float alpha = 0;
+      int covered = 0, copied = 0;
+      const size_t base = (static_cast<size_t>(py) * tw + px) * samples_per_pixel;
+      for (int s = 0; s < samples_per_pixel; ++s) {
+        const int8_t sample_kind = kind[base + s];
+        if (sample_kind < 0) {
+          rgb += uncovered_alpha * uncovered_rgb;
+          alpha += uncovered_alpha;
+          continue;
+        }
+        // An opaque background colour also fills what the source does not see
+        // (alpha < 1, e.g. sky rays a light field finds no surface for), so an
+        // opaque layout renders opaque everywhere; associated alpha.
+        const scene::RaySample& answer = values[base + s];
+        rgb += answer.alpha * answer.rgb + (1.0f - answer.alpha) * uncovered_alpha * uncovered_rgb;
+        alpha += answer.alpha + (1.0f - answer.alpha) * uncovered_alpha;
+        ++covered;
+        copied += sample_kind;
+      }
+      out[x0 + px] = cv::Vec4f(rgb.x() * inverse_count, rgb.y() * inverse_count,
+                               rgb.z() * inverse_count, alpha * inverse_count);
+      ++stats->pixels;
+      if (covered == 0) {
+        ++stats->uncovered_pixels;
+      } else if (copied == covered) {
+        ++stats->copy_pixels;
+      } else {
+        ++stats->ray_pixels;
+      }
+    }
+  }
+
+  if (rays != nullptr) {
+    for (int py = 0; py < th; ++py) {
+      const double y = y0 + py;
+      float* out = rays->ptr<float>(y0 + py - row_begin);
+      for (int px = 0; px < tw; ++px) {
+        const double x = x0 + px;
+        const TriangleJob& job = jobs[mosaic::TriangleAt(mesh, x, y) - first];
+        float* o = out + 6 * (x0 + px);
+        std::fill(o, o + 6, 0.0f);
+        std::optional<glc::Ray> ray;
+        if (job.kind == TriangleJob::kRay) {
+          const Eigen::Vector3d q(x, y, 1.0);
+          const Eigen::Matrix<double, 6, 1> value = job.world_ray * q / job.denominator.dot(q);
+          ray = glc::Ray{value.head<3>(), value.tail<3>()};
+        } else if (job.kind == TriangleJob::kCopy) {
+          ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera,
+                                     job.source * Eigen::Vector3d(x, y, 1.0));
+        }
+        if (!ray || ray->direction.norm() == 0) continue;
+        const Eigen::Vector3d d = ray->direction.normalized();
+        for (int c = 0; c < 3; ++c) {
+          o[c] = static_cast<float>(ray->origin[c]);
+          o[3 + c] = static_cast<float>(d[c]);
+        }
+      }
+    }
+  }
+}
+
+int64_t CountCopyTriangles(const mosaic::RayMesh& mesh, const RenderOptions& options) {
+  if (!options.use_copy_path) return 0;
+  int64_t count = 0;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    if (mesh.vertices[tri[0]].covered && mesh.vertices[tri[1]].covered &&
+        mesh.vertices[tri[2]].covered && mosaic::CopyFragment(mesh, static_cast<int>(t)) >= 0) {
+      ++count;
+    }
+  }
+  return count;
+}
+
+void CheckOptions(const RenderOptions& options) {
+  if (options.supersampling < 1 || options.supersampling > 16) {
+    throw InputError("--samples: supersampling must be in 1..16, got " +
+                     std::to_string(options.supersampling));
+  }
+  RAYSPACE_CHECK(options.tile_px >= 1 && options.strip_rows >= 1);
+}
+
+std::string Lower(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return text;
+}
+
+OIIO::TypeDesc OiioType(io::PixelType type) {
+  switch (type) {
+    case io::PixelType::kUint8: return OIIO::TypeDesc::UINT8;
+    case io::PixelType::kUint16: return OIIO::TypeDesc::UINT16;
+    case io::PixelType::kHalf: return OIIO::TypeDesc::HALF;
+    case io::PixelType::kFloat: return OIIO::TypeDesc::FLOAT;
+  }
+  return OIIO::TypeDesc::FLOAT;
+}
+
+// An open scanline writer into a temporary file.
+struct StripWriter {
+  std::unique_ptr<OIIO::ImageOutput> output;
+  std::string name;  // destination, for errors
+  void Open(const std::filesystem::path& temporary, const std::string& destination, int width,
+            int height, int channels, io::PixelType type) {
+    name = destination;
+    output = OIIO::ImageOutput::create(temporary.string());
+    if (!output) throw InputError(destination + ": no image writer for this extension");
+    OIIO::ImageSpec spec(width, height, channels, OiioType(type));
+    spec.attribute("DateTime", "");  // no timestamp: same inputs, same bytes
+    if (!output->open(temporary.string(), spec)) {
+      throw InputError(destination + ": cannot write image (" + output->geterror() + ")");
+    }
+  }
+  void Write(int y_begin, int y_end, const cv::Mat& rows) {
+    const cv::Mat contiguous = rows.isContinuous() ? rows : rows.clone();
+    if (!output->write_scanlines(y_begin, y_end, 0, OIIO::TypeDesc::FLOAT, contiguous.data)) {
+      throw InputError(name + ": cannot write image (" + output->geterror() + ")");
+    }
+  }
+  void Close() {
+    if (!output->close()) throw InputError(name + ": cannot write image (" + output->geterror() + ")");
+  }
+};
+
+}  // namespace
+
+RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource& source,
+                        const ViewSampler* sampler, const RenderOptions& options, int row_begin,
+                        int row_end) {
+  CheckOptions(options);
+  RAYSPACE_CHECK(0 <= row_begin && row_begin <= row_end && row_end <= mesh.height,
+                 "rows " << row_begin << ".." << row_end << " of " << mesh.height);
+  RAYSPACE_CHECK(mesh.width > 0 && mesh.height > 0 && !mesh.triangles.empty());
+  RAYSPACE_CHECK(options.sampling_weights.empty() ||
+                     options.sampling_weights.size() == mesh.vertices.size(),
+                 "sampling weights: " << options.sampling_weights.size() << " for "
+                                      << mesh.vertices.size() << " vertices");
+  for (double w : options.sampling_weights) {
+    RAYSPACE_CHECK(std::isfinite(w) && w > 0, "sampling weight " << w << " (must be > 0)");
+  }
+  // Cell rows that samples of rows [row_begin, row_end) can fall in (samples lie
+  // within half a pixel of the pixel centres; TriangleAt clamps to the grid).
+  const int cell_row_begin = std::clamp(row_begin / mesh.cell_px, 0, mesh.cells_y - 1);
+  const int cell_row_end = std::clamp(row_end / mesh.cell_px + 1, cell_row_begin + 1, mesh.cells_y);
+  const int first = 2 * cell_row_begin * mesh.cells_x;
+  const int last = 2 * cell_row_end * mesh.cells_x;
+  const std::vector<TriangleJob> jobs = PrepareTriangles(
+      mesh, options.use_copy_path, options.sampling_weights, first, last);
+  RenderResult result;
+  const int rows = row_end - row_begin;
+  // Every pixel is written by exactly one tile: no zero fill.
+  result.rgba = cv::Mat(rows, mesh.width, CV_32FC4);
+  if (options.export_rays) result.rays = cv::Mat(rows, mesh.width, CV_32FC(6), cv::Scalar::all(0));
+
+  // Tiles aligned to absolute multiples of tile_px so that strips and whole
+  // images split work identically (not needed for correctness: every pixel is a
+  // pure function of the inputs).
+  const int t = options.tile_px;
+  const int tiles_x = (mesh.width + t - 1) / t;
+  const int first_tile_row = row_begin / t;
+  const int last_tile_row = rows == 0 ? first_tile_row : (row_end - 1) / t + 1;
+  const int tile_rows = last_tile_row - first_tile_row;
+  std::vector<RenderStats> tile_stats(static_cast<size_t>(tiles_x) * std::max(tile_rows, 0));
+  io::Progress progress("render", static_cast<int64_t>(tile_stats.size()), options.quiet);
+  tbb::parallel_for(size_t{0}, tile_stats.size(), [&](size_t tile) {
+    const int tx = static_cast<int>(tile % tiles_x);
+    const int ty = first_tile_row + static_cast<int>(tile / tiles_x);
+    const int x0 = tx * t, x1 = std::min(mesh.width, x0 + t);
+    const int y0 = std::max(row_begin, ty * t), y1 = std::min(row_end, ty * t + t);
+    if (y0 < y1) {
+      RenderTile(mesh, jobs, first, source, sampler, options, x0, x1, y0, y1, row_begin,
+                 &result.rgba, options.export_rays ? &result.rays : nullptr, &tile_stats[tile]);
+    }
+    progress.Advance();
+  });
+  for (const RenderStats& s : tile_stats) {
+    result.stats.pixels += s.pixels;
+    result.stats.copy_pixels += s.copy_pixels;
+    result.stats.ray_pixels += s.ray_pixels;
+    result.stats.uncovered_pixels += s.uncovered_pixels;
+    result.stats.rays_sampled += s.rays_sampled;
+    result.stats.view_samples += s.view_samples;
+  }
+  result.stats.copy_triangles = CountCopyTriangles(mesh, options);
+  return result;
+}
+
+RenderResult Render(const mosaic::RayMesh& mesh, const scene::RadianceSource& source,
+                    const ViewSampler* sampler, const RenderOptions& options) {
+  return RenderRows(mesh, source, sampler, options, 0, mesh.height);
+}
+
+RenderStats RenderToFiles(const mosaic::RayMesh& mesh, const scene::RadianceSource& source,
+                          const ViewSampler* sampler, const RenderOptions& options,
+                          const RenderFiles& files) {
+  CheckOptions(options);
+  // Formats first, so that a bad name fails before any work.
+  const io::PixelType type = files.image_type.value_or(io::DefaultPixelTypeFor(files.image));
+  const std::string extension = Lower(files.image.extension().string());
+  if ((extension == ".png") && (type == io::PixelType::kHalf || type == io::PixelType::kFloat)) {
+    throw InputError(files.image.string() + ": PNG files hold 8/16-bit integers, not float");
+  }
+  if (extension == ".jpg" || extension == ".jpeg") {
+    throw InputError(files.image.string() +
+                     ": JPEG has no alpha channel; write PNG, TIFF or EXR");
+  }
+  if (!std::unique_ptr<OIIO::ImageOutput>(OIIO::ImageOutput::create(files.image.string()))) {
+    throw InputError(files.image.string() + ": no image writer for the extension \"" +
+                     extension + "\"");
+  }
+  if (files.rays && Lower(files.rays->extension().string()) != ".exr") {
+    throw InputError(files.rays->string() + ": --export-rays writes a 6-channel float EXR; "
+                     "name it *.exr");
+  }
+  RenderOptions strip_options = options;
+  strip_options.export_rays = files.rays.has_value();
+  strip_options.quiet = true;  // one bar over the strips instead
+  io::Progress progress("render", mesh.height, options.quiet);
+  RenderStats total;
+  auto render_all = [&](const std::filesystem::path& image_tmp,
+                        const std::filesystem::path* rays_tmp) {
+    StripWriter image_writer, rays_writer;
+    image_writer.Open(image_tmp, files.image.string(), mesh.width, mesh.height, 4, type);
+    if (rays_tmp) {
+      rays_writer.Open(*rays_tmp, files.rays->string(), mesh.width, mesh.height, 6,
+                       io::PixelType::kFloat);
+    }
+    for (int y = 0; y < mesh.height; y += options.strip_rows) {
+      const int y1 = std::min(mesh.height, y + options.strip_rows);
+      const RenderResult strip = RenderRows(mesh, source, sampler, strip_options, y, y1);
+      image_writer.Write(y, y1, strip.rgba);
+      if (rays_tmp) rays_writer.Write(y, y1, strip.rays);
+      progress.Advance(y1 - y);
+      total.pixels += strip.stats.pixels;
+      total.copy_pixels += strip.stats.copy_pixels;
+      total.ray_pixels += strip.stats.ray_pixels;
+      total.uncovered_pixels += strip.stats.uncovered_pixels;
+      total.rays_sampled += strip.stats.rays_sampled;
+      total.view_samples += strip.stats.view_samples;
+      total.copy_triangles = strip.stats.copy_triangles;
+    }
+    image_writer.Close();
+    if (rays_tmp) rays_writer.Close();
+  };
+  io::WriteFileAtomic(files.image, [&](const std::filesystem::path& image_tmp) {
+    if (files.rays) {
+      io::WriteFileAtomic(*files.rays, [&](const std::filesystem::path& rays_tmp) {
+        render_all(image_tmp, &rays_tmp);
+      });
+    } else {
+      render_all(image_tmp, nullptr);
+    }
+  });
+  return total;
+}
+
+}  // namespace rayspace::render

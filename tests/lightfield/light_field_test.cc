@@ -1,0 +1,482 @@
+// LightField: view selection, exact reproduction of source rays, plane vs
+// depth-map proxy on an analytic two-depth scene, bounded cache memory, bad input.
+#include "lightfield/light_field.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "base/error.h"
+#include "calib/camera.h"
+#include "io/image_io.h"
+
+namespace rayspace::lightfield {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Analytic scene: textured ground z = 0 and a floating square plateau (top face
+// only) at z = kPlateauZ over |x|, |y| < kPlateauHalf. Low-frequency colours so
+// that bilinear resampling is accurate away from the plateau's edge.
+constexpr double kPlateauZ = 15;
+constexpr double kPlateauHalf = 8;
+constexpr double kAltitude = 40;
+
+struct Truth {
+  Eigen::Vector3f rgb;
+  double t;            // ray parameter of the hit
+  bool plateau;
+};
+
+Truth TraceAnalytic(const glc::Ray& ray) {
+  const double t_top = (kPlateauZ - ray.origin.z()) / ray.direction.z();
+  const Eigen::Vector3d top = ray.origin + t_top * ray.direction;
+  if (t_top > 0 && std::abs(top.x()) < kPlateauHalf && std::abs(top.y()) < kPlateauHalf) {
+    return {Eigen::Vector3f(0.85f, static_cast<float>(0.45 + 0.3 * std::sin(0.6 * top.x())),
+                            static_cast<float>(0.3 + 0.2 * std::cos(0.5 * top.y()))),
+            t_top, true};
+  }
+  const double t = -ray.origin.z() / ray.direction.z();
+  const Eigen::Vector3d p = ray.origin + t * ray.direction;
+  return {Eigen::Vector3f(static_cast<float>(0.5 + 0.3 * std::sin(0.7 * p.x())),
+                          static_cast<float>(0.5 + 0.3 * std::cos(0.5 * p.y())), 0.35f),
+          t, false};
+}
+
+// A nadir camera at (x, y, kAltitude): camera x = world +x, y = world -y, z = -z.
+calib::Camera NadirCamera(double x, double y, int width = 96, int height = 72) {
+  calib::Camera camera;
+  camera.width = width;
+  camera.height = height;
+  camera.intrinsics.fx = camera.intrinsics.fy = 60;
+  camera.intrinsics.cx = (width - 1) / 2.0;
+  camera.intrinsics.cy = (height - 1) / 2.0;
+  Eigen::Matrix3d r;
+  r << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  camera.world_from_cam.linear() = r;
+  camera.world_from_cam.translation() = Eigen::Vector3d(x, y, kAltitude);
+  return camera;
+}
+
+// Renders the analytic scene into DIR/images, DIR/depth for cameras at x = xs.
+calib::Sequence WriteSequence(const fs::path& dir, const std::vector<double>& xs,
+                              bool with_depth = true) {
+  fs::create_directories(dir / "images");
+  fs::create_directories(dir / "depth");
+  calib::Sequence sequence;
+  sequence.kind = calib::SequenceKind::kFlightPath;
+  for (size_t i = 0; i < xs.size(); ++i) {
+    calib::View view;
+    view.id = std::to_string(i);
+    view.camera = NadirCamera(xs[i], 0);
+    cv::Mat rgb(view.camera.height, view.camera.width, CV_32FC3);
+    cv::Mat depth(view.camera.height, view.camera.width, CV_32FC1);
+    for (int y = 0; y < view.camera.height; ++y) {
+      for (int x = 0; x < view.camera.width; ++x) {
+        const glc::Ray ray = calib::PixelToRay(view.camera, Eigen::Vector2d(x, y));
+        const Truth truth = TraceAnalytic(ray);
+        rgb.at<cv::Vec3f>(y, x) = cv::Vec3f(truth.rgb.x(), truth.rgb.y(), truth.rgb.z());
+        // z along the optical axis (unit direction: t is the distance).
+        depth.at<float>(y, x) =
+            static_cast<float>(truth.t * ray.direction.dot(calib::OpticalAxis(view.camera)));
+      }
+    }
+    view.image = dir / "images" / (view.id + ".png");
+    io::WriteImage(view.image, rgb, io::PixelType::kUint8);
+    if (with_depth) {
+      view.depth = dir / "depth" / (view.id + ".exr");
+      io::WriteImage(*view.depth, depth, io::PixelType::kFloat);
+    }
+    sequence.views.push_back(view);
+  }
+  return sequence;
+}
+
+class LightFieldTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("rayspace_lf_test_" + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
+    std::vector<double> xs;
+    for (int i = 0; i < 9; ++i) xs.push_back(-16 + 4 * i);
+    sequence_ = new calib::Sequence(WriteSequence(*dir_ / "seq", xs));
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete sequence_;
+  }
+  static fs::path* dir_;
+  static calib::Sequence* sequence_;
+};
+fs::path* LightFieldTest::dir_ = nullptr;
+calib::Sequence* LightFieldTest::sequence_ = nullptr;
+
+TEST_F(LightFieldTest, SelectsTheViewWithTheSmallestAngle) {
+  LightFieldOptions options;
+  options.views = 3;
+  const LightField field(*sequence_, options);
+  // Rays from off-path points towards the ground; the best view by brute force
+  // (angle between the ray and the view's ray to the ground point) must be first.
+  const std::vector<Eigen::Vector3d> origins = {
+      {1.3, 2.0, 40}, {-9.1, -3.0, 38}, {14.2, 1.0, 41}, {-0.2, 0.0, 45}};
+  const std::vector<Eigen::Vector3d> directions = {
+      {0.1, -0.05, -1}, {-0.2, 0.1, -1}, {0.0, 0.0, -1}, {0.05, 0.02, -1}};
+  for (size_t r = 0; r < origins.size(); ++r) {
+    const glc::Ray ray{origins[r], directions[r]};
+    const Eigen::Vector3d ground = ray.origin + (-ray.origin.z() / ray.direction.z()) * ray.direction;
+    int best = -1;
+    double best_angle = 1e9;
+    for (size_t v = 0; v < sequence_->views.size(); ++v) {
+      const auto& camera = sequence_->views[v].camera;
+      if (!calib::WorldToPixel(camera, ground)) continue;
+      const Eigen::Vector3d to = ground - calib::CameraCenter(camera);
+      const double angle = std::atan2(to.cross(ray.direction).norm(), to.dot(ray.direction));
+      if (angle < best_angle) {
+        best_angle = angle;
+        best = static_cast<int>(v);
+      }
+    }
+    const auto selected = field.SelectViews(ray);
+    ASSERT_EQ(selected.size(), 3u) << "ray " << r;
+    EXPECT_EQ(selected[0].view, best) << "ray " << r;
+    EXPECT_NEAR(selected[0].angle_rad, best_angle, 1e-12);
+    double sum = 0;
+    for (size_t i = 0; i < selected.size(); ++i) {
+      sum += selected[i].weight;
+      if (i > 0) {
+        EXPECT_GE(selected[i].angle_rad, selected[i - 1].angle_rad);
+        EXPECT_LE(selected[i].weight, selected[i - 1].weight);
+      }
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-12);
+  }
+}
+
+TEST_F(LightFieldTest, SourcePixelRayReturnsThatPixel) {
+  for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
+    for (int k : {1, 2}) {
+      LightFieldOptions options;
+      options.views = k;
+      options.proxy = proxy;
+      const LightField field(*sequence_, options);
+      const size_t view = 5;
+      const calib::Camera& camera = sequence_->views[view].camera;
+      const cv::Mat image = io::ReadImage(sequence_->views[view].image, io::PixelType::kUint8);
+      std::vector<glc::Ray> rays;
+      std::vector<cv::Vec3b> expected;
+      for (int y = 3; y < camera.height; y += 11) {
+        for (int x = 2; x < camera.width; x += 7) {
+          rays.push_back(calib::PixelToRay(camera, Eigen::Vector2d(x, y)));
+          expected.push_back(image.at<cv::Vec3b>(y, x));
+        }
+      }
+      std::vector<scene::RaySample> out(rays.size());
+      field.Sample(rays, out);
+      for (size_t i = 0; i < rays.size(); ++i) {
+        ASSERT_EQ(out[i].alpha, 1.0f) << i;
+        for (int c = 0; c < 3; ++c) {
+          // k = 1: exactly the pixel; k = 2: the exact view weighs > 1 - 1e-5.
+          EXPECT_NEAR(out[i].rgb[c], expected[i][c] / 255.0f, 2e-5f)
+              << "proxy " << static_cast<int>(proxy) << " k " << k << " ray " << i;
+        }
+      }
+    }
+  }
+}
+
+TEST_F(LightFieldTest, SampleViewIsBilinearAndTransparentOutside) {
+  const LightField field(*sequence_, {});
+  const cv::Mat image = io::ReadImage(sequence_->views[2].image, io::PixelType::kUint8);
+  const std::vector<Eigen::Vector2d> pixels = {{10, 20}, {10.5, 20}, {10.25, 20.75},
+                                               {-0.5, -0.5}, {95.5, 71.5}, {-0.6, 3},
+                                               {3, 71.6}};
+  std::vector<scene::RaySample> out(pixels.size());
+  field.SampleView(2, pixels, out);
+  auto at = [&](int x, int y, int c) { return image.at<cv::Vec3b>(y, x)[c] / 255.0f; };
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(out[0].rgb[c], at(10, 20, c), 1e-6f);
+    EXPECT_NEAR(out[1].rgb[c], 0.5f * (at(10, 20, c) + at(11, 20, c)), 1e-6f);
+    const float expected = 0.75f * 0.25f * at(10, 20, c) + 0.25f * 0.25f * at(11, 20, c) +
+                           0.75f * 0.75f * at(10, 21, c) + 0.25f * 0.75f * at(11, 21, c);
+    EXPECT_NEAR(out[2].rgb[c], expected, 1e-5f);
+    EXPECT_NEAR(out[3].rgb[c], at(0, 0, c), 1e-6f);    // border: clamped
+    EXPECT_NEAR(out[4].rgb[c], at(95, 71, c), 1e-6f);
+  }
+  EXPECT_EQ(out[0].alpha, 1.0f);
+  EXPECT_EQ(out[3].alpha, 1.0f);
+  EXPECT_EQ(out[5].alpha, 0.0f);
+  EXPECT_EQ(out[6].alpha, 0.0f);
+}
+
+// How clearly source view `camera` sees world point p: the distance (metres) by
+// which the line of sight passes outside the plateau's top (negative: through
+// it, hidden); -inf outside the image. Points within kMarginal of a silhouette
+// are neither clearly seen nor clearly hidden (a pixel there mixes both).
+constexpr double kMarginal = 1.0;  // metres, ~2.4 px at the plateau's depth
+double Clearance(const calib::Camera& camera, const Eigen::Vector3d& p) {
+  if (!calib::WorldToPixel(camera, p)) return -std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d c = calib::CameraCenter(camera);
+  if (p.z() >= kPlateauZ) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d q = c + (kPlateauZ - c.z()) / (p.z() - c.z()) * (p - c);
+  return std::max(std::abs(q.x()), std::abs(q.y())) - kPlateauHalf;
+}
+// The best clearance over all views.
+double BestClearance(const calib::Sequence& sequence, const Eigen::Vector3d& p) {
+  double best = -std::numeric_limits<double>::infinity();
+  for (const auto& view : sequence.views) best = std::max(best, Clearance(view.camera, p));
+  return best;
+}
+
+// Rays of a novel nadir camera between the source views (off the flight line).
+struct NovelErrors {
+  double ground = 0, plateau = 0;  // mean |rgb error| over pixels of each surface
+  double plateau_depth = 0;        // mean relative error of the returned t on the plateau
+  int ground_n = 0, plateau_n = 0, uncovered = 0;
+};
+
+NovelErrors RenderNovel(const LightField& field) {
+  const calib::Camera novel = NadirCamera(2.0, 2.5);
+  std::vector<glc::Ray> rays;
+  for (int y = 0; y < novel.height; ++y) {
+    for (int x = 0; x < novel.width; ++x) rays.push_back(calib::PixelToRay(novel, Eigen::Vector2d(x, y)));
+  }
+  std::vector<scene::RaySample> out(rays.size());
+  field.Sample(rays, out);
+  NovelErrors e;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Truth truth = TraceAnalytic(rays[i]);
+    // Skip the plateau's rim (2 m band) where both proxies blur the edge.
+    const Eigen::Vector3d hit = rays[i].origin + truth.t * rays[i].direction;
+    const double rim = std::abs(std::max(std::abs(hit.x()), std::abs(hit.y())) - kPlateauHalf);
+    if (rim < 2.0) continue;
+    // Only points some source view clearly sees can be reproduced.
+    if (BestClearance(field.sequence(), hit) < kMarginal) continue;
+    if (out[i].alpha == 0) {
+      ++e.uncovered;
+      continue;
+    }
+    const double error = (out[i].rgb - truth.rgb).cwiseAbs().mean();
+    if (truth.plateau) {
+      e.plateau += error;
+      e.plateau_depth += std::abs(out[i].depth - truth.t) / truth.t;
+      ++e.plateau_n;
+    } else {
+      e.ground += error;
+      ++e.ground_n;
+    }
+  }
+  e.ground /= std::max(e.ground_n, 1);
+  e.plateau /= std::max(e.plateau_n, 1);
+  e.plateau_depth /= std::max(e.plateau_n, 1);
+  return e;
+}
+
+TEST_F(LightFieldTest, DepthMapsBeatThePlaneOnATwoDepthScene) {
+  LightFieldOptions plane_options;
+  plane_options.proxy = DepthProxy::kPlane;
+  LightFieldOptions depth_options;
+  depth_options.proxy = DepthProxy::kDepthMaps;
+  const NovelErrors plane = RenderNovel(LightField(*sequence_, plane_options));
+  const NovelErrors depth = RenderNovel(LightField(*sequence_, depth_options));
+  ASSERT_GT(plane.plateau_n, 300);
+  ASSERT_GT(plane.ground_n, 1000);
+  EXPECT_EQ(depth.uncovered, 0);
+  EXPECT_EQ(plane.uncovered, 0);
+  // The ground is the plane: both proxies are right there (8-bit + bilinear).
+  EXPECT_LT(plane.ground, 0.01);
+  EXPECT_LT(depth.ground, 0.01);
+  // The plateau is 15 m above the plane, so the plane proxy fetches the wrong
+  // texture and depth; the depth maps find the plateau.
+  EXPECT_LT(depth.plateau, 0.01);
+  EXPECT_LT(depth.plateau_depth, 1e-3);
+  EXPECT_GT(plane.plateau, 5 * depth.plateau);
+  EXPECT_GT(plane.plateau_depth, 0.3);
+}
+
+TEST_F(LightFieldTest, DepthMapsSampleEachViewWhereItSeesTheHit) {
+  // Oblique novel rays onto the plateau and the ground: every selected view must
+  // be sampled at the projection of the true hit point, and report its t.
+  LightFieldOptions options;
+  options.proxy = DepthProxy::kDepthMaps;
+  options.views = 3;
+  const LightField field(*sequence_, options);
+  int checked = 0;
+  for (double x = -14; x <= 14; x += 0.7) {
+    for (double y : {-12.0, -3.0, 0.5, 6.0}) {
+      // Origins far off the path, rays 20-30 degrees from the vertical.
+      const Eigen::Vector3d origin(x + 9, y + 12, kAltitude + 7);
+      const Eigen::Vector3d target(x, y, 0);
+      const glc::Ray ray{origin, 2.5 * (target - origin)};  // not unit
+      const Truth truth = TraceAnalytic(ray);
+      const Eigen::Vector3d hit = ray.origin + truth.t * ray.direction;
+      const double rim = std::abs(std::max(std::abs(hit.x()), std::abs(hit.y())) - kPlateauHalf);
+      if (rim < 1.0 || BestClearance(*sequence_, hit) < kMarginal) continue;
+      for (const auto& selected : field.SelectViews(ray)) {
+        const auto& camera = sequence_->views[selected.view].camera;
+        if (Clearance(camera, hit) < kMarginal) continue;  // this view: at an edge
+        const auto expected = calib::WorldToPixel(camera, hit);
+        ASSERT_TRUE(expected);
+        EXPECT_LT((selected.pixel - *expected).norm(), 0.05) << x << " " << y;
+        EXPECT_NEAR(selected.t, truth.t, 1e-3 * truth.t);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 100);
+}
+
+TEST_F(LightFieldTest, DepthMapsHandleOcclusion) {
+  // Oblique rays that pass beside the plateau and hit the ground behind it (as
+  // seen from the flight line): most source views see the plateau where the
+  // ray sees ground. The plane proxy is exact for the ground (z = 0) but does
+  // not know about occlusion, so it fetches plateau colours; the depth maps
+  // reject the occluded views and use only those that see the ground point, or
+  // report alpha 0 if none does.
+  LightFieldOptions depth_options;
+  depth_options.proxy = DepthProxy::kDepthMaps;
+  const LightField depth_field(*sequence_, depth_options);
+  const LightField plane_field(*sequence_, {});
+  int seen = 0, unseen = 0, plane_wrong = 0;
+  for (double gx = -13; gx <= 13; gx += 0.5) {
+    const Eigen::Vector3d ground(gx, -9.5, 0);
+    const Eigen::Vector3d origin(0.8 * gx, -7, kAltitude);
+    const glc::Ray ray{origin, ground - origin};
+    const Truth truth = TraceAnalytic(ray);
+    ASSERT_FALSE(truth.plateau) << gx;
+    const double clearance = BestClearance(*sequence_, ground);
+    if (std::abs(clearance) < kMarginal) continue;  // on a silhouette
+    const bool visible = clearance > 0;
+    std::vector<scene::RaySample> depth(1), plane(1);
+    depth_field.Sample(std::span(&ray, 1), depth);
+    plane_field.Sample(std::span(&ray, 1), plane);
+    if (!visible) {
+      EXPECT_EQ(depth[0].alpha, 0.0f) << gx;
+      ++unseen;
+    } else {
+      ASSERT_EQ(depth[0].alpha, 1.0f) << gx;
+      EXPECT_LT((depth[0].rgb - truth.rgb).cwiseAbs().maxCoeff(), 0.03f) << gx;
+      EXPECT_NEAR(depth[0].depth, truth.t, 1e-3 * truth.t);
+      ++seen;
+    }
+    if (plane[0].alpha == 1 && (plane[0].rgb - truth.rgb).cwiseAbs().maxCoeff() > 0.1f) {
+      ++plane_wrong;
+    }
+  }
+  EXPECT_GT(seen, 4);
+  EXPECT_GE(unseen, 4);
+  EXPECT_GT(plane_wrong, 12);
+}
+
+TEST_F(LightFieldTest, NoViewSeesTheRayGivesAlphaZero) {
+  for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
+    LightFieldOptions options;
+    options.proxy = proxy;
+    const LightField field(*sequence_, options);
+    const std::vector<glc::Ray> rays = {
+        {{500, 500, 40}, {0, 0, -1}},      // far away from every view
+        {{0, 0, 40}, {0, 0, 1}},           // upwards
+        {{0, 0, 40}, {0, 0, 0}}};          // no direction
+    std::vector<scene::RaySample> out(rays.size());
+    field.Sample(rays, out);
+    for (const auto& s : out) {
+      EXPECT_EQ(s.alpha, 0.0f);
+      EXPECT_EQ(s.depth, 0.0f);
+    }
+  }
+}
+
+TEST(LightFieldCacheTest, MemoryStaysWithinTheBudgetWithManyViews) {
+  const fs::path dir = fs::temp_directory_path() / ("rayspace_lf_cache_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  std::vector<double> xs;
+  for (int i = 0; i < 40; ++i) xs.push_back(-40 + 2 * i);
+  const calib::Sequence sequence = WriteSequence(dir, xs);
+  const size_t block = 96 * 72 * 3;  // one decoded colour image
+  for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
+    LightFieldOptions small;
+    small.proxy = proxy;
+    small.cache_bytes = 5 * block;
+    LightFieldOptions large = small;
+    large.cache_bytes = size_t{1} << 30;
+    const LightField bounded(sequence, small);
+    const LightField unbounded(sequence, large);
+    // Two sweeps along the path, one batch per view.
+    for (int sweep = 0; sweep < 2; ++sweep) {
+      for (size_t v = 0; v < sequence.views.size(); ++v) {
+        std::vector<glc::Ray> rays;
+        for (int y = 5; y < 72; y += 16) {
+          for (int x = 5; x < 96; x += 16) {
+            rays.push_back(calib::PixelToRay(NadirCamera(xs[v] + 0.7, 0.4), Eigen::Vector2d(x, y)));
+          }
+        }
+        std::vector<scene::RaySample> a(rays.size()), b(rays.size());
+        bounded.Sample(rays, a);
+        unbounded.Sample(rays, b);
+        for (size_t i = 0; i < rays.size(); ++i) {
+          ASSERT_EQ(a[i].alpha, b[i].alpha);
+          ASSERT_EQ(a[i].rgb, b[i].rgb) << "results must not depend on the cache";
+        }
+      }
+    }
+    const LightFieldStats stats = bounded.Stats();
+    // A batch pins at most the colour and depth blocks of the views it uses
+    // (k + 2 = 4 candidates): the budget may be exceeded by those only.
+    const size_t depth_block = 96 * 72 * sizeof(float);
+    EXPECT_LE(stats.peak_resident_bytes, small.cache_bytes + 4 * (block + depth_block));
+    EXPECT_GT(stats.loads, static_cast<int64_t>(sequence.views.size()))
+        << "the second sweep must reload evicted views";
+    const LightFieldStats all = unbounded.Stats();
+    EXPECT_GT(all.peak_resident_bytes, 20 * block);
+  }
+  fs::remove_all(dir);
+}
+
+TEST_F(LightFieldTest, BadInputsAreInputErrors) {
+  auto expect_error = [](const calib::Sequence& sequence, const LightFieldOptions& options,
+                         const std::string& fragment) {
+    try {
+      LightField field(sequence, options);
+      FAIL() << "expected an InputError containing " << fragment;
+    } catch (const InputError& error) {
+      EXPECT_NE(std::string(error.what()).find(fragment), std::string::npos) << error.what();
+    }
+  };
+  expect_error(calib::Sequence{}, {}, "no views");
+  LightFieldOptions zero_views;
+  zero_views.views = 0;
+  expect_error(*sequence_, zero_views, "views");
+  LightFieldOptions zero_cache;
+  zero_cache.cache_bytes = 0;
+  expect_error(*sequence_, zero_cache, "cache_bytes");
+  LightFieldOptions nan_plane;
+  nan_plane.plane_z = std::nan("");
+  expect_error(*sequence_, nan_plane, "plane_z");
+
+  calib::Sequence no_depth = *sequence_;
+  no_depth.views[3].depth.reset();
+  LightFieldOptions depth_maps;
+  depth_maps.proxy = DepthProxy::kDepthMaps;
+  expect_error(no_depth, depth_maps, "views[3].depth");
+  EXPECT_NO_THROW(LightField(no_depth, {}));  // the plane proxy needs no depth
+
+  calib::Sequence missing = *sequence_;
+  missing.views[1].image = *dir_ / "seq" / "images" / "nope.png";
+  expect_error(missing, {}, "nope.png");
+
+  calib::Sequence wrong_size = *sequence_;
+  wrong_size.views[2].camera.width = 100;
+  expect_error(wrong_size, {}, "2.png");
+
+  calib::Sequence bad_camera = *sequence_;
+  bad_camera.views[0].camera.intrinsics.fx = -1;
+  EXPECT_THROW(LightField(bad_camera, {}), InputError);
+}
+
+}  // namespace
+}  // namespace rayspace::lightfield
