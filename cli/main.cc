@@ -1,7 +1,6 @@
 // rayspace: multiperspective rendering with General Linear Cameras.
 // Exit codes: 0 success, 1 runtime failure, 2 usage or input error.
 #include <opencv2/core.hpp>
-#include <OpenImageIO/imagecache.h>
 #include <OpenImageIO/imageio.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>

@@ -1,7 +1,5 @@
 #include "lightfield/light_field.h"
 
-#include <OpenImageIO/imagecache.h>
-#include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <array>
@@ -19,9 +17,6 @@
 
 namespace rayspace::lightfield {
 namespace {
-
-// OIIO's own cache: it only stages decodes that we copy into our blocks.
-constexpr int kOiioStagingMB = 32;
 
 // A view's geometry, flattened for the inner loops.
 struct ViewGeometry {
@@ -126,7 +121,6 @@ struct LightField::Impl {
   std::vector<int> all_views;
 
   // Block cache (key = 2 * view + 0 colour / 1 depth).
-  OIIO::ImageCache* oiio = nullptr;
   mutable std::mutex mutex;
   mutable std::list<int> lru;  // front = most recent
   struct Entry {
@@ -169,34 +163,37 @@ BlockPtr LightField::Impl::Load(int key) const {
   const bool is_depth = key % 2 == 1;
   const calib::View& v = sequence.views[view];
   const std::filesystem::path& path = is_depth ? *v.depth : v.image;
-  const OIIO::ustring name(path.string());
-  OIIO::ImageSpec spec;
-  if (!oiio->get_imagespec(name, spec)) {
-    (void)oiio->geterror();
-    throw InputError(path.string() + ": cannot read image (views[" + std::to_string(view) +
-                     "]." + (is_depth ? "depth" : "image") + ")");
+  const std::string field =
+      "views[" + std::to_string(view) + "]." + (is_depth ? "depth" : "image");
+  // Each load decodes the whole file through its own OIIO::ImageInput (io::ReadImage):
+  // no cache object is shared between threads or outlives a LightField, and the
+  // error names OpenImageIO's reason.
+  cv::Mat image;
+  try {
+    image = io::ReadImage(path, is_depth ? io::PixelType::kFloat : io::PixelType::kUint8);
+  } catch (const InputError& error) {
+    throw InputError(std::string(error.what()) + " (" + field + ")");
   }
-  if (spec.width != v.camera.width || spec.height != v.camera.height) {
-    throw InputError(path.string() + ": image is " + std::to_string(spec.width) + "x" +
-                     std::to_string(spec.height) + ", camera of views[" +
-                     std::to_string(view) + "] is " + std::to_string(v.camera.width) + "x" +
-                     std::to_string(v.camera.height));
+  if (image.cols != v.camera.width || image.rows != v.camera.height) {
+    throw InputError(path.string() + ": image is " + std::to_string(image.cols) + "x" +
+                     std::to_string(image.rows) + ", camera of " + field + " is " +
+                     std::to_string(v.camera.width) + "x" + std::to_string(v.camera.height));
   }
   auto block = std::make_shared<Block>();
-  block->width = spec.width;
-  block->height = spec.height;
-  const size_t pixels = static_cast<size_t>(spec.width) * spec.height;
-  bool ok = true;
+  block->width = image.cols;
+  block->height = image.rows;
+  const size_t pixels = static_cast<size_t>(image.cols) * image.rows;
+  const int channels = image.channels();
   if (is_depth) {
+    // The first channel is the depth; non-positive and non-finite values are unknown.
     block->depth.resize(pixels);
-    ok = oiio->get_pixels(name, 0, 0, 0, spec.width, 0, spec.height, 0, 1, 0, 1,
-                          OIIO::TypeDesc::FLOAT, block->depth.data());
+    const float* source = image.ptr<float>();
     float lo = std::numeric_limits<float>::infinity(), hi = 0;
-    for (float& d : block->depth) {
-      if (!(d > 0) || !std::isfinite(d)) {
-        d = 0;
-        continue;
-      }
+    for (size_t i = 0; i < pixels; ++i) {
+      float d = source[i * channels];
+      if (!(d > 0) || !std::isfinite(d)) d = 0;
+      block->depth[i] = d;
+      if (d == 0) continue;
       lo = std::min(lo, d);
       hi = std::max(hi, d);
     }
@@ -204,28 +201,15 @@ BlockPtr LightField::Impl::Load(int key) const {
     block->depth_max = hi;
     block->bytes = pixels * sizeof(float);
   } else {
+    // RGB from the first three channels; grey (or grey + alpha) is replicated.
     block->rgb.resize(pixels * 3);
-    const int channels = std::min(spec.nchannels, 3);
-    if (channels == 3) {
-      ok = oiio->get_pixels(name, 0, 0, 0, spec.width, 0, spec.height, 0, 1, 0, 3,
-                            OIIO::TypeDesc::UINT8, block->rgb.data());
-    } else {  // grey (or grey+alpha): replicate the first channel
-      std::vector<uint8_t> grey(pixels);
-      ok = oiio->get_pixels(name, 0, 0, 0, spec.width, 0, spec.height, 0, 1, 0, 1,
-                            OIIO::TypeDesc::UINT8, grey.data());
-      for (size_t i = 0; i < pixels; ++i) {
-        block->rgb[3 * i] = block->rgb[3 * i + 1] = block->rgb[3 * i + 2] = grey[i];
+    const uint8_t* source = image.ptr<uint8_t>();
+    for (size_t i = 0; i < pixels; ++i) {
+      for (int c = 0; c < 3; ++c) {
+        block->rgb[3 * i + c] = source[i * channels + (channels >= 3 ? c : 0)];
       }
     }
     block->bytes = pixels * 3;
-  }
-  // Our block now holds the pixels. OIIO's own copy (an untiled file is one
-  // whole-image tile) stays in its small cache until OIIO evicts it; we do not
-  // invalidate it here (invalidating a file whose tile is still referenced trips
-  // OIIO 2.4's memory accounting).
-  if (!ok) {
-    (void)oiio->geterror();
-    throw InputError(path.string() + ": cannot decode pixels");
   }
   return block;
 }
@@ -575,16 +559,9 @@ LightField::LightField(const calib::Sequence& sequence, const LightFieldOptions&
     impl_->load_mutex.push_back(std::make_unique<std::mutex>());
   }
   impl_->BuildFootprints();
-  impl_->oiio = OIIO::ImageCache::create(/*shared=*/false);
-  // OIIO's own cache only stages one decode at a time (we copy and invalidate).
-  impl_->oiio->attribute("max_memory_MB", static_cast<float>(kOiioStagingMB));
-  impl_->oiio->attribute("autotile", 0);
-  impl_->oiio->attribute("forcefloat", 0);
 }
 
-LightField::~LightField() {
-  if (impl_ && impl_->oiio) OIIO::ImageCache::destroy(impl_->oiio);
-}
+LightField::~LightField() = default;
 
 void LightField::Sample(std::span<const glc::Ray> rays, std::span<scene::RaySample> out) const {
   RAYSPACE_CHECK(rays.size() == out.size(), rays.size() << " rays, " << out.size() << " samples");

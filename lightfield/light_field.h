@@ -37,19 +37,19 @@
 //     depth intersection is invalid): alpha 0, rgb 0, depth 0. Otherwise alpha
 //     1 and depth = t of P (hit = o + t d).
 //
-// Image memory. Source images are read through a private OpenImageIO
-// ImageCache (its own budget of 32 MB, whole-image get_pixels), copied into
-// rayspace's own buffers — 8-bit RGB colour and float depth, one block per view
-// — and held in an LRU of at most `cache_bytes` (a block in use by a running
-// Sample call is pinned, so memory may exceed the budget by the blocks one batch
-// needs at once: the colour blocks of the views it blends and, with depth maps,
-// the depth blocks of the views it intersects, at most k + 16 per concurrent
-// batch). OIIO's cache holds at most its 32 MB of staged decodes on top. Untiled JPEG/PNG sources cannot be read partially without decoding
-// from the top, so they would thrash a small tile cache; we therefore decode
-// each image once per residency as a whole-image block, and resample from our
-// buffers in a tight loop (no per-sample TextureSystem lookups). Rays of one
-// batch that are coherent (the tiler sends tiles) touch the same few views, so
-// a budget of a few images suffices for a flight sequence of any length.
+// Image memory. Each source image is decoded whole, once per residency, by its
+// own OpenImageIO ImageInput (io::ReadImage; no ImageCache object is shared
+// between threads or outlives a LightField), copied into rayspace's own buffers
+// — 8-bit RGB colour and float depth, one block per view — and held in an LRU of
+// at most `cache_bytes` (a block in use by a running Sample call is pinned, so
+// memory may exceed the budget by the blocks one batch needs at once: the colour
+// blocks of the views it blends and, with depth maps, the depth blocks of the
+// views it intersects, at most k + 16 per concurrent batch; a decode's staging
+// Mat is freed as soon as it is copied). Untiled JPEG/PNG sources cannot be read
+// partially without decoding from the top, so a tile cache would thrash; whole
+// blocks are resampled in a tight loop (no per-sample TextureSystem lookups).
+// Rays of one batch that are coherent (the tiler sends tiles) touch the same few
+// views, so a budget of a few images suffices for a flight sequence of any length.
 #pragma once
 
 #include <algorithm>

@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <string>
 #include <vector>
@@ -435,6 +438,73 @@ TEST(LightFieldCacheTest, MemoryStaysWithinTheBudgetWithManyViews) {
     EXPECT_GT(all.peak_resident_bytes, 20 * block);
   }
   fs::remove_all(dir);
+}
+
+// Many LightFields created, used from TBB worker threads and destroyed in one
+// process, over and over (as `rayspace trade`, `animate`, a test binary or an
+// embedding program does): every read succeeds and every round gives the same
+// samples. A tiny cache budget makes every batch evict and re-decode views, so
+// the same files are decoded concurrently by several threads.
+TEST_F(LightFieldTest, ManyLightFieldsUsedFromWorkerThreadsReadEveryImage) {
+  std::vector<glc::Ray> rays;
+  for (size_t v = 0; v < sequence_->views.size(); ++v) {
+    const calib::Camera& camera = sequence_->views[v].camera;
+    for (int y = 5; y < camera.height; y += 17) {
+      for (int x = 4; x < camera.width; x += 13) {
+        rays.push_back(calib::PixelToRay(camera, Eigen::Vector2d(x, y)));
+      }
+    }
+  }
+  constexpr int kBatch = 8;
+  const int batches = static_cast<int>((rays.size() + kBatch - 1) / kBatch);
+  std::vector<scene::RaySample> reference[2];  // per proxy, from its first round
+  for (int round = 0; round < 24; ++round) {
+    LightFieldOptions options;
+    options.views = 2;
+    options.proxy = round % 2 == 0 ? DepthProxy::kPlane : DepthProxy::kDepthMaps;
+    options.cache_bytes = 1;  // evict everything not pinned by a running batch
+    std::vector<scene::RaySample> out(rays.size());
+    {
+      const LightField field(*sequence_, options);
+      tbb::parallel_for(0, batches, [&](int b) {
+        const size_t begin = static_cast<size_t>(b) * kBatch;
+        const size_t count = std::min<size_t>(kBatch, rays.size() - begin);
+        field.Sample(std::span(rays).subspan(begin, count),
+                     std::span(out).subspan(begin, count));
+      });
+    }
+    std::vector<scene::RaySample>& expected = reference[round % 2];
+    if (expected.empty()) expected = out;
+    for (size_t i = 0; i < out.size(); ++i) {
+      ASSERT_EQ(out[i].alpha, 1.0f) << "round " << round << " ray " << i;
+      ASSERT_TRUE(out[i].rgb == expected[i].rgb) << "round " << round << " ray " << i;
+    }
+  }
+}
+
+TEST_F(LightFieldTest, AnUndecodableImageSaysWhy) {
+  calib::Sequence broken = *sequence_;
+  const fs::path path = *dir_ / "truncated.png";
+  {
+    std::ifstream in(sequence_->views[4].image, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(path, std::ios::binary) << bytes.substr(0, bytes.size() / 3);
+  }
+  broken.views[4].image = path;
+  const LightField field(broken, {});
+  const calib::Camera& camera = broken.views[4].camera;
+  std::vector<Eigen::Vector2d> pixels = {{camera.width / 2.0, camera.height / 2.0}};
+  std::vector<scene::RaySample> out(1);
+  try {
+    field.SampleView(4, pixels, out);
+    FAIL() << "a truncated PNG was read";
+  } catch (const InputError& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("truncated.png"), std::string::npos) << message;
+    EXPECT_NE(message.find("views[4].image"), std::string::npos) << message;
+    // OpenImageIO's own reason follows "cannot ... image (".
+    EXPECT_NE(message.find("image ("), std::string::npos) << message;
+  }
 }
 
 TEST_F(LightFieldTest, BadInputsAreInputErrors) {
