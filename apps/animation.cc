@@ -8,6 +8,7 @@
 #include <set>
 
 #include "base/error.h"
+#include "base/stopwatch.h"
 #include "mosaic/io/layout_map.h"
 #include "mosaic/io/tiling_report_json.h"
 #include "mosaic/io/layout_json.h"
@@ -23,10 +24,6 @@
 
 namespace rayspace::apps {
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // The pattern's one %d / %0Nd: position, length and zero-padded width.
 struct PatternField {
@@ -320,7 +317,6 @@ mosaic::Layout FrameLayout(const ResolvedAnimation& animation, int frame) {
 }
 
 nlohmann::json RunAnimation(const AnimationJob& job) {
-  using Clock = std::chrono::steady_clock;
   // --- Output folder policy first.
   if (job.output_dir.empty()) throw InputError("-o: an output directory is required");
   const std::filesystem::path output_dir = std::filesystem::absolute(job.output_dir).lexically_normal();
@@ -358,7 +354,7 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     frames[f].stats = builder.stats();
     frames[f].tiling = mosaic::CheckTiling(frames[f].mesh);
     frames[f].views = FrameViews(animation, f);
-    frames[f].mesh_s = Seconds(frame_start);
+    frames[f].mesh_s = SecondsSince(frame_start);
   }
 
   lightfield::LightFieldOptions light_options;
@@ -382,7 +378,7 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     case mosaic::ProxyChoice::kPlane: light_options.proxy = lightfield::DepthProxy::kPlane; break;
   }
   const lightfield::LightField light_field(animation.sequence, light_options);
-  const double prepare_s = Seconds(start);
+  const double prepare_s = SecondsSince(start);
 
   render::RenderOptions options;
   options.supersampling = animation.base.supersampling;
@@ -410,7 +406,7 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
       const render::RenderResult render = render::Render(frame.mesh, light_field, &light_field, options);
       const std::string name = FrameFileName(spec.output_pattern, f);
       io::WriteImage(staging / name, render.rgba, io::PixelType::kUint8);
-      const double render_s = Seconds(frame_start);
+      const double render_s = SecondsSince(frame_start);
       nlohmann::json views = nlohmann::json::object();
       for (size_t i = 0; i < spec.sweeps.size(); ++i) {
         views[spec.sweeps[i].fragment] = frame.views[i];
@@ -435,7 +431,7 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
            {"tiling", mosaic::TilingReportToJson(frame.tiling, 10)}});
       progress.Advance();
     }
-    const double render_s = Seconds(start);
+    const double render_s = SecondsSince(start);
     report["version"] = kAnimationVersion;
     report["spec"] = std::filesystem::absolute(job.spec).lexically_normal().string();
     report["layout"] = spec.layout.string();

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "base/error.h"
+#include "base/stopwatch.h"
 #include "mosaic/io/layout_map.h"
 #include "mosaic/io/tiling_report_json.h"
 #include "mosaic/io/layout_json.h"
@@ -33,12 +34,6 @@ namespace rayspace::apps {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 void CheckOptions(const DemoOptions& o) {
   auto require = [](bool ok, const std::string& message) {
     if (!ok) throw InputError("demo: " + message);

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "base/error.h"
+#include "base/stopwatch.h"
 #include "mosaic/io/layout_map.h"
 #include "mosaic/io/tiling_report_json.h"
 #include "mosaic/io/layout_json.h"
@@ -22,10 +23,6 @@
 
 namespace rayspace::apps {
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 std::string Lower(std::string text) {
   std::transform(text.begin(), text.end(), text.begin(),
@@ -55,7 +52,6 @@ nlohmann::json StatsJson(const render::RenderStats& s) {
 }  // namespace
 
 RenderJobResult RunRenderJob(const RenderJob& job) {
-  using Clock = std::chrono::steady_clock;
   // --- Outputs first: nothing is rendered for a name that cannot be written.
   CheckImagePath(job.output, "-o");
   if (job.layout_map) {
@@ -103,7 +99,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   const calib::Sequence sequence = calib::LoadSequence(layout.sequence);
   mosaic::MeshBuilder builder(layout, sequence);
   const mosaic::RayMesh& mesh = builder.mesh();
-  timings["mesh_s"] = Seconds(start);
+  timings["mesh_s"] = SecondsSince(start);
 
   lightfield::LightFieldOptions light_options;
   light_options.views = layout.radiance.views;
@@ -141,13 +137,13 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     start = Clock::now();
     truth = scene::LoadSceneByName(metadata["scene"].get<std::string>(),
                                    metadata["seed"].get<uint64_t>());
-    timings["scene_build_s"] = Seconds(start);
+    timings["scene_build_s"] = SecondsSince(start);
   }
 
   // --- Tiling check (Table 2) and the layout map.
   start = Clock::now();
   result.tiling = mosaic::CheckTiling(mesh);
-  timings["tiling_s"] = Seconds(start);
+  timings["tiling_s"] = SecondsSince(start);
   if (job.fail_on_violations && !result.tiling.violations.empty()) {
     const mosaic::TilingViolation& v = result.tiling.violations.front();
     throw InputError(layout.where + ": the tiling has " +
@@ -184,7 +180,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
         {"log_scale_stddev_after", after.log_scale_stddev},
         {"within_triangle_mean_before", before.within_triangle_mean},
         {"within_triangle_mean_after", after.within_triangle_mean}};
-    timings["sampling_fit_s"] = Seconds(start);
+    timings["sampling_fit_s"] = SecondsSince(start);
   }
   if (job.layout_map) {
     io::WriteImage(*job.layout_map, mosaic::DrawLayoutMap(mesh, result.tiling), io::PixelType::kUint8);
@@ -195,14 +191,14 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   files.image_type = job.pixel_type;
   files.rays = job.export_rays;
   result.panorama = render::RenderToFiles(mesh, light_field, &light_field, options, files);
-  timings["render_s"] = Seconds(start);
+  timings["render_s"] = SecondsSince(start);
   if (truth) {
     start = Clock::now();
     render::RenderFiles truth_files;
     truth_files.image = *job.ground_truth;
     truth_files.image_type = job.pixel_type;
     result.ground_truth = render::RenderToFiles(mesh, *truth, nullptr, options, truth_files);
-    timings["ground_truth_s"] = Seconds(start);
+    timings["ground_truth_s"] = SecondsSince(start);
   }
 
   result.summary["output"] = {{"width", mesh.width}, {"height", mesh.height}};

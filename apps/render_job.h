@@ -23,7 +23,7 @@ struct RenderJob {
   std::optional<int> supersampling;                      // overrides the layout's
   std::optional<io::PixelType> pixel_type;               // output and ground truth; none: by extension
   bool fail_on_violations = false;                       // Table 2 violations -> InputError
-  // Fit sampling planes (mosaic/sampling.h) to the light field's depth at the
+  // Fit sampling planes (mosaic/sampling_plane.h) to the light field's depth at the
   // vertices and render with them; the summary reports the model and the
   // distortion before and after.
   bool sampling_planes = false;

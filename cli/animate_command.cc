@@ -1,5 +1,5 @@
 // `rayspace animate SPEC -o DIR`: faux-animation frames from a turntable layout
-// whose fragments sweep their source view (mosaic/animation.h).
+// whose fragments sweep their source view (apps/animation.h).
 #include <iostream>
 #include <string>
 

@@ -1,6 +1,6 @@
 // `rayspace demo [-o DIR]`: the embedded default — a multiperspective panorama of
 // a virtual flight over the built-in city, rendered from the light field and
-// compared with its ray-traced ground truth (mosaic/demo.h).
+// compared with its ray-traced ground truth (apps/demo.h).
 #include <iostream>
 
 #include "cli/command.h"

@@ -1,5 +1,5 @@
 // `rayspace render LAYOUT -o OUT`: render a multiperspective image from a layout
-// (mosaic/render_job.h).
+// (apps/render_job.h).
 #include <iostream>
 #include <optional>
 #include <string>

@@ -609,7 +609,7 @@ void LightField::SampleView(size_t view_index, std::span<const Eigen::Vector2d> 
   }
 }
 
-render::PinnedViewImage LightField::PinViewImage(size_t view_index) const {
+std::optional<render::PinnedViewImage> LightField::PinViewImage(size_t view_index) const {
   RAYSPACE_CHECK(view_index < impl_->geometry.size(),
                  "view " << view_index << " of " << impl_->geometry.size());
   const BlockPtr block = impl_->Acquire(static_cast<int>(2 * view_index));

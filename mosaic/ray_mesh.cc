@@ -47,19 +47,24 @@ RayMesh MakeGrid(int width, int height, int cell_px, const glc::TwoPlaneFrame& f
   return mesh;
 }
 
-Eigen::Matrix<double, 4, 3> TriangleRayMap(const RayMesh& mesh, int triangle) {
+Eigen::Matrix3d TriangleBarycentricMap(const RayMesh& mesh, int triangle) {
   RAYSPACE_CHECK(triangle >= 0 && triangle < static_cast<int>(mesh.triangles.size()));
   const auto& t = mesh.triangles[triangle];
   Eigen::Matrix3d pixels;
-  Eigen::Matrix<double, 4, 3> rays;
   for (int k = 0; k < 3; ++k) {
     const Eigen::Vector2d& p = mesh.positions[t[k]];
     pixels.col(k) << p.x(), p.y(), 1.0;
-    rays.col(k) = mesh.vertices[t[k]].stuv;
   }
-  const double det = pixels.determinant();
-  RAYSPACE_CHECK(std::abs(det) > 1e-12, "degenerate triangle " << triangle);
-  return rays * pixels.inverse();
+  RAYSPACE_CHECK(std::abs(pixels.determinant()) > 1e-12, "degenerate triangle " << triangle);
+  return pixels.inverse();
+}
+
+Eigen::Matrix<double, 4, 3> TriangleRayMap(const RayMesh& mesh, int triangle) {
+  const Eigen::Matrix3d barycentric = TriangleBarycentricMap(mesh, triangle);
+  const auto& t = mesh.triangles[triangle];
+  Eigen::Matrix<double, 4, 3> rays;
+  for (int k = 0; k < 3; ++k) rays.col(k) = mesh.vertices[t[k]].stuv;
+  return rays * barycentric;
 }
 
 int TriangleAt(const RayMesh& mesh, double x, double y) {

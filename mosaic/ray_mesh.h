@@ -91,6 +91,13 @@ inline int VertexIndex(const RayMesh& mesh, int i, int j) { return j * (mesh.cel
 // on width, height or cell_px < 1.
 RayMesh MakeGrid(int width, int height, int cell_px, const glc::TwoPlaneFrame& frame);
 
+// The barycentric coordinates of output pixel (x, y) in triangle `triangle`:
+// (a0, a1, a2) = B * (x, y, 1), weights of the triangle's vertices in order.
+// RAYSPACE_CHECK on a degenerate triangle. Every pixel -> ray map of a triangle
+// (TriangleRayMap, the tiler's world-ray and weighted maps, sampling planes) is
+// built from it.
+Eigen::Matrix3d TriangleBarycentricMap(const RayMesh& mesh, int triangle);
+
 // The affine map of triangle `triangle`: stuv(x, y) = M * (x, y, 1) for output
 // pixel (x, y) (exact at its three vertices). RAYSPACE_CHECK on a degenerate
 // triangle. The tiler steps M.col(0) along scanlines.

@@ -16,19 +16,6 @@
 namespace rayspace::mosaic {
 namespace {
 
-// Barycentric map of a triangle: a(q) = B (x, y, 1).
-Eigen::Matrix3d BarycentricMap(const RayMesh& mesh, int triangle) {
-  const auto& tri = mesh.triangles[static_cast<size_t>(triangle)];
-  Eigen::Matrix3d corners;
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector2d& p = mesh.positions[static_cast<size_t>(tri[static_cast<size_t>(i)])];
-    corners.col(i) << p.x(), p.y(), 1.0;
-  }
-  const Eigen::FullPivLU<Eigen::Matrix3d> lu(corners);
-  RAYSPACE_CHECK(lu.isInvertible(), "degenerate mesh triangle " << triangle);
-  return lu.inverse();
-}
-
 // Frame-coordinate point of 2PP ray `stuv` at frame depth z.
 template <typename T>
 Eigen::Matrix<T, 3, 1> PointAtDepth(const Eigen::Vector4d& stuv, const T& z) {
@@ -301,7 +288,7 @@ std::string_view ToString(SamplingModel model) {
 
 TriangleSamplingMap MakeTriangleSamplingMap(const RayMesh& mesh, const SamplingWeights& weights,
                                             int triangle) {
-  const Eigen::Matrix3d barycentric = BarycentricMap(mesh, triangle);
+  const Eigen::Matrix3d barycentric = TriangleBarycentricMap(mesh, triangle);
   const auto& tri = mesh.triangles[static_cast<size_t>(triangle)];
   Eigen::Matrix<double, 4, 3> rays;
   Eigen::Vector3d w = Eigen::Vector3d::Ones();

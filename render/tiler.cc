@@ -11,7 +11,6 @@
 #include "base/error.h"
 #include "io/atomic_file.h"
 #include "io/progress.h"
-#include "lightfield/light_field.h"
 
 namespace rayspace::render {
 namespace {
@@ -67,30 +66,24 @@ std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allo
     job.kind = TriangleJob::kRay;
     if (!weights.empty()) {
       // stuv(q) = (R W B q) / (w^T B q) with B the barycentric map.
-      Eigen::Matrix3d pixels;
+      const Eigen::Matrix3d barycentric = mosaic::TriangleBarycentricMap(mesh, static_cast<int>(t));
       Eigen::Matrix<double, 4, 3> stuv;
       Eigen::Vector3d w;
       for (int k = 0; k < 3; ++k) {
-        const Eigen::Vector2d& p = mesh.positions[tri[k]];
-        pixels.col(k) << p.x(), p.y(), 1.0;
         stuv.col(k) = mesh.vertices[tri[k]].stuv;
         w[k] = weights[tri[k]];
       }
-      const Eigen::Matrix3d barycentric = pixels.inverse();
       const Eigen::Matrix<double, 4, 3> numerator = stuv * w.asDiagonal() * barycentric;
       job.denominator = w.transpose() * barycentric;
       job.world_ray = affine * numerator + offset * job.denominator;
       return;
     }
-    Eigen::Matrix3d pixels;
     Matrix63 rays;
     for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector2d& p = mesh.positions[tri[k]];
-      pixels.col(k) << p.x(), p.y(), 1.0;
       const glc::Ray ray = glc::FromTwoPlane(mesh.frame, mesh.vertices[tri[k]].stuv);
       rays.col(k) << ray.origin, ray.direction;
     }
-    job.world_ray = rays * pixels.inverse();
+    job.world_ray = rays * mosaic::TriangleBarycentricMap(mesh, static_cast<int>(t));
   });
   return jobs;
 }
@@ -108,7 +101,7 @@ struct TileScratch {
   std::vector<std::vector<Eigen::Vector2d>> group_pixels;  // generic ViewSampler
   std::vector<std::vector<int>> group_sample;
   std::vector<scene::RaySample> group_out;
-  std::vector<std::pair<int, PinnedViewImage>> images;    // lightfield::LightField: fragment -> image
+  std::vector<std::pair<int, std::optional<PinnedViewImage>>> images;  // fragment -> pinned image
 };
 
 // Renders one tile [x0,x1) x [y0,y1) (absolute output rows) into rgba/rays rows
@@ -137,9 +130,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   for (auto& pixels : group_pixels) pixels.clear();
   for (auto& samples : group_sample) samples.clear();
   size_t groups = 0;  // group_pixels[0, groups) are in use
-  // A LightField's images are read directly (pinned for the tile); another
-  // ViewSampler through SampleView, one call per view.
-  const auto* field = dynamic_cast<const lightfield::LightField*>(sampler);
+  // Views whose image the sampler can pin are read directly (pinned for the
+  // tile); the others through SampleView, one call per view.
   auto& images = scratch.images;
   images.clear();
   const bool copy_via_sampler = sampler != nullptr;
@@ -173,7 +165,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
       // Walk the samples of this sub-row left to right, stepping the affine maps.
       int current = -1;
       int current_group = -1;             // view group of the current copy triangle
-      const PinnedViewImage* image = nullptr;  // lightfield::LightField image of the current copy triangle
+      const PinnedViewImage* image = nullptr;  // pinned image of the current copy triangle
       Eigen::Matrix<double, 6, 1> ray_value;
       double ray_denominator = 1;
       Eigen::Vector2d source_value;
@@ -211,18 +203,19 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         } else {
           source_value = job.source * Eigen::Vector3d(x, y, 1.0);
         }
-        if (field != nullptr) {
-          if (!same) {
-            image = nullptr;
-            for (const auto& [fragment, pinned] : images) {
-              if (fragment == job.fragment) image = &pinned;
-            }
-            if (image == nullptr) {
-              images.emplace_back(job.fragment,
-                                  field->PinViewImage(mesh.fragments[job.fragment].view_index));
-              image = &images.back().second;
-            }
+        if (!same && copy_via_sampler) {
+          const std::optional<PinnedViewImage>* pinned = nullptr;
+          for (const auto& [fragment, held] : images) {
+            if (fragment == job.fragment) pinned = &held;
           }
+          if (pinned == nullptr) {
+            images.emplace_back(job.fragment,
+                                sampler->PinViewImage(mesh.fragments[job.fragment].view_index));
+            pinned = &images.back().second;
+          }
+          image = pinned->has_value() ? &**pinned : nullptr;
+        }
+        if (image != nullptr) {
           const double sx = source_value.x(), sy_px = source_value.y();
           scene::RaySample& value = values[sample];
           kind[sample] = 1;
@@ -463,14 +456,7 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
     }
     progress.Advance();
   });
-  for (const RenderStats& s : tile_stats) {
-    result.stats.pixels += s.pixels;
-    result.stats.copy_pixels += s.copy_pixels;
-    result.stats.ray_pixels += s.ray_pixels;
-    result.stats.uncovered_pixels += s.uncovered_pixels;
-    result.stats.rays_sampled += s.rays_sampled;
-    result.stats.view_samples += s.view_samples;
-  }
+  for (const RenderStats& s : tile_stats) result.stats += s;
   result.stats.copy_triangles = CountCopyTriangles(mesh, options);
   return result;
 }
@@ -521,12 +507,7 @@ RenderStats RenderToFiles(const mosaic::RayMesh& mesh, const scene::RadianceSour
       image_writer.Write(y, y1, strip.rgba);
       if (rays_tmp) rays_writer.Write(y, y1, strip.rays);
       progress.Advance(y1 - y);
-      total.pixels += strip.stats.pixels;
-      total.copy_pixels += strip.stats.copy_pixels;
-      total.ray_pixels += strip.stats.ray_pixels;
-      total.uncovered_pixels += strip.stats.uncovered_pixels;
-      total.rays_sampled += strip.stats.rays_sampled;
-      total.view_samples += strip.stats.view_samples;
+      total += strip.stats;
       total.copy_triangles = strip.stats.copy_triangles;
     }
     image_writer.Close();

@@ -47,7 +47,7 @@ struct RenderOptions {
   Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();
   bool use_copy_path = true;          // false: every triangle by interpolated rays
   bool export_rays = false;           // fill RenderResult::rays
-  // Sampling-plane weights w_i per mesh vertex (mosaic/sampling.h; empty =
+  // Sampling-plane weights w_i per mesh vertex (mosaic/sampling_plane.h; empty =
   // uniform in (s,t,u,v)): a pixel with barycentric coordinates a_i in its
   // triangle takes sum a_i w_i r_i / sum a_i w_i (projective in the pixel; both
   // parts are stepped incrementally). Copy triangles are unaffected.
@@ -65,6 +65,18 @@ struct RenderStats {
   int64_t rays_sampled = 0;      // RadianceSource samples
   int64_t view_samples = 0;      // ViewSampler samples
   int64_t copy_triangles = 0;    // triangles of the mesh eligible for the copy path
+
+  // Sums the per-sample and per-pixel counts of a part of the same render
+  // (copy_triangles is a property of the mesh: kept, not summed).
+  RenderStats& operator+=(const RenderStats& part) {
+    pixels += part.pixels;
+    copy_pixels += part.copy_pixels;
+    ray_pixels += part.ray_pixels;
+    uncovered_pixels += part.uncovered_pixels;
+    rays_sampled += part.rays_sampled;
+    view_samples += part.view_samples;
+    return *this;
+  }
 };
 
 struct RenderResult {

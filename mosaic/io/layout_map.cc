@@ -6,6 +6,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "base/error.h"
 #include "glc/glc.h"
 #include "mosaic/ray_mesh.h"
 

@@ -1,4 +1,4 @@
-// Faux animation (mosaic/animation.h): a tiny turntable of the built-in figure,
+// Faux animation (apps/animation.h): a tiny turntable of the built-in figure,
 // a head fragment sweeping three views over three frames while the body keeps
 // its view; frames differ where the head is and are bytewise identical where
 // only the body's copy path renders; bad specs are InputErrors naming the spec

@@ -86,7 +86,7 @@ TEST(Tiler, PlacedViewMatchesTheViewUpToResampling) {
       if (source.x() < 0 || source.y() < 0 || source.x() > 63 || source.y() > 47) continue;
       const glc::Ray ray = calib::PixelToRay(fx.camera, source);
       const Eigen::Vector3d hit = ray.origin - ray.origin.z() / ray.direction.z() * ray.direction;
-      const Eigen::Vector3f want = testing::GroundColor(hit.x(), hit.y());
+      const Eigen::Vector3f want = mosaic::testing::GroundColor(hit.x(), hit.y());
       const cv::Vec4f got = copy.rgba.at<cv::Vec4f>(y, x);
       if (got[3] == 0) continue;  // triangle reaching outside the crop: uncovered
       ASSERT_EQ(got[3], 1.0f);
@@ -162,7 +162,7 @@ TEST(Tiler, WithoutASamplerCopyTrianglesUseTheViewsExactRays) {
       if (mosaic::CopyFragment(mesh, mosaic::TriangleAt(mesh, x, y)) < 0) continue;
       const glc::Ray ray = calib::PixelToRay(fx.camera, placement.inverse() * Eigen::Vector2d(x, y));
       const Eigen::Vector3d hit = ray.origin - ray.origin.z() / ray.direction.z() * ray.direction;
-      const Eigen::Vector3f want = testing::GroundColor(hit.x(), hit.y());
+      const Eigen::Vector3f want = mosaic::testing::GroundColor(hit.x(), hit.y());
       const cv::Vec4f got = result.rgba.at<cv::Vec4f>(y, x);
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[c], 1e-6);
     }
