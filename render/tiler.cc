@@ -11,6 +11,8 @@
 #include "base/error.h"
 #include "io/atomic_file.h"
 #include "io/progress.h"
+#include "render/copy_path.h"
+#include "render/strip_writer.h"
 
 namespace rayspace::render {
 namespace {
@@ -101,7 +103,7 @@ struct TileScratch {
   std::vector<std::vector<Eigen::Vector2d>> group_pixels;  // generic ViewSampler
   std::vector<std::vector<int>> group_sample;
   std::vector<scene::RaySample> group_out;
-  std::vector<std::pair<int, std::optional<PinnedViewImage>>> images;  // fragment -> pinned image
+  PinnedFragments images;                  // fragment -> pinned image
 };
 
 // Renders one tile [x0,x1) x [y0,y1) (absolute output rows) into rgba/rays rows
@@ -132,8 +134,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   size_t groups = 0;  // group_pixels[0, groups) are in use
   // Views whose image the sampler can pin are read directly (pinned for the
   // tile); the others through SampleView, one call per view.
-  auto& images = scratch.images;
-  images.clear();
+  PinnedFragments& images = scratch.images;
+  images.Clear();
   const bool copy_via_sampler = sampler != nullptr;
   const bool weighted = !options.sampling_weights.empty();
   int64_t view_samples = 0;
@@ -203,31 +205,11 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         } else {
           source_value = job.source * Eigen::Vector3d(x, y, 1.0);
         }
-        if (!same && copy_via_sampler) {
-          const std::optional<PinnedViewImage>* pinned = nullptr;
-          for (const auto& [fragment, held] : images) {
-            if (fragment == job.fragment) pinned = &held;
-          }
-          if (pinned == nullptr) {
-            images.emplace_back(job.fragment,
-                                sampler->PinViewImage(mesh.fragments[job.fragment].view_index));
-            pinned = &images.back().second;
-          }
-          image = pinned->has_value() ? &**pinned : nullptr;
-        }
+        if (!same && copy_via_sampler) image = images.Get(mesh, *sampler, job.fragment);
         if (image != nullptr) {
-          const double sx = source_value.x(), sy_px = source_value.y();
-          scene::RaySample& value = values[sample];
+          values[sample] = CopySample(*image, source_value.x(), source_value.y());
           kind[sample] = 1;
           ++view_samples;
-          if (!(sx >= -0.5 && sy_px >= -0.5 && sx <= image->width - 0.5 &&
-                sy_px <= image->height - 0.5)) {
-            value = scene::RaySample{};
-            continue;
-          }
-          value.rgb = BilinearRgb8(image->rgb, image->width, image->height, sx, sy_px);
-          value.alpha = 1;
-          value.depth = 0;
         } else if (copy_via_sampler) {
           if (!same) {
             auto [it, inserted] = group_of_fragment.try_emplace(
@@ -256,7 +238,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
       }
     }
   }
-  images.clear();  // unpin
+  images.Clear();  // unpin
 
   std::vector<scene::RaySample>& ray_out = scratch.ray_out;
   ray_out.resize(ray_batch.size());
@@ -342,19 +324,6 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   }
 }
 
-int64_t CountCopyTriangles(const mosaic::RayMesh& mesh, const RenderOptions& options) {
-  if (!options.use_copy_path) return 0;
-  int64_t count = 0;
-  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const auto& tri = mesh.triangles[t];
-    if (mesh.vertices[tri[0]].covered && mesh.vertices[tri[1]].covered &&
-        mesh.vertices[tri[2]].covered && mosaic::CopyFragment(mesh, static_cast<int>(t)) >= 0) {
-      ++count;
-    }
-  }
-  return count;
-}
-
 void CheckOptions(const RenderOptions& options) {
   if (options.supersampling < 1 || options.supersampling > 16) {
     throw InputError("--samples: supersampling must be in 1..16, got " +
@@ -368,42 +337,6 @@ std::string Lower(std::string text) {
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return text;
 }
-
-OIIO::TypeDesc OiioType(io::PixelType type) {
-  switch (type) {
-    case io::PixelType::kUint8: return OIIO::TypeDesc::UINT8;
-    case io::PixelType::kUint16: return OIIO::TypeDesc::UINT16;
-    case io::PixelType::kHalf: return OIIO::TypeDesc::HALF;
-    case io::PixelType::kFloat: return OIIO::TypeDesc::FLOAT;
-  }
-  return OIIO::TypeDesc::FLOAT;
-}
-
-// An open scanline writer into a temporary file.
-struct StripWriter {
-  std::unique_ptr<OIIO::ImageOutput> output;
-  std::string name;  // destination, for errors
-  void Open(const std::filesystem::path& temporary, const std::string& destination, int width,
-            int height, int channels, io::PixelType type) {
-    name = destination;
-    output = OIIO::ImageOutput::create(temporary.string());
-    if (!output) throw InputError(destination + ": no image writer for this extension");
-    OIIO::ImageSpec spec(width, height, channels, OiioType(type));
-    spec.attribute("DateTime", "");  // no timestamp: same inputs, same bytes
-    if (!output->open(temporary.string(), spec)) {
-      throw InputError(destination + ": cannot write image (" + output->geterror() + ")");
-    }
-  }
-  void Write(int y_begin, int y_end, const cv::Mat& rows) {
-    const cv::Mat contiguous = rows.isContinuous() ? rows : rows.clone();
-    if (!output->write_scanlines(y_begin, y_end, 0, OIIO::TypeDesc::FLOAT, contiguous.data)) {
-      throw InputError(name + ": cannot write image (" + output->geterror() + ")");
-    }
-  }
-  void Close() {
-    if (!output->close()) throw InputError(name + ": cannot write image (" + output->geterror() + ")");
-  }
-};
 
 }  // namespace
 
@@ -457,7 +390,7 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
     progress.Advance();
   });
   for (const RenderStats& s : tile_stats) result.stats += s;
-  result.stats.copy_triangles = CountCopyTriangles(mesh, options);
+  result.stats.copy_triangles = options.use_copy_path ? CountCopyTriangles(mesh) : 0;
   return result;
 }
 

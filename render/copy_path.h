@@ -1,0 +1,49 @@
+// The tiler's copy path (paper sec. 4.3): a triangle whose three vertices come
+// from one source-view fragment exclusively "can be directly copied from the
+// image fragment": output pixel q is the view's pixel placement^-1(q), read from
+// the view's pinned 8-bit image (ViewSampler::PinViewImage) with BilinearRgb8.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "mosaic/ray_mesh.h"
+#include "render/source_image.h"
+#include "scene/radiance.h"
+
+namespace rayspace::render {
+
+// Triangles of the mesh eligible for the copy path (three covered vertices and
+// a CopyFragment).
+int64_t CountCopyTriangles(const mosaic::RayMesh& mesh);
+
+// The pinned images of the fragments one tile copies from (a tile copies from
+// few fragments: linear search). Unpinned by Clear or on destruction.
+class PinnedFragments {
+ public:
+  // The image of `fragment`'s view, pinned on first use; null if the sampler
+  // cannot pin it (the caller then uses SampleView).
+  const PinnedViewImage* Get(const mosaic::RayMesh& mesh, const ViewSampler& sampler,
+                             int fragment);
+  void Clear() { images_.clear(); }
+
+ private:
+  std::vector<std::pair<int, std::optional<PinnedViewImage>>> images_;
+};
+
+// A copied sample at the view's pixel (x, y): BilinearRgb8 with alpha 1 inside
+// [-0.5, size - 0.5], alpha 0 outside (ViewSampler::SampleView's rule); depth 0.
+inline scene::RaySample CopySample(const PinnedViewImage& image, double x, double y) {
+  if (!(x >= -0.5 && y >= -0.5 && x <= image.width - 0.5 && y <= image.height - 0.5)) {
+    return scene::RaySample{};
+  }
+  scene::RaySample value;
+  value.rgb = BilinearRgb8(image.rgb, image.width, image.height, x, y);
+  value.alpha = 1;
+  value.depth = 0;
+  return value;
+}
+
+}  // namespace rayspace::render
