@@ -27,4 +27,21 @@ const PinnedViewImage* PinnedFragments::Get(const mosaic::RayMesh& mesh,
   return pinned->has_value() ? &**pinned : nullptr;
 }
 
+void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
+             int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out) {
+  // The source pixel is affine in x along the row: sx = a x + bx, sy = c x + by.
+  const double a = source(0, 0), c = source(1, 0);
+  const double bx = source(0, 1) * y + source(0, 2), by = source(1, 1) * y + source(1, 2);
+  const double x_max = image.width - 0.5, y_max = image.height - 0.5;
+  for (int x = x_begin; x < x_end; ++x, ++out) {
+    const double sx = a * x + bx, sy = c * x + by;
+    if (!(sx >= -0.5 && sy >= -0.5 && sx <= x_max && sy <= y_max)) {
+      *out = outside;
+      continue;
+    }
+    const Eigen::Vector3f rgb = BilinearRgb8(image.rgb, image.width, image.height, sx, sy);
+    *out = cv::Vec4f(rgb.x(), rgb.y(), rgb.z(), 1.0f);
+  }
+}
+
 }  // namespace rayspace::render

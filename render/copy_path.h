@@ -9,6 +9,9 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
 #include "mosaic/ray_mesh.h"
 #include "render/source_image.h"
 #include "scene/radiance.h"
@@ -45,5 +48,13 @@ inline scene::RaySample CopySample(const PinnedViewImage& image, double x, doubl
   value.depth = 0;
   return value;
 }
+
+// Supersampling 1: output pixels x in [x_begin, x_end) of output row y copied
+// from `image` with source pixel = source * (x, y, 1), written to out[0 ..
+// x_end - x_begin) as associated-alpha RGBA: (BilinearRgb8, 1) where the source
+// pixel is inside [-0.5, size - 0.5], `outside` elsewhere. What CopySample and
+// the tiler's mean over one sample give, without the intermediate sample.
+void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
+             int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out);
 
 }  // namespace rayspace::render

@@ -12,6 +12,7 @@
 #include "io/atomic_file.h"
 #include "io/progress.h"
 #include "render/copy_path.h"
+#include "render/ray_span.h"
 #include "render/strip_writer.h"
 
 namespace rayspace::render {
@@ -93,23 +94,30 @@ std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allo
 // Per-thread buffers reused from tile to tile (allocation and page faults of
 // fresh per-tile vectors cost more than the rasterisation itself).
 struct TileScratch {
-  std::vector<int8_t> kind;                // per sample: -1 uncovered, 0 ray, 1 copy
+  // Per sample: -1 uncovered, 0 ray, 1 copy, 2 copy written straight to the
+  // output (supersampling 1).
+  std::vector<int8_t> kind;
   std::vector<scene::RaySample> values;    // per sample: its answer (covered samples)
   std::vector<int> column_cell;            // per sample column: grid cell column i
   std::vector<double> column_fraction;     // per sample column: (x - x_i) / w_i
   std::vector<glc::Ray> ray_batch;
   std::vector<int> ray_sample;             // sample of each ray in ray_batch
   std::vector<scene::RaySample> ray_out;
+  std::vector<RaySpan> spans;              // RaySpanSource: the ray runs
+  std::vector<int> span_sample;            // sample of each of their rays
   std::vector<std::vector<Eigen::Vector2d>> group_pixels;  // generic ViewSampler
   std::vector<std::vector<int>> group_sample;
   std::vector<scene::RaySample> group_out;
   PinnedFragments images;                  // fragment -> pinned image
 };
 
+constexpr int8_t kDirectCopy = 2;
+
 // Renders one tile [x0,x1) x [y0,y1) (absolute output rows) into rgba/rays rows
 // offset by `row_begin`.
 void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& jobs, int first,
-                const scene::RadianceSource& source, const ViewSampler* sampler,
+                const scene::RadianceSource& source, const RaySpanSource* span_source,
+                const ViewSampler* sampler,
                 const RenderOptions& options, int x0, int x1, int y0, int y1, int row_begin,
                 cv::Mat* rgba, cv::Mat* rays, RenderStats* stats) {
   const int n = options.supersampling;
@@ -125,6 +133,10 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   ray_batch.clear();
   std::vector<int>& ray_sample = scratch.ray_sample;
   ray_sample.clear();
+  std::vector<RaySpan>& spans = scratch.spans;
+  spans.clear();
+  std::vector<int>& span_sample = scratch.span_sample;
+  span_sample.clear();
   std::map<int, int> group_of_fragment;  // fragment -> view group (ordered: deterministic)
   std::vector<int> group_fragment;
   auto& group_pixels = scratch.group_pixels;
@@ -139,6 +151,14 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   const bool copy_via_sampler = sampler != nullptr;
   const bool weighted = !options.sampling_weights.empty();
   int64_t view_samples = 0;
+  const Eigen::Vector3f uncovered_rgb =
+      options.uncovered_transparent ? Eigen::Vector3f::Zero() : options.uncovered_rgb;
+  const float uncovered_alpha = options.uncovered_transparent ? 0.0f : 1.0f;
+  // A copied sample outside its view, in the output (what the mean below gives
+  // for one sample of alpha 0).
+  const cv::Vec4f copy_outside(uncovered_alpha * uncovered_rgb.x(),
+                               uncovered_alpha * uncovered_rgb.y(),
+                               uncovered_alpha * uncovered_rgb.z(), uncovered_alpha);
 
   // TriangleAt, split into its x part (per sample column, the same for every
   // row of the tile) and its y part (per sub-row): the same expressions, so the
@@ -164,76 +184,98 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
       const double h = std::min((j + 1) * c, static_cast<double>(mesh.height)) - j * c;
       const double row_fraction = (y - (-0.5 + j * c)) / h;
       const int row_triangle = 2 * j * mesh.cells_x;
-      // Walk the samples of this sub-row left to right, stepping the affine maps.
-      int current = -1;
-      int current_group = -1;             // view group of the current copy triangle
-      const PinnedViewImage* image = nullptr;  // pinned image of the current copy triangle
-      Eigen::Matrix<double, 6, 1> ray_value;
-      double ray_denominator = 1;
-      Eigen::Vector2d source_value;
+      auto triangle_at = [&](int k) {
+        return row_triangle + 2 * column_cell[k] + (row_fraction <= column_fraction[k] ? 0 : 1);
+      };
+      auto sample_at = [&](int k) {
+        return (static_cast<size_t>(py) * tw + k / n) * samples_per_pixel + sy * n + k % n;
+      };
+      auto x_at = [&](int k) { return x0 + (k + 0.5) / n - 0.5; };
       const double step = 1.0 / n;
-      for (int k = 0; k < columns; ++k) {
-        const double x = x0 + (k + 0.5) / n - 0.5;
-        const int triangle =
-            row_triangle + 2 * column_cell[k] + (row_fraction <= column_fraction[k] ? 0 : 1);
+      // Walk the sub-row in runs of samples of one triangle, left to right,
+      // stepping the triangle's affine maps within a run.
+      for (int begin = 0, end; begin < columns; begin = end) {
+        const int triangle = triangle_at(begin);
+        for (end = begin + 1; end < columns && triangle_at(end) == triangle; ++end) {
+        }
         const TriangleJob& job = jobs[triangle - first];
-        const bool same = triangle == current;
-        current = triangle;
-        const size_t sample = (static_cast<size_t>(py) * tw + k / n) * samples_per_pixel +
-                              sy * n + k % n;
         if (job.kind == TriangleJob::kUncovered) continue;
-        if (job.kind == TriangleJob::kRay) {
-          if (same) {
-            ray_value += step * job.world_ray.col(0);
-            ray_denominator += step * job.denominator[0];
-          } else {
-            ray_value = job.world_ray * Eigen::Vector3d(x, y, 1.0);
-            ray_denominator = job.denominator.dot(Eigen::Vector3d(x, y, 1.0));
-          }
-          kind[sample] = 0;
-          ray_sample.push_back(static_cast<int>(sample));
-          if (weighted) {
-            const Eigen::Matrix<double, 6, 1> ray = ray_value / ray_denominator;
-            ray_batch.push_back({ray.head<3>(), ray.tail<3>()});
-          } else {
-            ray_batch.push_back({ray_value.head<3>(), ray_value.tail<3>()});
+        if (job.kind == TriangleJob::kRay && span_source != nullptr) {
+          spans.push_back({job.world_ray, job.denominator, x_at(begin), y, step, end - begin});
+          for (int k = begin; k < end; ++k) {
+            const size_t sample = sample_at(k);
+            kind[sample] = 0;
+            span_sample.push_back(static_cast<int>(sample));
           }
           continue;
         }
-        if (same) {
-          source_value += step * job.source.col(0);
-        } else {
-          source_value = job.source * Eigen::Vector3d(x, y, 1.0);
-        }
-        if (!same && copy_via_sampler) image = images.Get(mesh, *sampler, job.fragment);
-        if (image != nullptr) {
-          values[sample] = CopySample(*image, source_value.x(), source_value.y());
-          kind[sample] = 1;
-          ++view_samples;
-        } else if (copy_via_sampler) {
-          if (!same) {
-            auto [it, inserted] = group_of_fragment.try_emplace(
-                job.fragment, static_cast<int>(group_fragment.size()));
-            if (inserted) {
-              group_fragment.push_back(job.fragment);
-              if (groups == group_pixels.size()) {
-                group_pixels.emplace_back();
-                group_sample.emplace_back();
-              }
-              ++groups;
+        if (job.kind == TriangleJob::kRay) {
+          Eigen::Matrix<double, 6, 1> ray_value =
+              job.world_ray * Eigen::Vector3d(x_at(begin), y, 1.0);
+          double ray_denominator = job.denominator.dot(Eigen::Vector3d(x_at(begin), y, 1.0));
+          for (int k = begin; k < end; ++k) {
+            if (k > begin) {
+              ray_value += step * job.world_ray.col(0);
+              ray_denominator += step * job.denominator[0];
             }
-            current_group = it->second;
+            const size_t sample = sample_at(k);
+            kind[sample] = 0;
+            ray_sample.push_back(static_cast<int>(sample));
+            if (weighted) {
+              const Eigen::Matrix<double, 6, 1> ray = ray_value / ray_denominator;
+              ray_batch.push_back({ray.head<3>(), ray.tail<3>()});
+            } else {
+              ray_batch.push_back({ray_value.head<3>(), ray_value.tail<3>()});
+            }
           }
-          kind[sample] = 1;
-          group_pixels[current_group].push_back(source_value);
-          group_sample[current_group].push_back(static_cast<int>(sample));
-        } else {
-          // No view images: look up the view's exact rays (what the copy would show).
-          const auto ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera, source_value);
-          if (!ray) continue;
-          kind[sample] = 0;
-          ray_sample.push_back(static_cast<int>(sample));
-          ray_batch.push_back(*ray);
+          continue;
+        }
+        const PinnedViewImage* image =
+            copy_via_sampler ? images.Get(mesh, *sampler, job.fragment) : nullptr;
+        if (image != nullptr && n == 1) {
+          // One affine warp of the pinned image, straight into the output row.
+          cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin) + x0;
+          CopyRow(*image, job.source, y, x0 + begin, x0 + end, copy_outside, out + begin);
+          std::fill(kind.begin() + sample_at(begin), kind.begin() + sample_at(end - 1) + 1,
+                    kDirectCopy);
+          view_samples += end - begin;
+          continue;
+        }
+        int current_group = -1;  // view group of this copy triangle (generic ViewSampler)
+        if (image == nullptr && copy_via_sampler) {
+          auto [it, inserted] = group_of_fragment.try_emplace(
+              job.fragment, static_cast<int>(group_fragment.size()));
+          if (inserted) {
+            group_fragment.push_back(job.fragment);
+            if (groups == group_pixels.size()) {
+              group_pixels.emplace_back();
+              group_sample.emplace_back();
+            }
+            ++groups;
+          }
+          current_group = it->second;
+        }
+        Eigen::Vector2d source_value = job.source * Eigen::Vector3d(x_at(begin), y, 1.0);
+        for (int k = begin; k < end; ++k) {
+          if (k > begin) source_value += step * job.source.col(0);
+          const size_t sample = sample_at(k);
+          if (image != nullptr) {
+            values[sample] = CopySample(*image, source_value.x(), source_value.y());
+            kind[sample] = 1;
+            ++view_samples;
+          } else if (copy_via_sampler) {
+            kind[sample] = 1;
+            group_pixels[current_group].push_back(source_value);
+            group_sample[current_group].push_back(static_cast<int>(sample));
+          } else {
+            // No view images: look up the view's exact rays (what the copy would show).
+            const auto ray =
+                calib::TryPixelToRay(mesh.fragments[job.fragment].camera, source_value);
+            if (!ray) continue;
+            kind[sample] = 0;
+            ray_sample.push_back(static_cast<int>(sample));
+            ray_batch.push_back(*ray);
+          }
         }
       }
     }
@@ -244,6 +286,11 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   ray_out.resize(ray_batch.size());
   if (!ray_batch.empty()) source.Sample(ray_batch, ray_out);
   for (size_t r = 0; r < ray_batch.size(); ++r) values[ray_sample[r]] = ray_out[r];
+  if (!spans.empty()) {
+    ray_out.resize(span_sample.size());
+    span_source->SampleSpans(spans, ray_out);
+    for (size_t r = 0; r < span_sample.size(); ++r) values[span_sample[r]] = ray_out[r];
+  }
   std::vector<scene::RaySample>& group_out = scratch.group_out;
   for (size_t g = 0; g < groups; ++g) {
     group_out.resize(group_pixels[g].size());
@@ -253,19 +300,21 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
     view_samples += static_cast<int64_t>(group_pixels[g].size());
   }
   stats->view_samples += view_samples;
-  stats->rays_sampled += static_cast<int64_t>(ray_batch.size());
+  stats->rays_sampled += static_cast<int64_t>(ray_batch.size() + span_sample.size());
 
   const float inverse_count = 1.0f / static_cast<float>(samples_per_pixel);
-  const Eigen::Vector3f uncovered_rgb =
-      options.uncovered_transparent ? Eigen::Vector3f::Zero() : options.uncovered_rgb;
-  const float uncovered_alpha = options.uncovered_transparent ? 0.0f : 1.0f;
   for (int py = 0; py < th; ++py) {
     auto* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin);
     for (int px = 0; px < tw; ++px) {
+      const size_t base = (static_cast<size_t>(py) * tw + px) * samples_per_pixel;
+      ++stats->pixels;
+      if (kind[base] == kDirectCopy) {  // supersampling 1: written by CopyRow
+        ++stats->copy_pixels;
+        continue;
+      }
       Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
       float alpha = 0;
       int covered = 0, copied = 0;
-      const size_t base = (static_cast<size_t>(py) * tw + px) * samples_per_pixel;
       for (int s = 0; s < samples_per_pixel; ++s) {
         const int8_t sample_kind = kind[base + s];
         if (sample_kind < 0) {
@@ -284,7 +333,6 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
       }
       out[x0 + px] = cv::Vec4f(rgb.x() * inverse_count, rgb.y() * inverse_count,
                                rgb.z() * inverse_count, alpha * inverse_count);
-      ++stats->pixels;
       if (covered == 0) {
         ++stats->uncovered_pixels;
       } else if (copied == covered) {
@@ -360,6 +408,8 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
   const int cell_row_end = std::clamp(row_end / mesh.cell_px + 1, cell_row_begin + 1, mesh.cells_y);
   const int first = 2 * cell_row_begin * mesh.cells_x;
   const int last = 2 * cell_row_end * mesh.cells_x;
+  // A source that takes whole ray runs gets them (the same samples, faster).
+  const auto* span_source = dynamic_cast<const RaySpanSource*>(&source);
   const std::vector<TriangleJob> jobs = PrepareTriangles(
       mesh, options.use_copy_path, options.sampling_weights, first, last);
   RenderResult result;
@@ -384,7 +434,7 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
     const int x0 = tx * t, x1 = std::min(mesh.width, x0 + t);
     const int y0 = std::max(row_begin, ty * t), y1 = std::min(row_end, ty * t + t);
     if (y0 < y1) {
-      RenderTile(mesh, jobs, first, source, sampler, options, x0, x1, y0, y1, row_begin,
+      RenderTile(mesh, jobs, first, source, span_source, sampler, options, x0, x1, y0, y1, row_begin,
                  &result.rgba, options.export_rays ? &result.rays : nullptr, &tile_stats[tile]);
     }
     progress.Advance();

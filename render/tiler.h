@@ -20,10 +20,14 @@
 // opaque everywhere. Where alpha = 1 this is plain colour.
 //
 // Parallel over 64x64 tiles (TBB); each tile makes one RadianceSource::Sample
-// call; copied pixels are sampled from the view's pinned 8-bit image directly
-// when the sampler is a LightField (LightField::PinViewImage), else through one
-// ViewSampler::SampleView call per view the tile copies from. Every pixel is a pure function of the mesh and the sources, so the output does not
-// depend on the thread count or on strip boundaries.
+// call, or, for a source that is also a RaySpanSource (render/ray_span.h: the
+// light field), one SampleSpans call with the tile's scanline runs of ray
+// triangles (the same samples). Copied pixels are read from the view's image
+// pinned through ViewSampler::PinViewImage (render/copy_path.h; with
+// supersampling 1 a run of one copy triangle is one affine warp written straight
+// to the output), else through one ViewSampler::SampleView call per view the
+// tile copies from. Every pixel is a pure function of the mesh and the sources,
+// so the output does not depend on the thread count or on strip boundaries.
 #pragma once
 
 #include <cstdint>

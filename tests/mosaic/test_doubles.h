@@ -3,7 +3,11 @@
 // nadir cameras over it.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <memory>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -74,14 +78,16 @@ inline calib::Sequence MakeSequence(const std::vector<calib::Camera>& cameras) {
   return sequence;
 }
 
-// The views' images rendered from a source (point samples at pixel centres) and
-// bilinear lookups into them, with the LightField's border rule.
+// The views' images rendered from a source (point samples at pixel centres,
+// stored as 8-bit RGB like decoded files) and bilinear lookups into them with
+// the LightField's rules: PinViewImage hands out the 8-bit image (the tiler's
+// fast copy path), SampleView is BilinearRgb8 over it with alpha 0 outside
+// [-0.5, size - 0.5].
 class ImageViews : public render::ViewSampler {
  public:
   ImageViews(const scene::RadianceSource& source, const calib::Sequence& sequence) {
     for (const auto& view : sequence.views) {
       const calib::Camera& camera = view.camera;
-      cv::Mat image(camera.height, camera.width, CV_32FC3);
       std::vector<glc::Ray> rays;
       for (int y = 0; y < camera.height; ++y) {
         for (int x = 0; x < camera.width; ++x) {
@@ -90,41 +96,46 @@ class ImageViews : public render::ViewSampler {
       }
       std::vector<scene::RaySample> samples(rays.size());
       source.Sample(rays, samples);
+      auto image = std::make_shared<cv::Mat>(camera.height, camera.width, CV_8UC3);
       for (int y = 0; y < camera.height; ++y) {
         for (int x = 0; x < camera.width; ++x) {
           const auto& rgb = samples[static_cast<size_t>(y) * camera.width + x].rgb;
-          image.at<cv::Vec3f>(y, x) = cv::Vec3f(rgb.x(), rgb.y(), rgb.z());
+          cv::Vec3b& out = image->at<cv::Vec3b>(y, x);
+          for (int c = 0; c < 3; ++c) {
+            out[c] = static_cast<uint8_t>(std::lround(std::clamp(rgb[c], 0.0f, 1.0f) * 255));
+          }
         }
       }
       images_.push_back(image);
     }
   }
-  const cv::Mat& image(size_t i) const { return images_[i]; }
+  // View i's image (CV_8UC3, RGB order).
+  const cv::Mat& image(size_t i) const { return *images_.at(i); }
 
   void SampleView(size_t view_index, std::span<const Eigen::Vector2d> pixels,
                   std::span<scene::RaySample> out) const override {
-    const cv::Mat& image = images_.at(view_index);
+    const cv::Mat& image = *images_.at(view_index);
     for (size_t i = 0; i < pixels.size(); ++i) {
       out[i] = {};
       const double x = pixels[i].x(), y = pixels[i].y();
       if (!(x >= -0.5 && y >= -0.5 && x <= image.cols - 0.5 && y <= image.rows - 0.5)) continue;
-      const double cx = std::clamp(x, 0.0, image.cols - 1.0);
-      const double cy = std::clamp(y, 0.0, image.rows - 1.0);
-      const int x0 = std::min(static_cast<int>(cx), image.cols - 1);
-      const int y0 = std::min(static_cast<int>(cy), image.rows - 1);
-      const int x1 = std::min(x0 + 1, image.cols - 1), y1 = std::min(y0 + 1, image.rows - 1);
-      const float fx = static_cast<float>(cx - x0), fy = static_cast<float>(cy - y0);
-      const cv::Vec3f c = (1 - fy) * ((1 - fx) * image.at<cv::Vec3f>(y0, x0) +
-                                      fx * image.at<cv::Vec3f>(y0, x1)) +
-                          fy * ((1 - fx) * image.at<cv::Vec3f>(y1, x0) +
-                                fx * image.at<cv::Vec3f>(y1, x1));
-      out[i].rgb = {c[0], c[1], c[2]};
+      out[i].rgb = render::BilinearRgb8(image.ptr<uint8_t>(), image.cols, image.rows, x, y);
       out[i].alpha = 1;
     }
   }
 
+  std::optional<render::PinnedViewImage> PinViewImage(size_t view_index) const override {
+    const std::shared_ptr<const cv::Mat>& image = images_.at(view_index);
+    render::PinnedViewImage pinned;
+    pinned.hold = image;
+    pinned.rgb = image->ptr<uint8_t>();
+    pinned.width = image->cols;
+    pinned.height = image->rows;
+    return pinned;
+  }
+
  private:
-  std::vector<cv::Mat> images_;
+  std::vector<std::shared_ptr<const cv::Mat>> images_;
 };
 
 }  // namespace rayspace::mosaic::testing

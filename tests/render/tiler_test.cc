@@ -61,8 +61,8 @@ TEST(Tiler, IdentityPlacedViewIsCopiedExactly) {
   for (int y = 0; y < 48; ++y) {
     for (int x = 0; x < 64; ++x) {
       const cv::Vec4f got = result.rgba.at<cv::Vec4f>(y, x);
-      const cv::Vec3f want = fx.views.image(0).at<cv::Vec3f>(y, x);
-      for (int c = 0; c < 3; ++c) ASSERT_NEAR(got[c], want[c], 1e-6) << x << "," << y;
+      const cv::Vec3b want = fx.views.image(0).at<cv::Vec3b>(y, x);
+      for (int c = 0; c < 3; ++c) ASSERT_NEAR(got[c], want[c] / 255.0f, 1e-6) << x << "," << y;
       ASSERT_EQ(got[3], 1.0f);
     }
   }
@@ -97,8 +97,9 @@ TEST(Tiler, PlacedViewMatchesTheViewUpToResampling) {
   EXPECT_GT(compared, 2000);
   // Bilinear interpolation error of a sinusoid a sin(k . x) sampled every h: at
   // most a |k|^2 h^2 / 8 = 0.4 * (0.73 rad/m * 0.5 m/px)^2 / 8 = 0.0067 (the
-  // widest-band channel; the source is sampled at 0.5 m per pixel).
-  EXPECT_LT(max_error, 0.0075);
+  // widest-band channel; the source is sampled at 0.5 m per pixel), plus the
+  // source images' 8-bit rounding, 0.5 / 255.
+  EXPECT_LT(max_error, 0.0075 + 0.5 / 255);
 
   // The ray path through the same mesh (interpolated pinhole rays) agrees too.
   options.use_copy_path = false;
@@ -184,22 +185,61 @@ mosaic::RayMesh BlendedMesh(const Fixture& fx) {
 TEST(Tiler, OutputDoesNotDependOnTheThreadCount) {
   Fixture fx;
   const mosaic::RayMesh mesh = BlendedMesh(fx);
-  RenderOptions options;
-  options.quiet = true;
-  options.supersampling = 2;
-  options.tile_px = 16;
-  options.export_rays = true;
-  RenderResult one, four;
-  tbb::task_arena(1).execute([&] { one = Render(mesh, fx.ground, &fx.views, options); });
-  tbb::task_arena(4).execute([&] { four = Render(mesh, fx.ground, &fx.views, options); });
-  EXPECT_GT(one.stats.ray_pixels, 500);
-  EXPECT_GT(one.stats.copy_pixels, 500);
-  EXPECT_EQ(cv::norm(one.rgba, four.rgba, cv::NORM_INF), 0.0);
-  EXPECT_EQ(cv::norm(one.rays.reshape(1), four.rays.reshape(1), cv::NORM_INF), 0.0);
-  // Tile size is not part of the result either.
-  options.tile_px = 37;
-  const RenderResult other_tiles = Render(mesh, fx.ground, &fx.views, options);
-  EXPECT_EQ(cv::norm(one.rgba, other_tiles.rgba, cv::NORM_INF), 0.0);
+  for (int samples : {1, 2}) {  // 1: copied rows written straight to the output
+    RenderOptions options;
+    options.quiet = true;
+    options.supersampling = samples;
+    options.tile_px = 16;
+    options.export_rays = true;
+    RenderResult one, four;
+    tbb::task_arena(1).execute([&] { one = Render(mesh, fx.ground, &fx.views, options); });
+    tbb::task_arena(4).execute([&] { four = Render(mesh, fx.ground, &fx.views, options); });
+    EXPECT_GT(one.stats.ray_pixels, 500);
+    EXPECT_GT(one.stats.copy_pixels, 500);
+    EXPECT_EQ(cv::norm(one.rgba, four.rgba, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(one.rays.reshape(1), four.rays.reshape(1), cv::NORM_INF), 0.0);
+    // Tile size is not part of the result either.
+    options.tile_px = 37;
+    const RenderResult other_tiles = Render(mesh, fx.ground, &fx.views, options);
+    EXPECT_EQ(cv::norm(one.rgba, other_tiles.rgba, cv::NORM_INF), 0.0);
+  }
+}
+
+// A sampler that cannot pin its images: the copy path goes through SampleView.
+class UnpinnableViews : public ViewSampler {
+ public:
+  explicit UnpinnableViews(const ImageViews& views) : views_(views) {}
+  void SampleView(size_t view_index, std::span<const Eigen::Vector2d> pixels,
+                  std::span<scene::RaySample> out) const override {
+    views_.SampleView(view_index, pixels, out);
+  }
+
+ private:
+  const ImageViews& views_;
+};
+
+TEST(Tiler, PinnedCopyEqualsTheSampleViewCopy) {
+  Fixture fx;
+  const UnpinnableViews unpinnable(fx.views);
+  const Eigen::Affine2d placement = mosaic::MakePlacement({20, 4}, 12, {0.9, 1.1});
+  const mosaic::RayMesh mesh = mosaic::BuildMesh(OneViewLayout(placement, 90, 70, 6), fx.sequence);
+  for (int samples : {1, 2}) {
+    for (bool transparent : {true, false}) {
+      RenderOptions options;
+      options.quiet = true;
+      options.supersampling = samples;
+      options.uncovered_transparent = transparent;
+      options.uncovered_rgb = {0.25f, 0.5f, 0.75f};
+      const RenderResult pinned = Render(mesh, fx.ground, &fx.views, options);
+      const RenderResult sampled = Render(mesh, fx.ground, &unpinnable, options);
+      EXPECT_GT(pinned.stats.copy_pixels, 2000);
+      EXPECT_EQ(pinned.stats.copy_pixels, sampled.stats.copy_pixels);
+      EXPECT_EQ(pinned.stats.view_samples, sampled.stats.view_samples);
+      // The source position is stepped along a run in one and evaluated per
+      // pixel in the other: equal up to rounding.
+      EXPECT_LT(cv::norm(pinned.rgba, sampled.rgba, cv::NORM_INF), 1e-5);
+    }
+  }
 }
 
 TEST(Tiler, SupersamplingAveragesSubpixelSamples) {
