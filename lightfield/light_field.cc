@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <iterator>
 #include <cmath>
 #include <limits>
 #include <list>
@@ -116,7 +117,8 @@ struct LightField::Impl {
   Eigen::Vector2d grid_min = Eigen::Vector2d::Zero();
   double grid_cell = 1;
   int grid_nx = 0, grid_ny = 0;
-  std::vector<std::vector<int>> grid;  // grid_ny * grid_nx cells of view indices
+  std::vector<std::vector<int>> grid;  // grid_ny * grid_nx cells: their views and the unbounded
+                                       // ones, ascending
   std::vector<int> unbounded;          // views whose footprint is unbounded
   std::vector<int> all_views;
 
@@ -143,7 +145,15 @@ struct LightField::Impl {
   }
 
   void BuildFootprints();
-  void Candidates(const glc::Ray& ray, std::vector<int>& out) const;
+  // The candidate views of a ray (ascending) and their list's id: a grid cell,
+  // kOutsideGrid (unbounded views only) or kAllViews.
+  static constexpr int kOutsideGrid = -1, kAllViews = -2;
+  std::span<const int> Candidates(const glc::Ray& ray, int* list = nullptr) const;
+  std::span<const int> CandidateList(int list) const {
+    return list == kAllViews ? std::span<const int>(all_views)
+           : list == kOutsideGrid ? std::span<const int>(unbounded)
+                                  : std::span<const int>(grid[list]);
+  }
 
   // One view's sample for a ray: scene point, angle, colour source pixel.
   struct Candidate {
@@ -152,8 +162,23 @@ struct LightField::Impl {
     double t = 0;            // ray parameter of the scene point
     Eigen::Vector2d pixel;   // in the view
   };
-  void Select(const glc::Ray& ray, Pinned& pinned, std::vector<int>& scratch,
-              std::vector<Candidate>& chosen, std::vector<double>& weights) const;
+  void Select(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& chosen,
+              std::vector<double>& weights) const;
+  // Select's last step: the k best of `ranked` (partially sorted in place) and
+  // their ULR weights.
+  void Weigh(std::vector<Candidate>& ranked, std::vector<Candidate>& chosen,
+             std::vector<double>& weights) const;
+  // The colour of the chosen views blended (Sample's answer for one ray).
+  scene::RaySample Blend(Pinned& pinned, const std::vector<Candidate>& chosen,
+                         const std::vector<double>& weights) const;
+  // Rays of consecutive spans along one sub-row, and their x.
+  struct Segment {
+    std::vector<glc::Ray> rays;
+    std::vector<double> x;
+  };
+  // The plane proxy along a segment (see SampleSpans).
+  void PlaneSegment(const Segment& segment, Pinned& pinned,
+                    std::span<scene::RaySample> out) const;
   bool IntersectDepth(const glc::Ray& ray, int view, const Block& depth, double t_min,
                       double t_max, double* t, Eigen::Vector2d* pixel) const;
 };
@@ -316,23 +341,26 @@ void LightField::Impl::BuildFootprints() {
       for (int x = x0; x <= x1; ++x) grid[static_cast<size_t>(y) * grid_nx + x].push_back(static_cast<int>(i));
     }
   }
+  for (std::vector<int>& cell : grid) {
+    cell.insert(cell.end(), unbounded.begin(), unbounded.end());
+    std::sort(cell.begin(), cell.end());
+  }
 }
 
-void LightField::Impl::Candidates(const glc::Ray& ray, std::vector<int>& out) const {
-  out.clear();
+std::span<const int> LightField::Impl::Candidates(const glc::Ray& ray, int* list) const {
   const double dz = ray.direction.z();
   const double t = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
-  if (!(t > 0) || grid.empty()) {
-    out = all_views;
-    return;
+  int id = kAllViews;
+  if (t > 0 && !grid.empty()) {
+    id = kOutsideGrid;
+    const Eigen::Vector2d p = (ray.origin + t * ray.direction).head<2>();
+    const double gx = (p.x() - grid_min.x()) / grid_cell, gy = (p.y() - grid_min.y()) / grid_cell;
+    if (gx >= 0 && gy >= 0 && gx < grid_nx && gy < grid_ny) {
+      id = static_cast<int>(static_cast<size_t>(gy) * grid_nx + static_cast<size_t>(gx));
+    }
   }
-  const Eigen::Vector2d p = (ray.origin + t * ray.direction).head<2>();
-  const double gx = (p.x() - grid_min.x()) / grid_cell, gy = (p.y() - grid_min.y()) / grid_cell;
-  if (gx >= 0 && gy >= 0 && gx < grid_nx && gy < grid_ny) {
-    const auto& cell = grid[static_cast<size_t>(gy) * grid_nx + static_cast<size_t>(gx)];
-    out.insert(out.end(), cell.begin(), cell.end());
-  }
-  out.insert(out.end(), unbounded.begin(), unbounded.end());
+  if (list != nullptr) *list = id;
+  return CandidateList(id);
 }
 
 bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block& depth,
@@ -412,13 +440,13 @@ bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block
   return false;
 }
 
-void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned, std::vector<int>& scratch,
+void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned,
                               std::vector<Candidate>& chosen,
                               std::vector<double>& weights) const {
   chosen.clear();
   weights.clear();
   const int k = options.views;
-  Candidates(ray, scratch);
+  const std::span<const int> scratch = Candidates(ray);
   const Eigen::Vector3d d = ray.direction;
   if (!(d.squaredNorm() > 0) || !d.allFinite() || !ray.origin.allFinite()) return;
 
@@ -486,6 +514,14 @@ void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned, std::vector<i
       return (c.t - t_first) * d.norm() > tolerance;
     });
   }
+  Weigh(ranked, chosen, weights);
+}
+
+void LightField::Impl::Weigh(std::vector<Candidate>& ranked, std::vector<Candidate>& chosen,
+                             std::vector<double>& weights) const {
+  chosen.clear();
+  weights.clear();
+  const int k = options.views;
   if (ranked.empty()) return;
   const size_t m = std::min(ranked.size(), static_cast<size_t>(k) + 1);
   std::partial_sort(ranked.begin(), ranked.begin() + m, ranked.end(),
@@ -566,25 +602,339 @@ LightField::~LightField() = default;
 void LightField::Sample(std::span<const glc::Ray> rays, std::span<scene::RaySample> out) const {
   RAYSPACE_CHECK(rays.size() == out.size(), rays.size() << " rays, " << out.size() << " samples");
   Pinned pinned;
-  std::vector<int> scratch;
   std::vector<Impl::Candidate> chosen;
   std::vector<double> weights;
   for (size_t r = 0; r < rays.size(); ++r) {
-    scene::RaySample& sample = out[r];
-    sample = scene::RaySample{};
-    impl_->Select(rays[r], pinned, scratch, chosen, weights);
-    if (chosen.empty()) continue;
-    Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
-    double t = 0;
-    for (size_t i = 0; i < chosen.size(); ++i) {
-      const Block& image = impl_->Get(pinned, 2 * chosen[i].view);
-      rgb += static_cast<float>(weights[i]) *
-             BilinearRgb(image, chosen[i].pixel.x(), chosen[i].pixel.y());
-      t += weights[i] * chosen[i].t;
+    impl_->Select(rays[r], pinned, chosen, weights);
+    out[r] = impl_->Blend(pinned, chosen, weights);
+  }
+}
+
+void LightField::SampleSpans(std::span<const render::RaySpan> spans,
+                             std::span<scene::RaySample> out) const {
+  Pinned pinned;
+  std::vector<Impl::Candidate> chosen;
+  std::vector<double> weights;
+  thread_local Impl::Segment segment;
+  size_t offset = 0;
+  for (size_t first = 0, last; first < spans.size(); first = last) {
+    // A segment: spans that continue one another along one sub-row.
+    size_t count = spans[first].count;
+    for (last = first + 1; last < spans.size(); ++last) {
+      const render::RaySpan& previous = spans[last - 1];
+      const render::RaySpan& next = spans[last];
+      if (next.y != previous.y || next.step != previous.step ||
+          std::abs(next.x - (previous.x + previous.count * previous.step)) > 1e-9 * next.step) {
+        break;
+      }
+      count += next.count;
     }
-    sample.rgb = rgb.cwiseMax(0.0f).cwiseMin(1.0f);
-    sample.alpha = 1;
-    sample.depth = static_cast<float>(t);
+    RAYSPACE_CHECK(offset + count <= out.size(), "spans overrun " << out.size() << " samples");
+    const std::span<scene::RaySample> segment_out = out.subspan(offset, count);
+    offset += count;
+    segment.rays.clear();
+    segment.x.clear();
+    for (size_t s = first; s < last; ++s) {
+      for (int i = 0; i < spans[s].count; ++i) {
+        segment.rays.push_back(spans[s].Ray(i));
+        segment.x.push_back(spans[s].x + i * spans[s].step);
+      }
+    }
+    if (impl_->options.proxy == DepthProxy::kPlane) {
+      impl_->PlaneSegment(segment, pinned, segment_out);
+      continue;
+    }
+    for (size_t i = 0; i < count; ++i) {
+      impl_->Select(segment.rays[i], pinned, chosen, weights);
+      segment_out[i] = impl_->Blend(pinned, chosen, weights);
+    }
+  }
+  RAYSPACE_CHECK(offset == out.size(), "spans hold " << offset << " of " << out.size() << " samples");
+}
+
+scene::RaySample LightField::Impl::Blend(Pinned& pinned, const std::vector<Candidate>& chosen,
+                                         const std::vector<double>& weights) const {
+  scene::RaySample sample;
+  if (chosen.empty()) return sample;
+  Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
+  double t = 0;
+  for (size_t i = 0; i < chosen.size(); ++i) {
+    const Block& image = Get(pinned, 2 * chosen[i].view);
+    rgb += static_cast<float>(weights[i]) *
+           BilinearRgb(image, chosen[i].pixel.x(), chosen[i].pixel.y());
+    t += weights[i] * chosen[i].t;
+  }
+  sample.rgb = rgb.cwiseMax(0.0f).cwiseMin(1.0f);
+  sample.alpha = 1;
+  sample.depth = static_cast<float>(t);
+  return sample;
+}
+
+// The plane proxy along a segment of coherent rays (one sub-row of the tiler).
+// A ray blends the k smallest angles theta_v = angle(d, P - C_v) among its
+// candidate views that see P (weighed with the (k+1)-th). Between two rays a and
+// b of the segment each theta_v changes by at most the angle the ray direction
+// turns (at most the sum of the chords between consecutive unit directions,
+// times 1.001) plus the angle the plane points sweep as seen from C_v (at most
+// their path length over their distance to C_v, times 1.01). If these bounds, from a and b, separate the same
+// k views from all others, every ray in between blends exactly those: only they
+// (and, for k > 1, the views that can be the (k+1)-th) are projected and weighed,
+// with Select's very expressions — the same bits as Select. Anchor rays (a, b)
+// are at most 16 pixels apart; where the bounds do not separate, the block is
+// halved down to 4 rays, then its rays get Select.
+void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
+                                    std::span<scene::RaySample> out) const {
+  const std::vector<glc::Ray>& rays = segment.rays;
+  const int n = static_cast<int>(rays.size());
+  const size_t k = static_cast<size_t>(options.views);
+  thread_local std::vector<Candidate> chosen, ranked;
+  thread_local std::vector<double> weights;
+  thread_local std::vector<Eigen::Vector3d> points;
+  thread_local std::vector<double> plane_t;
+  thread_local std::vector<int> lists;          // candidate list id, or kNoPlane
+  thread_local std::vector<int> anchor_first;   // per ray: its views in anchor_views, or -1
+  // Prefix sums over the segment: path length of the plane points, bound on the
+  // turn of the ray direction, rays without a plane point.
+  thread_local std::vector<double> path_prefix, turn_prefix;
+  thread_local std::vector<int> invalid_prefix;
+  thread_local std::vector<Eigen::Vector3d> unit;
+  struct AnchorView {
+    int view;
+    double angle;
+    bool sees;
+    Eigen::Vector2d pixel;
+  };
+  thread_local std::vector<AnchorView> anchor_views;
+  constexpr int kNoPlane = -3;
+  points.resize(n);
+  plane_t.resize(n);
+  lists.resize(n);
+  unit.resize(n);
+  path_prefix.resize(n);
+  turn_prefix.resize(n);
+  invalid_prefix.resize(n + 1);
+  anchor_first.assign(n, -1);
+  anchor_views.clear();
+  invalid_prefix[0] = 0;
+  for (int i = 0; i < n; ++i) {
+    const glc::Ray& ray = rays[i];
+    const Eigen::Vector3d& d = ray.direction;
+    // Select's expressions.
+    const double dz = d.z();
+    const double t = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
+    plane_t[i] = t;
+    points[i] = ray.origin + t * d;
+    lists[i] = kNoPlane;
+    if (d.squaredNorm() > 0 && d.allFinite() && ray.origin.allFinite() && t > 0) {
+      Candidates(ray, &lists[i]);
+      unit[i] = d.normalized();
+    }
+    invalid_prefix[i + 1] = invalid_prefix[i] + (lists[i] == kNoPlane ? 1 : 0);
+    path_prefix[i] = turn_prefix[i] = 0;
+    if (i > 0 && lists[i] != kNoPlane && lists[i - 1] != kNoPlane) {
+      path_prefix[i] = path_prefix[i - 1] + (points[i] - points[i - 1]).norm();
+      // The angle between unit vectors with chord c is 2 asin(c / 2) <=
+      // 1.001 c for c <= 0.1.
+      const double chord = (unit[i] - unit[i - 1]).norm();
+      turn_prefix[i] = turn_prefix[i - 1] +
+                       (chord <= 0.1 ? 1.001 * chord : std::numeric_limits<double>::infinity());
+    }
+  }
+  auto full = [&](int i) {
+    Select(rays[i], pinned, chosen, weights);
+    out[i] = Blend(pinned, chosen, weights);
+  };
+  // An anchor: its candidates' angles and visibility (Select's plane branch,
+  // kept), and its sample.
+  auto anchor = [&](int i) {
+    if (lists[i] == kNoPlane) {
+      out[i] = scene::RaySample{};  // what Select gives: no view
+      return;
+    }
+    anchor_first[i] = static_cast<int>(anchor_views.size());
+    ranked.clear();
+    for (int v : CandidateList(lists[i])) {
+      const ViewGeometry& g = geometry[v];
+      const Eigen::Vector3d pc = g.cam_from_world * (points[i] - g.center);
+      AnchorView view{v, AngleBetween(rays[i].direction, points[i] - g.center), false,
+                      Eigen::Vector2d::Zero()};
+      if (pc.z() > 0) {
+        view.pixel = CamToPixel(g, pc);
+        view.sees = InsideImage(g, view.pixel);
+      }
+      anchor_views.push_back(view);
+      if (view.sees) ranked.push_back({v, view.angle, plane_t[i], view.pixel});
+    }
+    Weigh(ranked, chosen, weights);
+    out[i] = Blend(pinned, chosen, weights);
+  };
+  // The views of both anchors' candidate lists with their angles and visibility
+  // at both.
+  struct EndView {
+    int view;
+    double angle[2];
+    bool sees[2];
+  };
+  thread_local std::vector<EndView> ends;
+  auto end_views = [&](int a, int b) {
+    ends.clear();
+    const std::span<const int> la = CandidateList(lists[a]), lb = CandidateList(lists[b]);
+    size_t i = 0, j = 0;
+    while (i < la.size() || j < lb.size()) {
+      const int va = i < la.size() ? la[i] : std::numeric_limits<int>::max();
+      const int vb = j < lb.size() ? lb[j] : std::numeric_limits<int>::max();
+      const int v = std::min(va, vb);
+      EndView e{v, {0, 0}, {false, false}};
+      for (int side = 0; side < 2; ++side) {
+        const bool listed = side == 0 ? va == v : vb == v;
+        const int r = side == 0 ? a : b;
+        if (listed) {
+          const AnchorView& view = anchor_views[anchor_first[r] + (side == 0 ? i : j)];
+          e.angle[side] = view.angle;
+          e.sees[side] = view.sees;
+        } else {
+          e.angle[side] = AngleBetween(rays[r].direction, points[r] - geometry[v].center);
+        }
+      }
+      if (va == v) ++i;
+      if (vb == v) ++j;
+      ends.push_back(e);
+    }
+  };
+  constexpr size_t kMaxViews = 8;  // k: more blend by Select
+  // The k views blended all along (a, b) and the views that can be the
+  // (k+1)-th; false if the bounds do not show them.
+  std::array<int, kMaxViews> best{};
+  thread_local std::vector<int> contenders;
+  int threshold_view = -1;  // a contender seen by every ray makes the (k+1)-th safe
+  auto separate = [&](int a, int b) {
+    threshold_view = -1;
+    if (invalid_prefix[b + 1] != invalid_prefix[a] || k > kMaxViews) return false;
+    end_views(a, b);
+    std::array<std::array<std::pair<int, double>, kMaxViews>, 2> top;
+    for (int side = 0; side < 2; ++side) {
+      thread_local std::vector<std::pair<double, int>> seen;
+      seen.clear();
+      for (const EndView& e : ends) {
+        if (e.sees[side]) seen.emplace_back(e.angle[side], e.view);
+      }
+      if (seen.size() < k) return false;
+      std::partial_sort(seen.begin(), seen.begin() + k, seen.end());
+      for (size_t j = 0; j < k; ++j) top[side][j] = {seen[j].second, 0.0};
+      std::sort(top[side].begin(), top[side].begin() + k);
+    }
+    for (size_t j = 0; j < k; ++j) {
+      if (top[0][j].first != top[1][j].first) return false;
+      best[j] = top[0][j].first;
+    }
+    const double path = path_prefix[b] - path_prefix[a];
+    const double turn = turn_prefix[b] - turn_prefix[a];
+    if (!std::isfinite(turn) || !std::isfinite(path)) return false;
+    double best_upper = -std::numeric_limits<double>::infinity();
+    double rest_lower = std::numeric_limits<double>::infinity();
+    double rest_upper = std::numeric_limits<double>::infinity();  // min over the rest
+    thread_local std::vector<std::pair<double, int>> rest;  // (lower bound, view)
+    rest.clear();
+    for (const EndView& e : ends) {
+      const Eigen::Vector3d& c = geometry[e.view].center;
+      const double r = std::min((points[a] - c).norm(), (points[b] - c).norm()) - path;
+      if (!(r > 0) || path > 0.1 * r) return false;
+      // 1.01: a chord of length l at distance >= r subtends at most
+      // 2 asin(l / 2r) <= 1.01 l / r for l / r <= 0.1. Plus rounding.
+      const double sweep = turn * (1 + 1e-9) + 1.01 * path / r + 1e-12;
+      // (The directions turn at most `turn` between a and b; the angle a view
+      // sees the plane points sweep is at most the second term.)
+      const double sum = e.angle[0] + e.angle[1];
+      if (std::find(best.begin(), best.begin() + k, e.view) != best.begin() + k) {
+        best_upper = std::max(best_upper, 0.5 * (sum + sweep));
+      } else {
+        rest_lower = std::min(rest_lower, 0.5 * (sum - sweep));
+        if (0.5 * (sum + sweep) < rest_upper) {
+          rest_upper = 0.5 * (sum + sweep);
+          threshold_view = e.view;
+        }
+        rest.emplace_back(0.5 * (sum - sweep), e.view);
+      }
+    }
+    if (!(rest_lower > best_upper)) return false;
+    contenders.clear();
+    if (k > 1) {
+      for (const auto& [lower, view] : rest) {
+        if (lower <= rest_upper) contenders.push_back(view);
+      }
+    }
+    return true;
+  };
+  // The rays strictly between two anchors, given the separation.
+  auto interior = [&](int a, int b) {
+    for (int i = a + 1; i < b; ++i) {
+      if (lists[i] != lists[a] && lists[i] != lists[b]) {
+        full(i);
+        continue;
+      }
+      const glc::Ray& ray = rays[i];
+      const Eigen::Vector3d& p = points[i];
+      ranked.clear();
+      bool seen = true, threshold_seen = threshold_view < 0;
+      auto project = [&](int v, bool blended) {
+        const ViewGeometry& g = geometry[v];
+        const Eigen::Vector3d pc = g.cam_from_world * (p - g.center);
+        if (!(pc.z() > 0)) return false;
+        const Eigen::Vector2d px = CamToPixel(g, pc);
+        if (!InsideImage(g, px)) return false;
+        // k = 1: the one view has weight 1 whatever its angle (see Weigh).
+        const double angle = k == 1 && blended ? 0.0 : AngleBetween(ray.direction, p - g.center);
+        ranked.push_back({v, angle, plane_t[i], px});
+        return true;
+      };
+      for (size_t j = 0; j < k && seen; ++j) seen = project(best[j], true);
+      if (!seen) {
+        full(i);
+        continue;
+      }
+      if (k == 1) {
+        chosen.assign(1, ranked[0]);
+        weights.assign(1, 1.0);  // what Weigh gives for k = 1
+      } else {
+        for (int v : contenders) {
+          if (project(v, false) && v == threshold_view) threshold_seen = true;
+        }
+        if (!threshold_seen) {
+          full(i);
+          continue;
+        }
+        Weigh(ranked, chosen, weights);
+      }
+      out[i] = Blend(pinned, chosen, weights);
+    }
+  };
+  // Blocks between anchors, halved where the bounds do not separate.
+  auto block = [&](auto& self, int a, int b) -> void {
+    if (b - a < 2) return;
+    if (separate(a, b)) {
+      interior(a, b);
+      return;
+    }
+    if (b - a < 4) {
+      for (int i = a + 1; i < b; ++i) full(i);
+      return;
+    }
+    const int mid = (a + b) / 2;
+    anchor(mid);
+    self(self, a, mid);
+    self(self, mid, b);
+  };
+  constexpr double kAnchorPx = 16;
+  int previous = 0;
+  anchor(0);
+  for (int i = 1; i < n; ++i) {
+    const bool last = i == n - 1;
+    if (!last && std::floor(segment.x[i] / kAnchorPx) == std::floor(segment.x[i - 1] / kAnchorPx)) {
+      continue;
+    }
+    anchor(i);
+    block(block, previous, i);
+    previous = i;
   }
 }
 
@@ -623,10 +973,9 @@ std::optional<render::PinnedViewImage> LightField::PinViewImage(size_t view_inde
 
 std::vector<LightField::ViewWeight> LightField::SelectViews(const glc::Ray& ray) const {
   Pinned pinned;
-  std::vector<int> scratch;
   std::vector<Impl::Candidate> chosen;
   std::vector<double> weights;
-  impl_->Select(ray, pinned, scratch, chosen, weights);
+  impl_->Select(ray, pinned, chosen, weights);
   std::vector<ViewWeight> result;
   for (size_t i = 0; i < chosen.size(); ++i) {
     result.push_back({chosen[i].view, weights[i], chosen[i].angle, chosen[i].t, chosen[i].pixel});

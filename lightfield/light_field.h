@@ -63,6 +63,7 @@
 
 #include "calib/sequence.h"
 #include "glc/ray.h"
+#include "render/ray_span.h"
 #include "render/source_image.h"
 #include "scene/radiance.h"
 
@@ -87,7 +88,9 @@ struct LightFieldStats {
   int64_t hits = 0;                // block requests served from the LRU
 };
 
-class LightField : public scene::RadianceSource, public render::ViewSampler {
+class LightField : public scene::RadianceSource,
+                   public render::RaySpanSource,
+                   public render::ViewSampler {
  public:
   // Validates the sequence (at least one view; with kDepthMaps every view has a
   // depth map) and the options (views >= 1, cache_bytes > 0, finite plane_z):
@@ -101,6 +104,12 @@ class LightField : public scene::RadianceSource, public render::ViewSampler {
 
   // See the file comment. Thread-safe; deterministic per ray.
   void Sample(std::span<const glc::Ray> rays, std::span<scene::RaySample> out) const override;
+
+  // Sample of each span's rays, the same samples (render::RaySpanSource). With
+  // the plane proxy a run whose two end rays provably bound the views of every
+  // ray in between (see light_field.cc, PlaneSpan) projects only those views.
+  void SampleSpans(std::span<const render::RaySpan> spans,
+                   std::span<scene::RaySample> out) const override;
 
   // Copy path: bilinear samples of view `view_index`'s image at its pixels
   // (centre of the top-left pixel at (0,0); samples in [-0.5, size - 0.5] are

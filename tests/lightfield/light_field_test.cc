@@ -376,6 +376,63 @@ TEST_F(LightFieldTest, DepthMapsHandleOcclusion) {
   EXPECT_GT(plane_wrong, 12);
 }
 
+// Scanline runs of rays affine in the pixel, as the tiler sends them: runs of
+// several lengths that continue one another along each row, from a tilted
+// pinhole, a pushbroom (origin moving with x) and a projective (weighted) map.
+std::vector<render::RaySpan> TestSpans(int variant) {
+  std::vector<render::RaySpan> spans;
+  const int lengths[] = {5, 11, 30, 2, 18, 1, 29};
+  for (int y = 0; y < 40; ++y) {
+    double x = -0.5 * y;
+    for (int length : lengths) {
+      render::RaySpan span;
+      span.world_ray.setZero();
+      // direction = (0.004 (x - 60) + 0.0004 y, -0.004 (y - 20), -1)
+      span.world_ray.block<3, 3>(3, 0) << 0.004, 0.0004, -0.24, 0, -0.004, 0.08, 0, 0, -1;
+      span.world_ray.block<3, 3>(0, 0) << 0, 0, 1.3, 0, 0, -0.7, 0, 0, kAltitude;
+      if (variant == 1) span.world_ray(0, 0) = 0.06;  // pushbroom: origin x moves
+      if (variant == 2) span.denominator << 0.002, 0.001, 1;
+      span.x = x;
+      span.y = y;
+      span.step = variant == 2 ? 0.5 : 1;
+      span.count = length;
+      x += length * span.step;
+      spans.push_back(span);
+    }
+  }
+  return spans;
+}
+
+TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
+  for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
+    for (int k : {1, 2, 3}) {
+      LightFieldOptions options;
+      options.views = k;
+      options.proxy = proxy;
+      const LightField field(*sequence_, options);
+      for (int variant = 0; variant < 3; ++variant) {
+        if (proxy == DepthProxy::kDepthMaps && variant != 0) continue;  // (slow; same code)
+        const std::vector<render::RaySpan> spans = TestSpans(variant);
+        std::vector<glc::Ray> rays;
+        for (const render::RaySpan& span : spans) {
+          for (int i = 0; i < span.count; ++i) rays.push_back(span.Ray(i));
+        }
+        std::vector<scene::RaySample> by_span(rays.size()), by_ray(rays.size());
+        field.SampleSpans(spans, by_span);
+        field.Sample(rays, by_ray);
+        int seen = 0;
+        for (size_t i = 0; i < rays.size(); ++i) {
+          ASSERT_EQ(by_span[i].alpha, by_ray[i].alpha) << i;
+          ASSERT_EQ(by_span[i].depth, by_ray[i].depth) << i;
+          for (int c = 0; c < 3; ++c) ASSERT_EQ(by_span[i].rgb[c], by_ray[i].rgb[c]) << i;
+          seen += by_ray[i].alpha > 0;
+        }
+        EXPECT_GT(seen, static_cast<int>(rays.size()) / 2) << k << " " << variant;
+      }
+    }
+  }
+}
+
 TEST_F(LightFieldTest, NoViewSeesTheRayGivesAlphaZero) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     LightFieldOptions options;
