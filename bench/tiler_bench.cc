@@ -1,6 +1,8 @@
 // Tiler throughput (output megapixels per second) next to cv::remap on the same
 // output size in the same run: the copy path (a warp of one source view) and
-// light-field lookups with 1 and 2 blended views (plane and depth-map proxy).
+// light-field lookups with 1, 2 and 4 blended views (plane and depth-map proxy);
+// BM_TilerThreads: the speed-up of 2 threads over 1 on the same render
+// (threads_2_speedup = time with 1 thread / time with 2).
 // Counters: MPix_per_s (this benchmark), remap_MPix_per_s (cv::remap INTER_LINEAR
 // of an 8-bit RGB image with float maps, measured once at start-up),
 // ratio_to_remap = MPix_per_s / remap_MPix_per_s (1 = remap's speed).
@@ -9,6 +11,8 @@
 // 640x480, supersampling 1) into a temporary folder once.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
+
+#include <tbb/task_arena.h>
 
 #include <chrono>
 #include <filesystem>
@@ -165,8 +169,46 @@ BENCHMARK(BM_Tiler)
     ->Args({0, 1})
     ->Args({1, 1})
     ->Args({1, 2})
+    ->Args({1, 4})
     ->Args({2, 1})
     ->Args({2, 2})
+    ->Args({2, 4})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The same renders in a 1-thread and a 2-thread arena, alternately.
+void BM_TilerThreads(benchmark::State& state) {
+  const Fixture& f = GetFixture();
+  const int mode = static_cast<int>(state.range(0));
+  lightfield::LightFieldOptions options;
+  options.views = static_cast<int>(state.range(1));
+  options.proxy = mode == 2 ? lightfield::DepthProxy::kDepthMaps : lightfield::DepthProxy::kPlane;
+  const lightfield::LightField field(f.sequence, options);
+  RenderOptions render;
+  render.quiet = true;
+  render.use_copy_path = mode == 0;
+  const ViewSampler* sampler = mode == 0 ? &field : nullptr;
+  (void)Render(f.copy_mesh, field, sampler, render);  // warm the image cache
+  tbb::task_arena one(1), two(2);
+  double seconds[2] = {0, 0};
+  for (auto _ : state) {
+    for (int arena = 0; arena < 2; ++arena) {
+      const auto start = std::chrono::steady_clock::now();
+      RenderResult result;
+      (arena == 0 ? one : two).execute([&] { result = Render(f.copy_mesh, field, sampler, render); });
+      benchmark::DoNotOptimize(result.rgba.data);
+      seconds[arena] +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+  }
+  state.counters["threads_2_speedup"] = seconds[0] / seconds[1];
+  state.SetLabel(mode == 0 ? "copy path" : mode == 1 ? "light field, plane" : "light field, depth maps");
+}
+BENCHMARK(BM_TilerThreads)
+    ->ArgNames({"mode", "views"})
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({2, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
