@@ -21,6 +21,14 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The first line of a library's message (OpenCV's and others span several), for
+// one-line errors; trailing spaces and '\r' dropped.
+inline std::string FirstLine(const std::string& text) {
+  std::string line = text.substr(0, text.find('\n'));
+  while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+  return line;
+}
+
 namespace internal {
 [[noreturn]] inline void CheckFailed(const char* condition, const char* file, int line,
                                      const std::string& message) {

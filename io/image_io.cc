@@ -2,12 +2,63 @@
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+#include <png.h>
 
 #include <algorithm>
+#include <memory>
+#include <mutex>
+#include <unordered_map>
 #include <string>
 
 #include "base/error.h"
+#include "base/limits.h"
 #include "io/atomic_file.h"
+
+// --- libpng without chatter ---------------------------------------------------
+// libpng prints "libpng error: ..." to stderr whenever a png_struct has no error
+// handler, or its handler returns instead of long-jumping (png_error then falls
+// back to its default handler, which prints), and "libpng warning: ..." without
+// a warning handler. OpenImageIO 2.4's handler records the message (it ends up
+// in our InputError) and returns, so a truncated PNG printed a line before
+// rayspace's own one-line error. The definitions below take precedence over
+// libpng's for every caller in the process (the dynamic linker binds to the
+// executable first): png_set_error_fn, which libpng's create functions also go
+// through, installs a handler that calls the caller's own (to record) and then
+// long-jumps as libpng requires, and a warning handler that prints nothing.
+namespace {
+std::mutex png_handlers_mutex;
+std::unordered_map<const void*, png_error_ptr>& PngHandlers() {
+  static auto* handlers = new std::unordered_map<const void*, png_error_ptr>();  // never freed:
+  return *handlers;  // libpng may call it during static destruction
+}
+extern "C" void QuietPngError(png_structp png, png_const_charp message) {
+  png_error_ptr original = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(png_handlers_mutex);
+    const auto it = PngHandlers().find(png);
+    if (it != PngHandlers().end()) original = it->second;
+  }
+  if (original != nullptr) original(png, message);  // may long-jump itself
+  png_longjmp(png, 1);
+}
+extern "C" void QuietPngWarning(png_structp, png_const_charp) {}
+}  // namespace
+
+extern "C" void png_set_error_fn(png_structrp png, png_voidp error_ptr, png_error_ptr error_fn,
+                                 png_error_ptr warn_fn) {
+  using Set = void (*)(png_structrp, png_voidp, png_error_ptr, png_error_ptr);
+  static const Set real = reinterpret_cast<Set>(dlsym(RTLD_NEXT, "png_set_error_fn"));
+  if (png != nullptr) {
+    std::lock_guard<std::mutex> lock(png_handlers_mutex);
+    if (error_fn != nullptr && error_fn != QuietPngError) {
+      PngHandlers()[png] = error_fn;
+    } else {
+      PngHandlers().erase(png);
+    }
+  }
+  real(png, error_ptr, QuietPngError, warn_fn != nullptr ? warn_fn : QuietPngWarning);
+}
 
 namespace rayspace::io {
 namespace {
@@ -38,15 +89,30 @@ std::string Lower(std::string text) {
   return text;
 }
 
+// Opens `path` for reading and checks its header against the limits before
+// anything is allocated for the pixels.
+std::unique_ptr<OIIO::ImageInput> OpenImage(const std::filesystem::path& path) {
+  std::error_code error;
+  if (!std::filesystem::exists(path, error)) {
+    throw InputError(path.string() + ": cannot read image (no such file)");
+  }
+  if (std::filesystem::is_directory(path, error)) {
+    throw InputError(path.string() + ": cannot read image (is a directory)");
+  }
+  auto input = OIIO::ImageInput::open(path.string());
+  if (!input) {
+    throw InputError(path.string() + ": cannot read image (" + FirstLine(OIIO::geterror()) + ")");
+  }
+  const OIIO::ImageSpec& spec = input->spec();
+  if (spec.depth > 1) throw InputError(path.string() + ": volume images are not supported");
+  limits::CheckImageSize(spec.width, spec.height, spec.nchannels, path.string());
+  return input;
+}
+
 }  // namespace
 
 cv::Mat ReadImage(const std::filesystem::path& path, PixelType type) {
-  auto input = OIIO::ImageInput::open(path.string());
-  if (!input) {
-    const std::string reason = OIIO::geterror();
-    throw InputError(path.string() + ": cannot read image" +
-                     (std::filesystem::exists(path) ? " (" + reason + ")" : " (no such file)"));
-  }
+  auto input = OpenImage(path);
   const OIIO::ImageSpec& spec = input->spec();
   int cv_depth = CV_32F;
   if (type == PixelType::kUint8) cv_depth = CV_8U;
@@ -54,18 +120,14 @@ cv::Mat ReadImage(const std::filesystem::path& path, PixelType type) {
   const PixelType read_type = type == PixelType::kHalf ? PixelType::kFloat : type;
   cv::Mat image(spec.height, spec.width, CV_MAKETYPE(cv_depth, spec.nchannels));
   if (!input->read_image(0, 0, 0, spec.nchannels, OiioType(read_type), image.data)) {
-    throw InputError(path.string() + ": cannot decode image (" + input->geterror() + ")");
+    throw InputError(path.string() + ": cannot decode image (" + FirstLine(input->geterror()) +
+                     ")");
   }
   return image;
 }
 
 ImageHeader ReadImageHeader(const std::filesystem::path& path) {
-  auto input = OIIO::ImageInput::open(path.string());
-  if (!input) {
-    throw InputError(path.string() + ": cannot read image" +
-                     (std::filesystem::exists(path) ? " (" + OIIO::geterror() + ")"
-                                                    : " (no such file)"));
-  }
+  auto input = OpenImage(path);
   const OIIO::ImageSpec& spec = input->spec();
   return {spec.width, spec.height, spec.nchannels};
 }

@@ -1,46 +1,96 @@
 #include "io/json_io.h"
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include "base/error.h"
+#include "base/limits.h"
 #include "io/atomic_file.h"
 
 namespace rayspace::io {
 namespace {
 
+// A short description of `value` for an error message. Containers are never
+// dumped (a deep or huge value would make dump() recurse or the line unreadable).
 std::string Shown(const nlohmann::json& value) {
-  std::string text = value.dump();
-  if (text.size() > 40) text = text.substr(0, 37) + "...";
+  switch (value.type()) {
+    case nlohmann::json::value_t::object: return "an object";
+    case nlohmann::json::value_t::array:
+      return "an array of " + std::to_string(value.size()) + " entries";
+    case nlohmann::json::value_t::string: {
+      const std::string& text = value.get_ref<const std::string&>();
+      if (text.size() <= 40) return nlohmann::json(text).dump();
+      return nlohmann::json(text.substr(0, 37)).dump() + "...";
+    }
+    default: return value.dump();  // number, boolean, null: a few characters
+  }
+}
+
+std::string ReadAll(std::istream& in, std::string_view name) {
+  std::string text;
+  char buffer[1 << 16];
+  while (in.read(buffer, sizeof(buffer)) || in.gcount() > 0) {
+    text.append(buffer, static_cast<size_t>(in.gcount()));
+    if (static_cast<int64_t>(text.size()) > limits::kMaxTextFileBytes) {
+      throw InputError(std::string(name) + ": larger than " +
+                       std::to_string(limits::kMaxTextFileBytes) + " bytes");
+    }
+  }
   return text;
 }
 
 }  // namespace
 
-nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
-  std::string text;
-  if (path == "-") {
-    std::ostringstream buffer;
-    buffer << std::cin.rdbuf();
-    text = buffer.str();
-  } else {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path.string() + ": cannot open file");
-    std::ostringstream buffer;
-    buffer << in.rdbuf();
-    text = buffer.str();
+void CheckJsonNesting(std::string_view text, std::string_view name) {
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > limits::kMaxNestingDepth) {
+        throw InputError(std::string(name) + ": nested deeper than " +
+                         std::to_string(limits::kMaxNestingDepth) + " levels at byte " +
+                         std::to_string(i + 1));
+      }
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
   }
+}
+
+nlohmann::json ParseJsonText(std::string_view text, std::string_view name) {
+  CheckJsonNesting(text, name);
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& error) {
-    throw InputError((path == "-" ? std::string("<stdin>") : path.string()) +
-                     ": invalid JSON at byte " + std::to_string(error.byte));
+    throw InputError(std::string(name) + ": invalid JSON at byte " + std::to_string(error.byte));
   } catch (const nlohmann::json::exception& error) {  // e.g. out_of_range for 1e999
-    throw InputError((path == "-" ? std::string("<stdin>") : path.string()) +
-                     ": invalid JSON: " + error.what() + " (numbers must be finite doubles)");
+    throw InputError(std::string(name) + ": invalid JSON: " + error.what() +
+                     " (numbers must be finite doubles)");
   }
+}
+
+nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
+  if (path == "-") return ParseJsonText(ReadAll(std::cin, "<stdin>"), "<stdin>");
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    throw InputError(path.string() + ": is a directory, expected a JSON file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open file");
+  return ParseJsonText(ReadAll(in, path.string()), path.string());
 }
 
 void WriteJsonFileAtomic(const std::filesystem::path& path, const nlohmann::json& value) {
@@ -84,11 +134,35 @@ double RequireFiniteNumber(const nlohmann::json& value, std::string_view where) 
   return number;
 }
 
-int RequireInt(const nlohmann::json& value, std::string_view where) {
+double RequireNumberInRange(const nlohmann::json& value, std::string_view where, double lo,
+                            double hi) {
+  const double number = RequireFiniteNumber(value, where);
+  if (!(number >= lo && number <= hi)) {
+    std::ostringstream text;
+    text << where << ": must be in [" << lo << ", " << hi << "], got " << Shown(value);
+    throw InputError(text.str());
+  }
+  return number;
+}
+
+int64_t RequireInt(const nlohmann::json& value, std::string_view where, int64_t lo, int64_t hi) {
   if (!value.is_number_integer()) {
     throw InputError(std::string(where) + ": expected an integer, got " + Shown(value));
   }
-  return value.get<int>();
+  // Unsigned values above INT64_MAX are out of every range rayspace reads.
+  if (value.is_number_unsigned() &&
+      value.get<uint64_t>() > static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
+    throw InputError(std::string(where) + ": must be in " + std::to_string(lo) + ".." +
+                     std::to_string(hi) + ", got " + Shown(value));
+  }
+  const int64_t number = value.get<int64_t>();
+  limits::CheckRange(number, lo, hi, where);
+  return number;
+}
+
+int RequireInt(const nlohmann::json& value, std::string_view where) {
+  return static_cast<int>(RequireInt(value, where, std::numeric_limits<int>::min(),
+                                     std::numeric_limits<int>::max()));
 }
 
 std::string RequireString(const nlohmann::json& value, std::string_view where) {

@@ -5,6 +5,7 @@
 // number, got \"abc\"") so that a user knows exactly what to fix.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -16,7 +17,15 @@ namespace rayspace::io {
 
 // Parses `path` ("-" reads stdin). Throws InputError with the byte position of a
 // syntax error.
+// Files larger than limits::kMaxTextFileBytes or nested deeper than
+// limits::kMaxNestingDepth are InputErrors, checked before parsing.
 nlohmann::json ReadJsonFile(const std::filesystem::path& path);
+// The same for text already in memory; `name` starts every error message.
+nlohmann::json ParseJsonText(std::string_view text, std::string_view name);
+// Throws InputError if `text` nests arrays/objects deeper than
+// limits::kMaxNestingDepth (a linear scan that knows JSON strings; run before a
+// parser that recurses).
+void CheckJsonNesting(std::string_view text, std::string_view name);
 
 // Writes `value` (indented by 2) atomically.
 void WriteJsonFileAtomic(const std::filesystem::path& path, const nlohmann::json& value);
@@ -33,7 +42,13 @@ const nlohmann::json* OptionalField(const nlohmann::json& object, std::string_vi
                                     std::string_view where);
 
 double RequireFiniteNumber(const nlohmann::json& value, std::string_view where);
+// A finite number in [lo, hi] (e.g. a colour component in [0, 1]).
+double RequireNumberInRange(const nlohmann::json& value, std::string_view where, double lo,
+                            double hi);
+// Integers are range-checked, never truncated: a value outside [lo, hi] (or, for
+// the int form, outside int) is an InputError "<where>: must be in LO..HI, got V".
 int RequireInt(const nlohmann::json& value, std::string_view where);
+int64_t RequireInt(const nlohmann::json& value, std::string_view where, int64_t lo, int64_t hi);
 std::string RequireString(const nlohmann::json& value, std::string_view where);
 const nlohmann::json& RequireArray(const nlohmann::json& value, std::string_view where,
                                    std::optional<size_t> size = std::nullopt);

@@ -9,6 +9,7 @@ packages=(
   libopencv-dev        # calib/: calibration, undistortion; remap baseline
   libceres-dev         # mosaic/: sampling-plane fitting; calib/: bundle refinement
   libopenimageio-dev   # io/: PNG/TIFF/EXR files, ImageCache for large sequences
+  libpng-dev           # io/: quiet libpng handlers for OpenImageIO's PNG structs
   openimageio-tools
   python3-imath        # silences a CMake warning from Debian's Imath config
   libembree-dev        # scene/: ray tracing
@@ -19,6 +20,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   opencv-doc           # real test images (chessboard left01..14.jpg)
   colmap               # tests: a model written by COLMAP itself
+  clang libclang-rt-14-dev  # scripts/sanitize.sh, scripts/fuzz.sh: ASan/UBSan, libFuzzer
 )
 
 missing=()
