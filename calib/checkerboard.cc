@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "base/error.h"
+#include "base/limits.h"
 #include "calib/opencv_yaml.h"
 #include "io/image_io.h"
 
@@ -26,6 +27,7 @@ struct Detection {
   cv::Size size;
   std::vector<cv::Point2f> corners;
   std::string error;
+  std::string fatal;  // an option OpenCV refused for this image: the run's error
 };
 
 Detection DetectBoard(const fs::path& path, const CheckerboardOptions& options) {
@@ -51,13 +53,23 @@ Detection DetectBoard(const fs::path& path, const CheckerboardOptions& options) 
     d.error = path.string() + ": expected a grey, RGB or RGBA image";
     return d;
   }
+  // cornerSubPix needs its whole search window inside the image.
+  if (2 * options.subpixel_window + 5 >= std::min(gray.cols, gray.rows)) {
+    d.fatal = "--subpixel-window: " + std::to_string(options.subpixel_window) + " is too large for " +
+              path.string() + " (" + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) + ")";
+    return d;
+  }
   const cv::Size board(options.board_width, options.board_height);
-  // The flags and refinement of OpenCV's calibration sample.
-  d.found = cv::findChessboardCorners(
-      gray, board, d.corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE);
-  if (d.found) {
-    cv::cornerSubPix(gray, d.corners, cv::Size(options.subpixel_window, options.subpixel_window), cv::Size(-1, -1),
-                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.0001));
+  try {
+    // The flags and refinement of OpenCV's calibration sample.
+    d.found = cv::findChessboardCorners(
+        gray, board, d.corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE);
+    if (d.found) {
+      cv::cornerSubPix(gray, d.corners, cv::Size(options.subpixel_window, options.subpixel_window), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.0001));
+    }
+  } catch (const cv::Exception& e) {
+    d.fatal = path.string() + ": OpenCV could not search it for a board (" + FirstLine(e.what()) + ")";
   }
   return d;
 }
@@ -90,8 +102,15 @@ Calibration Calibrate(const std::vector<std::vector<cv::Point2f>>& image_points,
   if (options.distortion_terms == 4) flags |= cv::CALIB_FIX_K3;
   if (options.distortion_terms == 8) flags |= cv::CALIB_RATIONAL_MODEL;
   c.distortion = cv::Mat::zeros(options.distortion_terms == 8 ? 8 : 5, 1, CV_64F);
-  c.rms = cv::calibrateCamera(object_points, image_points, size, c.camera_matrix, c.distortion, c.rvecs, c.tvecs,
-                              flags);
+  try {
+    c.rms = cv::calibrateCamera(object_points, image_points, size, c.camera_matrix, c.distortion, c.rvecs,
+                                c.tvecs, flags);
+  } catch (const cv::Exception& e) {
+    throw InputError("checkerboard: OpenCV could not calibrate with these options (" + FirstLine(e.what()) + ")");
+  }
+  if (!std::isfinite(c.rms) || !cv::checkRange(c.camera_matrix) || !cv::checkRange(c.distortion)) {
+    throw InputError("checkerboard: the calibration did not converge (non-finite result)");
+  }
   for (size_t v = 0; v < image_points.size(); ++v) {
     std::vector<cv::Point2f> projected;
     cv::projectPoints(board, c.rvecs[v], c.tvecs[v], c.camera_matrix, c.distortion, projected);
@@ -134,18 +153,27 @@ std::vector<fs::path> ExpandImagePatterns(const std::vector<std::string>& patter
 }
 
 CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
-  if (options.board_width < 2 || options.board_height < 2) {
-    throw InputError("--board: expected at least 2x2 inner corners, got " + std::to_string(options.board_width) +
-                     "x" + std::to_string(options.board_height));
+  // A board has 2..kMaxBoardCorners inner corners per side.
+  constexpr int kMaxBoardCorners = 1000;
+  if (options.board_width < 2 || options.board_height < 2 || options.board_width > kMaxBoardCorners ||
+      options.board_height > kMaxBoardCorners) {
+    throw InputError("--board: expected 2x2 to " + std::to_string(kMaxBoardCorners) + "x" +
+                     std::to_string(kMaxBoardCorners) + " inner corners, got " +
+                     std::to_string(options.board_width) + "x" + std::to_string(options.board_height));
   }
   if (!(options.square_size > 0) || !std::isfinite(options.square_size)) {
-    throw InputError("--square: must be > 0");
+    throw InputError("--square: must be a finite number > 0");
   }
   if (options.distortion_terms != 4 && options.distortion_terms != 5 && options.distortion_terms != 8) {
     throw InputError("--distortion-terms: expected 4, 5 or 8");
   }
-  if (options.fix_aspect_ratio && !(options.aspect_ratio > 0)) throw InputError("--aspect-ratio: must be > 0");
-  if (options.subpixel_window < 1) throw InputError("--subpixel-window: must be >= 1");
+  if (options.fix_aspect_ratio && !(options.aspect_ratio > 0 && std::isfinite(options.aspect_ratio))) {
+    throw InputError("--fix-aspect-ratio: must be a finite number > 0");
+  }
+  if (!(options.max_view_rms_px >= 0) || !std::isfinite(options.max_view_rms_px)) {
+    throw InputError("--max-view-rms: must be a finite number >= 0");
+  }
+  limits::CheckRange(options.subpixel_window, 1, limits::kMaxImageSide, "--subpixel-window");
   if (options.images.empty()) throw InputError("--images: no images given");
 
   // Detect in parallel; each result goes to its own slot, so the outcome does
@@ -154,6 +182,9 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
   cv::parallel_for_(cv::Range(0, static_cast<int>(options.images.size())), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) detections[i] = DetectBoard(options.images[i], options);
   });
+  for (const Detection& d : detections) {
+    if (!d.fatal.empty()) throw InputError(d.fatal);
+  }
 
   CheckerboardResult result;
   std::vector<size_t> used;

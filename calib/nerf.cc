@@ -4,6 +4,7 @@
 #include <set>
 
 #include "base/error.h"
+#include "base/limits.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
 
@@ -54,8 +55,11 @@ Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
     const auto h = Lookup(frame, root, "h", where, top);
     Camera& camera = view.camera;
     if (w && h) {
-      if (*w != std::round(*w) || *h != std::round(*h) || *w <= 0 || *h <= 0 || *w > 1e9 || *h > 1e9) {
-        throw InputError(where + ": w, h: expected positive integers");
+      const double side = static_cast<double>(limits::kMaxImageSide);
+      if (*w != std::round(*w) || *h != std::round(*h) || *w < 1 || *h < 1 || *w > side ||
+          *h > side) {
+        throw InputError(where + ": w, h: expected integers in 1.." +
+                         std::to_string(limits::kMaxImageSide));
       }
       camera.width = static_cast<int>(*w);
       camera.height = static_cast<int>(*h);

@@ -1,12 +1,18 @@
 #include "calib/opencv_yaml.h"
 
+#include <cctype>
 #include <cmath>
+#include <fstream>
+#include <iterator>
+#include <string_view>
+#include <vector>
 #include <set>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 #include "base/error.h"
+#include "base/limits.h"
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
@@ -16,9 +22,6 @@ namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
-
-// First line of an OpenCV exception message (they span several lines).
-std::string FirstLine(const std::string& text) { return text.substr(0, text.find('\n')); }
 
 cv::Mat ReadMatrixNode(const cv::FileStorage& storage, const char* name, const std::string& where) {
   const cv::FileNode node = storage[name];
@@ -38,12 +41,108 @@ cv::Mat ReadMatrixNode(const cv::FileStorage& storage, const char* name, const s
   return m64;
 }
 
+[[noreturn]] void TooDeep(const fs::path& file, size_t line) {
+  throw InputError(file.string() + ":" + std::to_string(line) + ": nested deeper than " +
+                   std::to_string(limits::kMaxNestingDepth) + " levels");
+}
+
+// OpenCV's FileStorage parsers recurse once per nesting level, so a file nested
+// tens of thousands of levels deep overflows the stack. This linear scan bounds
+// the depth first: XML elements; or, for YAML and JSON, flow brackets outside
+// quotes and comments plus YAML block levels (indentation and "- " items).
+void CheckFileStorageNesting(const std::string& text, const fs::path& file) {
+  const int max_depth = limits::kMaxNestingDepth;
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return;
+  size_t line = 1;
+  if (text[first] == '<') {
+    int depth = 0;
+    for (size_t i = first; i < text.size(); ++i) {
+      if (text[i] == '\n') ++line;
+      if (text[i] != '<' || i + 1 >= text.size()) continue;
+      const char next = text[i + 1];
+      if (next == '/') {
+        if (depth > 0) --depth;
+      } else if (next != '?' && next != '!') {
+        const size_t close = text.find('>', i);
+        if (close == std::string::npos) return;  // OpenCV reports the syntax error
+        if (text[close - 1] != '/' && ++depth > max_depth) TooDeep(file, line);
+      }
+    }
+    return;
+  }
+  int flow = 0;                // open [ and { (may span lines)
+  std::vector<size_t> blocks;  // indentation of the open YAML block levels
+  bool in_double = false, in_single = false;
+  size_t begin = 0;
+  while (begin < text.size()) {
+    size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    const std::string_view row(text.data() + begin, end - begin);
+    size_t i = 0;
+    if (flow == 0 && !in_double && !in_single) {
+      while (i < row.size() && (row[i] == ' ' || row[i] == '\t')) ++i;
+      const bool blank = i == row.size() || row[i] == '#' || row[i] == '\r';
+      if (!blank) {
+        while (!blocks.empty() && blocks.back() >= i) blocks.pop_back();
+        blocks.push_back(i);
+        // "- - - x": each dash opens one more level.
+        while (i + 1 < row.size() && row[i] == '-' && (row[i + 1] == ' ' || row[i + 1] == '\t')) {
+          i += 2;
+          while (i < row.size() && (row[i] == ' ' || row[i] == '\t')) ++i;
+          blocks.push_back(i);
+        }
+        if (static_cast<int>(blocks.size()) > max_depth) TooDeep(file, line);
+      }
+    }
+    for (; i < row.size(); ++i) {
+      const char c = row[i];
+      if (in_double) {
+        if (c == '\\') {
+          ++i;
+        } else if (c == '"') {
+          in_double = false;
+        }
+      } else if (in_single) {
+        if (c == '\'') in_single = false;
+      } else if (c == '"') {
+        in_double = true;
+      } else if (c == '\'') {
+        in_single = true;
+      } else if (c == '#' && (i == 0 || row[i - 1] == ' ' || row[i - 1] == '\t')) {
+        break;  // comment to the end of the line
+      } else if (c == '[' || c == '{') {
+        if (static_cast<int>(blocks.size()) + ++flow > max_depth) TooDeep(file, line);
+      } else if ((c == ']' || c == '}') && flow > 0) {
+        --flow;
+      }
+    }
+    begin = end + 1;
+    ++line;
+  }
+}
+
 }  // namespace
 
 OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
   const std::string where = file.string() + ": ";
   std::error_code error;
   if (!fs::is_regular_file(file, error)) throw InputError(file.string() + ": cannot open file");
+  {
+    std::string extension = file.extension().string();
+    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    // OpenCV would decompress these itself, past the nesting check below.
+    if (extension == ".gz") throw InputError(file.string() + ": compressed FileStorage files are not supported");
+    const auto size = fs::file_size(file, error);
+    if (error || static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
+      throw InputError(file.string() + ": cannot read, or larger than " +
+                       std::to_string(limits::kMaxTextFileBytes) + " bytes");
+    }
+    std::ifstream in(file, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in && !in.eof()) throw InputError(file.string() + ": cannot read file");
+    CheckFileStorageNesting(text, file);
+  }
   cv::FileStorage storage;
   try {
     storage.open(file.string(), cv::FileStorage::READ);
@@ -89,6 +188,7 @@ OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
     if (node.empty()) continue;
     if (!node.isInt()) throw InputError(where + name + ": expected an integer");
     const int value = static_cast<int>(node);
+    limits::CheckRange(value, 1, limits::kMaxImageSide, where + name);
     (std::string(name) == "image_width" ? result.width : result.height) = value;
   }
   return result;
@@ -104,7 +204,7 @@ void WriteOpenCvIntrinsics(const fs::path& file, const Camera& camera, const jso
     out << "image_height" << camera.height;
     for (const auto& [key, value] : extra.items()) {
       if (value.is_number_integer()) {
-        out << key << value.get<int>();
+        out << key << io::RequireInt(value, key);
       } else if (value.is_number()) {
         out << key << value.get<double>();
       } else if (value.is_string()) {

@@ -9,6 +9,7 @@
 #include <ceres/jet.h>
 
 #include "base/error.h"
+#include "base/limits.h"
 
 namespace rayspace::calib {
 namespace {
@@ -118,7 +119,7 @@ class WaypointCurve {
 // nadir or level camera has exactly axis-aligned axes, not 6e-17 residues).
 Eigen::Vector2d CosSinDeg(double deg) {
   const double quarter = deg / 90.0;
-  if (quarter == std::round(quarter)) {
+  if (std::abs(quarter) < 1e15 && quarter == std::round(quarter)) {
     const long k = ((static_cast<long>(std::round(quarter)) % 4) + 4) % 4;
     static constexpr double kCos[4] = {1, 0, -1, 0}, kSin[4] = {0, 1, 0, -1};
     return {kCos[k], kSin[k]};
@@ -200,10 +201,8 @@ Curve MakeCurve(const FlightPathOptions& options) {
 }  // namespace
 
 Intrinsics MakeIntrinsics(const ImageOptions& options) {
-  if (options.width <= 0 || options.height <= 0) {
-    throw InputError("image size: width and height must be > 0, got " + std::to_string(options.width) +
-                     "x" + std::to_string(options.height));
-  }
+  limits::CheckRange(options.width, 1, limits::kMaxImageSide, "--width");
+  limits::CheckRange(options.height, 1, limits::kMaxImageSide, "--height");
   Intrinsics in;
   if (options.focal_px > 0 && std::isfinite(options.focal_px)) {
     in.fx = options.focal_px;
@@ -242,11 +241,15 @@ std::vector<Camera> GenerateFlightPath(const FlightPathOptions& options) {
   // Arc lengths of the frames.
   std::vector<double> s;
   if (options.frame_count > 0) {
+    limits::CheckRange(options.frame_count, 1, limits::kMaxFrames, "--frames");
     const int n = options.frame_count;
     for (int i = 0; i < n; ++i) s.push_back(n == 1 ? 0.0 : curve.length * i / (n - 1));
   } else if (options.spacing > 0 && std::isfinite(options.spacing)) {
     const double count = std::floor(curve.length / options.spacing + 1e-9) + 1;
-    if (count > 1e6) throw InputError("spacing: gives more than a million frames");
+    if (count > static_cast<double>(limits::kMaxFrames)) {
+      throw InputError("--spacing: gives more than " + std::to_string(limits::kMaxFrames) +
+                       " frames");
+    }
     for (int i = 0; i < static_cast<int>(count); ++i) s.push_back(i * options.spacing);
   } else {
     throw InputError("frames: give a frame count > 0 or a spacing > 0");
@@ -295,7 +298,7 @@ std::vector<Camera> GenerateTurntable(const TurntableOptions& options) {
   }
   RequireFinite(options.start_deg, "start angle");
   RequireFinite(options.end_deg, "end angle");
-  if (options.frame_count <= 0) throw InputError("frames: must be > 0");
+  limits::CheckRange(options.frame_count, 1, limits::kMaxFrames, "--frames");
 
   const Eigen::Vector3d axis = options.axis.normalized();
   // Reference direction: the world axis least aligned with `axis`, made perpendicular.

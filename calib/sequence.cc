@@ -8,6 +8,7 @@
 #include <Eigen/SVD>
 
 #include "base/error.h"
+#include "base/limits.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
 
@@ -69,13 +70,15 @@ Eigen::Matrix4d Matrix4FromJson(const json& value, std::string_view where) {
 }
 
 // Checks a world_from_cam matrix and returns it as a rigid transform.
+// Every test is written so that NaN fails it (a NaN compares false).
 Eigen::Isometry3d RigidPoseFromMatrix(const Eigen::Matrix4d& m, std::string_view where) {
-  if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > kBottomRowTolerance) {
+  if (!m.allFinite()) Fail(where, "must be finite (got NaN or infinity)");
+  if (!((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() <= kBottomRowTolerance)) {
     Fail(where, "last row must be [0, 0, 0, 1]");
   }
   const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
   const double error = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (error > kOrthonormalTolerance) {
+  if (!(error <= kOrthonormalTolerance)) {
     Fail(where, "rotation is not orthonormal (max |R^T R - I| = " + Number(error) + ")");
   }
   if (r.determinant() < 0) Fail(where, "rotation is a reflection (det = -1)");
@@ -172,8 +175,12 @@ SequenceKind ParseSequenceKind(std::string_view name, std::string_view where) {
 }
 
 void ValidateCamera(const Camera& camera, std::string_view where) {
-  if (camera.width <= 0) Fail(io::FieldName(where, "width"), "must be > 0, got " + std::to_string(camera.width));
-  if (camera.height <= 0) Fail(io::FieldName(where, "height"), "must be > 0, got " + std::to_string(camera.height));
+  limits::CheckRange(camera.width, 1, limits::kMaxImageSide, io::FieldName(where, "width"));
+  limits::CheckRange(camera.height, 1, limits::kMaxImageSide, io::FieldName(where, "height"));
+  if (int64_t{camera.width} * camera.height > limits::kMaxImagePixels) {
+    Fail(where, "image size " + std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                    " has more than " + std::to_string(limits::kMaxImagePixels) + " pixels");
+  }
   const std::string in_where = io::FieldName(where, "intrinsics");
   const Intrinsics& in = camera.intrinsics;
   const auto finite = [&](double value, std::string_view field) {
@@ -245,6 +252,10 @@ Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::st
   }
 
   const json& views = io::RequireArray(io::RequireField(root, "views", top), top + "views");
+  if (static_cast<int64_t>(views.size()) > limits::kMaxViews) {
+    Fail(top + "views", "at most " + std::to_string(limits::kMaxViews) + " views, got " +
+                            std::to_string(views.size()));
+  }
   std::set<std::string> ids;
   sequence.views.reserve(views.size());
   for (size_t i = 0; i < views.size(); ++i) {
@@ -260,8 +271,10 @@ Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::st
     if (!ids.insert(view.id).second) Fail(v_where + ".id", "duplicate id \"" + view.id + "\"");
 
     Camera& camera = view.camera;
-    camera.width = io::RequireInt(io::RequireField(entry, "width", v_where), v_where + ".width");
-    camera.height = io::RequireInt(io::RequireField(entry, "height", v_where), v_where + ".height");
+    camera.width = static_cast<int>(io::RequireInt(io::RequireField(entry, "width", v_where),
+                                                   v_where + ".width", 1, limits::kMaxImageSide));
+    camera.height = static_cast<int>(io::RequireInt(io::RequireField(entry, "height", v_where),
+                                                    v_where + ".height", 1, limits::kMaxImageSide));
     camera.intrinsics = ReadIntrinsics(io::RequireField(entry, "intrinsics", v_where), v_where + ".intrinsics");
     const std::string pose_where = v_where + ".world_from_cam";
     const Eigen::Matrix4d m = Matrix4FromJson(io::RequireField(entry, "world_from_cam", v_where), pose_where);

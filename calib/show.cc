@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "base/error.h"
+#include "base/limits.h"
 #include "io/image_io.h"
 
 namespace rayspace::calib {
@@ -111,7 +112,7 @@ std::string SummarizeSequence(const Sequence& sequence) {
 
 cv::Mat PlotSequence(const Sequence& sequence, const PlotOptions& options) {
   if (sequence.views.empty()) throw InputError("plot: the sequence has no views");
-  if (options.panel_size < 100) throw InputError("plot: panel size must be >= 100 px");
+  limits::CheckRange(options.panel_size, 100, limits::kMaxPlotPanel, "--panel-size");
   const auto& views = sequence.views;
 
   // Side view direction: the principal horizontal direction of the centres.

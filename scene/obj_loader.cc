@@ -1,7 +1,13 @@
 // Wavefront OBJ + MTL scenes through tinyobjloader (scene.h: LoadObjScene).
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <fstream>
+#include <iterator>
+#include <string_view>
+#include <vector>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -10,17 +16,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include "base/error.h"
+#include "base/limits.h"
 #include "io/image_io.h"
 #include "scene/scene.h"
 
 namespace rayspace::scene {
 namespace {
-
-std::string FirstLine(const std::string& text) {
-  std::string line = text.substr(0, text.find('\n'));
-  while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
-  return line;
-}
 
 // An image texture as CV_32FC3 RGB in [0,1] (grey is replicated, alpha dropped).
 std::shared_ptr<const cv::Mat> ReadTexture(const std::filesystem::path& obj_file,
@@ -49,6 +50,108 @@ std::shared_ptr<const cv::Mat> ReadTexture(const std::filesystem::path& obj_file
   return std::make_shared<const cv::Mat>(rgb);
 }
 
+// tinyobjloader reads a number it cannot parse ("abc", "nan", "1e999") as 0 and
+// lets extra or missing components pass, so every numeric statement of the OBJ
+// and its MTL files is checked here first: each number must parse completely and
+// be finite, colours must lie in [0, 1], and the count must be what the
+// statement takes.
+std::vector<std::string_view> Words(std::string_view line) {
+  std::vector<std::string_view> words;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    const size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+    if (i > start) words.push_back(line.substr(start, i - start));
+  }
+  return words;
+}
+
+std::string ReadText(const std::filesystem::path& path) {
+  std::error_code error;
+  const auto size = std::filesystem::file_size(path, error);
+  if (error) throw InputError(path.string() + ": cannot read file");
+  if (static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
+    throw InputError(path.string() + ": larger than " +
+                     std::to_string(limits::kMaxTextFileBytes) + " bytes");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open file");
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+struct NumberRule {
+  const char* keyword;
+  size_t min_count, max_count;
+  bool unit_interval;  // a colour: every number in [0, 1]
+};
+
+// Returns the names of the MTL files an OBJ text asks for (mtllib).
+std::vector<std::string> CheckNumbers(const std::string& text, const std::string& file,
+                                      const std::vector<NumberRule>& rules) {
+  std::vector<std::string> mtllibs;
+  size_t begin = 0, line = 1;
+  for (; begin < text.size(); ++line) {
+    size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    std::string_view row(text.data() + begin, end - begin);
+    begin = end + 1;
+    if (const size_t hash = row.find('#'); hash != std::string_view::npos) row = row.substr(0, hash);
+    const std::vector<std::string_view> words = Words(row);
+    if (words.empty()) continue;
+    const std::string where = file + ":" + std::to_string(line) + ": " + std::string(words[0]);
+    if (words[0] == "mtllib") {
+      for (size_t k = 1; k < words.size(); ++k) mtllibs.emplace_back(words[k]);
+      continue;
+    }
+    const auto rule = std::find_if(rules.begin(), rules.end(),
+                                   [&](const NumberRule& r) { return words[0] == r.keyword; });
+    if (rule == rules.end()) continue;
+    const size_t count = words.size() - 1;
+    if (count < rule->min_count || count > rule->max_count) {
+      throw InputError(where + ": expected " + std::to_string(rule->min_count) +
+                       (rule->max_count > rule->min_count
+                            ? " to " + std::to_string(rule->max_count)
+                            : std::string()) +
+                       " numbers, got " + std::to_string(count));
+    }
+    for (size_t k = 1; k < words.size(); ++k) {
+      double value = 0;
+      const char* first = words[k].data();
+      const char* last = first + words[k].size();
+      if (*first == '+') ++first;  // from_chars takes no leading '+'
+      const auto result = std::from_chars(first, last, value);
+      if (result.ec != std::errc() || result.ptr != last || !std::isfinite(value)) {
+        throw InputError(where + ": expected a finite number, got \"" + std::string(words[k]) +
+                         "\"");
+      }
+      if (rule->unit_interval && !(value >= 0 && value <= 1)) {
+        throw InputError(where + ": colour components must be in [0, 1], got " +
+                         std::string(words[k]));
+      }
+    }
+  }
+  return mtllibs;
+}
+
+void CheckObjAndMtlNumbers(const std::filesystem::path& obj_file) {
+  // v x y z [w] or v x y z r g b (vertex colours); vt u [v [w]]; vn x y z.
+  const std::vector<std::string> mtllibs =
+      CheckNumbers(ReadText(obj_file), obj_file.string(),
+                   {{"v", 3, 7, false}, {"vt", 1, 3, false}, {"vn", 3, 3, false},
+                    {"vp", 1, 3, false}});
+  for (const std::string& name : mtllibs) {
+    const std::filesystem::path mtl = obj_file.parent_path() / name;
+    std::error_code error;
+    if (!std::filesystem::is_regular_file(mtl, error)) continue;  // reported below
+    CheckNumbers(ReadText(mtl), mtl.string(),
+                 {{"Kd", 3, 3, true}, {"Ka", 3, 3, true}, {"Ks", 3, 3, true},
+                  {"Ke", 3, 3, false}, {"Tf", 3, 3, true}, {"Ns", 1, 1, false},
+                  {"Ni", 1, 1, false}, {"d", 1, 1, true}, {"Tr", 1, 1, true},
+                  {"illum", 1, 1, false}});
+  }
+}
+
 }  // namespace
 
 std::unique_ptr<Scene> LoadObjScene(const std::filesystem::path& obj_file) {
@@ -56,6 +159,7 @@ std::unique_ptr<Scene> LoadObjScene(const std::filesystem::path& obj_file) {
   if (!std::filesystem::is_regular_file(obj_file)) {
     throw InputError(file + ": no such OBJ file");
   }
+  CheckObjAndMtlNumbers(obj_file);
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;
   config.vertex_color = false;

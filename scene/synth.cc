@@ -68,8 +68,10 @@ calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
   }
   const std::filesystem::path directory = std::filesystem::absolute(output.directory);
   sequence.views = calib::ViewsForCameras(cameras, directory, /*with_depth=*/true);
-  io::EnsureDirectory(directory / "images");
-  io::EnsureDirectory(directory / "depth");
+  // Folders this run creates are removed again if it fails or is interrupted.
+  io::OwnedDirectory owned_root(directory);
+  io::OwnedDirectory owned_images(directory / "images");
+  io::OwnedDirectory owned_depth(directory / "depth");
 
   io::Progress progress("synth", static_cast<int64_t>(cameras.size()), output.quiet);
   ViewRenderOptions render_options;
@@ -82,6 +84,9 @@ calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
   }
   // Last, so that an interrupted run leaves no loadable, incomplete sequence.
   calib::SaveSequence(sequence, directory / "views.json");
+  owned_depth.Commit();
+  owned_images.Commit();
+  owned_root.Commit();
   return sequence;
 }
 

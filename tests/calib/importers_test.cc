@@ -167,6 +167,43 @@ TEST(OpenCvYaml, BadIntrinsicsFiles) {
   EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "absent.yml"); }), "absent.yml: cannot open file");
 }
 
+TEST(OpenCvYaml, DeeplyNestedFilesAreRejectedBeforeOpenCvParsesThem) {
+  testing::TempDir dir;
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  testing::WriteText(dir / "flow.yml", "%YAML:1.0\n---\na: " + deep + "\n");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "flow.yml"); }),
+                  "flow.yml:3: nested deeper than 100 levels");
+  testing::WriteText(dir / "flow.json", "{\"a\": " + deep + "}");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "flow.json"); }), "nested deeper");
+  std::string block = "%YAML:1.0\n---\n";
+  for (int i = 0; i < 200; ++i) block += std::string(i, ' ') + "k:\n";
+  testing::WriteText(dir / "block.yml", block);
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "block.yml"); }), "nested deeper");
+  std::string dashes = "%YAML:1.0\n---\na:\n";
+  for (int i = 0; i < 200; ++i) dashes += "- ";
+  testing::WriteText(dir / "dashes.yml", dashes + "1\n");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "dashes.yml"); }), "nested deeper");
+  std::string xml = "<?xml version=\"1.0\"?>\n<opencv_storage>";
+  for (int i = 0; i < 200; ++i) xml += "<a>";
+  testing::WriteText(dir / "deep.xml", xml);
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "deep.xml"); }), "nested deeper");
+  testing::WriteText(dir / "cam.yml.gz", "x");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "cam.yml.gz"); }), "compressed");
+}
+
+TEST(OpenCvYaml, HugeRotationVectorsAreNotWrittenAsNanPoses) {
+  testing::TempDir dir;
+  Camera camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.intrinsics = {530, 530, 320.5, 240.25, 0, {}};
+  WriteOpenCvIntrinsics(dir / "cam.yml", camera);
+  const json poses = {{"poses", {{{"image", "a.png"}, {"rvec", {1e308, 1e308, 1e308}}, {"tvec", {0, 0, 1}}}}}};
+  testing::WriteText(dir / "poses.json", poses.dump());
+  EXPECT_CONTAINS(ErrorOf([&] { ImportOpenCv(dir / "cam.yml", dir / "poses.json", {.check_files = false}); }),
+                  "poses[0].world_from_cam: must be finite");
+}
+
 TEST(OpenCvYaml, ImportWithPosesMatchesProjectPoints) {
   testing::TempDir dir;
   Camera camera;

@@ -194,7 +194,7 @@ TEST(SequenceValidation, BadImageSize) {
   testing::TempDir dir;
   json root = ValidJson(dir.path());
   root["views"][1]["width"] = 0;
-  EXPECT_CONTAINS(LoadError(dir, root), "views[1].width: must be > 0");
+  EXPECT_CONTAINS(LoadError(dir, root), "views[1].width: must be in 1..65536, got 0");
 }
 
 TEST(SequenceValidation, NonOrthonormalRotation) {

@@ -91,6 +91,29 @@ TEST(ObjLoaderTest, BrokenObjNamesFileAndFace) {
   EXPECT_NE(message.find("no faces"), std::string::npos) << message;
 }
 
+TEST(ObjLoaderTest, NumbersThatDoNotParseOrAreNotFiniteAreErrors) {
+  testing::TempDir dir;
+  for (const char* vertex : {"v nan 0 0", "v abc 0 0", "v 1e999 0 0", "v 0 0", "v 0x 1 2"}) {
+    SCOPED_TRACE(vertex);
+    WriteText(dir.path() / "v.obj", std::string(vertex) + "\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 2 3 4\n");
+    const std::string message = ErrorOf([&] { LoadObjScene(dir.path() / "v.obj"); });
+    EXPECT_NE(message.find("v.obj:1: v: expected"), std::string::npos) << message;
+  }
+  WriteText(dir.path() / "ok.obj", "v +1 -2.5e1 0 # comment\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  EXPECT_NO_THROW(LoadObjScene(dir.path() / "ok.obj"));
+}
+
+TEST(ObjLoaderTest, MaterialColoursOutsideTheUnitIntervalAreErrors) {
+  testing::TempDir dir;
+  WriteText(dir.path() / "quad.obj", kQuadObj);
+  for (const char* kd : {"Kd 2 0 0", "Kd -0.1 0 0", "Kd nan 0 0", "Kd 1 1"}) {
+    SCOPED_TRACE(kd);
+    WriteText(dir.path() / "quad.mtl", std::string("newmtl tex\n") + kd + "\n");
+    const std::string message = ErrorOf([&] { LoadObjScene(dir.path() / "quad.obj"); });
+    EXPECT_NE(message.find("quad.mtl:2: Kd: "), std::string::npos) << message;
+  }
+}
+
 TEST(ObjLoaderTest, MissingTextureNamesMaterialFieldAndTexture) {
   testing::TempDir dir;
   WriteText(dir.path() / "quad.mtl", "newmtl tex\nKd 1 1 1\nmap_Kd missing_texture.png\n");
