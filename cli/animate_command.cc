@@ -10,7 +10,7 @@ namespace rayspace::cli {
 namespace {
 
 void Add(CLI::App& app) {
-  auto* job = new apps::AnimationJob();  // lives as long as the process
+  auto* job = Keep(apps::AnimationJob());
   app.add_option("spec", job->spec, "Animation spec JSON (see docs: turntable)")->required();
   app.add_option("-o,--output", job->output_dir,
                  "Output directory (frames and report.json); must be new or empty")

@@ -48,7 +48,7 @@ void AddPathCommands(CLI::App& calib) {
     bool depth = false;
     fs::path output;
   };
-  auto* flight_state = new Flight();  // lives as long as the process
+  auto* flight_state = Keep(Flight());
   CLI::App* flight = path->add_subcommand(
       "flight", "Flight path: line, arc or Catmull-Rom curve through waypoints");
   auto& f = *flight_state;
@@ -101,7 +101,7 @@ void AddPathCommands(CLI::App& calib) {
     bool depth = false;
     fs::path output;
   };
-  auto* table_state = new Table();
+  auto* table_state = Keep(Table());
   auto& t = *table_state;
   CLI::App* table = path->add_subcommand("turntable", "Cameras on a circle around an object, looking at its centre");
   table->add_option("--center", t.center, "Object centre X,Y,Z [m]")->delimiter(',')->expected(3);
@@ -130,7 +130,7 @@ void AddShowCommand(CLI::App& calib) {
     bool check_files = false;
     int panel = 600;
   };
-  auto* state = new Show();
+  auto* state = Keep(Show());
   CLI::App* show = calib.add_subcommand("show", "Summary of a sequence file, and a plot of its cameras");
   show->add_option("sequence", state->input, "Sequence file (views.json)")->required();
   show->add_option("--plot", state->plot, "Write a PNG of the cameras from above and from the side");
@@ -153,7 +153,7 @@ void AddImportCommand(CLI::App& calib) {
     fs::path colmap, nerf, opencv, poses, images, output;
     bool no_check_files = false;
   };
-  auto* state = new Import();
+  auto* state = Keep(Import());
   CLI::App* import = calib.add_subcommand(
       "import", "Convert a COLMAP model, a NeRF transforms.json or OpenCV intrinsics + poses to a sequence");
   auto* colmap = import->add_option("--colmap", state->colmap,
@@ -197,7 +197,7 @@ void AddCheckerboardCommand(CLI::App& calib) {
     fs::path output;
     bool quiet = false;
   };
-  auto* state = new Board();
+  auto* state = Keep(Board());
   auto& o = state->options;
   CLI::App* cmd = calib.add_subcommand("checkerboard", "Calibrate intrinsics from checkerboard images");
   cmd->add_option("--images", state->images, "Images or quoted glob patterns ('data/left*.jpg')")->required();

@@ -12,7 +12,10 @@
 // No math and no file formats live in cli/.
 #pragma once
 
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -25,6 +28,27 @@ struct Command {
 };
 
 bool RegisterCommand(Command command);
+
+// Option values: CLI11 binds options to variables that must outlive the parse.
+// Keep(value) moves `value` into storage owned by the command table (freed at
+// exit, so leak checkers see no leak) and returns a pointer to it.
+std::vector<std::shared_ptr<void>>& KeptOptionValues();
+template <typename T>
+T* Keep(T value) {
+  auto owned = std::make_shared<T>(std::move(value));
+  T* pointer = owned.get();
+  KeptOptionValues().push_back(std::move(owned));
+  return pointer;
+}
+
+// For options read into unsigned integers (seeds): CLI11 2.1 would wrap "-1" to
+// 2^64 - 1 without a word.
+inline const CLI::Validator kNotNegative(
+    [](std::string& value) {
+      return value.find('-') == std::string::npos ? std::string()
+                                                  : "must not be negative, got " + value;
+    },
+    "UINT");
 
 // -j/--threads N (0 = all cores) and -q/--quiet on a subcommand. The values take
 // effect (TBB, OpenCV, OpenImageIO, Ceres thread counts; progress bars) before the

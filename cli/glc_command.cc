@@ -18,7 +18,7 @@ struct ClassifyState {
 
 void AddGlcCommand(CLI::App& app) {
   app.require_subcommand(1);
-  auto* state = new ClassifyState();  // lives as long as the process
+  auto* state = Keep(ClassifyState());
   CLI::App* classify = app.add_subcommand(
       "classify",
       "Classify GLCs given by three generator rays (paper Table 1): type, centre, slits "

@@ -38,13 +38,18 @@ void ApplyCommonOptions(const CommonOptions& options) {
 
 }  // namespace
 
+std::vector<std::shared_ptr<void>>& KeptOptionValues() {
+  static std::vector<std::shared_ptr<void>> values;
+  return values;
+}
+
 bool RegisterCommand(Command command) {
   Commands().push_back(std::move(command));
   return true;
 }
 
 CommonOptions& AddCommonOptions(CLI::App& subcommand) {
-  auto* options = new CommonOptions();  // lives as long as the process
+  auto* options = Keep(CommonOptions());
   subcommand.add_option("-j,--threads", options->threads, "Threads (0 = all cores)")
       ->capture_default_str();
   subcommand.add_flag("-q,--quiet", options->quiet, "No progress bars or logs");
@@ -71,12 +76,15 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
-    return app.exit(error) == 0 ? 0 : 2;
+    if (error.get_exit_code() == 0) return app.exit(error);  // --help, --version
+    // One line, like every other error (CLI11's own format takes two).
+    std::cerr << "rayspace: error: " << rayspace::FirstLine(error.what()) << " (see --help)\n";
+    return 2;
   } catch (const rayspace::InputError& error) {
-    std::cerr << "rayspace: error: " << error.what() << "\n";
+    std::cerr << "rayspace: error: " << rayspace::FirstLine(error.what()) << "\n";
     return 2;
   } catch (const std::exception& error) {
-    std::cerr << "rayspace: failure: " << error.what() << "\n";
+    std::cerr << "rayspace: failure: " << rayspace::FirstLine(error.what()) << "\n";
     return 1;
   }
   return 0;

@@ -11,11 +11,11 @@ namespace rayspace::cli {
 namespace {
 
 void Add(CLI::App& app) {
-  auto* job = new apps::RenderJob();  // lives as long as the process
-  auto* layout_map = new std::string();
-  auto* ground_truth = new std::string();
-  auto* export_rays = new std::string();
-  auto* samples = new int(1);
+  auto* job = Keep(apps::RenderJob());
+  auto* layout_map = Keep(std::string());
+  auto* ground_truth = Keep(std::string());
+  auto* export_rays = Keep(std::string());
+  auto* samples = Keep(int(1));
   app.add_option("layout", job->layout, "Layout JSON (see docs: layout format)")->required();
   app.add_option("-o,--output", job->output, "Output image (PNG 8/16-bit, TIFF 16-bit, EXR)")
       ->required();
@@ -26,7 +26,7 @@ void Add(CLI::App& app) {
                  "Also write per-pixel rays: 6-channel float EXR (origin xyz, direction xyz)");
   CLI::Option* samples_option = app.add_option(
       "--samples", *samples, "Supersampling per axis, 1-16 (default: the layout's)");
-  auto* pixel_type = new std::string();
+  auto* pixel_type = Keep(std::string());
   app.add_option("--pixel-type", *pixel_type,
                  "Output pixel type: uint8, uint16, half, float (default: PNG uint8, TIFF "
                  "uint16, EXR half)")

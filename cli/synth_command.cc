@@ -14,7 +14,9 @@ void AddOutputOptions(CLI::App& app, scene::SynthOutputOptions& output, uint64_t
   app.add_option("--scene", scene_name,
                  "Built-in scene (city, teapot, figure, turntable) or an .obj file")
       ->capture_default_str();
-  app.add_option("--seed", seed, "Seed of the procedural scene")->capture_default_str();
+  app.add_option("--seed", seed, "Seed of the procedural scene")
+      ->check(kNotNegative)
+      ->capture_default_str();
   app.add_option("-o,--output", output.directory, "Output directory")->required();
   app.add_option("-s,--supersampling", output.supersampling,
                  "Samples per pixel per axis (1-16)")->capture_default_str();
@@ -37,12 +39,12 @@ void AddFlight(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
       "flight", "Fly over a scene (default: the procedural city) and render images, depth "
                 "maps and views.json");
-  auto* options = new scene::FlightSynthOptions();  // lives as long as the process
-  auto* from = new std::vector<double>{options->path.from.x(), options->path.from.y()};
-  auto* to = new std::vector<double>{options->path.to.x(), options->path.to.y()};
-  auto* arc_center = new std::vector<double>{0, 0};
-  auto* waypoints = new std::vector<double>();
-  auto* shape = new std::string("line");
+  auto* options = Keep(scene::FlightSynthOptions());
+  auto* from = Keep(std::vector<double>{options->path.from.x(), options->path.from.y()});
+  auto* to = Keep(std::vector<double>{options->path.to.x(), options->path.to.y()});
+  auto* arc_center = Keep(std::vector<double>{0, 0});
+  auto* waypoints = Keep(std::vector<double>());
+  auto* shape = Keep(std::string("line"));
   AddOutputOptions(*app, options->output, options->seed, options->scene);
   calib::FlightPathOptions& path = options->path;
   app->add_option("--shape", *shape, "Path shape: line, arc or waypoints")
@@ -94,13 +96,13 @@ void AddTurntable(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
       "turntable", "Circle an object (default: the teapot) and render images, depth maps and "
                    "views.json");
-  auto* options = new scene::TurntableSynthOptions();
+  auto* options = Keep(scene::TurntableSynthOptions());
   calib::TurntableOptions& path = options->path;
   // Defaults framing the ~1 m built-in objects.
   path.radius = 3.5;
   path.image.horizontal_fov_deg = 40;
-  auto* center = new std::vector<double>{0, 0, 0};
-  auto* axis = new std::vector<double>{0, 0, 1};
+  auto* center = Keep(std::vector<double>{0, 0, 0});
+  auto* axis = Keep(std::vector<double>{0, 0, 1});
   AddOutputOptions(*app, options->output, options->seed, options->scene);
   app->add_option("--center", *center, "Turntable centre X Y Z (m)")->expected(3)
       ->capture_default_str();

@@ -1,0 +1,161 @@
+// Every command against bad input: exit code 2, exactly one `rayspace: error:`
+// line on stderr (no library chatter, no CLI11 two-line format), and nothing new,
+// changed or removed anywhere in the working folder (pre-existing outputs kept
+// byte for byte, no temporaries left).
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "tests/cli/cli_test_util.h"
+
+namespace rayspace::cli {
+namespace {
+
+using testing::fs::path;
+namespace fs = std::filesystem;
+
+constexpr const char* kBoardImage = "/usr/share/doc/opencv-doc/examples/data/left01.jpg";
+
+// A PNG whose header claims 60000 x 60000 pixels (and has no pixel data).
+std::string HugePngHeader() {
+  const auto be32 = [](uint32_t v) {
+    return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16),
+                       static_cast<char>(v >> 8), static_cast<char>(v)};
+  };
+  std::string chunk = "IHDR" + be32(60000) + be32(60000) + std::string("\x08\x02\x00\x00\x00", 5);
+  uint32_t crc = 0xffffffffu;
+  for (unsigned char c : chunk) {
+    crc ^= c;
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+  }
+  // An empty IDAT and IEND: the header reads, the pixels are missing.
+  const std::string tail = be32(0) + "IDAT" + std::string("\x35\xaf\x06\x1e", 4) + be32(0) +
+                           "IEND" + std::string("\xae\x42\x60\x82", 4);
+  return std::string("\x89PNG\r\n\x1a\n", 8) + be32(13) + chunk + be32(crc ^ 0xffffffffu) + tail;
+}
+
+// `text` with every `from` replaced by `to` (at least one).
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  EXPECT_NE(text.find(from), std::string::npos) << from;
+  for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
+    text.replace(at, from.size(), to);
+  }
+  return text;
+}
+
+// The working folder: inputs in in/, earlier outputs in out/ that must survive.
+void MakeInputs(const path& work, const path& logs) {
+  const testing::Run made = testing::Rayspace(
+      work, logs, "calib path flight --frames 2 --width 64 --height 48 -q -o in/views.json");
+  ASSERT_EQ(made.code, 0) << made.err;
+  const std::string views = testing::ReadFile(work / "in/views.json");
+  testing::WriteFile(work / "in/wide.json",
+                     Replace(views, "\"width\": 64", "\"width\": 4294967456"));
+  testing::WriteFile(work / "in/deep.json", std::string(100000, '[') + std::string(100000, ']'));
+  testing::WriteFile(work / "in/deep.yml",
+                     "%YAML:1.0\n---\na: " + std::string(100000, '[') + "\n");
+  testing::WriteFile(work / "in/cam.yml",
+                     "%YAML:1.0\n---\nimage_width: 64\nimage_height: 48\n"
+                     "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                     "   data: [ 50., 0., 32., 0., 50., 24., 0., 0., 1. ]\n");
+  testing::WriteFile(work / "in/poses.json",
+                     "{\"poses\": [{\"image\": \"a.png\", \"rvec\": [1e308, 1e308, 1e308], "
+                     "\"tvec\": [0, 0, 1]}]}");
+  testing::WriteFile(work / "in/nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  testing::WriteFile(work / "in/abc.obj", "v abc 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  testing::WriteFile(work / "in/huge.png", HugePngHeader());
+  // A texture cut short: libpng's own messages must not reach stderr.
+  testing::WriteFile(work / "in/cut.png", HugePngHeader().substr(0, 20));
+  testing::WriteFile(work / "in/cut.obj",
+                     "mtllib cut.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                     "usemtl a\nf 1/1 2/2 3/3\n");
+  testing::WriteFile(work / "in/cut.mtl", "newmtl a\nKd 1 1 1\nmap_Kd cut.png\n");
+  testing::WriteFile(work / "in/huge_view.json",
+                     Replace(views, "images/000000.png", "../in/huge.png"));
+  testing::WriteFile(work / "in/glc.json",
+                     testing::ReadFile(path(RAYSPACE_SOURCE_DIR) / "examples/glc/pinhole.json"));
+  testing::WriteFile(work / "in/wide_layout.json",
+                     "{\"version\": 1, \"sequence\": \"views.json\", \"output\": "
+                     "{\"width\": 4294967456, \"height\": 10}, \"fragments\": []}");
+  testing::WriteFile(work / "out/views.json", "earlier views\n");
+  testing::WriteFile(work / "out/plot.png", "earlier plot\n");
+  testing::WriteFile(work / "out/classes.json", "earlier classes\n");
+  testing::WriteFile(work / "out/cam.yml", "earlier calibration\n");
+  fs::create_directories(work / "out/folder.json");
+  fs::create_directories(work / "out/folder.png");
+}
+
+struct Case {
+  const char* what;
+  std::string args;
+};
+
+std::vector<Case> Cases() {
+  const std::string board = std::string("--images '") + kBoardImage + "' ";
+  return {
+      // CLI11's own errors, one line.
+      {"unknown option", "--no-such-option"},
+      {"unknown subcommand", "frobnicate"},
+      {"missing required option", "calib path flight"},
+      {"not a number", "calib path flight --frames abc -o out/views.json"},
+      {"int option above 2^31", "calib path flight --width 4294967456 -o out/views.json"},
+      // Limits.
+      {"frames above the limit", "calib path flight --frames 2000000000 -o out/views.json"},
+      {"width above the limit", "calib path flight --width 100000 -o out/views.json"},
+      {"turntable without frames", "calib path turntable --frames 0 -o out/views.json"},
+      {"huge plot panel",
+       "calib show in/views.json --plot out/plot.png --panel-size 200000"},
+      // Outputs that are folders.
+      {"output is a folder", "calib path flight --frames 3 -o out/folder.json"},
+      {"plot is a folder", "calib show in/views.json --plot out/folder.png"},
+      {"classify output is a folder", "glc classify in/glc.json -o out/folder.json"},
+      // Parsers.
+      {"deep JSON sequence", "calib show in/deep.json"},
+      {"wide integer in a sequence", "calib show in/wide.json"},
+      {"header claims 60000^2", "calib show --check-files in/huge_view.json"},
+      {"deep JSON classify", "glc classify in/deep.json -o out/classes.json"},
+      {"deep JSON transforms", "calib import --nerf in/deep.json -o out/views.json"},
+      {"deep OpenCV YAML",
+       "calib import --opencv in/deep.yml --poses in/poses.json -o out/views.json"},
+      {"rvec 1e308", "calib import --opencv in/cam.yml --poses in/poses.json --no-check-files "
+                     "-o out/views.json"},
+      {"no COLMAP model", "calib import --colmap in -o out/views.json"},
+      {"deep layout", "render in/deep.json -o out/plot.png"},
+      {"wide layout", "render in/wide_layout.json -o out/plot.png"},
+      {"deep animation spec", "animate in/deep.json -o out/animation"},
+      // Checkerboard options OpenCV would throw on.
+      {"subpixel window larger than the image",
+       board + "--subpixel-window 100000 -o out/cam.yml"},
+      {"board larger than any image", board + "--board 5000x5000 -o out/cam.yml"},
+      {"infinite aspect ratio", board + "--fix-aspect-ratio inf -o out/cam.yml"},
+      // synth: rejected before any folder exists.
+      {"synth: NaN vertex", "synth turntable --scene in/nan.obj -o out/synth"},
+      {"synth: abc vertex", "synth turntable --scene in/abc.obj -o out/synth"},
+      {"synth: truncated PNG texture", "synth turntable --scene in/cut.obj -o out/synth"},
+      {"synth: negative seed", "synth flight --seed -1 -o out/synth"},
+      {"synth: width above the limit", "synth flight --width 100000 -o out/synth"},
+      {"synth: frames above the limit", "synth flight --frames 2000000000 -o out/synth"},
+      {"demo: negative seed", "demo --seed -1 -o out/demo"},
+      {"demo: width above 2^31", "demo --width 4294967456 -o out/demo"},
+  };
+}
+
+TEST(BadInput, EveryCommandExitsTwoWithOneLineAndTouchesNothing) {
+  testing::TempDir dir;
+  const path work = dir / "work", logs = dir / "logs";
+  fs::create_directories(work);
+  MakeInputs(work, logs);
+  const auto before = testing::Snapshot(work);
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(std::string(c.what) + ": rayspace " + c.args);
+    const testing::Run run = testing::Rayspace(work, logs, c.args);
+    EXPECT_EQ(run.code, 2) << run.err;
+    EXPECT_EQ(testing::LineCount(run.err), 1) << run.err;
+    EXPECT_EQ(run.err.rfind("rayspace: error: ", 0), 0u) << run.err;
+    EXPECT_EQ(testing::Difference(before, testing::Snapshot(work)), "");
+  }
+}
+
+}  // namespace
+}  // namespace rayspace::cli

@@ -1,0 +1,92 @@
+// SIGINT / SIGTERM in the middle of a run: the process ends as killed by the
+// signal and leaves nothing behind (no temporaries, no partial folders).
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "tests/cli/cli_test_util.h"
+
+namespace rayspace::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Starts `rayspace ARGS...` in `cwd`, output to /dev/null.
+pid_t Start(const fs::path& cwd, const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (chdir(cwd.c_str()) != 0) _exit(127);
+    FILE* null = std::fopen("/dev/null", "w");
+    if (null) {
+      dup2(fileno(null), 1);
+      dup2(fileno(null), 2);
+    }
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(RAYSPACE_BINARY));
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(RAYSPACE_BINARY, argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// Waits (polling, bounded) until `ready` holds or the process has ended.
+bool WaitFor(pid_t pid, const std::function<bool()>& ready) {
+  for (int i = 0; i < 6000; ++i) {  // at most ~10 minutes on a loaded machine
+    if (ready()) return true;
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
+}
+
+bool HasFileUnder(const fs::path& folder) {
+  std::error_code error;
+  if (!fs::is_directory(folder, error)) return false;
+  for (const auto& entry : fs::recursive_directory_iterator(folder, error)) {
+    if (entry.is_regular_file()) return true;
+  }
+  return false;
+}
+
+class Interrupt : public ::testing::TestWithParam<int> {};
+
+TEST_P(Interrupt, SynthIntoANewFolderLeavesNothing) {
+  testing::TempDir dir;
+  const fs::path work = dir / "work";
+  fs::create_directories(work);
+  testing::WriteFile(work / "keep.txt", "earlier\n");
+  const auto before = testing::Snapshot(work);
+  const pid_t pid = Start(work, {"synth", "flight", "--frames", "400", "--width", "160",
+                                 "--height", "120", "-s", "1", "-q", "-j", "1", "-o", "out/seq"});
+  ASSERT_GT(pid, 0);
+  // Interrupt once the run has written its first image (and so holds temporaries
+  // and a folder of its own).
+  const bool started = WaitFor(pid, [&] { return HasFileUnder(work / "out/seq/images"); });
+  ASSERT_TRUE(started) << "the run ended before it wrote anything";
+  ASSERT_EQ(kill(pid, GetParam()), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+  EXPECT_EQ(WTERMSIG(status), GetParam());
+  EXPECT_EQ(testing::Difference(before, testing::Snapshot(work)), "");
+}
+
+INSTANTIATE_TEST_SUITE_P(Signals, Interrupt, ::testing::Values(SIGINT, SIGTERM),
+                         [](const auto& info) {
+                           return std::string(info.param == SIGINT ? "SIGINT" : "SIGTERM");
+                         });
+
+}  // namespace
+}  // namespace rayspace::cli
