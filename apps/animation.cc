@@ -390,6 +390,8 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
   const std::filesystem::path staging =
       output_dir.parent_path() /
       ("." + output_dir.filename().string() + ".partial-" + std::to_string(::getpid()));
+  // Removed by the signal handler if the run is interrupted.
+  const io::InterruptCleanup staging_cleanup(staging, io::InterruptCleanup::Kind::kTree);
   std::filesystem::remove_all(staging);
   io::EnsureDirectory(staging);
   nlohmann::json report;
@@ -447,14 +449,29 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
                          {"seconds_per_frame", render_s / spec.frame_count}};
     io::WriteJsonFileAtomic(staging / "report.json", report);
 
-    // --- Move into place (same filesystem: renames).
-    io::EnsureDirectory(output_dir);
-    for (int f = 0; f < spec.frame_count; ++f) {
-      const std::string name = FrameFileName(spec.output_pattern, f);
-      std::filesystem::rename(staging / name, output_dir / name);
+    // --- Move into place (same filesystem: renames). A new or empty output
+    // folder is replaced by the staging folder in one rename, which fails if
+    // another run filled the folder meanwhile: of two runs into one new folder,
+    // one refuses. With --force the frames are renamed in one by one.
+    std::error_code error;
+    const bool replace_whole = !std::filesystem::exists(output_dir, error) ||
+                               std::filesystem::is_empty(output_dir, error);
+    if (replace_whole) {
+      std::filesystem::rename(staging, output_dir, error);
+      if (error) {
+        throw InputError("-o " + job.output_dir.string() +
+                         ": another run wrote into this directory meanwhile (" +
+                         error.message() + ")");
+      }
+    } else {
+      io::EnsureDirectory(output_dir);
+      for (int f = 0; f < spec.frame_count; ++f) {
+        const std::string name = FrameFileName(spec.output_pattern, f);
+        std::filesystem::rename(staging / name, output_dir / name);
+      }
+      std::filesystem::rename(staging / "report.json", output_dir / "report.json");
+      std::filesystem::remove_all(staging);
     }
-    std::filesystem::rename(staging / "report.json", output_dir / "report.json");
-    std::filesystem::remove_all(staging);
   } catch (...) {
     std::error_code ignored;
     std::filesystem::remove_all(staging, ignored);

@@ -134,6 +134,8 @@ DemoResult RunDemo(const DemoOptions& options) {
   // --- 0. Staging folder for the sequence (sibling of DIR). ------------------
   const fs::path staging =
       dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
+  // Removed by the signal handler if the run is interrupted.
+  const io::InterruptCleanup staging_cleanup(staging, io::InterruptCleanup::Kind::kTree);
   {
     std::error_code ignored;
     fs::remove_all(staging, ignored);

@@ -13,6 +13,7 @@
 #include "mosaic/io/tiling_report_json.h"
 #include "mosaic/io/layout_json.h"
 #include "calib/sequence.h"
+#include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "mosaic/layout.h"
 #include "lightfield/light_field.h"
@@ -182,24 +183,30 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
         {"within_triangle_mean_after", after.within_triangle_mean}};
     timings["sampling_fit_s"] = SecondsSince(start);
   }
+  // Every output is written to a temporary beside it and renamed into place only
+  // when all of them are complete: a failed or interrupted render leaves every
+  // earlier output as it was.
+  io::OutputGroup outputs;
   if (job.layout_map) {
-    io::WriteImage(*job.layout_map, mosaic::DrawLayoutMap(mesh, result.tiling), io::PixelType::kUint8);
+    io::WriteImage(outputs.Staged(*job.layout_map), mosaic::DrawLayoutMap(mesh, result.tiling),
+                   io::PixelType::kUint8);
   }
   start = Clock::now();
   render::RenderFiles files;
-  files.image = job.output;
+  files.image = outputs.Staged(job.output);
   files.image_type = job.pixel_type;
-  files.rays = job.export_rays;
+  if (job.export_rays) files.rays = outputs.Staged(*job.export_rays);
   result.panorama = render::RenderToFiles(mesh, light_field, &light_field, options, files);
   timings["render_s"] = SecondsSince(start);
   if (truth) {
     start = Clock::now();
     render::RenderFiles truth_files;
-    truth_files.image = *job.ground_truth;
+    truth_files.image = outputs.Staged(*job.ground_truth);
     truth_files.image_type = job.pixel_type;
     result.ground_truth = render::RenderToFiles(mesh, *truth, nullptr, options, truth_files);
     timings["ground_truth_s"] = SecondsSince(start);
   }
+  outputs.Commit();
 
   result.summary["output"] = {{"width", mesh.width}, {"height", mesh.height}};
   result.summary["mesh"] = {{"cell_px", mesh.cell_px},

@@ -32,6 +32,10 @@ inline constexpr int kMaxImageChannels = 16;
 inline constexpr int64_t kMaxOutputSide = 1 << 20;
 inline constexpr int64_t kMaxOutputPixels = int64_t{1} << 32;
 
+// Cells of a layout's ray mesh (output pixels / mesh.cell_px^2): about 200 bytes
+// each, so 2^24 cells is a few GiB.
+inline constexpr int64_t kMaxMeshCells = int64_t{1} << 24;
+
 // Views in a sequence, frames of a camera path or an animation.
 inline constexpr int64_t kMaxViews = 100000;
 inline constexpr int64_t kMaxFrames = 100000;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "base/error.h"
+#include "base/limits.h"
 #include "mosaic/fragment.h"
 
 namespace rayspace::mosaic {
@@ -43,9 +44,20 @@ void ValidateLayout(const Layout& layout) {
     throw InputError(top + "output: width and height must be at least 1, got " +
                      std::to_string(layout.width) + " x " + std::to_string(layout.height));
   }
+  limits::CheckOutputSize(layout.width, layout.height, top + "output");
   if (layout.cell_px < 1) {
     throw InputError(top + "mesh.cell_px: must be at least 1, got " +
                      std::to_string(layout.cell_px));
+  }
+  // The ray mesh holds a vertex per cell corner (and indexes them with int).
+  const int64_t cells = ((int64_t{layout.width} + layout.cell_px - 1) / layout.cell_px) *
+                        ((int64_t{layout.height} + layout.cell_px - 1) / layout.cell_px);
+  if (cells > limits::kMaxMeshCells) {
+    throw InputError(top + "mesh.cell_px: " + std::to_string(layout.cell_px) + " gives " +
+                     std::to_string(cells) + " mesh cells for the " +
+                     std::to_string(layout.width) + " x " + std::to_string(layout.height) +
+                     " output, more than " + std::to_string(limits::kMaxMeshCells) +
+                     "; use larger cells");
   }
   if (layout.supersampling < 1 || layout.supersampling > 16) {
     throw InputError(top + "supersampling: must be in 1..16, got " +
@@ -58,7 +70,9 @@ void ValidateLayout(const Layout& layout) {
   if (!std::isfinite(layout.radiance.plane_z)) {
     throw InputError(top + "radiance.plane_z: expected a finite number");
   }
-  if (!layout.uncovered_rgb.allFinite()) throw InputError(top + "uncovered: non-finite colour");
+  if (!(layout.uncovered_rgb.minCoeff() >= 0 && layout.uncovered_rgb.maxCoeff() <= 1)) {
+    throw InputError(top + "uncovered: colour components must be in [0, 1]");
+  }
   if (layout.frame) {
     const FrameSpec& frame = *layout.frame;
     if (!frame.origin.allFinite() || !frame.normal.allFinite() || !std::isfinite(frame.spacing)) {

@@ -78,6 +78,13 @@ void MakeInputs(const path& work, const path& logs) {
   testing::WriteFile(work / "in/wide_layout.json",
                      "{\"version\": 1, \"sequence\": \"views.json\", \"output\": "
                      "{\"width\": 4294967456, \"height\": 10}, \"fragments\": []}");
+  testing::WriteFile(work / "in/huge_layout.json",
+                     "{\"version\": 1, \"sequence\": \"views.json\", \"output\": "
+                     "{\"width\": 1000000, \"height\": 1000000}, \"fragments\": []}");
+  testing::WriteFile(work / "in/fine_layout.json",
+                     "{\"version\": 1, \"sequence\": \"views.json\", \"output\": "
+                     "{\"width\": 100000, \"height\": 10000}, \"mesh\": {\"cell_px\": 1}, "
+                     "\"fragments\": []}");
   testing::WriteFile(work / "out/views.json", "earlier views\n");
   testing::WriteFile(work / "out/plot.png", "earlier plot\n");
   testing::WriteFile(work / "out/classes.json", "earlier classes\n");
@@ -123,6 +130,8 @@ std::vector<Case> Cases() {
       {"no COLMAP model", "calib import --colmap in -o out/views.json"},
       {"deep layout", "render in/deep.json -o out/plot.png"},
       {"wide layout", "render in/wide_layout.json -o out/plot.png"},
+      {"output of 10^12 pixels", "render in/huge_layout.json -o out/plot.png"},
+      {"mesh of 10^9 cells", "render in/fine_layout.json -o out/plot.png"},
       {"deep animation spec", "animate in/deep.json -o out/animation"},
       // Checkerboard options OpenCV would throw on.
       {"subpixel window larger than the image",
