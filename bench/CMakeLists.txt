@@ -3,6 +3,6 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc
 foreach(source ${bench_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE rayspace_apps rayspace_lightfield rayspace_render rayspace_mosaic_io rayspace_mosaic rayspace_scene rayspace_calib
+  target_link_libraries(${name} PRIVATE rayspace_apps rayspace_lightfield rayspace_render rayspace_mosaic_io rayspace_mosaic rayspace_depth rayspace_scene rayspace_calib
     rayspace_glc benchmark::benchmark rayspace_warnings)
 endforeach()

@@ -285,6 +285,9 @@ Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::st
     if (const json* depth = io::OptionalField(entry, "depth", v_where)) {
       view.depth = ResolvePath(*depth, base_dir, v_where + ".depth");
     }
+    if (const json* confidence = io::OptionalField(entry, "confidence", v_where)) {
+      view.confidence = ResolvePath(*confidence, base_dir, v_where + ".confidence");
+    }
     if (const json* mask = io::OptionalField(entry, "mask", v_where)) {
       view.mask = ResolvePath(*mask, base_dir, v_where + ".mask");
     }
@@ -300,6 +303,9 @@ Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::st
 void CheckViewFiles(const View& view, std::string_view where) {
   CheckImageFile(view.image, view.camera, std::string(where) + ".image");
   if (view.depth) CheckImageFile(*view.depth, view.camera, std::string(where) + ".depth");
+  if (view.confidence) {
+    CheckImageFile(*view.confidence, view.camera, std::string(where) + ".confidence");
+  }
   if (view.mask) CheckImageFile(*view.mask, view.camera, std::string(where) + ".mask");
 }
 
@@ -324,6 +330,7 @@ json SequenceToJson(const Sequence& sequence, const fs::path& base_dir_in) {
     entry["id"] = view.id;
     entry["image"] = RelativeText(view.image, base_dir);
     if (view.depth) entry["depth"] = RelativeText(*view.depth, base_dir);
+    if (view.confidence) entry["confidence"] = RelativeText(*view.confidence, base_dir);
     if (view.mask) entry["mask"] = RelativeText(*view.mask, base_dir);
     entry["width"] = view.camera.width;
     entry["height"] = view.camera.height;

@@ -13,6 +13,7 @@
 //       {"id": "000000",                     // optional, default: the index; unique
 //        "image": "images/000000.png",
 //        "depth": "depth/000000.exr",        // optional: float z along the optical axis, 0 = none
+//        "confidence": "confidence/000000.exr",  // optional: float in [0, 1] per depth pixel
 //        "mask": "masks/000000.png",         // optional
 //        "width": 640, "height": 480,
 //        "intrinsics": {"fx": 500, "fy": 500, "cx": 319.5, "cy": 239.5, "skew": 0,
@@ -30,8 +31,9 @@
 // fx/fy <= 0, principal point more than one image size outside the image,
 // |skew| > 10 fx, distortion size not 0/4/5/8, rotation not orthonormal
 // (|R^T R - I| > 1e-6) or det(R) != +1, bottom row not (0 0 0 1), duplicate ids,
-// missing image/depth/mask files, and image/depth/mask sizes that disagree with
-// the camera (read from the file header only).
+// missing image/depth/confidence/mask files, and their sizes where they disagree
+// with the camera (read from the file header only). "confidence" (written by
+// `rayspace depth`) is optional like "depth"; files without it read as before.
 #pragma once
 
 #include <filesystem>
@@ -64,6 +66,8 @@ struct View {
   Camera camera;
   std::filesystem::path image;  // absolute after load
   std::optional<std::filesystem::path> depth, mask;
+  // How much to trust each depth pixel, [0, 1] (estimated depth; none for exact depth).
+  std::optional<std::filesystem::path> confidence;
 };
 
 struct Sequence {
@@ -106,7 +110,7 @@ void ValidateCamera(const Camera& camera, std::string_view where);
 Eigen::Matrix4d Matrix4FromJson(const nlohmann::json& value, std::string_view where);
 Eigen::Isometry3d RigidPoseFromMatrix(const Eigen::Matrix4d& matrix, std::string_view where);
 
-// The file checks of LoadSequence for one view: image (and depth, mask if set)
+// The file checks of LoadSequence for one view: image (and depth, confidence, mask if set)
 // exist and their sizes match the camera; `where` is the view's field prefix.
 void CheckViewFiles(const View& view, std::string_view where);
 

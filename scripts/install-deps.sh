@@ -18,7 +18,7 @@ packages=(
   nlohmann-json3-dev   # sequence, layout and report files
   libtinyobjloader-dev # scene/: OBJ meshes
   libgtest-dev libgmock-dev libbenchmark-dev
-  opencv-doc           # real test images (chessboard left01..14.jpg)
+  opencv-doc           # real test images (chessboard left01..14.jpg, Middlebury aloe stereo pair)
   colmap               # tests: a model written by COLMAP itself
   clang libclang-rt-14-dev  # scripts/sanitize.sh, scripts/fuzz.sh: ASan/UBSan, libFuzzer
 )

@@ -139,6 +139,26 @@ TEST(SequenceValidation, MissingDepthFile) {
   EXPECT_CONTAINS(LoadError(dir, root), "views[0].depth: file not found");
 }
 
+TEST(Sequence, ConfidenceRoundTripsAndIsChecked) {
+  testing::TempDir dir;
+  json root = ValidJson(dir.path());
+  // Without "confidence" (older files): none.
+  testing::WriteText(dir / "views.json", root.dump());
+  EXPECT_FALSE(LoadSequence(dir / "views.json").views[0].confidence);
+  // With it: resolved, size-checked and written back relative.
+  io::WriteImage(dir / "confidence/a.exr", cv::Mat(48, 64, CV_32FC1, cv::Scalar(0.5)),
+                 io::PixelType::kFloat);
+  root["views"][0]["confidence"] = "confidence/a.exr";
+  testing::WriteText(dir / "views.json", root.dump());
+  const Sequence sequence = LoadSequence(dir / "views.json");
+  ASSERT_TRUE(sequence.views[0].confidence);
+  EXPECT_EQ(*sequence.views[0].confidence, (dir.path() / "confidence/a.exr").lexically_normal());
+  EXPECT_EQ(SequenceToJson(sequence, dir.path())["views"][0]["confidence"], "confidence/a.exr");
+  EXPECT_FALSE(SequenceToJson(sequence, dir.path())["views"][1].contains("confidence"));
+  root["views"][1]["confidence"] = "confidence/missing.exr";
+  EXPECT_CONTAINS(LoadError(dir, root), "views[1].confidence: file not found");
+}
+
 TEST(SequenceValidation, MissingField) {
   testing::TempDir dir;
   json root = ValidJson(dir.path());

@@ -1,0 +1,76 @@
+// The depth stage: a depth map and a confidence map for every view of a
+// sequence, from its images and cameras alone (multi-view stereo).
+//
+// Per view, in order:
+//  1. Candidate neighbours by baseline that share a frustum with the view, and
+//     the frustum's depth range (neighbours.h, depth_range.h), or the user's
+//     range.
+//  2. A coarse plane sweep (longest image side kCoarseSide px, twice the
+//     hypotheses) over that range, checked for consistency with the candidates'
+//     coarse maps: sample points of the view's scene.
+//  3. From those points: the final neighbours (shared field of view and
+//     triangulation angle) and the depth range (the points' 1 % .. 99 % inverse
+//     depth quantiles widened by 15 % of their span), unless the user gave one.
+//  4. The plane sweep at `scale` (plane_sweep.h: ZNCC over the window, best half
+//     of the neighbours, semi-global aggregation, sub-hypothesis refinement).
+//  5. The consistency check against the neighbours' maps (consistency.h), then
+//     resampling onto the view's own pixels (and lens distortion).
+// Depth is z along the optical axis in the sequence's units, 0 = unknown, as
+// `rayspace synth` writes it; confidence is the share of the view's neighbours
+// that confirm the depth.
+//
+// Images are read from the views' paths; `view.depth` is never read. Parallel
+// inside each view with TBB; the result does not depend on the thread count.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "calib/sequence.h"
+#include "depth/depth_range.h"
+#include "depth/neighbours.h"
+
+namespace rayspace::depth {
+
+inline constexpr int kCoarseSide = 160;
+
+// The speed/accuracy knobs (docs/depth.md lists their cost and effect).
+struct DepthOptions {
+  int neighbours = 4;         // views matched against each view, 1..16
+  int window = 7;             // ZNCC window side (px, odd, 3..31)
+  int hypotheses = 128;       // depth planes of the sweep, 8..1024
+  double scale = 1.0;         // sweep resolution as a fraction of the image size, (0, 1]
+  double consistency = 0.01;  // relative depth agreement a neighbour must confirm, (0, 1)
+  std::optional<std::pair<double, double>> depth_range;  // user NEAR FAR (m)
+  bool quiet = false;         // no progress bar
+};
+
+// Throws InputError naming the option ("--window: ...") for a value out of range.
+void CheckDepthOptions(const DepthOptions& options);
+
+struct ViewDepth {
+  cv::Mat depth;       // CV_32FC1, the camera's size; z (m), 0 = unknown
+  cv::Mat confidence;  // CV_32FC1, the camera's size, in [0, 1]; 0 where unknown
+  DepthRange range;    // the range swept
+  std::string range_source;  // "user", "coarse sweep" or "frustum"
+  std::vector<Neighbour> neighbours;
+  double coverage = 0;  // share of the view's pixels with a depth
+};
+
+struct DepthEstimate {
+  std::vector<ViewDepth> views;  // one per sequence view, same order
+  nlohmann::json Report(const calib::Sequence& sequence) const;  // per-view summary
+};
+
+// `where` names the sequence in errors. Throws InputError for fewer than 2 views,
+// a view that shares no field of view with any other, bad options, or an
+// unreadable image.
+DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions& options,
+                            std::string_view where = "sequence");
+
+}  // namespace rayspace::depth

@@ -1,0 +1,95 @@
+// Helpers shared by the depth tests: temporary folders, a small synthetic city
+// flight with its true depth maps, running the CLI.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "calib/path.h"
+#include "calib/sequence.h"
+#include "scene/scene.h"
+#include "scene/synth.h"
+
+namespace rayspace::depth::testing {
+
+// A folder under the system temp dir, unique per test, removed at the end.
+class TempDir {
+ public:
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = std::filesystem::temp_directory_path() /
+            ("rayspace_depth_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
+             std::to_string(std::random_device{}()));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// A nadir flight along +x over the city at 80 m, image right = direction of
+// travel (the demo's flight), `frames` views `spacing` m apart centred on x = 0.
+// Returns the sequence as written (views.json in `dir`, true depth maps set).
+inline calib::Sequence SynthesizeCityFlight(const std::filesystem::path& dir, int width,
+                                            int height, int frames, double spacing) {
+  calib::FlightPathOptions path;
+  path.from = {-spacing * (frames - 1) / 2, 0};
+  path.to = {spacing * (frames - 1) / 2, 0};
+  path.altitude = 80;
+  path.frame_count = frames;
+  path.pitch_deg = 90;
+  path.heading_offset_deg = 90;
+  path.image.width = width;
+  path.image.height = height;
+  path.image.horizontal_fov_deg = 60;
+  static const std::unique_ptr<scene::Scene> city = scene::MakeBuiltinScene("city", 1);
+  calib::Sequence sequence;
+  sequence.kind = calib::SequenceKind::kFlightPath;
+  scene::SynthOutputOptions output;
+  output.directory = dir;
+  output.supersampling = 2;
+  output.quiet = true;
+  return scene::WriteSyntheticSequence(*city, calib::GenerateFlightPath(path),
+                                       std::move(sequence), output);
+}
+
+struct CommandResult {
+  int code = -1;
+  std::string out, err;
+};
+
+inline std::string ReadAll(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+inline CommandResult Rayspace(const TempDir& dir, const std::string& args) {
+  const std::string command = std::string("'") + RAYSPACE_BINARY + "' " + args + " > '" +
+                              (dir / "stdout").string() + "' 2> '" + (dir / "stderr").string() +
+                              "'";
+  const int status = std::system(command.c_str());
+  CommandResult run;
+  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.out = ReadAll(dir / "stdout");
+  run.err = ReadAll(dir / "stderr");
+  return run;
+}
+
+}  // namespace rayspace::depth::testing
