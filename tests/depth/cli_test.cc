@@ -41,8 +41,8 @@ TEST(DepthCli, WritesMapsAndSequenceAndLeavesTheInputAlone) {
   const fs::path views = dir / "seq/views.json";
   const std::string before = testing::ReadAll(views);
   const std::string image_before = testing::ReadAll(input.views[0].image);
-  const testing::CommandResult run =
-      testing::Rayspace(dir, "depth '" + views.string() + "' -o '" + (dir / "out").string() + "' -q -j 2");
+  const testing::CommandResult run = testing::Rayspace(
+      dir, "depth '" + views.string() + "' -o '" + (dir / "out").string() + "' -q -j 2");
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_EQ(run.err, "");
   EXPECT_EQ(testing::ReadAll(views), before);
@@ -74,8 +74,8 @@ TEST(DepthCli, WritesMapsAndSequenceAndLeavesTheInputAlone) {
   }
 
   // A non-empty output folder is refused.
-  const testing::CommandResult again =
-      testing::Rayspace(dir, "depth '" + views.string() + "' -o '" + (dir / "out").string() + "' -q");
+  const testing::CommandResult again = testing::Rayspace(
+      dir, "depth '" + views.string() + "' -o '" + (dir / "out").string() + "' -q");
   ExpectInputError(again, "not empty");
 }
 
@@ -84,8 +84,8 @@ fs::path WriteSequence(const testing::TempDir& dir, const std::vector<calib::Cam
   calib::Sequence sequence;
   sequence.views = calib::ViewsForCameras(cameras, dir.path(), false);
   for (const calib::View& view : sequence.views) {
-    io::WriteImage(view.image, cv::Mat(view.camera.height, view.camera.width, CV_8UC3,
-                                       cv::Scalar(90, 120, 60)),
+    io::WriteImage(view.image,
+                   cv::Mat(view.camera.height, view.camera.width, CV_8UC3, cv::Scalar(90, 120, 60)),
                    io::PixelType::kUint8);
   }
   calib::SaveSequence(sequence, dir / "views.json");
@@ -97,8 +97,7 @@ calib::Camera Nadir(double x) {
   camera.width = 64;
   camera.height = 48;
   camera.intrinsics = {50, 50, 31.5, 23.5, 0, {}};
-  camera.world_from_cam =
-      calib::LookAt({x, 0, 80}, {0, 0, -1}, {0, 1, 0});
+  camera.world_from_cam = calib::LookAt({x, 0, 80}, {0, 0, -1}, {0, 1, 0});
   return camera;
 }
 
@@ -106,8 +105,9 @@ TEST(DepthCli, OneViewIsAnInputError) {
   testing::TempDir dir;
   const fs::path views = WriteSequence(dir, {Nadir(0)});
   const fs::path out = dir / "out";
-  ExpectInputError(testing::Rayspace(dir, "depth '" + views.string() + "' -o '" + out.string() + "'"),
-                   "at least 2 views");
+  ExpectInputError(
+      testing::Rayspace(dir, "depth '" + views.string() + "' -o '" + out.string() + "'"),
+      "at least 2 views");
   ExpectNothingWritten(out);
 }
 
@@ -117,8 +117,9 @@ TEST(DepthCli, ViewsThatShareNoFieldOfViewAreAnInputError) {
   up.world_from_cam = calib::LookAt({5, 0, 80}, {0, 0, 1}, {0, 1, 0});  // looks at the sky
   const fs::path views = WriteSequence(dir, {Nadir(0), up});
   const fs::path out = dir / "out";
-  ExpectInputError(testing::Rayspace(dir, "depth '" + views.string() + "' -o '" + out.string() + "'"),
-                   "shares no field of view");
+  ExpectInputError(
+      testing::Rayspace(dir, "depth '" + views.string() + "' -o '" + out.string() + "'"),
+      "shares no field of view");
   ExpectNothingWritten(out);
 }
 
@@ -143,8 +144,9 @@ TEST(DepthCli, UnreadableImageIsAnInputError) {
     broken << "not a png";
   }
   const fs::path out = dir / "out";
-  ExpectInputError(testing::Rayspace(dir, "depth '" + views.string() + "' -o '" + out.string() + "'"),
-                   "000001.png");
+  ExpectInputError(
+      testing::Rayspace(dir, "depth '" + views.string() + "' -o '" + out.string() + "'"),
+      "000001.png");
   ExpectNothingWritten(out);
 }
 
@@ -152,12 +154,12 @@ TEST(DepthCli, BadKnobsAreInputErrors) {
   testing::TempDir dir;
   const fs::path views = WriteSequence(dir, {Nadir(0), Nadir(5)});
   const fs::path out = dir / "out";
-  for (const auto& [args, part] : std::vector<std::pair<std::string, std::string>>{
-           {"--window 4", "--window"},
-           {"--neighbours 0", "--neighbours"},
-           {"--hypotheses 2", "--hypotheses"},
-           {"--scale 0", "--scale"},
-           {"--consistency 1.5", "--consistency"}}) {
+  for (const auto& [args, part] :
+       std::vector<std::pair<std::string, std::string>>{{"--window 4", "--window"},
+                                                        {"--neighbours 0", "--neighbours"},
+                                                        {"--hypotheses 2", "--hypotheses"},
+                                                        {"--scale 0", "--scale"},
+                                                        {"--consistency 1.5", "--consistency"}}) {
     SCOPED_TRACE(args);
     ExpectInputError(
         testing::Rayspace(dir, "depth '" + views.string() + "' -o '" + out.string() + "' " + args),

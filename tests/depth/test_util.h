@@ -45,8 +45,8 @@ class TempDir {
 // A nadir flight along +x over the city at 80 m, image right = direction of
 // travel (the demo's flight), `frames` views `spacing` m apart centred on x = 0.
 // Returns the sequence as written (views.json in `dir`, true depth maps set).
-inline calib::Sequence SynthesizeCityFlight(const std::filesystem::path& dir, int width,
-                                            int height, int frames, double spacing) {
+inline calib::Sequence SynthesizeCityFlight(const std::filesystem::path& dir, int width, int height,
+                                            int frames, double spacing) {
   calib::FlightPathOptions path;
   path.from = {-spacing * (frames - 1) / 2, 0};
   path.to = {spacing * (frames - 1) / 2, 0};
@@ -64,8 +64,8 @@ inline calib::Sequence SynthesizeCityFlight(const std::filesystem::path& dir, in
   output.directory = dir;
   output.supersampling = 2;
   output.quiet = true;
-  return scene::WriteSyntheticSequence(*city, calib::GenerateFlightPath(path),
-                                       std::move(sequence), output);
+  return scene::WriteSyntheticSequence(*city, calib::GenerateFlightPath(path), std::move(sequence),
+                                       output);
 }
 
 struct CommandResult {
