@@ -77,17 +77,6 @@ void CheckOutput(const fs::path& dir) {
   }
 }
 
-// Removes the staging folder unless released.
-struct StagingGuard {
-  fs::path path;
-  bool armed = true;
-  ~StagingGuard() {
-    if (!armed) return;
-    std::error_code ignored;
-    fs::remove_all(path, ignored);
-  }
-};
-
 struct Psnr {
   double db = 0;
   int64_t pixels = 0;
@@ -134,14 +123,13 @@ DemoResult RunDemo(const DemoOptions& options) {
   // --- 0. Staging folder for the sequence (sibling of DIR). ------------------
   const fs::path staging =
       dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
-  // Removed by the signal handler if the run is interrupted.
-  const io::InterruptCleanup staging_cleanup(staging, io::InterruptCleanup::Kind::kTree);
   {
     std::error_code ignored;
     fs::remove_all(staging, ignored);
   }
-  io::EnsureDirectory(staging);
-  StagingGuard guard{staging};
+  // Created here, removed with everything in it when the run ends (its sequence
+  // has been moved into DIR by then) or is interrupted.
+  const io::OwnedDirectory staging_folder(staging);
 
   // --- 1. Synthesise the flight. ------------------------------------------
   auto start = Clock::now();

@@ -37,17 +37,6 @@ std::string FileStem(const std::string& id) {
   return stem;
 }
 
-// Removes the staging folder unless released.
-struct StagingGuard {
-  fs::path path;
-  bool armed = true;
-  ~StagingGuard() {
-    if (!armed) return;
-    std::error_code ignored;
-    fs::remove_all(path, ignored);
-  }
-};
-
 }  // namespace
 
 DepthJobResult RunDepthJob(const DepthJob& job) {
@@ -65,8 +54,8 @@ DepthJobResult RunDepthJob(const DepthJob& job) {
     std::error_code ignored;
     fs::remove_all(staging, ignored);
   }
-  io::EnsureDirectory(staging);
-  StagingGuard guard{staging};
+  // Removed with everything in it on failure or interrupt; kept once renamed into place.
+  io::OwnedDirectory staging_folder(staging);
   std::set<std::string> used;
   std::vector<std::string> stems;
   for (size_t i = 0; i < sequence.views.size(); ++i) {
@@ -102,7 +91,7 @@ DepthJobResult RunDepthJob(const DepthJob& job) {
     throw InputError("-o " + dir.string() + ": cannot move the results into place (" +
                      error.message() + ")");
   }
-  guard.armed = false;
+  staging_folder.Commit();
   for (size_t i = 0; i < sequence.views.size(); ++i) {
     sequence.views[i].depth = dir / "depth" / (stems[i] + ".exr");
     sequence.views[i].confidence = dir / "confidence" / (stems[i] + ".exr");
