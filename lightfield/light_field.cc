@@ -640,7 +640,9 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
         segment.x.push_back(spans[s].x + i * spans[s].step);
       }
     }
-    if (impl_->options.proxy == DepthProxy::kPlane) {
+    // (With k > 1 the bounds separate too few blocks of the tiler benchmark for
+    // the anchors to pay off: those rays get Select.)
+    if (impl_->options.proxy == DepthProxy::kPlane && impl_->options.views == 1) {
       impl_->PlaneSegment(segment, pinned, segment_out);
       continue;
     }
