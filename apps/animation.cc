@@ -7,6 +7,7 @@
 #include <cmath>
 #include <set>
 
+#include "apps/proxy_choice.h"
 #include "base/error.h"
 #include "base/stopwatch.h"
 #include "mosaic/io/layout_map.h"
@@ -357,26 +358,10 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     frames[f].mesh_s = SecondsSince(frame_start);
   }
 
-  lightfield::LightFieldOptions light_options;
-  light_options.views = animation.base.radiance.views;
-  light_options.plane_z = animation.base.radiance.plane_z;
-  light_options.cache_bytes = job.cache_bytes;
-  const bool all_depth =
-      std::all_of(animation.sequence.views.begin(), animation.sequence.views.end(),
-                  [](const calib::View& v) { return v.depth.has_value(); });
-  switch (animation.base.radiance.proxy) {
-    case mosaic::ProxyChoice::kAuto:
-      light_options.proxy = all_depth ? lightfield::DepthProxy::kDepthMaps : lightfield::DepthProxy::kPlane;
-      break;
-    case mosaic::ProxyChoice::kDepthMaps:
-      if (!all_depth) {
-        throw InputError(animation.base.where + ": radiance.proxy: depth_maps, but the sequence " +
-                         animation.base.sequence.string() + " has views without a depth map");
-      }
-      light_options.proxy = lightfield::DepthProxy::kDepthMaps;
-      break;
-    case mosaic::ProxyChoice::kPlane: light_options.proxy = lightfield::DepthProxy::kPlane; break;
-  }
+  const ProxyChoice proxy =
+      ChooseProxy(animation.base.radiance, animation.sequence, animation.base.where,
+                  animation.base.sequence.string(), job.cache_bytes);
+  const lightfield::LightFieldOptions& light_options = proxy.options;
   const lightfield::LightField light_field(animation.sequence, light_options);
   const double prepare_s = SecondsSince(start);
 
@@ -441,7 +426,7 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     report["frames"] = spec.frame_count;
     report["output"] = {{"width", animation.base.width}, {"height", animation.base.height}};
     report["mesh_update"] = "rebuild";
-    report["proxy"] = light_options.proxy == lightfield::DepthProxy::kDepthMaps ? "depth_maps" : "plane";
+    report["proxy"] = ProxyReport(proxy, light_field.Stats());
     report["violations_total"] = violations_total;
     report["frames_list"] = frames_list;
     report["timings"] = {{"prepare_s", prepare_s},

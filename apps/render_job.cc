@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 
+#include "apps/proxy_choice.h"
 #include "base/error.h"
 #include "base/stopwatch.h"
 #include "mosaic/io/layout_map.h"
@@ -102,25 +103,9 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   const mosaic::RayMesh& mesh = builder.mesh();
   timings["mesh_s"] = SecondsSince(start);
 
-  lightfield::LightFieldOptions light_options;
-  light_options.views = layout.radiance.views;
-  light_options.plane_z = layout.radiance.plane_z;
-  light_options.cache_bytes = job.cache_bytes;
-  const bool all_depth = std::all_of(sequence.views.begin(), sequence.views.end(),
-                                     [](const calib::View& v) { return v.depth.has_value(); });
-  switch (layout.radiance.proxy) {
-    case mosaic::ProxyChoice::kAuto:
-      light_options.proxy = all_depth ? lightfield::DepthProxy::kDepthMaps : lightfield::DepthProxy::kPlane;
-      break;
-    case mosaic::ProxyChoice::kDepthMaps:
-      if (!all_depth) {
-        throw InputError(layout.where + ": radiance.proxy: depth_maps, but the sequence " +
-                         layout.sequence.string() + " has views without a depth map");
-      }
-      light_options.proxy = lightfield::DepthProxy::kDepthMaps;
-      break;
-    case mosaic::ProxyChoice::kPlane: light_options.proxy = lightfield::DepthProxy::kPlane; break;
-  }
+  const ProxyChoice proxy = ChooseProxy(layout.radiance, sequence, layout.where,
+                                        layout.sequence.string(), job.cache_bytes);
+  const lightfield::LightFieldOptions& light_options = proxy.options;
 
   // Ground truth needs the synthetic scene the sequence was rendered from.
   std::unique_ptr<scene::Scene> truth;
@@ -216,7 +201,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   result.summary["tiling"] = mosaic::TilingReportToJson(result.tiling, 20);
   result.summary["panorama"] = StatsJson(result.panorama);
   if (result.ground_truth) result.summary["ground_truth"] = StatsJson(*result.ground_truth);
-  result.summary["proxy"] = light_options.proxy == lightfield::DepthProxy::kDepthMaps ? "depth_maps" : "plane";
+  result.summary["proxy"] = ProxyReport(proxy, light_field.Stats());
   result.summary["timings"] = timings;
   return result;
 }

@@ -162,8 +162,16 @@ struct LightField::Impl {
     double t = 0;            // ray parameter of the scene point
     Eigen::Vector2d pixel;   // in the view
   };
-  void Select(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& chosen,
+  // Returns true if the depth-map proxy found no surface and the plane answered
+  // instead (options.plane_fallback).
+  bool Select(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& chosen,
               std::vector<double>& weights) const;
+  // The candidates that see the ray's intersection with the plane, into `ranked`.
+  void RankOnPlane(const glc::Ray& ray, std::span<const int> candidates,
+                   std::vector<Candidate>& ranked) const;
+  // Adds a batch's plane fallbacks and its samples that no view sees to the totals.
+  void CountBatch(std::span<const scene::RaySample> out, int64_t fallbacks) const;
+  mutable std::atomic<int64_t> plane_fallbacks{0}, unseen_rays{0};
   // Select's last step: the k best of `ranked` (partially sorted in place) and
   // their ULR weights.
   void Weigh(std::vector<Candidate>& ranked, std::vector<Candidate>& chosen,
@@ -440,7 +448,31 @@ bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block
   return false;
 }
 
-void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned,
+void LightField::Impl::RankOnPlane(const glc::Ray& ray, std::span<const int> candidates,
+                                   std::vector<Candidate>& ranked) const {
+  const Eigen::Vector3d& d = ray.direction;
+  const double dz = d.z();
+  const double t_plane = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
+  if (!(t_plane > 0)) return;
+  const Eigen::Vector3d p_plane = ray.origin + t_plane * d;
+  for (int v : candidates) {
+    const ViewGeometry& g = geometry[v];
+    const Eigen::Vector3d pc = g.cam_from_world * (p_plane - g.center);
+    if (!(pc.z() > 0)) continue;
+    const Eigen::Vector2d px = CamToPixel(g, pc);
+    if (!InsideImage(g, px)) continue;
+    ranked.push_back({v, AngleBetween(d, p_plane - g.center), t_plane, px});
+  }
+}
+
+void LightField::Impl::CountBatch(std::span<const scene::RaySample> out, int64_t fallbacks) const {
+  const auto unseen = std::count_if(out.begin(), out.end(),
+                                    [](const scene::RaySample& s) { return s.alpha == 0; });
+  if (unseen > 0) unseen_rays += unseen;
+  if (fallbacks > 0) plane_fallbacks += fallbacks;
+}
+
+bool LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned,
                               std::vector<Candidate>& chosen,
                               std::vector<double>& weights) const {
   chosen.clear();
@@ -448,33 +480,24 @@ void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned,
   const int k = options.views;
   const std::span<const int> scratch = Candidates(ray);
   const Eigen::Vector3d d = ray.direction;
-  if (!(d.squaredNorm() > 0) || !d.allFinite() || !ray.origin.allFinite()) return;
+  if (!(d.squaredNorm() > 0) || !d.allFinite() || !ray.origin.allFinite()) return false;
+  bool fell_back = false;
 
   // Small (the candidates of one grid cell); reused from ray to ray of a thread
   // (an allocation per ray cost more than the plane proxy's projection).
   thread_local std::vector<Candidate> ranked;
   ranked.clear();
-  const double dz = d.z();
-  const double t_plane = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
-  const bool hits_plane = t_plane > 0;
-  const Eigen::Vector3d p_plane = ray.origin + t_plane * d;
-
   if (options.proxy == DepthProxy::kPlane) {
-    if (!hits_plane) return;
-    for (int v : scratch) {
-      const ViewGeometry& g = geometry[v];
-      const Eigen::Vector3d pc = g.cam_from_world * (p_plane - g.center);
-      if (!(pc.z() > 0)) continue;
-      const Eigen::Vector2d px = CamToPixel(g, pc);
-      if (!InsideImage(g, px)) continue;
-      ranked.push_back({v, AngleBetween(d, p_plane - g.center), t_plane, px});
-    }
+    RankOnPlane(ray, scratch, ranked);
   } else {
     // Pre-rank by the angle at a reference point (the plane point, or a point
     // at the views' typical distance for rays that miss the plane), then
     // intersect the best few views' depth surfaces.
-    Eigen::Vector3d reference = p_plane;
-    if (!hits_plane) reference = ray.origin + d.normalized() * 100.0;
+    const double dz = d.z();
+    const double t_plane = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
+    const Eigen::Vector3d reference = t_plane > 0
+                                          ? Eigen::Vector3d(ray.origin + t_plane * d)
+                                          : Eigen::Vector3d(ray.origin + d.normalized() * 100.0);
     thread_local std::vector<std::pair<double, int>> order;  // reused, like `ranked`
     order.clear();
     for (int v : scratch) {
@@ -513,8 +536,13 @@ void LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned,
       const double tolerance = 0.01 * (p_first - geometry[c.view].center).norm();
       return (c.t - t_first) * d.norm() > tolerance;
     });
+    if (ranked.empty() && options.plane_fallback) {
+      RankOnPlane(ray, scratch, ranked);
+      fell_back = !ranked.empty();
+    }
   }
   Weigh(ranked, chosen, weights);
+  return fell_back;
 }
 
 void LightField::Impl::Weigh(std::vector<Candidate>& ranked, std::vector<Candidate>& chosen,
@@ -604,10 +632,12 @@ void LightField::Sample(std::span<const glc::Ray> rays, std::span<scene::RaySamp
   Pinned pinned;
   std::vector<Impl::Candidate> chosen;
   std::vector<double> weights;
+  int64_t fallbacks = 0;
   for (size_t r = 0; r < rays.size(); ++r) {
-    impl_->Select(rays[r], pinned, chosen, weights);
+    fallbacks += impl_->Select(rays[r], pinned, chosen, weights) ? 1 : 0;
     out[r] = impl_->Blend(pinned, chosen, weights);
   }
+  impl_->CountBatch(out, fallbacks);
 }
 
 void LightField::SampleSpans(std::span<const render::RaySpan> spans,
@@ -617,6 +647,7 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
   std::vector<double> weights;
   thread_local Impl::Segment segment;
   size_t offset = 0;
+  int64_t fallbacks = 0;
   for (size_t first = 0, last; first < spans.size(); first = last) {
     // A segment: spans that continue one another along one sub-row.
     size_t count = spans[first].count;
@@ -647,11 +678,12 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
       continue;
     }
     for (size_t i = 0; i < count; ++i) {
-      impl_->Select(segment.rays[i], pinned, chosen, weights);
+      fallbacks += impl_->Select(segment.rays[i], pinned, chosen, weights) ? 1 : 0;
       segment_out[i] = impl_->Blend(pinned, chosen, weights);
     }
   }
   RAYSPACE_CHECK(offset == out.size(), "spans hold " << offset << " of " << out.size() << " samples");
+  impl_->CountBatch(out, fallbacks);
 }
 
 scene::RaySample LightField::Impl::Blend(Pinned& pinned, const std::vector<Candidate>& chosen,
@@ -991,7 +1023,8 @@ const LightFieldOptions& LightField::options() const { return impl_->options; }
 
 LightFieldStats LightField::Stats() const {
   std::lock_guard lock(impl_->mutex);
-  return {impl_->resident, impl_->peak, impl_->loads, impl_->hits};
+  return {impl_->resident, impl_->peak, impl_->loads, impl_->hits, impl_->plane_fallbacks.load(),
+          impl_->unseen_rays.load()};
 }
 
 }  // namespace rayspace::lightfield

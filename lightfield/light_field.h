@@ -78,6 +78,11 @@ struct LightFieldOptions {
   int views = 2;                          // k >= 1: views blended per ray
   DepthProxy proxy = DepthProxy::kPlane;
   double plane_z = 0;                     // kPlane (and candidate pre-selection)
+  // kDepthMaps: a ray that no view's depth map answers (unknown pixels of
+  // estimated, incomplete depth maps) is intersected with the plane instead of
+  // coming out transparent. Off for exact depth maps: there, no answer means
+  // the ray sees nothing (sky).
+  bool plane_fallback = false;
   size_t cache_bytes = size_t{512} << 20; // LRU budget for decoded images (> 0)
 };
 
@@ -86,6 +91,8 @@ struct LightFieldStats {
   size_t peak_resident_bytes = 0;  // maximum ever held
   int64_t loads = 0;               // blocks decoded (misses)
   int64_t hits = 0;                // block requests served from the LRU
+  int64_t plane_fallbacks = 0;     // kDepthMaps rays answered by the plane (plane_fallback)
+  int64_t unseen_rays = 0;         // rays that no view sees (alpha 0)
 };
 
 class LightField : public scene::RadianceSource,

@@ -564,6 +564,52 @@ TEST_F(LightFieldTest, AnUndecodableImageSaysWhy) {
   }
 }
 
+// Estimated depth maps are incomplete: where no view's map knows the depth, the
+// plane answers (plane_fallback), exactly as the plane proxy would, and the
+// rays are counted; without the fallback those rays see nothing.
+TEST_F(LightFieldTest, PlaneFallbackAnswersWhereNoDepthIsKnown) {
+  calib::Sequence unknown = *sequence_;
+  const fs::path folder = *dir_ / "unknown_depth";
+  fs::create_directories(folder);
+  for (auto& view : unknown.views) {
+    const cv::Mat zeros = cv::Mat::zeros(view.camera.height, view.camera.width, CV_32FC1);
+    view.depth = folder / (view.id + ".exr");
+    io::WriteImage(*view.depth, zeros, io::PixelType::kFloat);
+  }
+  std::vector<glc::Ray> rays;
+  const calib::Camera& camera = unknown.views[4].camera;
+  for (int y = 2; y < camera.height; y += 9) {
+    for (int x = 3; x < camera.width; x += 11) {
+      rays.push_back(calib::PixelToRay(camera, Eigen::Vector2d(x + 0.3, y + 0.6)));
+    }
+  }
+  LightFieldOptions plane;
+  plane.proxy = DepthProxy::kPlane;
+  std::vector<scene::RaySample> expected(rays.size());
+  LightField(unknown, plane).Sample(rays, expected);
+
+  LightFieldOptions depth = plane;
+  depth.proxy = DepthProxy::kDepthMaps;
+  std::vector<scene::RaySample> none(rays.size());
+  const LightField without(unknown, depth);
+  without.Sample(rays, none);
+  for (const auto& sample : none) EXPECT_EQ(sample.alpha, 0.0f);
+  EXPECT_EQ(without.Stats().unseen_rays, static_cast<int64_t>(rays.size()));
+  EXPECT_EQ(without.Stats().plane_fallbacks, 0);
+
+  depth.plane_fallback = true;
+  std::vector<scene::RaySample> out(rays.size());
+  const LightField with(unknown, depth);
+  with.Sample(rays, out);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    ASSERT_EQ(out[i].alpha, 1.0f) << i;
+    EXPECT_TRUE(out[i].rgb == expected[i].rgb) << i;
+    EXPECT_EQ(out[i].depth, expected[i].depth) << i;
+  }
+  EXPECT_EQ(with.Stats().plane_fallbacks, static_cast<int64_t>(rays.size()));
+  EXPECT_EQ(with.Stats().unseen_rays, 0);
+}
+
 TEST_F(LightFieldTest, BadInputsAreInputErrors) {
   auto expect_error = [](const calib::Sequence& sequence, const LightFieldOptions& options,
                          const std::string& fragment) {
