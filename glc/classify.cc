@@ -113,6 +113,32 @@ std::optional<GlcType> GlcTypeFromString(std::string_view name) {
   return std::nullopt;
 }
 
+std::array<NamedDecision, 7> NamedDecisions(const Classification& c) {
+  return {{{"direction_spread", &c.direction_spread},
+           {"waist", &c.waist},
+           {"collinear", &c.collinear},
+           {"singular_pencil", &c.singular_pencil},
+           {"edge_parallel", &c.edge_parallel},
+           {"double_root", &c.double_root},
+           {"zero_root", &c.zero_root}}};
+}
+
+TypeMargin ClassificationMargin(const Classification& c) {
+  TypeMargin result;
+  for (const NamedDecision& named : NamedDecisions(c)) {
+    const Decision& d = *named.decision;
+    if (!(d.tolerance > 0)) continue;  // not reached
+    const double m = d.Margin();
+    const double clearance =
+        d.IsZero() ? (m > 0 ? 1.0 / m : std::numeric_limits<double>::infinity()) : m;
+    if (result.decision.empty() || clearance < result.margin) {
+      result.margin = clearance;
+      result.decision = named.name;
+    }
+  }
+  return result;
+}
+
 std::optional<Classification> TryClassify(const Glc& glc) {
   Classification result;
   // --- 1. Positions at frame depth 0 and slopes; rounding levels. ---------------

@@ -33,6 +33,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <string_view>
 #include <vector>
@@ -116,6 +117,28 @@ struct Classification {
   std::optional<Eigen::Vector3d> direction;  // orthographic, world, unit
   std::vector<Line> slits;                   // 2 xslit, 1 pushbroom / pencil, world
 };
+
+// The decisions with their names ("direction_spread", "waist", "collinear",
+// "singular_pencil", "edge_parallel", "double_root", "zero_root"), in the order
+// they are made.
+struct NamedDecision {
+  std::string_view name;
+  const Decision* decision = nullptr;
+};
+std::array<NamedDecision, 7> NamedDecisions(const Classification& classification);
+
+// How clearly the type was decided: over the decisions that were reached, the
+// smallest factor by which a value clears its threshold, Margin() for a decision
+// taken as non-zero and 1 / Margin() for one taken as zero (infinite for an exact
+// zero). Always >= 1; near 1 the GLC sits on a type boundary (a change of the
+// order of the tolerance would change its type), and `decision` names the
+// boundary: e.g. "double_root" between xslit and pencil, "zero_root" between
+// xslit and pushbroom, "waist" between pinhole and the rest.
+struct TypeMargin {
+  double margin = std::numeric_limits<double>::infinity();
+  std::string_view decision;  // empty when no decision was reached
+};
+TypeMargin ClassificationMargin(const Classification& classification);
 
 // Classifies; none when the generators define no GLC: their (s,t,u,v) are
 // collinear or coincide in ray space (within the tolerance), or a number is not

@@ -10,7 +10,12 @@
 // (tested with eps = 1e-3).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <optional>
+#include <random>
+
 #include "glc/classify.h"
+#include "tests/glc/glc_cases.h"
 #include "tests/glc/glc_test_util.h"
 
 namespace rayspace::glc {
@@ -148,6 +153,50 @@ TEST(BoundaryTest, ExactBoundaryValuesAreDecidedZero) {
   EXPECT_EQ(ClassifyField(Make(0, 0, 0, 1)).type, GlcType::kPushbroom);
   EXPECT_EQ(ClassifyField(Make(0, 1, 0, 0)).type, GlcType::kTwistedOrthographic);
   EXPECT_EQ(ClassifyField(Make(0, 0, 0, 0)).direction_spread.Margin(), 0.0);
+}
+
+
+// ClassificationMargin: near 1 exactly where a sweep across a boundary changes type.
+TEST(BoundaryTest, ClassificationMarginIsSmallOnlyAtTheBoundary) {
+  const std::pair<Field, const char*> sweeps[] = {
+      {[](double e) { return Make(1 + e, 0, 0, 1); }, "waist"},  // pinhole -> xslit
+      {[](double e) { return Make(1, e, 0, 1); }, "waist"},      // pinhole -> pencil
+      {[](double e) { return Make(e, 0, 0, e); }, "direction_spread"},  // orthographic -> pinhole
+  };
+  for (const auto& [field, boundary] : sweeps) {
+    double previous_margin = 0;
+    std::optional<GlcType> previous_type;
+    int changes = 0;
+    for (double k = -14; k <= -5; k += 0.25) {
+      const Classification c = ClassifyField(field(std::pow(10.0, k)));
+      const TypeMargin m = ClassificationMargin(c);
+      ASSERT_GE(m.margin, 1.0);
+      if (k == -14) {
+        EXPECT_GT(m.margin, 1e3) << boundary;  // far inside the degenerate type
+      }
+      if (previous_type && *previous_type != c.type) {
+        // A step of 10^0.25 crossed the threshold: both sides within that of it.
+        ++changes;
+        EXPECT_LT(m.margin, 2.0) << boundary << " at 1e" << k;
+        EXPECT_LT(previous_margin, 2.0) << boundary << " at 1e" << k;
+        EXPECT_EQ(m.decision, boundary);
+      }
+      previous_type = c.type;
+      previous_margin = m.margin;
+    }
+    EXPECT_EQ(changes, 1) << boundary;
+  }
+}
+
+TEST(BoundaryTest, GenericGlcsHaveLargeMargins) {
+  std::mt19937_64 rng(31);
+  for (GlcType type : kAllGlcTypes) {
+    for (int trial = 0; trial < 50; ++trial) {
+      const TypeMargin m = ClassificationMargin(Classify(testing::RandomGlc(type, rng, true)));
+      EXPECT_GT(m.margin, 1e3) << ToString(type) << " " << m.decision;
+      EXPECT_FALSE(m.decision.empty());
+    }
+  }
 }
 
 }  // namespace
