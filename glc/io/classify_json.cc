@@ -1,6 +1,7 @@
 #include "glc/io/classify_json.h"
 
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <string>
 
@@ -112,53 +113,59 @@ ordered_json ClassificationToJson(const Classification& c, const ClassifyJsonOpt
     out["roots"] = std::move(roots);
     out["coefficients"] = ordered_json{{"a", c.a}, {"b", c.b}, {"c", c.c}, {"discriminant", c.discriminant}};
     ordered_json decisions = ordered_json::object();
-    const std::pair<const char*, const Decision*> named[] = {
-        {"direction_spread", &c.direction_spread}, {"waist", &c.waist},
-        {"collinear", &c.collinear},               {"singular_pencil", &c.singular_pencil},
-        {"edge_parallel", &c.edge_parallel},       {"double_root", &c.double_root},
-        {"zero_root", &c.zero_root}};
-    for (const auto& [name, decision] : named) {
-      if (decision->tolerance > 0) decisions[name] = ToJson(*decision);
+    for (const NamedDecision& named : NamedDecisions(c)) {
+      if (named.decision->tolerance > 0) {
+        decisions[std::string(named.name)] = ToJson(*named.decision);
+      }
     }
     out["decisions"] = std::move(decisions);
   }
   return out;
 }
 
-ordered_json ClassifyJson(const json& input, std::string_view source_name,
-                  const ClassifyJsonOptions& options) {
+Classification ClassifyCase(const Glc& glc, std::string_view where) {
+  const std::optional<Classification> c = TryClassify(glc);
+  if (!c) {
+    throw InputError(std::string(where) +
+                     "generators are collinear in ray space (a 1-parameter family of "
+                     "rays, not a GLC)");
+  }
+  return *c;
+}
+
+ordered_json MapCases(
+    const json& input, std::string_view source_name,
+    const std::function<ordered_json(const json&, const std::string&)>& per_case) {
   const std::string source(source_name);
-  auto classify_case = [&](const json& case_object, size_t index) {
+  auto one = [&](const json& case_object, size_t index) {
     const std::string where = source + ": case " + std::to_string(index) + ": ";
     if (!case_object.is_object()) {
       throw InputError(source + ": case " + std::to_string(index) +
                        ": expected an object with \"rays\"");
     }
-    const Glc glc = GlcFromJson(case_object, where);
-    const std::optional<Classification> c = TryClassify(glc);
-    if (!c) {
-      throw InputError(where +
-                       "generators are collinear in ray space (a 1-parameter family of "
-                       "rays, not a GLC)");
-    }
-    return ClassificationToJson(*c, options);
+    return per_case(case_object, where);
   };
-  if (input.is_object()) return classify_case(input, 0);
+  if (input.is_object()) return one(input, 0);
   if (!input.is_array()) {
     throw InputError(source + ": expected a case object or an array of case objects");
   }
   ordered_json out = ordered_json::array();
-  for (size_t i = 0; i < input.size(); ++i) out.push_back(classify_case(input[i], i));
+  for (size_t i = 0; i < input.size(); ++i) out.push_back(one(input[i], i));
   return out;
 }
 
-void ClassifyFile(const std::filesystem::path& input,
-                  const std::optional<std::filesystem::path>& output,
+ordered_json ClassifyJson(const json& input, std::string_view source_name,
                   const ClassifyJsonOptions& options) {
-  const std::string source = input == "-" ? std::string("<stdin>") : input.string();
-  // Syntax errors and numbers too large for a double (1e999) arrive as InputError.
-  const json data = json_io::ReadJsonFile(input);
-  const ordered_json result = ClassifyJson(data, source, options);
+  return MapCases(input, source_name, [&](const json& case_object, const std::string& where) {
+    return ClassificationToJson(ClassifyCase(GlcFromJson(case_object, where), where), options);
+  });
+}
+
+std::string SourceName(const std::filesystem::path& input) {
+  return input == "-" ? std::string("<stdin>") : input.string();
+}
+
+void WriteResult(const ordered_json& result, const std::optional<std::filesystem::path>& output) {
   if (output) {
     json_io::WriteTextFileAtomic(*output, result.dump(2) + "\n");
   } else {
@@ -166,6 +173,14 @@ void ClassifyFile(const std::filesystem::path& input,
     std::cout.flush();
     if (!std::cout) throw std::runtime_error("writing to stdout failed");
   }
+}
+
+void ClassifyFile(const std::filesystem::path& input,
+                  const std::optional<std::filesystem::path>& output,
+                  const ClassifyJsonOptions& options) {
+  // Syntax errors and numbers too large for a double (1e999) arrive as InputError.
+  const json data = json_io::ReadJsonFile(input);
+  WriteResult(ClassifyJson(data, SourceName(input), options), output);
 }
 
 }  // namespace rayspace::glc::io

@@ -19,7 +19,9 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <optional>
+#include <string>
 #include <string_view>
 
 #include <nlohmann/json.hpp>
@@ -43,6 +45,23 @@ nlohmann::ordered_json ClassificationToJson(const Classification& classification
 // Classifies every case of `input` (object or array); same shape out.
 nlohmann::ordered_json ClassifyJson(const nlohmann::json& input, std::string_view source_name,
                             const ClassifyJsonOptions& options);
+
+// Classify(glc), or InputError("<where>generators are collinear in ray space ...").
+Classification ClassifyCase(const Glc& glc, std::string_view where);
+
+// Applies `per_case(case_object, where)` to `input` (one case object, or an array
+// of them) with `where` = "<source>: case <i>: "; same shape out, same order.
+nlohmann::ordered_json MapCases(
+    const nlohmann::json& input, std::string_view source_name,
+    const std::function<nlohmann::ordered_json(const nlohmann::json&, const std::string&)>&
+        per_case);
+
+// "<stdin>" for "-", else the path: the source name of error messages.
+std::string SourceName(const std::filesystem::path& input);
+
+// Writes `result` as indented JSON atomically to `output`, or to stdout when none.
+void WriteResult(const nlohmann::ordered_json& result,
+                 const std::optional<std::filesystem::path>& output);
 
 // Reads `input` ("-" = stdin), classifies, and writes the result (indented JSON)
 // to `output` atomically, or to stdout when no output is given. Nothing is written

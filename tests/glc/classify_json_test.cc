@@ -5,29 +5,15 @@
 #include <gtest/gtest.h>
 
 #include "base/error.h"
+#include "tests/glc/json_error_util.h"
 
 namespace rayspace::glc::io {
 namespace {
 
 using nlohmann::json;
 
-std::string ErrorOf(const std::string& text) {
-  try {
-    ClassifyJson(json::parse(text), "in.json", {});
-  } catch (const InputError& error) {
-    return error.what();
-  }
-  return "";
-}
-
 void ExpectError(const std::string& text, const std::vector<std::string>& needles) {
-  const std::string message = ErrorOf(text);
-  ASSERT_FALSE(message.empty()) << "no error for " << text;
-  EXPECT_EQ(message.find('\n'), std::string::npos);
-  EXPECT_EQ(message.rfind("in.json: ", 0), 0u) << message;
-  for (const std::string& needle : needles) {
-    EXPECT_NE(message.find(needle), std::string::npos) << "'" << needle << "' not in: " << message;
-  }
+  testing::ExpectJsonInputError([](const json& input) { ClassifyJson(input, "in.json", {}); }, text, needles);
 }
 
 const char* kPencil = R"({"rays": [[0,0,0,0],[2,0,1,0],[1,2,0,1]]})";

@@ -89,5 +89,157 @@ TEST(ProjectTest, PointsOnTheSingularSetHaveNoUniqueRay) {
   EXPECT_FALSE(Project(epi, Eigen::Vector3d(0.1, 0.7, 0.3)).has_value());
 }
 
+
+// ProjectPoint: the `glc project` answer.
+
+Eigen::Vector3d Unit(std::mt19937_64& rng) {
+  std::normal_distribution<double> normal;
+  return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+}
+
+// A unit world vector perpendicular to `d`.
+Eigen::Vector3d Perpendicular(const Eigen::Vector3d& d, std::mt19937_64& rng) {
+  const Eigen::Vector3d u = d.normalized();
+  Eigen::Vector3d v = Unit(rng);
+  v -= v.dot(u) * u;
+  return v.normalized();
+}
+
+TEST(ProjectPointTest, RayPointsRoundTripForEveryType) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (GlcType type : kAllGlcTypes) {
+    if (type == GlcType::kEpi) continue;
+    int checked = 0;
+    for (int trial = 0; trial < 100; ++trial) {
+      Glc glc = RandomGlc(type, rng, trial % 2 == 0);
+      if (trial % 3 == 0) glc = Transformed(glc, RandomSimilarity(rng, trial % 4 ? 1e-3 : 1e3));
+      const Classification c = Classify(glc);
+      ASSERT_EQ(c.type, type);
+      const double a = 2 * unit(rng), b = 2 * unit(rng);
+      const double z = 3 * unit(rng);
+      bool near_root = false;
+      for (int r = 0; r < c.root_count; ++r) near_root |= std::abs(z - c.roots[r]) < 0.05;
+      if (near_root) continue;
+      const Eigen::Vector3d point = PointOnRay(glc, RayAt(glc, a, b), z);
+      const PointProjection p = ProjectPoint(glc, c, point);
+      ASSERT_EQ(p.status, PointStatus::kUnique) << ToString(type) << " trial " << trial;
+      EXPECT_NEAR(p.projection.a, a, 1e-9) << ToString(type);
+      EXPECT_NEAR(p.projection.b, b, 1e-9) << ToString(type);
+      ++checked;
+    }
+    EXPECT_GT(checked, 80) << ToString(type);
+  }
+}
+
+TEST(ProjectPointTest, TypesWithoutSingularSetProjectEveryPoint) {
+  std::mt19937_64 rng(22);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (GlcType type :
+       {GlcType::kOrthographic, GlcType::kTwistedOrthographic, GlcType::kBilinear}) {
+    for (int trial = 0; trial < 100; ++trial) {
+      const Glc glc = RandomGlc(type, rng, trial % 2 == 0);
+      const Classification c = Classify(glc);
+      const Eigen::Vector3d point(3 * unit(rng), 3 * unit(rng), 3 * unit(rng));
+      const PointProjection p = ProjectPoint(glc, c, point);
+      // A point far off to the side of a twisted orthographic or bilinear camera
+      // may need a ray beyond the 89.999 degree limit; none here at this size.
+      ASSERT_EQ(p.status, PointStatus::kUnique) << ToString(type);
+      EXPECT_LT(PointLineDistance(point, p.projection.ray), 1e-9 * (1 + point.norm()));
+    }
+  }
+}
+
+TEST(ProjectPointTest, PointsOnTheSingularSetAreSingular) {
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 60; ++trial) {
+    for (GlcType type :
+         {GlcType::kPinhole, GlcType::kXslit, GlcType::kPushbroom, GlcType::kPencil}) {
+      Glc glc = RandomGlc(type, rng, trial % 2 == 0);
+      if (trial % 3 == 0) glc = Transformed(glc, RandomSimilarity(rng, trial % 4 ? 1e-3 : 1e3));
+      const Classification c = Classify(glc);
+      ASSERT_EQ(c.type, type);
+      const double size = glc.frame.spacing;
+      if (c.center) {
+        const PointProjection p = ProjectPoint(glc, c, *c.center);
+        EXPECT_EQ(p.status, PointStatus::kSingular);
+        EXPECT_EQ(p.singular, SingularSet::kCenter);
+        // Off the centre at its depth: every ray there passes through the centre.
+        const Eigen::Vector3d normal = glc.frame.world_from_frame.linear().col(2);
+        const Eigen::Vector3d off = *c.center + 0.3 * size * Perpendicular(normal, rng);
+        EXPECT_EQ(ProjectPoint(glc, c, off).status, PointStatus::kNoRay);
+      }
+      for (size_t i = 0; i < c.slits.size(); ++i) {
+        const Line& slit = c.slits[i];
+        const Eigen::Vector3d on = slit.point + 2 * size * unit(rng) * slit.direction;
+        const PointProjection p = ProjectPoint(glc, c, on);
+        EXPECT_EQ(p.status, PointStatus::kSingular) << ToString(type) << " trial " << trial;
+        EXPECT_EQ(p.singular, SingularSet::kSlit);
+        EXPECT_EQ(p.slit, static_cast<int>(i));
+        // Beside the slit at its depth (slits are parallel to the planes).
+        const Eigen::Vector3d normal = glc.frame.world_from_frame.linear().col(2);
+        const Eigen::Vector3d beside = on + 0.3 * size * normal.cross(slit.direction).normalized();
+        EXPECT_EQ(ProjectPoint(glc, c, beside).status, PointStatus::kNoRay)
+            << ToString(type) << " trial " << trial;
+      }
+    }
+  }
+}
+
+// Points on a ray, close to a slit's or the centre's depth: still that ray.
+TEST(ProjectPointTest, PointsNearTheSingularSetRoundTrip) {
+  std::mt19937_64 rng(24);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    for (GlcType type :
+         {GlcType::kPinhole, GlcType::kXslit, GlcType::kPushbroom, GlcType::kPencil}) {
+      const Glc glc = RandomGlc(type, rng, trial % 2 == 0);
+      const Classification c = Classify(glc);
+      const double a = unit(rng), b = unit(rng);
+      const Eigen::Vector4d stuv = RayAt(glc, a, b);
+      for (int r = 0; r < c.root_count; ++r) {
+        // The pencil's double root makes the triangle's area quadratic in the
+        // distance: (a, b) are conditioned as 1 / distance^2 there.
+        const bool double_root = type == GlcType::kPencil;
+        for (double offset : {1e-2, 1e-3, 1e-4, 1e-6}) {
+          if (double_root && offset < 1e-3) continue;
+          const double z = c.roots[r] + (unit(rng) > 0 ? offset : -offset);
+          const Eigen::Vector3d point = PointOnRay(glc, stuv, z);
+          const PointProjection p = ProjectPoint(glc, c, point);
+          ASSERT_EQ(p.status, PointStatus::kUnique)
+              << ToString(type) << " trial " << trial << " offset " << offset;
+          const double tolerance = double_root ? 1e-12 / (offset * offset) : 1e-12 / offset;
+          EXPECT_NEAR(p.projection.a, a, tolerance) << ToString(type) << " offset " << offset;
+          EXPECT_NEAR(p.projection.b, b, tolerance) << ToString(type) << " offset " << offset;
+          EXPECT_LT(PointLineDistance(point, p.projection.ray), 1e-9)
+              << ToString(type) << " trial " << trial << " offset " << offset;
+        }
+      }
+    }
+  }
+}
+
+TEST(ProjectPointTest, EpiPointsAreOnItsPlaneOrReachNoRay) {
+  std::mt19937_64 rng(25);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    Glc glc = RandomGlc(GlcType::kEpi, rng, trial % 2 == 0);
+    if (trial % 3 == 0) glc = Transformed(glc, RandomSimilarity(rng, trial % 4 ? 1e-3 : 1e3));
+    const Classification c = Classify(glc);
+    ASSERT_EQ(c.type, GlcType::kEpi);
+    const Eigen::Vector3d in_plane = PointOnRay(glc, RayAt(glc, unit(rng), unit(rng)), unit(rng));
+    const PointProjection p = ProjectPoint(glc, c, in_plane);
+    EXPECT_EQ(p.status, PointStatus::kSingular);
+    EXPECT_EQ(p.singular, SingularSet::kEpiPlane);
+    // The plane's normal: perpendicular to two generators.
+    const std::array<Ray, 3> rays = testing::WorldRays(glc);
+    Eigen::Vector3d n = rays[0].direction.cross(rays[1].origin - rays[0].origin);
+    if (n.norm() < 1e-9 * rays[0].direction.norm()) n = rays[0].direction.cross(rays[1].direction);
+    const Eigen::Vector3d off = in_plane + 1e-3 * glc.frame.spacing * n.normalized();
+    EXPECT_EQ(ProjectPoint(glc, c, off).status, PointStatus::kNoRay);
+  }
+}
+
 }  // namespace
 }  // namespace rayspace::glc
