@@ -119,7 +119,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
                 const scene::RadianceSource& source, const RaySpanSource* span_source,
                 const ViewSampler* sampler,
                 const RenderOptions& options, int x0, int x1, int y0, int y1, int row_begin,
-                cv::Mat* rgba, cv::Mat* rays, RenderStats* stats) {
+                cv::Mat* rgba, cv::Mat* rays, cv::Mat* coverage, RenderStats* stats) {
   const int n = options.supersampling;
   const int tw = x1 - x0, th = y1 - y0;
   const int samples_per_pixel = n * n;
@@ -305,15 +305,18 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   const float inverse_count = 1.0f / static_cast<float>(samples_per_pixel);
   for (int py = 0; py < th; ++py) {
     auto* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin);
+    auto* out_coverage =
+        coverage != nullptr ? coverage->ptr<cv::Vec2f>(y0 + py - row_begin) : nullptr;
     for (int px = 0; px < tw; ++px) {
       const size_t base = (static_cast<size_t>(py) * tw + px) * samples_per_pixel;
       ++stats->pixels;
       if (kind[base] == kDirectCopy) {  // supersampling 1: written by CopyRow
         ++stats->copy_pixels;
+        if (out_coverage != nullptr) out_coverage[x0 + px] = cv::Vec2f(1.0f, out[x0 + px][3]);
         continue;
       }
       Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
-      float alpha = 0;
+      float alpha = 0, seen = 0;
       int covered = 0, copied = 0;
       for (int s = 0; s < samples_per_pixel; ++s) {
         const int8_t sample_kind = kind[base + s];
@@ -328,11 +331,16 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         const scene::RaySample& answer = values[base + s];
         rgb += answer.alpha * answer.rgb + (1.0f - answer.alpha) * uncovered_alpha * uncovered_rgb;
         alpha += answer.alpha + (1.0f - answer.alpha) * uncovered_alpha;
+        seen += answer.alpha;
         ++covered;
         copied += sample_kind;
       }
       out[x0 + px] = cv::Vec4f(rgb.x() * inverse_count, rgb.y() * inverse_count,
                                rgb.z() * inverse_count, alpha * inverse_count);
+      if (out_coverage != nullptr) {
+        out_coverage[x0 + px] = cv::Vec2f(covered * inverse_count, seen * inverse_count);
+      }
+      if (covered > 0 && seen == 0) ++stats->unseen_pixels;
       if (covered == 0) {
         ++stats->uncovered_pixels;
       } else if (copied == covered) {
@@ -417,6 +425,7 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
   // Every pixel is written by exactly one tile: no zero fill.
   result.rgba = cv::Mat(rows, mesh.width, CV_32FC4);
   if (options.export_rays) result.rays = cv::Mat(rows, mesh.width, CV_32FC(6), cv::Scalar::all(0));
+  if (options.export_coverage) result.coverage = cv::Mat(rows, mesh.width, CV_32FC2);
 
   // Tiles aligned to absolute multiples of tile_px so that strips and whole
   // images split work identically (not needed for correctness: every pixel is a
@@ -434,8 +443,9 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
     const int x0 = tx * t, x1 = std::min(mesh.width, x0 + t);
     const int y0 = std::max(row_begin, ty * t), y1 = std::min(row_end, ty * t + t);
     if (y0 < y1) {
-      RenderTile(mesh, jobs, first, source, span_source, sampler, options, x0, x1, y0, y1, row_begin,
-                 &result.rgba, options.export_rays ? &result.rays : nullptr, &tile_stats[tile]);
+      RenderTile(mesh, jobs, first, source, span_source, sampler, options, x0, x1, y0, y1,
+                 row_begin, &result.rgba, options.export_rays ? &result.rays : nullptr,
+                 options.export_coverage ? &result.coverage : nullptr, &tile_stats[tile]);
     }
     progress.Advance();
   });
@@ -489,6 +499,7 @@ RenderStats RenderToFiles(const mosaic::RayMesh& mesh, const scene::RadianceSour
       const RenderResult strip = RenderRows(mesh, source, sampler, strip_options, y, y1);
       image_writer.Write(y, y1, strip.rgba);
       if (rays_tmp) rays_writer.Write(y, y1, strip.rays);
+      if (files.on_strip) files.on_strip(y, strip);
       progress.Advance(y1 - y);
       total += strip.stats;
       total.copy_triangles = strip.stats.copy_triangles;

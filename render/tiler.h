@@ -32,6 +32,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -51,6 +52,7 @@ struct RenderOptions {
   Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();
   bool use_copy_path = true;          // false: every triangle by interpolated rays
   bool export_rays = false;           // fill RenderResult::rays
+  bool export_coverage = false;       // fill RenderResult::coverage
   // Sampling-plane weights w_i per mesh vertex (mosaic/sampling_plane.h; empty =
   // uniform in (s,t,u,v)): a pixel with barycentric coordinates a_i in its
   // triangle takes sum a_i w_i r_i / sum a_i w_i (projective in the pixel; both
@@ -65,7 +67,9 @@ struct RenderStats {
   int64_t pixels = 0;
   int64_t copy_pixels = 0;       // pixels whose samples went through the copy path
   int64_t ray_pixels = 0;        // pixels looked up by ray
-  int64_t uncovered_pixels = 0;  // pixels without any covered sample
+  int64_t uncovered_pixels = 0;  // pixels without any covered sample (outside every fragment)
+  int64_t unseen_pixels = 0;     // pixels with covered samples, none of which the source sees
+                                 // (a light field: no source view sees these rays)
   int64_t rays_sampled = 0;      // RadianceSource samples
   int64_t view_samples = 0;      // ViewSampler samples
   int64_t copy_triangles = 0;    // triangles of the mesh eligible for the copy path
@@ -77,6 +81,7 @@ struct RenderStats {
     copy_pixels += part.copy_pixels;
     ray_pixels += part.ray_pixels;
     uncovered_pixels += part.uncovered_pixels;
+    unseen_pixels += part.unseen_pixels;
     rays_sampled += part.rays_sampled;
     view_samples += part.view_samples;
     return *this;
@@ -88,6 +93,10 @@ struct RenderResult {
   cv::Mat rays;  // CV_32FC(6) if export_rays: origin xyz, unit direction xyz of the
                  // pixel-centre ray (copy path: the view's exact ray; else the
                  // interpolated 2PP ray, origin on the uv plane); zeros where uncovered
+  cv::Mat coverage;  // CV_32FC2 if export_coverage: per pixel, the fraction of its samples
+                     // in covered triangles, and the source's alpha summed over its samples
+                     // divided by their count (the fraction the source sees), whatever the
+                     // uncovered policy (apps/accuracy.h tells holes apart with it)
   RenderStats stats;
 };
 
@@ -106,6 +115,9 @@ struct RenderFiles {
   std::filesystem::path image;              // PNG / TIFF / EXR / ... (RGBA)
   std::optional<io::PixelType> image_type;  // none: io::DefaultPixelTypeFor(image)
   std::optional<std::filesystem::path> rays;  // 6-channel float EXR (see RenderResult::rays)
+  // Called with every strip (rows [row_begin, row_begin + strip.rgba.rows)) after it
+  // is written, in row order: e.g. to measure accuracy without reading files back.
+  std::function<void(int row_begin, const RenderResult& strip)> on_strip;
 };
 
 // Renders strip by strip (options.strip_rows rows at a time) and writes each strip
