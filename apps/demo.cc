@@ -11,6 +11,7 @@
 #include <system_error>
 #include <vector>
 
+#include "apps/accuracy.h"
 #include "base/error.h"
 #include "base/stopwatch.h"
 #include "mosaic/io/layout_map.h"
@@ -75,40 +76,6 @@ void CheckOutput(const fs::path& dir) {
       throw InputError("-o " + dir.string() + ": directory is not writable");
     }
   }
-}
-
-struct Psnr {
-  double db = 0;
-  int64_t pixels = 0;
-  double mse = 0;
-};
-
-Psnr ComputePsnr(const cv::Mat& image, const cv::Mat& truth, const cv::Mat& mask) {
-  double sum = 0;
-  int64_t n = 0;
-  for (int y = 0; y < image.rows; ++y) {
-    const auto* a = image.ptr<cv::Vec4f>(y);
-    const auto* b = truth.ptr<cv::Vec4f>(y);
-    const auto* m = mask.ptr<uint8_t>(y);
-    for (int x = 0; x < image.cols; ++x) {
-      if (!m[x]) continue;
-      for (int c = 0; c < 3; ++c) {
-        const double d = std::clamp(a[x][c], 0.0f, 1.0f) - std::clamp(b[x][c], 0.0f, 1.0f);
-        sum += d * d;
-      }
-      ++n;
-    }
-  }
-  Psnr p;
-  p.pixels = n;
-  if (n == 0) return p;
-  p.mse = sum / (3.0 * n);
-  p.db = p.mse > 0 ? 10 * std::log10(1.0 / p.mse) : 99.0;
-  return p;
-}
-
-nlohmann::json PsnrJson(const Psnr& p) {
-  return {{"psnr_db", p.db}, {"pixels", p.pixels}, {"mse", p.mse}};
 }
 
 }  // namespace
@@ -240,6 +207,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   render_options.supersampling = 1;
   render_options.quiet = options.quiet;
   render_options.export_rays = true;
+  render_options.export_coverage = true;  // accuracy: holes and edges told apart
   start = Clock::now();
   lightfield::LightFieldOptions depth_options;
   depth_options.proxy = lightfield::DepthProxy::kDepthMaps;
@@ -267,23 +235,19 @@ DemoResult RunDemo(const DemoOptions& options) {
 
   // --- 5. Accuracy. --------------------------------------------------------
   start = Clock::now();
-  cv::Mat all(mesh.height, mesh.width, CV_8U, cv::Scalar(0));
-  cv::Mat pinhole = all.clone(), transition = all.clone();
-  int64_t holes = 0;
-  double pinhole_max_abs = 0;  // vs the source view's own pixels, 8-bit units
+  const PixelLabels labels = LabelPixels(mesh, tiling, render_options.use_copy_path);
+  const AccuracyReport accuracy =
+      MeasureAccuracy(panorama.rgba, panorama.coverage, truth.rgba, truth.coverage, labels);
+  const AccuracyReport plane_accuracy =
+      MeasureAccuracy(plane.rgba, plane.coverage, truth.rgba, truth.coverage, labels);
+  double pinhole_max_abs = 0;  // copied pixels vs the source view's own pixels, 8-bit units
   std::vector<cv::Mat> key_images(keys.size());
   for (int y = 0; y < mesh.height; ++y) {
     for (int x = 0; x < mesh.width; ++x) {
-      if (truth.rgba.at<cv::Vec4f>(y, x)[3] < 0.999f) continue;  // not fully covered
-      all.at<uint8_t>(y, x) = 1;
-      if (panorama.rgba.at<cv::Vec4f>(y, x)[3] < 0.5f) ++holes;
-      const int tri = mosaic::TriangleAt(mesh, x, y);
-      const int copy = mosaic::CopyFragment(mesh, tri);
-      if (copy < 0) {
-        transition.at<uint8_t>(y, x) = 1;
+      if (!labels.copy.at<uint8_t>(y, x) || panorama.coverage.at<cv::Vec2f>(y, x)[0] < 1.0f) {
         continue;
       }
-      pinhole.at<uint8_t>(y, x) = 1;
+      const int copy = mosaic::CopyFragment(mesh, mosaic::TriangleAt(mesh, x, y));
       // The copy is a warp by an integer translation: the very source pixel.
       cv::Mat& image = key_images[copy];
       if (image.empty()) {
@@ -301,26 +265,26 @@ DemoResult RunDemo(const DemoOptions& options) {
       }
     }
   }
-  const Psnr psnr_all = ComputePsnr(panorama.rgba, truth.rgba, all);
-  const Psnr psnr_pinhole = ComputePsnr(panorama.rgba, truth.rgba, pinhole);
-  const Psnr psnr_transition = ComputePsnr(panorama.rgba, truth.rgba, transition);
-  const Psnr plane_all = ComputePsnr(plane.rgba, truth.rgba, all);
-  const Psnr plane_transition = ComputePsnr(plane.rgba, truth.rgba, transition);
   timings["accuracy_s"] = SecondsSince(start);
 
   nlohmann::json report;
-  report["psnr_db"] = psnr_all.db;
-  report["psnr_db_plane_proxy"] = plane_all.db;
-  report["covered_pixels"] = psnr_all.pixels;
-  report["light_field_holes"] = holes;
-  report["accuracy"] = {
-      {"depth_maps",
-       {{"all", PsnrJson(psnr_all)},
-        {"pinhole_regions", PsnrJson(psnr_pinhole)},
-        {"transition_regions", PsnrJson(psnr_transition)}}},
-      {"plane_z0",
-       {{"all", PsnrJson(plane_all)}, {"transition_regions", PsnrJson(plane_transition)}}},
-      {"pinhole_vs_source_max_abs_8bit", pinhole_max_abs}};
+  // The headline is the transition bands: the blended (cross-slit) regions that
+  // the light field resamples; copied pinhole regions are the source pixels.
+  auto db = [](const RegionAccuracy& r) {
+    return r.psnr_db ? nlohmann::json(*r.psnr_db) : nlohmann::json();
+  };
+  report["psnr_db"] = db(accuracy.ray_lookup);
+  report["psnr_db_region"] = "transition bands (ray-looked-up pixels of the blended regions)";
+  report["psnr_db_all_pixels"] = db(accuracy.all);
+  report["psnr_db_copied_regions"] = db(accuracy.copied);
+  report["psnr_db_plane_proxy"] = db(plane_accuracy.ray_lookup);
+  report["psnr_db_plane_proxy_all_pixels"] = db(plane_accuracy.all);
+  report["depth"] = "depth maps ray traced in the synthetic scene (exact, not estimated)";
+  report["covered_pixels"] = accuracy.all.pixels;
+  report["light_field_holes"] = accuracy.unseen_compared;
+  report["accuracy"] = {{"depth_maps", ToJson(accuracy)},
+                        {"plane_z0", ToJson(plane_accuracy)},
+                        {"pinhole_vs_source_max_abs_8bit", pinhole_max_abs}};
   nlohmann::json per_type = nlohmann::json::object();
   for (glc::GlcType type : glc::kAllGlcTypes) {
     per_type[std::string(glc::ToString(type))] = tiling.counts[static_cast<int>(type)];
@@ -340,7 +304,8 @@ DemoResult RunDemo(const DemoOptions& options) {
                            {"block_loads", depth_stats.loads}};
   report["render_stats"] = {{"copy_pixels", panorama.stats.copy_pixels},
                             {"ray_pixels", panorama.stats.ray_pixels},
-                            {"uncovered_pixels", panorama.stats.uncovered_pixels}};
+                            {"uncovered_pixels", panorama.stats.uncovered_pixels},
+                            {"unseen_pixels", panorama.stats.unseen_pixels}};
   report["options"] = {{"seed", options.seed},
                        {"altitude_m", options.altitude},
                        {"frame_spacing_m", spacing},

@@ -16,6 +16,7 @@
 #include "calib/sequence.h"
 #include "io/atomic_file.h"
 #include "io/image_io.h"
+#include "io/json_io.h"
 #include "mosaic/layout.h"
 #include "lightfield/light_field.h"
 #include "mosaic/ray_mesh.h"
@@ -47,6 +48,7 @@ void CheckImagePath(const std::filesystem::path& path, const std::string& option
 nlohmann::json StatsJson(const render::RenderStats& s) {
   return {{"pixels", s.pixels},           {"copy_pixels", s.copy_pixels},
           {"ray_pixels", s.ray_pixels},   {"uncovered_pixels", s.uncovered_pixels},
+          {"unseen_pixels", s.unseen_pixels},
           {"rays_sampled", s.rays_sampled}, {"view_samples", s.view_samples},
           {"copy_triangles", s.copy_triangles}};
 }
@@ -62,6 +64,13 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     }
   }
   if (job.ground_truth) CheckImagePath(*job.ground_truth, "--ground-truth");
+  if (job.report && Lower(job.report->extension().string()) != ".json") {
+    throw InputError("--report " + job.report->string() + ": expected a .json file");
+  }
+  if (job.quality && !job.trade_table) {
+    throw InputError("--quality: needs --trade FILE (a trade.json written by `rayspace trade` "
+                     "for this layout)");
+  }
   if (job.pixel_type == io::PixelType::kHalf || job.pixel_type == io::PixelType::kFloat) {
     for (const auto* path : {&job.output, job.ground_truth ? &*job.ground_truth : nullptr}) {
       if (path != nullptr && Lower(path->extension().string()) == ".png") {
@@ -79,6 +88,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     if (job.layout_map) outputs.push_back(*job.layout_map);
     if (job.ground_truth) outputs.push_back(*job.ground_truth);
     if (job.export_rays) outputs.push_back(*job.export_rays);
+    if (job.report) outputs.push_back(*job.report);
     for (size_t i = 0; i < outputs.size(); ++i) {
       for (size_t k = i + 1; k < outputs.size(); ++k) {
         if (std::filesystem::absolute(outputs[i]).lexically_normal() ==
@@ -97,7 +107,25 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   nlohmann::json timings;
   // --- Inputs.
   auto start = Clock::now();
-  const mosaic::Layout layout = mosaic::LoadLayout(job.layout);
+  mosaic::Layout layout = mosaic::LoadLayout(job.layout);
+  std::optional<int> supersampling = job.supersampling;
+  if (job.quality) {
+    // The layout's speed/accuracy settings from a measured trade table.
+    const std::string where = job.trade_table->string();
+    const QualityChoice choice =
+        ChooseQuality(io::ReadJsonFile(*job.trade_table), *job.quality, job.target_db, where);
+    layout.cell_px = choice.config.cell_px;
+    layout.radiance.views = choice.config.views;
+    layout.radiance.proxy = choice.config.proxy == lightfield::DepthProxy::kDepthMaps
+                                ? mosaic::ProxyChoice::kDepthMaps
+                                : mosaic::ProxyChoice::kPlane;
+    supersampling = choice.config.supersampling;
+    result.summary["quality"] = {{"config", ToJson(choice.config)},
+                                 {"measured_psnr_db", choice.psnr_db},
+                                 {"measured_seconds", choice.seconds},
+                                 {"reason", choice.reason},
+                                 {"trade_table", where}};
+  }
   const calib::Sequence sequence = calib::LoadSequence(layout.sequence);
   mosaic::MeshBuilder builder(layout, sequence);
   const mosaic::RayMesh& mesh = builder.mesh();
@@ -109,6 +137,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
 
   // Ground truth needs the synthetic scene the sequence was rendered from.
   std::unique_ptr<scene::Scene> truth;
+  std::optional<int> truth_supersampling;  // the sources' (none: the render's)
   if (job.ground_truth) {
     const nlohmann::json& metadata = sequence.metadata;
     const std::string where = layout.sequence.string() + ": metadata";
@@ -119,6 +148,14 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     }
     if (!metadata.contains("seed") || !metadata["seed"].is_number_unsigned()) {
       throw InputError("--ground-truth: " + where + ".seed: missing or not an unsigned integer");
+    }
+    if (metadata.contains("supersampling") && metadata["supersampling"].is_number_integer()) {
+      const int n = metadata["supersampling"].get<int>();
+      if (n < 1 || n > 16) {
+        throw InputError("--ground-truth: " + where + ".supersampling: expected 1..16, got " +
+                         std::to_string(n));
+      }
+      truth_supersampling = n;
     }
     start = Clock::now();
     truth = scene::LoadSceneByName(metadata["scene"].get<std::string>(),
@@ -144,7 +181,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   const lightfield::LightField light_field(sequence, light_options);
 
   render::RenderOptions options;
-  options.supersampling = job.supersampling.value_or(layout.supersampling);
+  options.supersampling = supersampling.value_or(layout.supersampling);
   options.uncovered_transparent = layout.uncovered_transparent;
   options.uncovered_rgb = layout.uncovered_rgb;
   options.strip_rows = job.strip_rows;
@@ -176,11 +213,27 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     io::WriteImage(outputs.Staged(*job.layout_map), mosaic::DrawLayoutMap(mesh, result.tiling),
                    io::PixelType::kUint8);
   }
+  // With a truth, both renders are also kept whole in memory for the accuracy.
+  struct Whole {
+    cv::Mat rgba, coverage;
+  };
+  auto keep = [&mesh](Whole* whole) {
+    whole->rgba = cv::Mat(mesh.height, mesh.width, CV_32FC4);
+    whole->coverage = cv::Mat(mesh.height, mesh.width, CV_32FC2);
+    return [whole](int row_begin, const render::RenderResult& strip) {
+      const cv::Range rows(row_begin, row_begin + strip.rgba.rows);
+      strip.rgba.copyTo(whole->rgba.rowRange(rows));
+      strip.coverage.copyTo(whole->coverage.rowRange(rows));
+    };
+  };
+  Whole panorama_image, truth_image;
+  if (truth) options.export_coverage = true;
   start = Clock::now();
   render::RenderFiles files;
   files.image = outputs.Staged(job.output);
   files.image_type = job.pixel_type;
   if (job.export_rays) files.rays = outputs.Staged(*job.export_rays);
+  if (truth) files.on_strip = keep(&panorama_image);
   result.panorama = render::RenderToFiles(mesh, light_field, &light_field, options, files);
   timings["render_s"] = SecondsSince(start);
   if (truth) {
@@ -188,8 +241,23 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     render::RenderFiles truth_files;
     truth_files.image = outputs.Staged(*job.ground_truth);
     truth_files.image_type = job.pixel_type;
-    result.ground_truth = render::RenderToFiles(mesh, *truth, nullptr, options, truth_files);
+    truth_files.on_strip = keep(&truth_image);
+    render::RenderOptions truth_options = options;
+    truth_options.supersampling = truth_supersampling.value_or(options.supersampling);
+    result.ground_truth =
+        render::RenderToFiles(mesh, *truth, nullptr, truth_options, truth_files);
     timings["ground_truth_s"] = SecondsSince(start);
+    start = Clock::now();
+    result.accuracy = MeasureAccuracy(panorama_image.rgba, panorama_image.coverage,
+                                      truth_image.rgba, truth_image.coverage,
+                                      LabelPixels(mesh, result.tiling, options.use_copy_path));
+    nlohmann::json accuracy = ToJson(*result.accuracy);
+    accuracy["truth"] = {{"scene", sequence.metadata["scene"]},
+                         {"seed", sequence.metadata["seed"]},
+                         {"supersampling", truth_options.supersampling},
+                         {"rays", "the panorama's own rays (same mesh), ray traced"}};
+    result.summary["accuracy"] = accuracy;
+    timings["accuracy_s"] = SecondsSince(start);
   }
   outputs.Commit();
 
@@ -202,7 +270,10 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   result.summary["panorama"] = StatsJson(result.panorama);
   if (result.ground_truth) result.summary["ground_truth"] = StatsJson(*result.ground_truth);
   result.summary["proxy"] = ProxyReport(proxy, light_field.Stats());
+  result.summary["supersampling"] = options.supersampling;
+  result.summary["views_per_ray"] = light_options.views;
   result.summary["timings"] = timings;
+  if (job.report) io::WriteJsonFileAtomic(*job.report, result.summary);
   return result;
 }
 

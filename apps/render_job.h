@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "apps/accuracy.h"
+#include "apps/trade.h"
 #include "render/tiler.h"
 #include "mosaic/tiling_check.h"
 
@@ -19,10 +21,19 @@ struct RenderJob {
   std::filesystem::path output;                          // RGBA image (PNG/TIFF/EXR)
   std::optional<std::filesystem::path> layout_map;       // PNG: triangle types (Figure 10)
   std::optional<std::filesystem::path> ground_truth;     // ray-traced image of the same rays
+  // The summary as JSON (atomically; what the CLI prints on stderr), with
+  // --ground-truth also the accuracy (apps/accuracy.h).
+  std::optional<std::filesystem::path> report;
   std::optional<std::filesystem::path> export_rays;      // 6-channel float EXR
   std::optional<int> supersampling;                      // overrides the layout's
   std::optional<io::PixelType> pixel_type;               // output and ground truth; none: by extension
   bool fail_on_violations = false;                       // Table 2 violations -> InputError
+  // --quality fast|best|auto: cell size, supersampling, views per ray and proxy
+  // chosen from a trade table (trade.json of `rayspace trade` for this layout,
+  // apps/trade.h; target_db for auto). Overrides the layout's and `supersampling`.
+  std::optional<Quality> quality;
+  std::optional<std::filesystem::path> trade_table;
+  std::optional<double> target_db;
   // Fit sampling planes (mosaic/sampling_plane.h) to the light field's depth at the
   // vertices and render with them; the summary reports the model and the
   // distortion before and after.
@@ -35,10 +46,17 @@ struct RenderJob {
 struct RenderJobResult {
   render::RenderStats panorama;
   std::optional<render::RenderStats> ground_truth;
+  std::optional<AccuracyReport> accuracy;  // with ground_truth
   mosaic::TilingReport tiling;
   nlohmann::json summary;  // counts, stats and stage timings (seconds)
 };
 
+// The ground truth is ray traced with the supersampling the sources were
+// rendered with (sequence metadata "supersampling", as `rayspace synth` writes),
+// so that it is filtered like them; without it, with the render's. Accuracy needs
+// both images whole: with --ground-truth they are held in memory (48 bytes per
+// output pixel) while the files are written strip by strip.
+//
 // Everything that can be checked is checked before the first file is written:
 // output formats, the layout (InputError naming the layout file and field), the
 // sequence, the light field options, and for --ground-truth the sequence's

@@ -36,10 +36,12 @@ void Add(CLI::App& app) {
     options->quiet = common->quiet;
     const apps::DemoResult result = apps::RunDemo(*options);
     if (!common->quiet) {
-      std::cerr << "rayspace demo: wrote " << *output << " (psnr_db "
-                << result.report["psnr_db"].get<double>() << " with depth maps, "
-                << result.report["psnr_db_plane_proxy"].get<double>() << " with a plane; "
-                << result.report["timings_s"]["total_s"].get<double>() << " s)\n";
+      const nlohmann::json& r = result.report;
+      std::cerr << "rayspace demo: wrote " << *output << " (" << r["timings_s"]["total_s"]
+                << " s): transition bands " << r["psnr_db"] << " dB with ray-traced depth maps, "
+                << r["psnr_db_plane_proxy"] << " dB with a plane; all pixels "
+                << r["psnr_db_all_pixels"] << " dB, copied regions "
+                << r["psnr_db_copied_regions"] << " dB\n";
     }
   });
 }

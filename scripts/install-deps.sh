@@ -17,6 +17,8 @@ packages=(
   libcli11-dev         # cli/: subcommands
   nlohmann-json3-dev   # sequence, layout and report files
   libtinyobjloader-dev # scene/: OBJ meshes
+  libplplot-dev        # apps/: the trade plot (time against PSNR)
+  plplot-driver-cairo  # PLplot's PNG device (pngcairo) for that plot
   libgtest-dev libgmock-dev libbenchmark-dev
   opencv-doc           # real test images (chessboard left01..14.jpg, Middlebury aloe stereo pair)
   colmap               # tests: a model written by COLMAP itself

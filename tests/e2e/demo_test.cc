@@ -76,9 +76,13 @@ nlohmann::json* DemoTest::report_ = nullptr;
 
 TEST_F(DemoTest, LightFieldPanoramaMatchesTheRayTracedTruth) {
   const nlohmann::json& r = *report_;
-  // Measured 30.6 dB (depth maps) and 27.2 dB (plane z = 0) at this size; the
-  // full-size demo gives 37.0 / 27.0 dB. Bound with ~1.5 dB of slack.
-  EXPECT_GE(r["psnr_db"].get<double>(), 29.0);
+  // psnr_db is the transition bands (the light field's resampling): measured
+  // 27.0 dB (depth maps) and 23.5 dB (plane z = 0) at this size; all pixels 30.6
+  // dB. Bounds with ~1.5 dB of slack.
+  EXPECT_GE(r["psnr_db"].get<double>(), 25.5);
+  EXPECT_GE(r["psnr_db_all_pixels"].get<double>(), 29.0);
+  EXPECT_GT(r["psnr_db_all_pixels"].get<double>(), r["psnr_db"].get<double>())
+      << "copied regions are the source pixels themselves";
   EXPECT_GT(r["psnr_db"].get<double>(), r["psnr_db_plane_proxy"].get<double>() + 2.0)
       << "depth maps must beat a single plane where buildings stand";
   // Holes: covered pixels that no source view sees (alpha 0 by contract). At
@@ -87,7 +91,7 @@ TEST_F(DemoTest, LightFieldPanoramaMatchesTheRayTracedTruth) {
   EXPECT_LT(r["light_field_holes"].get<int64_t>(), r["covered_pixels"].get<int64_t>() / 200);
   // Pinhole regions are copies of their source view: only 8-bit rounding.
   EXPECT_LT(r["accuracy"]["pinhole_vs_source_max_abs_8bit"].get<double>(), 0.01);
-  EXPECT_GE(r["accuracy"]["depth_maps"]["pinhole_regions"]["psnr_db"].get<double>(), 50.0);
+  EXPECT_GE(r["accuracy"]["depth_maps"]["regions"]["copied"]["psnr_db"].get<double>(), 50.0);
   // Figure 10: pinholes joined by cross-slits, and a valid tiling.
   EXPECT_GT(r["triangles_per_type"]["pinhole"].get<int>(), 0);
   EXPECT_GT(r["triangles_per_type"]["xslit"].get<int>(), 0);
