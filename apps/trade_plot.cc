@@ -114,18 +114,18 @@ void PlotTrade(const std::vector<TradeRow>& rows, const std::string& title,
       if (row->layout_default) label += " (layout)";
       plptex(x + 0.012 * (x_max - x_min), y, 1, 0, 0, label.c_str());
     }
-    // Legend.
+      // Legend, bottom right (slow and inaccurate: the emptiest corner).
     plschr(0, 0.7);
-    const PLFLT lx = x_min + 0.02 * (x_max - x_min);
-    PLFLT ly = y_max - 0.04 * (y_max - y_min);
+    const PLFLT lx = x_max - 0.02 * (x_max - x_min);
+    PLFLT ly = y_min + 0.11 * (y_max - y_min);
     plcol0(kFront);
-    plptex(lx, ly, 1, 0, 0, "red: Pareto front (no row is faster and more accurate)");
+    plptex(lx, ly, 1, 0, 1, "red: Pareto front (no row is faster and more accurate)");
     ly -= 0.04 * (y_max - y_min);
     plcol0(kOwn);
-    plptex(lx, ly, 1, 0, 0, "blue: the layout's own configuration");
+    plptex(lx, ly, 1, 0, 1, "blue square: the layout's own configuration");
     ly -= 0.04 * (y_max - y_min);
     plcol0(kInk);
-    plptex(lx, ly, 1, 0, 0, "c: mesh cell px, s: samples per axis, k: views per ray, proxy");
+    plptex(lx, ly, 1, 0, 1, "c: mesh cell px, s: samples per axis, k: views per ray, proxy");
     plend();
     if (!std::filesystem::exists(temporary)) {
       throw InputError(png.string() + ": PLplot wrote no file");
