@@ -375,13 +375,13 @@ TEST(Tiler, BadOutputFormatsFailBeforeWriting) {
   const fs::path dir = TempDir("formats");
   RenderOptions options;
   options.quiet = true;
-  RenderFiles png_half{dir / "a.png", io::PixelType::kHalf, std::nullopt};
+  RenderFiles png_half{dir / "a.png", io::PixelType::kHalf, std::nullopt, {}};
   EXPECT_THROW(RenderToFiles(mesh, fx.ground, &fx.views, options, png_half), InputError);
-  RenderFiles jpeg{dir / "a.jpg", std::nullopt, std::nullopt};
+  RenderFiles jpeg{dir / "a.jpg", std::nullopt, std::nullopt, {}};
   EXPECT_THROW(RenderToFiles(mesh, fx.ground, &fx.views, options, jpeg), InputError);
-  RenderFiles rays_png{dir / "a.png", std::nullopt, dir / "rays.png"};
+  RenderFiles rays_png{dir / "a.png", std::nullopt, dir / "rays.png", {}};
   EXPECT_THROW(RenderToFiles(mesh, fx.ground, &fx.views, options, rays_png), InputError);
-  RenderFiles unknown{dir / "a.nosuchformat", std::nullopt, std::nullopt};
+  RenderFiles unknown{dir / "a.nosuchformat", std::nullopt, std::nullopt, {}};
   EXPECT_THROW(RenderToFiles(mesh, fx.ground, &fx.views, options, unknown), InputError);
   EXPECT_TRUE(fs::is_empty(dir));
   fs::remove_all(dir);
