@@ -87,7 +87,9 @@ DemoResult RunDemo(const DemoOptions& options) {
   nlohmann::json timings = nlohmann::json::object();
   const auto total_start = Clock::now();
 
-  // --- 0. Staging folder for the sequence (sibling of DIR). ------------------
+  // --- 0. DIR (with any missing parents: removed again if the run fails) and
+  // the staging folder for the sequence (sibling of DIR). --------------------
+  io::OwnedDirectory output_folder(dir);
   const fs::path staging =
       dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
   {
@@ -340,6 +342,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   timings["total_s"] = SecondsSince(total_start);
   report["timings_s"] = timings;
   io::WriteJsonFileAtomic(dir / "report.json", report);
+  output_folder.Commit();
   return DemoResult{report};
 }
 

@@ -96,6 +96,17 @@ class TradeDemoTest : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new fs::path(TempDir("demo"));
     fs::remove_all(*dir_);
+    try {
+      Prepare();
+    } catch (const std::exception& e) {
+      setup_error_ = new std::string(e.what());
+    }
+  }
+  // A failed set-up fails every test (gtest would only skip them).
+  void SetUp() override {
+    if (setup_error_ != nullptr) FAIL() << "set-up: " << *setup_error_;
+  }
+  static void Prepare() {
     DemoOptions demo;
     demo.output = *dir_ / "demo";
     demo.image_width = 96;
@@ -117,12 +128,15 @@ class TradeDemoTest : public ::testing::Test {
     fs::remove_all(*dir_);
     delete dir_;
     delete result_;
+    delete setup_error_;
   }
   static fs::path* dir_;
   static TradeResult* result_;
+  static std::string* setup_error_;
 };
 fs::path* TradeDemoTest::dir_ = nullptr;
 TradeResult* TradeDemoTest::result_ = nullptr;
+std::string* TradeDemoTest::setup_error_ = nullptr;
 
 TEST_F(TradeDemoTest, GridRowsFrontAndFiles) {
   // cell 8,16 x views 1,2 x proxy plane,depth_maps (supersampling 1 only).

@@ -61,18 +61,29 @@ class DemoTest : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new fs::path(TempDir("demo"));
     fs::remove_all(*dir_);
-    report_ = new nlohmann::json(RunDemo(SmallDemo(*dir_)).report);
+    try {
+      report_ = new nlohmann::json(RunDemo(SmallDemo(*dir_)).report);
+    } catch (const std::exception& e) {
+      setup_error_ = new std::string(e.what());
+    }
+  }
+  // A failed set-up fails every test (gtest would only skip them).
+  void SetUp() override {
+    if (setup_error_ != nullptr) FAIL() << "set-up: " << *setup_error_;
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
     delete dir_;
     delete report_;
+    delete setup_error_;
   }
   static fs::path* dir_;
   static nlohmann::json* report_;
+  static std::string* setup_error_;
 };
 fs::path* DemoTest::dir_ = nullptr;
 nlohmann::json* DemoTest::report_ = nullptr;
+std::string* DemoTest::setup_error_ = nullptr;
 
 TEST_F(DemoTest, LightFieldPanoramaMatchesTheRayTracedTruth) {
   const nlohmann::json& r = *report_;
