@@ -132,6 +132,25 @@ ImageHeader ReadImageHeader(const std::filesystem::path& path) {
   return {spec.width, spec.height, spec.nchannels};
 }
 
+std::optional<PixelType> PixelTypeFromName(std::string_view name) {
+  if (name.empty()) return std::nullopt;
+  for (PixelType type : {PixelType::kUint8, PixelType::kUint16, PixelType::kHalf, PixelType::kFloat}) {
+    if (name == PixelTypeName(type)) return type;
+  }
+  throw InputError("--pixel-type: expected uint8, uint16, half or float, got \"" +
+                   std::string(name) + "\"");
+}
+
+std::string_view PixelTypeName(PixelType type) {
+  switch (type) {
+    case PixelType::kUint8: return "uint8";
+    case PixelType::kUint16: return "uint16";
+    case PixelType::kHalf: return "half";
+    case PixelType::kFloat: return "float";
+  }
+  return "float";
+}
+
 PixelType DefaultPixelTypeFor(const std::filesystem::path& path) {
   const std::string extension = Lower(path.extension().string());
   if (extension == ".exr") return PixelType::kHalf;

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
+#include <string_view>
 
 #include <opencv2/core.hpp>
 
@@ -31,6 +33,11 @@ ImageHeader ReadImageHeader(const std::filesystem::path& path);
 // values to `file_type` (float [0,1] <-> integer full range). Throws InputError if
 // the format cannot hold `file_type` (e.g. PNG half) or the file cannot be written.
 void WriteImage(const std::filesystem::path& path, const cv::Mat& image, PixelType file_type);
+
+// "uint8", "uint16", "half", "float" (the CLI's --pixel-type) and back; an empty
+// name is none. Throws InputError for any other name.
+std::optional<PixelType> PixelTypeFromName(std::string_view name);
+std::string_view PixelTypeName(PixelType type);
 
 // The default file pixel type for an extension: EXR -> half, TIFF -> uint16,
 // everything else -> uint8.

@@ -28,12 +28,22 @@ StripWriter::StripWriter() : impl_(std::make_unique<Impl>()) {}
 StripWriter::~StripWriter() = default;
 
 void StripWriter::Open(const std::filesystem::path& temporary, const std::string& destination,
-                       int width, int height, int channels, io::PixelType type) {
+                       int width, int height, int channels, io::PixelType type,
+                       const std::optional<Band>& band) {
   impl_->name = destination;
   impl_->output = OIIO::ImageOutput::create(temporary.string());
   if (!impl_->output) throw InputError(destination + ": no image writer for this extension");
   OIIO::ImageSpec spec(width, height, channels, OiioType(type));
   spec.attribute("DateTime", "");  // no timestamp: same inputs, same bytes
+  if (band) {
+    RAYSPACE_CHECK(0 <= band->y_begin && band->y_begin < band->y_end && band->y_end <= height);
+    spec.y = band->y_begin;
+    spec.height = band->y_end - band->y_begin;
+    spec.full_x = spec.full_y = 0;
+    spec.full_width = width;
+    spec.full_height = height;
+    for (const auto& [attribute, value] : band->attributes) spec.attribute(attribute, value);
+  }
   if (!impl_->output->open(temporary.string(), spec)) {
     throw InputError(destination + ": cannot write image (" + impl_->output->geterror() + ")");
   }

@@ -459,11 +459,7 @@ RenderResult Render(const mosaic::RayMesh& mesh, const scene::RadianceSource& so
   return RenderRows(mesh, source, sampler, options, 0, mesh.height);
 }
 
-RenderStats RenderToFiles(const mosaic::RayMesh& mesh, const scene::RadianceSource& source,
-                          const ViewSampler* sampler, const RenderOptions& options,
-                          const RenderFiles& files) {
-  CheckOptions(options);
-  // Formats first, so that a bad name fails before any work.
+void CheckRenderFiles(const RenderFiles& files) {
   const io::PixelType type = files.image_type.value_or(io::DefaultPixelTypeFor(files.image));
   const std::string extension = Lower(files.image.extension().string());
   if ((extension == ".png") && (type == io::PixelType::kHalf || type == io::PixelType::kFloat)) {
@@ -481,21 +477,37 @@ RenderStats RenderToFiles(const mosaic::RayMesh& mesh, const scene::RadianceSour
     throw InputError(files.rays->string() + ": --export-rays writes a 6-channel float EXR; "
                      "name it *.exr");
   }
+  if (files.band && extension != ".exr") {
+    throw InputError(files.image.string() +
+                     ": a part file is an OpenEXR (.exr), the format that keeps its data window");
+  }
+  RAYSPACE_CHECK(!(files.band && files.rays), "rays of a band are not written");
+}
+
+RenderStats RenderToFiles(const mosaic::RayMesh& mesh, const scene::RadianceSource& source,
+                          const ViewSampler* sampler, const RenderOptions& options,
+                          const RenderFiles& files) {
+  CheckOptions(options);
+  CheckRenderFiles(files);  // formats first, so that a bad name fails before any work
+  const io::PixelType type = files.image_type.value_or(io::DefaultPixelTypeFor(files.image));
   RenderOptions strip_options = options;
   strip_options.export_rays = files.rays.has_value();
   strip_options.quiet = true;  // one bar over the strips instead
-  io::Progress progress("render", mesh.height, options.quiet);
+  const int row_begin = files.band ? files.band->y_begin : 0;
+  const int row_end = files.band ? files.band->y_end : mesh.height;
+  io::Progress progress("render", row_end - row_begin, options.quiet);
   RenderStats total;
   auto render_all = [&](const std::filesystem::path& image_tmp,
                         const std::filesystem::path* rays_tmp) {
     StripWriter image_writer, rays_writer;
-    image_writer.Open(image_tmp, files.image.string(), mesh.width, mesh.height, 4, type);
+    image_writer.Open(image_tmp, files.image.string(), mesh.width, mesh.height, 4, type,
+                      files.band);
     if (rays_tmp) {
       rays_writer.Open(*rays_tmp, files.rays->string(), mesh.width, mesh.height, 6,
                        io::PixelType::kFloat);
     }
-    for (int y = 0; y < mesh.height; y += options.strip_rows) {
-      const int y1 = std::min(mesh.height, y + options.strip_rows);
+    for (int y = row_begin; y < row_end; y += options.strip_rows) {
+      const int y1 = std::min(row_end, y + options.strip_rows);
       const RenderResult strip = RenderRows(mesh, source, sampler, strip_options, y, y1);
       image_writer.Write(y, y1, strip.rgba);
       if (rays_tmp) rays_writer.Write(y, y1, strip.rays);

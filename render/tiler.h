@@ -42,6 +42,7 @@
 #include "io/image_io.h"
 #include "mosaic/ray_mesh.h"
 #include "render/source_image.h"
+#include "render/strip_writer.h"
 #include "scene/radiance.h"
 
 namespace rayspace::render {
@@ -118,14 +119,21 @@ struct RenderFiles {
   // Called with every strip (rows [row_begin, row_begin + strip.rgba.rows)) after it
   // is written, in row order: e.g. to measure accuracy without reading files back.
   std::function<void(int row_begin, const RenderResult& strip)> on_strip;
+  // Only these rows, as a band of the full image (a part file, render/parts.h):
+  // an EXR whose data window places them; not with rays.
+  std::optional<Band> band = std::nullopt;
 };
+
+// Throws InputError for an unsupported format / pixel type combination or a
+// band that is not an EXR (RenderToFiles checks this before rendering).
+void CheckRenderFiles(const RenderFiles& files);
 
 // Renders strip by strip (options.strip_rows rows at a time) and writes each strip
 // with OpenImageIO's write_scanlines into temporary files that are renamed over
 // the destinations at the end, so memory stays bounded by a strip and nothing is
-// left behind on failure. The files equal io::WriteImage of Render()'s result.
-// Throws InputError for an unsupported format / pixel type combination (checked
-// before rendering).
+// left behind on failure. The files equal io::WriteImage of Render()'s result
+// (of its band's rows, with files.band). Throws InputError as CheckRenderFiles,
+// before rendering.
 RenderStats RenderToFiles(const mosaic::RayMesh& mesh, const scene::RadianceSource& source,
                           const ViewSampler* sampler, const RenderOptions& options,
                           const RenderFiles& files);
