@@ -102,6 +102,21 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     throw InputError("--samples: must be in 1..16, got " + std::to_string(*job.supersampling));
   }
   if (job.strip_rows < 1) throw InputError("--strip-rows: must be at least 1");
+  if (job.part) {
+    const std::string part = "--part " + render::ToString(*job.part);
+    if (Lower(job.output.extension().string()) != ".exr") {
+      throw InputError(part + ": -o " + job.output.string() +
+                       ": a part file is an OpenEXR (.exr), merged by rayspace merge");
+    }
+    if (job.layout_map || job.ground_truth || job.export_rays) {
+      throw InputError(part + ": renders the image only (no --layout-map, --ground-truth or "
+                       "--export-rays)");
+    }
+    if (job.pixel_type && *job.pixel_type != io::PixelType::kFloat) {
+      throw InputError(part + ": a part file holds float pixels; give --pixel-type to "
+                       "rayspace merge");
+    }
+  }
 
   RenderJobResult result;
   nlohmann::json timings;
@@ -127,6 +142,20 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
                                  {"trade_table", where}};
   }
   const calib::Sequence sequence = calib::LoadSequence(layout.sequence);
+  // A part's band and header, before the mesh: a part count above the output's
+  // rows fails at once.
+  std::optional<render::Band> band;
+  if (job.part) {
+    const nlohmann::json settings = {
+        {"samples", supersampling.value_or(layout.supersampling)},
+        {"cell_px", layout.cell_px},
+        {"views", layout.radiance.views},
+        {"proxy", static_cast<int>(layout.radiance.proxy)},
+        {"sampling_planes", job.sampling_planes}};
+    band = render::PartBand(
+        {*job.part, render::HashFiles({job.layout, layout.sequence}), settings.dump()},
+        layout.height);
+  }
   mosaic::MeshBuilder builder(layout, sequence);
   const mosaic::RayMesh& mesh = builder.mesh();
   timings["mesh_s"] = SecondsSince(start);
@@ -234,6 +263,12 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   files.image_type = job.pixel_type;
   if (job.export_rays) files.rays = outputs.Staged(*job.export_rays);
   if (truth) files.on_strip = keep(&panorama_image);
+  if (band) {
+    files.image_type = io::PixelType::kFloat;
+    files.band = band;
+    result.summary["part"] = {{"part", render::ToString(*job.part)},
+                              {"rows", {band->y_begin, band->y_end}}};
+  }
   result.panorama = render::RenderToFiles(mesh, light_field, &light_field, options, files);
   timings["render_s"] = SecondsSince(start);
   if (truth) {

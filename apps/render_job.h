@@ -11,6 +11,7 @@
 
 #include "apps/accuracy.h"
 #include "apps/trade.h"
+#include "render/parts.h"
 #include "render/tiler.h"
 #include "mosaic/tiling_check.h"
 
@@ -39,6 +40,10 @@ struct RenderJob {
   // distortion before and after.
   bool sampling_planes = false;
   int strip_rows = 1024;                                 // rows rendered and written at once
+  // Render only part K of N (render/parts.h) into `output`, a float EXR part file
+  // for `rayspace merge`; not with layout_map, ground_truth, export_rays or a
+  // pixel type other than float.
+  std::optional<render::Part> part;
   size_t cache_bytes = size_t{512} << 20;                // light field image budget
   bool quiet = false;
 };

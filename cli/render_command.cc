@@ -33,29 +33,30 @@ void Add(CLI::App& app) {
       ->check(CLI::IsMember({"uint8", "uint16", "half", "float"}));
   app.add_option("--strip-rows", job->strip_rows, "Rows rendered and written at once")
       ->capture_default_str();
-  auto* report = new std::string();
+  auto* report = Keep(std::string());
   app.add_option("--report", *report,
                  "Also write the summary (with --ground-truth: the accuracy) to this JSON file");
-  auto* quality = new std::string();
+  auto* quality = Keep(std::string());
   app.add_option("--quality", *quality,
                  "fast, best or auto: settings chosen from a trade table (--trade)")
       ->check(CLI::IsMember({"fast", "best", "auto"}));
-  auto* trade = new std::string();
+  auto* trade = Keep(std::string());
   app.add_option("--trade", *trade, "trade.json written by `rayspace trade` for this layout");
-  auto* target_db = new double(0);
+  auto* target_db = Keep(double(0));
   CLI::Option* target_option = app.add_option(
       "--target-db", *target_db, "--quality auto: the fastest measured setting reaching this PSNR");
+  auto* part = Keep(std::string());
+  app.add_option("--part", *part,
+                 "Render only part K of N (horizontal bands) into an EXR part file for "
+                 "rayspace merge");
   app.add_flag("--fail-on-violations", job->fail_on_violations,
                "Exit with an error if the tiling breaks Table 2");
   app.add_flag("--sampling-planes", job->sampling_planes,
                "Fit sampling planes to the scene depth (paper sec. 5) and render with them");
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common,
-                pixel_type, report, quality, trade, target_db, target_option] {
-    if (*pixel_type == "uint8") job->pixel_type = io::PixelType::kUint8;
-    if (*pixel_type == "uint16") job->pixel_type = io::PixelType::kUint16;
-    if (*pixel_type == "half") job->pixel_type = io::PixelType::kHalf;
-    if (*pixel_type == "float") job->pixel_type = io::PixelType::kFloat;
+                pixel_type, report, quality, trade, target_db, target_option, part] {
+    job->pixel_type = io::PixelTypeFromName(*pixel_type);
     if (!report->empty()) job->report = *report;
     if (*quality == "fast") job->quality = apps::Quality::kFast;
     if (*quality == "best") job->quality = apps::Quality::kBest;
@@ -66,6 +67,7 @@ void Add(CLI::App& app) {
     if (!ground_truth->empty()) job->ground_truth = *ground_truth;
     if (!export_rays->empty()) job->export_rays = *export_rays;
     if (samples_option->count() > 0) job->supersampling = *samples;
+    if (!part->empty()) job->part = render::ParsePart(*part);
     job->quiet = common->quiet;
     const apps::RenderJobResult result = apps::RunRenderJob(*job);
     if (!common->quiet) std::cerr << result.summary.dump(2) << "\n";
