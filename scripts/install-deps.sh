@@ -23,6 +23,7 @@ packages=(
   opencv-doc           # real test images (chessboard left01..14.jpg, Middlebury aloe stereo pair)
   colmap               # tests: a model written by COLMAP itself
   clang libclang-rt-14-dev  # scripts/sanitize.sh, scripts/fuzz.sh: ASan/UBSan, libFuzzer
+  slurm-wlm munge      # tests: rayspace slurm on a single-node cluster (scripts/slurm_test.sh)
 )
 
 missing=()

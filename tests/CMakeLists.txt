@@ -29,3 +29,10 @@ rayspace_test_folder(lightfield DEPS rayspace_lightfield)
 rayspace_test_folder(apps DEPS rayspace_apps)
 rayspace_test_folder(e2e DEPS rayspace_apps)
 rayspace_test_folder(cli DEPS rayspace_base)
+
+# The Slurm path on a real single-node cluster started on this machine
+# (scripts/slurm_test.sh; exit 77 = this machine cannot run a Slurm node: skipped).
+add_test(NAME slurm.single_node_cluster
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm_test.sh $<TARGET_FILE:rayspace>)
+set_tests_properties(slurm.single_node_cluster PROPERTIES LABELS slurm SKIP_RETURN_CODE 77
+  TIMEOUT 420)
