@@ -7,7 +7,7 @@
 #include <cmath>
 #include <set>
 
-#include "apps/proxy_choice.h"
+#include "apps/radiance_options.h"
 #include "base/error.h"
 #include "base/stopwatch.h"
 #include "mosaic/io/layout_map.h"
@@ -338,7 +338,11 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
   // --- Every frame's mesh and tiling check before anything is written.
   auto start = Clock::now();
   const AnimationSpec spec = LoadAnimationSpec(job.spec);
-  const ResolvedAnimation animation = ResolveAnimation(spec);
+  ResolvedAnimation animation = ResolveAnimation(spec);
+  // The plane first: every frame's mesh frame and the light field share it.
+  const ResolvedRadiance radiance =
+      ResolveRadiance(&animation.base, animation.sequence, job.cache_bytes);
+  const lightfield::LightFieldOptions& light_options = radiance.options;
   struct Frame {
     mosaic::RayMesh mesh;
     mosaic::MeshStats stats;
@@ -358,10 +362,6 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     frames[f].mesh_s = SecondsSince(frame_start);
   }
 
-  const ProxyChoice proxy =
-      ChooseProxy(animation.base.radiance, animation.sequence, animation.base.where,
-                  animation.base.sequence.string(), job.cache_bytes);
-  const lightfield::LightFieldOptions& light_options = proxy.options;
   const lightfield::LightField light_field(animation.sequence, light_options);
   const double prepare_s = SecondsSince(start);
 
@@ -426,7 +426,8 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     report["frames"] = spec.frame_count;
     report["output"] = {{"width", animation.base.width}, {"height", animation.base.height}};
     report["mesh_update"] = "rebuild";
-    report["proxy"] = ProxyReport(proxy, light_field.Stats());
+    report["proxy"] = RadianceReport(radiance, light_field.Stats());
+    if (!radiance.warnings.empty()) report["warnings"] = radiance.warnings;
     report["violations_total"] = violations_total;
     report["frames_list"] = frames_list;
     report["timings"] = {{"prepare_s", prepare_s},

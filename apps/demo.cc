@@ -175,7 +175,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   layout.height = h;
   layout.cell_px = options.cell_px;
   layout.radiance.proxy = mosaic::ProxyChoice::kDepthMaps;
-  layout.radiance.plane_z = 0;
+  layout.radiance.plane = glc::PlaneAtZ(0);  // the city's ground
   layout.radiance.views = options.views_per_ray;
   layout.supersampling = 1;
   nlohmann::json key_json = nlohmann::json::array();
@@ -223,7 +223,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   render_options.export_rays = false;
   lightfield::LightFieldOptions plane_options;
   plane_options.proxy = lightfield::DepthProxy::kPlane;
-  plane_options.plane_z = 0;
+  plane_options.plane = glc::PlaneAtZ(0);
   plane_options.views = options.views_per_ray;
   const lightfield::LightField plane_field(sequence, plane_options);
   const render::RenderResult plane = render::Render(mesh, plane_field, &plane_field, render_options);

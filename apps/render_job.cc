@@ -7,7 +7,7 @@
 #include <iostream>
 #include <memory>
 
-#include "apps/proxy_choice.h"
+#include "apps/radiance_options.h"
 #include "base/error.h"
 #include "base/stopwatch.h"
 #include "mosaic/io/layout_map.h"
@@ -142,6 +142,9 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
                                  {"trade_table", where}};
   }
   const calib::Sequence sequence = calib::LoadSequence(layout.sequence);
+  // The plane first: the mesh frame's spacing and the light field share it.
+  const ResolvedRadiance radiance = ResolveRadiance(&layout, sequence, job.cache_bytes);
+  const lightfield::LightFieldOptions& light_options = radiance.options;
   // A part's band and header, before the mesh: a part count above the output's
   // rows fails at once.
   std::optional<render::Band> band;
@@ -159,10 +162,6 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   mosaic::MeshBuilder builder(layout, sequence);
   const mosaic::RayMesh& mesh = builder.mesh();
   timings["mesh_s"] = SecondsSince(start);
-
-  const ProxyChoice proxy = ChooseProxy(layout.radiance, sequence, layout.where,
-                                        layout.sequence.string(), job.cache_bytes);
-  const lightfield::LightFieldOptions& light_options = proxy.options;
 
   // Ground truth needs the synthetic scene the sequence was rendered from.
   std::unique_ptr<scene::Scene> truth;
@@ -304,7 +303,8 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   result.summary["tiling"] = mosaic::TilingReportToJson(result.tiling, 20);
   result.summary["panorama"] = StatsJson(result.panorama);
   if (result.ground_truth) result.summary["ground_truth"] = StatsJson(*result.ground_truth);
-  result.summary["proxy"] = ProxyReport(proxy, light_field.Stats());
+  result.summary["proxy"] = RadianceReport(radiance, light_field.Stats());
+  if (!radiance.warnings.empty()) result.summary["warnings"] = radiance.warnings;
   result.summary["supersampling"] = options.supersampling;
   result.summary["views_per_ray"] = light_options.views;
   result.summary["timings"] = timings;

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "apps/accuracy.h"
+#include "apps/radiance_options.h"
 #include "apps/trade_plot.h"
 #include "base/error.h"
 #include "calib/sequence.h"
@@ -223,8 +224,11 @@ TradeResult RunTrade(const TradeOptions& options) {
   Grid grid;
   std::set<std::string> swept;
   for (const std::string& sweep : options.sweeps) ApplySweep(sweep, &grid, &swept);
-  const mosaic::Layout layout = mosaic::LoadLayout(options.layout);
+  mosaic::Layout layout = mosaic::LoadLayout(options.layout);
   const calib::Sequence sequence = calib::LoadSequence(layout.sequence);
+  // The proxy plane (and the depth fallback) every row shares; the rows vary views
+  // and proxy.
+  const ResolvedRadiance radiance = ResolveRadiance(&layout, sequence, options.cache_bytes);
   const bool all_depth = std::all_of(sequence.views.begin(), sequence.views.end(),
                                      [](const calib::View& v) { return v.depth.has_value(); });
   if (!all_depth) {
@@ -353,11 +357,11 @@ TradeResult RunTrade(const TradeOptions& options) {
       mosaic::Layout with_cell = layout;
       with_cell.cell_px = row.config.cell_px;
       const mosaic::RayMesh mesh = mosaic::BuildMesh(with_cell, sequence);
-      lightfield::LightFieldOptions light;
+      lightfield::LightFieldOptions light = radiance.options;
       light.views = row.config.views;
       light.proxy = row.config.proxy;
-      light.plane_z = layout.radiance.plane_z;
-      light.cache_bytes = options.cache_bytes;
+      light.plane_fallback =
+          row.config.proxy == lightfield::DepthProxy::kDepthMaps && radiance.estimated_depth;
       const lightfield::LightField field(sequence, light);
       render::RenderOptions render_options = base;
       render_options.supersampling = row.config.supersampling;

@@ -347,7 +347,11 @@ Sequence ImportColmap(const fs::path& model_dir, const ColmapImportOptions& opti
   Sequence sequence;
   sequence.kind = SequenceKind::kUnordered;
   std::set<std::string> names;
-  for (const ColmapImage& image : images) {
+  std::vector<std::string> image_names;
+  for (const ColmapImage& image : images) image_names.push_back(image.name);
+  const std::vector<std::string> ids = ImportedViewIds(image_names, model_dir.string());
+  for (size_t index = 0; index < images.size(); ++index) {
+    const ColmapImage& image = images[index];
     if (image.name.empty()) Fail(image.where + ": NAME", "empty");
     if (!names.insert(image.name).second) Fail(image.where + ": NAME", "duplicate image name " + image.name);
     const auto camera_it = cameras.find(image.camera_id);
@@ -357,7 +361,7 @@ Sequence ImportColmap(const fs::path& model_dir, const ColmapImportOptions& opti
     const double q_norm = image.cam_from_world_rotation.norm();
     if (!(q_norm > 1e-6)) Fail(image.where + ": quaternion", "zero quaternion");
     View view;
-    view.id = image.name;
+    view.id = ids[index];
     view.camera = ToCamera(camera_it->second);
     const Eigen::Matrix3d r = image.cam_from_world_rotation.normalized().toRotationMatrix();
     view.camera.world_from_cam.linear() = r.transpose();

@@ -36,6 +36,7 @@ Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
   Sequence sequence;
   sequence.kind = SequenceKind::kUnordered;
   std::set<std::string> ids;
+  std::vector<std::string> file_paths;
   for (size_t i = 0; i < frames.size(); ++i) {
     const std::string where = io::IndexName(top + "frames", i);
     const json& frame = frames[i];
@@ -47,8 +48,8 @@ Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
     fs::path image(path_text);
     if (!image.has_extension()) image += ".png";
     view.image = (image.is_absolute() ? image : base_dir / image).lexically_normal();
-    view.id = path_text;
-    if (!ids.insert(view.id).second) throw InputError(where + ".file_path: duplicate \"" + view.id + "\"");
+    if (!ids.insert(path_text).second) throw InputError(where + ".file_path: duplicate \"" + path_text + "\"");
+    file_paths.push_back(path_text);
 
     // Image size.
     const auto w = Lookup(frame, root, "w", where, top);
@@ -128,6 +129,8 @@ Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
     if (options.check_files) CheckViewFiles(view, where);
     sequence.views.push_back(std::move(view));
   }
+  const std::vector<std::string> view_ids = ImportedViewIds(file_paths, top + "frames");
+  for (size_t i = 0; i < view_ids.size(); ++i) sequence.views[i].id = view_ids[i];
   sequence.metadata["source"] = {{"format", "nerf"}, {"file", fs::absolute(file).lexically_normal().string()}};
   return sequence;
 }

@@ -239,7 +239,7 @@ Sequence ImportOpenCv(const fs::path& intrinsics_file, const fs::path& poses_jso
 
   Sequence sequence;
   sequence.kind = SequenceKind::kUnordered;
-  std::set<std::string> ids;
+  std::vector<std::string> image_names;
   for (size_t i = 0; i < poses.size(); ++i) {
     const std::string where = io::IndexName(list_name, i);
     const json& entry = poses[i];
@@ -247,9 +247,8 @@ Sequence ImportOpenCv(const fs::path& intrinsics_file, const fs::path& poses_jso
     const std::string image = io::RequireString(io::RequireField(entry, "image", where), where + ".image");
     if (image.empty()) throw InputError(where + ".image: empty");
     view.image = (fs::path(image).is_absolute() ? fs::path(image) : base_dir / image).lexically_normal();
-    view.id = std::to_string(i);
+    image_names.push_back(image);
     if (const json* id = io::OptionalField(entry, "id", where)) view.id = io::RequireString(*id, where + ".id");
-    if (!ids.insert(view.id).second) throw InputError(where + ".id: duplicate id \"" + view.id + "\"");
 
     Camera& camera = view.camera;
     camera.intrinsics = intrinsics.intrinsics;
@@ -296,6 +295,16 @@ Sequence ImportOpenCv(const fs::path& intrinsics_file, const fs::path& poses_jso
     ValidateCamera(camera, where);
     if (options.check_files) CheckViewFiles(view, where);
     sequence.views.push_back(std::move(view));
+  }
+  // Ids: the explicit "id", else the rule of ImportedViewIds.
+  const std::vector<std::string> rule_ids = ImportedViewIds(image_names, list_name);
+  std::set<std::string> ids;
+  for (size_t i = 0; i < sequence.views.size(); ++i) {
+    View& view = sequence.views[i];
+    if (view.id.empty()) view.id = rule_ids[i];
+    if (!ids.insert(view.id).second) {
+      throw InputError(io::IndexName(list_name, i) + ".id: duplicate id \"" + view.id + "\"");
+    }
   }
   sequence.metadata["source"] = {{"format", "opencv"},
                                  {"intrinsics", fs::absolute(intrinsics_file).lexically_normal().string()},

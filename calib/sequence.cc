@@ -362,6 +362,33 @@ void SaveSequence(const Sequence& sequence, const fs::path& file) {
   io::WriteJsonFileAtomic(file, SequenceToJson(sequence, fs::absolute(file).parent_path()));
 }
 
+std::vector<std::string> ImportedViewIds(const std::vector<std::string>& names,
+                                         std::string_view where) {
+  std::vector<std::string> ids;
+  std::set<std::string> seen;
+  bool unique = true;
+  for (const std::string& name : names) {
+    ids.push_back(fs::path(name).stem().generic_string());
+    unique = seen.insert(ids.back()).second && unique;
+  }
+  if (unique) return ids;
+  ids.clear();
+  for (const std::string& name : names) {
+    std::string id = fs::path(name).replace_extension().lexically_normal().generic_string();
+    while (id.rfind("./", 0) == 0) id.erase(0, 2);
+    ids.push_back(id);
+  }
+  seen.clear();
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (!seen.insert(ids[i]).second) {
+      throw InputError(std::string(where) + ": images \"" + names[i] +
+                       "\" and another have the same view id \"" + ids[i] +
+                       "\" (the path without its extension)");
+    }
+  }
+  return ids;
+}
+
 std::vector<View> ViewsForCameras(const std::vector<Camera>& cameras, const fs::path& base_dir_in,
                                   bool with_depth) {
   const fs::path base_dir = fs::absolute(base_dir_in).lexically_normal();

@@ -114,6 +114,17 @@ Eigen::Isometry3d RigidPoseFromMatrix(const Eigen::Matrix4d& matrix, std::string
 // exist and their sizes match the camera; `where` is the view's field prefix.
 void CheckViewFiles(const View& view, std::string_view where);
 
+// The one id rule of the importers (COLMAP, NeRF transforms.json, OpenCV poses):
+// a view's id is its image's file name without the extension ("images/000002.png"
+// -> "000002", as the views `synth` and `calib path` generate are named); if two
+// images of one import share that name (cam1/0001.png and cam2/0001.png), every
+// id of the import is the image path as the format gives it, without the
+// extension and a leading "./" ("cam1/0001"). An explicit id (OpenCV poses' "id")
+// replaces the rule for its view. `names` are the paths as the format gives them;
+// InputError naming `where` if two ids still repeat (a.png and a.jpg).
+std::vector<std::string> ImportedViewIds(const std::vector<std::string>& names,
+                                         std::string_view where);
+
 // Views for generated cameras: ids "000000", "000001", ...; images
 // "<base_dir>/images/<id>.png"; depth "<base_dir>/depth/<id>.exr" if `with_depth`.
 std::vector<View> ViewsForCameras(const std::vector<Camera>& cameras,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
 #include <map>
 #include <sstream>
@@ -11,6 +12,7 @@
 
 #include "base/error.h"
 #include "base/limits.h"
+#include "calib/dominant_plane.h"
 #include "io/image_io.h"
 
 namespace rayspace::calib {
@@ -106,6 +108,20 @@ std::string SummarizeSequence(const Sequence& sequence) {
         << ", optical axis to centre " << RangeText(miss, 6) << "\n";
   }
   out << "depth maps: " << with_depth << ", masks: " << with_mask << "\n";
+  // The dominant plane (the default proxy plane of render), from the depth maps
+  // if they can be read, else from the cameras.
+  bool depth_readable = with_depth > 0;
+  for (const View& view : views) {
+    std::error_code error;
+    if (view.depth && !std::filesystem::exists(*view.depth, error)) depth_readable = false;
+  }
+  const PlaneEstimate plane = EstimateDominantPlane(sequence, depth_readable);
+  const glc::Plane& p = plane.plane;
+  out << "dominant plane: point (" << Fixed(p.point.x()) << ", " << Fixed(p.point.y()) << ", "
+      << Fixed(p.point.z()) << "), normal (" << Fixed(p.normal.x()) << ", " << Fixed(p.normal.y())
+      << ", " << Fixed(p.normal.z()) << "), " << plane.note << "\n";
+  const std::string warning = LookingAlongWarning(sequence, plane.plane, "the dominant plane");
+  if (!warning.empty()) out << "warning: " << warning << "\n";
   out << "first image: " << views.front().image.string() << "\n";
   return out.str();
 }

@@ -26,6 +26,9 @@ void Add(CLI::App& app) {
                 << report["timings"]["seconds_per_frame"].get<double>() << " s/frame -> "
                 << job->output_dir.string() << "\n";
     }
+    for (const auto& warning : report.value("warnings", nlohmann::json::array())) {
+      std::cerr << "rayspace: warning: " << warning.get<std::string>() << "\n";
+    }
   });
 }
 

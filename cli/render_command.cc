@@ -71,6 +71,9 @@ void Add(CLI::App& app) {
     job->quiet = common->quiet;
     const apps::RenderJobResult result = apps::RunRenderJob(*job);
     if (!common->quiet) std::cerr << result.summary.dump(2) << "\n";
+    for (const auto& warning : result.summary.value("warnings", nlohmann::json::array())) {
+      std::cerr << "rayspace: warning: " << warning.get<std::string>() << "\n";
+    }
   });
 }
 

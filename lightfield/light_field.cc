@@ -113,7 +113,13 @@ struct LightField::Impl {
   LightFieldOptions options;
   std::vector<ViewGeometry> geometry;
 
-  // Candidate pre-selection: views' footprints on z = plane_z in a bucket grid.
+  // Candidate pre-selection: views' footprints on the plane in a bucket grid, in
+  // plane coordinates (PlaneXy: along the plane's basis e1, e2 from its point).
+  Eigen::Vector3d plane_e1 = Eigen::Vector3d::UnitX(), plane_e2 = Eigen::Vector3d::UnitY();
+  Eigen::Vector2d PlaneXy(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d d = p - options.plane.point;
+    return {d.dot(plane_e1), d.dot(plane_e2)};
+  }
   Eigen::Vector2d grid_min = Eigen::Vector2d::Zero();
   double grid_cell = 1;
   int grid_nx = 0, grid_ny = 0;
@@ -287,7 +293,7 @@ BlockPtr LightField::Impl::Acquire(int key) const {
 }
 
 void LightField::Impl::BuildFootprints() {
-  // Footprint of each view on z = plane_z from rays through its border (8 per
+  // Footprint of each view on the plane from rays through its border (8 per
   // edge, so distortion is followed), widened by 10% (scene points above the
   // plane are seen near the footprint's edge).
   std::vector<Eigen::AlignedBox2d> boxes(geometry.size());
@@ -308,18 +314,18 @@ void LightField::Impl::BuildFootprints() {
         default: px = {-0.5, h - s * (h + 0.5)}; break;
       }
       const auto ray = calib::TryPixelToRay(camera, px);
-      if (!ray || std::abs(ray->direction.z()) < 1e-9) {
+      if (!ray || std::abs(ray->direction.dot(options.plane.normal)) < 1e-9) {
         bounded = false;
         break;
       }
-      const double t = (options.plane_z - ray->origin.z()) / ray->direction.z();
+      const double t = glc::PlaneRayParameter(options.plane, ray->origin, ray->direction);
       // Rays nearly along the plane reach absurdly far: treat as unbounded.
-      const double height = std::abs(options.plane_z - ray->origin.z());
+      const double height = std::abs(glc::SignedDistance(options.plane, ray->origin));
       if (!(t > 0) || t * ray->direction.norm() > 20 * std::max(height, 1e-9)) {
         bounded = false;
         break;
       }
-      box.extend((ray->origin + t * ray->direction).head<2>());
+      box.extend(PlaneXy(ray->origin + t * ray->direction));
     }
     if (!bounded) {
       unbounded.push_back(static_cast<int>(i));
@@ -356,12 +362,11 @@ void LightField::Impl::BuildFootprints() {
 }
 
 std::span<const int> LightField::Impl::Candidates(const glc::Ray& ray, int* list) const {
-  const double dz = ray.direction.z();
-  const double t = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
+  const double t = glc::PlaneRayParameter(options.plane, ray.origin, ray.direction);
   int id = kAllViews;
   if (t > 0 && !grid.empty()) {
     id = kOutsideGrid;
-    const Eigen::Vector2d p = (ray.origin + t * ray.direction).head<2>();
+    const Eigen::Vector2d p = PlaneXy(ray.origin + t * ray.direction);
     const double gx = (p.x() - grid_min.x()) / grid_cell, gy = (p.y() - grid_min.y()) / grid_cell;
     if (gx >= 0 && gy >= 0 && gx < grid_nx && gy < grid_ny) {
       id = static_cast<int>(static_cast<size_t>(gy) * grid_nx + static_cast<size_t>(gx));
@@ -451,8 +456,7 @@ bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block
 void LightField::Impl::RankOnPlane(const glc::Ray& ray, std::span<const int> candidates,
                                    std::vector<Candidate>& ranked) const {
   const Eigen::Vector3d& d = ray.direction;
-  const double dz = d.z();
-  const double t_plane = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
+  const double t_plane = glc::PlaneRayParameter(options.plane, ray.origin, d);
   if (!(t_plane > 0)) return;
   const Eigen::Vector3d p_plane = ray.origin + t_plane * d;
   for (int v : candidates) {
@@ -493,8 +497,7 @@ bool LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned,
     // Pre-rank by the angle at a reference point (the plane point, or a point
     // at the views' typical distance for rays that miss the plane), then
     // intersect the best few views' depth surfaces.
-    const double dz = d.z();
-    const double t_plane = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
+    const double t_plane = glc::PlaneRayParameter(options.plane, ray.origin, d);
     const Eigen::Vector3d reference = t_plane > 0
                                           ? Eigen::Vector3d(ray.origin + t_plane * d)
                                           : Eigen::Vector3d(ray.origin + d.normalized() * 100.0);
@@ -583,10 +586,15 @@ LightField::LightField(const calib::Sequence& sequence, const LightFieldOptions&
                      std::to_string(options.views));
   }
   if (options.cache_bytes == 0) throw InputError("light field: cache_bytes: expected > 0");
-  if (!std::isfinite(options.plane_z)) throw InputError("light field: plane_z: expected a finite number");
+  if (!options.plane.point.allFinite() || !options.plane.normal.allFinite()) {
+    throw InputError("light field: plane: expected finite numbers");
+  }
+  if (!(options.plane.normal.norm() > 1e-12)) throw InputError("light field: plane.normal: zero vector");
   if (sequence.views.empty()) throw InputError("light field: sequence has no views");
   impl_->sequence = sequence;
   impl_->options = options;
+  impl_->options.plane.normal.normalize();
+  glc::PlaneBasis(impl_->options.plane.normal, &impl_->plane_e1, &impl_->plane_e2);
   for (size_t i = 0; i < sequence.views.size(); ++i) {
     const calib::View& view = sequence.views[i];
     const std::string where = "views[" + std::to_string(i) + "]";
@@ -754,8 +762,7 @@ void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
     const glc::Ray& ray = rays[i];
     const Eigen::Vector3d& d = ray.direction;
     // Select's expressions.
-    const double dz = d.z();
-    const double t = std::abs(dz) > 1e-12 ? (options.plane_z - ray.origin.z()) / dz : -1;
+    const double t = glc::PlaneRayParameter(options.plane, ray.origin, d);
     plane_t[i] = t;
     points[i] = ray.origin + t * d;
     lists[i] = kNoPlane;

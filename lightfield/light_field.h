@@ -3,12 +3,12 @@
 // 2001, as the paper's "querying a light field", sec. 4.2 and 5.1).
 //
 // For a wanted ray r (origin o, direction d):
-//  1. Candidate views, cheaply: the ray's point P0 on the plane z = plane_z is
+//  1. Candidate views, cheaply: the ray's point P0 on the proxy plane is
 //     looked up in a 2D bucket grid of the views' footprints on that plane
 //     (views whose footprint is unbounded — oblique views seeing the horizon —
 //     are always candidates; rays that miss the plane test every view).
 //  2. The scene point on the depth proxy:
-//     - kPlane: P = the ray's intersection with z = plane_z (for every view).
+//     - kPlane: P = the ray's intersection with the plane (for every view).
 //     - kDepthMaps: for each of the best candidate views (by angle at P0; the
 //       best k + 2, and farther ones, up to 16, while fewer than k + 1 have a
 //       valid hit), the first intersection of r with that view's depth surface:
@@ -62,6 +62,7 @@
 #include <Eigen/Core>
 
 #include "calib/sequence.h"
+#include "glc/plane.h"
 #include "glc/ray.h"
 #include "render/ray_span.h"
 #include "render/source_image.h"
@@ -70,14 +71,14 @@
 namespace rayspace::lightfield {
 
 enum class DepthProxy {
-  kPlane,      // the plane z = plane_z (world, metres)
+  kPlane,      // LightFieldOptions::plane (world, any orientation)
   kDepthMaps,  // each view's depth map (every view must have one)
 };
 
 struct LightFieldOptions {
   int views = 2;                          // k >= 1: views blended per ray
   DepthProxy proxy = DepthProxy::kPlane;
-  double plane_z = 0;                     // kPlane (and candidate pre-selection)
+  glc::Plane plane = glc::PlaneAtZ(0);    // kPlane (and candidate pre-selection)
   // kDepthMaps: a ray that no view's depth map answers (unknown pixels of
   // estimated, incomplete depth maps) is intersected with the plane instead of
   // coming out transparent. Off for exact depth maps: there, no answer means
@@ -100,7 +101,8 @@ class LightField : public scene::RadianceSource,
                    public render::ViewSampler {
  public:
   // Validates the sequence (at least one view; with kDepthMaps every view has a
-  // depth map) and the options (views >= 1, cache_bytes > 0, finite plane_z):
+  // depth map) and the options (views >= 1, cache_bytes > 0, finite plane with a
+  // non-zero normal):
   // InputError naming the option or "views[i].depth". Reads image headers only
   // (sizes are checked against the cameras: InputError naming the file); pixels
   // (and each depth map's depth range) are decoded lazily, on first use.

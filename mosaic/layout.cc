@@ -67,8 +67,11 @@ void ValidateLayout(const Layout& layout) {
     throw InputError(top + "radiance.views: must be at least 1, got " +
                      std::to_string(layout.radiance.views));
   }
-  if (!std::isfinite(layout.radiance.plane_z)) {
-    throw InputError(top + "radiance.plane_z: expected a finite number");
+  if (const auto& plane = layout.radiance.plane) {
+    if (!plane->point.allFinite() || !plane->normal.allFinite()) {
+      throw InputError(top + "radiance.plane: non-finite number");
+    }
+    if (!(plane->normal.norm() > 1e-12)) throw InputError(top + "radiance.plane.normal: zero vector");
   }
   if (!(layout.uncovered_rgb.minCoeff() >= 0 && layout.uncovered_rgb.maxCoeff() <= 1)) {
     throw InputError(top + "uncovered: colour components must be in [0, 1]");

@@ -14,7 +14,8 @@
 //     "output": {"width": 1600, "height": 600},
 //     "mesh": {"cell_px": 16},                      // optional, default 16
 //     "frame": {"origin": [x,y,z], "normal": [x,y,z], "spacing": 80},  // optional
-//     "radiance": {"proxy": "auto"|"depth_maps"|"plane", "plane_z": 0, "views": 2},
+//     "radiance": {"proxy": "auto"|"depth_maps"|"plane", "views": 2,
+//                  "plane": {"point": [x,y,z], "normal": [x,y,z]} | "auto"},  // or "plane_z": z
 //     "uncovered": "transparent" | [r, g, b],       // optional, default transparent
 //     "supersampling": 1,                            // optional, per axis
 //     "fragments": [
@@ -46,6 +47,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
+#include "glc/plane.h"
 
 namespace rayspace::mosaic {
 
@@ -89,15 +92,18 @@ std::string_view ToString(ProxyChoice proxy);          // "auto", "depth_maps", 
 
 struct RadianceSpec {
   ProxyChoice proxy = ProxyChoice::kAuto;
-  double plane_z = 0;  // world z of the proxy plane (and of the light field's candidate search)
-  int views = 2;       // k: views blended per ray
+  // The proxy plane (and the light field's candidate search), any orientation;
+  // "plane_z": z is the plane {(0, 0, z), (0, 0, 1)}. None = "auto": the
+  // sequence's dominant surface (calib/dominant_plane.h), resolved when rendering.
+  std::optional<glc::Plane> plane;
+  int views = 2;  // k: views blended per ray
 };
 
 struct Layout {
   std::filesystem::path sequence;    // absolute after LoadLayout
   int width = 0, height = 0;         // output pixels
   int cell_px = 16;                  // mesh cell size in pixels (speed/accuracy knob)
-  std::optional<FrameSpec> frame;    // none: chosen from the rays (see frame.h)
+  std::optional<FrameSpec> frame;    // none: chosen from the rays (see mosaic_frame.h)
   RadianceSpec radiance;
   bool uncovered_transparent = true;  // else opaque uncovered_rgb
   Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();

@@ -212,7 +212,7 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
   }
   if (const json* radiance = io::OptionalField(value, "radiance", top)) {
     const std::string w = top + "radiance";
-    RequireKnownKeys(*radiance, {"proxy", "plane_z", "views"}, w);
+    RequireKnownKeys(*radiance, {"proxy", "plane", "plane_z", "views"}, w);
     if (const json* proxy = io::OptionalField(*radiance, "proxy", w)) {
       const std::string name = io::RequireString(*proxy, w + ".proxy");
       if (name == "auto") {
@@ -226,8 +226,22 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
                          "\" (expected auto, depth_maps or plane)");
       }
     }
-    if (const json* z = io::OptionalField(*radiance, "plane_z", w)) {
-      layout.radiance.plane_z = io::RequireFiniteNumber(*z, w + ".plane_z");
+    const json* plane = io::OptionalField(*radiance, "plane", w);
+    const json* z = io::OptionalField(*radiance, "plane_z", w);
+    if (plane && z) throw InputError(w + ": give \"plane\" or its shorthand \"plane_z\", not both");
+    if (z) layout.radiance.plane = glc::PlaneAtZ(io::RequireFiniteNumber(*z, w + ".plane_z"));
+    if (plane && !(plane->is_string() && plane->get<std::string>() == "auto")) {
+      const std::string pw = w + ".plane";
+      if (!plane->is_object()) {
+        throw InputError(pw + ": expected {\"point\": [x, y, z], \"normal\": [x, y, z]} or \"auto\"");
+      }
+      RequireKnownKeys(*plane, {"point", "normal"}, pw);
+      glc::Plane spec;
+      spec.point = ReadVec3(io::RequireField(*plane, "point", pw), pw + ".point");
+      spec.normal = ReadVec3(io::RequireField(*plane, "normal", pw), pw + ".normal");
+      if (!(spec.normal.norm() > 1e-12)) throw InputError(pw + ".normal: zero vector");
+      spec.normal.normalize();
+      layout.radiance.plane = spec;
     }
     if (const json* k = io::OptionalField(*radiance, "views", w)) {
       layout.radiance.views = io::RequireInt(*k, w + ".views");
@@ -285,8 +299,12 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
                     {"spacing", layout.frame->spacing}};
   }
   out["radiance"] = {{"proxy", std::string(ToString(layout.radiance.proxy))},
-                     {"plane_z", layout.radiance.plane_z},
                      {"views", layout.radiance.views}};
+  if (const auto& plane = layout.radiance.plane) {
+    out["radiance"]["plane"] = {{"point", Vec(plane->point)}, {"normal", Vec(plane->normal)}};
+  } else {
+    out["radiance"]["plane"] = "auto";
+  }
   if (layout.uncovered_transparent) {
     out["uncovered"] = "transparent";
   } else {

@@ -51,8 +51,8 @@ TEST(Colmap, TextModelWithKnownPoses) {
   const Sequence sequence = ImportColmap(kTextModel, NoFileCheck());
   ASSERT_EQ(sequence.views.size(), 5u);
   // Ordered by name.
-  EXPECT_EQ(sequence.views[0].id, "a_identity.png");
-  EXPECT_EQ(sequence.views[4].id, "e_opencv.png");
+  EXPECT_EQ(sequence.views[0].id, "a_identity");  // ImportedViewIds: no extension
+  EXPECT_EQ(sequence.views[4].id, "e_opencv");
   // Images default to the model folder (no images/ next to it).
   EXPECT_EQ(sequence.views[0].image, (fs::absolute(kTextModel) / "a_identity.png").lexically_normal());
 

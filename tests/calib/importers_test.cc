@@ -35,7 +35,7 @@ TEST(Nerf, KnownPosesAndIntrinsics) {
   // Extension-less Blender paths get ".png".
   EXPECT_EQ(sequence.views[0].image, (dir / "train/r_0.png").lexically_normal());
   EXPECT_EQ(sequence.views[2].image, (dir / "train/side.jpg").lexically_normal());
-  EXPECT_EQ(sequence.views[0].id, "./train/r_0");
+  EXPECT_EQ(sequence.views[0].id, "r_0");  // ImportedViewIds: the file name, no extension
 
   // camera_angle_x over w = 800: fx = 400 / tan(angle/2) (1111.11 for the lego scene).
   const Camera& c0 = sequence.views[0].camera;

@@ -315,5 +315,15 @@ TEST(Sequence, ViewsForCameras) {
   EXPECT_EQ(*views[2].depth, fs::path("/data/run/depth/000002.exr"));
 }
 
+TEST(Sequence, ImportedViewIdsOneRule) {
+  // The file name without its extension, like the generated views' ids.
+  EXPECT_EQ(ImportedViewIds({"000002.png", "images/000003.jpg", "./train/r_0"}, "f"),
+            (std::vector<std::string>{"000002", "000003", "r_0"}));
+  // Shared file names: every id is the path without its extension and "./".
+  EXPECT_EQ(ImportedViewIds({"./cam1/0001.png", "cam2/0001.png", "x.png"}, "f"),
+            (std::vector<std::string>{"cam1/0001", "cam2/0001", "x"}));
+  EXPECT_THROW(ImportedViewIds({"a.png", "a.jpg"}, "f"), InputError);
+}
+
 }  // namespace
 }  // namespace rayspace::calib

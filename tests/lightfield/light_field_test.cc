@@ -628,8 +628,11 @@ TEST_F(LightFieldTest, BadInputsAreInputErrors) {
   zero_cache.cache_bytes = 0;
   expect_error(*sequence_, zero_cache, "cache_bytes");
   LightFieldOptions nan_plane;
-  nan_plane.plane_z = std::nan("");
-  expect_error(*sequence_, nan_plane, "plane_z");
+  nan_plane.plane.point.z() = std::nan("");
+  expect_error(*sequence_, nan_plane, "plane");
+  LightFieldOptions zero_normal;
+  zero_normal.plane.normal.setZero();
+  expect_error(*sequence_, zero_normal, "plane.normal");
 
   calib::Sequence no_depth = *sequence_;
   no_depth.views[3].depth.reset();

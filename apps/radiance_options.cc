@@ -1,0 +1,86 @@
+#include "apps/radiance_options.h"
+
+#include <algorithm>
+
+#include "base/error.h"
+#include "calib/dominant_plane.h"
+
+namespace rayspace::apps {
+
+ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& sequence,
+                                 size_t cache_bytes) {
+  ResolvedRadiance result;
+  lightfield::LightFieldOptions& options = result.options;
+  options.views = layout->radiance.views;
+  options.cache_bytes = cache_bytes;
+  const auto with_depth = std::count_if(sequence.views.begin(), sequence.views.end(),
+                                        [](const calib::View& v) { return v.depth.has_value(); });
+  const bool all_depth = with_depth == static_cast<long>(sequence.views.size());
+  result.estimated_depth =
+      all_depth && std::any_of(sequence.views.begin(), sequence.views.end(),
+                               [](const calib::View& v) { return v.confidence.has_value(); });
+  const std::string depth_kind =
+      result.estimated_depth ? "estimated depth maps (the plane answers where they have no depth)"
+                             : "exact depth maps";
+  switch (layout->radiance.proxy) {
+    case mosaic::ProxyChoice::kAuto:
+      if (all_depth) {
+        options.proxy = lightfield::DepthProxy::kDepthMaps;
+        result.reason = "auto: every view has a depth map; " + depth_kind;
+      } else {
+        options.proxy = lightfield::DepthProxy::kPlane;
+        result.reason = "auto: " + std::to_string(sequence.views.size() - with_depth) + " of " +
+                        std::to_string(sequence.views.size()) +
+                        " views have no depth map, so the plane is the proxy (`rayspace depth` "
+                        "estimates depth maps from the images)";
+      }
+      break;
+    case mosaic::ProxyChoice::kDepthMaps:
+      if (!all_depth) {
+        throw InputError(layout->where + ": radiance.proxy: depth_maps, but the sequence " +
+                         layout->sequence.string() + " has views without a depth map");
+      }
+      options.proxy = lightfield::DepthProxy::kDepthMaps;
+      result.reason = "the layout asks for depth maps; " + depth_kind;
+      break;
+    case mosaic::ProxyChoice::kPlane:
+      options.proxy = lightfield::DepthProxy::kPlane;
+      result.reason = "the layout asks for the plane";
+      break;
+  }
+  options.plane_fallback =
+      options.proxy == lightfield::DepthProxy::kDepthMaps && result.estimated_depth;
+
+  std::string source = "layout", note = "given by the layout";
+  if (!layout->radiance.plane) {
+    const calib::PlaneEstimate estimate = calib::EstimateDominantPlane(sequence);
+    layout->radiance.plane = estimate.plane;
+    source = estimate.source;
+    note = estimate.note;
+  }
+  options.plane = *layout->radiance.plane;
+  const glc::Plane& plane = options.plane;
+  result.plane = {{"point", {plane.point.x(), plane.point.y(), plane.point.z()}},
+                  {"normal", {plane.normal.x(), plane.normal.y(), plane.normal.z()}},
+                  {"source", source},
+                  {"note", note}};
+  if (options.proxy == lightfield::DepthProxy::kPlane) {
+    const std::string warning = calib::LookingAlongWarning(sequence, plane, "the proxy plane");
+    if (!warning.empty()) result.warnings.push_back(warning);
+  }
+  return result;
+}
+
+nlohmann::json RadianceReport(const ResolvedRadiance& radiance,
+                              const lightfield::LightFieldStats& stats) {
+  const bool depth_maps = radiance.options.proxy == lightfield::DepthProxy::kDepthMaps;
+  nlohmann::json report = {{"used", depth_maps ? "depth_maps" : "plane"},
+                           {"reason", radiance.reason},
+                           {"estimated_depth", radiance.estimated_depth},
+                           {"plane", radiance.plane},
+                           {"plane_fallback_rays", stats.plane_fallbacks},
+                           {"unseen_rays", stats.unseen_rays}};
+  return report;
+}
+
+}  // namespace rayspace::apps

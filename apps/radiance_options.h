@@ -1,0 +1,51 @@
+// The light field a layout asks for: its "radiance" section resolved against the
+// sequence (shared by render, animate, trade and the layout generators), and what
+// the report says about it (paper sec. 5.2: "When a light field is used, we can
+// estimate the depth of the scene in terms of disparities").
+//  - proxy "plane": the proxy plane. "depth_maps": every view's depth map
+//    (InputError if a view has none). "auto": depth maps when every view has one,
+//    else the plane (the reason says how many views lack one and that
+//    `rayspace depth` estimates them).
+//  - Depth maps estimated from the images (the views carry confidence maps, as
+//    `rayspace depth` writes them) are incomplete where stereo failed: there the
+//    plane answers (LightFieldOptions::plane_fallback). Exact depth maps (from
+//    `rayspace synth`) have no fallback: a ray no depth map answers sees nothing.
+//  - plane: the layout's (radiance.plane or plane_z), else the sequence's dominant
+//    surface (calib::EstimateDominantPlane: depth maps, else the cameras). The
+//    resolved plane is written back into the layout so that the mesh frame's
+//    spacing and the light field agree.
+//  - warnings: with the plane proxy, views that look along the plane
+//    (calib::LookingAlongWarning).
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "calib/sequence.h"
+#include "lightfield/light_field.h"
+#include "mosaic/layout.h"
+
+namespace rayspace::apps {
+
+struct ResolvedRadiance {
+  lightfield::LightFieldOptions options;
+  bool estimated_depth = false;       // the depth maps carry confidence maps
+  std::string reason;                 // why this proxy, one sentence
+  nlohmann::json plane;               // {"point", "normal", "source", "note"}
+  std::vector<std::string> warnings;  // one sentence each
+};
+
+// Throws InputError naming layout->where for "depth_maps" without depth maps.
+ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& sequence,
+                                 size_t cache_bytes);
+
+// {"used": "depth_maps"|"plane", "reason", "estimated_depth", "plane",
+//  "plane_fallback_rays", "unseen_rays"} after a render (the warnings go to the
+// summary's top-level "warnings").
+nlohmann::json RadianceReport(const ResolvedRadiance& radiance,
+                              const lightfield::LightFieldStats& stats);
+
+}  // namespace rayspace::apps

@@ -1,0 +1,142 @@
+// A flight over flat textured ground in any world orientation, written to disk
+// as a sequence (images + views.json) with the analytic colour of every ray, for
+// tests of render jobs and layout generators against an exact truth.
+#pragma once
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "apps/render_job.h"
+#include "calib/camera.h"
+#include "calib/sequence.h"
+#include "io/image_io.h"
+
+namespace rayspace::apps::testing {
+
+namespace fs = std::filesystem;
+
+inline fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("rayspace_apps_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+inline constexpr int kWidth = 96, kHeight = 72;
+inline constexpr double kAltitude = 40, kFocal = 60;
+
+
+// Smooth colour of the ground at in-plane coordinates (a, b).
+inline Eigen::Vector3f GroundColor(double a, double b) {
+  return {static_cast<float>(0.5 + 0.35 * std::sin(0.45 * a + 0.1 * b)),
+          static_cast<float>(0.5 + 0.35 * std::cos(0.35 * b - 0.2 * a)),
+          static_cast<float>(0.5 + 0.25 * std::sin(0.3 * (a + b)))};
+}
+
+// World "up" and the two ground axes for each convention.
+struct World {
+  Eigen::Vector3d up, a, b;
+};
+inline World ZUp() { return {Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()}; }
+inline World YUp() { return {Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitZ()}; }
+
+// The ground (through the origin, normal `up`) seen by `ray`: colour, or none.
+inline std::optional<Eigen::Vector3f> Trace(const World& world, const Eigen::Vector3d& origin,
+                                     const Eigen::Vector3d& direction) {
+  const double along = direction.dot(world.up);
+  if (!(along < 0)) return std::nullopt;
+  const double t = -origin.dot(world.up) / along;
+  if (!(t > 0)) return std::nullopt;
+  const Eigen::Vector3d p = origin + t * direction;
+  return GroundColor(p.dot(world.a), p.dot(world.b));
+}
+
+// Views at ground coordinate a = xs looking down (image x = a, image y = -b).
+inline fs::path WriteFlight(const fs::path& dir, const World& world, const std::vector<double>& xs) {
+  fs::create_directories(dir / "images");
+  calib::Sequence sequence;
+  sequence.kind = calib::SequenceKind::kFlightPath;
+  for (size_t i = 0; i < xs.size(); ++i) {
+    calib::View view;
+    char id[16];
+    std::snprintf(id, sizeof(id), "%04zu", i);
+    view.id = id;
+    calib::Camera& camera = view.camera;
+    camera.width = kWidth;
+    camera.height = kHeight;
+    camera.intrinsics.fx = camera.intrinsics.fy = kFocal;
+    camera.intrinsics.cx = (kWidth - 1) / 2.0;
+    camera.intrinsics.cy = (kHeight - 1) / 2.0;
+    Eigen::Matrix3d rotation;
+    rotation.col(0) = world.a;
+    rotation.col(1) = -world.b;
+    rotation.col(2) = -world.up;
+    camera.world_from_cam = Eigen::Isometry3d::Identity();
+    camera.world_from_cam.linear() = rotation;
+    camera.world_from_cam.translation() = xs[i] * world.a + kAltitude * world.up;
+    cv::Mat rgb(kHeight, kWidth, CV_32FC3);
+    for (int y = 0; y < kHeight; ++y) {
+      for (int x = 0; x < kWidth; ++x) {
+        const glc::Ray ray = calib::PixelToRay(camera, Eigen::Vector2d(x, y));
+        const Eigen::Vector3f c = Trace(world, ray.origin, ray.direction).value();
+        rgb.at<cv::Vec3f>(y, x) = cv::Vec3f(c.x(), c.y(), c.z());
+      }
+    }
+    view.image = dir / "images" / (view.id + ".png");
+    io::WriteImage(view.image, rgb, io::PixelType::kUint8);
+    sequence.views.push_back(view);
+  }
+  calib::SaveSequence(sequence, dir / "views.json");
+  return dir / "views.json";
+}
+
+// Renders `layout` (rays exported) and measures it against the analytic ground.
+struct Measured {
+  double covered = 0;  // share of pixels with alpha > 0.99
+  double psnr_db = 0;  // covered pixels against the traced rays
+  RenderJobResult result;
+  int64_t wrong_rays = 0;  // covered pixels whose ray misses the ground
+};
+
+inline Measured RenderAndMeasure(const fs::path& dir, const World& world, const fs::path& layout) {
+  RenderJob job;
+  job.layout = layout;
+  job.output = dir / "out.png";
+  job.export_rays = dir / "rays.exr";
+  job.quiet = true;
+  Measured m;
+  m.result = RunRenderJob(job);
+  const cv::Mat rgba = io::ReadImage(dir / "out.png");
+  const cv::Mat rays = io::ReadImage(dir / "rays.exr");
+  int64_t covered = 0;
+  double squared = 0;
+  for (int y = 0; y < rgba.rows; ++y) {
+    for (int x = 0; x < rgba.cols; ++x) {
+      const cv::Vec4f p = rgba.at<cv::Vec4f>(y, x);
+      if (!(p[3] > 0.99f)) continue;
+      ++covered;
+      const float* r = rays.ptr<float>(y) + 6 * x;
+      const auto truth = Trace(world, Eigen::Vector3d(r[0], r[1], r[2]), Eigen::Vector3d(r[3], r[4], r[5]));
+      if (!truth) {
+        ++m.wrong_rays;
+        continue;
+      }
+      for (int c = 0; c < 3; ++c) squared += std::pow(p[c] - (*truth)(c), 2);
+    }
+  }
+  m.covered = static_cast<double>(covered) / (rgba.rows * rgba.cols);
+  m.psnr_db = covered > 0 ? 10 * std::log10(1.0 / (squared / (3.0 * covered))) : 0;
+  return m;
+}
+
+}  // namespace rayspace::apps::testing
