@@ -1,0 +1,88 @@
+// `rayspace layout KIND SEQUENCE -o LAYOUT.json`: generate a layout from a
+// sequence (apps/layout_generators.h); prints what it chose.
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+#include "apps/layout_generators.h"
+#include "cli/command.h"
+#include "mosaic/io/layout_json.h"
+
+namespace rayspace::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+void Write(const apps::GeneratedLayout& generated, const fs::path& output, bool quiet) {
+  mosaic::SaveLayout(generated.layout, output);
+  if (!quiet) std::cerr << generated.summary.dump(2) << "\n";
+}
+
+void AddPanorama(CLI::App& layout) {
+  struct State {
+    fs::path sequence, output;
+    apps::PanoramaOptions options;
+    std::string transition = "blend";
+  };
+  auto* state = new State();  // lives as long as the process
+  CLI::App* app = layout.add_subcommand(
+      "panorama", "Figure 10 panorama of a flight: key views along the path, blended or strip transitions");
+  app->add_option("sequence", state->sequence, "Sequence file (views.json)")->required();
+  app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
+  app->add_option("--every-m", state->options.every_m,
+                  "A key view every M metres along the ground track (0 = automatic)");
+  app->add_option("--every", state->options.every_views, "A key view every K views (0 = automatic)");
+  app->add_option("--transition", state->transition, "blend | pushbroom | xslit")
+      ->capture_default_str();
+  app->add_option("--transition-width", state->options.transition_fraction,
+                  "Transition width as a fraction of the key spacing, (0, 1)")
+      ->capture_default_str();
+  app->add_option("--height", state->options.height, "Output height [px] (0 = from the resolution)");
+  app->add_option("--ground-resolution", state->options.ground_resolution,
+                  "Metres per output pixel on the dominant plane (0 = the first key view's)");
+  app->add_option("--cell", state->options.cell_px, "Mesh cell [px]")->capture_default_str();
+  app->add_option("--views-per-ray", state->options.views_per_ray, "Light field views blended per ray")
+      ->capture_default_str();
+  const CommonOptions* common = &AddCommonOptions(*app);
+  app->callback([state, common] {
+    state->options.transition = apps::ParseTransition(state->transition, "--transition");
+    Write(apps::MakePanoramaLayout(state->sequence, state->options), state->output, common->quiet);
+  });
+}
+
+void AddStrip(CLI::App& layout) {
+  struct State {
+    fs::path sequence, output;
+    apps::StripOptions options;
+    std::string kind = "pushbroom";
+  };
+  auto* state = new State();
+  CLI::App* app = layout.add_subcommand(
+      "strip", "One pushbroom or cross-slit strip over a straight flight, first to last view");
+  app->add_option("sequence", state->sequence, "Sequence file (views.json)")->required();
+  app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
+  app->add_option("--kind", state->kind, "pushbroom | xslit")->capture_default_str();
+  app->add_option("--height", state->options.height, "Output height [px] (0 = from the resolution)");
+  app->add_option("--ground-resolution", state->options.ground_resolution,
+                  "Metres per output pixel on the dominant plane (0 = the first view's)");
+  app->add_option("--cell", state->options.cell_px, "Mesh cell [px]")->capture_default_str();
+  app->add_option("--views-per-ray", state->options.views_per_ray, "Light field views blended per ray")
+      ->capture_default_str();
+  const CommonOptions* common = &AddCommonOptions(*app);
+  app->callback([state, common] {
+    state->options.kind = apps::ParseTransition(state->kind, "--kind");
+    Write(apps::MakeStripLayout(state->sequence, state->options), state->output, common->quiet);
+  });
+}
+
+void Add(CLI::App& app) {
+  app.require_subcommand(1);
+  AddPanorama(app);
+  AddStrip(app);
+}
+
+const bool registered = RegisterCommand(
+    {"layout", "Generate a layout from a sequence: panorama (Figure 10), strip", &Add});
+
+}  // namespace
+}  // namespace rayspace::cli
