@@ -68,7 +68,7 @@ inline fs::path WriteFlight(const fs::path& dir, const World& world, const std::
   sequence.kind = calib::SequenceKind::kFlightPath;
   for (size_t i = 0; i < xs.size(); ++i) {
     calib::View view;
-    char id[16];
+    char id[32];
     std::snprintf(id, sizeof(id), "%04zu", i);
     view.id = id;
     calib::Camera& camera = view.camera;

@@ -109,7 +109,7 @@ TEST(Parts, MergedPartsEqualTheWholeRender) {
   options.quiet = true;
   options.supersampling = 2;
   for (const std::string name : {"whole.png", "whole.tif", "whole.exr"}) {
-    RenderToFiles(scene.mesh, scene.ground, &scene.views, options, {dir / name, {}, {}});
+    RenderToFiles(scene.mesh, scene.ground, &scene.views, options, {.image = dir / name});
   }
   for (int n : {1, 3, 4}) {
     std::vector<fs::path> parts;
@@ -134,7 +134,7 @@ TEST(Parts, MergedPartsEqualTheWholeRender) {
   }
   // 16-bit PNG and float EXR too.
   RenderToFiles(scene.mesh, scene.ground, &scene.views, options,
-                {dir / "whole16.png", io::PixelType::kUint16, {}});
+                {.image = dir / "whole16.png", .image_type = io::PixelType::kUint16});
   // (the parts of the last round, 4 of them)
   std::vector<fs::path> parts = {dir / "part2.exr", dir / "part4.exr", dir / "part1.exr",
                                  dir / "part3.exr"};
@@ -155,7 +155,7 @@ TEST(Parts, BadSetsOfPartsAreInputErrorsAndWriteNothing) {
   RenderPart(scene, Info(2, 4), dir / "of_four.exr");
   RenderOptions options;
   options.quiet = true;
-  RenderToFiles(scene.mesh, scene.ground, &scene.views, options, {dir / "plain.exr", {}, {}});
+  RenderToFiles(scene.mesh, scene.ground, &scene.views, options, {.image = dir / "plain.exr"});
   {  // a part cut short, as by a full disk or a killed copy
     const std::string bytes = Bytes(dir / "p3.exr");
     std::ofstream(dir / "cut.exr", std::ios::binary) << bytes.substr(0, bytes.size() * 2 / 3);
