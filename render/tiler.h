@@ -114,11 +114,11 @@ RenderResult Render(const mosaic::RayMesh& mesh, const scene::RadianceSource& so
 
 struct RenderFiles {
   std::filesystem::path image;              // PNG / TIFF / EXR / ... (RGBA)
-  std::optional<io::PixelType> image_type;  // none: io::DefaultPixelTypeFor(image)
-  std::optional<std::filesystem::path> rays;  // 6-channel float EXR (see RenderResult::rays)
+  std::optional<io::PixelType> image_type = std::nullopt;  // none: io::DefaultPixelTypeFor(image)
+  std::optional<std::filesystem::path> rays = std::nullopt;  // 6-channel float EXR (RenderResult::rays)
   // Called with every strip (rows [row_begin, row_begin + strip.rgba.rows)) after it
   // is written, in row order: e.g. to measure accuracy without reading files back.
-  std::function<void(int row_begin, const RenderResult& strip)> on_strip;
+  std::function<void(int row_begin, const RenderResult& strip)> on_strip = nullptr;
   // Only these rows, as a band of the full image (a part file, render/parts.h):
   // an EXR whose data window places them; not with rays.
   std::optional<Band> band = std::nullopt;
