@@ -250,6 +250,17 @@ mosaic::Layout BaseLayout(const fs::path& sequence_file, const Ground& ground, i
   return layout;
 }
 
+// The ground resolution (metres per output pixel) at which the shared band is at
+// least `target` rows high, starting from `res`: one proportional step, then small
+// steps down while the rounding of the band's edges still loses a row.
+double ResolutionForHeight(double res, int target, const std::function<int(double)>& height_at) {
+  const int first = height_at(res);
+  if (first < 1) return res;  // no band: the caller's check reports it
+  res *= static_cast<double>(first) / target;
+  for (int step = 0; step < 64 && height_at(res) < target; ++step) res *= 1 - 0.25 / target;
+  return res;
+}
+
 void CheckCommon(int height, double ground_resolution, int cell_px, int views_per_ray) {
   if (height < 0) throw InputError("--height: must be >= 1 (or 0 = from the resolution)");
   if (!(std::isfinite(ground_resolution) && ground_resolution >= 0)) {
@@ -437,8 +448,10 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
   if (options.ground_resolution > 0) res = options.ground_resolution;
   auto [layout, key_json] = build(res);
   if (options.height > 0) {
-    res = res * layout.height / options.height;
+    res = ResolutionForHeight(res, options.height,
+                              [&](double r) { return build(r).first.height; });
     std::tie(layout, key_json) = build(res);
+    layout.height = std::min(layout.height, options.height);  // crop the band to the target
   }
   mosaic::ValidateLayout(layout);
 
@@ -502,8 +515,9 @@ GeneratedLayout MakeStripLayout(const fs::path& sequence_file, const StripOption
   double res = options.ground_resolution > 0 ? options.ground_resolution : ground.res;
   mosaic::Layout layout = build(res);
   if (options.height > 0) {
-    res = res * layout.height / options.height;
+    res = ResolutionForHeight(res, options.height, [&](double r) { return build(r).height; });
     layout = build(res);
+    layout.height = std::min(layout.height, options.height);  // crop the band to the target
   }
   mosaic::ValidateLayout(layout);
   GeneratedLayout result;

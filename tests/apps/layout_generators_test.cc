@@ -106,6 +106,7 @@ TEST(PanoramaLayout, BadSequences) {
   // A turntable: views all around a centre.
   calib::Sequence turntable;
   turntable.kind = calib::SequenceKind::kTurntable;
+  turntable.turntable = calib::Turntable{};  // centre 0, axis z
   for (int i = 0; i < 8; ++i) {
     calib::View view;
     view.id = std::to_string(i);

@@ -38,7 +38,7 @@ TEST(Orientation, YUpFlightWithTheDefaultPlaneIsCoveredAndAccurate) {
     const Measured m = RenderAndMeasure(dir, world, WriteLayout(dir, R"({"proxy": "plane"})"));
     EXPECT_GE(m.covered, 0.99) << name;
     EXPECT_GE(m.psnr_db, 35) << name;
-    const nlohmann::json& plane = m.result.summary.at("plane");
+    const nlohmann::json& plane = m.result.summary.at("proxy").at("plane");
     EXPECT_EQ(plane.at("source"), "cameras") << name;
     const Eigen::Vector3d normal(plane["normal"][0], plane["normal"][1], plane["normal"][2]);
     EXPECT_NEAR(normal.dot(world.up), 1.0, 1e-9) << name;
@@ -56,7 +56,7 @@ TEST(Orientation, ExplicitPlaneAndPlaneZShorthand) {
       WriteLayout(dir, R"({"proxy": "plane", "plane": {"point": [0, 0, 0], "normal": [0, 2, 0]}})"));
   EXPECT_GE(given.covered, 0.99);
   EXPECT_GE(given.psnr_db, 35);
-  EXPECT_EQ(given.result.summary.at("plane").at("source"), "layout");
+  EXPECT_EQ(given.result.summary.at("proxy").at("plane").at("source"), "layout");
   // plane_z = 0 is a plane the y-up views look along: warned, mostly uncovered.
   const Measured along = RenderAndMeasure(dir, world, WriteLayout(dir, R"({"proxy": "plane", "plane_z": 0})"));
   ASSERT_TRUE(along.result.summary.contains("warnings"));
