@@ -49,6 +49,11 @@ function(rayspace_module name)
     return()
   endif()
   add_library(${name} STATIC ${sources})
+  # Also linked into the shared librayspace.so (cli/library.h), so position-independent;
+  # -fno-semantic-interposition keeps the code as fast as without (calls between the
+  # module's own functions stay direct and inlinable).
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(${name} PRIVATE -fno-semantic-interposition)
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE rayspace_warnings)
 endfunction()

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "cli/command.h"
+#include "cli/library.h"
 #include "apps/animation.h"
 
 namespace rayspace::cli {
@@ -19,7 +20,7 @@ void Add(CLI::App& app) {
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, common] {
     job->quiet = common->quiet;
-    const nlohmann::json report = apps::RunAnimation(*job);
+    const nlohmann::json report = Library().run_animation(*job);
     if (!common->quiet) {
       std::cerr << "animate: " << report["frames"].get<int>() << " frames, "
                 << report["violations_total"].get<int64_t>() << " Table 2 violations, "

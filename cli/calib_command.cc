@@ -13,6 +13,7 @@
 #include "calib/sequence.h"
 #include "calib/show.h"
 #include "cli/command.h"
+#include "cli/library.h"
 
 namespace rayspace::cli {
 namespace {
@@ -91,7 +92,8 @@ void AddPathCommands(CLI::App& calib) {
       s.options.waypoints.emplace_back(s.waypoints[i], s.waypoints[i + 1], s.waypoints[i + 2]);
     }
     const fs::path base = fs::absolute(s.output).parent_path();
-    calib::SaveSequence(calib::MakeFlightPathSequence(s.options, base, s.depth), s.output);
+    Library().save_sequence(Library().make_flight_path_sequence(s.options, base, s.depth),
+                            s.output);
   });
 
   // --- turntable --------------------------------------------------------------
@@ -120,7 +122,8 @@ void AddPathCommands(CLI::App& calib) {
     s.options.center = Vec3(s.center, "--center");
     s.options.axis = Vec3(s.axis, "--axis");
     const fs::path base = fs::absolute(s.output).parent_path();
-    calib::SaveSequence(calib::MakeTurntableSequence(s.options, base, s.depth), s.output);
+    Library().save_sequence(Library().make_turntable_sequence(s.options, base, s.depth),
+                            s.output);
   });
 }
 
@@ -138,12 +141,13 @@ void AddShowCommand(CLI::App& calib) {
   show->add_flag("--check-files", state->check_files, "Also check that images exist and match the cameras");
   AddCommonOptions(*show);
   show->callback([state] {
-    const calib::Sequence sequence = calib::LoadSequence(state->input, {.check_files = state->check_files});
-    std::cout << calib::SummarizeSequence(sequence);
+    const calib::Sequence sequence =
+        Library().load_sequence(state->input, {.check_files = state->check_files});
+    std::cout << Library().summarize_sequence(sequence);
     if (!state->plot.empty()) {
       calib::PlotOptions options;
       options.panel_size = state->panel;
-      calib::WriteSequencePlot(sequence, state->plot, options);
+      Library().write_sequence_plot(sequence, state->plot, options);
     }
   });
 }
@@ -176,16 +180,16 @@ void AddImportCommand(CLI::App& calib) {
       calib::ColmapImportOptions options;
       options.image_dir = state->images;
       options.check_files = check;
-      sequence = calib::ImportColmap(state->colmap, options);
+      sequence = Library().import_colmap(state->colmap, options);
     } else if (!state->nerf.empty()) {
-      sequence = calib::ImportNerf(state->nerf, {.check_files = check});
+      sequence = Library().import_nerf(state->nerf, {.check_files = check});
     } else if (!state->opencv.empty()) {
       if (state->poses.empty()) throw InputError("--opencv needs --poses POSES.json");
-      sequence = calib::ImportOpenCv(state->opencv, state->poses, {.check_files = check});
+      sequence = Library().import_opencv(state->opencv, state->poses, {.check_files = check});
     } else {
       throw InputError("import: give one of --colmap DIR, --nerf FILE, --opencv FILE --poses FILE");
     }
-    calib::SaveSequence(sequence, state->output);
+    Library().save_sequence(sequence, state->output);
   });
 }
 
@@ -230,10 +234,10 @@ void AddCheckerboardCommand(CLI::App& calib) {
     s.options.board_width = w;
     s.options.board_height = h;
     s.options.fix_aspect_ratio = cmd->count("--fix-aspect-ratio") > 0;
-    s.options.images = calib::ExpandImagePatterns(s.images);
-    const calib::CheckerboardResult result = calib::CalibrateCheckerboard(s.options);
-    calib::WriteCalibration(result, s.options, s.output);
-    if (!common.quiet) std::cerr << calib::CalibrationReport(result);
+    s.options.images = Library().expand_image_patterns(s.images);
+    const calib::CheckerboardResult result = Library().calibrate_checkerboard(s.options);
+    Library().write_calibration(result, s.options, s.output);
+    if (!common.quiet) std::cerr << Library().calibration_report(result);
   });
 }
 

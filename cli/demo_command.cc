@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli/command.h"
+#include "cli/library.h"
 #include "apps/demo.h"
 
 namespace rayspace::cli {
@@ -34,7 +35,7 @@ void Add(CLI::App& app) {
   app.callback([options, output, common] {
     options->output = *output;
     options->quiet = common->quiet;
-    const apps::DemoResult result = apps::RunDemo(*options);
+    const apps::DemoResult result = Library().run_demo(*options);
     if (!common->quiet) {
       const nlohmann::json& r = result.report;
       std::cerr << "rayspace demo: wrote " << *output << " (" << r["timings_s"]["total_s"]

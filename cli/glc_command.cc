@@ -6,6 +6,7 @@
 #include <string>
 
 #include "cli/command.h"
+#include "cli/library.h"
 #include "glc/io/classify_json.h"
 #include "glc/io/project_json.h"
 
@@ -43,10 +44,11 @@ void AddGlcCommand(CLI::App& app) {
   classify->add_flag("--details", state->options.details,
                      "Also report roots, normalised coefficients and decision margins");
   AddCommonOptions(*classify);
-  classify->callback(
-      [state] { glc::io::ClassifyFile(state->input, OutputPath(state->output), state->options); });
+  classify->callback([state] {
+    Library().classify_file(state->input, OutputPath(state->output), state->options);
+  });
 
-  auto* project_state = new ProjectState();  // lives as long as the process
+  auto* project_state = Keep(ProjectState());
   CLI::App* project = app.add_subcommand(
       "project",
       "Project 3D points into GLCs (the unique ray through each point): image coordinates "
@@ -60,7 +62,7 @@ void AddGlcCommand(CLI::App& app) {
                       "Write the JSON here (default: stdout)");
   AddCommonOptions(*project);
   project->callback([project_state] {
-    glc::io::ProjectFile(project_state->input, OutputPath(project_state->output));
+    Library().project_file(project_state->input, OutputPath(project_state->output));
   });
 }
 

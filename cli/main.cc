@@ -1,19 +1,12 @@
 // rayspace: multiperspective rendering with General Linear Cameras.
 // Exit codes: 0 success, 1 runtime failure, 2 usage or input error.
-#include <opencv2/core.hpp>
-#include <OpenImageIO/imageio.h>
-#include <tbb/global_control.h>
-#include <tbb/info.h>
-
 #include <cstdio>
 #include <exception>
 #include <iostream>
-#include <memory>
 #include <vector>
 
 #include "base/error.h"
 #include "cli/command.h"
-#include "io/progress.h"
 
 namespace rayspace::cli {
 namespace {
@@ -21,19 +14,6 @@ namespace {
 std::vector<Command>& Commands() {
   static std::vector<Command> commands;
   return commands;
-}
-
-std::unique_ptr<tbb::global_control> thread_limit;
-int thread_count = 0;
-
-void ApplyCommonOptions(const CommonOptions& options) {
-  if (options.threads < 0) throw InputError("--threads: expected 0 (all cores) or more");
-  thread_count = options.threads == 0 ? tbb::info::default_concurrency() : options.threads;
-  thread_limit = std::make_unique<tbb::global_control>(
-      tbb::global_control::max_allowed_parallelism, static_cast<size_t>(thread_count));
-  cv::setNumThreads(thread_count);
-  OIIO::attribute("threads", thread_count);
-  io::Progress::SetGloballyQuiet(options.quiet);
 }
 
 }  // namespace
@@ -47,17 +27,6 @@ bool RegisterCommand(Command command) {
   Commands().push_back(std::move(command));
   return true;
 }
-
-CommonOptions& AddCommonOptions(CLI::App& subcommand) {
-  auto* options = Keep(CommonOptions());
-  subcommand.add_option("-j,--threads", options->threads, "Threads (0 = all cores)")
-      ->capture_default_str();
-  subcommand.add_flag("-q,--quiet", options->quiet, "No progress bars or logs");
-  subcommand.parse_complete_callback([options] { ApplyCommonOptions(*options); });
-  return *options;
-}
-
-int ThreadCount() { return thread_count > 0 ? thread_count : tbb::info::default_concurrency(); }
 
 }  // namespace rayspace::cli
 

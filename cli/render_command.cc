@@ -5,6 +5,7 @@
 #include <string>
 
 #include "cli/command.h"
+#include "cli/library.h"
 #include "apps/render_job.h"
 
 namespace rayspace::cli {
@@ -69,7 +70,7 @@ void Add(CLI::App& app) {
     if (samples_option->count() > 0) job->supersampling = *samples;
     if (!part->empty()) job->part = render::ParsePart(*part);
     job->quiet = common->quiet;
-    const apps::RenderJobResult result = apps::RunRenderJob(*job);
+    const apps::RenderJobResult result = Library().run_render_job(*job);
     if (!common->quiet) std::cerr << result.summary.dump(2) << "\n";
     for (const auto& warning : result.summary.value("warnings", nlohmann::json::array())) {
       std::cerr << "rayspace: warning: " << warning.get<std::string>() << "\n";

@@ -4,6 +4,7 @@
 
 #include "base/error.h"
 #include "cli/command.h"
+#include "cli/library.h"
 #include "scene/synth.h"
 
 namespace rayspace::cli {
@@ -88,7 +89,7 @@ void AddFlight(CLI::App& parent) {
     for (size_t i = 0; i < waypoints->size(); i += 3) {
       path.waypoints.push_back(Vec3({(*waypoints)[i], (*waypoints)[i + 1], (*waypoints)[i + 2]}));
     }
-    scene::SynthesizeFlight(*options);
+    Library().synthesize_flight(*options);
   });
 }
 
@@ -120,7 +121,7 @@ void AddTurntable(CLI::App& parent) {
     calib::TurntableOptions& path = options->path;
     path.center = Vec3(*center);
     path.axis = Vec3(*axis);
-    scene::SynthesizeTurntable(*options);
+    Library().synthesize_turntable(*options);
   });
 }
 

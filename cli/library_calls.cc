@@ -1,0 +1,52 @@
+// The library side of cli/library.h: built into librayspace.so (not into the
+// `rayspace` executable), whose only exported symbol is this table.
+#include <opencv2/core.hpp>
+#include <OpenImageIO/imageio.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <memory>
+
+#include "cli/library.h"
+#include "io/progress.h"
+
+namespace rayspace::cli {
+namespace {
+
+int Configure(int threads, bool quiet) {
+  static std::unique_ptr<tbb::global_control> thread_limit;  // lives as long as the process
+  const int count = threads == 0 ? tbb::info::default_concurrency() : threads;
+  thread_limit = std::make_unique<tbb::global_control>(
+      tbb::global_control::max_allowed_parallelism, static_cast<size_t>(count));
+  cv::setNumThreads(count);
+  OIIO::attribute("threads", count);
+  io::Progress::SetGloballyQuiet(quiet);
+  return count;
+}
+
+}  // namespace
+}  // namespace rayspace::cli
+
+extern "C" __attribute__((visibility("default")))
+const rayspace::cli::LibraryCalls rayspace_library_calls = {
+    .configure = &rayspace::cli::Configure,
+    .classify_file = &rayspace::glc::io::ClassifyFile,
+    .make_flight_path_sequence = &rayspace::calib::MakeFlightPathSequence,
+    .make_turntable_sequence = &rayspace::calib::MakeTurntableSequence,
+    .load_sequence = &rayspace::calib::LoadSequence,
+    .save_sequence = &rayspace::calib::SaveSequence,
+    .summarize_sequence = &rayspace::calib::SummarizeSequence,
+    .write_sequence_plot = &rayspace::calib::WriteSequencePlot,
+    .import_colmap = &rayspace::calib::ImportColmap,
+    .import_nerf = &rayspace::calib::ImportNerf,
+    .import_opencv = &rayspace::calib::ImportOpenCv,
+    .expand_image_patterns = &rayspace::calib::ExpandImagePatterns,
+    .calibrate_checkerboard = &rayspace::calib::CalibrateCheckerboard,
+    .write_calibration = &rayspace::calib::WriteCalibration,
+    .calibration_report = &rayspace::calib::CalibrationReport,
+    .synthesize_flight = &rayspace::scene::SynthesizeFlight,
+    .synthesize_turntable = &rayspace::scene::SynthesizeTurntable,
+    .run_render_job = &rayspace::apps::RunRenderJob,
+    .run_animation = &rayspace::apps::RunAnimation,
+    .run_demo = &rayspace::apps::RunDemo,
+};
