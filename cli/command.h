@@ -7,9 +7,10 @@
 //
 // AddGlcCommand(app) adds its CLI11 subcommand (with options bound to a library
 // options struct) and sets the callback. A callback validates options, makes one
-// library call and returns normally; bad input throws rayspace::InputError (exit
-// code 2), anything else that throws is a runtime failure (exit code 1).
-// No math and no file formats live in cli/.
+// library call through Library() (cli/library.h: the executable does not link the
+// libraries, they are loaded when a command runs) and returns normally; bad input
+// throws rayspace::InputError (exit code 2), anything else that throws is a runtime
+// failure (exit code 1). No math and no file formats live in cli/.
 #pragma once
 
 #include <memory>
@@ -51,15 +52,16 @@ inline const CLI::Validator kNotNegative(
     "UINT");
 
 // -j/--threads N (0 = all cores) and -q/--quiet on a subcommand. The values take
-// effect (TBB, OpenCV, OpenImageIO, Ceres thread counts; progress bars) before the
-// subcommand's callback runs.
+// effect (TBB, OpenCV, OpenImageIO, Ceres thread counts; progress bars) when the
+// callback's first Library() call loads the library.
 struct CommonOptions {
   int threads = 0;
   bool quiet = false;
 };
 CommonOptions& AddCommonOptions(CLI::App& subcommand);
 
-// Thread count to use for a library call (Ceres takes it explicitly).
+// Thread count to use for a library call (Ceres takes it explicitly); loads the
+// library.
 int ThreadCount();
 
 }  // namespace rayspace::cli
