@@ -15,18 +15,18 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Run {
+struct LoaderRun {
   int exit_code = -1;
   std::string loader_log;  // stderr: the loader's log and the program's own
 };
 
-Run RunWithLoaderLog(const std::string& arguments) {
+LoaderRun RunWithLoaderLog(const std::string& arguments) {
   const fs::path log = fs::temp_directory_path() /
                        ("rayspace_cli_library_" + std::to_string(::getpid()) + ".txt");
   const std::string command = std::string("LD_DEBUG=libs '") + RAYSPACE_BINARY + "' " +
                               arguments + " > /dev/null 2> '" + log.string() + "'";
   const int status = std::system(command.c_str());
-  Run run;
+  LoaderRun run;
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   std::ifstream in(log);
   std::stringstream text;
@@ -38,7 +38,7 @@ Run RunWithLoaderLog(const std::string& arguments) {
 
 // True if the loader ran the initialisers of a shared object whose path contains
 // `library` ("calling init: PATH" lines).
-bool Loads(const Run& run, const std::string& library) {
+bool Loads(const LoaderRun& run, const std::string& library) {
   std::istringstream lines(run.loader_log);
   for (std::string line; std::getline(lines, line);) {
     const size_t init = line.find("calling init: ");
@@ -52,7 +52,7 @@ TEST(CliLibrary, VersionAndHelpDoNotLoadTheLibraries) {
   ASSERT_TRUE(Loads(RunWithLoaderLog("--version"), "libc.so"));
   for (const std::string arguments :
        {"--version", "--help", "render --help", "calib path flight --help"}) {
-    const Run run = RunWithLoaderLog(arguments);
+    const LoaderRun run = RunWithLoaderLog(arguments);
     EXPECT_EQ(run.exit_code, 0) << arguments;
     EXPECT_FALSE(Loads(run, "librayspace.so")) << arguments;
     EXPECT_FALSE(Loads(run, "libOpenImageIO")) << arguments;
@@ -61,14 +61,14 @@ TEST(CliLibrary, VersionAndHelpDoNotLoadTheLibraries) {
 }
 
 TEST(CliLibrary, AUsageErrorDoesNotLoadTheLibraries) {
-  const Run run = RunWithLoaderLog("render --no-such-option");
+  const LoaderRun run = RunWithLoaderLog("render --no-such-option");
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_FALSE(Loads(run, "librayspace.so"));
 }
 
 TEST(CliLibrary, ACommandLoadsTheLibraryFromTheExecutablesFolder) {
   const std::string example = std::string(RAYSPACE_SOURCE_DIR) + "/examples/glc/pinhole.json";
-  const Run run = RunWithLoaderLog("glc classify '" + example + "'");
+  const LoaderRun run = RunWithLoaderLog("glc classify '" + example + "'");
   EXPECT_EQ(run.exit_code, 0);
   const std::string library =
       (fs::canonical(RAYSPACE_BINARY).parent_path() / "librayspace.so").string();
