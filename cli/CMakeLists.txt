@@ -22,7 +22,7 @@ add_executable(rayspace main.cc library.cc ${cli_sources})
 # project's own folder, and the third-party include folders as SYSTEM as usual.
 string(REGEX REPLACE "([][+.*?()^$|\\])" "\\\\\\1" project_dir_regex "${PROJECT_SOURCE_DIR}")
 target_include_directories(rayspace PRIVATE ${PROJECT_SOURCE_DIR})
-foreach(target rayspace_apps rayspace_glc_io)
+foreach(target rayspace_apps rayspace_depth rayspace_glc_io)
   set(includes $<TARGET_PROPERTY:${target},INTERFACE_INCLUDE_DIRECTORIES>)
   target_include_directories(rayspace SYSTEM PRIVATE
     $<FILTER:${includes},EXCLUDE,^${project_dir_regex}$>)

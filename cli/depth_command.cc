@@ -6,14 +6,15 @@
 
 #include "base/error.h"
 #include "cli/command.h"
+#include "cli/library.h"
 #include "depth/depth_job.h"
 
 namespace rayspace::cli {
 namespace {
 
 void Add(CLI::App& app) {
-  auto* job = new depth::DepthJob();  // lives as long as the process
-  auto* range = new std::vector<double>();
+  auto* job = Keep(depth::DepthJob());
+  auto* range = Keep(std::vector<double>());
   depth::DepthOptions& o = job->options;
   app.add_option("sequence", job->sequence, "Sequence file (views.json)")->required();
   app.add_option("-o,--output", job->output,
@@ -38,7 +39,7 @@ void Add(CLI::App& app) {
   app.callback([job, range, common] {
     if (range->size() == 2) job->options.depth_range = std::make_pair((*range)[0], (*range)[1]);
     job->options.quiet = common->quiet;
-    const depth::DepthJobResult result = depth::RunDepthJob(*job);
+    const depth::DepthJobResult result = Library().run_depth_job(*job);
     if (!common->quiet) {
       double coverage = 0;
       for (const auto& view : result.report["views"]) coverage += view["coverage"].get<double>();

@@ -6,6 +6,7 @@
 
 #include "apps/layout_generators.h"
 #include "cli/command.h"
+#include "cli/library.h"
 #include "mosaic/io/layout_json.h"
 
 namespace rayspace::cli {
@@ -14,7 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 
 void Write(const apps::GeneratedLayout& generated, const fs::path& output, bool quiet) {
-  mosaic::SaveLayout(generated.layout, output);
+  Library().save_layout(generated.layout, output);
   if (!quiet) std::cerr << generated.summary.dump(2) << "\n";
 }
 
@@ -24,7 +25,7 @@ void AddPanorama(CLI::App& layout) {
     apps::PanoramaOptions options;
     std::string transition = "blend";
   };
-  auto* state = new State();  // lives as long as the process
+  auto* state = Keep(State());
   CLI::App* app = layout.add_subcommand(
       "panorama", "Figure 10 panorama of a flight: key views along the path, blended or strip transitions");
   app->add_option("sequence", state->sequence, "Sequence file (views.json)")->required();
@@ -45,8 +46,8 @@ void AddPanorama(CLI::App& layout) {
       ->capture_default_str();
   const CommonOptions* common = &AddCommonOptions(*app);
   app->callback([state, common] {
-    state->options.transition = apps::ParseTransition(state->transition, "--transition");
-    Write(apps::MakePanoramaLayout(state->sequence, state->options), state->output, common->quiet);
+    state->options.transition = Library().parse_transition(state->transition, "--transition");
+    Write(Library().make_panorama_layout(state->sequence, state->options), state->output, common->quiet);
   });
 }
 
@@ -56,7 +57,7 @@ void AddStrip(CLI::App& layout) {
     apps::StripOptions options;
     std::string kind = "pushbroom";
   };
-  auto* state = new State();
+  auto* state = Keep(State());
   CLI::App* app = layout.add_subcommand(
       "strip", "One pushbroom or cross-slit strip over a straight flight, first to last view");
   app->add_option("sequence", state->sequence, "Sequence file (views.json)")->required();
@@ -70,8 +71,8 @@ void AddStrip(CLI::App& layout) {
       ->capture_default_str();
   const CommonOptions* common = &AddCommonOptions(*app);
   app->callback([state, common] {
-    state->options.kind = apps::ParseTransition(state->kind, "--kind");
-    Write(apps::MakeStripLayout(state->sequence, state->options), state->output, common->quiet);
+    state->options.kind = Library().parse_transition(state->kind, "--kind");
+    Write(Library().make_strip_layout(state->sequence, state->options), state->output, common->quiet);
   });
 }
 

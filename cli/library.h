@@ -5,7 +5,7 @@
 //                   options (cli/*_command.cc). It links CLI11 and header-only code
 //                   only, so `rayspace --version`, `--help` and `rayspace CMD --help`
 //                   start in milliseconds.
-//   librayspace.so  every module (glc, io, calib, scene, mosaic, render, lightfield, apps) with OpenCV,
+//   librayspace.so  every module (glc, io, calib, scene, mosaic, render, lightfield, depth, apps) with OpenCV,
 //                   OpenImageIO, Ceres, Embree and TBB — about 270 shared libraries
 //                   whose dynamic linking costs about half a second of CPU time.
 //                   Built from cli/library_calls.cc, which fills LibraryCalls.
@@ -27,7 +27,10 @@
 
 #include "apps/animation.h"
 #include "apps/demo.h"
+#include "apps/layout_generators.h"
 #include "apps/render_job.h"
+#include "apps/slurm_job.h"
+#include "apps/trade.h"
 #include "calib/checkerboard.h"
 #include "calib/colmap.h"
 #include "calib/nerf.h"
@@ -35,7 +38,12 @@
 #include "calib/path.h"
 #include "calib/sequence.h"
 #include "calib/show.h"
+#include "depth/depth_job.h"
 #include "glc/io/classify_json.h"
+#include "glc/io/project_json.h"
+#include "io/image_io.h"
+#include "mosaic/io/layout_json.h"
+#include "render/parts.h"
 #include "scene/synth.h"
 
 namespace rayspace::cli {
@@ -47,6 +55,9 @@ struct LibraryCalls {
 
   // glc
   decltype(&glc::io::ClassifyFile) classify_file;
+  decltype(&glc::io::ProjectFile) project_file;
+  // io
+  decltype(&io::PixelTypeFromName) pixel_type_from_name;
   // calib
   decltype(&calib::MakeFlightPathSequence) make_flight_path_sequence;
   decltype(&calib::MakeTurntableSequence) make_turntable_sequence;
@@ -64,10 +75,22 @@ struct LibraryCalls {
   // scene
   decltype(&scene::SynthesizeFlight) synthesize_flight;
   decltype(&scene::SynthesizeTurntable) synthesize_turntable;
+  // depth
+  decltype(&depth::RunDepthJob) run_depth_job;
+  // mosaic, render
+  decltype(&mosaic::SaveLayout) save_layout;
+  decltype(&render::ParsePart) parse_part;
+  decltype(&render::MergeParts) merge_parts;
   // apps
   decltype(&apps::RunRenderJob) run_render_job;
   decltype(&apps::RunAnimation) run_animation;
   decltype(&apps::RunDemo) run_demo;
+  decltype(&apps::RunTrade) run_trade;
+  decltype(&apps::ShortLabel) short_label;
+  decltype(&apps::SubmitSlurm) submit_slurm;
+  decltype(&apps::ParseTransition) parse_transition;
+  decltype(&apps::MakePanoramaLayout) make_panorama_layout;
+  decltype(&apps::MakeStripLayout) make_strip_layout;
 };
 
 // The name of the one symbol librayspace.so exports: a `const LibraryCalls`.

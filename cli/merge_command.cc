@@ -5,16 +5,17 @@
 #include <vector>
 
 #include "cli/command.h"
+#include "cli/library.h"
 #include "render/parts.h"
 
 namespace rayspace::cli {
 namespace {
 
 void Add(CLI::App& app) {
-  auto* parts = new std::vector<std::filesystem::path>();  // live as long as the process
-  auto* output = new std::filesystem::path();
-  auto* pixel_type = new std::string();
-  auto* options = new render::MergeOptions();
+  auto* parts = Keep(std::vector<std::filesystem::path>());
+  auto* output = Keep(std::filesystem::path());
+  auto* pixel_type = Keep(std::string());
+  auto* options = Keep(render::MergeOptions());
   app.add_option("parts", *parts, "Part files (EXR) of one render, in any order")->required();
   app.add_option("-o,--output", *output, "Output image (PNG 8/16-bit, TIFF 16-bit, EXR)")
       ->required();
@@ -26,9 +27,9 @@ void Add(CLI::App& app) {
       ->capture_default_str();
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([parts, output, pixel_type, options, common] {
-    options->pixel_type = io::PixelTypeFromName(*pixel_type);
+    options->pixel_type = Library().pixel_type_from_name(*pixel_type);
     options->quiet = common->quiet;
-    const render::PartHeader merged = render::MergeParts(*parts, *output, *options);
+    const render::PartHeader merged = Library().merge_parts(*parts, *output, *options);
     if (!common->quiet) {
       std::cerr << "merge: " << merged.info.part.count << " parts -> " << output->string() << " ("
                 << merged.width << "x" << merged.full_height << ")\n";

@@ -57,7 +57,7 @@ void Add(CLI::App& app) {
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common,
                 pixel_type, report, quality, trade, target_db, target_option, part] {
-    job->pixel_type = io::PixelTypeFromName(*pixel_type);
+    job->pixel_type = Library().pixel_type_from_name(*pixel_type);
     if (!report->empty()) job->report = *report;
     if (*quality == "fast") job->quality = apps::Quality::kFast;
     if (*quality == "best") job->quality = apps::Quality::kBest;
@@ -68,7 +68,7 @@ void Add(CLI::App& app) {
     if (!ground_truth->empty()) job->ground_truth = *ground_truth;
     if (!export_rays->empty()) job->export_rays = *export_rays;
     if (samples_option->count() > 0) job->supersampling = *samples;
-    if (!part->empty()) job->part = render::ParsePart(*part);
+    if (!part->empty()) job->part = Library().parse_part(*part, "--part");
     job->quiet = common->quiet;
     const apps::RenderJobResult result = Library().run_render_job(*job);
     if (!common->quiet) std::cerr << result.summary.dump(2) << "\n";

@@ -6,17 +6,18 @@
 
 #include "apps/slurm_job.h"
 #include "cli/command.h"
+#include "cli/library.h"
 
 namespace rayspace::cli {
 namespace {
 
 void Add(CLI::App& app) {
-  auto* job = new apps::SlurmJob();  // lives as long as the process
-  auto* partition = new std::string();
-  auto* time = new std::string();
-  auto* work_dir = new std::string();
-  auto* pixel_type = new std::string();
-  auto* samples = new int(1);
+  auto* job = Keep(apps::SlurmJob());
+  auto* partition = Keep(std::string());
+  auto* time = Keep(std::string());
+  auto* work_dir = Keep(std::string());
+  auto* pixel_type = Keep(std::string());
+  auto* samples = Keep(int(1));
   app.add_option("layout", job->layout, "Layout JSON (see docs: layout format)")->required();
   app.add_option("-o,--output", job->output, "Final image (PNG 8/16-bit, TIFF 16-bit, EXR)")
       ->required();
@@ -39,8 +40,8 @@ void Add(CLI::App& app) {
     if (!time->empty()) job->time = *time;
     if (!work_dir->empty()) job->work_dir = *work_dir;
     if (samples_option->count() > 0) job->supersampling = *samples;
-    job->pixel_type = io::PixelTypeFromName(*pixel_type);
-    const apps::SlurmSubmission submission = apps::SubmitSlurm(*job);
+    job->pixel_type = Library().pixel_type_from_name(*pixel_type);
+    const apps::SlurmSubmission submission = Library().submit_slurm(*job);
     if (job->dry_run) {
       std::cout << "# " << (submission.work_dir / "render.sbatch").string() << "\n"
                 << submission.render_script << "\n# " << (submission.work_dir / "merge.sbatch").string()

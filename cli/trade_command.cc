@@ -7,13 +7,14 @@
 
 #include "apps/trade.h"
 #include "cli/command.h"
+#include "cli/library.h"
 
 namespace rayspace::cli {
 namespace {
 
 void Add(CLI::App& app) {
-  auto* options = new apps::TradeOptions();  // lives as long as the process
-  auto* target = new double(0);
+  auto* options = Keep(apps::TradeOptions());
+  auto* target = Keep(double(0));
   app.add_option("layout", options->layout, "Layout JSON (see docs: layout format)")->required();
   app.add_option("-o,--output", options->output, "Output directory (trade.json, .csv, .png)")
       ->required();
@@ -29,7 +30,7 @@ void Add(CLI::App& app) {
     if (target_option->count() > 0) options->target_db = *target;
     options->quiet = common->quiet;
     options->threads = ThreadCount();
-    const apps::TradeResult result = apps::RunTrade(*options);
+    const apps::TradeResult result = Library().run_trade(*options);
     if (common->quiet) return;
     size_t front = 0;
     for (const apps::TradeRow& row : result.rows) front += row.pareto ? 1 : 0;
@@ -40,7 +41,7 @@ void Add(CLI::App& app) {
       if (result.target_row) {
         const apps::TradeRow& row = result.rows[*result.target_row];
         std::cerr << "fastest reaching " << *options->target_db
-                  << " dB: " << apps::ShortLabel(row.config) << " (" << *row.psnr_db << " dB, "
+                  << " dB: " << Library().short_label(row.config) << " (" << *row.psnr_db << " dB, "
                   << row.seconds << " s)\n";
       } else {
         std::cerr << "no configuration reaches " << *options->target_db << " dB\n";
