@@ -10,11 +10,13 @@ set_target_properties(rayspace_library PROPERTIES OUTPUT_NAME rayspace)
 target_link_libraries(rayspace_library PRIVATE rayspace_apps rayspace_mosaic rayspace_depth rayspace_scene rayspace_calib
   rayspace_glc_io rayspace_glc rayspace_io TBB::tbb ${OpenCV_LIBS} OpenImageIO::OpenImageIO
   rayspace_warnings)
-# Export only the table (cli/library_calls.cc marks it): the modules' own symbols are
-# bound inside the library at link time instead of looked up when it is loaded.
+# Export only what cli/librayspace.map names (the table, and the libpng error hook
+# of io/image_io.cc): the modules' own symbols are bound inside the library at link
+# time instead of looked up when it is loaded.
 set_target_properties(rayspace_library PROPERTIES CXX_VISIBILITY_PRESET hidden
-  VISIBILITY_INLINES_HIDDEN ON)
-target_link_options(rayspace_library PRIVATE LINKER:--exclude-libs,ALL)
+  VISIBILITY_INLINES_HIDDEN ON LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/librayspace.map)
+target_link_options(rayspace_library PRIVATE
+  LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/librayspace.map)
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cc)
 add_executable(rayspace main.cc library.cc ${cli_sources})

@@ -23,7 +23,8 @@
 // in our InputError) and returns, so a truncated PNG printed a line before
 // rayspace's own one-line error. The definitions below take precedence over
 // libpng's for every caller in the process (the dynamic linker binds to the
-// executable first): png_set_error_fn, which libpng's create functions also go
+// executable first, or, in librayspace.so, which exports it through
+// cli/librayspace.map, to the first library of its dlopen group): png_set_error_fn, which libpng's create functions also go
 // through, installs a handler that calls the caller's own (to record) and then
 // long-jumps as libpng requires, and a warning handler that prints nothing.
 namespace {
