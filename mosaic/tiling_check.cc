@@ -2,7 +2,10 @@
 
 #include <tbb/parallel_for.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <utility>
 #include <string>
@@ -17,8 +20,54 @@ namespace rayspace::mosaic {
 namespace {
 
 
+// The plane of an EPI triangle's rays, in frame coordinates (uv plane z = 0, st
+// plane z = 1): through the centroid of the six plane crossings, normal = their
+// direction of least spread.
+struct RayPlane {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::UnitZ();
+  double scale = 1;  // largest distance of a crossing from the frame origin (>= 1)
+};
+
+std::array<Eigen::Vector3d, 6> Crossings(const std::array<Eigen::Vector4d, 3>& rays) {
+  std::array<Eigen::Vector3d, 6> points;
+  for (int i = 0; i < 3; ++i) {
+    points[2 * i] = {rays[i][2], rays[i][3], 0};
+    points[2 * i + 1] = {rays[i][0], rays[i][1], 1};
+  }
+  return points;
+}
+
+RayPlane FitRayPlane(const std::array<Eigen::Vector4d, 3>& rays) {
+  const std::array<Eigen::Vector3d, 6> points = Crossings(rays);
+  RayPlane plane;
+  for (const Eigen::Vector3d& p : points) {
+    plane.point += p / 6.0;
+    plane.scale = std::max(plane.scale, p.norm());
+  }
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : points) scatter += (p - plane.point) * (p - plane.point).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(scatter);
+  plane.normal = solver.eigenvectors().col(0);  // smallest eigenvalue first
+  return plane;
+}
+
+// Two EPI triangles are one EPI cut in two iff every crossing of each lies on the
+// other's plane (1e-6 of the larger scale).
+bool SameRayPlane(const RayPlane& a, const std::array<Eigen::Vector4d, 3>& rays_a,
+                  const RayPlane& b, const std::array<Eigen::Vector4d, 3>& rays_b) {
+  const double tolerance = 1e-6 * std::max(a.scale, b.scale);
+  for (const Eigen::Vector3d& p : Crossings(rays_b)) {
+    if (std::abs(a.normal.dot(p - a.point)) > tolerance) return false;
+  }
+  for (const Eigen::Vector3d& p : Crossings(rays_a)) {
+    if (std::abs(b.normal.dot(p - b.point)) > tolerance) return false;
+  }
+  return true;
+}
+
 // Whether two classified triangles may share an edge (see the header on
 // same-type pairs). `singular_*` = the pinhole centre / orthographic direction.
+// (EPI pairs are decided by SameRayPlane before this.)
 bool Compatible(const glc::TwoPlaneFrame& frame, glc::GlcType a, const Eigen::Vector3d& singular_a,
                 glc::GlcType b, const Eigen::Vector3d& singular_b) {
   if (a == b && a == glc::GlcType::kPinhole) {
@@ -47,6 +96,12 @@ TilingReport CheckTiling(const RayMesh& mesh) {
   report.types.assign(n, std::nullopt);
   std::vector<char> covered(n, 0);
   std::vector<Eigen::Vector3d> singular(n, Eigen::Vector3d::Zero());  // centre or direction
+  std::vector<RayPlane> epi_planes(n);  // EPI triangles only
+  auto rays_of = [&](size_t i) {
+    const auto& tri = mesh.triangles[i];
+    return std::array<Eigen::Vector4d, 3>{mesh.vertices[tri[0]].stuv, mesh.vertices[tri[1]].stuv,
+                                          mesh.vertices[tri[2]].stuv};
+  };
 
   // 1. Classify every covered triangle: a GLC with the vertex rays as generators.
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 256), [&](const auto& range) {
@@ -60,6 +115,9 @@ TilingReport CheckTiling(const RayMesh& mesh) {
       glc::Glc g{mesh.frame, {a.stuv, b.stuv, c.stuv}};
       if (auto classification = glc::TryClassify(g)) {
         report.types[i] = classification->type;
+        if (classification->type == glc::GlcType::kEpi) {
+          epi_planes[i] = FitRayPlane({a.stuv, b.stuv, c.stuv});
+        }
         if (classification->center) singular[i] = *classification->center;
         if (classification->direction) singular[i] = *classification->direction;
       }
@@ -122,7 +180,12 @@ TilingReport CheckTiling(const RayMesh& mesh) {
         ++report.torn_edges;
       }
       const glc::GlcType ta = *report.types[other.triangle], tb = *report.types[i];
-      if (!Compatible(mesh.frame, ta, singular[other.triangle], tb, singular[i])) {
+      const bool compatible =
+          ta == glc::GlcType::kEpi && tb == glc::GlcType::kEpi
+              ? SameRayPlane(epi_planes[other.triangle], rays_of(other.triangle), epi_planes[i],
+                             rays_of(i))
+              : Compatible(mesh.frame, ta, singular[other.triangle], tb, singular[i]);
+      if (!compatible) {
         TilingViolation violation;
         violation.triangle_a = std::min(other.triangle, static_cast<int>(i));
         violation.triangle_b = std::max(other.triangle, static_cast<int>(i));

@@ -22,8 +22,11 @@
 // cameras) from sharing an edge, but two triangles of one camera are one GLC cut
 // in two: a pinhole pair is allowed iff the centres agree (within 1e-6 of the
 // frame scale, max(spacing, centre distance from the frame origin)), an
-// orthographic pair iff the directions agree (1e-6 rad). Every other pair is
-// decided by glc::MayShareEdge.
+// orthographic pair iff the directions agree (1e-6 rad), an EPI pair iff all
+// their rays lie in one plane (1e-6 of the frame scale; Table 2's EPI extension
+// forbids two *different* EPIs: two triangles sharing two exact rays always lie
+// in one plane, so only a tear can separate them). Every other pair is decided by
+// glc::MayShareEdge.
 #pragma once
 
 #include <array>

@@ -146,6 +146,47 @@ TEST(TilingTest, PinholeNextToOrthographicAcrossATearIsAViolation) {
   EXPECT_EQ(report.violations[0].type_b, glc::GlcType::kOrthographic);
 }
 
+// A ray in the plane y = y0 + slope * z (frame coordinates: uv at z = 0, st at z = 1)
+// crossing the uv plane at u and the st plane at s.
+Eigen::Vector4d RayInPlane(double s, double u, double y0, double slope) {
+  return {s, y0 + slope, u, y0};
+}
+
+TEST(TilingTest, TwoHalvesOfOneEpiAreNoViolation) {
+  // Rays of one plane, not through one point: an EPI, cut in two along the diagonal.
+  MeshMaker m;
+  const int v0 = m.Vertex(kP0, RayInPlane(0.0, 0.1, 0.5, 0.2));
+  const int v1 = m.Vertex(kP1, RayInPlane(1.3, 0.9, 0.5, 0.2));
+  const int v2 = m.Vertex(kP2, RayInPlane(0.2, 0.7, 0.5, 0.2));
+  const int v3 = m.Vertex(kP3, RayInPlane(-0.6, 0.4, 0.5, 0.2));
+  m.Triangle(v0, v1, v2);
+  m.Triangle(v0, v2, v3);
+  const TilingReport report = CheckTiling(m.mesh);
+  ASSERT_EQ(report.types[0], glc::GlcType::kEpi);
+  ASSERT_EQ(report.types[1], glc::GlcType::kEpi);
+  EXPECT_EQ(report.checked_edges, 1);
+  EXPECT_TRUE(report.violations.empty());
+}
+
+TEST(TilingTest, TwoEpisOfDifferentPlanesAcrossATearAreAViolation) {
+  MeshMaker m;
+  const int v0 = m.Vertex(kP0, RayInPlane(0.0, 0.1, 0.5, 0.2));
+  const int v1 = m.Vertex(kP1, RayInPlane(1.3, 0.9, 0.5, 0.2));
+  const int v2 = m.Vertex(kP2, RayInPlane(0.2, 0.7, 0.5, 0.2));
+  // The same edge positions (kP0, kP2) with rays of another plane: a tear.
+  const int w0 = m.Vertex(kP0, RayInPlane(0.0, 0.1, 0.3, -0.4));
+  const int w2 = m.Vertex(kP2, RayInPlane(0.2, 0.7, 0.3, -0.4));
+  const int w3 = m.Vertex(kP3, RayInPlane(-0.6, 0.4, 0.3, -0.4));
+  m.Triangle(v0, v1, v2);
+  m.Triangle(w0, w2, w3);
+  const TilingReport report = CheckTiling(m.mesh);
+  ASSERT_EQ(report.types[0], glc::GlcType::kEpi);
+  ASSERT_EQ(report.types[1], glc::GlcType::kEpi);
+  EXPECT_EQ(report.torn_edges, 1);
+  ASSERT_EQ(report.violations.size(), 1u);
+  EXPECT_EQ(report.violations[0].type_a, glc::GlcType::kEpi);
+}
+
 TEST(TilingTest, LayoutColoursFollowFigure10AndAreDistinct) {
   EXPECT_EQ(LayoutColor(glc::GlcType::kPinhole), cv::Vec3b(0, 0, 255));
   EXPECT_EQ(LayoutColor(glc::GlcType::kXslit), cv::Vec3b(255, 0, 0));
