@@ -5,7 +5,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <set>
+#include <sstream>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <opencv2/videoio/registry.hpp>
 
 #include "apps/radiance_options.h"
 #include "base/error.h"
@@ -64,6 +71,12 @@ std::optional<PatternField> ParsePattern(const std::string& pattern, std::string
   return field;
 }
 
+std::string Lower(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return text;
+}
+
 void CheckPattern(const std::string& pattern, const std::string& where) {
   std::string why;
   if (pattern.empty()) throw InputError(where + ": empty");
@@ -72,10 +85,7 @@ void CheckPattern(const std::string& pattern, const std::string& where) {
   }
   if (!ParsePattern(pattern, &why)) throw InputError(where + ": \"" + pattern + "\": " + why);
   const std::string extension = std::filesystem::path(FrameFileName(pattern, 0)).extension();
-  std::string lower = extension;
-  std::transform(lower.begin(), lower.end(), lower.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (lower != ".png") {
+  if (Lower(extension) != ".png") {
     throw InputError(where + ": \"" + pattern + "\": frames are PNG files; end it in .png");
   }
 }
@@ -88,6 +98,19 @@ Eigen::Vector2d AnchorPixel(const calib::Camera& camera, const Eigen::Vector3d& 
     throw InputError(where + ": the anchor is behind or outside " + view_name);
   }
   return *pixel;
+}
+
+std::string JsonNumber(double value) { return nlohmann::json(value).dump(); }
+
+// A frame rate: finite and in (0, 1000]; InputError naming `where` otherwise.
+double CheckFps(double fps, const std::string& where) {
+  if (!std::isfinite(fps) || fps <= 0 || fps > 1000) {
+    std::ostringstream text;
+    text << fps;
+    throw InputError(where + ": expected a frame rate in (0, 1000] frames per second, got " +
+                     text.str());
+  }
+  return fps;
 }
 
 // "FILE: key" for a top-level field of the spec (the layout's error style).
@@ -142,6 +165,9 @@ AnimationSpec AnimationSpecFromJson(const nlohmann::json& json,
     spec.output_pattern = io::RequireString(*output, Top(where, "output"));
   }
   CheckPattern(spec.output_pattern, Top(where, "output"));
+  if (const nlohmann::json* fps = io::OptionalField(json, "fps", where)) {
+    spec.fps = CheckFps(io::RequireFiniteNumber(*fps, Top(where, "fps")), Top(where, "fps"));
+  }
 
   const std::string animate_where = Top(where, "animate");
   const nlohmann::json& animate =
@@ -174,6 +200,16 @@ AnimationSpec AnimationSpecFromJson(const nlohmann::json& json,
                          "\" (expected \"ping_pong\" or \"once\")");
       }
     }
+    if (const nlohmann::json* phase = io::OptionalField(entry, "phase", entry_where)) {
+      const std::string phase_where = io::FieldName(entry_where, "phase");
+      sweep.phase = io::RequireFiniteNumber(*phase, phase_where);
+      if (!(sweep.phase >= 0 && sweep.phase < 1)) {
+        throw InputError(phase_where + ": must be in [0, 1), got " + JsonNumber(sweep.phase));
+      }
+      if (sweep.motion != SweepMotion::kPingPong) {
+        throw InputError(phase_where + ": only a \"ping_pong\" motion has a phase");
+      }
+    }
     if (const nlohmann::json* anchor = io::OptionalField(entry, "anchor", entry_where)) {
       const std::string anchor_where = io::FieldName(entry_where, "anchor");
       io::RequireArray(*anchor, anchor_where, 3);
@@ -200,10 +236,15 @@ int SweepView(const FragmentSweep& sweep, int frame, int frame_count) {
   if (sweep.motion == SweepMotion::kOnce) {
     t = frame_count == 1 ? 0.0 : static_cast<double>(frame) / (frame_count - 1);
   } else {
-    t = 1.0 - std::abs(1.0 - 2.0 * frame / frame_count);
+    double x = static_cast<double>(frame) / frame_count + sweep.phase;
+    x -= std::floor(x);
+    t = 1.0 - std::abs(1.0 - 2.0 * x);
   }
-  return sweep.from_view +
-         static_cast<int>(std::lround(t * (sweep.to_view - sweep.from_view)));
+  // Halves round away from zero, also when t carries rounding noise (1e-9 is far
+  // below a view step), so a ping-pong loop passes each view the same way back.
+  const double steps = t * (sweep.to_view - sweep.from_view);
+  const double rounded = std::floor(std::abs(steps) + 0.5 + 1e-9);
+  return sweep.from_view + static_cast<int>(steps < 0 ? -rounded : rounded);
 }
 
 ResolvedAnimation ResolveAnimation(const AnimationSpec& spec) {
@@ -317,6 +358,104 @@ mosaic::Layout FrameLayout(const ResolvedAnimation& animation, int frame) {
   return layout;
 }
 
+cv::Mat ContactSheet(const std::vector<cv::Mat>& frames) {
+  RAYSPACE_CHECK(!frames.empty(), "contact sheet of no frames");
+  constexpr int kGap = 4;
+  const int count = static_cast<int>(frames.size());
+  const int width = frames[0].cols, height = frames[0].rows;
+  const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(count))));
+  const int rows = (count + columns - 1) / columns;
+  const double scale = std::min(1.0, 1600.0 / (static_cast<double>(columns) * width));
+  const int thumb_w = std::max(1, static_cast<int>(std::lround(width * scale)));
+  const int thumb_h = std::max(1, static_cast<int>(std::lround(height * scale)));
+  cv::Mat sheet(rows * thumb_h + (rows + 1) * kGap, columns * thumb_w + (columns + 1) * kGap,
+                CV_8UC3, cv::Scalar::all(255));
+  for (int f = 0; f < count; ++f) {
+    RAYSPACE_CHECK(frames[f].type() == CV_8UC3 && frames[f].cols == width &&
+                       frames[f].rows == height,
+                   "contact sheet frames must be 8-bit RGB of one size");
+    const cv::Rect cell(kGap + (f % columns) * (thumb_w + kGap),
+                        kGap + (f / columns) * (thumb_h + kGap), thumb_w, thumb_h);
+    if (scale == 1.0) {
+      frames[f].copyTo(sheet(cell));
+    } else {
+      cv::Mat thumb;
+      cv::resize(frames[f], thumb, cv::Size(thumb_w, thumb_h), 0, 0, cv::INTER_AREA);
+      thumb.copyTo(sheet(cell));
+    }
+  }
+  return sheet;
+}
+
+namespace {
+
+// An optional output file of the run (video, contact sheet): where it goes and
+// where it is written first.
+struct ExtraOutput {
+  std::filesystem::path destination;  // absolute
+  std::filesystem::path staged;       // written here, renamed at the end
+  bool in_output_dir = false;         // staged inside the frames' staging folder
+};
+
+// Checks an optional output's path (`option` names it in errors): its extension,
+// its folder (the output folder, or an existing writable one), no directory in
+// the way, no existing file unless force.
+std::optional<ExtraOutput> CheckExtraOutput(const std::filesystem::path& given,
+                                            const std::string& option,
+                                            const std::string& extension,
+                                            const std::filesystem::path& output_dir,
+                                            bool force) {
+  if (given.empty()) return std::nullopt;
+  const std::string where = option + " " + given.string();
+  if (Lower(given.extension().string()) != extension) {
+    throw InputError(where + ": unsupported extension \"" + given.extension().string() +
+                     "\" (expected " + extension + ")");
+  }
+  ExtraOutput out;
+  out.destination = std::filesystem::absolute(given).lexically_normal();
+  out.in_output_dir = out.destination.parent_path() == output_dir;
+  std::error_code error;
+  const auto status = std::filesystem::status(out.destination, error);
+  if (std::filesystem::is_directory(status)) throw InputError(where + ": is a directory");
+  if (std::filesystem::exists(status) && !force) {
+    throw InputError(where + ": exists (use --force to overwrite it)");
+  }
+  if (!out.in_output_dir) {
+    const std::filesystem::path folder = out.destination.parent_path();
+    if (!std::filesystem::is_directory(folder, error)) {
+      throw InputError(where + ": folder " + folder.string() + " does not exist");
+    }
+    if (::access(folder.c_str(), W_OK | X_OK) != 0) {
+      throw InputError(where + ": folder " + folder.string() + " is not writable");
+    }
+  }
+  return out;
+}
+
+// An 8-bit RGB(A) frame as 8-bit RGB, transparent pixels composited over black.
+cv::Mat OpaqueRgb(const cv::Mat& frame) {
+  if (frame.channels() == 3) return frame;
+  RAYSPACE_CHECK(frame.type() == CV_8UC4, "frames are 8-bit RGB or RGBA");
+  cv::Mat rgb(frame.size(), CV_8UC3);
+  for (int y = 0; y < frame.rows; ++y) {
+    const cv::Vec4b* in = frame.ptr<cv::Vec4b>(y);
+    cv::Vec3b* out = rgb.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < frame.cols; ++x) {
+      const int alpha = in[x][3];
+      for (int c = 0; c < 3; ++c) out[x][c] = static_cast<uchar>((in[x][c] * alpha + 127) / 255);
+    }
+  }
+  return rgb;
+}
+
+// One line per frame when stderr is not a terminal (logs, CI); the terminal gets
+// the io::Progress bar instead.
+bool FrameLinesWanted(bool quiet) {
+  return !quiet && !io::Progress::GloballyQuiet() && ::isatty(STDERR_FILENO) != 1;
+}
+
+}  // namespace
+
 nlohmann::json RunAnimation(const AnimationJob& job) {
   // --- Output folder policy first.
   if (job.output_dir.empty()) throw InputError("-o: an output directory is required");
@@ -334,32 +473,74 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
       }
     }
   }
+  const std::optional<ExtraOutput> video =
+      CheckExtraOutput(job.video, "--video", ".mp4", output_dir, job.force);
+  const std::optional<ExtraOutput> sheet =
+      CheckExtraOutput(job.contact_sheet, "--contact-sheet", ".png", output_dir, job.force);
+  if (video && sheet && video->destination == sheet->destination) {
+    throw InputError("--contact-sheet " + job.contact_sheet.string() + ": same file as --video");
+  }
+  if (job.fps) CheckFps(*job.fps, "--fps");
+  if (video && !cv::videoio_registry::hasBackend(cv::CAP_FFMPEG)) {
+    throw InputError("--video " + job.video.string() +
+                     ": this OpenCV has no FFmpeg video backend (needed for H.264 MP4)");
+  }
 
   // --- Every frame's mesh and tiling check before anything is written.
   auto start = Clock::now();
   const AnimationSpec spec = LoadAnimationSpec(job.spec);
   ResolvedAnimation animation = ResolveAnimation(spec);
+  const double fps = job.fps ? *job.fps : spec.fps.value_or(kDefaultFps);
+  std::set<std::string> names_in_dir = {"report.json"};
+  for (int f = 0; f < spec.frame_count; ++f) names_in_dir.insert(FrameFileName(spec.output_pattern, f));
+  for (const auto& [extra, option, given] :
+       {std::tuple(&video, "--video", &job.video),
+        std::tuple(&sheet, "--contact-sheet", &job.contact_sheet)}) {
+    if (*extra && (*extra)->in_output_dir &&
+        names_in_dir.count((*extra)->destination.filename().string()) > 0) {
+      throw InputError(std::string(option) + " " + given->string() +
+                       ": the name of a frame or of report.json in the output directory");
+    }
+  }
+  if (video && (animation.base.width % 2 != 0 || animation.base.height % 2 != 0)) {
+    throw InputError("--video " + job.video.string() +
+                     ": H.264 (4:2:0) needs an even width and height; the output is " +
+                     std::to_string(animation.base.width) + "x" +
+                     std::to_string(animation.base.height) + " (" + animation.base.where + ")");
+  }
   // The plane first: every frame's mesh frame and the light field share it.
   const ResolvedRadiance radiance =
       ResolveRadiance(&animation.base, animation.sequence, job.cache_bytes);
   const lightfield::LightFieldOptions& light_options = radiance.options;
-  struct Frame {
+  // One mesh per distinct combination of views: a frame showing the same views
+  // as an earlier one has the same layout, so it reuses that frame's mesh.
+  struct Mesh {
     mosaic::RayMesh mesh;
     mosaic::MeshStats stats;
     mosaic::TilingReport tiling;
-    std::vector<int> views;
-    double mesh_s = 0;
+    int first_frame = 0;
+    double seconds = 0;
   };
-  std::vector<Frame> frames(spec.frame_count);
+  std::vector<Mesh> meshes;
+  std::vector<int> frame_mesh(spec.frame_count);
+  std::map<std::vector<int>, int> mesh_of_views;
+  double mesh_s = 0;
   for (int f = 0; f < spec.frame_count; ++f) {
-    const auto frame_start = Clock::now();
+    const std::vector<int> views = FrameViews(animation, f);
+    const auto [found, inserted] = mesh_of_views.emplace(views, static_cast<int>(meshes.size()));
+    frame_mesh[f] = found->second;
+    if (!inserted) continue;
+    const auto mesh_start = Clock::now();
     const mosaic::Layout layout = FrameLayout(animation, f);
     mosaic::MeshBuilder builder(layout, animation.sequence);
-    frames[f].mesh = builder.mesh();
-    frames[f].stats = builder.stats();
-    frames[f].tiling = mosaic::CheckTiling(frames[f].mesh);
-    frames[f].views = FrameViews(animation, f);
-    frames[f].mesh_s = SecondsSince(frame_start);
+    Mesh mesh;
+    mesh.mesh = builder.mesh();
+    mesh.stats = builder.stats();
+    mesh.tiling = mosaic::CheckTiling(mesh.mesh);
+    mesh.first_frame = f;
+    mesh.seconds = SecondsSince(mesh_start);
+    mesh_s += mesh.seconds;
+    meshes.push_back(std::move(mesh));
   }
 
   const lightfield::LightField light_field(animation.sequence, light_options);
@@ -379,44 +560,102 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
   const io::InterruptCleanup staging_cleanup(staging, io::InterruptCleanup::Kind::kTree);
   std::filesystem::remove_all(staging);
   io::EnsureDirectory(staging);
+  // Outputs outside the output folder: staged beside their destinations, renamed
+  // over them after the folder is in place (removed if anything fails before).
+  io::OutputGroup group;
+  std::vector<ExtraOutput> extras;
+  for (const std::optional<ExtraOutput>* extra : {&video, &sheet}) {
+    if (!*extra) continue;
+    ExtraOutput out = **extra;
+    out.staged = out.in_output_dir ? staging / out.destination.filename()
+                                   : group.Staged(out.destination);
+    extras.push_back(out);
+  }
   nlohmann::json report;
   try {
+    cv::VideoWriter writer;
+    if (video) {
+      const std::filesystem::path& staged = extras.front().staged;
+      const int fourcc = cv::VideoWriter::fourcc('a', 'v', 'c', '1');
+      if (!writer.open(staged.string(), cv::CAP_FFMPEG, fourcc, fps,
+                       cv::Size(animation.base.width, animation.base.height), true)) {
+        throw InputError("--video " + job.video.string() +
+                         ": FFmpeg cannot encode H.264 (fourcc avc1) here; no video written");
+      }
+    }
+    std::vector<cv::Mat> thumbnails_source;
     start = Clock::now();
     nlohmann::json frames_list = nlohmann::json::array();
     int64_t violations_total = 0;
+    const bool frame_lines = FrameLinesWanted(job.quiet);
+    std::vector<nlohmann::json> render_stats(meshes.size());
     io::Progress progress("animate", spec.frame_count, job.quiet);
     for (int f = 0; f < spec.frame_count; ++f) {
       const auto frame_start = Clock::now();
-      const Frame& frame = frames[f];
-      // An opaque "uncovered" colour in the layout also fills rays the light field
-      // does not see (the tiler composites over it), so the frames are opaque.
-      const render::RenderResult render = render::Render(frame.mesh, light_field, &light_field, options);
+      const Mesh& mesh = meshes[frame_mesh[f]];
+      const std::vector<int> frame_views = FrameViews(animation, f);
       const std::string name = FrameFileName(spec.output_pattern, f);
-      io::WriteImage(staging / name, render.rgba, io::PixelType::kUint8);
-      const double render_s = SecondsSince(frame_start);
-      nlohmann::json views = nlohmann::json::object();
-      for (size_t i = 0; i < spec.sweeps.size(); ++i) {
-        views[spec.sweeps[i].fragment] = frame.views[i];
+      const bool reused = mesh.first_frame != f;
+      if (reused) {
+        // The same views as an earlier frame: the same layout, so the same bytes
+        // (rendering is deterministic); the earlier frame's file is copied.
+        std::filesystem::copy_file(
+            staging / FrameFileName(spec.output_pattern, mesh.first_frame), staging / name);
+      } else {
+        // An opaque "uncovered" colour in the layout also fills rays the light field
+        // does not see (the tiler composites over it), so the frames are opaque.
+        const render::RenderResult render =
+            render::Render(mesh.mesh, light_field, &light_field, options);
+        io::WriteImage(staging / name, render.rgba, io::PixelType::kUint8);
+        render_stats[frame_mesh[f]] = {{"copy_pixels", render.stats.copy_pixels},
+                                       {"ray_pixels", render.stats.ray_pixels},
+                                       {"uncovered_pixels", render.stats.uncovered_pixels}};
       }
-      violations_total += static_cast<int64_t>(frame.tiling.violations.size());
-      frames_list.push_back(
-          {{"frame", f},
-           {"file", name},
-           {"views", views},
-           {"seconds", render_s + frame.mesh_s},
-           {"mesh_seconds", frame.mesh_s},
-           {"render_seconds", render_s},
-           {"mesh",
-            {{"ray_evaluations", frame.stats.ray_evaluations},
-             {"covered_vertices", frame.stats.covered_vertices},
-             {"blended_vertices", frame.stats.blended_vertices},
-             {"triangles", frame.mesh.triangles.size()}}},
-           {"render",
-            {{"copy_pixels", render.stats.copy_pixels},
-             {"ray_pixels", render.stats.ray_pixels},
-             {"uncovered_pixels", render.stats.uncovered_pixels}}},
-           {"tiling", mosaic::TilingReportToJson(frame.tiling, 10)}});
+      if (video || sheet) {
+        // The PNG's own bytes, so that the video and the sheet show exactly them.
+        const cv::Mat rgb = OpaqueRgb(io::ReadImage(staging / name, io::PixelType::kUint8));
+        if (video) {
+          cv::Mat bgr;
+          cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+          writer.write(bgr);
+        }
+        if (sheet) thumbnails_source.push_back(rgb);
+      }
+      const double render_s = SecondsSince(frame_start);
+      const double frame_mesh_s = reused ? 0.0 : mesh.seconds;
+      nlohmann::json views = nlohmann::json::object();
+      std::string views_text;
+      for (size_t i = 0; i < spec.sweeps.size(); ++i) {
+        views[spec.sweeps[i].fragment] = frame_views[i];
+        views_text += (i == 0 ? "" : " ") + spec.sweeps[i].fragment + "=" +
+                      std::to_string(frame_views[i]);
+      }
+      violations_total += static_cast<int64_t>(mesh.tiling.violations.size());
+      nlohmann::json entry = {
+          {"frame", f},
+          {"file", name},
+          {"views", views},
+          {"seconds", render_s + frame_mesh_s},
+          {"mesh_seconds", frame_mesh_s},
+          {"render_seconds", render_s},
+          {"mesh",
+           {{"ray_evaluations", mesh.stats.ray_evaluations},
+            {"covered_vertices", mesh.stats.covered_vertices},
+            {"blended_vertices", mesh.stats.blended_vertices},
+            {"triangles", mesh.mesh.triangles.size()}}},
+          {"render", render_stats[frame_mesh[f]]},
+          {"tiling", mosaic::TilingReportToJson(mesh.tiling, 10)}};
+      if (reused) entry["reused_from"] = mesh.first_frame;
+      frames_list.push_back(std::move(entry));
       progress.Advance();
+      if (frame_lines) {
+        std::fprintf(stderr, "animate: frame %d/%d %s (%s; %s; %zu Table 2 violations) %.2f s\n",
+                     f + 1, spec.frame_count, name.c_str(), views_text.c_str(),
+                     reused ? ("same views as frame " + std::to_string(mesh.first_frame + 1) +
+                               ", copied").c_str()
+                            : "rendered",
+                     mesh.tiling.violations.size(), render_s + frame_mesh_s);
+      }
     }
     const double render_s = SecondsSince(start);
     report["version"] = kAnimationVersion;
@@ -425,12 +664,41 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     report["sequence"] = animation.base.sequence.string();
     report["frames"] = spec.frame_count;
     report["output"] = {{"width", animation.base.width}, {"height", animation.base.height}};
-    report["mesh_update"] = "rebuild";
+    report["mesh_update"] = "rebuild_new_views";
+    report["meshes_built"] = meshes.size();
     report["proxy"] = RadianceReport(radiance, light_field.Stats());
     if (!radiance.warnings.empty()) report["warnings"] = radiance.warnings;
     report["violations_total"] = violations_total;
+    if (video) {
+      writer.release();
+      std::error_code error;
+      if (std::filesystem::file_size(extras.front().staged, error) == 0 || error) {
+        throw std::runtime_error("--video " + job.video.string() +
+                                 ": the H.264 encoder wrote no data");
+      }
+      report["video"] = {{"file", video->destination.string()},
+                         {"codec", "h264"},
+                         {"fourcc", "avc1"},
+                         {"fps", fps},
+                         {"frames", spec.frame_count}};
+    }
+    if (sheet) {
+      const cv::Mat contact = ContactSheet(thumbnails_source);
+      const int columns =
+          static_cast<int>(std::ceil(std::sqrt(static_cast<double>(spec.frame_count))));
+      const int rows = (spec.frame_count + columns - 1) / columns;
+      io::WriteImage(extras.back().staged, contact, io::PixelType::kUint8);
+      report["contact_sheet"] = {
+          {"file", sheet->destination.string()},
+          {"columns", columns},
+          {"rows", rows},
+          {"thumbnail",
+           {{"width", (contact.cols - 4 * (columns + 1)) / columns},
+            {"height", (contact.rows - 4 * (rows + 1)) / rows}}}};
+    }
     report["frames_list"] = frames_list;
     report["timings"] = {{"prepare_s", prepare_s},
+                         {"mesh_s", mesh_s},
                          {"render_s", render_s},
                          {"seconds_per_frame", render_s / spec.frame_count}};
     io::WriteJsonFileAtomic(staging / "report.json", report);
@@ -438,7 +706,8 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     // --- Move into place (same filesystem: renames). A new or empty output
     // folder is replaced by the staging folder in one rename, which fails if
     // another run filled the folder meanwhile: of two runs into one new folder,
-    // one refuses. With --force the frames are renamed in one by one.
+    // one refuses. With --force the frames are renamed in one by one. The
+    // outputs outside the folder follow (OutputGroup::Commit).
     std::error_code error;
     const bool replace_whole = !std::filesystem::exists(output_dir, error) ||
                                std::filesystem::is_empty(output_dir, error);
@@ -451,13 +720,16 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
       }
     } else {
       io::EnsureDirectory(output_dir);
-      for (int f = 0; f < spec.frame_count; ++f) {
-        const std::string name = FrameFileName(spec.output_pattern, f);
+      std::vector<std::string> names(names_in_dir.begin(), names_in_dir.end());
+      for (const ExtraOutput& extra : extras) {
+        if (extra.in_output_dir) names.push_back(extra.destination.filename().string());
+      }
+      for (const std::string& name : names) {
         std::filesystem::rename(staging / name, output_dir / name);
       }
-      std::filesystem::rename(staging / "report.json", output_dir / "report.json");
       std::filesystem::remove_all(staging);
     }
+    group.Commit();
   } catch (...) {
     std::error_code ignored;
     std::filesystem::remove_all(staging, ignored);

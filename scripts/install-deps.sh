@@ -24,6 +24,7 @@ packages=(
   colmap               # tests: a model written by COLMAP itself
   clang libclang-rt-14-dev  # scripts/sanitize.sh, scripts/fuzz.sh: ASan/UBSan, libFuzzer
   slurm-wlm munge      # tests: rayspace slurm on a single-node cluster (scripts/slurm_test.sh)
+  ffmpeg               # tests: ffprobe reads back animate --video (H.264: OpenCV videoio, libx264)
   python3              # scripts/bench.sh: benchmark results to docs/benchmarks.md
 )
 
