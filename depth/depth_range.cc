@@ -78,7 +78,8 @@ std::optional<DepthRange> SharedFrustum(const calib::Camera& ref, const calib::C
 std::optional<DepthRange> RangeFromPoints(const calib::Camera& camera,
                                           const std::vector<Eigen::Vector3d>& points_in_world,
                                           const DepthRange& limit, double low_quantile,
-                                          double margin, size_t min_points) {
+                                          double margin, size_t min_points,
+                                          double dense_gap) {
   std::vector<double> inverse;
   inverse.reserve(points_in_world.size());
   for (const Eigen::Vector3d& point : points_in_world) {
@@ -88,11 +89,15 @@ std::optional<DepthRange> RangeFromPoints(const calib::Camera& camera,
   }
   if (inverse.size() < std::max<size_t>(min_points, 1)) return std::nullopt;
   std::sort(inverse.begin(), inverse.end());
-  const auto quantile = [&](double q) {
+  const auto quantile_index = [&](double q) {
     const size_t i = static_cast<size_t>(std::lround(q * static_cast<double>(inverse.size() - 1)));
-    return inverse[std::min(i, inverse.size() - 1)];
+    return std::min(i, inverse.size() - 1);
   };
-  const double lo = quantile(low_quantile), hi = quantile(1 - low_quantile);
+  size_t i_lo = quantile_index(low_quantile), i_hi = quantile_index(1 - low_quantile);
+  const double gap = dense_gap * (inverse[i_hi] - inverse[i_lo]);
+  while (i_hi + 1 < inverse.size() && inverse[i_hi + 1] - inverse[i_hi] <= gap) ++i_hi;
+  while (i_lo > 0 && inverse[i_lo] - inverse[i_lo - 1] <= gap) --i_lo;
+  const double lo = inverse[i_lo], hi = inverse[i_hi];
   // A scene at one depth (a wall) still gets a range: 5 % of its inverse depth.
   const double span = std::max(hi - lo, 0.05 * hi);
   const double inverse_min = std::max(lo - margin * span, limit.InverseMin());

@@ -47,12 +47,17 @@ inline constexpr double kMinFrustumOverlap = 0.25;
 std::optional<DepthRange> SharedFrustum(const calib::Camera& ref, const calib::Camera& other);
 
 // The range of z (in `camera`) of the points in front of it that project into its
-// image: the [low_quantile, 1 - low_quantile] quantiles of inverse depth, widened
-// by `margin` times their span on both sides, clipped to `limit`. None if fewer
-// than `min_points` points are seen.
+// image: the [low_quantile, 1 - low_quantile] quantiles of inverse depth, each
+// end extended over the points beyond it for as long as consecutive points are
+// at most `dense_gap` times the quantiles' span apart (a dense cluster, such as
+// the roof of a tall building that covers less than `low_quantile` of the view,
+// is scene, while the sparse outliers of a coarse sweep are not), then widened by
+// `margin` times the span on both sides, clipped to `limit`. None if fewer than
+// `min_points` points are seen.
 std::optional<DepthRange> RangeFromPoints(const calib::Camera& camera,
                                           const std::vector<Eigen::Vector3d>& points_in_world,
                                           const DepthRange& limit, double low_quantile = 0.01,
-                                          double margin = 0.15, size_t min_points = 20);
+                                          double margin = 0.15, size_t min_points = 20,
+                                          double dense_gap = 0.005);
 
 }  // namespace rayspace::depth

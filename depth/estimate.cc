@@ -8,6 +8,7 @@
 
 #include "base/error.h"
 #include "depth/consistency.h"
+#include "depth/fill.h"
 #include "depth/plane_sweep.h"
 #include "depth/stereo_view.h"
 #include "io/progress.h"
@@ -25,6 +26,10 @@ constexpr float kCoarseMaxCost = 0.25f;
 // Share of the coarse points left out at either end of the depth range (the
 // coarse sweep's own outliers).
 constexpr double kRangeQuantile = 0.02;
+// The range found is widened by this share of its span on either side: the
+// coarse sweep sees less of small tall structures (roofs near the image border)
+// than the full-resolution sweep does.
+constexpr double kRangeMargin = 0.25;
 
 std::string Text(double value) {
   std::ostringstream out;
@@ -56,6 +61,10 @@ double Coverage(const cv::Mat& depth) {
 
 }  // namespace
 
+double MatchingSigma(double smoothing, int width) {
+  return smoothing * std::min(1.0, width / kSmoothingWidth);
+}
+
 void CheckDepthOptions(const DepthOptions& o) {
   if (o.neighbours < 1 || o.neighbours > 16) {
     throw InputError("--neighbours: expected 1 to 16 views, got " + std::to_string(o.neighbours));
@@ -75,6 +84,10 @@ void CheckDepthOptions(const DepthOptions& o) {
   if (!(o.consistency > 0 && o.consistency < 1)) {
     throw InputError("--consistency: expected a relative depth agreement in (0, 1), got " +
                      Text(o.consistency));
+  }
+  if (!(o.smoothing >= 0 && o.smoothing <= 8)) {
+    throw InputError("smoothing: expected a low-pass sigma from 0 to 8 px, got " +
+                     Text(o.smoothing));
   }
   if (o.depth_range) CheckUserDepthRange(o.depth_range->first, o.depth_range->second);
 }
@@ -123,7 +136,9 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
     const calib::Camera& camera = cameras[i];
     const double coarse_factor =
         std::min(options.scale, static_cast<double>(kCoarseSide) / std::max(camera.width, camera.height));
-    std::vector<StereoView> views = PrepareStereoViews(sequence.views[i], {options.scale, coarse_factor});
+    std::vector<StereoView> views =
+        PrepareStereoViews(sequence.views[i], {options.scale, coarse_factor},
+                           MatchingSigma(options.smoothing, camera.width));
     fine[i] = std::move(views[0]);
     coarse[i] = std::move(views[1]);
     progress.Advance();
@@ -166,7 +181,7 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
       view.range = *user_range;
       view.range_source = "user";
     } else if (const std::optional<DepthRange> range =
-                   RangeFromPoints(coarse_cameras[i], points, frustum[i], kRangeQuantile)) {
+                   RangeFromPoints(coarse_cameras[i], points, frustum[i], kRangeQuantile, kRangeMargin)) {
       view.range = *range;
       view.range_source = "coarse sweep";
     } else {
@@ -189,8 +204,9 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
 
   // --- 5. Consistency, then the view's own pixels.
   tbb::parallel_for(0, n, [&](int i) {
-    const ConsistentDepth checked =
-        CheckConsistency(i, fine_cameras, raw, neighbours[i], {options.consistency, 1});
+    const ConsistentDepth checked = FillSmallHoles(
+        CheckConsistency(i, fine_cameras, raw, neighbours[i], {options.consistency, 1}),
+        raw[i], fine[i].grey);
     ViewDepth& view = estimate.views[i];
     view.depth = ToViewPixels(checked.depth, fine[i], cameras[i], /*is_depth=*/true);
     view.confidence = ToViewPixels(checked.confidence, fine[i], cameras[i], /*is_depth=*/false);

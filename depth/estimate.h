@@ -9,15 +9,17 @@
 //     hypotheses) over that range, checked for consistency with the candidates'
 //     coarse maps: sample points of the view's scene.
 //  3. From those points: the final neighbours (shared field of view and
-//     triangulation angle) and the depth range (the points' 1 % .. 99 % inverse
-//     depth quantiles widened by 15 % of their span), unless the user gave one.
+//     triangulation angle) and the depth range (the points' 2 % .. 98 % inverse
+//     depth quantiles, extended over dense clusters beyond them and widened by
+//     25 % of their span; depth_range.h), unless the user gave one.
 //  4. The plane sweep at `scale` (plane_sweep.h: ZNCC over the window, best half
 //     of the neighbours, semi-global aggregation, sub-hypothesis refinement).
-//  5. The consistency check against the neighbours' maps (consistency.h), then
-//     resampling onto the view's own pixels (and lens distortion).
+//  5. The consistency check against the neighbours' maps (consistency.h), the
+//     small holes it leaves filled from their sides (fill.h), then resampling
+//     onto the view's own pixels (and lens distortion).
 // Depth is z along the optical axis in the sequence's units, 0 = unknown, as
 // `rayspace synth` writes it; confidence is the share of the view's neighbours
-// that confirm the depth.
+// that confirm the depth (half its source's for a filled pixel).
 //
 // Images are read from the views' paths; `view.depth` is never read. Parallel
 // inside each view with TBB; the result does not depend on the thread count.
@@ -46,9 +48,25 @@ struct DepthOptions {
   int hypotheses = 128;       // depth planes of the sweep, 8..1024
   double scale = 1.0;         // sweep resolution as a fraction of the image size, (0, 1]
   double consistency = 0.01;  // relative depth agreement a neighbour must confirm, (0, 1)
+  // Gaussian low-pass before matching (0 = none, up to 8): sigma in px of every
+  // matching level for images at least kSmoothingWidth px wide, proportionally
+  // less for narrower ones (MatchingSigma). Rendered images carry texture up to
+  // the sampling limit (stripes a few px apart: crosswalks, grid roofs), which
+  // bilinear sampling at the sweep's sub-pixel shifts changes more than a shift by
+  // a whole stripe period does, so without the low-pass it matches better at a
+  // wrong depth than at the true one. Photographs are band-limited by their lens
+  // already: 0 keeps their detail.
+  double smoothing = 1.5;
   std::optional<std::pair<double, double>> depth_range;  // user NEAR FAR (m)
   bool quiet = false;         // no progress bar
 };
+
+// The low-pass sigma used for a view `width` px wide: `smoothing` x min(1, width /
+// kSmoothingWidth). A narrower rendering of a scene has already averaged its finest
+// texture away (supersampling), and blurring it fully removes the detail it has
+// left: measured on city flights 160, 240 and 640 px wide.
+inline constexpr double kSmoothingWidth = 640;
+double MatchingSigma(double smoothing, int width);
 
 // Throws InputError naming the option ("--window: ...") for a value out of range.
 void CheckDepthOptions(const DepthOptions& options);

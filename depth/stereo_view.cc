@@ -56,7 +56,7 @@ calib::Camera ResampledPinhole(const calib::Camera& camera, double factor) {
 }
 
 std::vector<StereoView> PrepareStereoViews(const calib::View& view,
-                                           const std::vector<double>& factors) {
+                                           const std::vector<double>& factors, double smoothing) {
   const cv::Mat image = io::ReadImage(view.image, io::PixelType::kFloat);
   if (image.cols != view.camera.width || image.rows != view.camera.height) {
     throw InputError(view.image.string() + ": image is " + std::to_string(image.cols) + "x" +
@@ -81,6 +81,9 @@ std::vector<StereoView> PrepareStereoViews(const calib::View& view,
     } else {
       cv::resize(grey, stereo.grey, cv::Size(stereo.camera.width, stereo.camera.height), 0, 0,
                  factor < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    }
+    if (smoothing > 0) {
+      cv::GaussianBlur(stereo.grey, stereo.grey, cv::Size(0, 0), smoothing);
     }
     out.push_back(std::move(stereo));
   }

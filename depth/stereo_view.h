@@ -21,7 +21,7 @@ namespace rayspace::depth {
 
 struct StereoView {
   calib::Camera camera;  // pinhole (no distortion), the size of `grey`
-  cv::Mat grey;          // CV_32FC1, luma in [0, 1]
+  cv::Mat grey;          // CV_32FC1, luma in [0, 1], low-passed (see PrepareStereoViews)
 };
 
 // K = [fx skew cx; 0 fy cy; 0 0 1] of `camera` (its distortion ignored).
@@ -34,11 +34,13 @@ calib::Camera ResampledPinhole(const calib::Camera& camera, double factor);
 
 // Reads `view.image` (any format OpenImageIO reads; 1 to 4 channels, RGB(A)
 // order), converts it to luma, undistorts it if the camera has distortion, and
-// resamples it by each factor in `factors` (area averaging when shrinking).
-// Throws InputError naming the file if it cannot be read or its size is not the
+// resamples it by each factor in `factors` (area averaging when shrinking), then
+// low-passes each with a Gaussian of sigma `smoothing` px of its own resolution
+// (0 = none; resampling by area averaging does not remove texture near the new
+// sampling limit, so every level needs it). Throws InputError naming the file if it cannot be read or its size is not the
 // camera's.
 std::vector<StereoView> PrepareStereoViews(const calib::View& view,
-                                           const std::vector<double>& factors);
+                                           const std::vector<double>& factors, double smoothing);
 
 // Resamples a depth map estimated on `stereo` (a ResampledPinhole of `camera`)
 // onto the pixels of `camera` (its size and distortion): each pixel takes the

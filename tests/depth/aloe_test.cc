@@ -79,14 +79,15 @@ TEST(EstimateDepth, MiddleburyAloePair) {
   ASSERT_TRUE(fs::exists(kData / "aloeGT.png")) << "install opencv-doc (scripts/install-deps.sh)";
   DepthOptions options;
   options.scale = 0.5;
+  options.smoothing = 0;  // a photograph: band-limited by its lens (docs/depth.md)
   options.quiet = true;
   const AloeResult r = RunAloe(options);
-  // Measured (docs/depth.md): 4.7 % of the estimated pixels off by more than 2 px,
-  // 26.9 % of all ground-truth pixels (missing estimates counted as errors),
-  // coverage 76.7 %. Bounds with a little headroom.
+  // Measured (docs/depth.md): 5.7 % of the estimated pixels off by more than 2 px,
+  // 24.1 % of all ground-truth pixels (missing estimates counted as errors),
+  // coverage 80.5 %. Bounds with a little headroom.
   EXPECT_LE(r.bad_estimated, 0.06);
-  EXPECT_LE(r.bad_share, 0.30);
-  EXPECT_GE(r.coverage, 0.72);
+  EXPECT_LE(r.bad_share, 0.26);
+  EXPECT_GE(r.coverage, 0.78);
 }
 
 }  // namespace

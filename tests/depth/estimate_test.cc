@@ -35,7 +35,7 @@ TEST(EstimateDepth, CityFlightMatchesRayTracedDepth) {
     ASSERT_EQ(view.confidence.size(), truth[i].size());
     EXPECT_EQ(view.range_source, "coarse sweep");
     // The range found holds nearly all of the true depth (20..80 m); measured:
-    // >= 96.99 % of the surface pixels in every view (the coarse sweep misses
+    // 95 % of the surface pixels or more in every view (the coarse sweep misses
     // some tall periodic roofs).
     const cv::Mat surface = truth[i] > 0;
     const cv::Mat inside = surface & (truth[i] >= view.range.near) & (truth[i] <= view.range.far);
@@ -63,12 +63,13 @@ TEST(EstimateDepth, CityFlightMatchesRayTracedDepth) {
   const DepthAccuracy a = meter.Summary();
   std::cout << "coverage " << a.coverage << " median " << a.median_relative_error << " p90 "
             << a.p90_relative_error << "\n";
-  // Measured on this flight: coverage 0.67, median 0.38 %, p90 12.6 %. The bars
-  // (coverage >= 0.90, p90 <= 5 %) are not reached yet: periodic roof textures
-  // along the flight line match at several depths (docs/depth.md).
-  EXPECT_GE(a.coverage, 0.62);
-  EXPECT_LE(a.median_relative_error, 0.01);
-  EXPECT_LE(a.p90_relative_error, 0.15);
+  // Measured on this flight: coverage 0.675, median 0.44 %, p90 12.5 %. The bars
+  // (coverage >= 0.90, p90 <= 5 %) are not reached on this small wide-baseline
+  // flight: checker roofs as wide as the image shift repeat along the flight line
+  // and match a whole period off in every neighbour (docs/depth.md).
+  EXPECT_GE(a.coverage, 0.65);
+  EXPECT_LE(a.median_relative_error, 0.006);
+  EXPECT_LE(a.p90_relative_error, 0.135);
 }
 
 }  // namespace
