@@ -32,6 +32,9 @@ void Add(CLI::App& app) {
   app.add_option("--consistency", o.consistency,
                  "Relative depth agreement a neighbour must confirm (0-1)")
       ->capture_default_str();
+  app.add_option("--smoothing", o.smoothing,
+                 "Low-pass sigma (px, 0-8) before matching; 0 for photographs (docs/depth.md)")
+      ->capture_default_str();
   app.add_option("--depth-range", *range,
                  "NEAR FAR (m) instead of the range found from the cameras and a coarse sweep")
       ->expected(2);
