@@ -6,6 +6,7 @@
 #include <png.h>
 
 #include <algorithm>
+#include <fstream>
 #include <memory>
 #include <mutex>
 #include <unordered_map>
@@ -14,6 +15,7 @@
 #include "base/error.h"
 #include "base/limits.h"
 #include "io/atomic_file.h"
+#include "io/npy.h"
 
 // --- libpng without chatter ---------------------------------------------------
 // libpng prints "libpng error: ..." to stderr whenever a png_struct has no error
@@ -112,7 +114,19 @@ std::unique_ptr<OIIO::ImageInput> OpenImage(const std::filesystem::path& path) {
 
 }  // namespace
 
+bool IsNpyPath(const std::filesystem::path& path) {
+  return Lower(path.extension().string()) == ".npy";
+}
+
 cv::Mat ReadImage(const std::filesystem::path& path, PixelType type) {
+  if (IsNpyPath(path)) {
+    const cv::Mat values = ReadNpy(path);
+    if (type == PixelType::kFloat || type == PixelType::kHalf) return values;
+    cv::Mat out;
+    values.convertTo(out, type == PixelType::kUint8 ? CV_8U : CV_16U,
+                     type == PixelType::kUint8 ? 255.0 : 65535.0);
+    return out;
+  }
   auto input = OpenImage(path);
   const OIIO::ImageSpec& spec = input->spec();
   int cv_depth = CV_32F;
@@ -127,7 +141,50 @@ cv::Mat ReadImage(const std::filesystem::path& path, PixelType type) {
   return image;
 }
 
+cv::Mat ReadImageChannels(const std::filesystem::path& path,
+                          const std::vector<std::string>& channel_names, PixelType type) {
+  RAYSPACE_CHECK(!channel_names.empty());
+  const int wanted = static_cast<int>(channel_names.size());
+  std::vector<int> source(channel_names.size());
+  for (int c = 0; c < wanted; ++c) source[c] = c;
+  bool by_name = false;
+  if (!IsNpyPath(path)) {
+    // By name where the file has any of the names; a file without them (PNG, or
+    // OpenImageIO's default R, G, B, ...) is taken in stored order.
+    const auto input = OpenImage(path);
+    const OIIO::ImageSpec& spec = input->spec();
+    const bool named = std::any_of(channel_names.begin(), channel_names.end(),
+                                   [&](const std::string& n) { return spec.channelindex(n) >= 0; });
+    if (named) {
+      by_name = true;
+      for (int c = 0; c < wanted; ++c) {
+        source[c] = spec.channelindex(channel_names[c]);
+        if (source[c] < 0) {
+          throw InputError(path.string() + ": no channel \"" + channel_names[c] + "\"");
+        }
+      }
+    }
+  }
+  const cv::Mat image = ReadImage(path, type);
+  if (!by_name && image.channels() != wanted) {
+    throw InputError(path.string() + ": " + std::to_string(image.channels()) +
+                     " channels, expected " + std::to_string(wanted));
+  }
+  std::vector<int> from_to;
+  for (int c = 0; c < wanted; ++c) {
+    from_to.push_back(source[c]);
+    from_to.push_back(c);
+  }
+  cv::Mat out(image.rows, image.cols, CV_MAKETYPE(image.depth(), wanted));
+  cv::mixChannels(&image, 1, &out, 1, from_to.data(), from_to.size() / 2);
+  return out;
+}
+
 ImageHeader ReadImageHeader(const std::filesystem::path& path) {
+  if (IsNpyPath(path)) {
+    const NpyShape shape = ReadNpyShape(path);
+    return {shape.width, shape.height, shape.channels};
+  }
   auto input = OpenImage(path);
   const OIIO::ImageSpec& spec = input->spec();
   return {spec.width, spec.height, spec.nchannels};
@@ -159,8 +216,29 @@ PixelType DefaultPixelTypeFor(const std::filesystem::path& path) {
   return PixelType::kUint8;
 }
 
-void WriteImage(const std::filesystem::path& path, const cv::Mat& image, PixelType file_type) {
+void WriteImage(const std::filesystem::path& path, const cv::Mat& image, PixelType file_type,
+                const std::vector<std::string>& channel_names) {
   RAYSPACE_CHECK(!image.empty(), "WriteImage of an empty image to " << path);
+  RAYSPACE_CHECK(channel_names.empty() || static_cast<int>(channel_names.size()) == image.channels(),
+                 channel_names.size() << " channel names for " << image.channels() << " channels");
+  if (IsNpyPath(path)) {
+    if (file_type != PixelType::kFloat) {
+      throw InputError(path.string() + ": .npy files are written as float32 only");
+    }
+    cv::Mat values = image;
+    if (image.depth() != CV_32F) {
+      image.convertTo(values, CV_32F, image.depth() == CV_8U ? 1.0 / 255.0 : 1.0 / 65535.0);
+    }
+    WriteFileAtomic(path, [&](const std::filesystem::path& temporary) {
+      std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+      const std::string header = NpyHeader(values.rows, values.cols, values.channels());
+      out.write(header.data(), static_cast<std::streamsize>(header.size()));
+      WriteNpyRows(out, values);
+      out.close();
+      if (!out) throw InputError(path.string() + ": cannot write .npy (write failed)");
+    });
+    return;
+  }
   const std::string extension = Lower(path.extension().string());
   const bool integer_only = extension == ".png" || extension == ".jpg" || extension == ".jpeg";
   if (integer_only && (file_type == PixelType::kHalf || file_type == PixelType::kFloat)) {
@@ -175,6 +253,13 @@ void WriteImage(const std::filesystem::path& path, const cv::Mat& image, PixelTy
   // Same inputs, same output bytes: OpenImageIO would stamp the current time into
   // EXR and TIFF headers; a fixed empty value keeps files reproducible.
   spec.attribute("DateTime", "");
+  if (!channel_names.empty()) {
+    spec.channelnames = channel_names;
+    spec.alpha_channel = -1;  // names that are not R, G, B, A: no channel is alpha
+    for (int c = 0; c < image.channels(); ++c) {
+      if (channel_names[c] == "A") spec.alpha_channel = c;
+    }
+  }
   WriteFileAtomic(path, [&](const std::filesystem::path& temporary) {
     auto output = OIIO::ImageOutput::create(temporary.string());
     if (!output) throw InputError(path.string() + ": no image writer for this extension");

@@ -4,6 +4,8 @@
 // whole image. With a band, the file holds only rows [y_begin, y_end) of the
 // full image: OpenImageIO's data window inside the full window (EXR keeps both),
 // plus string attributes in the header — the part files of render/parts.h.
+// A destination named *.npy is written as a NumPy float32 array H x W x C
+// (io/npy.h), rows in order, the same bytes as io::WriteImage of the whole image.
 #pragma once
 
 #include <filesystem>
@@ -36,11 +38,14 @@ class StripWriter {
   // Opens `temporary` for a width x height image of `channels` channels stored as
   // `type`, with no timestamp (same inputs, same bytes). `destination` names the
   // file in errors. InputError if the extension has no writer or opening fails.
-  // With a band, width x height is the full image and the file holds the band.
+  // With a band, width x height is the full image and the file holds the band (not
+  // for .npy). `channel_names` (empty, or one per channel) as io::WriteImage.
   void Open(const std::filesystem::path& temporary, const std::string& destination, int width,
             int height, int channels, io::PixelType type,
-            const std::optional<Band>& band = std::nullopt);
-  // Writes rows [y_begin, y_end) from `rows` (CV_32F with `channels` channels).
+            const std::optional<Band>& band = std::nullopt,
+            const std::vector<std::string>& channel_names = {});
+  // Writes rows [y_begin, y_end) from `rows` (CV_32F with `channels` channels);
+  // strips come top to bottom.
   void Write(int y_begin, int y_end, const cv::Mat& rows);
   void Close();
 

@@ -473,9 +473,13 @@ void CheckRenderFiles(const RenderFiles& files) {
     throw InputError(files.image.string() + ": no image writer for the extension \"" +
                      extension + "\"");
   }
-  if (files.rays && Lower(files.rays->extension().string()) != ".exr") {
-    throw InputError(files.rays->string() + ": --export-rays writes a 6-channel float EXR; "
-                     "name it *.exr");
+  if (files.rays) {
+    const std::string rays_extension = Lower(files.rays->extension().string());
+    if (rays_extension != ".exr" && rays_extension != ".npy") {
+      throw InputError(files.rays->string() +
+                       ": --export-rays writes a float EXR or a NumPy .npy; name it *.exr or "
+                       "*.npy");
+    }
   }
   if (files.band && extension != ".exr") {
     throw InputError(files.image.string() +
@@ -504,7 +508,7 @@ RenderStats RenderToFiles(const mosaic::RayMesh& mesh, const scene::RadianceSour
                       files.band);
     if (rays_tmp) {
       rays_writer.Open(*rays_tmp, files.rays->string(), mesh.width, mesh.height, 6,
-                       io::PixelType::kFloat);
+                       io::PixelType::kFloat, std::nullopt, kRayChannelNames);
     }
     for (int y = row_begin; y < row_end; y += options.strip_rows) {
       const int y1 = std::min(row_end, y + options.strip_rows);

@@ -34,6 +34,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -112,10 +113,16 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
 RenderResult Render(const mosaic::RayMesh& mesh, const scene::RadianceSource& source,
                     const ViewSampler* sampler, const RenderOptions& options);
 
+// Channel names of the ray export, in RenderResult::rays order (docs/ray_export.md).
+inline const std::vector<std::string> kRayChannelNames = {
+    "origin.x", "origin.y", "origin.z", "direction.x", "direction.y", "direction.z"};
+
 struct RenderFiles {
   std::filesystem::path image;              // PNG / TIFF / EXR / ... (RGBA)
   std::optional<io::PixelType> image_type = std::nullopt;  // none: io::DefaultPixelTypeFor(image)
-  std::optional<std::filesystem::path> rays = std::nullopt;  // 6-channel float EXR (RenderResult::rays)
+  // The rays of RenderResult::rays: a float EXR with channels kRayChannelNames, or
+  // (extension .npy) a NumPy float32 array H x W x 6 in that channel order.
+  std::optional<std::filesystem::path> rays = std::nullopt;
   // Called with every strip (rows [row_begin, row_begin + strip.rgba.rows)) after it
   // is written, in row order: e.g. to measure accuracy without reading files back.
   std::function<void(int row_begin, const RenderResult& strip)> on_strip = nullptr;

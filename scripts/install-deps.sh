@@ -10,7 +10,7 @@ packages=(
   libceres-dev         # mosaic/: sampling-plane fitting; calib/: bundle refinement
   libopenimageio-dev   # io/: PNG/TIFF/EXR files, ImageCache for large sequences
   libpng-dev           # io/: quiet libpng handlers for OpenImageIO's PNG structs
-  openimageio-tools
+  openimageio-tools    # tests: oiiotool --info -v reads the ray export's channel names
   python3-imath        # silences a CMake warning from Debian's Imath config
   libembree-dev        # scene/: ray tracing
   libtbb-dev           # parallel loops
@@ -22,6 +22,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   opencv-doc           # real test images (chessboard left01..14.jpg, Middlebury aloe stereo pair)
   colmap               # tests: a model written by COLMAP itself
+  python3-numpy        # tests: the .npy ray export read back by NumPy (/usr/bin/python3)
   clang libclang-rt-14-dev  # scripts/sanitize.sh, scripts/fuzz.sh: ASan/UBSan, libFuzzer
   slurm-wlm munge      # tests: rayspace slurm on a single-node cluster (scripts/slurm_test.sh)
   ffmpeg               # tests: ffprobe reads back animate --video (H.264: OpenCV videoio, libx264)

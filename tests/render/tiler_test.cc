@@ -7,6 +7,11 @@
 #include <tbb/task_arena.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <OpenImageIO/imageio.h>
 
 #include "base/error.h"
 #include "io/image_io.h"
@@ -47,6 +52,13 @@ fs::path TempDir(const std::string& name) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
+}
+
+std::string ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
 }
 
 TEST(Tiler, IdentityPlacedViewIsCopiedExactly) {
@@ -350,7 +362,8 @@ TEST(Tiler, StripOutputEqualsWholeImageOutput) {
     options.strip_rows = 7;  // not a multiple of anything
     RenderFiles files;
     files.image = dir / ("strips_" + name);
-    files.rays = dir / ("rays_" + name + ".exr");
+    // Both ray formats: EXR read back by channel name, .npy in stored order.
+    files.rays = dir / ("rays_" + name + (name == "out.tif" ? ".npy" : ".exr"));
     const RenderStats stats = RenderToFiles(mesh, fx.ground, &fx.views, options, files);
     EXPECT_EQ(stats.pixels, whole.stats.pixels);
     EXPECT_EQ(stats.copy_pixels, whole.stats.copy_pixels);
@@ -358,9 +371,23 @@ TEST(Tiler, StripOutputEqualsWholeImageOutput) {
     const cv::Mat b = io::ReadImage(files.image, io::PixelType::kFloat);
     ASSERT_EQ(a.type(), b.type()) << name;
     EXPECT_EQ(cv::norm(a.reshape(1), b.reshape(1), cv::NORM_INF), 0.0) << name;
-    const cv::Mat rays = io::ReadImage(*files.rays, io::PixelType::kFloat);
+    const cv::Mat rays = io::ReadImageChannels(*files.rays, kRayChannelNames);
     ASSERT_EQ(rays.channels(), 6);
     EXPECT_EQ(cv::norm(rays.reshape(1), whole.rays.reshape(1), cv::NORM_INF), 0.0);
+    // The strips' .npy equals io::WriteImage of the whole image, byte for byte.
+    if (files.rays->extension() == ".npy") {
+      io::WriteImage(dir / "whole_rays.npy", whole.rays, io::PixelType::kFloat);
+      EXPECT_EQ(ReadBytes(*files.rays), ReadBytes(dir / "whole_rays.npy"));
+    }
+  }
+  // The EXR's channels as other tools see them: named, no alpha.
+  {
+    auto input = OIIO::ImageInput::open((dir / "rays_out.exr.exr").string());
+    ASSERT_TRUE(input);
+    EXPECT_EQ(input->spec().alpha_channel, -1);
+    for (const std::string& channel : kRayChannelNames) {
+      EXPECT_GE(input->spec().channelindex(channel), 0) << channel;
+    }
   }
   // No temporary files left behind.
   for (const auto& entry : fs::directory_iterator(dir)) {
