@@ -79,9 +79,12 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
       }
     }
   }
-  if (job.export_rays && Lower(job.export_rays->extension().string()) != ".exr") {
-    throw InputError("--export-rays " + job.export_rays->string() +
-                     ": writes a 6-channel float EXR; name it *.exr");
+  if (job.export_rays) {
+    const std::string extension = Lower(job.export_rays->extension().string());
+    if (extension != ".exr" && extension != ".npy") {
+      throw InputError("--export-rays " + job.export_rays->string() +
+                       ": writes a float EXR or a NumPy .npy; name it *.exr or *.npy");
+    }
   }
   {
     std::vector<std::filesystem::path> outputs = {job.output};
@@ -238,7 +241,8 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   // earlier output as it was.
   io::OutputGroup outputs;
   if (job.layout_map) {
-    io::WriteImage(outputs.Staged(*job.layout_map), mosaic::DrawLayoutMap(mesh, result.tiling),
+    io::WriteImage(outputs.Staged(*job.layout_map),
+                   mosaic::DrawLayoutMap(mesh, result.tiling, job.layout_map_colours),
                    io::PixelType::kUint8);
   }
   // With a truth, both renders are also kept whole in memory for the accuracy.

@@ -13,6 +13,7 @@
 #include "apps/trade.h"
 #include "render/parts.h"
 #include "render/tiler.h"
+#include "mosaic/io/layout_map.h"
 #include "mosaic/tiling_check.h"
 
 namespace rayspace::apps {
@@ -21,11 +22,12 @@ struct RenderJob {
   std::filesystem::path layout;                          // layout JSON
   std::filesystem::path output;                          // RGBA image (PNG/TIFF/EXR)
   std::optional<std::filesystem::path> layout_map;       // PNG: triangle types (Figure 10)
+  mosaic::LayoutMapColours layout_map_colours = mosaic::LayoutMapColours::kType;  // or margins
   std::optional<std::filesystem::path> ground_truth;     // ray-traced image of the same rays
   // The summary as JSON (atomically; what the CLI prints on stderr), with
   // --ground-truth also the accuracy (apps/accuracy.h).
   std::optional<std::filesystem::path> report;
-  std::optional<std::filesystem::path> export_rays;      // 6-channel float EXR
+  std::optional<std::filesystem::path> export_rays;      // *.exr or *.npy (docs/ray_export.md)
   std::optional<int> supersampling;                      // overrides the layout's
   std::optional<io::PixelType> pixel_type;               // output and ground truth; none: by extension
   bool fail_on_violations = false;                       // Table 2 violations -> InputError

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <utility>
 #include <string>
 #include <unordered_map>
@@ -94,6 +95,8 @@ TilingReport CheckTiling(const RayMesh& mesh) {
   TilingReport report;
   const size_t n = mesh.triangles.size();
   report.types.assign(n, std::nullopt);
+  report.margins.assign(n, std::numeric_limits<double>::infinity());
+  std::vector<std::string_view> decisions(n);
   std::vector<char> covered(n, 0);
   std::vector<Eigen::Vector3d> singular(n, Eigen::Vector3d::Zero());  // centre or direction
   std::vector<RayPlane> epi_planes(n);  // EPI triangles only
@@ -120,6 +123,9 @@ TilingReport CheckTiling(const RayMesh& mesh) {
         }
         if (classification->center) singular[i] = *classification->center;
         if (classification->direction) singular[i] = *classification->direction;
+        const glc::TypeMargin margin = glc::ClassificationMargin(*classification);
+        report.margins[i] = margin.margin;
+        decisions[i] = margin.decision;
       }
     }
   });
@@ -200,6 +206,31 @@ TilingReport CheckTiling(const RayMesh& mesh) {
             [](const TilingViolation& x, const TilingViolation& y) {
               return std::pair(x.triangle_a, x.triangle_b) < std::pair(y.triangle_a, y.triangle_b);
             });
+
+  // 3. Margins: the smallest per type and the triangles nearest a type boundary.
+  auto entry = [&](int i) {
+    TriangleMargin m;
+    m.triangle = i;
+    m.type = *report.types[i];
+    m.margin = report.margins[i];
+    m.decision = decisions[i];
+    const auto& tri = mesh.triangles[i];
+    m.pixel = (mesh.positions[tri[0]] + mesh.positions[tri[1]] + mesh.positions[tri[2]]) / 3.0;
+    return m;
+  };
+  std::vector<int> classified;
+  for (size_t i = 0; i < n; ++i) {
+    if (!report.types[i]) continue;
+    classified.push_back(static_cast<int>(i));
+    std::optional<TriangleMargin>& best = report.min_margin[TypeIndex(*report.types[i])];
+    if (!best || report.margins[i] < best->margin) best = entry(static_cast<int>(i));
+  }
+  const size_t listed = std::min(kNearestBoundaryCount, classified.size());
+  auto by_margin = [&](int a, int b) {
+    return std::pair(report.margins[a], a) < std::pair(report.margins[b], b);
+  };
+  std::partial_sort(classified.begin(), classified.begin() + listed, classified.end(), by_margin);
+  for (size_t k = 0; k < listed; ++k) report.nearest_boundary.push_back(entry(classified[k]));
   return report;
 }
 

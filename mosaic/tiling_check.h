@@ -31,6 +31,7 @@
 
 #include <array>
 #include <optional>
+#include <string_view>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -53,6 +54,18 @@ struct TilingViolation {
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // midpoint of the shared edge (output pixels)
 };
 
+// A triangle and how clearly its type was decided (glc::ClassificationMargin).
+struct TriangleMargin {
+  int triangle = -1;                                // index into RayMesh::triangles
+  glc::GlcType type{};
+  double margin = 0;                                // >= 1; near 1: on a type boundary
+  std::string_view decision;                        // the closest decision (the boundary)
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // centroid (output pixels)
+};
+
+// How many triangles TilingReport::nearest_boundary lists.
+inline constexpr size_t kNearestBoundaryCount = 10;
+
 struct TilingReport {
   // Per triangle (same indexing as RayMesh::triangles): its type, or none for an
   // uncovered triangle (some vertex not covered).
@@ -64,6 +77,14 @@ struct TilingReport {
   int64_t checked_edges = 0;                    // shared edges between classified triangles
   int64_t torn_edges = 0;                       // shared edges whose end rays differ (not C0)
   std::vector<TilingViolation> violations;
+  // Per triangle: glc::ClassificationMargin of its classification (infinity for
+  // uncovered or unclassified triangles).
+  std::vector<double> margins;
+  // Per type (index = enum value): the triangle with the smallest margin, if any.
+  std::array<std::optional<TriangleMargin>, kGlcTypeCount> min_margin;
+  // The kNearestBoundaryCount triangles with the smallest margins, ascending
+  // (ties by triangle index).
+  std::vector<TriangleMargin> nearest_boundary;
 };
 
 // Classifies every covered triangle and checks every shared edge (see the file

@@ -26,11 +26,23 @@ cv::Vec3b LayoutColor(glc::GlcType type) {
   return {255, 255, 255};
 }
 
-cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report) {
+cv::Vec3b MarginColor(double margin) {
+  // log10(margin) from 0 (on a boundary) to kMarginMapDecades: red -> yellow -> green.
+  const double t = std::isfinite(margin)
+                       ? std::clamp(std::log10(std::max(margin, 1.0)) / kMarginMapDecades, 0.0, 1.0)
+                       : 1.0;
+  if (t < 0.5) return {255, static_cast<uchar>(std::lround(510 * t)), 0};
+  return {static_cast<uchar>(std::lround(255 * (2 - 2 * t))),
+          static_cast<uchar>(std::lround(255 - 55 * (2 * t - 1))), 0};
+}
+
+cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report, LayoutMapColours colours) {
   RAYSPACE_CHECK(report.types.size() == mesh.triangles.size(),
                  "report of " << report.types.size() << " triangles for a mesh of "
                               << mesh.triangles.size());
   RAYSPACE_CHECK(mesh.width > 0 && mesh.height > 0);
+  RAYSPACE_CHECK(colours != LayoutMapColours::kMargin || report.margins.size() == report.types.size(),
+                 "margin map of a report without margins");
   cv::Mat map(mesh.height, mesh.width, CV_8UC4, cv::Scalar(0, 0, 0, 0));
   // Triangles, with 4 bits of sub-pixel precision. Vertex positions are in the
   // pixel-centre convention, which is OpenCV's drawing convention as well.
@@ -50,7 +62,8 @@ cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report) {
     }
     cv::Scalar colour(unclassified[0], unclassified[1], unclassified[2], 255);
     if (report.types[i]) {
-      const cv::Vec3b c = LayoutColor(*report.types[i]);
+      const cv::Vec3b c = colours == LayoutMapColours::kMargin ? MarginColor(report.margins[i])
+                                                              : LayoutColor(*report.types[i]);
       colour = cv::Scalar(c[0], c[1], c[2], 255);
     }
     cv::fillConvexPoly(map, points, 3, colour, cv::LINE_8, kShift);
@@ -68,12 +81,22 @@ cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report) {
     std::string text;
   };
   std::vector<Row> rows;
-  for (glc::GlcType type : glc::kAllGlcTypes) {
-    const int64_t count = report.counts[TypeIndex(type)];
-    if (count == 0) continue;
-    const cv::Vec3b c = LayoutColor(type);
-    rows.push_back({cv::Scalar(c[0], c[1], c[2], 255),
-                    std::string(glc::ToString(type)) + " " + std::to_string(count)});
+  if (colours == LayoutMapColours::kMargin) {
+    for (int decade : {0, kMarginMapDecades / 2, kMarginMapDecades}) {
+      const cv::Vec3b c = MarginColor(std::pow(10.0, decade));
+      rows.push_back({cv::Scalar(c[0], c[1], c[2], 255),
+                      (decade == 0 ? "margin 1 (boundary)"
+                                   : (decade == kMarginMapDecades ? "margin >= 1e" : "margin 1e") +
+                                         std::to_string(decade))});
+    }
+  } else {
+    for (glc::GlcType type : glc::kAllGlcTypes) {
+      const int64_t count = report.counts[TypeIndex(type)];
+      if (count == 0) continue;
+      const cv::Vec3b c = LayoutColor(type);
+      rows.push_back({cv::Scalar(c[0], c[1], c[2], 255),
+                      std::string(glc::ToString(type)) + " " + std::to_string(count)});
+    }
   }
   if (!report.unclassified.empty()) {
     rows.push_back({cv::Scalar(255, 255, 255, 255),

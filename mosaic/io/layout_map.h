@@ -21,6 +21,16 @@ cv::Vec3b LayoutColor(glc::GlcType type);
 // (colour swatch + type name + triangle count, for every type present) drawn in
 // the top-left corner on an opaque dark background. Thin triangle edges are not
 // drawn (types are the information). Deterministic.
-cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report);
+// With kMargin each classified triangle is coloured instead by how clearly its
+// type was decided (TilingReport::margins, MarginColor) and the legend shows that
+// scale.
+enum class LayoutMapColours { kType, kMargin };
+cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report,
+                      LayoutMapColours colours = LayoutMapColours::kType);
+
+// Colour of a classification margin: red at 1 (on a type boundary) through
+// yellow (1e3) to green (>= 1e6 and infinity), linear in log10(margin).
+inline constexpr int kMarginMapDecades = 6;
+cv::Vec3b MarginColor(double margin);
 
 }  // namespace rayspace::mosaic

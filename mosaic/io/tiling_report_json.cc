@@ -1,10 +1,25 @@
 #include "mosaic/io/tiling_report_json.h"
 
+#include <cmath>
 #include <string>
 
 #include "glc/glc.h"
 
 namespace rayspace::mosaic {
+
+namespace {
+
+nlohmann::json MarginJson(const TriangleMargin& m) {
+  nlohmann::json margin = nullptr;  // infinite: every decision exact
+  if (std::isfinite(m.margin)) margin = m.margin;
+  return {{"triangle", m.triangle},
+          {"type", glc::ToString(m.type)},
+          {"margin", margin},
+          {"decision", std::string(m.decision)},
+          {"pixel", {m.pixel.x(), m.pixel.y()}}};
+}
+
+}  // namespace
 
 nlohmann::json TilingReportToJson(const TilingReport& report, size_t max_listed) {
   nlohmann::json per_type = nlohmann::json::object();
@@ -26,7 +41,19 @@ nlohmann::json TilingReportToJson(const TilingReport& report, size_t max_listed)
           {"checked_edges", report.checked_edges},
           {"torn_edges", report.torn_edges},
           {"violation_count", report.violations.size()},
-          {"violations", violations}};
+          {"violations", violations},
+          {"margins", MarginsToJson(report)}};
+}
+
+nlohmann::json MarginsToJson(const TilingReport& report) {
+  nlohmann::json per_type = nlohmann::json::object();
+  for (glc::GlcType type : glc::kAllGlcTypes) {
+    const std::optional<TriangleMargin>& m = report.min_margin[TypeIndex(type)];
+    if (m) per_type[std::string(glc::ToString(type))] = MarginJson(*m);
+  }
+  nlohmann::json nearest = nlohmann::json::array();
+  for (const TriangleMargin& m : report.nearest_boundary) nearest.push_back(MarginJson(m));
+  return {{"min_per_type", per_type}, {"nearest_boundary", nearest}};
 }
 
 }  // namespace rayspace::mosaic

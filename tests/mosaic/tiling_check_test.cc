@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <set>
 #include <tuple>
 
@@ -223,6 +224,69 @@ TEST(TilingTest, LayoutMapFillsTrianglesWithTheirTypeColour) {
   EXPECT_EQ(map.at<cv::Vec4b>(62, 3), cv::Vec4b(0, 0, 0, 0));
   // The legend (top-left) is opaque.
   EXPECT_EQ(map.at<cv::Vec4b>(1, 1)[3], 255);
+}
+
+}  // namespace
+}  // namespace rayspace::mosaic
+
+namespace rayspace::mosaic {
+namespace {
+
+// Two pinhole triangles of (almost) one camera: the second's third ray misses the
+// centre by 1e-11, so its type is decided with a much smaller margin.
+TEST(TilingMarginTest, TheTriangleNearestABoundaryIsListedFirst) {
+  MeshMaker m;
+  const Eigen::Vector3d nudged = kCentre1 + Eigen::Vector3d(1e-11, 0, 0);
+  const int v0 = m.Vertex(kP0, RayThrough(kCentre1, Uv(kP0)));
+  const int v1 = m.Vertex(kP1, RayThrough(kCentre1, Uv(kP1)));
+  const int v2 = m.Vertex(kP2, RayThrough(kCentre1, Uv(kP2)));
+  const int v3 = m.Vertex(kP3, RayThrough(nudged, Uv(kP3)));
+  m.Triangle(v0, v1, v2);
+  m.Triangle(v0, v2, v3);
+  const TilingReport report = CheckTiling(m.mesh);
+  ASSERT_EQ(report.types[1], glc::GlcType::kPinhole);
+  ASSERT_EQ(report.margins.size(), 2u);
+  EXPECT_GT(report.margins[0], 1e5);
+  EXPECT_GT(report.margins[1], 1.0);
+  EXPECT_LT(report.margins[1], 1e4);
+  ASSERT_EQ(report.nearest_boundary.size(), 2u);
+  EXPECT_EQ(report.nearest_boundary[0].triangle, 1);
+  EXPECT_EQ(report.nearest_boundary[0].decision, "waist");
+  EXPECT_EQ(report.nearest_boundary[1].triangle, 0);
+  const Eigen::Vector2d centroid = (kP0 + kP2 + kP3) / 3;
+  EXPECT_LT((report.nearest_boundary[0].pixel - centroid).norm(), 1e-12);
+  const auto& pinhole = report.min_margin[TypeIndex(glc::GlcType::kPinhole)];
+  ASSERT_TRUE(pinhole.has_value());
+  EXPECT_EQ(pinhole->triangle, 1);
+  EXPECT_FALSE(report.min_margin[TypeIndex(glc::GlcType::kXslit)].has_value());
+
+  const nlohmann::json json = TilingReportToJson(report);
+  EXPECT_EQ(json["margins"]["min_per_type"]["pinhole"]["triangle"], 1);
+  EXPECT_EQ(json["margins"]["min_per_type"]["pinhole"]["decision"], "waist");
+  EXPECT_NEAR(json["margins"]["min_per_type"]["pinhole"]["margin"].get<double>(),
+              report.margins[1], 1e-9 * report.margins[1]);
+  EXPECT_EQ(json["margins"]["nearest_boundary"].size(), 2u);
+  EXPECT_FALSE(json["margins"]["min_per_type"].contains("xslit"));
+
+  // The margin map: the nudged triangle is redder (less green) than the exact one.
+  const cv::Mat map = DrawLayoutMap(m.mesh, report, LayoutMapColours::kMargin);
+  const Eigen::Vector2d c0 = (kP0 + kP1 + kP2) / 3;
+  const cv::Vec4b p0 = map.at<cv::Vec4b>(static_cast<int>(c0.y()), static_cast<int>(c0.x()));
+  const cv::Vec4b p1 =
+      map.at<cv::Vec4b>(static_cast<int>(centroid.y()), static_cast<int>(centroid.x()));
+  const cv::Vec3b expected0 = MarginColor(report.margins[0]);
+  const cv::Vec3b expected1 = MarginColor(report.margins[1]);
+  EXPECT_EQ(p0, cv::Vec4b(expected0[0], expected0[1], expected0[2], 255));
+  EXPECT_EQ(p1, cv::Vec4b(expected1[0], expected1[1], expected1[2], 255));
+  EXPECT_GT(p1[0], p0[0]);  // more red
+}
+
+TEST(TilingMarginTest, MarginColoursRunFromRedToGreen) {
+  EXPECT_EQ(MarginColor(1.0), cv::Vec3b(255, 0, 0));
+  EXPECT_EQ(MarginColor(0.5), cv::Vec3b(255, 0, 0));  // below 1 cannot occur; clamped
+  EXPECT_EQ(MarginColor(1e3), cv::Vec3b(255, 255, 0));
+  EXPECT_EQ(MarginColor(1e6), cv::Vec3b(0, 200, 0));
+  EXPECT_EQ(MarginColor(std::numeric_limits<double>::infinity()), cv::Vec3b(0, 200, 0));
 }
 
 }  // namespace
