@@ -337,7 +337,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   io::WriteImage(dir / "panorama_plane.png", plane.rgba, io::PixelType::kUint8);
   io::WriteImage(dir / "ground_truth.png", truth.rgba, io::PixelType::kUint8);
   io::WriteImage(dir / "layout_map.png", layout_map, io::PixelType::kUint8);
-  io::WriteImage(dir / "rays.exr", panorama.rays, io::PixelType::kFloat);
+  io::WriteImage(dir / "rays.exr", panorama.rays, io::PixelType::kFloat, render::kRayChannelNames);
   timings["write_s"] = SecondsSince(start);
   timings["total_s"] = SecondsSince(total_start);
   report["timings_s"] = timings;

@@ -28,8 +28,8 @@
 //
 // Output (DIR, default out/demo): panorama.png (RGBA 8-bit), panorama_plane.png,
 // ground_truth.png, layout_map.png, layout.json (re-renderable with `rayspace
-// render DIR/layout.json -o ...`), rays.exr (6-channel float: origin xyz,
-// direction xyz per pixel), report.json, sequence/ (views.json, images/,
+// render DIR/layout.json -o ...`), rays.exr (float, channels origin.x .. direction.z
+// per pixel, docs/ray_export.md), report.json, sequence/ (views.json, images/,
 // depth/). Nothing is written to DIR before everything has been computed: the
 // sequence is synthesised into a sibling staging folder "DIR.partial-<pid>"
 // (removed on failure) and moved into DIR at the end; the other files are

@@ -23,8 +23,15 @@ void Add(CLI::App& app) {
   app.add_option("--layout-map", *layout_map, "Also write the triangle-type map (PNG)");
   app.add_option("--ground-truth", *ground_truth,
                  "Also ray trace the same rays in the sequence's synthetic scene");
+  auto* layout_map_by = Keep(std::string("type"));
+  app.add_option("--layout-map-by", *layout_map_by,
+                 "Colour the layout map by GLC type, or by classification margin (red: on a "
+                 "type boundary, green: clear)")
+      ->check(CLI::IsMember({"type", "margin"}))
+      ->capture_default_str();
   app.add_option("--export-rays", *export_rays,
-                 "Also write per-pixel rays: 6-channel float EXR (origin xyz, direction xyz)");
+                 "Also write per-pixel rays (origin xyz, direction xyz): float EXR with named "
+                 "channels, or NumPy .npy (H x W x 6 float32)");
   CLI::Option* samples_option = app.add_option(
       "--samples", *samples, "Supersampling per axis, 1-16 (default: the layout's)");
   auto* pixel_type = Keep(std::string());
@@ -56,7 +63,8 @@ void Add(CLI::App& app) {
                "Fit sampling planes to the scene depth (paper sec. 5) and render with them");
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common,
-                pixel_type, report, quality, trade, target_db, target_option, part] {
+                pixel_type, report, quality, trade, target_db, target_option, part,
+                layout_map_by] {
     job->pixel_type = Library().pixel_type_from_name(*pixel_type);
     if (!report->empty()) job->report = *report;
     if (*quality == "fast") job->quality = apps::Quality::kFast;
@@ -65,6 +73,7 @@ void Add(CLI::App& app) {
     if (!trade->empty()) job->trade_table = *trade;
     if (target_option->count() > 0) job->target_db = *target_db;
     if (!layout_map->empty()) job->layout_map = *layout_map;
+    if (*layout_map_by == "margin") job->layout_map_colours = mosaic::LayoutMapColours::kMargin;
     if (!ground_truth->empty()) job->ground_truth = *ground_truth;
     if (!export_rays->empty()) job->export_rays = *export_rays;
     if (samples_option->count() > 0) job->supersampling = *samples;

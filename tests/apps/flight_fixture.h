@@ -117,7 +117,7 @@ inline Measured RenderAndMeasure(const fs::path& dir, const World& world, const 
   Measured m;
   m.result = RunRenderJob(job);
   const cv::Mat rgba = io::ReadImage(dir / "out.png");
-  const cv::Mat rays = io::ReadImage(dir / "rays.exr");
+  const cv::Mat rays = io::ReadImageChannels(dir / "rays.exr", render::kRayChannelNames);
   int64_t covered = 0;
   double squared = 0;
   for (int y = 0; y < rgba.rows; ++y) {
