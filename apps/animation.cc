@@ -17,18 +17,18 @@
 #include "apps/radiance_options.h"
 #include "base/error.h"
 #include "base/stopwatch.h"
-#include "mosaic/io/layout_map.h"
-#include "mosaic/io/tiling_report_json.h"
-#include "mosaic/io/layout_json.h"
 #include "calib/camera.h"
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
 #include "io/progress.h"
 #include "lightfield/light_field.h"
+#include "mosaic/io/layout_json.h"
+#include "mosaic/io/layout_map.h"
+#include "mosaic/io/tiling_report_json.h"
 #include "mosaic/ray_mesh.h"
-#include "render/tiler.h"
 #include "mosaic/tiling_check.h"
+#include "render/tiler.h"
 
 namespace rayspace::apps {
 namespace {
@@ -142,17 +142,15 @@ AnimationSpec AnimationSpecFromJson(const nlohmann::json& json,
   const int version =
       io::RequireInt(io::RequireField(json, "version", where), Top(where, "version"));
   if (version != kAnimationVersion) {
-    throw InputError(Top(where, "version") + ": unsupported version " +
-                     std::to_string(version) + " (expected " +
-                     std::to_string(kAnimationVersion) + ")");
+    throw InputError(Top(where, "version") + ": unsupported version " + std::to_string(version) +
+                     " (expected " + std::to_string(kAnimationVersion) + ")");
   }
-  const std::string layout = io::RequireString(io::RequireField(json, "layout", where),
-                                               Top(where, "layout"));
+  const std::string layout =
+      io::RequireString(io::RequireField(json, "layout", where), Top(where, "layout"));
   if (layout.empty()) throw InputError(Top(where, "layout") + ": empty path");
   spec.layout = std::filesystem::absolute(base_dir / layout).lexically_normal();
 
-  spec.frame_count =
-      io::RequireInt(io::RequireField(json, "frames", where), Top(where, "frames"));
+  spec.frame_count = io::RequireInt(io::RequireField(json, "frames", where), Top(where, "frames"));
   if (spec.frame_count < 1) {
     throw InputError(Top(where, "frames") + ": must be at least 1, got " +
                      std::to_string(spec.frame_count));
@@ -226,8 +224,7 @@ AnimationSpec AnimationSpecFromJson(const nlohmann::json& json,
 
 AnimationSpec LoadAnimationSpec(const std::filesystem::path& file) {
   const nlohmann::json json = io::ReadJsonFile(file);
-  return AnimationSpecFromJson(json, std::filesystem::absolute(file).parent_path(),
-                               file.string());
+  return AnimationSpecFromJson(json, std::filesystem::absolute(file).parent_path(), file.string());
 }
 
 int SweepView(const FragmentSweep& sweep, int frame, int frame_count) {
@@ -282,23 +279,21 @@ ResolvedAnimation ResolveAnimation(const AnimationSpec& spec) {
     for (int k = 0; k < 2; ++k) {
       const int view = k == 0 ? sweep.from_view : sweep.to_view;
       if (view < 0 || view >= view_count) {
-        throw InputError(io::IndexName(views_where, k) + ": view index " +
-                         std::to_string(view) + " out of range 0.." +
-                         std::to_string(view_count - 1) + " of " +
+        throw InputError(io::IndexName(views_where, k) + ": view index " + std::to_string(view) +
+                         " out of range 0.." + std::to_string(view_count - 1) + " of " +
                          result.base.sequence.string());
       }
     }
     if (sweep.anchor) {
-      const auto base_view = std::find_if(
-          result.sequence.views.begin(), result.sequence.views.end(),
-          [&](const calib::View& v) { return v.id == fragment.view; });
+      const auto base_view =
+          std::find_if(result.sequence.views.begin(), result.sequence.views.end(),
+                       [&](const calib::View& v) { return v.id == fragment.view; });
       if (base_view == result.sequence.views.end()) {
         throw InputError(result.base.where + ": fragments[" + std::to_string(index) +
                          "].source.view: unknown view \"" + fragment.view + "\"");
       }
       const std::string anchor_where = io::FieldName(entry_where, "anchor");
-      AnchorPixel(base_view->camera, *sweep.anchor, anchor_where,
-                  "the base view " + fragment.view);
+      AnchorPixel(base_view->camera, *sweep.anchor, anchor_where, "the base view " + fragment.view);
       const int lo = std::min(sweep.from_view, sweep.to_view);
       const int hi = std::max(sweep.from_view, sweep.to_view);
       for (int v = lo; v <= hi; ++v) {
@@ -321,25 +316,24 @@ std::vector<int> FrameViews(const ResolvedAnimation& animation, int frame) {
 
 mosaic::Layout FrameLayout(const ResolvedAnimation& animation, int frame) {
   mosaic::Layout layout = animation.base;
-  layout.where = animation.spec.where + ": frame " + std::to_string(frame) + " of " +
-                 animation.base.where;
+  layout.where =
+      animation.spec.where + ": frame " + std::to_string(frame) + " of " + animation.base.where;
   const std::vector<int> views = FrameViews(animation, frame);
   for (size_t i = 0; i < views.size(); ++i) {
     const FragmentSweep& sweep = animation.spec.sweeps[i];
     mosaic::FragmentSpec& fragment = layout.fragments[animation.fragment_index[i]];
     const calib::View& view = animation.sequence.views[views[i]];
     if (sweep.anchor) {
-      const auto base_view = std::find_if(
-          animation.sequence.views.begin(), animation.sequence.views.end(),
-          [&](const calib::View& v) { return v.id == fragment.view; });
+      const auto base_view =
+          std::find_if(animation.sequence.views.begin(), animation.sequence.views.end(),
+                       [&](const calib::View& v) { return v.id == fragment.view; });
       RAYSPACE_CHECK(base_view != animation.sequence.views.end(), "resolved view vanished");
-      const std::string where = io::FieldName(
-          io::IndexName(Top(animation.spec.where, "animate"), i), "anchor");
+      const std::string where =
+          io::FieldName(io::IndexName(Top(animation.spec.where, "animate"), i), "anchor");
       const Eigen::Vector2d p0 = AnchorPixel(base_view->camera, *sweep.anchor, where, "base view");
       const Eigen::Vector2d pv = AnchorPixel(view.camera, *sweep.anchor, where, "view");
       const Eigen::Vector2d shift = pv - p0;
-      fragment.output_from_fragment =
-          fragment.output_from_fragment * Eigen::Translation2d(-shift);
+      fragment.output_from_fragment = fragment.output_from_fragment * Eigen::Translation2d(-shift);
       if (fragment.crop.empty()) {
         const double w = view.camera.width, h = view.camera.height;
         fragment.crop = {{-0.5, -0.5}, {w - 0.5, -0.5}, {w - 0.5, h - 0.5}, {-0.5, h - 0.5}};
@@ -371,9 +365,9 @@ cv::Mat ContactSheet(const std::vector<cv::Mat>& frames) {
   cv::Mat sheet(rows * thumb_h + (rows + 1) * kGap, columns * thumb_w + (columns + 1) * kGap,
                 CV_8UC3, cv::Scalar::all(255));
   for (int f = 0; f < count; ++f) {
-    RAYSPACE_CHECK(frames[f].type() == CV_8UC3 && frames[f].cols == width &&
-                       frames[f].rows == height,
-                   "contact sheet frames must be 8-bit RGB of one size");
+    RAYSPACE_CHECK(
+        frames[f].type() == CV_8UC3 && frames[f].cols == width && frames[f].rows == height,
+        "contact sheet frames must be 8-bit RGB of one size");
     const cv::Rect cell(kGap + (f % columns) * (thumb_w + kGap),
                         kGap + (f / columns) * (thumb_h + kGap), thumb_w, thumb_h);
     if (scale == 1.0) {
@@ -401,10 +395,8 @@ struct ExtraOutput {
 // its folder (the output folder, or an existing writable one), no directory in
 // the way, no existing file unless force.
 std::optional<ExtraOutput> CheckExtraOutput(const std::filesystem::path& given,
-                                            const std::string& option,
-                                            const std::string& extension,
-                                            const std::filesystem::path& output_dir,
-                                            bool force) {
+                                            const std::string& option, const std::string& extension,
+                                            const std::filesystem::path& output_dir, bool force) {
   if (given.empty()) return std::nullopt;
   const std::string where = option + " " + given.string();
   if (Lower(given.extension().string()) != extension) {
@@ -459,7 +451,8 @@ bool FrameLinesWanted(bool quiet) {
 nlohmann::json RunAnimation(const AnimationJob& job) {
   // --- Output folder policy first.
   if (job.output_dir.empty()) throw InputError("-o: an output directory is required");
-  const std::filesystem::path output_dir = std::filesystem::absolute(job.output_dir).lexically_normal();
+  const std::filesystem::path output_dir =
+      std::filesystem::absolute(job.output_dir).lexically_normal();
   {
     std::error_code error;
     const auto status = std::filesystem::status(output_dir, error);
@@ -492,7 +485,8 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
   ResolvedAnimation animation = ResolveAnimation(spec);
   const double fps = job.fps ? *job.fps : spec.fps.value_or(kDefaultFps);
   std::set<std::string> names_in_dir = {"report.json"};
-  for (int f = 0; f < spec.frame_count; ++f) names_in_dir.insert(FrameFileName(spec.output_pattern, f));
+  for (int f = 0; f < spec.frame_count; ++f)
+    names_in_dir.insert(FrameFileName(spec.output_pattern, f));
   for (const auto& [extra, option, given] :
        {std::tuple(&video, "--video", &job.video),
         std::tuple(&sheet, "--contact-sheet", &job.contact_sheet)}) {
@@ -567,8 +561,8 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
   for (const std::optional<ExtraOutput>* extra : {&video, &sheet}) {
     if (!*extra) continue;
     ExtraOutput out = **extra;
-    out.staged = out.in_output_dir ? staging / out.destination.filename()
-                                   : group.Staged(out.destination);
+    out.staged =
+        out.in_output_dir ? staging / out.destination.filename() : group.Staged(out.destination);
     extras.push_back(out);
   }
   nlohmann::json report;
@@ -599,8 +593,8 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
       if (reused) {
         // The same views as an earlier frame: the same layout, so the same bytes
         // (rendering is deterministic); the earlier frame's file is copied.
-        std::filesystem::copy_file(
-            staging / FrameFileName(spec.output_pattern, mesh.first_frame), staging / name);
+        std::filesystem::copy_file(staging / FrameFileName(spec.output_pattern, mesh.first_frame),
+                                   staging / name);
       } else {
         // An opaque "uncovered" colour in the layout also fills rays the light field
         // does not see (the tiler composites over it), so the frames are opaque.
@@ -627,34 +621,34 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
       std::string views_text;
       for (size_t i = 0; i < spec.sweeps.size(); ++i) {
         views[spec.sweeps[i].fragment] = frame_views[i];
-        views_text += (i == 0 ? "" : " ") + spec.sweeps[i].fragment + "=" +
-                      std::to_string(frame_views[i]);
+        views_text +=
+            (i == 0 ? "" : " ") + spec.sweeps[i].fragment + "=" + std::to_string(frame_views[i]);
       }
       violations_total += static_cast<int64_t>(mesh.tiling.violations.size());
-      nlohmann::json entry = {
-          {"frame", f},
-          {"file", name},
-          {"views", views},
-          {"seconds", render_s + frame_mesh_s},
-          {"mesh_seconds", frame_mesh_s},
-          {"render_seconds", render_s},
-          {"mesh",
-           {{"ray_evaluations", mesh.stats.ray_evaluations},
-            {"covered_vertices", mesh.stats.covered_vertices},
-            {"blended_vertices", mesh.stats.blended_vertices},
-            {"triangles", mesh.mesh.triangles.size()}}},
-          {"render", render_stats[frame_mesh[f]]},
-          {"tiling", mosaic::TilingReportToJson(mesh.tiling, 10)}};
+      nlohmann::json entry = {{"frame", f},
+                              {"file", name},
+                              {"views", views},
+                              {"seconds", render_s + frame_mesh_s},
+                              {"mesh_seconds", frame_mesh_s},
+                              {"render_seconds", render_s},
+                              {"mesh",
+                               {{"ray_evaluations", mesh.stats.ray_evaluations},
+                                {"covered_vertices", mesh.stats.covered_vertices},
+                                {"blended_vertices", mesh.stats.blended_vertices},
+                                {"triangles", mesh.mesh.triangles.size()}}},
+                              {"render", render_stats[frame_mesh[f]]},
+                              {"tiling", mosaic::TilingReportToJson(mesh.tiling, 10)}};
       if (reused) entry["reused_from"] = mesh.first_frame;
       frames_list.push_back(std::move(entry));
       progress.Advance();
       if (frame_lines) {
-        std::fprintf(stderr, "animate: frame %d/%d %s (%s; %s; %zu Table 2 violations) %.2f s\n",
-                     f + 1, spec.frame_count, name.c_str(), views_text.c_str(),
-                     reused ? ("same views as frame " + std::to_string(mesh.first_frame + 1) +
-                               ", copied").c_str()
-                            : "rendered",
-                     mesh.tiling.violations.size(), render_s + frame_mesh_s);
+        std::fprintf(
+            stderr, "animate: frame %d/%d %s (%s; %s; %zu Table 2 violations) %.2f s\n", f + 1,
+            spec.frame_count, name.c_str(), views_text.c_str(),
+            reused ? ("same views as frame " + std::to_string(mesh.first_frame + 1) + ", copied")
+                         .c_str()
+                   : "rendered",
+            mesh.tiling.violations.size(), render_s + frame_mesh_s);
       }
     }
     const double render_s = SecondsSince(start);
@@ -688,13 +682,12 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
           static_cast<int>(std::ceil(std::sqrt(static_cast<double>(spec.frame_count))));
       const int rows = (spec.frame_count + columns - 1) / columns;
       io::WriteImage(extras.back().staged, contact, io::PixelType::kUint8);
-      report["contact_sheet"] = {
-          {"file", sheet->destination.string()},
-          {"columns", columns},
-          {"rows", rows},
-          {"thumbnail",
-           {{"width", (contact.cols - 4 * (columns + 1)) / columns},
-            {"height", (contact.rows - 4 * (rows + 1)) / rows}}}};
+      report["contact_sheet"] = {{"file", sheet->destination.string()},
+                                 {"columns", columns},
+                                 {"rows", rows},
+                                 {"thumbnail",
+                                  {{"width", (contact.cols - 4 * (columns + 1)) / columns},
+                                   {"height", (contact.rows - 4 * (rows + 1)) / rows}}}};
     }
     report["frames_list"] = frames_list;
     report["timings"] = {{"prepare_s", prepare_s},
@@ -709,14 +702,14 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     // one refuses. With --force the frames are renamed in one by one. The
     // outputs outside the folder follow (OutputGroup::Commit).
     std::error_code error;
-    const bool replace_whole = !std::filesystem::exists(output_dir, error) ||
-                               std::filesystem::is_empty(output_dir, error);
+    const bool replace_whole =
+        !std::filesystem::exists(output_dir, error) || std::filesystem::is_empty(output_dir, error);
     if (replace_whole) {
       std::filesystem::rename(staging, output_dir, error);
       if (error) {
         throw InputError("-o " + job.output_dir.string() +
-                         ": another run wrote into this directory meanwhile (" +
-                         error.message() + ")");
+                         ": another run wrote into this directory meanwhile (" + error.message() +
+                         ")");
       }
     } else {
       io::EnsureDirectory(output_dir);

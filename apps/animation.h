@@ -76,7 +76,7 @@ struct FragmentSweep {
   int from_view = 0;     // view indices into the sequence
   int to_view = 0;
   SweepMotion motion = SweepMotion::kPingPong;
-  double phase = 0;  // [0, 1), ping_pong only
+  double phase = 0;                       // [0, 1), ping_pong only
   std::optional<Eigen::Vector3d> anchor;  // world
 };
 
@@ -85,7 +85,7 @@ struct AnimationSpec {
   int frame_count = 0;
   std::string output_pattern = "frame_%04d.png";
   std::vector<FragmentSweep> sweeps;
-  std::optional<double> fps;  // "fps", validated (finite, in (0, 1000])
+  std::optional<double> fps;        // "fps", validated (finite, in (0, 1000])
   std::string where = "animation";  // names the spec in errors
 };
 
@@ -130,9 +130,9 @@ struct AnimationJob {
   bool force = false;  // allow a non-empty output_dir, overwrite video/contact_sheet
   // Optional outputs, written with the frames (all or nothing). Each may be inside
   // output_dir (then it moves in with the frames) or in an existing folder.
-  std::filesystem::path video;          // ".mp4": H.264, one video frame per PNG
-  std::optional<double> fps;            // video frame rate; overrides the spec's
-  std::filesystem::path contact_sheet;  // ".png": every frame as a thumbnail, a grid
+  std::filesystem::path video;             // ".mp4": H.264, one video frame per PNG
+  std::optional<double> fps;               // video frame rate; overrides the spec's
+  std::filesystem::path contact_sheet;     // ".png": every frame as a thumbnail, a grid
   size_t cache_bytes = size_t{512} << 20;  // light field image budget
   bool quiet = false;
 };

@@ -14,20 +14,20 @@
 #include "apps/accuracy.h"
 #include "base/error.h"
 #include "base/stopwatch.h"
-#include "mosaic/io/layout_map.h"
-#include "mosaic/io/tiling_report_json.h"
-#include "mosaic/io/layout_json.h"
 #include "calib/camera.h"
 #include "calib/path.h"
 #include "calib/sequence.h"
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
-#include "mosaic/layout.h"
 #include "lightfield/light_field.h"
+#include "mosaic/io/layout_json.h"
+#include "mosaic/io/layout_map.h"
+#include "mosaic/io/tiling_report_json.h"
+#include "mosaic/layout.h"
 #include "mosaic/ray_mesh.h"
-#include "render/tiler.h"
 #include "mosaic/tiling_check.h"
+#include "render/tiler.h"
 #include "scene/scene.h"
 #include "scene/synth.h"
 
@@ -40,9 +40,9 @@ void CheckOptions(const DemoOptions& o) {
     if (!ok) throw InputError("demo: " + message);
   };
   require(o.image_width >= 16 && o.image_height >= 16, "image size: expected at least 16x16");
-  require(std::isfinite(o.horizontal_fov_deg) && o.horizontal_fov_deg > 1 &&
-              o.horizontal_fov_deg < 150,
-          "horizontal_fov_deg: expected 1..150");
+  require(
+      std::isfinite(o.horizontal_fov_deg) && o.horizontal_fov_deg > 1 && o.horizontal_fov_deg < 150,
+      "horizontal_fov_deg: expected 1..150");
   require(std::isfinite(o.altitude) && o.altitude > 0, "altitude: expected > 0");
   require(std::isfinite(o.flight_from_x) && std::isfinite(o.flight_to_x) &&
               o.flight_to_x > o.flight_from_x,
@@ -112,13 +112,13 @@ DemoResult RunDemo(const DemoOptions& options) {
   // exactly and ground rays of the transitions land on source pixel centres.
   const double focal_px = calib::FocalFromHorizontalFov(
       options.image_width, options.horizontal_fov_deg * 3.14159265358979323846 / 180.0);
-  const double ground_px = options.snap_spacing_to_pixels
-                               ? std::max(1.0, std::round(options.frame_spacing * focal_px /
-                                                          options.altitude))
-                               : options.frame_spacing * focal_px / options.altitude;
+  const double ground_px =
+      options.snap_spacing_to_pixels
+          ? std::max(1.0, std::round(options.frame_spacing * focal_px / options.altitude))
+          : options.frame_spacing * focal_px / options.altitude;
   const double spacing = ground_px * options.altitude / focal_px;
-  const int frame_count = static_cast<int>(std::lround(
-                              (options.flight_to_x - options.flight_from_x) / spacing)) + 1;
+  const int frame_count =
+      static_cast<int>(std::lround((options.flight_to_x - options.flight_from_x) / spacing)) + 1;
   path.from = Eigen::Vector2d(options.flight_from_x, 0);
   path.to = Eigen::Vector2d(options.flight_from_x + (frame_count - 1) * spacing, 0);
   path.altitude = options.altitude;
@@ -184,8 +184,8 @@ DemoResult RunDemo(const DemoOptions& options) {
     fragment.name = "key" + std::to_string(j);
     fragment.kind = mosaic::FragmentKind::kView;
     fragment.view = sequence.views[keys[j]].id;
-    fragment.crop = {{crop_x0, -0.5}, {crop_x0 + crop_w, -0.5}, {crop_x0 + crop_w, h - 0.5},
-                     {crop_x0, h - 0.5}};
+    fragment.crop = {
+        {crop_x0, -0.5}, {crop_x0 + crop_w, -0.5}, {crop_x0 + crop_w, h - 0.5}, {crop_x0, h - 0.5}};
     // Fragment pixel x -> output x = x + offset - min_offset - (crop_x0 + 0.5).
     fragment.output_from_fragment =
         mosaic::MakePlacement(Eigen::Vector2d(offsets[j] - min_offset - (crop_x0 + 0.5), 0));
@@ -215,7 +215,8 @@ DemoResult RunDemo(const DemoOptions& options) {
   depth_options.proxy = lightfield::DepthProxy::kDepthMaps;
   depth_options.views = options.views_per_ray;
   const lightfield::LightField depth_field(sequence, depth_options);
-  const render::RenderResult panorama = render::Render(mesh, depth_field, &depth_field, render_options);
+  const render::RenderResult panorama =
+      render::Render(mesh, depth_field, &depth_field, render_options);
   timings["render_depth_maps_s"] = SecondsSince(start);
   const lightfield::LightFieldStats depth_stats = depth_field.Stats();
 
@@ -226,7 +227,8 @@ DemoResult RunDemo(const DemoOptions& options) {
   plane_options.plane = glc::PlaneAtZ(0);
   plane_options.views = options.views_per_ray;
   const lightfield::LightField plane_field(sequence, plane_options);
-  const render::RenderResult plane = render::Render(mesh, plane_field, &plane_field, render_options);
+  const render::RenderResult plane =
+      render::Render(mesh, plane_field, &plane_field, render_options);
   timings["render_plane_s"] = SecondsSince(start);
 
   start = Clock::now();
@@ -326,8 +328,8 @@ DemoResult RunDemo(const DemoOptions& options) {
     fs::remove_all(final_sequence, error);
     fs::rename(staging / "sequence", final_sequence, error);
     if (error) {
-      throw InputError(final_sequence.string() + ": cannot move the sequence there: " +
-                       error.message());
+      throw InputError(final_sequence.string() +
+                       ": cannot move the sequence there: " + error.message());
     }
   }
   layout.sequence = final_sequence / "views.json";

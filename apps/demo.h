@@ -46,25 +46,25 @@ namespace rayspace::apps {
 
 struct DemoOptions {
   std::filesystem::path output = "out/demo";
-  uint64_t seed = 1;              // city
+  uint64_t seed = 1;  // city
   // Source views.
   int image_width = 640;
   int image_height = 480;
   double horizontal_fov_deg = 60;
-  double altitude = 80;           // metres above the ground
-  double flight_from_x = -75;     // flight along +x over y = 0
+  double altitude = 80;        // metres above the ground
+  double flight_from_x = -75;  // flight along +x over y = 0
   double flight_to_x = 75;
-  double frame_spacing = 5;       // metres between views (about, see below)
+  double frame_spacing = 5;  // metres between views (about, see below)
   // Round the spacing so that the ground (z = 0) moves by a whole number of
   // pixels between views; the flight then ends at the last whole frame.
   bool snap_spacing_to_pixels = true;
-  int source_supersampling = 2;   // per axis
+  int source_supersampling = 2;  // per axis
   // Panorama.
-  int key_views = 4;              // >= 2 pinhole fragments
-  double crop_fraction = 0.75;    // of each key view's width kept, (0, 1]
-  int cell_px = 16;               // mesh cell
-  int views_per_ray = 2;          // light field k
-  int truth_supersampling = 2;    // ground truth per axis (match the sources)
+  int key_views = 4;            // >= 2 pinhole fragments
+  double crop_fraction = 0.75;  // of each key view's width kept, (0, 1]
+  int cell_px = 16;             // mesh cell
+  int views_per_ray = 2;        // light field k
+  int truth_supersampling = 2;  // ground truth per axis (match the sources)
   bool quiet = false;
 };
 

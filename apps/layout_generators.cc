@@ -21,7 +21,7 @@ using RayAt = std::function<std::optional<glc::Ray>(const Eigen::Vector2d&)>;
 
 // The ground geometry shared by the generators (see the header).
 struct Ground {
-  std::string where;                    // the sequence file, for errors
+  std::string where;  // the sequence file, for errors
   calib::Sequence sequence;
   calib::PlaneEstimate estimate;
   std::vector<Eigen::Vector3d> points;  // g_i: principal ray on the plane
@@ -73,19 +73,21 @@ Ground MakeGround(const fs::path& file) {
     if (!(t > 0) || cosine < std::sin(15 * 3.14159265358979323846 / 180)) {
       throw InputError(where + ": views[" + std::to_string(i) + "] (\"" + sequence.views[i].id +
                        "\"): its optical axis does not meet the dominant plane at more than 15 "
-                       "degrees in front of it (" + ground.estimate.note + ")");
+                       "degrees in front of it (" +
+                       ground.estimate.note + ")");
     }
     ground.points.push_back(ray.origin + t * ray.direction);
-    ground.track.push_back(i == 0 ? 0.0
-                                  : ground.track.back() +
-                                        (ground.points[i] - ground.points[i - 1]).norm());
+    ground.track.push_back(
+        i == 0 ? 0.0 : ground.track.back() + (ground.points[i] - ground.points[i - 1]).norm());
   }
   const Eigen::Vector3d travel = ground.points.back() - ground.points.front();
   const Eigen::Vector3d along = travel - travel.dot(plane.normal) * plane.normal;
   const calib::Camera& first = sequence.views.front().camera;
-  const double first_distance = (ground.points.front() - calib::CameraCenter(first)).dot(calib::OpticalAxis(first));
+  const double first_distance =
+      (ground.points.front() - calib::CameraCenter(first)).dot(calib::OpticalAxis(first));
   if (!(along.norm() > 1e-3 * first_distance)) {
-    throw InputError(where + ": the views do not move along the dominant plane (first and last "
+    throw InputError(where +
+                     ": the views do not move along the dominant plane (first and last "
                      "look at the same place): a panorama needs a flight");
   }
   ground.ea = along.normalized();
@@ -110,7 +112,8 @@ Eigen::Affine2d FitPlacement(const Ground& ground, const RayAt& ray_at, const Ei
   int rows = 0;
   for (int j = 0; j < 5; ++j) {
     for (int i = 0; i < 5; ++i) {
-      const Eigen::Vector2d p(lo.x() + (hi.x() - lo.x()) * i / 4.0, lo.y() + (hi.y() - lo.y()) * j / 4.0);
+      const Eigen::Vector2d p(lo.x() + (hi.x() - lo.x()) * i / 4.0,
+                              lo.y() + (hi.y() - lo.y()) * j / 4.0);
       const auto ray = ray_at(p);
       if (!ray) continue;
       const auto q = ground.RayToOutput(*ray);
@@ -128,8 +131,8 @@ Eigen::Affine2d FitPlacement(const Ground& ground, const RayAt& ray_at, const Ei
   placement.matrix().topRows<2>() = m.transpose();
   // Whole pixels where the map is a copy (a signed permutation, integer shift).
   Eigen::Matrix2d snapped = placement.linear().array().round().matrix();
-  const bool permutation = std::abs(std::abs(snapped.determinant()) - 1) < 1e-12 &&
-                           snapped.cwiseAbs().sum() == 2;
+  const bool permutation =
+      std::abs(std::abs(snapped.determinant()) - 1) < 1e-12 && snapped.cwiseAbs().sum() == 2;
   if (permutation && (placement.linear() - snapped).cwiseAbs().maxCoeff() < 1e-5) {
     placement.linear() = snapped;
     // Half-pixel offsets (a principal point at (w-1)/2 of an even width) round
@@ -274,10 +277,12 @@ void CheckCommon(int height, double ground_resolution, int cell_px, int views_pe
 }
 
 mosaic::FragmentSpec StripSpec(const std::string& name, Transition kind, const calib::View& from,
-                               const calib::View& to, int width, int height, double ground_distance) {
+                               const calib::View& to, int width, int height,
+                               double ground_distance) {
   mosaic::FragmentSpec spec;
   spec.name = name;
-  spec.kind = kind == Transition::kXslit ? mosaic::FragmentKind::kXslit : mosaic::FragmentKind::kPushbroom;
+  spec.kind =
+      kind == Transition::kXslit ? mosaic::FragmentKind::kXslit : mosaic::FragmentKind::kPushbroom;
   spec.from_view = from.id;
   spec.to_view = to.id;
   spec.width = width;
@@ -302,7 +307,8 @@ Transition ParseTransition(const std::string& name, const std::string& where) {
   if (name == "blend") return Transition::kBlend;
   if (name == "pushbroom") return Transition::kPushbroom;
   if (name == "xslit") return Transition::kXslit;
-  throw InputError(where + ": unknown transition \"" + name + "\" (expected blend, pushbroom or xslit)");
+  throw InputError(where + ": unknown transition \"" + name +
+                   "\" (expected blend, pushbroom or xslit)");
 }
 
 GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const PanoramaOptions& options) {
@@ -326,7 +332,8 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
   if (options.every_views > 0) {
     for (int i = options.every_views; i < n; i += options.every_views) keys.push_back(i);
   } else if (options.every_m > 0) {
-    for (double s = options.every_m; s < ground.track.back() + 0.5 * options.every_m; s += options.every_m) {
+    for (double s = options.every_m; s < ground.track.back() + 0.5 * options.every_m;
+         s += options.every_m) {
       int best = keys.back();
       for (int i = keys.back(); i < n; ++i) {
         if (std::abs(ground.track[i] - s) < std::abs(ground.track[best] - s)) best = i;
@@ -352,8 +359,9 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
   }
   if (keys.back() != n - 1 && options.every_views > 0) keys.push_back(n - 1);
   if (keys.size() < 2) {
-    throw InputError(ground.where + ": only one key view (--every-m " + std::to_string(options.every_m) +
-                     " is longer than the ground track, " + std::to_string(ground.track.back()) + " m)");
+    throw InputError(ground.where + ": only one key view (--every-m " +
+                     std::to_string(options.every_m) + " is longer than the ground track, " +
+                     std::to_string(ground.track.back()) + " m)");
   }
   // Neighbouring keys must see each other's ground points.
   for (size_t j = 0; j + 1 < keys.size(); ++j) {
@@ -398,7 +406,8 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
       double x0 = -inf, x1 = inf;
       if (strips) {
         if (j > 0) x0 = centre_x[j] - (1 - f) * gap_left / 2 - seam_fraction * gap_left;
-        if (j + 1 < keys.size()) x1 = centre_x[j] + (1 - f) * gap_right / 2 + seam_fraction * gap_right;
+        if (j + 1 < keys.size())
+          x1 = centre_x[j] + (1 - f) * gap_right / 2 + seam_fraction * gap_right;
       } else {
         if (j > 0) x0 = centre_x[j] - gap_left / 2 - f * gap_left / 2;
         if (j + 1 < keys.size()) x1 = centre_x[j] + gap_right / 2 + f * gap_right / 2;
@@ -420,10 +429,10 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
         const double gap = centre_x[j + 1] - centre_x[j];
         const double distance = (ground.points[keys[j]] - calib::CameraCenter(from.camera)).norm();
         const int width = std::max(2, static_cast<int>(std::lround(gap)) + 1);
-        mosaic::FragmentSpec spec =
-            StripSpec(std::string(options.transition == Transition::kXslit ? "xslit" : "pushbroom") +
-                          std::to_string(j),
-                      options.transition, from, to, width, from.camera.height, distance);
+        mosaic::FragmentSpec spec = StripSpec(
+            std::string(options.transition == Transition::kXslit ? "xslit" : "pushbroom") +
+                std::to_string(j),
+            options.transition, from, to, width, from.camera.height, distance);
         const mosaic::Fragment fragment = ResolveStrip(spec, sequence, sequence_file);
         const RayAt rays = StripRays(fragment);
         spec.output_from_fragment =
@@ -435,7 +444,8 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
         placed.push_back({spec, rays});
       }
     }
-    mosaic::Layout layout = BaseLayout(sequence_file, ground, options.cell_px, options.views_per_ray);
+    mosaic::Layout layout =
+        BaseLayout(sequence_file, ground, options.cell_px, options.views_per_ray);
     FinishLayout(placed, keys.size(), &layout);
     if (layout.width < 1 || layout.height < 1) {
       throw InputError(ground.where + ": the key views share no band across the track (output " +
@@ -448,8 +458,7 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
   if (options.ground_resolution > 0) res = options.ground_resolution;
   auto [layout, key_json] = build(res);
   if (options.height > 0) {
-    res = ResolutionForHeight(res, options.height,
-                              [&](double r) { return build(r).first.height; });
+    res = ResolutionForHeight(res, options.height, [&](double r) { return build(r).first.height; });
     std::tie(layout, key_json) = build(res);
     layout.height = std::min(layout.height, options.height);  // crop the band to the target
   }
@@ -466,7 +475,7 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
                     {"keys", key_json},
                     {"transition", options.transition == Transition::kBlend       ? "blend"
                                    : options.transition == Transition::kPushbroom ? "pushbroom"
-                                                                                   : "xslit"},
+                                                                                  : "xslit"},
                     {"fragments", layout.fragments.size()},
                     {"output", {{"width", layout.width}, {"height", layout.height}}}};
   return result;
@@ -483,7 +492,8 @@ GeneratedLayout MakeStripLayout(const fs::path& sequence_file, const StripOption
   const double length = (c1 - c0).norm();
   for (size_t i = 0; i < sequence.views.size(); ++i) {
     const Eigen::Vector3d c = calib::CameraCenter(sequence.views[i].camera);
-    const double s = std::clamp((c - c0).dot(c1 - c0) / std::max(length * length, 1e-300), 0.0, 1.0);
+    const double s =
+        std::clamp((c - c0).dot(c1 - c0) / std::max(length * length, 1e-300), 0.0, 1.0);
     if ((c - (c0 + s * (c1 - c0))).norm() > 0.02 * length) {
       throw InputError(ground.where + ": views[" + std::to_string(i) + "] (\"" +
                        sequence.views[i].id +
@@ -501,14 +511,15 @@ GeneratedLayout MakeStripLayout(const fs::path& sequence_file, const StripOption
                   to, width, from.camera.height, distance);
     const mosaic::Fragment fragment = ResolveStrip(spec, sequence, sequence_file);
     const RayAt rays = StripRays(fragment);
-    spec.output_from_fragment = FitPlacement(ground, rays, Eigen::Vector2d(0, 0),
-                                             Eigen::Vector2d(width - 1, from.camera.height - 1),
-                                             spec.name);
-    spec.crop = BandCrop(width, from.camera.height, spec.output_from_fragment,
-                         -std::numeric_limits<double>::infinity(),
-                         std::numeric_limits<double>::infinity());
+    spec.output_from_fragment =
+        FitPlacement(ground, rays, Eigen::Vector2d(0, 0),
+                     Eigen::Vector2d(width - 1, from.camera.height - 1), spec.name);
+    spec.crop =
+        BandCrop(width, from.camera.height, spec.output_from_fragment,
+                 -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity());
     std::vector<Placed> placed = {{spec, rays}};
-    mosaic::Layout layout = BaseLayout(sequence_file, ground, options.cell_px, options.views_per_ray);
+    mosaic::Layout layout =
+        BaseLayout(sequence_file, ground, options.cell_px, options.views_per_ray);
     FinishLayout(placed, 1, &layout);
     return layout;
   };

@@ -63,7 +63,7 @@ struct StripOptions {
 };
 
 struct GeneratedLayout {
-  mosaic::Layout layout;  // sequence = the sequence file (absolute)
+  mosaic::Layout layout;   // sequence = the sequence file (absolute)
   nlohmann::json summary;  // what was chosen: plane, resolution, keys, fragments
 };
 

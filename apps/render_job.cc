@@ -10,15 +10,15 @@
 #include "apps/radiance_options.h"
 #include "base/error.h"
 #include "base/stopwatch.h"
-#include "mosaic/io/layout_map.h"
-#include "mosaic/io/tiling_report_json.h"
-#include "mosaic/io/layout_json.h"
 #include "calib/sequence.h"
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
-#include "mosaic/layout.h"
 #include "lightfield/light_field.h"
+#include "mosaic/io/layout_json.h"
+#include "mosaic/io/layout_map.h"
+#include "mosaic/io/tiling_report_json.h"
+#include "mosaic/layout.h"
 #include "mosaic/ray_mesh.h"
 #include "mosaic/sampling_plane.h"
 #include "scene/scene.h"
@@ -37,7 +37,8 @@ void CheckImagePath(const std::filesystem::path& path, const std::string& option
   if (path.empty()) throw InputError(option + ": empty path");
   const std::string extension = Lower(path.extension().string());
   if (extension == ".jpg" || extension == ".jpeg") {
-    throw InputError(option + " " + path.string() + ": JPEG has no alpha channel; use PNG, TIFF or EXR");
+    throw InputError(option + " " + path.string() +
+                     ": JPEG has no alpha channel; use PNG, TIFF or EXR");
   }
   if (!std::unique_ptr<OIIO::ImageOutput>(OIIO::ImageOutput::create(path.string()))) {
     throw InputError(option + " " + path.string() + ": no image writer for the extension \"" +
@@ -46,10 +47,13 @@ void CheckImagePath(const std::filesystem::path& path, const std::string& option
 }
 
 nlohmann::json StatsJson(const render::RenderStats& s) {
-  return {{"pixels", s.pixels},           {"copy_pixels", s.copy_pixels},
-          {"ray_pixels", s.ray_pixels},   {"uncovered_pixels", s.uncovered_pixels},
+  return {{"pixels", s.pixels},
+          {"copy_pixels", s.copy_pixels},
+          {"ray_pixels", s.ray_pixels},
+          {"uncovered_pixels", s.uncovered_pixels},
           {"unseen_pixels", s.unseen_pixels},
-          {"rays_sampled", s.rays_sampled}, {"view_samples", s.view_samples},
+          {"rays_sampled", s.rays_sampled},
+          {"view_samples", s.view_samples},
           {"copy_triangles", s.copy_triangles}};
 }
 
@@ -68,8 +72,9 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     throw InputError("--report " + job.report->string() + ": expected a .json file");
   }
   if (job.quality && !job.trade_table) {
-    throw InputError("--quality: needs --trade FILE (a trade.json written by `rayspace trade` "
-                     "for this layout)");
+    throw InputError(
+        "--quality: needs --trade FILE (a trade.json written by `rayspace trade` "
+        "for this layout)");
   }
   if (job.pixel_type == io::PixelType::kHalf || job.pixel_type == io::PixelType::kFloat) {
     for (const auto* path : {&job.output, job.ground_truth ? &*job.ground_truth : nullptr}) {
@@ -112,11 +117,13 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
                        ": a part file is an OpenEXR (.exr), merged by rayspace merge");
     }
     if (job.layout_map || job.ground_truth || job.export_rays) {
-      throw InputError(part + ": renders the image only (no --layout-map, --ground-truth or "
+      throw InputError(part +
+                       ": renders the image only (no --layout-map, --ground-truth or "
                        "--export-rays)");
     }
     if (job.pixel_type && *job.pixel_type != io::PixelType::kFloat) {
-      throw InputError(part + ": a part file holds float pixels; give --pixel-type to "
+      throw InputError(part +
+                       ": a part file holds float pixels; give --pixel-type to "
                        "rayspace merge");
     }
   }
@@ -152,12 +159,11 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   // rows fails at once.
   std::optional<render::Band> band;
   if (job.part) {
-    const nlohmann::json settings = {
-        {"samples", supersampling.value_or(layout.supersampling)},
-        {"cell_px", layout.cell_px},
-        {"views", layout.radiance.views},
-        {"proxy", static_cast<int>(layout.radiance.proxy)},
-        {"sampling_planes", job.sampling_planes}};
+    const nlohmann::json settings = {{"samples", supersampling.value_or(layout.supersampling)},
+                                     {"cell_px", layout.cell_px},
+                                     {"views", layout.radiance.views},
+                                     {"proxy", static_cast<int>(layout.radiance.proxy)},
+                                     {"sampling_planes", job.sampling_planes}};
     band = render::PartBand(
         {*job.part, render::HashFiles({job.layout, layout.sequence}), settings.dump()},
         layout.height);
@@ -200,13 +206,12 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   timings["tiling_s"] = SecondsSince(start);
   if (job.fail_on_violations && !result.tiling.violations.empty()) {
     const mosaic::TilingViolation& v = result.tiling.violations.front();
-    throw InputError(layout.where + ": the tiling has " +
-                     std::to_string(result.tiling.violations.size()) +
-                     " Table 2 violations, the first between triangles " +
-                     std::to_string(v.triangle_a) + " (" + std::string(glc::ToString(v.type_a)) +
-                     ") and " + std::to_string(v.triangle_b) + " (" +
-                     std::string(glc::ToString(v.type_b)) + ") at pixel (" +
-                     std::to_string(v.pixel.x()) + ", " + std::to_string(v.pixel.y()) + ")");
+    throw InputError(
+        layout.where + ": the tiling has " + std::to_string(result.tiling.violations.size()) +
+        " Table 2 violations, the first between triangles " + std::to_string(v.triangle_a) + " (" +
+        std::string(glc::ToString(v.type_a)) + ") and " + std::to_string(v.triangle_b) + " (" +
+        std::string(glc::ToString(v.type_b)) + ") at pixel (" + std::to_string(v.pixel.x()) + ", " +
+        std::to_string(v.pixel.y()) + ")");
   }
 
   const lightfield::LightField light_field(sequence, light_options);
@@ -221,8 +226,8 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   if (job.sampling_planes) {
     start = Clock::now();
     const auto depths = mosaic::VertexSceneDepths(mesh, light_field);
-    const mosaic::SamplingFit fit =
-        mosaic::FitSamplingDepths(mesh, depths, mosaic::ReferenceDepth(mesh, sequence), mosaic::SamplingOptions{});
+    const mosaic::SamplingFit fit = mosaic::FitSamplingDepths(
+        mesh, depths, mosaic::ReferenceDepth(mesh, sequence), mosaic::SamplingOptions{});
     options.sampling_weights = fit.weights;
     const mosaic::DistortionStats before = mosaic::MeasureDistortion(mesh, {}, depths);
     const mosaic::DistortionStats after = mosaic::MeasureDistortion(mesh, fit.weights, depths);
@@ -282,8 +287,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     truth_files.on_strip = keep(&truth_image);
     render::RenderOptions truth_options = options;
     truth_options.supersampling = truth_supersampling.value_or(options.supersampling);
-    result.ground_truth =
-        render::RenderToFiles(mesh, *truth, nullptr, truth_options, truth_files);
+    result.ground_truth = render::RenderToFiles(mesh, *truth, nullptr, truth_options, truth_files);
     timings["ground_truth_s"] = SecondsSince(start);
     start = Clock::now();
     result.accuracy = MeasureAccuracy(panorama_image.rgba, panorama_image.coverage,

@@ -11,26 +11,26 @@
 
 #include "apps/accuracy.h"
 #include "apps/trade.h"
-#include "render/parts.h"
-#include "render/tiler.h"
 #include "mosaic/io/layout_map.h"
 #include "mosaic/tiling_check.h"
+#include "render/parts.h"
+#include "render/tiler.h"
 
 namespace rayspace::apps {
 
 struct RenderJob {
-  std::filesystem::path layout;                          // layout JSON
-  std::filesystem::path output;                          // RGBA image (PNG/TIFF/EXR)
-  std::optional<std::filesystem::path> layout_map;       // PNG: triangle types (Figure 10)
+  std::filesystem::path layout;                     // layout JSON
+  std::filesystem::path output;                     // RGBA image (PNG/TIFF/EXR)
+  std::optional<std::filesystem::path> layout_map;  // PNG: triangle types (Figure 10)
   mosaic::LayoutMapColours layout_map_colours = mosaic::LayoutMapColours::kType;  // or margins
-  std::optional<std::filesystem::path> ground_truth;     // ray-traced image of the same rays
+  std::optional<std::filesystem::path> ground_truth;  // ray-traced image of the same rays
   // The summary as JSON (atomically; what the CLI prints on stderr), with
   // --ground-truth also the accuracy (apps/accuracy.h).
   std::optional<std::filesystem::path> report;
-  std::optional<std::filesystem::path> export_rays;      // *.exr or *.npy (docs/ray_export.md)
-  std::optional<int> supersampling;                      // overrides the layout's
-  std::optional<io::PixelType> pixel_type;               // output and ground truth; none: by extension
-  bool fail_on_violations = false;                       // Table 2 violations -> InputError
+  std::optional<std::filesystem::path> export_rays;  // *.exr or *.npy (docs/ray_export.md)
+  std::optional<int> supersampling;                  // overrides the layout's
+  std::optional<io::PixelType> pixel_type;           // output and ground truth; none: by extension
+  bool fail_on_violations = false;                   // Table 2 violations -> InputError
   // --quality fast|best|auto: cell size, supersampling, views per ray and proxy
   // chosen from a trade table (trade.json of `rayspace trade` for this layout,
   // apps/trade.h; target_db for auto). Overrides the layout's and `supersampling`.
@@ -41,12 +41,12 @@ struct RenderJob {
   // vertices and render with them; the summary reports the model and the
   // distortion before and after.
   bool sampling_planes = false;
-  int strip_rows = 1024;                                 // rows rendered and written at once
+  int strip_rows = 1024;  // rows rendered and written at once
   // Render only part K of N (render/parts.h) into `output`, a float EXR part file
   // for `rayspace merge`; not with layout_map, ground_truth, export_rays or a
   // pixel type other than float.
   std::optional<render::Part> part;
-  size_t cache_bytes = size_t{512} << 20;                // light field image budget
+  size_t cache_bytes = size_t{512} << 20;  // light field image budget
   bool quiet = false;
 };
 

@@ -141,7 +141,8 @@ std::string Header(const SlurmJob& job, const std::string& name) {
 
 SlurmSubmission SubmitSlurm(const SlurmJob& job) {
   // --- Everything checkable before a file is written.
-  if (job.parts < 1) throw InputError("--parts: expected at least 1, got " + std::to_string(job.parts));
+  if (job.parts < 1)
+    throw InputError("--parts: expected at least 1, got " + std::to_string(job.parts));
   if (job.output.empty()) throw InputError("-o: an output image is required");
   render::RenderFiles files;
   files.image = job.output;
@@ -159,7 +160,8 @@ SlurmSubmission SubmitSlurm(const SlurmJob& job) {
   check_word(job.time, "--time");
   for (const std::string& arg : job.sbatch_args) {
     if (arg.rfind("-", 0) != 0 || arg.find('\n') != std::string::npos) {
-      throw InputError("--sbatch: expected an sbatch option such as --account=NAME, got \"" + arg + "\"");
+      throw InputError("--sbatch: expected an sbatch option such as --account=NAME, got \"" + arg +
+                       "\"");
     }
   }
   const mosaic::Layout layout = mosaic::LoadLayout(job.layout);
@@ -170,9 +172,11 @@ SlurmSubmission SubmitSlurm(const SlurmJob& job) {
   }
   const fs::path layout_file = fs::absolute(job.layout).lexically_normal();
   const fs::path output = fs::absolute(job.output).lexically_normal();
-  const fs::path work = job.work_dir ? fs::absolute(*job.work_dir).lexically_normal()
-                                     : output.parent_path() / ("." + output.filename().string() + ".slurm");
-  const fs::path binary = job.rayspace.empty() ? fs::read_symlink("/proc/self/exe") : fs::absolute(job.rayspace);
+  const fs::path work = job.work_dir
+                            ? fs::absolute(*job.work_dir).lexically_normal()
+                            : output.parent_path() / ("." + output.filename().string() + ".slurm");
+  const fs::path binary =
+      job.rayspace.empty() ? fs::read_symlink("/proc/self/exe") : fs::absolute(job.rayspace);
   const std::string n = std::to_string(job.parts);
   auto part_file = [&](const std::string& k) { return work / ("part-" + k + "-of-" + n + ".exr"); };
 
@@ -185,8 +189,8 @@ SlurmSubmission SubmitSlurm(const SlurmJob& job) {
     out << "#SBATCH --output=" << (work / "render-%a.log").string() << "\n";
     out << "set -euo pipefail\n";
     out << "k=$SLURM_ARRAY_TASK_ID\n";
-    out << "exec " << Quote(binary.string()) << " render " << Quote(layout_file.string())
-        << " -o " << Quote((work / "part-").string()) << "\"$k\"" << Quote("-of-" + n + ".exr")
+    out << "exec " << Quote(binary.string()) << " render " << Quote(layout_file.string()) << " -o "
+        << Quote((work / "part-").string()) << "\"$k\"" << Quote("-of-" + n + ".exr")
         << " --part \"$k/" << n << "\"";
     if (job.supersampling) out << " --samples " << *job.supersampling;
     out << " -j \"${SLURM_CPUS_PER_TASK:-1}\" -q\n";

@@ -114,7 +114,7 @@ void PlotTrade(const std::vector<TradeRow>& rows, const std::string& title,
       if (row->layout_default) label += " (layout)";
       plptex(x + 0.012 * (x_max - x_min), y, 1, 0, 0, label.c_str());
     }
-      // Legend, bottom right (slow and inaccurate: the emptiest corner).
+    // Legend, bottom right (slow and inaccurate: the emptiest corner).
     plschr(0, 0.7);
     const PLFLT lx = x_max - 0.02 * (x_max - x_min);
     PLFLT ly = y_min + 0.11 * (y_max - y_min);

@@ -42,12 +42,12 @@ namespace internal {
 }  // namespace rayspace
 
 // RAYSPACE_CHECK(cond) or RAYSPACE_CHECK(cond, "message " << value).
-#define RAYSPACE_CHECK(condition, ...)                                              \
-  do {                                                                              \
-    if (!(condition)) {                                                             \
-      std::ostringstream rayspace_check_message_;                                   \
-      rayspace_check_message_ << "" __VA_OPT__(<< __VA_ARGS__);                     \
-      ::rayspace::internal::CheckFailed(#condition, __FILE__, __LINE__,             \
-                                        rayspace_check_message_.str());             \
-    }                                                                               \
+#define RAYSPACE_CHECK(condition, ...)                                  \
+  do {                                                                  \
+    if (!(condition)) {                                                 \
+      std::ostringstream rayspace_check_message_;                       \
+      rayspace_check_message_ << "" __VA_OPT__(<< __VA_ARGS__);         \
+      ::rayspace::internal::CheckFailed(#condition, __FILE__, __LINE__, \
+                                        rayspace_check_message_.str()); \
+    }                                                                   \
   } while (false)

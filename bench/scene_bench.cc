@@ -45,11 +45,11 @@ void BM_RenderViewCity(benchmark::State& state) {
     ViewRender render = RenderView(City(), camera, options);
     benchmark::DoNotOptimize(render.rgb.data);
   }
-  const int64_t rays = int64_t{camera.width} * camera.height * options.supersampling *
-                       options.supersampling;
+  const int64_t rays =
+      int64_t{camera.width} * camera.height * options.supersampling * options.supersampling;
   state.SetItemsProcessed(state.iterations() * rays);
-  state.counters["Mrays/s"] =
-      benchmark::Counter(static_cast<double>(rays) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["Mrays/s"] = benchmark::Counter(static_cast<double>(rays) * 1e-6,
+                                                 benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_RenderViewCity)
     ->ArgNames({"threads", "pitch", "ss"})

@@ -22,8 +22,8 @@
 
 #include "calib/path.h"
 #include "io/image_io.h"
-#include "mosaic/layout.h"
 #include "lightfield/light_field.h"
+#include "mosaic/layout.h"
 #include "mosaic/ray_mesh.h"
 #include "render/tiler.h"
 #include "scene/scene.h"
@@ -73,8 +73,8 @@ struct Fixture {
     fragment.view = sequence.views[2].id;
     // A sub-pixel shift so that the copy path truly interpolates, like remap.
     fragment.output_from_fragment = mosaic::MakePlacement(Eigen::Vector2d(0.37, 0.21));
-    fragment.crop = {{-0.5, -0.5}, {kWidth - 0.5, -0.5}, {kWidth - 0.5, kHeight - 0.5},
-                     {-0.5, kHeight - 0.5}};
+    fragment.crop = {
+        {-0.5, -0.5}, {kWidth - 0.5, -0.5}, {kWidth - 0.5, kHeight - 0.5}, {-0.5, kHeight - 0.5}};
     layout.fragments.push_back(fragment);
     copy_mesh = mosaic::BuildMesh(layout, sequence);
 
@@ -106,8 +106,8 @@ Fixture& GetFixture() {
 
 void SetCounters(benchmark::State& state, int64_t pixels_per_iteration) {
   const Fixture& f = GetFixture();
-  state.counters["MPix_per_s"] = benchmark::Counter(
-      static_cast<double>(pixels_per_iteration) / 1e6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["MPix_per_s"] = benchmark::Counter(static_cast<double>(pixels_per_iteration) / 1e6,
+                                                    benchmark::Counter::kIsIterationInvariantRate);
   state.counters["remap_MPix_per_s"] = f.remap_mpix_per_s;
 }
 
@@ -162,7 +162,9 @@ void BM_Tiler(benchmark::State& state) {
   }
   SetCounters(state, kWidth * kHeight);
   FinishRatio(state, kWidth * kHeight * state.iterations(), seconds);
-  state.SetLabel(mode == 0 ? "copy path" : mode == 1 ? "light field, plane" : "light field, depth maps");
+  state.SetLabel(mode == 0   ? "copy path"
+                 : mode == 1 ? "light field, plane"
+                             : "light field, depth maps");
 }
 BENCHMARK(BM_Tiler)
     ->ArgNames({"mode", "views"})
@@ -195,14 +197,18 @@ void BM_TilerThreads(benchmark::State& state) {
     for (int arena = 0; arena < 2; ++arena) {
       const auto start = std::chrono::steady_clock::now();
       RenderResult result;
-      (arena == 0 ? one : two).execute([&] { result = Render(f.copy_mesh, field, sampler, render); });
+      (arena == 0 ? one : two).execute([&] {
+        result = Render(f.copy_mesh, field, sampler, render);
+      });
       benchmark::DoNotOptimize(result.rgba.data);
       seconds[arena] +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
   }
   state.counters["threads_2_speedup"] = seconds[0] / seconds[1];
-  state.SetLabel(mode == 0 ? "copy path" : mode == 1 ? "light field, plane" : "light field, depth maps");
+  state.SetLabel(mode == 0   ? "copy path"
+                 : mode == 1 ? "light field, plane"
+                             : "light field, depth maps");
 }
 BENCHMARK(BM_TilerThreads)
     ->ArgNames({"mode", "views"})

@@ -34,8 +34,9 @@ std::array<double, 5> IntrinsicsArray(const Intrinsics& in) {
 std::array<double, kMaxDistortion> PaddedDistortion(const std::vector<double>& distortion) {
   const size_t n = distortion.size();
   if (n != 0 && n != 4 && n != 5 && n != 8) {
-    throw InputError("distortion: expected 0, 4, 5 or 8 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6]]), got " +
-                     std::to_string(n));
+    throw InputError(
+        "distortion: expected 0, 4, 5 or 8 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6]]), got " +
+        std::to_string(n));
   }
   std::array<double, kMaxDistortion> k{};
   for (size_t i = 0; i < n; ++i) k[i] = distortion[i];

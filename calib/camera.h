@@ -63,8 +63,8 @@ void DistortNormalized(const T* k, const T& x, const T& y, T* xd, T* yd) {
   const T x2 = x * x, y2 = y * y, xy = x * y;
   const T r2 = x2 + y2;
   const T r4 = r2 * r2, r6 = r4 * r2;
-  const T radial = (T(1) + k[0] * r2 + k[1] * r4 + k[4] * r6) /
-                   (T(1) + k[5] * r2 + k[6] * r4 + k[7] * r6);
+  const T radial =
+      (T(1) + k[0] * r2 + k[1] * r4 + k[4] * r6) / (T(1) + k[5] * r2 + k[6] * r4 + k[7] * r6);
   *xd = x * radial + T(2) * k[2] * xy + k[3] * (r2 + T(2) * x2);
   *yd = y * radial + k[2] * (r2 + T(2) * y2) + T(2) * k[3] * xy;
 }

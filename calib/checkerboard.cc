@@ -55,21 +55,26 @@ Detection DetectBoard(const fs::path& path, const CheckerboardOptions& options) 
   }
   // cornerSubPix needs its whole search window inside the image.
   if (2 * options.subpixel_window + 5 >= std::min(gray.cols, gray.rows)) {
-    d.fatal = "--subpixel-window: " + std::to_string(options.subpixel_window) + " is too large for " +
-              path.string() + " (" + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) + ")";
+    d.fatal = "--subpixel-window: " + std::to_string(options.subpixel_window) +
+              " is too large for " + path.string() + " (" + std::to_string(gray.cols) + "x" +
+              std::to_string(gray.rows) + ")";
     return d;
   }
   const cv::Size board(options.board_width, options.board_height);
   try {
     // The flags and refinement of OpenCV's calibration sample.
     d.found = cv::findChessboardCorners(
-        gray, board, d.corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE);
+        gray, board, d.corners,
+        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE);
     if (d.found) {
-      cv::cornerSubPix(gray, d.corners, cv::Size(options.subpixel_window, options.subpixel_window), cv::Size(-1, -1),
-                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.0001));
+      cv::cornerSubPix(
+          gray, d.corners, cv::Size(options.subpixel_window, options.subpixel_window),
+          cv::Size(-1, -1),
+          cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.0001));
     }
   } catch (const cv::Exception& e) {
-    d.fatal = path.string() + ": OpenCV could not search it for a board (" + FirstLine(e.what()) + ")";
+    d.fatal =
+        path.string() + ": OpenCV could not search it for a board (" + FirstLine(e.what()) + ")";
   }
   return d;
 }
@@ -86,7 +91,8 @@ Calibration Calibrate(const std::vector<std::vector<cv::Point2f>>& image_points,
   std::vector<cv::Point3f> board;
   for (int j = 0; j < options.board_height; ++j) {
     for (int i = 0; i < options.board_width; ++i) {
-      board.emplace_back(static_cast<float>(i * options.square_size), static_cast<float>(j * options.square_size), 0.f);
+      board.emplace_back(static_cast<float>(i * options.square_size),
+                         static_cast<float>(j * options.square_size), 0.f);
     }
   }
   const std::vector<std::vector<cv::Point3f>> object_points(image_points.size(), board);
@@ -103,10 +109,11 @@ Calibration Calibrate(const std::vector<std::vector<cv::Point2f>>& image_points,
   if (options.distortion_terms == 8) flags |= cv::CALIB_RATIONAL_MODEL;
   c.distortion = cv::Mat::zeros(options.distortion_terms == 8 ? 8 : 5, 1, CV_64F);
   try {
-    c.rms = cv::calibrateCamera(object_points, image_points, size, c.camera_matrix, c.distortion, c.rvecs,
-                                c.tvecs, flags);
+    c.rms = cv::calibrateCamera(object_points, image_points, size, c.camera_matrix, c.distortion,
+                                c.rvecs, c.tvecs, flags);
   } catch (const cv::Exception& e) {
-    throw InputError("checkerboard: OpenCV could not calibrate with these options (" + FirstLine(e.what()) + ")");
+    throw InputError("checkerboard: OpenCV could not calibrate with these options (" +
+                     FirstLine(e.what()) + ")");
   }
   if (!std::isfinite(c.rms) || !cv::checkRange(c.camera_matrix) || !cv::checkRange(c.distortion)) {
     throw InputError("checkerboard: the calibration did not converge (non-finite result)");
@@ -137,7 +144,8 @@ std::vector<fs::path> ExpandImagePatterns(const std::vector<std::string>& patter
   for (const std::string& pattern : patterns) {
     if (pattern.find_first_of("*?[") == std::string::npos) {
       std::error_code error;
-      if (!fs::is_regular_file(pattern, error)) throw InputError("--images: " + pattern + ": file not found");
+      if (!fs::is_regular_file(pattern, error))
+        throw InputError("--images: " + pattern + ": file not found");
       files.insert(fs::path(pattern));
       continue;
     }
@@ -155,19 +163,22 @@ std::vector<fs::path> ExpandImagePatterns(const std::vector<std::string>& patter
 CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
   // A board has 2..kMaxBoardCorners inner corners per side.
   constexpr int kMaxBoardCorners = 1000;
-  if (options.board_width < 2 || options.board_height < 2 || options.board_width > kMaxBoardCorners ||
-      options.board_height > kMaxBoardCorners) {
+  if (options.board_width < 2 || options.board_height < 2 ||
+      options.board_width > kMaxBoardCorners || options.board_height > kMaxBoardCorners) {
     throw InputError("--board: expected 2x2 to " + std::to_string(kMaxBoardCorners) + "x" +
                      std::to_string(kMaxBoardCorners) + " inner corners, got " +
-                     std::to_string(options.board_width) + "x" + std::to_string(options.board_height));
+                     std::to_string(options.board_width) + "x" +
+                     std::to_string(options.board_height));
   }
   if (!(options.square_size > 0) || !std::isfinite(options.square_size)) {
     throw InputError("--square: must be a finite number > 0");
   }
-  if (options.distortion_terms != 4 && options.distortion_terms != 5 && options.distortion_terms != 8) {
+  if (options.distortion_terms != 4 && options.distortion_terms != 5 &&
+      options.distortion_terms != 8) {
     throw InputError("--distortion-terms: expected 4, 5 or 8");
   }
-  if (options.fix_aspect_ratio && !(options.aspect_ratio > 0 && std::isfinite(options.aspect_ratio))) {
+  if (options.fix_aspect_ratio &&
+      !(options.aspect_ratio > 0 && std::isfinite(options.aspect_ratio))) {
     throw InputError("--fix-aspect-ratio: must be a finite number > 0");
   }
   if (!(options.max_view_rms_px >= 0) || !std::isfinite(options.max_view_rms_px)) {
@@ -179,9 +190,11 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
   // Detect in parallel; each result goes to its own slot, so the outcome does
   // not depend on the thread count.
   std::vector<Detection> detections(options.images.size());
-  cv::parallel_for_(cv::Range(0, static_cast<int>(options.images.size())), [&](const cv::Range& range) {
-    for (int i = range.start; i < range.end; ++i) detections[i] = DetectBoard(options.images[i], options);
-  });
+  cv::parallel_for_(cv::Range(0, static_cast<int>(options.images.size())),
+                    [&](const cv::Range& range) {
+                      for (int i = range.start; i < range.end; ++i)
+                        detections[i] = DetectBoard(options.images[i], options);
+                    });
   for (const Detection& d : detections) {
     if (!d.fatal.empty()) throw InputError(d.fatal);
   }
@@ -205,9 +218,10 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
       result.rejected.push_back({image, "no " + std::to_string(options.board_width) + "x" +
                                             std::to_string(options.board_height) + " board found"});
     } else if (d.size != *size) {
-      result.rejected.push_back({image, "size " + std::to_string(d.size.width) + "x" + std::to_string(d.size.height) +
-                                            " differs from " + std::to_string(size->width) + "x" +
-                                            std::to_string(size->height) + " of the first image with a board"});
+      result.rejected.push_back(
+          {image, "size " + std::to_string(d.size.width) + "x" + std::to_string(d.size.height) +
+                      " differs from " + std::to_string(size->width) + "x" +
+                      std::to_string(size->height) + " of the first image with a board"});
     } else {
       used.push_back(i);
     }
@@ -216,7 +230,8 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
     if (used.size() < 3) {
       std::string message = "checkerboard: need at least 3 views with a detected board, have " +
                             std::to_string(used.size());
-      for (const auto& r : result.rejected) message += "; " + r.image.filename().string() + ": " + r.reason;
+      for (const auto& r : result.rejected)
+        message += "; " + r.image.filename().string() + ": " + r.reason;
       throw InputError(message);
     }
   };
@@ -232,8 +247,9 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
     std::vector<size_t> kept;
     for (size_t v = 0; v < used.size(); ++v) {
       if (c.view_rms[v] > options.max_view_rms_px) {
-        result.rejected.push_back({options.images[used[v]], "reprojection RMS " + Fixed(c.view_rms[v], 3) +
-                                                                " px > " + Fixed(options.max_view_rms_px, 3) + " px"});
+        result.rejected.push_back(
+            {options.images[used[v]], "reprojection RMS " + Fixed(c.view_rms[v], 3) + " px > " +
+                                          Fixed(options.max_view_rms_px, 3) + " px"});
       } else {
         kept.push_back(used[v]);
       }
@@ -256,7 +272,8 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
   camera.intrinsics.cy = k.at<double>(1, 2);
   camera.intrinsics.skew = k.at<double>(0, 1);
   const int terms = options.distortion_terms;
-  for (int i = 0; i < terms; ++i) camera.intrinsics.distortion.push_back(c.distortion.at<double>(i));
+  for (int i = 0; i < terms; ++i)
+    camera.intrinsics.distortion.push_back(c.distortion.at<double>(i));
   result.rms_px = c.rms;
   result.view_rms_px = c.view_rms;
 
@@ -279,7 +296,8 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
     for (int a = 0; a < 3; ++a) {
       for (int b = 0; b < 3; ++b) cam_from_board(a, b) = r(a, b);
     }
-    const Eigen::Vector3d t(c.tvecs[v].at<double>(0), c.tvecs[v].at<double>(1), c.tvecs[v].at<double>(2));
+    const Eigen::Vector3d t(c.tvecs[v].at<double>(0), c.tvecs[v].at<double>(1),
+                            c.tvecs[v].at<double>(2));
     Eigen::Isometry3d board_from_cam = Eigen::Isometry3d::Identity();
     board_from_cam.linear() = cam_from_board.transpose();
     board_from_cam.translation() = -cam_from_board.transpose() * t;
@@ -290,16 +308,19 @@ CheckerboardResult CalibrateCheckerboard(const CheckerboardOptions& options) {
     sequence.views.push_back(std::move(view));
   }
   nlohmann::json rejected = nlohmann::json::array();
-  for (const auto& r : result.rejected) rejected.push_back({{"image", r.image.string()}, {"reason", r.reason}});
-  sequence.metadata["calibration"] = {{"method", "checkerboard"},
-                                      {"board", {options.board_width, options.board_height}},
-                                      {"square_size", options.square_size},
-                                      {"rms_px", result.rms_px},
-                                      {"view_rms_px", result.view_rms_px},
-                                      {"fix_aspect_ratio", options.fix_aspect_ratio},
-                                      {"distortion_terms", options.distortion_terms},
-                                      {"rejected", rejected},
-                                      {"world", "board on z = 0: inner corner (i,j) at (i, -j, 0) * square_size, cameras at z > 0"}};
+  for (const auto& r : result.rejected)
+    rejected.push_back({{"image", r.image.string()}, {"reason", r.reason}});
+  sequence.metadata["calibration"] = {
+      {"method", "checkerboard"},
+      {"board", {options.board_width, options.board_height}},
+      {"square_size", options.square_size},
+      {"rms_px", result.rms_px},
+      {"view_rms_px", result.view_rms_px},
+      {"fix_aspect_ratio", options.fix_aspect_ratio},
+      {"distortion_terms", options.distortion_terms},
+      {"rejected", rejected},
+      {"world",
+       "board on z = 0: inner corner (i,j) at (i, -j, 0) * square_size, cameras at z > 0"}};
   return result;
 }
 
@@ -331,18 +352,21 @@ void WriteCalibration(const CheckerboardResult& result, const CheckerboardOption
 std::string CalibrationReport(const CheckerboardResult& result) {
   std::ostringstream out;
   const Intrinsics& in = result.camera.intrinsics;
-  out << "views used: " << result.sequence.views.size() << ", rejected: " << result.rejected.size() << "\n";
+  out << "views used: " << result.sequence.views.size() << ", rejected: " << result.rejected.size()
+      << "\n";
   out << "RMS reprojection error: " << Fixed(result.rms_px, 4) << " px\n";
   out << "image size: " << result.camera.width << "x" << result.camera.height << "\n";
-  out << "fx " << Fixed(in.fx, 3) << "  fy " << Fixed(in.fy, 3) << "  cx " << Fixed(in.cx, 3) << "  cy "
-      << Fixed(in.cy, 3) << "\n";
+  out << "fx " << Fixed(in.fx, 3) << "  fy " << Fixed(in.fy, 3) << "  cx " << Fixed(in.cx, 3)
+      << "  cy " << Fixed(in.cy, 3) << "\n";
   out << "distortion (k1 k2 p1 p2 k3 ...):";
   for (double k : in.distortion) out << " " << std::setprecision(6) << k;
   out << "\n";
   for (size_t v = 0; v < result.sequence.views.size(); ++v) {
-    out << "  " << result.sequence.views[v].id << ": " << Fixed(result.view_rms_px[v], 3) << " px\n";
+    out << "  " << result.sequence.views[v].id << ": " << Fixed(result.view_rms_px[v], 3)
+        << " px\n";
   }
-  for (const auto& r : result.rejected) out << "  rejected " << r.image.filename().string() << ": " << r.reason << "\n";
+  for (const auto& r : result.rejected)
+    out << "  rejected " << r.image.filename().string() << ": " << r.reason << "\n";
   return out.str();
 }
 

@@ -27,9 +27,9 @@ struct CheckerboardOptions {
   int distortion_terms = 5;
   bool fix_aspect_ratio = false;  // CALIB_FIX_ASPECT_RATIO with fx/fy = aspect_ratio
   double aspect_ratio = 1.0;
-  bool zero_tangential = false;       // CALIB_ZERO_TANGENT_DIST
-  bool fix_principal_point = false;   // CALIB_FIX_PRINCIPAL_POINT (image centre)
-  int subpixel_window = 11;           // half size of cornerSubPix's search window [px]
+  bool zero_tangential = false;      // CALIB_ZERO_TANGENT_DIST
+  bool fix_principal_point = false;  // CALIB_FIX_PRINCIPAL_POINT (image centre)
+  int subpixel_window = 11;          // half size of cornerSubPix's search window [px]
   // Views whose RMS reprojection error exceeds this are rejected and the camera
   // re-calibrated without them (once). 0 = keep every view with a board.
   double max_view_rms_px = 0;
@@ -41,10 +41,10 @@ struct RejectedView {
 };
 
 struct CheckerboardResult {
-  Camera camera;                   // intrinsics and size; pose identity
-  double rms_px = 0;               // RMS reprojection error over all used corners
-  Sequence sequence;               // the used views, posed in the board frame
-  std::vector<double> view_rms_px; // per used view
+  Camera camera;                    // intrinsics and size; pose identity
+  double rms_px = 0;                // RMS reprojection error over all used corners
+  Sequence sequence;                // the used views, posed in the board frame
+  std::vector<double> view_rms_px;  // per used view
   std::vector<RejectedView> rejected;
 };
 

@@ -20,18 +20,23 @@ namespace fs = std::filesystem;
 
 struct ModelInfo {
   const char* name;
-  int id;          // COLMAP's model_id in .bin files
+  int id;  // COLMAP's model_id in .bin files
   int num_params;
   bool supported;
 };
 
 // COLMAP's camera model table (src/base/camera_models.h).
 constexpr ModelInfo kModels[] = {
-    {"SIMPLE_PINHOLE", 0, 3, true}, {"PINHOLE", 1, 4, true},
-    {"SIMPLE_RADIAL", 2, 4, true},  {"RADIAL", 3, 5, true},
-    {"OPENCV", 4, 8, true},         {"OPENCV_FISHEYE", 5, 8, false},
-    {"FULL_OPENCV", 6, 12, true},   {"FOV", 7, 5, false},
-    {"SIMPLE_RADIAL_FISHEYE", 8, 4, false}, {"RADIAL_FISHEYE", 9, 5, false},
+    {"SIMPLE_PINHOLE", 0, 3, true},
+    {"PINHOLE", 1, 4, true},
+    {"SIMPLE_RADIAL", 2, 4, true},
+    {"RADIAL", 3, 5, true},
+    {"OPENCV", 4, 8, true},
+    {"OPENCV_FISHEYE", 5, 8, false},
+    {"FULL_OPENCV", 6, 12, true},
+    {"FOV", 7, 5, false},
+    {"SIMPLE_RADIAL_FISHEYE", 8, 4, false},
+    {"RADIAL_FISHEYE", 9, 5, false},
     {"THIN_PRISM_FISHEYE", 10, 12, false},
 };
 
@@ -70,9 +75,10 @@ struct ColmapImage {
 void CheckModel(const ModelInfo* model, const std::string& model_text, const std::string& where) {
   if (model == nullptr) Fail(where, "unknown camera model " + model_text);
   if (!model->supported) {
-    Fail(where, std::string("camera model ") + model->name +
-                    " is not supported (use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or "
-                    "FULL_OPENCV)");
+    Fail(where,
+         std::string("camera model ") + model->name +
+             " is not supported (use SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV or "
+             "FULL_OPENCV)");
   }
 }
 
@@ -99,7 +105,8 @@ Camera ToCamera(const ColmapCamera& c) {
   in.cy = pp.y();
   Camera camera;
   if (c.width <= 0 || c.height <= 0 || c.width > (1 << 30) || c.height > (1 << 30)) {
-    Fail(c.where, "impossible image size " + std::to_string(c.width) + "x" + std::to_string(c.height));
+    Fail(c.where,
+         "impossible image size " + std::to_string(c.width) + "x" + std::to_string(c.height));
   }
   camera.width = static_cast<int>(c.width);
   camera.height = static_cast<int>(c.height);
@@ -123,7 +130,8 @@ int64_t ParseInt(const std::string& token, const std::string& where) {
   int64_t value = 0;
   const char* end = token.data() + token.size();
   const auto result = std::from_chars(token.data(), end, value);
-  if (result.ec != std::errc() || result.ptr != end) Fail(where, "expected an integer, got \"" + token + "\"");
+  if (result.ec != std::errc() || result.ptr != end)
+    Fail(where, "expected an integer, got \"" + token + "\"");
   return value;
 }
 
@@ -173,9 +181,11 @@ std::map<int64_t, ColmapCamera> ReadCamerasText(const fs::path& path) {
                                    std::to_string(tokens.size() - 4));
     }
     for (size_t k = 4; k < tokens.size(); ++k) {
-      camera.params.push_back(ParseDouble(tokens[k], where + ": PARAMS[" + std::to_string(k - 4) + "]"));
+      camera.params.push_back(
+          ParseDouble(tokens[k], where + ": PARAMS[" + std::to_string(k - 4) + "]"));
     }
-    if (!cameras.emplace(id, camera).second) Fail(where + ": CAMERA_ID", "duplicate camera id " + tokens[0]);
+    if (!cameras.emplace(id, camera).second)
+      Fail(where + ": CAMERA_ID", "duplicate camera id " + tokens[0]);
   }
   return cameras;
 }
@@ -236,7 +246,8 @@ class BinaryReader {
   }
   std::string ReadString(const std::string& what) {
     const void* end = std::memchr(data_.data() + offset_, '\0', data_.size() - offset_);
-    if (end == nullptr) Fail(path_.string(), "truncated at byte " + std::to_string(offset_) + " reading " + what);
+    if (end == nullptr)
+      Fail(path_.string(), "truncated at byte " + std::to_string(offset_) + " reading " + what);
     const char* begin = data_.data() + offset_;
     std::string text(begin, static_cast<const char*>(end));
     offset_ += text.size() + 1;
@@ -273,12 +284,14 @@ std::map<int64_t, ColmapCamera> ReadCamerasBinary(const fs::path& path) {
     camera.height = static_cast<int64_t>(in.Read<uint64_t>(record + " HEIGHT"));
     for (int k = 0; k < camera.model->num_params; ++k) {
       const double value = in.Read<double>(record + " PARAMS");
-      if (!std::isfinite(value)) Fail(camera.where + ": PARAMS[" + std::to_string(k) + "]", "not finite");
+      if (!std::isfinite(value))
+        Fail(camera.where + ": PARAMS[" + std::to_string(k) + "]", "not finite");
       camera.params.push_back(value);
     }
     if (!cameras.emplace(id, camera).second) Fail(camera.where, "duplicate camera id");
   }
-  if (!in.AtEnd()) Fail(path.string(), "unexpected data after " + std::to_string(count) + " cameras");
+  if (!in.AtEnd())
+    Fail(path.string(), "unexpected data after " + std::to_string(count) + " cameras");
   return cameras;
 }
 
@@ -309,7 +322,8 @@ std::vector<ColmapImage> ReadImagesBinary(const fs::path& path) {
     in.Skip(points * (2 * sizeof(double) + sizeof(uint64_t)), record + " POINTS2D");
     images.push_back(image);
   }
-  if (!in.AtEnd()) Fail(path.string(), "unexpected data after " + std::to_string(count) + " images");
+  if (!in.AtEnd())
+    Fail(path.string(), "unexpected data after " + std::to_string(count) + " images");
   return images;
 }
 
@@ -339,8 +353,9 @@ Sequence ImportColmap(const fs::path& model_dir, const ColmapImportOptions& opti
     throw InputError(model_dir.string() +
                      ": no COLMAP model (cameras.txt + images.txt or cameras.bin + images.bin)");
   }
-  const fs::path image_dir =
-      options.image_dir.empty() ? DefaultImageDir(model_dir) : fs::absolute(options.image_dir).lexically_normal();
+  const fs::path image_dir = options.image_dir.empty()
+                                 ? DefaultImageDir(model_dir)
+                                 : fs::absolute(options.image_dir).lexically_normal();
 
   std::sort(images.begin(), images.end(),
             [](const ColmapImage& a, const ColmapImage& b) { return a.name < b.name; });
@@ -353,10 +368,12 @@ Sequence ImportColmap(const fs::path& model_dir, const ColmapImportOptions& opti
   for (size_t index = 0; index < images.size(); ++index) {
     const ColmapImage& image = images[index];
     if (image.name.empty()) Fail(image.where + ": NAME", "empty");
-    if (!names.insert(image.name).second) Fail(image.where + ": NAME", "duplicate image name " + image.name);
+    if (!names.insert(image.name).second)
+      Fail(image.where + ": NAME", "duplicate image name " + image.name);
     const auto camera_it = cameras.find(image.camera_id);
     if (camera_it == cameras.end()) {
-      Fail(image.where + ": CAMERA_ID", "no camera " + std::to_string(image.camera_id) + " in the model");
+      Fail(image.where + ": CAMERA_ID",
+           "no camera " + std::to_string(image.camera_id) + " in the model");
     }
     const double q_norm = image.cam_from_world_rotation.norm();
     if (!(q_norm > 1e-6)) Fail(image.where + ": quaternion", "zero quaternion");
@@ -376,7 +393,8 @@ Sequence ImportColmap(const fs::path& model_dir, const ColmapImportOptions& opti
   return sequence;
 }
 
-void WriteColmapText(const Sequence& sequence, const fs::path& image_dir, const fs::path& model_dir) {
+void WriteColmapText(const Sequence& sequence, const fs::path& image_dir,
+                     const fs::path& model_dir) {
   std::ostringstream cameras, images;
   cameras << std::setprecision(17) << "# Camera list written by rayspace\n";
   images << std::setprecision(17) << "# Image list written by rayspace\n";
@@ -385,7 +403,8 @@ void WriteColmapText(const Sequence& sequence, const fs::path& image_dir, const 
     const View& view = sequence.views[i];
     const Intrinsics& in = view.camera.intrinsics;
     if (in.skew != 0) {
-      throw InputError("views[" + std::to_string(i) + "].intrinsics.skew: COLMAP models have no skew");
+      throw InputError("views[" + std::to_string(i) +
+                       "].intrinsics.skew: COLMAP models have no skew");
     }
     const Eigen::Vector2d pp = ToCornerPixelConvention(Eigen::Vector2d(in.cx, in.cy));
     const auto k = PaddedDistortion(in.distortion);
@@ -395,8 +414,9 @@ void WriteColmapText(const Sequence& sequence, const fs::path& image_dir, const 
               << in.fy << " " << pp.x() << " " << pp.y();
     } else {
       const int n = in.distortion.size() == 4 ? 4 : 8;
-      cameras << (n == 4 ? "OPENCV " : "FULL_OPENCV ") << view.camera.width << " " << view.camera.height
-              << " " << in.fx << " " << in.fy << " " << pp.x() << " " << pp.y();
+      cameras << (n == 4 ? "OPENCV " : "FULL_OPENCV ") << view.camera.width << " "
+              << view.camera.height << " " << in.fx << " " << in.fy << " " << pp.x() << " "
+              << pp.y();
       for (int c = 0; c < n; ++c) cameras << " " << k[c];
     }
     cameras << "\n";
@@ -404,13 +424,15 @@ void WriteColmapText(const Sequence& sequence, const fs::path& image_dir, const 
     const Eigen::Quaterniond q(cam_from_world.linear());
     const Eigen::Vector3d t = cam_from_world.translation();
     const fs::path name = fs::absolute(view.image).lexically_normal().lexically_relative(base);
-    images << i + 1 << " " << q.w() << " " << q.x() << " " << q.y() << " " << q.z() << " " << t.x() << " "
-           << t.y() << " " << t.z() << " " << i + 1 << " " << name.generic_string() << "\n\n";
+    images << i + 1 << " " << q.w() << " " << q.x() << " " << q.y() << " " << q.z() << " " << t.x()
+           << " " << t.y() << " " << t.z() << " " << i + 1 << " " << name.generic_string()
+           << "\n\n";
   }
   io::EnsureDirectory(model_dir);
   io::WriteTextFileAtomic(model_dir / "cameras.txt", cameras.str());
   io::WriteTextFileAtomic(model_dir / "images.txt", images.str());
-  io::WriteTextFileAtomic(model_dir / "points3D.txt", "# 3D point list written by rayspace (empty)\n");
+  io::WriteTextFileAtomic(model_dir / "points3D.txt",
+                          "# 3D point list written by rayspace (empty)\n");
 }
 
 }  // namespace rayspace::calib

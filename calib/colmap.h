@@ -34,7 +34,8 @@ struct ColmapImportOptions {
 };
 
 // Throws InputError naming the file, line (text) or record (binary) and field.
-Sequence ImportColmap(const std::filesystem::path& model_dir, const ColmapImportOptions& options = {});
+Sequence ImportColmap(const std::filesystem::path& model_dir,
+                      const ColmapImportOptions& options = {});
 
 // Writers for the same formats (tests, and handing cameras to COLMAP): a model
 // with the given views, each camera as PINHOLE / OPENCV / FULL_OPENCV as its

@@ -58,7 +58,8 @@ std::vector<Eigen::Vector3d> DepthPoints(const Sequence& sequence, double* media
   std::vector<double> depths;
   const int count = std::min<int>(kMaxDepthViews, static_cast<int>(with_depth.size()));
   for (int j = 0; j < count; ++j) {
-    const size_t pick = count == 1 ? 0 : static_cast<size_t>(j) * (with_depth.size() - 1) / (count - 1);
+    const size_t pick =
+        count == 1 ? 0 : static_cast<size_t>(j) * (with_depth.size() - 1) / (count - 1);
     const View& view = sequence.views[with_depth[pick]];
     const cv::Mat depth = io::ReadImage(*view.depth, io::PixelType::kFloat);
     const Eigen::Vector3d axis = OpticalAxis(view.camera);
@@ -178,9 +179,9 @@ PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_depth_map
   mean_axis /= static_cast<double>(sequence.views.size());
   const std::optional<Eigen::Vector3d> converge = Convergence(sequence);
   PlaneEstimate estimate;
-  const bool have_depth = use_depth_maps &&
-                          std::any_of(sequence.views.begin(), sequence.views.end(),
-                                      [](const View& v) { return v.depth.has_value(); });
+  const bool have_depth =
+      use_depth_maps && std::any_of(sequence.views.begin(), sequence.views.end(),
+                                    [](const View& v) { return v.depth.has_value(); });
   const std::string prefix = have_depth ? "the depth maps show no dominant plane; " : "";
 
   if (mean_axis.norm() >= 0.5) {
@@ -197,7 +198,9 @@ PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_depth_map
     }
     if (converge) {
       estimate.plane = {*converge, normal};
-      estimate.note = prefix + "facing the mean viewing direction, through the point the optical axes converge to";
+      estimate.note =
+          prefix +
+          "facing the mean viewing direction, through the point the optical axes converge to";
     } else if (origin_in_front) {
       estimate.plane = {Eigen::Vector3d::Zero(), normal};
       estimate.note = prefix + "facing the mean viewing direction, through the world origin";
@@ -205,8 +208,9 @@ PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_depth_map
       // Two-thirds overlap between consecutive views: baseline = D * width / (3 fx).
       std::vector<double> baselines;
       for (size_t i = 1; i < sequence.views.size(); ++i) {
-        baselines.push_back((CameraCenter(sequence.views[i].camera) -
-                             CameraCenter(sequence.views[i - 1].camera)).norm());
+        baselines.push_back(
+            (CameraCenter(sequence.views[i].camera) - CameraCenter(sequence.views[i - 1].camera))
+                .norm());
       }
       double baseline = 1;
       if (!baselines.empty()) {
@@ -240,7 +244,9 @@ PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_depth_map
   }
   estimate.plane = {point, axis};
   if (glc::SignedDistance(estimate.plane, MeanCenter(sequence)) < 0) estimate.plane.normal = -axis;
-  estimate.note = prefix + "the views look from all around: the plane through the centre, across the axis of rotation";
+  estimate.note =
+      prefix +
+      "the views look from all around: the plane through the centre, across the axis of rotation";
   return estimate;
 }
 

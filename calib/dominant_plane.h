@@ -34,8 +34,8 @@ namespace rayspace::calib {
 
 struct PlaneEstimate {
   glc::Plane plane;
-  std::string source;  // "depth_maps", "cameras", "turntable"
-  std::string note;    // how it was found (one sentence, for reports)
+  std::string source;          // "depth_maps", "cameras", "turntable"
+  std::string note;            // how it was found (one sentence, for reports)
   double inlier_fraction = 0;  // depth_maps: share of sampled points on the plane
 };
 

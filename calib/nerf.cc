@@ -20,7 +20,8 @@ std::optional<double> Lookup(const json& frame, const json& root, const char* ke
   if (const json* v = io::OptionalField(frame, key, frame_where)) {
     return io::RequireFiniteNumber(*v, io::FieldName(frame_where, key));
   }
-  if (const json* v = io::OptionalField(root, key, top)) return io::RequireFiniteNumber(*v, top + key);
+  if (const json* v = io::OptionalField(root, key, top))
+    return io::RequireFiniteNumber(*v, top + key);
   return std::nullopt;
 }
 
@@ -29,7 +30,8 @@ std::optional<double> Lookup(const json& frame, const json& root, const char* ke
 Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
   const json root = io::ReadJsonFile(file);
   const std::string top = file.string() + ": ";
-  if (!root.is_object()) throw InputError(file.string() + ": expected a JSON object with \"frames\"");
+  if (!root.is_object())
+    throw InputError(file.string() + ": expected a JSON object with \"frames\"");
   const fs::path base_dir = fs::absolute(file).parent_path();
   const json& frames = io::RequireArray(io::RequireField(root, "frames", top), top + "frames");
 
@@ -48,7 +50,8 @@ Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
     fs::path image(path_text);
     if (!image.has_extension()) image += ".png";
     view.image = (image.is_absolute() ? image : base_dir / image).lexically_normal();
-    if (!ids.insert(path_text).second) throw InputError(where + ".file_path: duplicate \"" + path_text + "\"");
+    if (!ids.insert(path_text).second)
+      throw InputError(where + ".file_path: duplicate \"" + path_text + "\"");
     file_paths.push_back(path_text);
 
     // Image size.
@@ -67,7 +70,8 @@ Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
     } else {
       std::error_code error;
       if (!fs::is_regular_file(view.image, error)) {
-        throw InputError(where + ": no \"w\"/\"h\" and the image is missing: " + view.image.string());
+        throw InputError(where +
+                         ": no \"w\"/\"h\" and the image is missing: " + view.image.string());
       }
       const io::ImageHeader header = io::ReadImageHeader(view.image);
       camera.width = header.width;
@@ -82,7 +86,8 @@ Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
     const auto angle_y = Lookup(frame, root, "camera_angle_y", where, top);
     const auto from_angle = [&](double angle, int size, const char* name) {
       if (!(angle > 0 && angle < M_PI)) {
-        throw InputError(where + ": " + name + ": expected 0 < angle < pi radians, got " + std::to_string(angle));
+        throw InputError(where + ": " + name + ": expected 0 < angle < pi radians, got " +
+                         std::to_string(angle));
       }
       return 0.5 * size / std::tan(0.5 * angle);
     };
@@ -122,7 +127,8 @@ Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
 
     // Pose: OpenGL camera-to-world -> OpenCV axes.
     const std::string pose_where = where + ".transform_matrix";
-    const Eigen::Matrix4d gl = Matrix4FromJson(io::RequireField(frame, "transform_matrix", where), pose_where);
+    const Eigen::Matrix4d gl =
+        Matrix4FromJson(io::RequireField(frame, "transform_matrix", where), pose_where);
     const Eigen::Matrix4d cv = gl * Eigen::Vector4d(1, -1, -1, 1).asDiagonal();
     camera.world_from_cam = RigidPoseFromMatrix(cv, pose_where);
     ValidateCamera(camera, where);
@@ -131,7 +137,8 @@ Sequence ImportNerf(const fs::path& file, const NerfImportOptions& options) {
   }
   const std::vector<std::string> view_ids = ImportedViewIds(file_paths, top + "frames");
   for (size_t i = 0; i < view_ids.size(); ++i) sequence.views[i].id = view_ids[i];
-  sequence.metadata["source"] = {{"format", "nerf"}, {"file", fs::absolute(file).lexically_normal().string()}};
+  sequence.metadata["source"] = {{"format", "nerf"},
+                                 {"file", fs::absolute(file).lexically_normal().string()}};
   return sequence;
 }
 

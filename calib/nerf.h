@@ -27,7 +27,9 @@ struct NerfImportOptions {
   bool check_files = true;  // images must exist and match the camera size
 };
 
-// Throws InputError naming the file and the field ("transforms.json: frames[2].transform_matrix: ...").
-Sequence ImportNerf(const std::filesystem::path& transforms_json, const NerfImportOptions& options = {});
+// Throws InputError naming the file and the field ("transforms.json: frames[2].transform_matrix:
+// ...").
+Sequence ImportNerf(const std::filesystem::path& transforms_json,
+                    const NerfImportOptions& options = {});
 
 }  // namespace rayspace::calib

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <set>
 #include <string_view>
 #include <vector>
-#include <set>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -132,7 +132,8 @@ OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
     std::string extension = file.extension().string();
     for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     // OpenCV would decompress these itself, past the nesting check below.
-    if (extension == ".gz") throw InputError(file.string() + ": compressed FileStorage files are not supported");
+    if (extension == ".gz")
+      throw InputError(file.string() + ": compressed FileStorage files are not supported");
     const auto size = fs::file_size(file, error);
     if (error || static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
       throw InputError(file.string() + ": cannot read, or larger than " +
@@ -147,7 +148,8 @@ OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
   try {
     storage.open(file.string(), cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
-    throw InputError(file.string() + ": not an OpenCV FileStorage file (" + FirstLine(e.what()) + ")");
+    throw InputError(file.string() + ": not an OpenCV FileStorage file (" + FirstLine(e.what()) +
+                     ")");
   }
   if (!storage.isOpened()) throw InputError(file.string() + ": cannot open as OpenCV FileStorage");
 
@@ -170,7 +172,8 @@ OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
   in.cy = k.at<double>(1, 2);
   const cv::Mat d = ReadMatrixNode(storage, "distortion_coefficients", where);
   if (!d.empty()) {
-    if (d.rows != 1 && d.cols != 1) throw InputError(where + "distortion_coefficients: expected a vector");
+    if (d.rows != 1 && d.cols != 1)
+      throw InputError(where + "distortion_coefficients: expected a vector");
     const int n = static_cast<int>(d.total());
     if (n != 4 && n != 5 && n != 8 && n != 12 && n != 14) {
       throw InputError(where + "distortion_coefficients: expected 4, 5, 8, 12 or 14 numbers, got " +
@@ -178,7 +181,8 @@ OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
     }
     for (int i = 8; i < n; ++i) {
       if (d.at<double>(i) != 0) {
-        throw InputError(where + "distortion_coefficients: thin-prism/tilt terms (index 8+) are not supported");
+        throw InputError(
+            where + "distortion_coefficients: thin-prism/tilt terms (index 8+) are not supported");
       }
     }
     for (int i = 0; i < std::min(n, 8); ++i) in.distortion.push_back(d.at<double>(i));
@@ -222,7 +226,8 @@ void WriteOpenCvIntrinsics(const fs::path& file, const Camera& camera, const jso
     text = out.releaseAndGetString();
     if (!text.empty() && text.back() != '\n') text += '\n';
   } catch (const cv::Exception& e) {
-    throw InputError(file.string() + ": cannot write as OpenCV FileStorage (" + FirstLine(e.what()) + ")");
+    throw InputError(file.string() + ": cannot write as OpenCV FileStorage (" +
+                     FirstLine(e.what()) + ")");
   }
   io::WriteTextFileAtomic(file, text);
 }
@@ -233,8 +238,9 @@ Sequence ImportOpenCv(const fs::path& intrinsics_file, const fs::path& poses_jso
   const json root = io::ReadJsonFile(poses_json);
   const std::string top = poses_json.string() + ": ";
   const fs::path base_dir = fs::absolute(poses_json).parent_path();
-  const json& poses =
-      root.is_array() ? root : io::RequireArray(io::RequireField(root, "poses", top), top + "poses");
+  const json& poses = root.is_array()
+                          ? root
+                          : io::RequireArray(io::RequireField(root, "poses", top), top + "poses");
   const std::string list_name = root.is_array() ? top : top + "poses";
 
   Sequence sequence;
@@ -244,11 +250,14 @@ Sequence ImportOpenCv(const fs::path& intrinsics_file, const fs::path& poses_jso
     const std::string where = io::IndexName(list_name, i);
     const json& entry = poses[i];
     View view;
-    const std::string image = io::RequireString(io::RequireField(entry, "image", where), where + ".image");
+    const std::string image =
+        io::RequireString(io::RequireField(entry, "image", where), where + ".image");
     if (image.empty()) throw InputError(where + ".image: empty");
-    view.image = (fs::path(image).is_absolute() ? fs::path(image) : base_dir / image).lexically_normal();
+    view.image =
+        (fs::path(image).is_absolute() ? fs::path(image) : base_dir / image).lexically_normal();
     image_names.push_back(image);
-    if (const json* id = io::OptionalField(entry, "id", where)) view.id = io::RequireString(*id, where + ".id");
+    if (const json* id = io::OptionalField(entry, "id", where))
+      view.id = io::RequireString(*id, where + ".id");
 
     Camera& camera = view.camera;
     camera.intrinsics = intrinsics.intrinsics;
@@ -273,8 +282,8 @@ Sequence ImportOpenCv(const fs::path& intrinsics_file, const fs::path& poses_jso
       throw InputError(where + ": give either \"world_from_cam\" or \"rvec\" and \"tvec\"");
     }
     if (matrix) {
-      camera.world_from_cam = RigidPoseFromMatrix(Matrix4FromJson(*matrix, where + ".world_from_cam"),
-                                                  where + ".world_from_cam");
+      camera.world_from_cam = RigidPoseFromMatrix(
+          Matrix4FromJson(*matrix, where + ".world_from_cam"), where + ".world_from_cam");
     } else {
       if (!rvec || !tvec) throw InputError(where + ": \"rvec\" and \"tvec\" go together");
       cv::Vec3d r, t;
@@ -290,7 +299,8 @@ Sequence ImportOpenCv(const fs::path& intrinsics_file, const fs::path& poses_jso
         for (int b = 0; b < 3; ++b) cam_from_world_r(a, b) = rotation(a, b);
       }
       camera.world_from_cam.linear() = cam_from_world_r.transpose();
-      camera.world_from_cam.translation() = -cam_from_world_r.transpose() * Eigen::Vector3d(t[0], t[1], t[2]);
+      camera.world_from_cam.translation() =
+          -cam_from_world_r.transpose() * Eigen::Vector3d(t[0], t[1], t[2]);
     }
     ValidateCamera(camera, where);
     if (options.check_files) CheckViewFiles(view, where);
@@ -306,9 +316,10 @@ Sequence ImportOpenCv(const fs::path& intrinsics_file, const fs::path& poses_jso
       throw InputError(io::IndexName(list_name, i) + ".id: duplicate id \"" + view.id + "\"");
     }
   }
-  sequence.metadata["source"] = {{"format", "opencv"},
-                                 {"intrinsics", fs::absolute(intrinsics_file).lexically_normal().string()},
-                                 {"poses", fs::absolute(poses_json).lexically_normal().string()}};
+  sequence.metadata["source"] = {
+      {"format", "opencv"},
+      {"intrinsics", fs::absolute(intrinsics_file).lexically_normal().string()},
+      {"poses", fs::absolute(poses_json).lexically_normal().string()}};
   return sequence;
 }
 

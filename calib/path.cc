@@ -50,7 +50,8 @@ class WaypointCurve {
     if (waypoints.size() < 2) throw InputError("waypoints: need at least 2 points");
     points_ = waypoints;
     for (size_t i = 0; i < points_.size(); ++i) {
-      if (!points_[i].allFinite()) throw InputError("waypoints[" + std::to_string(i) + "]: not finite");
+      if (!points_[i].allFinite())
+        throw InputError("waypoints[" + std::to_string(i) + "]: not finite");
       if (i > 0 && (points_[i] - points_[i - 1]).norm() < 1e-9) {
         throw InputError("waypoints[" + std::to_string(i) + "]: equals the previous waypoint");
       }
@@ -81,7 +82,8 @@ class WaypointCurve {
   CurvePoint At(double s) const {
     s = std::clamp(s, 0.0, length());
     const auto it = std::upper_bound(table_s_.begin(), table_s_.end(), s);
-    size_t index = std::min<size_t>(std::max<ptrdiff_t>(it - table_s_.begin(), 1), table_s_.size() - 1) - 1;
+    size_t index =
+        std::min<size_t>(std::max<ptrdiff_t>(it - table_s_.begin(), 1), table_s_.size() - 1) - 1;
     const double ds = table_s_[index + 1] - table_s_[index];
     const double fraction = ds > 0 ? (s - table_s_[index]) / ds : 0;
     const double global = (index + fraction) / kArcLengthSamples;  // segment + local parameter
@@ -141,7 +143,8 @@ Curve MakeCurve(const FlightPathOptions& options) {
   Curve curve;
   switch (options.shape) {
     case FlightShape::kLine: {
-      if (!options.from.allFinite() || !options.to.allFinite()) throw InputError("line: from/to must be finite");
+      if (!options.from.allFinite() || !options.to.allFinite())
+        throw InputError("line: from/to must be finite");
       RequireFinite(options.altitude, "altitude");
       const Eigen::Vector3d from(options.from.x(), options.from.y(), options.altitude);
       Eigen::Vector3d to(options.to.x(), options.to.y(), options.altitude);
@@ -268,7 +271,8 @@ std::vector<Camera> GenerateFlightPath(const FlightPathOptions& options) {
                        " m; the heading is undefined");
     }
     const Eigen::Vector2d d = horizontal.normalized();
-    const Eigen::Vector2d h(offset.x() * d.x() - offset.y() * d.y(), offset.y() * d.x() + offset.x() * d.y());
+    const Eigen::Vector2d h(offset.x() * d.x() - offset.y() * d.y(),
+                            offset.y() * d.x() + offset.x() * d.y());
     const Eigen::Vector3d forward(h.x(), h.y(), 0);
     const Eigen::Vector3d z = pitch.x() * forward - pitch.y() * up;
     const Eigen::Vector3d x = forward.cross(up).normalized();
@@ -292,7 +296,8 @@ std::vector<Camera> GenerateTurntable(const TurntableOptions& options) {
   if (!options.axis.allFinite() || !(options.axis.norm() > 0)) {
     throw InputError("turntable axis: must be finite and non-zero");
   }
-  if (!(options.radius > 0) || !std::isfinite(options.radius)) throw InputError("radius: must be > 0");
+  if (!(options.radius > 0) || !std::isfinite(options.radius))
+    throw InputError("radius: must be > 0");
   if (!(std::abs(options.elevation_deg) < 90)) {
     throw InputError("elevation: must be strictly between -90 and 90 degrees");
   }
@@ -304,8 +309,7 @@ std::vector<Camera> GenerateTurntable(const TurntableOptions& options) {
   // Reference direction: the world axis least aligned with `axis`, made perpendicular.
   Eigen::Index least = 0;
   axis.cwiseAbs().minCoeff(&least);
-  const Eigen::Vector3d e1 =
-      (Eigen::Vector3d::Unit(least) - axis * axis[least]).normalized();
+  const Eigen::Vector3d e1 = (Eigen::Vector3d::Unit(least) - axis * axis[least]).normalized();
   const Eigen::Vector3d e2 = axis.cross(e1);
 
   const double range = options.end_deg - options.start_deg;
@@ -333,7 +337,9 @@ std::vector<Camera> GenerateTurntable(const TurntableOptions& options) {
 namespace {
 
 nlohmann::json ImageJson(const ImageOptions& image) {
-  return {{"width", image.width}, {"height", image.height}, {"focal_px", image.focal_px},
+  return {{"width", image.width},
+          {"height", image.height},
+          {"focal_px", image.focal_px},
           {"horizontal_fov_deg", image.horizontal_fov_deg}};
 }
 

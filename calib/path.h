@@ -21,7 +21,7 @@ namespace rayspace::calib {
 struct ImageOptions {
   int width = 640;
   int height = 480;
-  double focal_px = 0;              // > 0 overrides the field of view
+  double focal_px = 0;  // > 0 overrides the field of view
   double horizontal_fov_deg = 60;
 };
 Intrinsics MakeIntrinsics(const ImageOptions& options);  // throws InputError

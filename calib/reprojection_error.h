@@ -26,7 +26,8 @@ struct ReprojectionError {
       : observed_px(observed_px), point_in_world(point_in_world) {}
 
   template <typename T>
-  bool operator()(const T* cam_from_world, const T* intrinsics, const T* distortion, T* residual) const {
+  bool operator()(const T* cam_from_world, const T* intrinsics, const T* distortion,
+                  T* residual) const {
     const T point[3] = {T(point_in_world.x()), T(point_in_world.y()), T(point_in_world.z())};
     T point_in_cam[3];
     ceres::AngleAxisRotatePoint(cam_from_world, point, point_in_cam);
@@ -39,7 +40,8 @@ struct ReprojectionError {
     return true;
   }
 
-  static ceres::CostFunction* Create(const Eigen::Vector2d& observed_px, const Eigen::Vector3d& point_in_world) {
+  static ceres::CostFunction* Create(const Eigen::Vector2d& observed_px,
+                                     const Eigen::Vector3d& point_in_world) {
     return new ceres::AutoDiffCostFunction<ReprojectionError, 2, 6, 5, kMaxDistortion>(
         new ReprojectionError(observed_px, point_in_world));
   }

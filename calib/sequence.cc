@@ -150,17 +150,20 @@ Intrinsics ReadIntrinsics(const json& value, std::string_view where) {
 }
 
 json IntrinsicsJson(const Intrinsics& in) {
-  return json{{"fx", in.fx},     {"fy", in.fy},     {"cx", in.cx},
-              {"cy", in.cy},     {"skew", in.skew}, {"distortion", in.distortion}};
+  return json{{"fx", in.fx}, {"fy", in.fy},     {"cx", in.cx},
+              {"cy", in.cy}, {"skew", in.skew}, {"distortion", in.distortion}};
 }
 
 }  // namespace
 
 std::string_view ToString(SequenceKind kind) {
   switch (kind) {
-    case SequenceKind::kFlightPath: return "flight_path";
-    case SequenceKind::kTurntable: return "turntable";
-    case SequenceKind::kUnordered: return "unordered";
+    case SequenceKind::kFlightPath:
+      return "flight_path";
+    case SequenceKind::kTurntable:
+      return "turntable";
+    case SequenceKind::kUnordered:
+      return "unordered";
   }
   RAYSPACE_CHECK(false, "unknown SequenceKind");
 }
@@ -184,7 +187,8 @@ void ValidateCamera(const Camera& camera, std::string_view where) {
   const std::string in_where = io::FieldName(where, "intrinsics");
   const Intrinsics& in = camera.intrinsics;
   const auto finite = [&](double value, std::string_view field) {
-    if (!std::isfinite(value)) Fail(io::FieldName(in_where, field), "must be finite, got " + Number(value));
+    if (!std::isfinite(value))
+      Fail(io::FieldName(in_where, field), "must be finite, got " + Number(value));
   };
   finite(in.fx, "fx");
   finite(in.fy, "fy");
@@ -197,11 +201,13 @@ void ValidateCamera(const Camera& camera, std::string_view where) {
   // convention mistake (normalised or millimetre values), not a real camera.
   if (in.cx < -camera.width || in.cx > 2.0 * camera.width) {
     Fail(io::FieldName(in_where, "cx"), "principal point far outside the image (width " +
-                                            std::to_string(camera.width) + "), got " + Number(in.cx));
+                                            std::to_string(camera.width) + "), got " +
+                                            Number(in.cx));
   }
   if (in.cy < -camera.height || in.cy > 2.0 * camera.height) {
     Fail(io::FieldName(in_where, "cy"), "principal point far outside the image (height " +
-                                            std::to_string(camera.height) + "), got " + Number(in.cy));
+                                            std::to_string(camera.height) + "), got " +
+                                            Number(in.cy));
   }
   if (std::abs(in.skew) > 10 * in.fx) {
     Fail(io::FieldName(in_where, "skew"), "|skew| must be <= 10 fx, got " + Number(in.skew));
@@ -275,13 +281,16 @@ Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::st
                                                    v_where + ".width", 1, limits::kMaxImageSide));
     camera.height = static_cast<int>(io::RequireInt(io::RequireField(entry, "height", v_where),
                                                     v_where + ".height", 1, limits::kMaxImageSide));
-    camera.intrinsics = ReadIntrinsics(io::RequireField(entry, "intrinsics", v_where), v_where + ".intrinsics");
+    camera.intrinsics =
+        ReadIntrinsics(io::RequireField(entry, "intrinsics", v_where), v_where + ".intrinsics");
     const std::string pose_where = v_where + ".world_from_cam";
-    const Eigen::Matrix4d m = Matrix4FromJson(io::RequireField(entry, "world_from_cam", v_where), pose_where);
+    const Eigen::Matrix4d m =
+        Matrix4FromJson(io::RequireField(entry, "world_from_cam", v_where), pose_where);
     camera.world_from_cam = RigidPoseFromMatrix(m, pose_where);
     ValidateCamera(camera, v_where);
 
-    view.image = ResolvePath(io::RequireField(entry, "image", v_where), base_dir, v_where + ".image");
+    view.image =
+        ResolvePath(io::RequireField(entry, "image", v_where), base_dir, v_where + ".image");
     if (const json* depth = io::OptionalField(entry, "depth", v_where)) {
       view.depth = ResolvePath(*depth, base_dir, v_where + ".depth");
     }

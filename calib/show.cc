@@ -41,7 +41,8 @@ std::string Fixed(double value, int digits = 3) {
 }
 
 std::string RangeText(const Range& range, int digits = 3) {
-  if (range.max - range.min <= 1e-12 * std::max(1.0, std::abs(range.max))) return Fixed(range.min, digits);
+  if (range.max - range.min <= 1e-12 * std::max(1.0, std::abs(range.max)))
+    return Fixed(range.min, digits);
   return Fixed(range.min, digits) + " .. " + Fixed(range.max, digits);
 }
 
@@ -77,7 +78,8 @@ std::string SummarizeSequence(const Sequence& sequence) {
     if (i > 0) path_length += (c - CameraCenter(views[i - 1].camera)).norm();
   }
   out << "image sizes:";
-  for (const auto& [size, count] : sizes) out << " " << size.first << "x" << size.second << " (" << count << ")";
+  for (const auto& [size, count] : sizes)
+    out << " " << size.first << "x" << size.second << " (" << count << ")";
   out << "\n";
   out << "focal length fx [px]: " << RangeText(fx, 2) << ", fy: " << RangeText(fy, 2) << "\n";
   const auto& first = views.front().camera;
@@ -85,8 +87,8 @@ std::string SummarizeSequence(const Sequence& sequence) {
   const double vfov = 2 * std::atan(0.5 * first.height / first.intrinsics.fy) * kRadToDeg;
   out << "field of view (first view) [deg]: " << Fixed(hfov, 1) << " x " << Fixed(vfov, 1) << "\n";
   out << "views with lens distortion: " << distorted << "\n";
-  out << "camera centres [m]: x " << RangeText(x) << ", y " << RangeText(y) << ", z " << RangeText(z)
-      << "\n";
+  out << "camera centres [m]: x " << RangeText(x) << ", y " << RangeText(y) << ", z "
+      << RangeText(z) << "\n";
   out << "path length (view to view) [m]: " << Fixed(path_length);
   if (views.size() > 1) out << ", mean spacing " << Fixed(path_length / (views.size() - 1));
   out << "\n";
@@ -151,9 +153,10 @@ cv::Mat PlotSequence(const Sequence& sequence, const PlotOptions& options) {
     side_axis = solver.eigenvectors().col(1);
     if (side_axis.x() + 1e-9 * side_axis.y() < 0) side_axis = -side_axis;  // deterministic sign
   }
-  const double extent = std::max({extent_x.max - extent_x.min, extent_y.max - extent_y.min,
-                                  extent_z.max - extent_z.min});
-  const double depth = options.frustum_depth > 0 ? options.frustum_depth : (extent > 0 ? 0.08 * extent : 1.0);
+  const double extent = std::max(
+      {extent_x.max - extent_x.min, extent_y.max - extent_y.min, extent_z.max - extent_z.min});
+  const double depth =
+      options.frustum_depth > 0 ? options.frustum_depth : (extent > 0 ? 0.08 * extent : 1.0);
 
   // Frusta: centre and the four image-corner points at `depth` along the axis.
   struct Frustum {
@@ -162,7 +165,8 @@ cv::Mat PlotSequence(const Sequence& sequence, const PlotOptions& options) {
     double t;                              // 0 first view .. 1 last view
   };
   std::vector<Frustum> frusta;
-  const size_t stride = std::max<size_t>(1, (views.size() + options.max_frusta - 1) / std::max(1, options.max_frusta));
+  const size_t stride = std::max<size_t>(
+      1, (views.size() + options.max_frusta - 1) / std::max(1, options.max_frusta));
   for (size_t i = 0; i < views.size(); ++i) {
     const Camera& camera = views[i].camera;
     Frustum f;
@@ -170,11 +174,12 @@ cv::Mat PlotSequence(const Sequence& sequence, const PlotOptions& options) {
     f.t = views.size() > 1 ? double(i) / (views.size() - 1) : 0.0;
     if (i % stride == 0 || i + 1 == views.size()) {
       const double w = camera.width - 0.5, h = camera.height - 0.5;
-      for (const Eigen::Vector2d& pixel :
-           {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(w, -0.5), Eigen::Vector2d(w, h), Eigen::Vector2d(-0.5, h)}) {
+      for (const Eigen::Vector2d& pixel : {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(w, -0.5),
+                                           Eigen::Vector2d(w, h), Eigen::Vector2d(-0.5, h)}) {
         const auto xy = PixelToNormalized(camera.intrinsics, pixel);
         if (!xy) break;
-        f.corners.push_back(camera.world_from_cam * (depth * Eigen::Vector3d(xy->x(), xy->y(), 1.0)));
+        f.corners.push_back(camera.world_from_cam *
+                            (depth * Eigen::Vector3d(xy->x(), xy->y(), 1.0)));
       }
       if (f.corners.size() != 4) f.corners.clear();
     }
@@ -183,7 +188,9 @@ cv::Mat PlotSequence(const Sequence& sequence, const PlotOptions& options) {
 
   // Panel coordinates: top (x, y), side (side_axis . xy, z).
   const auto top = [](const Eigen::Vector3d& p) { return Eigen::Vector2d(p.x(), p.y()); };
-  const auto side = [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(side_axis.dot(p.head<2>()), p.z()); };
+  const auto side = [&](const Eigen::Vector3d& p) {
+    return Eigen::Vector2d(side_axis.dot(p.head<2>()), p.z());
+  };
   const int size = options.panel_size;
   cv::Mat image(size, 2 * size, CV_8UC3, cv::Scalar(255, 255, 255));
   const int margin = 40;
@@ -211,9 +218,11 @@ cv::Mat PlotSequence(const Sequence& sequence, const PlotOptions& options) {
       return cv::Scalar(30 + 225 * t, 90 * (1 - t) + 40 * t, 255 * (1 - t) + 30 * t);
     };
     const auto to_int = [](const cv::Point2d& p) {
-      return cv::Point(static_cast<int>(std::lround(p.x * 16)), static_cast<int>(std::lround(p.y * 16)));
+      return cv::Point(static_cast<int>(std::lround(p.x * 16)),
+                       static_cast<int>(std::lround(p.y * 16)));
     };
-    const auto line = [&](const cv::Point2d& a, const cv::Point2d& b, const cv::Scalar& c, int thickness) {
+    const auto line = [&](const cv::Point2d& a, const cv::Point2d& b, const cv::Scalar& c,
+                          int thickness) {
       cv::line(image, to_int(a), to_int(b), c, thickness, cv::LINE_AA, 4);
     };
     // Path.
@@ -225,7 +234,8 @@ cv::Mat PlotSequence(const Sequence& sequence, const PlotOptions& options) {
       if (!f.corners.empty()) {
         for (int k = 0; k < 4; ++k) {
           line(to_px(f.center), to_px(f.corners[k]), c, 1);
-          line(to_px(f.corners[k]), to_px(f.corners[(k + 1) % 4]), c, k == 0 ? 2 : 1);  // thick = image top
+          line(to_px(f.corners[k]), to_px(f.corners[(k + 1) % 4]), c,
+               k == 0 ? 2 : 1);  // thick = image top
         }
       }
       cv::circle(image, to_int(to_px(f.center)), 2 * 16, c, cv::FILLED, cv::LINE_AA, 4);
@@ -238,11 +248,13 @@ cv::Mat PlotSequence(const Sequence& sequence, const PlotOptions& options) {
     cv::putText(image, title, cv::Point(panel * size + 10, 22), cv::FONT_HERSHEY_SIMPLEX, 0.5,
                 cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     const std::string scale_text = "1 px = " + Fixed(1.0 / scale, 3) + " m";
-    cv::putText(image, scale_text, cv::Point(panel * size + 10, size - 12), cv::FONT_HERSHEY_SIMPLEX,
-                0.45, cv::Scalar(80, 80, 80), 1, cv::LINE_AA);
+    cv::putText(image, scale_text, cv::Point(panel * size + 10, size - 12),
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(80, 80, 80), 1, cv::LINE_AA);
   };
   draw_panel(0, top, "top: x right, y up");
-  draw_panel(1, side, "side: (" + Fixed(side_axis.x(), 2) + ", " + Fixed(side_axis.y(), 2) + ") right, z up");
+  draw_panel(
+      1, side,
+      "side: (" + Fixed(side_axis.x(), 2) + ", " + Fixed(side_axis.y(), 2) + ") right, z up");
   cv::line(image, cv::Point(size, 0), cv::Point(size, size), cv::Scalar(200, 200, 200), 1);
   return image;
 }

@@ -17,9 +17,9 @@ namespace rayspace::calib {
 std::string SummarizeSequence(const Sequence& sequence);
 
 struct PlotOptions {
-  int panel_size = 600;       // pixels per panel (square); the image is 2 panels wide
-  double frustum_depth = 0;   // world length of the drawn frusta; 0 = 8% of the extent
-  int max_frusta = 120;       // frusta drawn for at most this many (evenly chosen) views
+  int panel_size = 600;      // pixels per panel (square); the image is 2 panels wide
+  double frustum_depth = 0;  // world length of the drawn frusta; 0 = 8% of the extent
+  int max_frusta = 120;      // frusta drawn for at most this many (evenly chosen) views
 };
 
 // RGB CV_8UC3 image: left the centres and frusta seen from above (x right, y up),

@@ -5,9 +5,9 @@
 #include <iostream>
 #include <string>
 
+#include "apps/animation.h"
 #include "cli/command.h"
 #include "cli/library.h"
-#include "apps/animation.h"
 
 namespace rayspace::cli {
 namespace {
@@ -23,8 +23,8 @@ void Add(CLI::App& app) {
   app.add_option("--video", job->video,
                  "Also write the frames as an H.264 MP4 (FILE.mp4), with the frames or not at all");
   auto* fps = Keep(0.0);
-  const CLI::Option* fps_option = app.add_option(
-      "--fps", *fps, "Video frame rate (default: the spec's \"fps\", else 12)");
+  const CLI::Option* fps_option =
+      app.add_option("--fps", *fps, "Video frame rate (default: the spec's \"fps\", else 12)");
   app.add_option("--contact-sheet", job->contact_sheet,
                  "Also write every frame as a thumbnail in one grid PNG (FILE.png)");
   const CommonOptions* common = &AddCommonOptions(app);

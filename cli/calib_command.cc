@@ -33,8 +33,10 @@ Eigen::Vector3d Vec3(const std::vector<double>& v, const char* option) {
 void AddImageOptions(CLI::App& app, calib::ImageOptions& image) {
   app.add_option("--width", image.width, "Image width [px]")->capture_default_str();
   app.add_option("--height", image.height, "Image height [px]")->capture_default_str();
-  app.add_option("--focal", image.focal_px, "Focal length [px] (0 = from --fov)")->capture_default_str();
-  app.add_option("--fov", image.horizontal_fov_deg, "Horizontal field of view [deg]")->capture_default_str();
+  app.add_option("--focal", image.focal_px, "Focal length [px] (0 = from --fov)")
+      ->capture_default_str();
+  app.add_option("--fov", image.horizontal_fov_deg, "Horizontal field of view [deg]")
+      ->capture_default_str();
 }
 
 void AddPathCommands(CLI::App& calib) {
@@ -60,21 +62,35 @@ void AddPathCommands(CLI::App& calib) {
   flight->add_option("--to", f.to, "Line end X,Y [m]")->delimiter(',')->expected(2);
   flight->add_option("--length", f.options.line_length,
                      "Line length [m] from --from along --heading (instead of --to)");
-  flight->add_option("--heading", f.options.line_heading_deg,
-                     "Line heading [deg from +x towards +y] (with --length)")->capture_default_str();
-  flight->add_option("--altitude", f.options.altitude, "Altitude (z) of line and arc [m]")->capture_default_str();
-  flight->add_option("--arc-center", f.arc_center, "Arc centre X,Y [m]")->delimiter(',')->expected(2);
+  flight
+      ->add_option("--heading", f.options.line_heading_deg,
+                   "Line heading [deg from +x towards +y] (with --length)")
+      ->capture_default_str();
+  flight->add_option("--altitude", f.options.altitude, "Altitude (z) of line and arc [m]")
+      ->capture_default_str();
+  flight->add_option("--arc-center", f.arc_center, "Arc centre X,Y [m]")
+      ->delimiter(',')
+      ->expected(2);
   flight->add_option("--arc-radius", f.options.arc_radius, "Arc radius [m]")->capture_default_str();
-  flight->add_option("--arc-start", f.options.arc_start_deg, "Arc start angle [deg from +x]")->capture_default_str();
-  flight->add_option("--arc-end", f.options.arc_end_deg, "Arc end angle [deg] (< start: clockwise)")->capture_default_str();
+  flight->add_option("--arc-start", f.options.arc_start_deg, "Arc start angle [deg from +x]")
+      ->capture_default_str();
+  flight->add_option("--arc-end", f.options.arc_end_deg, "Arc end angle [deg] (< start: clockwise)")
+      ->capture_default_str();
   flight->add_option("--waypoint", f.waypoints, "Waypoint X,Y,Z [m] (repeat; shape waypoints)")
       ->delimiter(',')
       ->allow_extra_args(false);
-  flight->add_option("--frames", f.options.frame_count, "Number of frames (0 = use --spacing)")->capture_default_str();
-  flight->add_option("--spacing", f.options.spacing, "Frame spacing along the path [m] (with --frames 0)");
-  flight->add_option("--pitch", f.options.pitch_deg, "Look angle below the horizon [deg] (90 = nadir)")->capture_default_str();
-  flight->add_option("--heading-offset", f.options.heading_offset_deg,
-                     "Look direction relative to travel [deg] (+90 left, -90 right)")->capture_default_str();
+  flight->add_option("--frames", f.options.frame_count, "Number of frames (0 = use --spacing)")
+      ->capture_default_str();
+  flight->add_option("--spacing", f.options.spacing,
+                     "Frame spacing along the path [m] (with --frames 0)");
+  flight
+      ->add_option("--pitch", f.options.pitch_deg,
+                   "Look angle below the horizon [deg] (90 = nadir)")
+      ->capture_default_str();
+  flight
+      ->add_option("--heading-offset", f.options.heading_offset_deg,
+                   "Look direction relative to travel [deg] (+90 left, -90 right)")
+      ->capture_default_str();
   AddImageOptions(*flight, f.options.image);
   flight->add_flag("--depth", f.depth, "Also name depth maps (depth/<id>.exr) in the views");
   flight->add_option("-o,--output", f.output, "Output sequence file (views.json)")->required();
@@ -105,13 +121,19 @@ void AddPathCommands(CLI::App& calib) {
   };
   auto* table_state = Keep(Table());
   auto& t = *table_state;
-  CLI::App* table = path->add_subcommand("turntable", "Cameras on a circle around an object, looking at its centre");
+  CLI::App* table = path->add_subcommand(
+      "turntable", "Cameras on a circle around an object, looking at its centre");
   table->add_option("--center", t.center, "Object centre X,Y,Z [m]")->delimiter(',')->expected(3);
   table->add_option("--axis", t.axis, "Turntable axis X,Y,Z")->delimiter(',')->expected(3);
-  table->add_option("--radius", t.options.radius, "Distance from the centre [m]")->capture_default_str();
-  table->add_option("--elevation", t.options.elevation_deg, "Elevation above the turntable plane [deg]")->capture_default_str();
+  table->add_option("--radius", t.options.radius, "Distance from the centre [m]")
+      ->capture_default_str();
+  table
+      ->add_option("--elevation", t.options.elevation_deg,
+                   "Elevation above the turntable plane [deg]")
+      ->capture_default_str();
   table->add_option("--start", t.options.start_deg, "First angle [deg]")->capture_default_str();
-  table->add_option("--end", t.options.end_deg, "Last angle [deg] (start+360 = full turn)")->capture_default_str();
+  table->add_option("--end", t.options.end_deg, "Last angle [deg] (start+360 = full turn)")
+      ->capture_default_str();
   table->add_option("--frames", t.options.frame_count, "Number of frames")->capture_default_str();
   AddImageOptions(*table, t.options.image);
   table->add_flag("--depth", t.depth, "Also name depth maps (depth/<id>.exr) in the views");
@@ -122,8 +144,7 @@ void AddPathCommands(CLI::App& calib) {
     s.options.center = Vec3(s.center, "--center");
     s.options.axis = Vec3(s.axis, "--axis");
     const fs::path base = fs::absolute(s.output).parent_path();
-    Library().save_sequence(Library().make_turntable_sequence(s.options, base, s.depth),
-                            s.output);
+    Library().save_sequence(Library().make_turntable_sequence(s.options, base, s.depth), s.output);
   });
 }
 
@@ -134,11 +155,14 @@ void AddShowCommand(CLI::App& calib) {
     int panel = 600;
   };
   auto* state = Keep(Show());
-  CLI::App* show = calib.add_subcommand("show", "Summary of a sequence file, and a plot of its cameras");
+  CLI::App* show =
+      calib.add_subcommand("show", "Summary of a sequence file, and a plot of its cameras");
   show->add_option("sequence", state->input, "Sequence file (views.json)")->required();
-  show->add_option("--plot", state->plot, "Write a PNG of the cameras from above and from the side");
+  show->add_option("--plot", state->plot,
+                   "Write a PNG of the cameras from above and from the side");
   show->add_option("--panel-size", state->panel, "Plot panel size [px]")->capture_default_str();
-  show->add_flag("--check-files", state->check_files, "Also check that images exist and match the cameras");
+  show->add_flag("--check-files", state->check_files,
+                 "Also check that images exist and match the cameras");
   AddCommonOptions(*show);
   show->callback([state] {
     const calib::Sequence sequence =
@@ -159,39 +183,44 @@ void AddImportCommand(CLI::App& calib) {
   };
   auto* state = Keep(Import());
   CLI::App* import = calib.add_subcommand(
-      "import", "Convert a COLMAP model, a NeRF transforms.json or OpenCV intrinsics + poses to a sequence");
+      "import",
+      "Convert a COLMAP model, a NeRF transforms.json or OpenCV intrinsics + poses to a sequence");
   auto* colmap = import->add_option("--colmap", state->colmap,
                                     "COLMAP model folder (cameras/images .txt or .bin)");
   auto* nerf = import->add_option("--nerf", state->nerf, "NeRF transforms.json");
-  auto* opencv = import->add_option("--opencv", state->opencv,
-                                    "OpenCV FileStorage intrinsics (camera_matrix, distortion_coefficients)");
+  auto* opencv =
+      import->add_option("--opencv", state->opencv,
+                         "OpenCV FileStorage intrinsics (camera_matrix, distortion_coefficients)");
   colmap->excludes(nerf)->excludes(opencv);
   nerf->excludes(opencv);
-  import->add_option("--poses", state->poses, "With --opencv: JSON pose list (see docs)")->needs(opencv);
-  import->add_option("--images", state->images, "With --colmap: folder the image names are relative to")
+  import->add_option("--poses", state->poses, "With --opencv: JSON pose list (see docs)")
+      ->needs(opencv);
+  import
+      ->add_option("--images", state->images,
+                   "With --colmap: folder the image names are relative to")
       ->needs(colmap);
   import->add_flag("--no-check-files", state->no_check_files, "Do not require the images to exist");
   import->add_option("-o,--output", state->output, "Output sequence file (views.json)")->required();
   AddCommonOptions(*import);
   import->callback([state] {
     const bool check = !state->no_check_files;
-    calib::Sequence sequence;
-    if (!state->colmap.empty()) {
-      calib::ColmapImportOptions options;
-      options.image_dir = state->images;
-      options.check_files = check;
-      sequence = Library().import_colmap(state->colmap, options);
-    } else if (!state->nerf.empty()) {
-      sequence = Library().import_nerf(state->nerf, {.check_files = check});
-    } else if (!state->opencv.empty()) {
-      if (state->poses.empty()) throw InputError("--opencv needs --poses POSES.json");
-      sequence = Library().import_opencv(state->opencv, state->poses, {.check_files = check});
-    } else {
-      throw InputError("import: give one of --colmap DIR, --nerf FILE, --opencv FILE --poses FILE");
-    }
-    Library().save_sequence(sequence, state->output);
-  });
-}
+  calib::Sequence sequence;
+  if (!state->colmap.empty()) {
+    calib::ColmapImportOptions options;
+    options.image_dir = state->images;
+    options.check_files = check;
+    sequence = Library().import_colmap(state->colmap, options);
+  } else if (!state->nerf.empty()) {
+    sequence = Library().import_nerf(state->nerf, {.check_files = check});
+  } else if (!state->opencv.empty()) {
+    if (state->poses.empty()) throw InputError("--opencv needs --poses POSES.json");
+    sequence = Library().import_opencv(state->opencv, state->poses, {.check_files = check});
+  } else {
+    throw InputError("import: give one of --colmap DIR, --nerf FILE, --opencv FILE --poses FILE");
+  }
+  Library().save_sequence(sequence, state->output);
+});
+}  // namespace
 
 void AddCheckerboardCommand(CLI::App& calib) {
   struct Board {
@@ -203,19 +232,26 @@ void AddCheckerboardCommand(CLI::App& calib) {
   };
   auto* state = Keep(Board());
   auto& o = state->options;
-  CLI::App* cmd = calib.add_subcommand("checkerboard", "Calibrate intrinsics from checkerboard images");
-  cmd->add_option("--images", state->images, "Images or quoted glob patterns ('data/left*.jpg')")->required();
+  CLI::App* cmd =
+      calib.add_subcommand("checkerboard", "Calibrate intrinsics from checkerboard images");
+  cmd->add_option("--images", state->images, "Images or quoted glob patterns ('data/left*.jpg')")
+      ->required();
   cmd->add_option("--board", state->board, "Inner corners WxH")->capture_default_str();
   cmd->add_option("--square", o.square_size, "Square size [m]")->capture_default_str();
-  cmd->add_option("--distortion-terms", o.distortion_terms, "4 (k1 k2 p1 p2), 5 (+k3) or 8 (rational)")
+  cmd->add_option("--distortion-terms", o.distortion_terms,
+                  "4 (k1 k2 p1 p2), 5 (+k3) or 8 (rational)")
       ->capture_default_str();
-  cmd->add_option("--fix-aspect-ratio", o.aspect_ratio, "Fix fx/fy to this ratio (CALIB_FIX_ASPECT_RATIO)");
+  cmd->add_option("--fix-aspect-ratio", o.aspect_ratio,
+                  "Fix fx/fy to this ratio (CALIB_FIX_ASPECT_RATIO)");
   cmd->add_flag("--zero-tangential", o.zero_tangential, "CALIB_ZERO_TANGENT_DIST");
   cmd->add_flag("--fix-principal-point", o.fix_principal_point, "CALIB_FIX_PRINCIPAL_POINT");
-  cmd->add_option("--subpixel-window", o.subpixel_window, "cornerSubPix half window [px]")->capture_default_str();
+  cmd->add_option("--subpixel-window", o.subpixel_window, "cornerSubPix half window [px]")
+      ->capture_default_str();
   cmd->add_option("--max-view-rms", o.max_view_rms_px,
-                  "Reject views above this RMS [px] and recalibrate (0 = keep all)")->capture_default_str();
-  cmd->add_option("-o,--output", state->output, "cam.json (sequence of the views) or cam.yml/.yaml/.xml")
+                  "Reject views above this RMS [px] and recalibrate (0 = keep all)")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", state->output,
+                  "cam.json (sequence of the views) or cam.yml/.yaml/.xml")
       ->required();
   const CommonOptions& common = AddCommonOptions(*cmd);
   cmd->callback([state, &common, cmd] {
@@ -253,5 +289,5 @@ const bool registered = RegisterCommand(
     {"calib", "Cameras: paths, import (COLMAP, NeRF, OpenCV), checkerboard calibration, show",
      &AddCalibCommand});
 
-}  // namespace
+}  // namespace rayspace::cli
 }  // namespace rayspace::cli

@@ -3,9 +3,9 @@
 // compared with its ray-traced ground truth (apps/demo.h).
 #include <iostream>
 
+#include "apps/demo.h"
 #include "cli/command.h"
 #include "cli/library.h"
-#include "apps/demo.h"
 
 namespace rayspace::cli {
 namespace {
@@ -14,9 +14,7 @@ void Add(CLI::App& app) {
   auto* options = Keep(apps::DemoOptions());
   auto* output = Keep(std::string(options->output.string()));
   app.add_option("-o,--output", *output, "Output directory")->capture_default_str();
-  app.add_option("--seed", options->seed, "City seed")
-      ->check(kNotNegative)
-      ->capture_default_str();
+  app.add_option("--seed", options->seed, "City seed")->check(kNotNegative)->capture_default_str();
   app.add_option("--width", options->image_width, "Source view width (pixels)")
       ->capture_default_str();
   app.add_option("--height", options->image_height, "Source view height (pixels)")
@@ -28,8 +26,7 @@ void Add(CLI::App& app) {
   app.add_option("--key-views", options->key_views, "Pinhole key views in the panorama")
       ->capture_default_str();
   app.add_option("--cell", options->cell_px, "Mesh cell size (pixels)")->capture_default_str();
-  app.add_option("--views-per-ray", options->views_per_ray,
-                 "Light-field views blended per ray")
+  app.add_option("--views-per-ray", options->views_per_ray, "Light-field views blended per ray")
       ->capture_default_str();
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([options, output, common] {
@@ -41,8 +38,8 @@ void Add(CLI::App& app) {
       std::cerr << "rayspace demo: wrote " << *output << " (" << r["timings_s"]["total_s"]
                 << " s): transition bands " << r["psnr_db"] << " dB with ray-traced depth maps, "
                 << r["psnr_db_plane_proxy"] << " dB with a plane; all pixels "
-                << r["psnr_db_all_pixels"] << " dB, copied regions "
-                << r["psnr_db_copied_regions"] << " dB\n";
+                << r["psnr_db_all_pixels"] << " dB, copied regions " << r["psnr_db_copied_regions"]
+                << " dB\n";
     }
   });
 }

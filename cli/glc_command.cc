@@ -36,9 +36,10 @@ void AddGlcCommand(CLI::App& app) {
       "classify",
       "Classify GLCs given by three generator rays (paper Table 1): type, centre, slits "
       "or direction, as JSON");
-  classify->add_option("input", state->input,
-                       "JSON file: one case {\"rays\": [...], \"normal\": [...]} or an array "
-                       "of cases; '-' reads stdin")
+  classify
+      ->add_option("input", state->input,
+                   "JSON file: one case {\"rays\": [...], \"normal\": [...]} or an array "
+                   "of cases; '-' reads stdin")
       ->capture_default_str();
   classify->add_option("-o,--output", state->output, "Write the JSON here (default: stdout)");
   classify->add_flag("--details", state->options.details,
@@ -54,9 +55,10 @@ void AddGlcCommand(CLI::App& app) {
       "Project 3D points into GLCs (the unique ray through each point): image coordinates "
       "(a, b) and the ray, or the singular set (centre, slit, EPI plane) the point lies on, "
       "as JSON");
-  project->add_option("input", project_state->input,
-                      "JSON file: one case {\"rays\": [...], \"normal\": [...], \"points\": "
-                      "[[x,y,z], ...]} or an array of cases; '-' reads stdin")
+  project
+      ->add_option("input", project_state->input,
+                   "JSON file: one case {\"rays\": [...], \"normal\": [...], \"points\": "
+                   "[[x,y,z], ...]} or an array of cases; '-' reads stdin")
       ->capture_default_str();
   project->add_option("-o,--output", project_state->output,
                       "Write the JSON here (default: stdout)");

@@ -27,27 +27,32 @@ void AddPanorama(CLI::App& layout) {
   };
   auto* state = Keep(State());
   CLI::App* app = layout.add_subcommand(
-      "panorama", "Figure 10 panorama of a flight: key views along the path, blended or strip transitions");
+      "panorama",
+      "Figure 10 panorama of a flight: key views along the path, blended or strip transitions");
   app->add_option("sequence", state->sequence, "Sequence file (views.json)")->required();
   app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
   app->add_option("--every-m", state->options.every_m,
                   "A key view every M metres along the ground track (0 = automatic)");
-  app->add_option("--every", state->options.every_views, "A key view every K views (0 = automatic)");
+  app->add_option("--every", state->options.every_views,
+                  "A key view every K views (0 = automatic)");
   app->add_option("--transition", state->transition, "blend | pushbroom | xslit")
       ->capture_default_str();
   app->add_option("--transition-width", state->options.transition_fraction,
                   "Transition width as a fraction of the key spacing, (0, 1)")
       ->capture_default_str();
-  app->add_option("--height", state->options.height, "Output height [px] (0 = from the resolution)");
+  app->add_option("--height", state->options.height,
+                  "Output height [px] (0 = from the resolution)");
   app->add_option("--ground-resolution", state->options.ground_resolution,
                   "Metres per output pixel on the dominant plane (0 = the first key view's)");
   app->add_option("--cell", state->options.cell_px, "Mesh cell [px]")->capture_default_str();
-  app->add_option("--views-per-ray", state->options.views_per_ray, "Light field views blended per ray")
+  app->add_option("--views-per-ray", state->options.views_per_ray,
+                  "Light field views blended per ray")
       ->capture_default_str();
   const CommonOptions* common = &AddCommonOptions(*app);
   app->callback([state, common] {
     state->options.transition = Library().parse_transition(state->transition, "--transition");
-    Write(Library().make_panorama_layout(state->sequence, state->options), state->output, common->quiet);
+    Write(Library().make_panorama_layout(state->sequence, state->options), state->output,
+          common->quiet);
   });
 }
 
@@ -63,16 +68,19 @@ void AddStrip(CLI::App& layout) {
   app->add_option("sequence", state->sequence, "Sequence file (views.json)")->required();
   app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
   app->add_option("--kind", state->kind, "pushbroom | xslit")->capture_default_str();
-  app->add_option("--height", state->options.height, "Output height [px] (0 = from the resolution)");
+  app->add_option("--height", state->options.height,
+                  "Output height [px] (0 = from the resolution)");
   app->add_option("--ground-resolution", state->options.ground_resolution,
                   "Metres per output pixel on the dominant plane (0 = the first view's)");
   app->add_option("--cell", state->options.cell_px, "Mesh cell [px]")->capture_default_str();
-  app->add_option("--views-per-ray", state->options.views_per_ray, "Light field views blended per ray")
+  app->add_option("--views-per-ray", state->options.views_per_ray,
+                  "Light field views blended per ray")
       ->capture_default_str();
   const CommonOptions* common = &AddCommonOptions(*app);
   app->callback([state, common] {
     state->options.kind = Library().parse_transition(state->kind, "--kind");
-    Write(Library().make_strip_layout(state->sequence, state->options), state->output, common->quiet);
+    Write(Library().make_strip_layout(state->sequence, state->options), state->output,
+          common->quiet);
   });
 }
 

@@ -5,7 +5,8 @@
 //                   options (cli/*_command.cc). It links CLI11 and header-only code
 //                   only, so `rayspace --version`, `--help` and `rayspace CMD --help`
 //                   start in milliseconds.
-//   librayspace.so  every module (glc, io, calib, scene, mosaic, render, lightfield, depth, apps) with OpenCV,
+//   librayspace.so  every module (glc, io, calib, scene, mosaic, render, lightfield, depth, apps)
+//   with OpenCV,
 //                   OpenImageIO, Ceres, Embree and TBB — about 270 shared libraries
 //                   whose dynamic linking costs about half a second of CPU time.
 //                   Built from cli/library_calls.cc, which fills LibraryCalls.

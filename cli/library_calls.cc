@@ -1,9 +1,9 @@
 // The library side of cli/library.h: built into librayspace.so (not into the
 // `rayspace` executable), whose only exported symbol is this table.
-#include <opencv2/core.hpp>
 #include <OpenImageIO/imageio.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <opencv2/core.hpp>
 
 #include <memory>
 
@@ -16,8 +16,8 @@ namespace {
 int Configure(int threads, bool quiet) {
   static std::unique_ptr<tbb::global_control> thread_limit;  // lives as long as the process
   const int count = threads == 0 ? tbb::info::default_concurrency() : threads;
-  thread_limit = std::make_unique<tbb::global_control>(
-      tbb::global_control::max_allowed_parallelism, static_cast<size_t>(count));
+  thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                       static_cast<size_t>(count));
   cv::setNumThreads(count);
   OIIO::attribute("threads", count);
   io::Progress::SetGloballyQuiet(quiet);

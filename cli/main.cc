@@ -32,8 +32,9 @@ bool RegisterCommand(Command command) {
 
 int main(int argc, char** argv) {
   using rayspace::cli::Commands;
-  CLI::App app{"rayspace: multiperspective rendering with General Linear Cameras\n"
-               "Exit codes: 0 success, 1 runtime failure, 2 usage or input error."};
+  CLI::App app{
+      "rayspace: multiperspective rendering with General Linear Cameras\n"
+      "Exit codes: 0 success, 1 runtime failure, 2 usage or input error."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "rayspace 0.1.0");
   std::sort(Commands().begin(), Commands().end(),

@@ -4,9 +4,9 @@
 #include <optional>
 #include <string>
 
+#include "apps/render_job.h"
 #include "cli/command.h"
 #include "cli/library.h"
-#include "apps/render_job.h"
 
 namespace rayspace::cli {
 namespace {
@@ -32,8 +32,8 @@ void Add(CLI::App& app) {
   app.add_option("--export-rays", *export_rays,
                  "Also write per-pixel rays (origin xyz, direction xyz): float EXR with named "
                  "channels, or NumPy .npy (H x W x 6 float32)");
-  CLI::Option* samples_option = app.add_option(
-      "--samples", *samples, "Supersampling per axis, 1-16 (default: the layout's)");
+  CLI::Option* samples_option =
+      app.add_option("--samples", *samples, "Supersampling per axis, 1-16 (default: the layout's)");
   auto* pixel_type = Keep(std::string());
   app.add_option("--pixel-type", *pixel_type,
                  "Output pixel type: uint8, uint16, half, float (default: PNG uint8, TIFF "
@@ -63,8 +63,7 @@ void Add(CLI::App& app) {
                "Fit sampling planes to the scene depth (paper sec. 5) and render with them");
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common,
-                pixel_type, report, quality, trade, target_db, target_option, part,
-                layout_map_by] {
+                pixel_type, report, quality, trade, target_db, target_option, part, layout_map_by] {
     job->pixel_type = Library().pixel_type_from_name(*pixel_type);
     if (!report->empty()) job->report = *report;
     if (*quality == "fast") job->quality = apps::Quality::kFast;

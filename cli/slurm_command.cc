@@ -29,8 +29,8 @@ void Add(CLI::App& app) {
                  "(e.g. --sbatch=--cpus-per-task=4 --sbatch=--account=A)");
   app.add_option("--work-dir", *work_dir,
                  "Scripts, logs and parts (default: .OUT.slurm next to OUT; shared filesystem)");
-  CLI::Option* samples_option = app.add_option(
-      "--samples", *samples, "Supersampling per axis, 1-16 (default: the layout's)");
+  CLI::Option* samples_option =
+      app.add_option("--samples", *samples, "Supersampling per axis, 1-16 (default: the layout's)");
   app.add_option("--pixel-type", *pixel_type, "Output pixel type: uint8, uint16, half, float")
       ->check(CLI::IsMember({"uint8", "uint16", "half", "float"}));
   app.add_flag("--dry-run", job->dry_run, "Print the two job scripts; submit nothing");
@@ -44,7 +44,8 @@ void Add(CLI::App& app) {
     const apps::SlurmSubmission submission = Library().submit_slurm(*job);
     if (job->dry_run) {
       std::cout << "# " << (submission.work_dir / "render.sbatch").string() << "\n"
-                << submission.render_script << "\n# " << (submission.work_dir / "merge.sbatch").string()
+                << submission.render_script << "\n# "
+                << (submission.work_dir / "merge.sbatch").string()
                 << " (sbatch --dependency=afterok:<render job id>)\n"
                 << submission.merge_script;
       return;
@@ -56,8 +57,7 @@ void Add(CLI::App& app) {
 }
 
 const bool registered = RegisterCommand(
-    {"slurm", "Render on a Slurm cluster: a job array of parts and a dependent merge job",
-     &Add});
+    {"slurm", "Render on a Slurm cluster: a job array of parts and a dependent merge job", &Add});
 
 }  // namespace
 }  // namespace rayspace::cli

@@ -19,8 +19,8 @@ void AddOutputOptions(CLI::App& app, scene::SynthOutputOptions& output, uint64_t
       ->check(kNotNegative)
       ->capture_default_str();
   app.add_option("-o,--output", output.directory, "Output directory")->required();
-  app.add_option("-s,--supersampling", output.supersampling,
-                 "Samples per pixel per axis (1-16)")->capture_default_str();
+  app.add_option("-s,--supersampling", output.supersampling, "Samples per pixel per axis (1-16)")
+      ->capture_default_str();
   app.add_flag("--force", output.force, "Write into a non-empty output directory");
 }
 
@@ -38,8 +38,9 @@ Eigen::Vector3d Vec3(const std::vector<double>& v) { return {v[0], v[1], v[2]}; 
 
 void AddFlight(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
-      "flight", "Fly over a scene (default: the procedural city) and render images, depth "
-                "maps and views.json");
+      "flight",
+      "Fly over a scene (default: the procedural city) and render images, depth "
+      "maps and views.json");
   auto* options = Keep(scene::FlightSynthOptions());
   auto* from = Keep(std::vector<double>{options->path.from.x(), options->path.from.y()});
   auto* to = Keep(std::vector<double>{options->path.to.x(), options->path.to.y()});
@@ -55,7 +56,8 @@ void AddFlight(CLI::App& parent) {
   app->add_option("--to", *to, "Line end X Y (m)")->expected(2)->capture_default_str();
   app->add_option("--altitude", path.altitude, "Altitude of line and arc (m)")
       ->capture_default_str();
-  app->add_option("--arc-center", *arc_center, "Arc centre X Y (m)")->expected(2)
+  app->add_option("--arc-center", *arc_center, "Arc centre X Y (m)")
+      ->expected(2)
       ->capture_default_str();
   app->add_option("--arc-radius", path.arc_radius, "Arc radius (m)")->capture_default_str();
   app->add_option("--arc-start", path.arc_start_deg, "Arc start angle (deg)")
@@ -95,8 +97,9 @@ void AddFlight(CLI::App& parent) {
 
 void AddTurntable(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
-      "turntable", "Circle an object (default: the teapot) and render images, depth maps and "
-                   "views.json");
+      "turntable",
+      "Circle an object (default: the teapot) and render images, depth maps and "
+      "views.json");
   auto* options = Keep(scene::TurntableSynthOptions());
   calib::TurntableOptions& path = options->path;
   // Defaults framing the ~1 m built-in objects.
@@ -105,7 +108,8 @@ void AddTurntable(CLI::App& parent) {
   auto* center = Keep(std::vector<double>{0, 0, 0});
   auto* axis = Keep(std::vector<double>{0, 0, 1});
   AddOutputOptions(*app, options->output, options->seed, options->scene);
-  app->add_option("--center", *center, "Turntable centre X Y Z (m)")->expected(3)
+  app->add_option("--center", *center, "Turntable centre X Y Z (m)")
+      ->expected(3)
       ->capture_default_str();
   app->add_option("--axis", *axis, "Rotation axis X Y Z")->expected(3)->capture_default_str();
   app->add_option("--radius", path.radius, "Camera distance from the axis (m)")

@@ -10,9 +10,9 @@
 namespace rayspace::depth {
 
 struct DepthAccuracy {
-  int64_t surface_pixels = 0;    // pixels whose true depth is > 0
-  int64_t estimated_pixels = 0;  // of those, pixels with an estimate (> 0)
-  double coverage = 0;           // estimated / surface
+  int64_t surface_pixels = 0;        // pixels whose true depth is > 0
+  int64_t estimated_pixels = 0;      // of those, pixels with an estimate (> 0)
+  double coverage = 0;               // estimated / surface
   double median_relative_error = 0;  // of |estimate - truth| / truth over estimated pixels
   double p90_relative_error = 0;     // 90th percentile of the same
 };

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include <Eigen/Dense>
 #include <tbb/parallel_for.h>
+#include <Eigen/Dense>
 
 #include "base/error.h"
 #include "depth/stereo_view.h"
@@ -23,7 +23,7 @@ ConsistentDepth CheckConsistency(int ref, const std::vector<calib::Camera>& came
   out.confidence = cv::Mat(height, width, CV_32FC1, cv::Scalar(0));
   if (neighbours.empty()) return out;
   struct Judge {
-    Eigen::Matrix3d rotation;  // K_n R K_r^-1
+    Eigen::Matrix3d rotation;     // K_n R K_r^-1
     Eigen::Vector3d translation;  // K_n t
     const cv::Mat* depth;
   };
@@ -46,7 +46,8 @@ ConsistentDepth CheckConsistency(int ref, const std::vector<calib::Camera>& came
       int confirming = 0;
       for (const Judge& judge : judges) {
         // K_n X_n = z K_n R K_r^-1 p + K_n t; its third coordinate is z_n.
-        const Eigen::Vector3d q = z * (judge.rotation * Eigen::Vector3d(x, y, 1)) + judge.translation;
+        const Eigen::Vector3d q =
+            z * (judge.rotation * Eigen::Vector3d(x, y, 1)) + judge.translation;
         if (!(q.z() > 0)) continue;
         const int u = static_cast<int>(std::lround(q.x() / q.z()));
         const int v = static_cast<int>(std::lround(q.y() / q.z()));

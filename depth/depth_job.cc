@@ -48,8 +48,8 @@ DepthJobResult RunDepthJob(const DepthJob& job) {
   calib::Sequence sequence = calib::LoadSequence(job.sequence);
   const DepthEstimate estimate = EstimateDepth(sequence, job.options, job.sequence.string());
 
-  const fs::path staging =
-      dir.parent_path() / ("." + dir.filename().string() + ".partial-" + std::to_string(::getpid()));
+  const fs::path staging = dir.parent_path() / ("." + dir.filename().string() + ".partial-" +
+                                                std::to_string(::getpid()));
   {
     std::error_code ignored;
     fs::remove_all(staging, ignored);
@@ -72,12 +72,9 @@ DepthJobResult RunDepthJob(const DepthJob& job) {
     io::WriteImage(*view.confidence, estimate.views[i].confidence, io::PixelType::kFloat);
   }
   sequence.metadata["depth"] = {
-      {"generator", "rayspace depth"},
-      {"neighbours", job.options.neighbours},
-      {"window", job.options.window},
-      {"hypotheses", job.options.hypotheses},
-      {"scale", job.options.scale},
-      {"consistency", job.options.consistency}};
+      {"generator", "rayspace depth"}, {"neighbours", job.options.neighbours},
+      {"window", job.options.window},  {"hypotheses", job.options.hypotheses},
+      {"scale", job.options.scale},    {"consistency", job.options.consistency}};
   calib::SaveSequence(sequence, staging / "views.json");
   DepthJobResult result;
   result.report = estimate.Report(sequence);

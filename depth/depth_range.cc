@@ -38,8 +38,8 @@ std::optional<DepthRange> SharedFrustum(const calib::Camera& ref, const calib::C
   const double baseline = (calib::CameraCenter(ref) - calib::CameraCenter(other)).norm();
   // Centres closer than this (relative to the larger distance from the origin,
   // i.e. rounding of stored poses) do not give parallax.
-  const double scale = std::max({1.0, calib::CameraCenter(ref).norm(),
-                                 calib::CameraCenter(other).norm()});
+  const double scale =
+      std::max({1.0, calib::CameraCenter(ref).norm(), calib::CameraCenter(other).norm()});
   if (!(baseline > 1e-9 * scale)) return std::nullopt;
   constexpr int kGrid = 9, kDepths = 96;
   std::vector<Eigen::Vector3d> directions;  // camera frame, z = 1
@@ -78,8 +78,7 @@ std::optional<DepthRange> SharedFrustum(const calib::Camera& ref, const calib::C
 std::optional<DepthRange> RangeFromPoints(const calib::Camera& camera,
                                           const std::vector<Eigen::Vector3d>& points_in_world,
                                           const DepthRange& limit, double low_quantile,
-                                          double margin, size_t min_points,
-                                          double dense_gap) {
+                                          double margin, size_t min_points, double dense_gap) {
   std::vector<double> inverse;
   inverse.reserve(points_in_world.size());
   for (const Eigen::Vector3d& point : points_in_world) {

@@ -49,7 +49,8 @@ std::vector<Eigen::Vector3d> PointsOf(const cv::Mat& depth, const calib::Camera&
   for (int y = 0; y < depth.rows; ++y) {
     const float* z = depth.ptr<float>(y);
     for (int x = 0; x < depth.cols; ++x) {
-      if (z[x] > 0) points.push_back(camera.world_from_cam * (z[x] * (k_inv * Eigen::Vector3d(x, y, 1))));
+      if (z[x] > 0)
+        points.push_back(camera.world_from_cam * (z[x] * (k_inv * Eigen::Vector3d(x, y, 1))));
     }
   }
   return points;
@@ -97,8 +98,8 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
   CheckDepthOptions(options);
   const int n = static_cast<int>(sequence.views.size());
   if (n < 2) {
-    throw InputError(std::string(where) + ": views: depth from images needs at least 2 views, got " +
-                     std::to_string(n));
+    throw InputError(std::string(where) +
+                     ": views: depth from images needs at least 2 views, got " + std::to_string(n));
   }
   std::optional<DepthRange> user_range;
   if (options.depth_range) {
@@ -134,8 +135,8 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
   std::vector<StereoView> fine(n), coarse(n);
   tbb::parallel_for(0, n, [&](int i) {
     const calib::Camera& camera = cameras[i];
-    const double coarse_factor =
-        std::min(options.scale, static_cast<double>(kCoarseSide) / std::max(camera.width, camera.height));
+    const double coarse_factor = std::min(
+        options.scale, static_cast<double>(kCoarseSide) / std::max(camera.width, camera.height));
     std::vector<StereoView> views =
         PrepareStereoViews(sequence.views[i], {options.scale, coarse_factor},
                            MatchingSigma(options.smoothing, camera.width));
@@ -180,8 +181,8 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
     if (user_range) {
       view.range = *user_range;
       view.range_source = "user";
-    } else if (const std::optional<DepthRange> range =
-                   RangeFromPoints(coarse_cameras[i], points, frustum[i], kRangeQuantile, kRangeMargin)) {
+    } else if (const std::optional<DepthRange> range = RangeFromPoints(
+                   coarse_cameras[i], points, frustum[i], kRangeQuantile, kRangeMargin)) {
       view.range = *range;
       view.range_source = "coarse sweep";
     } else {
@@ -205,8 +206,8 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
   // --- 5. Consistency, then the view's own pixels.
   tbb::parallel_for(0, n, [&](int i) {
     const ConsistentDepth checked = FillSmallHoles(
-        CheckConsistency(i, fine_cameras, raw, neighbours[i], {options.consistency, 1}),
-        raw[i], fine[i].grey);
+        CheckConsistency(i, fine_cameras, raw, neighbours[i], {options.consistency, 1}), raw[i],
+        fine[i].grey);
     ViewDepth& view = estimate.views[i];
     view.depth = ToViewPixels(checked.depth, fine[i], cameras[i], /*is_depth=*/true);
     view.confidence = ToViewPixels(checked.confidence, fine[i], cameras[i], /*is_depth=*/false);
@@ -228,8 +229,8 @@ nlohmann::json DepthEstimate::Report(const calib::Sequence& sequence) const {
                                  {"angle_deg", neighbour.angle_deg}});
     }
     nlohmann::json range = {{"near", view.range.near}, {"source", view.range_source}};
-    range["far"] = std::isfinite(view.range.far) ? nlohmann::json(view.range.far)
-                                                 : nlohmann::json("infinity");
+    range["far"] =
+        std::isfinite(view.range.far) ? nlohmann::json(view.range.far) : nlohmann::json("infinity");
     const double mean_confidence =
         view.coverage > 0 ? cv::mean(view.confidence, view.depth > 0)[0] : 0.0;
     views_json.push_back({{"id", sequence.views[i].id},

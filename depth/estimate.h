@@ -58,7 +58,7 @@ struct DepthOptions {
   // already: 0 keeps their detail.
   double smoothing = 1.5;
   std::optional<std::pair<double, double>> depth_range;  // user NEAR FAR (m)
-  bool quiet = false;         // no progress bar
+  bool quiet = false;                                    // no progress bar
 };
 
 // The low-pass sigma used for a view `width` px wide: `smoothing` x min(1, width /
@@ -72,9 +72,9 @@ double MatchingSigma(double smoothing, int width);
 void CheckDepthOptions(const DepthOptions& options);
 
 struct ViewDepth {
-  cv::Mat depth;       // CV_32FC1, the camera's size; z (m), 0 = unknown
-  cv::Mat confidence;  // CV_32FC1, the camera's size, in [0, 1]; 0 where unknown
-  DepthRange range;    // the range swept
+  cv::Mat depth;             // CV_32FC1, the camera's size; z (m), 0 = unknown
+  cv::Mat confidence;        // CV_32FC1, the camera's size, in [0, 1]; 0 where unknown
+  DepthRange range;          // the range swept
   std::string range_source;  // "user", "coarse sweep" or "frustum"
   std::vector<Neighbour> neighbours;
   double coverage = 0;  // share of the view's pixels with a depth

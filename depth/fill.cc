@@ -4,8 +4,8 @@
 #include <array>
 #include <cmath>
 
-#include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
+#include <opencv2/imgproc.hpp>
 
 #include "base/error.h"
 

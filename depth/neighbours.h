@@ -34,8 +34,7 @@ struct Neighbour {
 };
 
 // Up to `count` views (indices into `cameras`) sharing a frustum with cameras[ref].
-std::vector<int> CandidateNeighbours(const std::vector<calib::Camera>& cameras, int ref,
-                                     int count);
+std::vector<int> CandidateNeighbours(const std::vector<calib::Camera>& cameras, int ref, int count);
 
 // Up to `count` best views for cameras[ref] given points of its scene (see the file
 // comment), best first. Empty if no view qualifies.

@@ -4,10 +4,10 @@
 #include <array>
 #include <cmath>
 
-#include <Eigen/Dense>
-#include <opencv2/imgproc.hpp>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <Eigen/Dense>
+#include <opencv2/imgproc.hpp>
 
 #include "base/error.h"
 
@@ -44,8 +44,7 @@ NeighbourGeometry GeometryOf(const calib::Camera& ref, const calib::Camera& neig
 }
 
 // The homography reference pixel -> neighbour pixel of the plane at inverse depth d.
-Eigen::Matrix3d Homography(const NeighbourGeometry& g, const Eigen::Matrix3d& k_ref_inv,
-                           double d) {
+Eigen::Matrix3d Homography(const NeighbourGeometry& g, const Eigen::Matrix3d& k_ref_inv, double d) {
   // K_n (R + d t e3^T) K_r^-1 = K_n R K_r^-1 + d (K_n t) (e3^T K_r^-1).
   return g.k_rotation_kinv + d * g.k_translation * k_ref_inv.row(2);
 }

@@ -9,8 +9,8 @@ namespace rayspace::depth {
 namespace {
 
 // One path step for `n` hypotheses; returns min_d of the new path cost.
-inline int PathStep(const uint16_t* cost, const uint16_t* prev, int prev_min, int p1, int p2,
-                    int n, uint16_t* out) {
+inline int PathStep(const uint16_t* cost, const uint16_t* prev, int prev_min, int p1, int p2, int n,
+                    uint16_t* out) {
   const int jump = prev_min + p2;
   int best = 1 << 30;
   for (int d = 0; d < n; ++d) {
@@ -94,8 +94,8 @@ void Sweep(const std::vector<uint16_t>& cost, int width, int height, int n, cons
 
 }  // namespace
 
-std::vector<uint16_t> AggregateSemiGlobal(const std::vector<uint16_t>& cost, int width,
-                                          int height, int count, const cv::Mat& grey,
+std::vector<uint16_t> AggregateSemiGlobal(const std::vector<uint16_t>& cost, int width, int height,
+                                          int count, const cv::Mat& grey,
                                           const SemiGlobalOptions& options) {
   RAYSPACE_CHECK(width > 0 && height > 0 && count > 0);
   RAYSPACE_CHECK(cost.size() == static_cast<size_t>(width) * height * count);

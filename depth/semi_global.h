@@ -22,16 +22,16 @@
 namespace rayspace::depth {
 
 struct SemiGlobalOptions {
-  int p1 = 24;   // cost units (1/1024 of the matching cost range)
-  int p2 = 256;  // cost units, >= p1
+  int p1 = 24;                 // cost units (1/1024 of the matching cost range)
+  int p2 = 256;                // cost units, >= p1
   float edge_contrast = 0.1f;  // grey-level step at which P2 halves
 };
 
 // S for a cost volume of `width` x `height` pixels and `count` hypotheses;
 // `grey` (CV_32FC1, same size) drives the edge-aware P2. Requires
 // 8 * (1024 + p2) < 65536.
-std::vector<uint16_t> AggregateSemiGlobal(const std::vector<uint16_t>& cost, int width,
-                                          int height, int count, const cv::Mat& grey,
+std::vector<uint16_t> AggregateSemiGlobal(const std::vector<uint16_t>& cost, int width, int height,
+                                          int count, const cv::Mat& grey,
                                           const SemiGlobalOptions& options);
 
 }  // namespace rayspace::depth

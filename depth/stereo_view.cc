@@ -19,10 +19,18 @@ bool HasDistortion(const calib::Camera& camera) {
 cv::Mat ToLuma(const cv::Mat& image) {
   cv::Mat grey;
   switch (image.channels()) {
-    case 1: grey = image; break;
-    case 2: cv::extractChannel(image, grey, 0); break;  // grey + alpha
-    case 3: cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY); break;
-    default: cv::cvtColor(image, grey, cv::COLOR_RGBA2GRAY); break;
+    case 1:
+      grey = image;
+      break;
+    case 2:
+      cv::extractChannel(image, grey, 0);
+      break;  // grey + alpha
+    case 3:
+      cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY);
+      break;
+    default:
+      cv::cvtColor(image, grey, cv::COLOR_RGBA2GRAY);
+      break;
   }
   cv::Mat out;
   grey.convertTo(out, CV_32F);

@@ -37,8 +37,8 @@ calib::Camera ResampledPinhole(const calib::Camera& camera, double factor);
 // resamples it by each factor in `factors` (area averaging when shrinking), then
 // low-passes each with a Gaussian of sigma `smoothing` px of its own resolution
 // (0 = none; resampling by area averaging does not remove texture near the new
-// sampling limit, so every level needs it). Throws InputError naming the file if it cannot be read or its size is not the
-// camera's.
+// sampling limit, so every level needs it). Throws InputError naming the file if it cannot be read
+// or its size is not the camera's.
 std::vector<StereoView> PrepareStereoViews(const calib::View& view,
                                            const std::vector<double>& factors, double smoothing);
 

@@ -21,8 +21,8 @@ namespace rayspace::fuzz {
 
 inline const std::filesystem::path& ScratchDir() {
   static const std::filesystem::path dir = [] {
-    const std::filesystem::path d = std::filesystem::temp_directory_path() /
-                                    ("rayspace-fuzz-" + std::to_string(::getpid()));
+    const std::filesystem::path d =
+        std::filesystem::temp_directory_path() / ("rayspace-fuzz-" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
     return d;
   }();

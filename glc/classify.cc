@@ -81,8 +81,7 @@ Vector3d FramePointAtDepth(const Bundle& bundle, double z) {
 }
 
 Vector3d WorldDirection(const TwoPlaneFrame& frame, const Vector2d& in_plane) {
-  return (frame.world_from_frame.linear() * Vector3d(in_plane.x(), in_plane.y(), 0.0))
-      .normalized();
+  return (frame.world_from_frame.linear() * Vector3d(in_plane.x(), in_plane.y(), 0.0)).normalized();
 }
 
 Line SlitAt(const Glc& glc, const Bundle& bundle, double z, const Vector2d& direction) {
@@ -94,14 +93,22 @@ Line SlitAt(const Glc& glc, const Bundle& bundle, double z, const Vector2d& dire
 
 std::string_view ToString(GlcType type) {
   switch (type) {
-    case GlcType::kPinhole: return "pinhole";
-    case GlcType::kOrthographic: return "orthographic";
-    case GlcType::kPushbroom: return "pushbroom";
-    case GlcType::kXslit: return "xslit";
-    case GlcType::kPencil: return "pencil";
-    case GlcType::kTwistedOrthographic: return "twisted_orthographic";
-    case GlcType::kBilinear: return "bilinear";
-    case GlcType::kEpi: return "epi";
+    case GlcType::kPinhole:
+      return "pinhole";
+    case GlcType::kOrthographic:
+      return "orthographic";
+    case GlcType::kPushbroom:
+      return "pushbroom";
+    case GlcType::kXslit:
+      return "xslit";
+    case GlcType::kPencil:
+      return "pencil";
+    case GlcType::kTwistedOrthographic:
+      return "twisted_orthographic";
+    case GlcType::kBilinear:
+      return "bilinear";
+    case GlcType::kEpi:
+      return "epi";
   }
   return "unknown";
 }
@@ -178,8 +185,7 @@ std::optional<Classification> TryClassify(const Glc& glc) {
 
   // --- 2. All slopes equal: orthographic (or no GLC). ------------------------------
   const double slope_scale = 1.0 + slope_magnitude;
-  result.direction_spread = {spread / slope_scale,
-                             kClassifyTolerance + slope_noise / slope_scale};
+  result.direction_spread = {spread / slope_scale, kClassifyTolerance + slope_noise / slope_scale};
   if (result.direction_spread.IsZero()) {
     const double position_noise = kRoundingFactor * kEps * coordinate_magnitude;
     const double shape = span > 0 ? 2.0 * std::abs(Det(u0)) / (span * span) : 0.0;
@@ -227,17 +233,14 @@ std::optional<Classification> TryClassify(const Glc& glc) {
   const double tolerance = kClassifyTolerance + position_noise / waist + slope_noise / spread;
 
   // Collinear generators in ray space: a common right null vector of U^ and D^.
-  result.collinear = {SingularRatio(u_hat, d_hat),
-                      tolerance};
+  result.collinear = {SingularRatio(u_hat, d_hat), tolerance};
   if (result.collinear.IsZero()) return std::nullopt;
 
   // --- 5. Reference depth with the best-conditioned triangle. ----------------------
   // r(l) = |det P(l)| / |P(l)|^2, |P(l)|^2 = 1 + l^2. Its critical points solve
   // -b l^2 + 2 (a - c) l + b = 0 (product of roots -1); also try l = 0, +-1.
   const Quadratic f = DetPencil(u_hat, d_hat);
-  auto conditioning = [&](double l) {
-    return std::abs((f.a * l + f.b) * l + f.c) / (1.0 + l * l);
-  };
+  auto conditioning = [&](double l) { return std::abs((f.a * l + f.b) * l + f.c) / (1.0 + l * l); };
   double best_l = 0.0, best_r = conditioning(0.0);
   auto consider = [&](double l) {
     l = std::clamp(l, -8.0, 8.0);  // stay near the data: farther, M shrinks like 1/l
@@ -260,8 +263,7 @@ std::optional<Classification> TryClassify(const Glc& glc) {
 
   // EPI: all rays in one plane, i.e. a common left null vector of U^ and D^ (the
   // triangle is a segment at every depth).
-  const double left_ratio =
-      SingularRatio(u_hat.transpose(), d_hat.transpose());
+  const double left_ratio = SingularRatio(u_hat.transpose(), d_hat.transpose());
   result.singular_pencil = {std::min(left_ratio, 2.0 * best_r), tolerance};
   if (result.singular_pencil.IsZero()) {
     result.type = GlcType::kEpi;

@@ -55,9 +55,8 @@ enum class GlcType {
   kEpi
 };
 inline constexpr std::array<GlcType, 8> kAllGlcTypes = {
-    GlcType::kPinhole, GlcType::kOrthographic, GlcType::kPushbroom,
-    GlcType::kXslit,   GlcType::kPencil,       GlcType::kTwistedOrthographic,
-    GlcType::kBilinear, GlcType::kEpi};
+    GlcType::kPinhole, GlcType::kOrthographic,        GlcType::kPushbroom, GlcType::kXslit,
+    GlcType::kPencil,  GlcType::kTwistedOrthographic, GlcType::kBilinear,  GlcType::kEpi};
 
 // "pinhole", "orthographic", "pushbroom", "xslit", "pencil",
 // "twisted_orthographic", "bilinear", "epi".
@@ -82,7 +81,7 @@ struct Decision {
 };
 
 struct Line {
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();      // world
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();       // world
   Eigen::Vector3d direction = Eigen::Vector3d::UnitX();  // world, unit
 };
 

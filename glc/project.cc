@@ -110,8 +110,8 @@ PointProjection ProjectPoint(const Glc& glc, const Classification& classificatio
   const Eigen::Vector2d centroid = (q[0] + q[1] + q[2]) / 3.0;
   double depth_size = 0;
   for (int c = 0; c < 2; ++c) depth_size += (q[c] - q[2]).squaredNorm();
-  const double scale = std::sqrt(depth_size + PlaneTrianglesSquaredSize(glc)) +
-                       (p.head<2>() - centroid).norm();
+  const double scale =
+      std::sqrt(depth_size + PlaneTrianglesSquaredSize(glc)) + (p.head<2>() - centroid).norm();
   const double tolerance = kSingularTolerance * scale;  // frame units
   const double world_tolerance = tolerance * glc.frame.spacing;
 

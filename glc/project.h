@@ -38,9 +38,9 @@ enum class SingularSet { kNone, kCenter, kSlit, kEpiPlane };
 
 struct PointProjection {
   PointStatus status = PointStatus::kNoRay;
-  Projection projection;                   // kUnique only
+  Projection projection;                      // kUnique only
   SingularSet singular = SingularSet::kNone;  // kSingular only
-  int slit = -1;                           // kSlit: index into Classification::slits
+  int slit = -1;                              // kSlit: index into Classification::slits
 };
 
 // Distances to the singular set are judged against this times the point's scale:

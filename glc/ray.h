@@ -38,8 +38,7 @@ inline constexpr double kMinNormalCosine = 1e-5;
 // deterministically from the normal. Throws InputError for a zero or non-finite
 // normal.
 TwoPlaneFrame MakeTwoPlaneFrame(const Eigen::Vector3d& normal,
-                                const Eigen::Vector3d& origin_in_world,
-                                double spacing = 1.0);
+                                const Eigen::Vector3d& origin_in_world, double spacing = 1.0);
 
 // Frame coordinates (divided by the spacing) of a world point, and back.
 Eigen::Vector3d FrameFromWorld(const TwoPlaneFrame& frame, const Eigen::Vector3d& p_world);

@@ -219,7 +219,8 @@ std::filesystem::path OutputGroup::Staged(const std::filesystem::path& destinati
   Entry entry;
   entry.destination = destination;
   entry.temporary = TemporaryPathFor(destination);
-  entry.cleanup = std::make_unique<InterruptCleanup>(entry.temporary, InterruptCleanup::Kind::kFile);
+  entry.cleanup =
+      std::make_unique<InterruptCleanup>(entry.temporary, InterruptCleanup::Kind::kFile);
   entries_.push_back(std::move(entry));
   return entries_.back().temporary;
 }
@@ -229,7 +230,8 @@ void OutputGroup::Commit() {
     std::error_code error;
     std::filesystem::rename(entry.temporary, entry.destination, error);
     if (error) {
-      throw InputError(entry.destination.string() + ": cannot write file (" + error.message() + ")");
+      throw InputError(entry.destination.string() + ": cannot write file (" + error.message() +
+                       ")");
     }
     entry.temporary.clear();
     entry.cleanup.reset();

@@ -9,8 +9,8 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
-#include <unordered_map>
 #include <string>
+#include <unordered_map>
 
 #include "base/error.h"
 #include "base/limits.h"
@@ -26,9 +26,9 @@
 // rayspace's own one-line error. The definitions below take precedence over
 // libpng's for every caller in the process (the dynamic linker binds to the
 // executable first, or, in librayspace.so, which exports it through
-// cli/librayspace.map, to the first library of its dlopen group): png_set_error_fn, which libpng's create functions also go
-// through, installs a handler that calls the caller's own (to record) and then
-// long-jumps as libpng requires, and a warning handler that prints nothing.
+// cli/librayspace.map, to the first library of its dlopen group): png_set_error_fn, which libpng's
+// create functions also go through, installs a handler that calls the caller's own (to record) and
+// then long-jumps as libpng requires, and a warning handler that prints nothing.
 namespace {
 std::mutex png_handlers_mutex;
 std::unordered_map<const void*, png_error_ptr>& PngHandlers() {
@@ -68,22 +68,31 @@ namespace {
 
 OIIO::TypeDesc OiioType(PixelType type) {
   switch (type) {
-    case PixelType::kUint8: return OIIO::TypeDesc::UINT8;
-    case PixelType::kUint16: return OIIO::TypeDesc::UINT16;
-    case PixelType::kHalf: return OIIO::TypeDesc::HALF;
-    case PixelType::kFloat: return OIIO::TypeDesc::FLOAT;
+    case PixelType::kUint8:
+      return OIIO::TypeDesc::UINT8;
+    case PixelType::kUint16:
+      return OIIO::TypeDesc::UINT16;
+    case PixelType::kHalf:
+      return OIIO::TypeDesc::HALF;
+    case PixelType::kFloat:
+      return OIIO::TypeDesc::FLOAT;
   }
   return OIIO::TypeDesc::FLOAT;
 }
 
 OIIO::TypeDesc OiioTypeOfMat(const cv::Mat& image) {
   switch (image.depth()) {
-    case CV_8U: return OIIO::TypeDesc::UINT8;
-    case CV_16U: return OIIO::TypeDesc::UINT16;
-    case CV_32F: return OIIO::TypeDesc::FLOAT;
-    default: break;
+    case CV_8U:
+      return OIIO::TypeDesc::UINT8;
+    case CV_16U:
+      return OIIO::TypeDesc::UINT16;
+    case CV_32F:
+      return OIIO::TypeDesc::FLOAT;
+    default:
+      break;
   }
-  RAYSPACE_CHECK(false, "WriteImage supports CV_8U, CV_16U and CV_32F, got depth " << image.depth());
+  RAYSPACE_CHECK(false,
+                 "WriteImage supports CV_8U, CV_16U and CV_32F, got depth " << image.depth());
 }
 
 std::string Lower(std::string text) {
@@ -192,7 +201,8 @@ ImageHeader ReadImageHeader(const std::filesystem::path& path) {
 
 std::optional<PixelType> PixelTypeFromName(std::string_view name) {
   if (name.empty()) return std::nullopt;
-  for (PixelType type : {PixelType::kUint8, PixelType::kUint16, PixelType::kHalf, PixelType::kFloat}) {
+  for (PixelType type :
+       {PixelType::kUint8, PixelType::kUint16, PixelType::kHalf, PixelType::kFloat}) {
     if (name == PixelTypeName(type)) return type;
   }
   throw InputError("--pixel-type: expected uint8, uint16, half or float, got \"" +
@@ -201,10 +211,14 @@ std::optional<PixelType> PixelTypeFromName(std::string_view name) {
 
 std::string_view PixelTypeName(PixelType type) {
   switch (type) {
-    case PixelType::kUint8: return "uint8";
-    case PixelType::kUint16: return "uint16";
-    case PixelType::kHalf: return "half";
-    case PixelType::kFloat: return "float";
+    case PixelType::kUint8:
+      return "uint8";
+    case PixelType::kUint16:
+      return "uint16";
+    case PixelType::kHalf:
+      return "half";
+    case PixelType::kFloat:
+      return "float";
   }
   return "float";
 }
@@ -219,8 +233,9 @@ PixelType DefaultPixelTypeFor(const std::filesystem::path& path) {
 void WriteImage(const std::filesystem::path& path, const cv::Mat& image, PixelType file_type,
                 const std::vector<std::string>& channel_names) {
   RAYSPACE_CHECK(!image.empty(), "WriteImage of an empty image to " << path);
-  RAYSPACE_CHECK(channel_names.empty() || static_cast<int>(channel_names.size()) == image.channels(),
-                 channel_names.size() << " channel names for " << image.channels() << " channels");
+  RAYSPACE_CHECK(
+      channel_names.empty() || static_cast<int>(channel_names.size()) == image.channels(),
+      channel_names.size() << " channel names for " << image.channels() << " channels");
   if (IsNpyPath(path)) {
     if (file_type != PixelType::kFloat) {
       throw InputError(path.string() + ": .npy files are written as float32 only");

@@ -2,9 +2,9 @@
 
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "base/error.h"
@@ -18,7 +18,8 @@ namespace {
 // dumped (a deep or huge value would make dump() recurse or the line unreadable).
 std::string Shown(const nlohmann::json& value) {
   switch (value.type()) {
-    case nlohmann::json::value_t::object: return "an object";
+    case nlohmann::json::value_t::object:
+      return "an object";
     case nlohmann::json::value_t::array:
       return "an array of " + std::to_string(value.size()) + " entries";
     case nlohmann::json::value_t::string: {
@@ -26,7 +27,8 @@ std::string Shown(const nlohmann::json& value) {
       if (text.size() <= 40) return nlohmann::json(text).dump();
       return nlohmann::json(text.substr(0, 37)).dump() + "...";
     }
-    default: return value.dump();  // number, boolean, null: a few characters
+    default:
+      return value.dump();  // number, boolean, null: a few characters
   }
 }
 
@@ -161,8 +163,8 @@ int64_t RequireInt(const nlohmann::json& value, std::string_view where, int64_t 
 }
 
 int RequireInt(const nlohmann::json& value, std::string_view where) {
-  return static_cast<int>(RequireInt(value, where, std::numeric_limits<int>::min(),
-                                     std::numeric_limits<int>::max()));
+  return static_cast<int>(
+      RequireInt(value, where, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
 }
 
 std::string RequireString(const nlohmann::json& value, std::string_view where) {
@@ -178,8 +180,8 @@ const nlohmann::json& RequireArray(const nlohmann::json& value, std::string_view
     throw InputError(std::string(where) + ": expected an array, got " + Shown(value));
   }
   if (size && value.size() != *size) {
-    throw InputError(std::string(where) + ": expected " + std::to_string(*size) +
-                     " entries, got " + std::to_string(value.size()));
+    throw InputError(std::string(where) + ": expected " + std::to_string(*size) + " entries, got " +
+                     std::to_string(value.size()));
   }
   return value;
 }

@@ -1,11 +1,10 @@
 #include "lightfield/light_field.h"
 
-
 #include <algorithm>
 #include <array>
 #include <atomic>
-#include <iterator>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <list>
 #include <mutex>
@@ -42,8 +41,7 @@ inline Eigen::Vector2d CamToPixel(const ViewGeometry& g, const Eigen::Vector3d& 
 }
 
 inline bool InsideImage(const ViewGeometry& g, const Eigen::Vector2d& px) {
-  return px.x() >= -0.5 && px.y() >= -0.5 && px.x() <= g.width - 0.5 &&
-         px.y() <= g.height - 0.5;
+  return px.x() >= -0.5 && px.y() >= -0.5 && px.x() <= g.width - 0.5 && px.y() <= g.height - 0.5;
 }
 
 // Angle between two vectors, accurate for small angles.
@@ -156,7 +154,7 @@ struct LightField::Impl {
   static constexpr int kOutsideGrid = -1, kAllViews = -2;
   std::span<const int> Candidates(const glc::Ray& ray, int* list = nullptr) const;
   std::span<const int> CandidateList(int list) const {
-    return list == kAllViews ? std::span<const int>(all_views)
+    return list == kAllViews      ? std::span<const int>(all_views)
            : list == kOutsideGrid ? std::span<const int>(unbounded)
                                   : std::span<const int>(grid[list]);
   }
@@ -165,8 +163,8 @@ struct LightField::Impl {
   struct Candidate {
     int view = -1;
     double angle = 0;
-    double t = 0;            // ray parameter of the scene point
-    Eigen::Vector2d pixel;   // in the view
+    double t = 0;           // ray parameter of the scene point
+    Eigen::Vector2d pixel;  // in the view
   };
   // Returns true if the depth-map proxy found no surface and the plane answered
   // instead (options.plane_fallback).
@@ -191,10 +189,9 @@ struct LightField::Impl {
     std::vector<double> x;
   };
   // The plane proxy along a segment (see SampleSpans).
-  void PlaneSegment(const Segment& segment, Pinned& pinned,
-                    std::span<scene::RaySample> out) const;
-  bool IntersectDepth(const glc::Ray& ray, int view, const Block& depth, double t_min,
-                      double t_max, double* t, Eigen::Vector2d* pixel) const;
+  void PlaneSegment(const Segment& segment, Pinned& pinned, std::span<scene::RaySample> out) const;
+  bool IntersectDepth(const glc::Ray& ray, int view, const Block& depth, double t_min, double t_max,
+                      double* t, Eigen::Vector2d* pixel) const;
 };
 
 BlockPtr LightField::Impl::Load(int key) const {
@@ -202,8 +199,7 @@ BlockPtr LightField::Impl::Load(int key) const {
   const bool is_depth = key % 2 == 1;
   const calib::View& v = sequence.views[view];
   const std::filesystem::path& path = is_depth ? *v.depth : v.image;
-  const std::string field =
-      "views[" + std::to_string(view) + "]." + (is_depth ? "depth" : "image");
+  const std::string field = "views[" + std::to_string(view) + "]." + (is_depth ? "depth" : "image");
   // Each load decodes the whole file through its own OIIO::ImageInput (io::ReadImage):
   // no cache object is shared between threads or outlives a LightField, and the
   // error names OpenImageIO's reason.
@@ -308,10 +304,18 @@ void LightField::Impl::BuildFootprints() {
       const double w = camera.width - 0.5, h = camera.height - 0.5;
       Eigen::Vector2d px;
       switch (e / kPerEdge) {
-        case 0: px = {-0.5 + s * (w + 0.5), -0.5}; break;
-        case 1: px = {w, -0.5 + s * (h + 0.5)}; break;
-        case 2: px = {w - s * (w + 0.5), h}; break;
-        default: px = {-0.5, h - s * (h + 0.5)}; break;
+        case 0:
+          px = {-0.5 + s * (w + 0.5), -0.5};
+          break;
+        case 1:
+          px = {w, -0.5 + s * (h + 0.5)};
+          break;
+        case 2:
+          px = {w - s * (w + 0.5), h};
+          break;
+        default:
+          px = {-0.5, h - s * (h + 0.5)};
+          break;
       }
       const auto ray = calib::TryPixelToRay(camera, px);
       if (!ray || std::abs(ray->direction.dot(options.plane.normal)) < 1e-9) {
@@ -347,12 +351,17 @@ void LightField::Impl::BuildFootprints() {
   grid.assign(static_cast<size_t>(grid_nx) * grid_ny, {});
   for (size_t i = 0; i < boxes.size(); ++i) {
     if (boxes[i].isEmpty()) continue;
-    const int x0 = std::clamp(static_cast<int>((boxes[i].min().x() - grid_min.x()) / grid_cell), 0, grid_nx - 1);
-    const int x1 = std::clamp(static_cast<int>((boxes[i].max().x() - grid_min.x()) / grid_cell), 0, grid_nx - 1);
-    const int y0 = std::clamp(static_cast<int>((boxes[i].min().y() - grid_min.y()) / grid_cell), 0, grid_ny - 1);
-    const int y1 = std::clamp(static_cast<int>((boxes[i].max().y() - grid_min.y()) / grid_cell), 0, grid_ny - 1);
+    const int x0 = std::clamp(static_cast<int>((boxes[i].min().x() - grid_min.x()) / grid_cell), 0,
+                              grid_nx - 1);
+    const int x1 = std::clamp(static_cast<int>((boxes[i].max().x() - grid_min.x()) / grid_cell), 0,
+                              grid_nx - 1);
+    const int y0 = std::clamp(static_cast<int>((boxes[i].min().y() - grid_min.y()) / grid_cell), 0,
+                              grid_ny - 1);
+    const int y1 = std::clamp(static_cast<int>((boxes[i].max().y() - grid_min.y()) / grid_cell), 0,
+                              grid_ny - 1);
     for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) grid[static_cast<size_t>(y) * grid_nx + x].push_back(static_cast<int>(i));
+      for (int x = x0; x <= x1; ++x)
+        grid[static_cast<size_t>(y) * grid_nx + x].push_back(static_cast<int>(i));
     }
   }
   for (std::vector<int>& cell : grid) {
@@ -470,14 +479,13 @@ void LightField::Impl::RankOnPlane(const glc::Ray& ray, std::span<const int> can
 }
 
 void LightField::Impl::CountBatch(std::span<const scene::RaySample> out, int64_t fallbacks) const {
-  const auto unseen = std::count_if(out.begin(), out.end(),
-                                    [](const scene::RaySample& s) { return s.alpha == 0; });
+  const auto unseen =
+      std::count_if(out.begin(), out.end(), [](const scene::RaySample& s) { return s.alpha == 0; });
   if (unseen > 0) unseen_rays += unseen;
   if (fallbacks > 0) plane_fallbacks += fallbacks;
 }
 
-bool LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned,
-                              std::vector<Candidate>& chosen,
+bool LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& chosen,
                               std::vector<double>& weights) const {
   chosen.clear();
   weights.clear();
@@ -525,8 +533,8 @@ bool LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned,
       // a nearer surface would have been its hit): a short epipolar march.
       const bool have_hit = std::isfinite(t_first);
       const double t_min = have_hit ? (1 - kHitWindow) * t_first : 0.0;
-      const double t_max = have_hit ? (1 + kHitWindow) * t_first
-                                    : std::numeric_limits<double>::infinity();
+      const double t_max =
+          have_hit ? (1 + kHitWindow) * t_first : std::numeric_limits<double>::infinity();
       if (!IntersectDepth(ray, v, Get(pinned, 2 * v + 1), t_min, t_max, &t, &px)) continue;
       const Eigen::Vector3d p = ray.origin + t * d;
       ranked.push_back({v, AngleBetween(d, p - geometry[v].center), t, px});
@@ -589,7 +597,8 @@ LightField::LightField(const calib::Sequence& sequence, const LightFieldOptions&
   if (!options.plane.point.allFinite() || !options.plane.normal.allFinite()) {
     throw InputError("light field: plane: expected finite numbers");
   }
-  if (!(options.plane.normal.norm() > 1e-12)) throw InputError("light field: plane.normal: zero vector");
+  if (!(options.plane.normal.norm() > 1e-12))
+    throw InputError("light field: plane.normal: zero vector");
   if (sequence.views.empty()) throw InputError("light field: sequence has no views");
   impl_->sequence = sequence;
   impl_->options = options;
@@ -606,8 +615,8 @@ LightField::LightField(const calib::Sequence& sequence, const LightFieldOptions&
     calib::ValidateCamera(view.camera, "light field: " + where);
     const io::ImageHeader header = io::ReadImageHeader(view.image);
     if (header.width != view.camera.width || header.height != view.camera.height) {
-      throw InputError(view.image.string() + ": image is " + std::to_string(header.width) +
-                       "x" + std::to_string(header.height) + ", " + where + " camera is " +
+      throw InputError(view.image.string() + ": image is " + std::to_string(header.width) + "x" +
+                       std::to_string(header.height) + ", " + where + " camera is " +
                        std::to_string(view.camera.width) + "x" +
                        std::to_string(view.camera.height));
     }
@@ -690,7 +699,8 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
       segment_out[i] = impl_->Blend(pinned, chosen, weights);
     }
   }
-  RAYSPACE_CHECK(offset == out.size(), "spans hold " << offset << " of " << out.size() << " samples");
+  RAYSPACE_CHECK(offset == out.size(),
+                 "spans hold " << offset << " of " << out.size() << " samples");
   impl_->CountBatch(out, fallbacks);
 }
 
@@ -718,8 +728,8 @@ scene::RaySample LightField::Impl::Blend(Pinned& pinned, const std::vector<Candi
 // b of the segment each theta_v changes by at most the angle the ray direction
 // turns (at most the sum of the chords between consecutive unit directions,
 // times 1.001) plus the angle the plane points sweep as seen from C_v (at most
-// their path length over their distance to C_v, times 1.01). If these bounds, from a and b, separate the same
-// k views from all others, every ray in between blends exactly those: only they
+// their path length over their distance to C_v, times 1.01). If these bounds, from a and b,
+// separate the same k views from all others, every ray in between blends exactly those: only they
 // (and, for k > 1, the views that can be the (k+1)-th) are projected and weighed,
 // with Select's very expressions — the same bits as Select. Anchor rays (a, b)
 // are at most 16 pixels apart; where the bounds do not separate, the block is
@@ -733,8 +743,8 @@ void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
   thread_local std::vector<double> weights;
   thread_local std::vector<Eigen::Vector3d> points;
   thread_local std::vector<double> plane_t;
-  thread_local std::vector<int> lists;          // candidate list id, or kNoPlane
-  thread_local std::vector<int> anchor_first;   // per ray: its views in anchor_views, or -1
+  thread_local std::vector<int> lists;         // candidate list id, or kNoPlane
+  thread_local std::vector<int> anchor_first;  // per ray: its views in anchor_views, or -1
   // Prefix sums over the segment: path length of the plane points, bound on the
   // turn of the ray direction, rays without a plane point.
   thread_local std::vector<double> path_prefix, turn_prefix;
@@ -874,7 +884,7 @@ void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
     double best_upper = -std::numeric_limits<double>::infinity();
     double rest_lower = std::numeric_limits<double>::infinity();
     double rest_upper = std::numeric_limits<double>::infinity();  // min over the rest
-    thread_local std::vector<std::pair<double, int>> rest;  // (lower bound, view)
+    thread_local std::vector<std::pair<double, int>> rest;        // (lower bound, view)
     rest.clear();
     for (const EndView& e : ends) {
       const Eigen::Vector3d& c = geometry[e.view].center;
@@ -1030,7 +1040,11 @@ const LightFieldOptions& LightField::options() const { return impl_->options; }
 
 LightFieldStats LightField::Stats() const {
   std::lock_guard lock(impl_->mutex);
-  return {impl_->resident, impl_->peak, impl_->loads, impl_->hits, impl_->plane_fallbacks.load(),
+  return {impl_->resident,
+          impl_->peak,
+          impl_->loads,
+          impl_->hits,
+          impl_->plane_fallbacks.load(),
           impl_->unseen_rays.load()};
 }
 

@@ -20,8 +20,8 @@
 //       crossing of a discontinuity "curtain" (the ray's z matches neither
 //       side) is not a surface the view sees: the ray passes into space hidden
 //       from the view, and marching continues to the next crossing after the
-//       ray comes out in front of the surface again. The ray's surface is the nearest valid hit; views whose hit is
-//       farther (by more than 1% of their distance) see past something the ray
+//       ray comes out in front of the surface again. The ray's surface is the nearest valid hit;
+//       views whose hit is farther (by more than 1% of their distance) see past something the ray
 //       meets and are dropped (occlusion handled by each view's own depth).
 //       Speed: the first view (in pre-rank order) with a valid hit marches the
 //       whole depth range; the others only t in [0.95, 1.05] t_first (the
@@ -76,15 +76,15 @@ enum class DepthProxy {
 };
 
 struct LightFieldOptions {
-  int views = 2;                          // k >= 1: views blended per ray
+  int views = 2;  // k >= 1: views blended per ray
   DepthProxy proxy = DepthProxy::kPlane;
-  glc::Plane plane = glc::PlaneAtZ(0);    // kPlane (and candidate pre-selection)
+  glc::Plane plane = glc::PlaneAtZ(0);  // kPlane (and candidate pre-selection)
   // kDepthMaps: a ray that no view's depth map answers (unknown pixels of
   // estimated, incomplete depth maps) is intersected with the plane instead of
   // coming out transparent. Off for exact depth maps: there, no answer means
   // the ray sees nothing (sky).
   bool plane_fallback = false;
-  size_t cache_bytes = size_t{512} << 20; // LRU budget for decoded images (> 0)
+  size_t cache_bytes = size_t{512} << 20;  // LRU budget for decoded images (> 0)
 };
 
 struct LightFieldStats {

@@ -39,10 +39,9 @@ Fragment ResolveFragment(const Layout& layout, size_t index, const calib::Sequen
       throw InputError(field + ": unknown view \"" + id + "\" (the sequence " +
                        layout.sequence.string() + " has " + std::to_string(sequence.views.size()) +
                        " views" +
-                       (sequence.views.empty()
-                            ? std::string()
-                            : ", ids \"" + sequence.views.front().id + "\" .. \"" +
-                                  sequence.views.back().id + "\"") +
+                       (sequence.views.empty() ? std::string()
+                                               : ", ids \"" + sequence.views.front().id +
+                                                     "\" .. \"" + sequence.views.back().id + "\"") +
                        ")");
     }
     return view;
@@ -93,9 +92,8 @@ Fragment ResolveFragment(const Layout& layout, size_t index, const calib::Sequen
         }
         return ray;
       };
-      const std::array<Eigen::Vector2d, 3> pixels = {Eigen::Vector2d(0, 0),
-                                                     Eigen::Vector2d(w - 1, 0),
-                                                     Eigen::Vector2d(0, h - 1)};
+      const std::array<Eigen::Vector2d, 3> pixels = {
+          Eigen::Vector2d(0, 0), Eigen::Vector2d(w - 1, 0), Eigen::Vector2d(0, h - 1)};
       for (int g = 0; g < 3; ++g) {
         const glc::Ray ray = world_ray(pixels[g]);
         fragment.generators[g] = {pixels[g], ray.origin, ray.direction};

@@ -12,19 +12,26 @@ namespace rayspace::mosaic {
 
 std::string_view ToString(FragmentKind kind) {
   switch (kind) {
-    case FragmentKind::kView: return "view";
-    case FragmentKind::kPushbroom: return "pushbroom";
-    case FragmentKind::kXslit: return "xslit";
-    case FragmentKind::kGlc: return "glc";
+    case FragmentKind::kView:
+      return "view";
+    case FragmentKind::kPushbroom:
+      return "pushbroom";
+    case FragmentKind::kXslit:
+      return "xslit";
+    case FragmentKind::kGlc:
+      return "glc";
   }
   return "?";
 }
 
 std::string_view ToString(ProxyChoice proxy) {
   switch (proxy) {
-    case ProxyChoice::kAuto: return "auto";
-    case ProxyChoice::kDepthMaps: return "depth_maps";
-    case ProxyChoice::kPlane: return "plane";
+    case ProxyChoice::kAuto:
+      return "auto";
+    case ProxyChoice::kDepthMaps:
+      return "depth_maps";
+    case ProxyChoice::kPlane:
+      return "plane";
   }
   return "?";
 }
@@ -54,10 +61,9 @@ void ValidateLayout(const Layout& layout) {
                         ((int64_t{layout.height} + layout.cell_px - 1) / layout.cell_px);
   if (cells > limits::kMaxMeshCells) {
     throw InputError(top + "mesh.cell_px: " + std::to_string(layout.cell_px) + " gives " +
-                     std::to_string(cells) + " mesh cells for the " +
-                     std::to_string(layout.width) + " x " + std::to_string(layout.height) +
-                     " output, more than " + std::to_string(limits::kMaxMeshCells) +
-                     "; use larger cells");
+                     std::to_string(cells) + " mesh cells for the " + std::to_string(layout.width) +
+                     " x " + std::to_string(layout.height) + " output, more than " +
+                     std::to_string(limits::kMaxMeshCells) + "; use larger cells");
   }
   if (layout.supersampling < 1 || layout.supersampling > 16) {
     throw InputError(top + "supersampling: must be in 1..16, got " +
@@ -71,7 +77,8 @@ void ValidateLayout(const Layout& layout) {
     if (!plane->point.allFinite() || !plane->normal.allFinite()) {
       throw InputError(top + "radiance.plane: non-finite number");
     }
-    if (!(plane->normal.norm() > 1e-12)) throw InputError(top + "radiance.plane.normal: zero vector");
+    if (!(plane->normal.norm() > 1e-12))
+      throw InputError(top + "radiance.plane.normal: zero vector");
   }
   if (!(layout.uncovered_rgb.minCoeff() >= 0 && layout.uncovered_rgb.maxCoeff() <= 1)) {
     throw InputError(top + "uncovered: colour components must be in [0, 1]");
@@ -142,7 +149,8 @@ void ValidateLayout(const Layout& layout) {
       if (PolygonSelfIntersects(f.crop)) {
         throw InputError(cw + ": the polygon crosses itself");
       }
-      if (std::abs(PolygonArea(f.crop)) < 1e-9) throw InputError(cw + ": the polygon has zero area");
+      if (std::abs(PolygonArea(f.crop)) < 1e-9)
+        throw InputError(cw + ": the polygon has zero area");
     }
   }
 }

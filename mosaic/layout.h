@@ -63,25 +63,25 @@ enum class FragmentKind {
 std::string_view ToString(FragmentKind kind);  // "view", "pushbroom", "xslit", "glc"
 
 struct GlcGenerator {
-  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();      // fragment pixels
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();     // world
-  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ(); // world, not necessarily unit
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();       // fragment pixels
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();      // world
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // world, not necessarily unit
 };
 
 struct FragmentSpec {
   std::string name;
   FragmentKind kind = FragmentKind::kView;
-  std::string view;                   // kView: view id
-  std::string from_view, to_view;     // kPushbroom, kXslit: flight segment between view centres
-  double focal_px = 0;                // kPushbroom, kXslit: across-track focal; 0 = from_view's fy
-  double second_slit_distance = 0;    // kXslit: metres along from_view's optical axis (!= 0)
-  int width = 0, height = 0;          // kPushbroom, kXslit, kGlc: fragment size (kView: the camera's)
+  std::string view;                 // kView: view id
+  std::string from_view, to_view;   // kPushbroom, kXslit: flight segment between view centres
+  double focal_px = 0;              // kPushbroom, kXslit: across-track focal; 0 = from_view's fy
+  double second_slit_distance = 0;  // kXslit: metres along from_view's optical axis (!= 0)
+  int width = 0, height = 0;        // kPushbroom, kXslit, kGlc: fragment size (kView: the camera's)
   std::array<GlcGenerator, 3> generators;  // kGlc
-  std::vector<Eigen::Vector2d> crop;  // polygon in fragment pixels; empty = whole fragment
+  std::vector<Eigen::Vector2d> crop;       // polygon in fragment pixels; empty = whole fragment
   Eigen::Affine2d output_from_fragment = Eigen::Affine2d::Identity();
 };
 
-struct FrameSpec {                    // an explicit mosaic TwoPlaneFrame
+struct FrameSpec {                                     // an explicit mosaic TwoPlaneFrame
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();    // world, on the uv plane
   Eigen::Vector3d normal = -Eigen::Vector3d::UnitZ();  // frame z: from uv plane towards st plane
   double spacing = 1;                                  // world distance between the planes (> 0)
@@ -100,14 +100,14 @@ struct RadianceSpec {
 };
 
 struct Layout {
-  std::filesystem::path sequence;    // absolute after LoadLayout
-  int width = 0, height = 0;         // output pixels
-  int cell_px = 16;                  // mesh cell size in pixels (speed/accuracy knob)
-  std::optional<FrameSpec> frame;    // none: chosen from the rays (see mosaic_frame.h)
+  std::filesystem::path sequence;  // absolute after LoadLayout
+  int width = 0, height = 0;       // output pixels
+  int cell_px = 16;                // mesh cell size in pixels (speed/accuracy knob)
+  std::optional<FrameSpec> frame;  // none: chosen from the rays (see mosaic_frame.h)
   RadianceSpec radiance;
   bool uncovered_transparent = true;  // else opaque uncovered_rgb
   Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();
-  int supersampling = 1;             // per axis, 1..16
+  int supersampling = 1;  // per axis, 1..16
   std::vector<FragmentSpec> fragments;
   // Names the layout in errors ("layouts/demo.json"); set by LoadLayout.
   std::string where = "layout";

@@ -50,7 +50,8 @@ bool GeneratorsMeet(const std::array<GlcGenerator, 3>& generators) {
     b += projector * g.origin;
     scale = std::max(scale, g.origin.norm());
   }
-  for (const auto& g : generators) scale = std::max(scale, (g.origin - generators[0].origin).norm());
+  for (const auto& g : generators)
+    scale = std::max(scale, (g.origin - generators[0].origin).norm());
   const Eigen::Vector3d point = a.completeOrthogonalDecomposition().solve(b);
   for (const auto& g : generators) {
     const Eigen::Vector3d d = g.direction.normalized();
@@ -122,16 +123,16 @@ glc::TwoPlaneFrame ChooseFrame(const Layout& layout, const std::vector<Fragment>
 
   glc::TwoPlaneFrame frame;
   if (layout.frame) {
-    frame = glc::MakeTwoPlaneFrame(layout.frame->normal, layout.frame->origin,
-                                   layout.frame->spacing);
+    frame =
+        glc::MakeTwoPlaneFrame(layout.frame->normal, layout.frame->origin, layout.frame->spacing);
   } else {
     Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
     double weight_sum = 0;
     Eigen::Vector3d origin_sum = Eigen::Vector3d::Zero();
     for (size_t i = 0; i < fragments.size(); ++i) {
       const Fragment& f = fragments[i];
-      const double area = std::abs(f.output_from_fragment.linear().determinant() *
-                                   PolygonArea(f.crop));
+      const double area =
+          std::abs(f.output_from_fragment.linear().determinant() * PolygonArea(f.crop));
       const double weight = area > 0 ? area : 1.0;
       normal_sum += weight * PreferredNormal(f);
       weight_sum += weight;
@@ -171,8 +172,8 @@ glc::TwoPlaneFrame ChooseFrame(const Layout& layout, const std::vector<Fragment>
         std::ostringstream message;
         message << layout.where << ": fragments[" << i << "]: a ray of this fragment makes "
                 << std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi
-                << " degrees with the mosaic frame's normal (" << normal.transpose()
-                << "; at most " << kMaxRayAngleDeg
+                << " degrees with the mosaic frame's normal (" << normal.transpose() << "; at most "
+                << kMaxRayAngleDeg
                 << " allowed): its rays cannot share one two-plane frame with the others";
         throw InputError(message.str());
       }

@@ -11,8 +11,10 @@ namespace {
 constexpr double kPolygonEps = 1e-9;
 
 bool OnSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return std::min(a.x(), b.x()) - kPolygonEps <= p.x() && p.x() <= std::max(a.x(), b.x()) + kPolygonEps &&
-         std::min(a.y(), b.y()) - kPolygonEps <= p.y() && p.y() <= std::max(a.y(), b.y()) + kPolygonEps;
+  return std::min(a.x(), b.x()) - kPolygonEps <= p.x() &&
+         p.x() <= std::max(a.x(), b.x()) + kPolygonEps &&
+         std::min(a.y(), b.y()) - kPolygonEps <= p.y() &&
+         p.y() <= std::max(a.y(), b.y()) + kPolygonEps;
 }
 
 bool SegmentsIntersect(const Eigen::Vector2d& p1, const Eigen::Vector2d& p2,
@@ -63,7 +65,6 @@ double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
   const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
   return (a + t * ab - p).norm();
 }
-
 
 double PolygonArea(const std::vector<Eigen::Vector2d>& polygon) {
   double twice = 0;

@@ -9,10 +9,10 @@
 
 #include "base/error.h"
 #include "calib/sequence.h"
-#include "mosaic/ray_blending.h"
 #include "mosaic/fragment.h"
-#include "mosaic/mosaic_frame.h"
 #include "mosaic/layout.h"
+#include "mosaic/mosaic_frame.h"
+#include "mosaic/ray_blending.h"
 
 namespace rayspace::mosaic {
 
@@ -150,8 +150,8 @@ struct MeshBuilder::Impl {
       if (failed[k]) {
         const Eigen::Vector2d p = fragment_from_output * mesh.positions[covered[k]];
         std::ostringstream message;
-        message << FragmentWhere(f) << ": the ray at fragment pixel (" << p.x() << ", "
-                << p.y() << ") has no two-plane coordinates in the mosaic frame (parallel "
+        message << FragmentWhere(f) << ": the ray at fragment pixel (" << p.x() << ", " << p.y()
+                << ") has no two-plane coordinates in the mosaic frame (parallel "
                 << "to its planes, or outside the lens model)";
         throw InputError(message.str());
       }

@@ -38,8 +38,8 @@
 #pragma once
 
 #include <array>
-#include <memory>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -57,31 +57,31 @@ namespace rayspace::mosaic {
 
 struct Layout;  // mosaic/layout.h
 
-struct VertexRay {               // the generator ray attached to one mesh vertex
+struct VertexRay {                                 // the generator ray attached to one mesh vertex
   Eigen::Vector4d stuv = Eigen::Vector4d::Zero();  // (s,t,u,v) in RayMesh::frame
-  bool covered = false;          // false: no fragment covers this vertex
-  int single_fragment = -1;      // >= 0: exactly one fragment contributes (weight 1)
+  bool covered = false;                            // false: no fragment covers this vertex
+  int single_fragment = -1;  // >= 0: exactly one fragment contributes (weight 1)
 };
 
 // What a fragment is, as far as rendering needs to know.
 struct MeshFragmentInfo {
   std::string name;
-  int view_index = -1;  // >= 0: a source view of the sequence (copy path possible)
+  int view_index = -1;   // >= 0: a source view of the sequence (copy path possible)
   calib::Camera camera;  // view_index >= 0: that view's camera
   Eigen::Affine2d output_from_fragment = Eigen::Affine2d::Identity();  // placement
 };
 
 struct RayMesh {
-  int width = 0, height = 0;     // output image, pixels
-  glc::TwoPlaneFrame frame;      // ONE frame for the whole mosaic (C0 along shared edges)
-  std::vector<Eigen::Vector2d> positions;      // vertex positions in output pixels
-  std::vector<VertexRay> vertices;             // same indexing as positions
-  std::vector<std::array<int, 3>> triangles;   // vertex indices, see the file comment
+  int width = 0, height = 0;               // output image, pixels
+  glc::TwoPlaneFrame frame;                // ONE frame for the whole mosaic (C0 along shared edges)
+  std::vector<Eigen::Vector2d> positions;  // vertex positions in output pixels
+  std::vector<VertexRay> vertices;         // same indexing as positions
+  std::vector<std::array<int, 3>> triangles;  // vertex indices, see the file comment
   // Grid: cells_x * cells_y cells of cell_px pixels (the last row/column may be
   // smaller), (cells_x + 1) * (cells_y + 1) vertices, row-major.
   int cell_px = 0;
   int cells_x = 0, cells_y = 0;
-  std::vector<MeshFragmentInfo> fragments;     // layout order
+  std::vector<MeshFragmentInfo> fragments;  // layout order
 };
 
 // Vertex index of grid vertex (i, j), 0 <= i <= cells_x, 0 <= j <= cells_y.
@@ -112,9 +112,9 @@ int TriangleAt(const RayMesh& mesh, double x, double y);
 int CopyFragment(const RayMesh& mesh, int triangle);
 
 struct MeshStats {
-  int64_t ray_evaluations = 0;   // fragment rays computed at vertices (cached ones not counted)
-  int64_t blended_vertices = 0;  // vertices covered by >= 2 fragments (last update)
-  int64_t covered_vertices = 0;  // (last update)
+  int64_t ray_evaluations = 0;     // fragment rays computed at vertices (cached ones not counted)
+  int64_t blended_vertices = 0;    // vertices covered by >= 2 fragments (last update)
+  int64_t covered_vertices = 0;    // (last update)
   int64_t reblended_vertices = 0;  // vertices re-blended by the last update
 };
 

@@ -30,8 +30,7 @@ Eigen::Matrix<T, 3, 1> PointAtDepth(const Eigen::Vector4d& stuv, const T& z) {
 struct PlaneDepthResidual {
   template <typename T>
   bool operator()(const T* plane, T* residual) const {
-    const T denominator =
-        T(1) - plane[0] * T(stuv[0] - stuv[2]) - plane[1] * T(stuv[1] - stuv[3]);
+    const T denominator = T(1) - plane[0] * T(stuv[0] - stuv[2]) - plane[1] * T(stuv[1] - stuv[3]);
     const T z = (plane[2] + plane[0] * T(stuv[2]) + plane[1] * T(stuv[3])) / denominator;
     residual[0] = (z - T(scene_z)) / T(scale);
     return true;
@@ -53,8 +52,7 @@ struct BilinearDepthResidual {
     residual[0] = (z - T(scene_z)) / T(scale);
     return true;
   }
-  static ceres::CostFunction* Create(const std::array<double, 4>& b, double scene_z,
-                                     double scale) {
+  static ceres::CostFunction* Create(const std::array<double, 4>& b, double scene_z, double scale) {
     return new ceres::AutoDiffCostFunction<BilinearDepthResidual, 1, 1, 1, 1, 1>(
         new BilinearDepthResidual{b, scene_z, scale});
   }
@@ -126,8 +124,8 @@ struct FitData {
   const RayMesh& mesh;
   std::span<const std::optional<double>> scene_depths;
   double reference_z;
-  double min_gap;        // sampling depths stay this far beyond z_ref
-  double median_scale;   // median of z* - z_ref
+  double min_gap;       // sampling depths stay this far beyond z_ref
+  double median_scale;  // median of z* - z_ref
   std::vector<int> data_vertices;
 
   double Scale(int vertex) const {
@@ -137,9 +135,9 @@ struct FitData {
     std::vector<double> errors;
     errors.reserve(data_vertices.size());
     for (const int v : data_vertices) {
-      errors.push_back(std::abs(depths[static_cast<size_t>(v)] -
-                                *scene_depths[static_cast<size_t>(v)]) /
-                       Scale(v));
+      errors.push_back(
+          std::abs(depths[static_cast<size_t>(v)] - *scene_depths[static_cast<size_t>(v)]) /
+          Scale(v));
     }
     return Median(std::move(errors));
   }
@@ -147,7 +145,8 @@ struct FitData {
 
 std::vector<double> FitSinglePlane(const FitData& data, const SamplingOptions& options) {
   std::vector<double> scene_z;
-  for (const int v : data.data_vertices) scene_z.push_back(*data.scene_depths[static_cast<size_t>(v)]);
+  for (const int v : data.data_vertices)
+    scene_z.push_back(*data.scene_depths[static_cast<size_t>(v)]);
   std::array<double, 3> plane = {0.0, 0.0, Median(scene_z)};
   ceres::Problem problem;
   for (const int v : data.data_vertices) {
@@ -176,8 +175,10 @@ std::vector<double> FitCoarseGrid(const FitData& data, const std::vector<double>
   const RayMesh& mesh = data.mesh;
   const int long_side = std::max(mesh.width, mesh.height);
   const int cells_long = std::max(1, options.coarse_cells);
-  const int gx = std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.width) / long_side)));
-  const int gy = std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.height) / long_side)));
+  const int gx =
+      std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.width) / long_side)));
+  const int gy =
+      std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.height) / long_side)));
   const double cell_w = mesh.width / double(gx), cell_h = mesh.height / double(gy);
   const double start_depth = Median(start);
   std::vector<double> controls(static_cast<size_t>((gx + 1) * (gy + 1)), start_depth);
@@ -190,7 +191,8 @@ std::vector<double> FitCoarseGrid(const FitData& data, const std::vector<double>
   auto cell_of = [&](const Eigen::Vector2d& p) {
     const double fx = std::clamp((p.x() + 0.5) / cell_w, 0.0, double(gx));
     const double fy = std::clamp((p.y() + 0.5) / cell_h, 0.0, double(gy));
-    const int i = std::min(static_cast<int>(fx), gx - 1), j = std::min(static_cast<int>(fy), gy - 1);
+    const int i = std::min(static_cast<int>(fx), gx - 1),
+              j = std::min(static_cast<int>(fy), gy - 1);
     const double dx = fx - i, dy = fy - j;
     return Cell{i, j, {(1 - dx) * (1 - dy), dx * (1 - dy), (1 - dx) * dy, dx * dy}};
   };
@@ -198,16 +200,16 @@ std::vector<double> FitCoarseGrid(const FitData& data, const std::vector<double>
   ceres::Problem problem;
   for (const int v : data.data_vertices) {
     const Cell c = cell_of(mesh.positions[static_cast<size_t>(v)]);
-    problem.AddResidualBlock(
-        BilinearDepthResidual::Create(c.b, *data.scene_depths[static_cast<size_t>(v)],
-                                      data.Scale(v)),
-        new ceres::HuberLoss(options.huber_delta), control(c.i, c.j), control(c.i + 1, c.j),
-        control(c.i, c.j + 1), control(c.i + 1, c.j + 1));
+    problem.AddResidualBlock(BilinearDepthResidual::Create(
+                                 c.b, *data.scene_depths[static_cast<size_t>(v)], data.Scale(v)),
+                             new ceres::HuberLoss(options.huber_delta), control(c.i, c.j),
+                             control(c.i + 1, c.j), control(c.i, c.j + 1),
+                             control(c.i + 1, c.j + 1));
   }
   for (int j = 0; j <= gy; ++j) {
     for (int i = 0; i <= gx; ++i) {
-      problem.AddResidualBlock(DepthResidual::Create(start_depth, data.median_scale, 1e-3),
-                               nullptr, control(i, j));
+      problem.AddResidualBlock(DepthResidual::Create(start_depth, data.median_scale, 1e-3), nullptr,
+                               control(i, j));
       if (i < gx) {
         problem.AddResidualBlock(SmoothnessResidual::Create(data.median_scale, options.smoothness),
                                  nullptr, control(i, j), control(i + 1, j));
@@ -240,8 +242,9 @@ std::vector<double> FitPerVertex(const FitData& data, const std::vector<double>&
     if (!mesh.vertices[v].covered) continue;
     const auto& scene_z = data.scene_depths[v];
     if (scene_z) {
-      problem.AddResidualBlock(DepthResidual::Create(*scene_z, data.Scale(static_cast<int>(v)), 1.0),
-                               new ceres::HuberLoss(options.huber_delta), &depths[v]);
+      problem.AddResidualBlock(
+          DepthResidual::Create(*scene_z, data.Scale(static_cast<int>(v)), 1.0),
+          new ceres::HuberLoss(options.huber_delta), &depths[v]);
     }
     problem.AddResidualBlock(DepthResidual::Create(start[v], data.median_scale, 1e-3), nullptr,
                              &depths[v]);
@@ -270,8 +273,10 @@ std::vector<double> FitPerVertex(const FitData& data, const std::vector<double>&
 int CoarseGridParameters(const RayMesh& mesh, const SamplingOptions& options) {
   const int long_side = std::max(mesh.width, mesh.height);
   const int cells_long = std::max(1, options.coarse_cells);
-  const int gx = std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.width) / long_side)));
-  const int gy = std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.height) / long_side)));
+  const int gx =
+      std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.width) / long_side)));
+  const int gy =
+      std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.height) / long_side)));
   return (gx + 1) * (gy + 1);
 }
 
@@ -279,9 +284,12 @@ int CoarseGridParameters(const RayMesh& mesh, const SamplingOptions& options) {
 
 std::string_view ToString(SamplingModel model) {
   switch (model) {
-    case SamplingModel::kSinglePlane: return "single_plane";
-    case SamplingModel::kCoarseGrid: return "coarse_grid";
-    case SamplingModel::kPerVertex: return "per_vertex";
+    case SamplingModel::kSinglePlane:
+      return "single_plane";
+    case SamplingModel::kCoarseGrid:
+      return "coarse_grid";
+    case SamplingModel::kPerVertex:
+      return "per_vertex";
   }
   return "unknown";
 }

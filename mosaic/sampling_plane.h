@@ -72,20 +72,20 @@ struct SamplingOptions {
   // A model is accepted when the median relative depth error |z_i - z*_i| /
   // (z*_i - z_ref) over vertices with a scene depth is at most this.
   double tolerance = 0.02;
-  double huber_delta = 0.05;      // relative depth error where the loss turns linear
-  double smoothness = 0.1;        // weight of neighbour differences (relative depth units)
-  int coarse_cells = 4;           // coarse grid: cells along the longer image side
+  double huber_delta = 0.05;  // relative depth error where the loss turns linear
+  double smoothness = 0.1;    // weight of neighbour differences (relative depth units)
+  int coarse_cells = 4;       // coarse grid: cells along the longer image side
   std::optional<SamplingModel> force_model;  // skip the selection
-  int threads = 1;                // Ceres threads
+  int threads = 1;                           // Ceres threads
 };
 
 struct SamplingFit {
   SamplingModel model = SamplingModel::kSinglePlane;
-  int parameters = 0;                 // depths fitted by the chosen model
+  int parameters = 0;  // depths fitted by the chosen model
   double reference_z = 0;
-  double median_relative_error = 0;   // of the chosen model (see tolerance)
-  std::vector<double> depths;         // z_i per vertex (frame coordinates)
-  SamplingWeights weights;            // w_i = z_i - z_ref per vertex
+  double median_relative_error = 0;  // of the chosen model (see tolerance)
+  std::vector<double> depths;        // z_i per vertex (frame coordinates)
+  SamplingWeights weights;           // w_i = z_i - z_ref per vertex
   // What each model tried reached, in order (single plane first).
   struct Trial {
     SamplingModel model;

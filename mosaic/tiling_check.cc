@@ -8,9 +8,9 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <utility>
 #include <string>
 #include <unordered_map>
+#include <utility>
 
 #include "base/error.h"
 #include "glc/adjacency.h"
@@ -19,7 +19,6 @@
 
 namespace rayspace::mosaic {
 namespace {
-
 
 // The plane of an EPI triangle's rays, in frame coordinates (uv plane z = 0, st
 // plane z = 1): through the centroid of the six plane crossings, normal = their
@@ -46,7 +45,8 @@ RayPlane FitRayPlane(const std::array<Eigen::Vector4d, 3>& rays) {
     plane.scale = std::max(plane.scale, p.norm());
   }
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (const Eigen::Vector3d& p : points) scatter += (p - plane.point) * (p - plane.point).transpose();
+  for (const Eigen::Vector3d& p : points)
+    scatter += (p - plane.point) * (p - plane.point).transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(scatter);
   plane.normal = solver.eigenvectors().col(0);  // smallest eigenvalue first
   return plane;
@@ -73,8 +73,8 @@ bool Compatible(const glc::TwoPlaneFrame& frame, glc::GlcType a, const Eigen::Ve
                 glc::GlcType b, const Eigen::Vector3d& singular_b) {
   if (a == b && a == glc::GlcType::kPinhole) {
     const Eigen::Vector3d origin = frame.world_from_frame.translation();
-    const double scale = std::max({frame.spacing, (singular_a - origin).norm(),
-                                   (singular_b - origin).norm()});
+    const double scale =
+        std::max({frame.spacing, (singular_a - origin).norm(), (singular_b - origin).norm()});
     return (singular_a - singular_b).norm() <= 1e-6 * scale;
   }
   if (a == b && a == glc::GlcType::kOrthographic) {
@@ -99,7 +99,7 @@ TilingReport CheckTiling(const RayMesh& mesh) {
   std::vector<std::string_view> decisions(n);
   std::vector<char> covered(n, 0);
   std::vector<Eigen::Vector3d> singular(n, Eigen::Vector3d::Zero());  // centre or direction
-  std::vector<RayPlane> epi_planes(n);  // EPI triangles only
+  std::vector<RayPlane> epi_planes(n);                                // EPI triangles only
   auto rays_of = [&](size_t i) {
     const auto& tri = mesh.triangles[i];
     return std::array<Eigen::Vector4d, 3>{mesh.vertices[tri[0]].stuv, mesh.vertices[tri[1]].stuv,

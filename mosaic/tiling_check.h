@@ -30,10 +30,10 @@
 #pragma once
 
 #include <array>
-#include <optional>
-#include <string_view>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -56,7 +56,7 @@ struct TilingViolation {
 
 // A triangle and how clearly its type was decided (glc::ClassificationMargin).
 struct TriangleMargin {
-  int triangle = -1;                                // index into RayMesh::triangles
+  int triangle = -1;  // index into RayMesh::triangles
   glc::GlcType type{};
   double margin = 0;                                // >= 1; near 1: on a type boundary
   std::string_view decision;                        // the closest decision (the boundary)
@@ -73,9 +73,9 @@ struct TilingReport {
   std::array<int64_t, kGlcTypeCount> counts{};  // covered triangles per type (index = enum value)
   int64_t covered_triangles = 0;
   int64_t uncovered_triangles = 0;
-  std::vector<int> unclassified;                // covered triangles that are no GLC (collinear rays)
-  int64_t checked_edges = 0;                    // shared edges between classified triangles
-  int64_t torn_edges = 0;                       // shared edges whose end rays differ (not C0)
+  std::vector<int> unclassified;  // covered triangles that are no GLC (collinear rays)
+  int64_t checked_edges = 0;      // shared edges between classified triangles
+  int64_t torn_edges = 0;         // shared edges whose end rays differ (not C0)
   std::vector<TilingViolation> violations;
   // Per triangle: glc::ClassificationMargin of its classification (infinity for
   // uncovered or unclassified triangles).

@@ -14,8 +14,8 @@ int64_t CountCopyTriangles(const mosaic::RayMesh& mesh) {
   return count;
 }
 
-const PinnedViewImage* PinnedFragments::Get(const mosaic::RayMesh& mesh,
-                                            const ViewSampler& sampler, int fragment) {
+const PinnedViewImage* PinnedFragments::Get(const mosaic::RayMesh& mesh, const ViewSampler& sampler,
+                                            int fragment) {
   const std::optional<PinnedViewImage>* pinned = nullptr;
   for (const auto& [f, held] : images_) {
     if (f == fragment) pinned = &held;

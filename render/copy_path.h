@@ -28,8 +28,7 @@ class PinnedFragments {
  public:
   // The image of `fragment`'s view, pinned on first use; null if the sampler
   // cannot pin it (the caller then uses SampleView).
-  const PinnedViewImage* Get(const mosaic::RayMesh& mesh, const ViewSampler& sampler,
-                             int fragment);
+  const PinnedViewImage* Get(const mosaic::RayMesh& mesh, const ViewSampler& sampler, int fragment);
   void Clear() { images_.clear(); }
 
  private:

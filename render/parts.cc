@@ -68,12 +68,12 @@ Range PartRange(const Part& part, int total) {
 
 Band PartBand(const PartInfo& info, int height) {
   if (info.part.count > height) {
-    throw InputError("--part " + ToString(info.part) + ": the image has " +
-                     std::to_string(height) + " rows, so at most " + std::to_string(height) +
-                     " parts");
+    throw InputError("--part " + ToString(info.part) + ": the image has " + std::to_string(height) +
+                     " rows, so at most " + std::to_string(height) + " parts");
   }
   const Range rows = PartRange(info.part, height);
-  return Band{rows.begin, rows.end,
+  return Band{rows.begin,
+              rows.end,
               {{kPartAttribute, ToString(info.part)},
                {kSourceAttribute, info.source},
                {kSettingsAttribute, info.settings}}};
@@ -122,7 +122,8 @@ PartHeader ReadPartHeader(const std::filesystem::path& file) {
   header.info.source = spec.get_string_attribute(kSourceAttribute);
   header.info.settings = spec.get_string_attribute(kSettingsAttribute);
   if (header.info.source.empty() || header.info.settings.empty()) {
-    throw InputError(name + ": " + (header.info.source.empty() ? kSourceAttribute : kSettingsAttribute) +
+    throw InputError(name + ": " +
+                     (header.info.source.empty() ? kSourceAttribute : kSettingsAttribute) +
                      ": missing");
   }
   if (spec.nchannels != 4 || spec.format != OIIO::TypeDesc::FLOAT) {
@@ -139,8 +140,7 @@ PartHeader ReadPartHeader(const std::filesystem::path& file) {
   const Range expected = PartRange(*part, spec.full_height);
   if (header.rows.begin != expected.begin || header.rows.end != expected.end) {
     throw InputError(name + ": data window rows " + Rows(header.rows) + ", but part " + part_text +
-                     " of " + std::to_string(spec.full_height) + " rows is rows " +
-                     Rows(expected));
+                     " of " + std::to_string(spec.full_height) + " rows is rows " + Rows(expected));
   }
   return header;
 }
@@ -199,8 +199,8 @@ PartHeader MergeParts(const std::vector<std::filesystem::path>& parts,
       for (const auto& [index, header] : by_index) {
         given += (given.empty() ? "" : ", ") + ToString(header->info.part);
       }
-      throw InputError("merge: part " + ToString(Part{k, count}) + " is missing (given: " +
-                       given + ")");
+      throw InputError("merge: part " + ToString(Part{k, count}) + " is missing (given: " + given +
+                       ")");
     }
   }
 

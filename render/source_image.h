@@ -24,8 +24,7 @@ namespace rayspace::render {
 // 3 * width bytes) at pixel (x, y), centre of the top-left pixel at (0,0),
 // clamped to the border pixels; channels in [0, 1]. The one formula behind
 // LightField::SampleView, LightField::Sample and the tiler's copy path.
-inline Eigen::Vector3f BilinearRgb8(const uint8_t* rgb, int width, int height, double x,
-                                    double y) {
+inline Eigen::Vector3f BilinearRgb8(const uint8_t* rgb, int width, int height, double x, double y) {
   x = std::clamp(x, 0.0, static_cast<double>(width - 1));
   y = std::clamp(y, 0.0, static_cast<double>(height - 1));
   const int x0 = std::min(static_cast<int>(x), width - 2 < 0 ? 0 : width - 2);
@@ -36,8 +35,7 @@ inline Eigen::Vector3f BilinearRgb8(const uint8_t* rgb, int width, int height, d
   const uint8_t* p10 = rgb + (static_cast<size_t>(y0) * width + x1) * 3;
   const uint8_t* p01 = rgb + (static_cast<size_t>(y1) * width + x0) * 3;
   const uint8_t* p11 = rgb + (static_cast<size_t>(y1) * width + x1) * 3;
-  const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay,
-              w11 = ax * ay;
+  const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay, w11 = ax * ay;
   constexpr float kScale = 1.0f / 255.0f;
   Eigen::Vector3f c;
   for (int ch = 0; ch < 3; ++ch) {

@@ -12,10 +12,14 @@ namespace {
 
 OIIO::TypeDesc OiioType(io::PixelType type) {
   switch (type) {
-    case io::PixelType::kUint8: return OIIO::TypeDesc::UINT8;
-    case io::PixelType::kUint16: return OIIO::TypeDesc::UINT16;
-    case io::PixelType::kHalf: return OIIO::TypeDesc::HALF;
-    case io::PixelType::kFloat: return OIIO::TypeDesc::FLOAT;
+    case io::PixelType::kUint8:
+      return OIIO::TypeDesc::UINT8;
+    case io::PixelType::kUint16:
+      return OIIO::TypeDesc::UINT16;
+    case io::PixelType::kHalf:
+      return OIIO::TypeDesc::HALF;
+    case io::PixelType::kFloat:
+      return OIIO::TypeDesc::FLOAT;
   }
   return OIIO::TypeDesc::FLOAT;
 }
@@ -78,16 +82,15 @@ void StripWriter::Open(const std::filesystem::path& temporary, const std::string
 void StripWriter::Write(int y_begin, int y_end, const cv::Mat& rows) {
   const cv::Mat contiguous = rows.isContinuous() ? rows : rows.clone();
   if (!impl_->output) {
-    RAYSPACE_CHECK(y_begin == impl_->next_row && rows.rows == y_end - y_begin,
-                   ".npy strips in order: rows " << y_begin << ".." << y_end << " after "
-                                                 << impl_->next_row);
+    RAYSPACE_CHECK(
+        y_begin == impl_->next_row && rows.rows == y_end - y_begin,
+        ".npy strips in order: rows " << y_begin << ".." << y_end << " after " << impl_->next_row);
     io::WriteNpyRows(impl_->npy, contiguous);
     if (!impl_->npy) throw InputError(impl_->name + ": cannot write .npy (write failed)");
     impl_->next_row = y_end;
     return;
   }
-  if (!impl_->output->write_scanlines(y_begin, y_end, 0, OIIO::TypeDesc::FLOAT,
-                                      contiguous.data)) {
+  if (!impl_->output->write_scanlines(y_begin, y_end, 0, OIIO::TypeDesc::FLOAT, contiguous.data)) {
     throw InputError(impl_->name + ": cannot write image (" + impl_->output->geterror() + ")");
   }
 }

@@ -19,7 +19,6 @@
 
 #include "io/image_io.h"
 
-
 namespace rayspace::render {
 
 struct Band {

@@ -28,8 +28,8 @@ struct TriangleJob {
   // (denominator = (0, 0, 1) without sampling weights).
   Matrix63 world_ray;
   Eigen::RowVector3d denominator = Eigen::RowVector3d(0, 0, 1);
-  Matrix23 source;     // kCopy: source-view pixel = source * (x, y, 1)
-  int fragment = -1;   // kCopy
+  Matrix23 source;    // kCopy: source-view pixel = source * (x, y, 1)
+  int fragment = -1;  // kCopy
 };
 
 // Jobs for triangles [first, last) (a strip's cell rows: memory stays bounded
@@ -97,18 +97,18 @@ struct TileScratch {
   // Per sample: -1 uncovered, 0 ray, 1 copy, 2 copy written straight to the
   // output (supersampling 1).
   std::vector<int8_t> kind;
-  std::vector<scene::RaySample> values;    // per sample: its answer (covered samples)
-  std::vector<int> column_cell;            // per sample column: grid cell column i
-  std::vector<double> column_fraction;     // per sample column: (x - x_i) / w_i
+  std::vector<scene::RaySample> values;  // per sample: its answer (covered samples)
+  std::vector<int> column_cell;          // per sample column: grid cell column i
+  std::vector<double> column_fraction;   // per sample column: (x - x_i) / w_i
   std::vector<glc::Ray> ray_batch;
-  std::vector<int> ray_sample;             // sample of each ray in ray_batch
+  std::vector<int> ray_sample;  // sample of each ray in ray_batch
   std::vector<scene::RaySample> ray_out;
-  std::vector<RaySpan> spans;              // RaySpanSource: the ray runs
-  std::vector<int> span_sample;            // sample of each of their rays
+  std::vector<RaySpan> spans;                              // RaySpanSource: the ray runs
+  std::vector<int> span_sample;                            // sample of each of their rays
   std::vector<std::vector<Eigen::Vector2d>> group_pixels;  // generic ViewSampler
   std::vector<std::vector<int>> group_sample;
   std::vector<scene::RaySample> group_out;
-  PinnedFragments images;                  // fragment -> pinned image
+  PinnedFragments images;  // fragment -> pinned image
 };
 
 constexpr int8_t kDirectCopy = 2;
@@ -117,9 +117,9 @@ constexpr int8_t kDirectCopy = 2;
 // offset by `row_begin`.
 void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& jobs, int first,
                 const scene::RadianceSource& source, const RaySpanSource* span_source,
-                const ViewSampler* sampler,
-                const RenderOptions& options, int x0, int x1, int y0, int y1, int row_begin,
-                cv::Mat* rgba, cv::Mat* rays, cv::Mat* coverage, RenderStats* stats) {
+                const ViewSampler* sampler, const RenderOptions& options, int x0, int x1, int y0,
+                int y1, int row_begin, cv::Mat* rgba, cv::Mat* rays, cv::Mat* coverage,
+                RenderStats* stats) {
   const int n = options.supersampling;
   const int tw = x1 - x0, th = y1 - y0;
   const int samples_per_pixel = n * n;
@@ -243,8 +243,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         }
         int current_group = -1;  // view group of this copy triangle (generic ViewSampler)
         if (image == nullptr && copy_via_sampler) {
-          auto [it, inserted] = group_of_fragment.try_emplace(
-              job.fragment, static_cast<int>(group_fragment.size()));
+          auto [it, inserted] =
+              group_of_fragment.try_emplace(job.fragment, static_cast<int>(group_fragment.size()));
           if (inserted) {
             group_fragment.push_back(job.fragment);
             if (groups == group_pixels.size()) {
@@ -294,8 +294,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   std::vector<scene::RaySample>& group_out = scratch.group_out;
   for (size_t g = 0; g < groups; ++g) {
     group_out.resize(group_pixels[g].size());
-    sampler->SampleView(mesh.fragments[group_fragment[g]].view_index, group_pixels[g],
-                        group_out);
+    sampler->SampleView(mesh.fragments[group_fragment[g]].view_index, group_pixels[g], group_out);
     for (size_t i = 0; i < group_out.size(); ++i) values[group_sample[g][i]] = group_out[i];
     view_samples += static_cast<int64_t>(group_pixels[g].size());
   }
@@ -403,10 +402,10 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
   RAYSPACE_CHECK(0 <= row_begin && row_begin <= row_end && row_end <= mesh.height,
                  "rows " << row_begin << ".." << row_end << " of " << mesh.height);
   RAYSPACE_CHECK(mesh.width > 0 && mesh.height > 0 && !mesh.triangles.empty());
-  RAYSPACE_CHECK(options.sampling_weights.empty() ||
-                     options.sampling_weights.size() == mesh.vertices.size(),
-                 "sampling weights: " << options.sampling_weights.size() << " for "
-                                      << mesh.vertices.size() << " vertices");
+  RAYSPACE_CHECK(
+      options.sampling_weights.empty() || options.sampling_weights.size() == mesh.vertices.size(),
+      "sampling weights: " << options.sampling_weights.size() << " for " << mesh.vertices.size()
+                           << " vertices");
   for (double w : options.sampling_weights) {
     RAYSPACE_CHECK(std::isfinite(w) && w > 0, "sampling weight " << w << " (must be > 0)");
   }
@@ -418,8 +417,8 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
   const int last = 2 * cell_row_end * mesh.cells_x;
   // A source that takes whole ray runs gets them (the same samples, faster).
   const auto* span_source = dynamic_cast<const RaySpanSource*>(&source);
-  const std::vector<TriangleJob> jobs = PrepareTriangles(
-      mesh, options.use_copy_path, options.sampling_weights, first, last);
+  const std::vector<TriangleJob> jobs =
+      PrepareTriangles(mesh, options.use_copy_path, options.sampling_weights, first, last);
   RenderResult result;
   const int rows = row_end - row_begin;
   // Every pixel is written by exactly one tile: no zero fill.
@@ -466,12 +465,11 @@ void CheckRenderFiles(const RenderFiles& files) {
     throw InputError(files.image.string() + ": PNG files hold 8/16-bit integers, not float");
   }
   if (extension == ".jpg" || extension == ".jpeg") {
-    throw InputError(files.image.string() +
-                     ": JPEG has no alpha channel; write PNG, TIFF or EXR");
+    throw InputError(files.image.string() + ": JPEG has no alpha channel; write PNG, TIFF or EXR");
   }
   if (!std::unique_ptr<OIIO::ImageOutput>(OIIO::ImageOutput::create(files.image.string()))) {
-    throw InputError(files.image.string() + ": no image writer for the extension \"" +
-                     extension + "\"");
+    throw InputError(files.image.string() + ": no image writer for the extension \"" + extension +
+                     "\"");
   }
   if (files.rays) {
     const std::string rays_extension = Lower(files.rays->extension().string());

@@ -52,17 +52,17 @@ struct RenderOptions {
   int supersampling = 1;              // per axis, 1..16
   bool uncovered_transparent = true;  // else uncovered_rgb, alpha 1
   Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();
-  bool use_copy_path = true;          // false: every triangle by interpolated rays
-  bool export_rays = false;           // fill RenderResult::rays
-  bool export_coverage = false;       // fill RenderResult::coverage
+  bool use_copy_path = true;     // false: every triangle by interpolated rays
+  bool export_rays = false;      // fill RenderResult::rays
+  bool export_coverage = false;  // fill RenderResult::coverage
   // Sampling-plane weights w_i per mesh vertex (mosaic/sampling_plane.h; empty =
   // uniform in (s,t,u,v)): a pixel with barycentric coordinates a_i in its
   // triangle takes sum a_i w_i r_i / sum a_i w_i (projective in the pixel; both
   // parts are stepped incrementally). Copy triangles are unaffected.
   std::vector<double> sampling_weights;
-  int tile_px = 64;                   // tile edge (pixels)
-  int strip_rows = 1024;              // RenderToFiles: rows rendered and written at once
-  bool quiet = false;                 // progress bar off
+  int tile_px = 64;       // tile edge (pixels)
+  int strip_rows = 1024;  // RenderToFiles: rows rendered and written at once
+  bool quiet = false;     // progress bar off
 };
 
 struct RenderStats {
@@ -91,10 +91,10 @@ struct RenderStats {
 };
 
 struct RenderResult {
-  cv::Mat rgba;  // CV_32FC4, mesh.height x mesh.width
-  cv::Mat rays;  // CV_32FC(6) if export_rays: origin xyz, unit direction xyz of the
-                 // pixel-centre ray (copy path: the view's exact ray; else the
-                 // interpolated 2PP ray, origin on the uv plane); zeros where uncovered
+  cv::Mat rgba;      // CV_32FC4, mesh.height x mesh.width
+  cv::Mat rays;      // CV_32FC(6) if export_rays: origin xyz, unit direction xyz of the
+                     // pixel-centre ray (copy path: the view's exact ray; else the
+                     // interpolated 2PP ray, origin on the uv plane); zeros where uncovered
   cv::Mat coverage;  // CV_32FC2 if export_coverage: per pixel, the fraction of its samples
                      // in covered triangles, and the source's alpha summed over its samples
                      // divided by their count (the fraction the source sees), whatever the
@@ -118,7 +118,7 @@ inline const std::vector<std::string> kRayChannelNames = {
     "origin.x", "origin.y", "origin.z", "direction.x", "direction.y", "direction.z"};
 
 struct RenderFiles {
-  std::filesystem::path image;              // PNG / TIFF / EXR / ... (RGBA)
+  std::filesystem::path image;                             // PNG / TIFF / EXR / ... (RGBA)
   std::optional<io::PixelType> image_type = std::nullopt;  // none: io::DefaultPixelTypeFor(image)
   // The rays of RenderResult::rays: a float EXR with channels kRayChannelNames, or
   // (extension .npy) a NumPy float32 array H x W x 6 in that channel order.

@@ -66,37 +66,36 @@ SceneDescription MakeCity(uint64_t seed) {
   d.name = "city";
   SceneRng rng(seed * 0x51ed27aa3c5f1d2bULL + 17);
 
-  const int ground = AddMaterial(d, Make(Pattern::kCityGround, {0.42f, 0.55f, 0.3f},
-                                         {0, 0, 0}, kBlockPitch));
+  const int ground =
+      AddMaterial(d, Make(Pattern::kCityGround, {0.42f, 0.55f, 0.3f}, {0, 0, 0}, kBlockPitch));
   Mesh& ground_mesh = NewMesh(d, "ground", ground);
   const double g = kGroundHalfExtent;
-  internal::AddQuad(ground_mesh, {-g, -g, 0}, {g, -g, 0}, {g, g, 0}, {-g, g, 0}, {-g, -g},
-                    {g, -g}, {g, g}, {-g, g});
+  internal::AddQuad(ground_mesh, {-g, -g, 0}, {g, -g, 0}, {g, g, 0}, {-g, g, 0}, {-g, -g}, {g, -g},
+                    {g, g}, {-g, g});
 
   // Facade and roof palettes. Window period = floor height (m); duty = window width fraction.
   const std::array<std::pair<Eigen::Vector3f, Eigen::Vector3f>, 6> facades = {{
-      {{0.62f, 0.32f, 0.25f}, {0.18f, 0.22f, 0.3f}},   // brick
-      {{0.82f, 0.76f, 0.62f}, {0.2f, 0.25f, 0.32f}},   // sandstone
-      {{0.6f, 0.6f, 0.62f}, {0.12f, 0.16f, 0.22f}},    // concrete
-      {{0.35f, 0.45f, 0.55f}, {0.1f, 0.2f, 0.35f}},    // blue glass tower
-      {{0.9f, 0.9f, 0.88f}, {0.25f, 0.3f, 0.35f}},     // white render
-      {{0.5f, 0.38f, 0.28f}, {0.15f, 0.18f, 0.2f}},    // brown
+      {{0.62f, 0.32f, 0.25f}, {0.18f, 0.22f, 0.3f}},  // brick
+      {{0.82f, 0.76f, 0.62f}, {0.2f, 0.25f, 0.32f}},  // sandstone
+      {{0.6f, 0.6f, 0.62f}, {0.12f, 0.16f, 0.22f}},   // concrete
+      {{0.35f, 0.45f, 0.55f}, {0.1f, 0.2f, 0.35f}},   // blue glass tower
+      {{0.9f, 0.9f, 0.88f}, {0.25f, 0.3f, 0.35f}},    // white render
+      {{0.5f, 0.38f, 0.28f}, {0.15f, 0.18f, 0.2f}},   // brown
   }};
   std::vector<int> facade_materials;
   for (size_t i = 0; i < facades.size(); ++i) {
     const double floor_height = 3.0 + 0.25 * static_cast<double>(i % 4);
     const double window_width = 0.45 + 0.05 * static_cast<double>(i);
-    facade_materials.push_back(AddMaterial(
-        d, Make(Pattern::kWindows, facades[i].first, facades[i].second, floor_height,
-                window_width, seed * 131 + i)));
+    facade_materials.push_back(
+        AddMaterial(d, Make(Pattern::kWindows, facades[i].first, facades[i].second, floor_height,
+                            window_width, seed * 131 + i)));
   }
-  const int roof_gravel = AddMaterial(
-      d, Make(Pattern::kGrid, {0.55f, 0.53f, 0.5f}, {0.35f, 0.34f, 0.33f}, 2.0, 0.06));
-  const int roof_checker = AddMaterial(
-      d, Make(Pattern::kChecker, {0.3f, 0.32f, 0.35f}, {0.45f, 0.47f, 0.5f}, 1.5));
-  const int roof_glyphs = AddMaterial(
-      d, Make(Pattern::kGlyphs, {0.2f, 0.22f, 0.26f}, {0.95f, 0.92f, 0.8f}, 1.2, 0.5,
-              seed * 7 + 3));
+  const int roof_gravel =
+      AddMaterial(d, Make(Pattern::kGrid, {0.55f, 0.53f, 0.5f}, {0.35f, 0.34f, 0.33f}, 2.0, 0.06));
+  const int roof_checker =
+      AddMaterial(d, Make(Pattern::kChecker, {0.3f, 0.32f, 0.35f}, {0.45f, 0.47f, 0.5f}, 1.5));
+  const int roof_glyphs = AddMaterial(d, Make(Pattern::kGlyphs, {0.2f, 0.22f, 0.26f},
+                                              {0.95f, 0.92f, 0.8f}, 1.2, 0.5, seed * 7 + 3));
   const int roof_stripes = AddMaterial(
       d, Make(Pattern::kStripes, {0.75f, 0.72f, 0.45f}, {0.25f, 0.25f, 0.22f}, 0.8, 0.3));
   const int billboard = AddMaterial(
@@ -131,10 +130,11 @@ SceneDescription MakeCity(uint64_t seed) {
           const double height_max = 60 - 35 * r;  // 60 m downtown, ~25 m at the edge
           const double height = std::clamp(5 + (height_max - 5) * std::pow(u, 1.2), 5.0, 60.0);
           const Eigen::Vector3d hi(lx1 - inset, ly1 - inset, height);
-          const int facade = facade_materials[rng.Int(0, static_cast<int>(facade_materials.size()) - 1)];
+          const int facade =
+              facade_materials[rng.Int(0, static_cast<int>(facade_materials.size()) - 1)];
           const int roof = roofs[rng.Int(0, 3)];
-          const bool setback = height > 30 && rng.Uniform() < 0.6 &&
-                               (hi.x() - lo.x()) > 10 && (hi.y() - lo.y()) > 10;
+          const bool setback = height > 30 && rng.Uniform() < 0.6 && (hi.x() - lo.x()) > 10 &&
+                               (hi.y() - lo.y()) > 10;
           if (setback) {
             // Podium to 55-70% of the height, a tower on top inset by 2-3 m.
             const double podium = std::round(height * rng.Uniform(0.55, 0.7));
@@ -166,10 +166,10 @@ constexpr double kStandTop = -0.25;  // z of the stand's top surface
 constexpr double kStandBottom = -0.3;
 
 void AddStand(SceneDescription& d, double radius, uint64_t seed) {
-  const int top = AddMaterial(d, Make(Pattern::kChecker, {0.85f, 0.83f, 0.78f},
-                                      {0.25f, 0.28f, 0.35f}, 0.1));
-  const int rim = AddMaterial(d, Make(Pattern::kGlyphs, {0.9f, 0.85f, 0.6f},
-                                      {0.15f, 0.1f, 0.1f}, 0.012, 0.5, seed + 5));
+  const int top =
+      AddMaterial(d, Make(Pattern::kChecker, {0.85f, 0.83f, 0.78f}, {0.25f, 0.28f, 0.35f}, 0.1));
+  const int rim = AddMaterial(
+      d, Make(Pattern::kGlyphs, {0.9f, 0.85f, 0.6f}, {0.15f, 0.1f, 0.1f}, 0.012, 0.5, seed + 5));
   NewMesh(d, "stand_top", top);
   NewMesh(d, "stand_rim", rim);
   Mesh& top_mesh = d.meshes[d.meshes.size() - 2];
@@ -178,10 +178,9 @@ void AddStand(SceneDescription& d, double radius, uint64_t seed) {
 }
 
 // Newell's teapot scaled to ~1 m length, base on the stand, centred in x, y.
-void AddTeapot(SceneDescription& d, const Eigen::Vector3d& offset, double yaw_rad,
-               uint64_t seed) {
-  const int body = AddMaterial(d, Make(Pattern::kGlyphs, {0.95f, 0.95f, 0.92f},
-                                       {0.1f, 0.2f, 0.6f}, 0.03, 0.5, seed + 11));
+void AddTeapot(SceneDescription& d, const Eigen::Vector3d& offset, double yaw_rad, uint64_t seed) {
+  const int body = AddMaterial(
+      d, Make(Pattern::kGlyphs, {0.95f, 0.95f, 0.92f}, {0.1f, 0.2f, 0.6f}, 0.03, 0.5, seed + 11));
   Mesh& mesh = NewMesh(d, "teapot", body);
   constexpr double kScale = 0.2;
   constexpr double kCenterX = 0.2625;  // middle of Newell's x range [-3, 3.525]
@@ -208,15 +207,15 @@ void AddTeapot(SceneDescription& d, const Eigen::Vector3d& offset, double yaw_ra
 // tail (tapered curved tube), facing +x, standing on the stand.
 void AddFigure(SceneDescription& d, const Eigen::Vector3d& offset, double yaw_rad) {
   const Eigen::Matrix3d yaw = Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).matrix();
-  const int fur = AddMaterial(d, Make(Pattern::kStripes, {0.9f, 0.6f, 0.2f},
-                                      {0.15f, 0.1f, 0.05f}, 0.06, 0.3));
-  const int face = AddMaterial(d, Make(Pattern::kChecker, {0.95f, 0.85f, 0.7f},
-                                       {0.85f, 0.55f, 0.3f}, 0.05));
+  const int fur =
+      AddMaterial(d, Make(Pattern::kStripes, {0.9f, 0.6f, 0.2f}, {0.15f, 0.1f, 0.05f}, 0.06, 0.3));
+  const int face =
+      AddMaterial(d, Make(Pattern::kChecker, {0.95f, 0.85f, 0.7f}, {0.85f, 0.55f, 0.3f}, 0.05));
   const int dark = AddMaterial(d, Make(Pattern::kSolid, {0.05f, 0.05f, 0.05f}, {0, 0, 0}, 1));
-  const int tail = AddMaterial(d, Make(Pattern::kGrid, {0.2f, 0.5f, 0.8f},
-                                       {0.95f, 0.95f, 0.95f}, 0.04, 0.25));
-  const int legs = AddMaterial(d, Make(Pattern::kStripes, {0.3f, 0.25f, 0.2f},
-                                       {0.85f, 0.8f, 0.7f}, 0.05, 0.5));
+  const int tail =
+      AddMaterial(d, Make(Pattern::kGrid, {0.2f, 0.5f, 0.8f}, {0.95f, 0.95f, 0.95f}, 0.04, 0.25));
+  const int legs =
+      AddMaterial(d, Make(Pattern::kStripes, {0.3f, 0.25f, 0.2f}, {0.85f, 0.8f, 0.7f}, 0.05, 0.5));
   auto place = [&](Mesh& mesh, size_t first) {
     for (size_t i = first; i < mesh.positions.size(); ++i) {
       mesh.positions[i] = (yaw * mesh.positions[i].cast<double>() + offset).cast<float>();
@@ -247,7 +246,8 @@ void AddFigure(SceneDescription& d, const Eigen::Vector3d& offset, double yaw_ra
         m,
         [&](double t) {  // from the rump, back and up in a curl
           const double a = 0.6 * kPi * t;
-          return Eigen::Vector3d(-0.27 - 0.25 * std::sin(a), 0, body_z + 0.02 + 0.3 * (1 - std::cos(a)));
+          return Eigen::Vector3d(-0.27 - 0.25 * std::sin(a), 0,
+                                 body_z + 0.02 + 0.3 * (1 - std::cos(a)));
         },
         [](double t) { return 0.05 * (1 - t) + 0.008 * t; }, 24, 32);
     place(m, 0);

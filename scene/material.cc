@@ -42,8 +42,8 @@ Eigen::Vector3f Stripes(const Material& m, const Eigen::Vector2d& uv) {
 }
 
 Eigen::Vector3f Grid(const Material& m, const Eigen::Vector2d& uv) {
-  const bool line = Split(uv.x(), m.period).fraction < m.duty ||
-                    Split(uv.y(), m.period).fraction < m.duty;
+  const bool line =
+      Split(uv.x(), m.period).fraction < m.duty || Split(uv.y(), m.period).fraction < m.duty;
   return line ? m.accent_rgb : m.base_rgb;
 }
 
@@ -53,7 +53,7 @@ Eigen::Vector3f Grid(const Material& m, const Eigen::Vector2d& uv) {
 Eigen::Vector3f Glyphs(const Material& m, const Eigen::Vector2d& uv) {
   const Cell cu = Split(uv.x(), m.period), cv = Split(-uv.y(), m.period);  // rows top-down
   const uint64_t h = Hash(m.seed, cu.index, cv.index);
-  if (h % 6 == 0) return m.base_rgb;  // word space
+  if (h % 6 == 0) return m.base_rgb;                     // word space
   const int column = static_cast<int>(cu.fraction * 6);  // 0..4 ink, 5 gap
   const int row = static_cast<int>(cv.fraction * 9);     // 0..6 ink, 7..8 gap
   if (column >= 5 || row >= 7) return m.base_rgb;
@@ -102,8 +102,8 @@ Eigen::Vector3f CityGround(const Material& m, const Eigen::Vector2d& uv) {
   const bool on_road_y = dx < kHalfRoad, on_road_x = dy < kHalfRoad;
   if (on_road_y && on_road_x) return asphalt;  // intersection
   if (on_road_y || on_road_x) {
-    const double across = on_road_y ? dx : dy;       // distance from the centreline
-    const double along = on_road_y ? y : x;          // coordinate along the road
+    const double across = on_road_y ? dx : dy;          // distance from the centreline
+    const double along = on_road_y ? y : x;             // coordinate along the road
     const double cross_distance = on_road_y ? dy : dx;  // distance to the crossing road
     // Zebra crossing: 3 m band just outside the intersection, 0.5 m stripes.
     if (cross_distance > kHalfRoad + 0.5 && cross_distance < kHalfRoad + 3.5 &&
@@ -152,13 +152,20 @@ Eigen::Vector3f Image(const Material& m, const Eigen::Vector2d& uv) {
 Eigen::Vector3f EvaluateAlbedo(const Material& material, const Eigen::Vector2d& uv) {
   if (!uv.allFinite()) return material.base_rgb;
   switch (material.pattern) {
-    case Pattern::kSolid: return material.base_rgb;
-    case Pattern::kChecker: return Checker(material, uv);
-    case Pattern::kStripes: return Stripes(material, uv);
-    case Pattern::kGlyphs: return Glyphs(material, uv);
-    case Pattern::kWindows: return Windows(material, uv);
-    case Pattern::kGrid: return Grid(material, uv);
-    case Pattern::kCityGround: return CityGround(material, uv);
+    case Pattern::kSolid:
+      return material.base_rgb;
+    case Pattern::kChecker:
+      return Checker(material, uv);
+    case Pattern::kStripes:
+      return Stripes(material, uv);
+    case Pattern::kGlyphs:
+      return Glyphs(material, uv);
+    case Pattern::kWindows:
+      return Windows(material, uv);
+    case Pattern::kGrid:
+      return Grid(material, uv);
+    case Pattern::kCityGround:
+      return CityGround(material, uv);
     case Pattern::kImage:
       RAYSPACE_CHECK(material.image && !material.image->empty() &&
                      material.image->type() == CV_32FC3);

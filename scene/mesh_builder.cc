@@ -19,10 +19,14 @@ int AddVertex(Mesh& mesh, const Eigen::Vector3d& p, const Eigen::Vector2d& uv) {
 double Bernstein(int i, double t) {
   const double s = 1 - t;
   switch (i) {
-    case 0: return s * s * s;
-    case 1: return 3 * t * s * s;
-    case 2: return 3 * t * t * s;
-    default: return t * t * t;
+    case 0:
+      return s * s * s;
+    case 1:
+      return 3 * t * s * s;
+    case 2:
+      return 3 * t * t * s;
+    default:
+      return t * t * t;
   }
 }
 
@@ -118,11 +122,10 @@ void AddTube(Mesh& mesh, const std::function<Eigen::Vector3d(double)>& center,
   for (int k = 0; k <= 16; ++k) max_radius = std::max(max_radius, radius(k / 16.0));
   auto frame = [&](double t, Eigen::Vector3d* n, Eigen::Vector3d* b) {
     const double h = 1e-4;
-    Eigen::Vector3d tangent =
-        center(std::min(1.0, t + h)) - center(std::max(0.0, t - h));
+    Eigen::Vector3d tangent = center(std::min(1.0, t + h)) - center(std::max(0.0, t - h));
     tangent.normalize();
-    Eigen::Vector3d ref = std::abs(tangent.z()) < 0.9 ? Eigen::Vector3d::UnitZ()
-                                                      : Eigen::Vector3d::UnitX();
+    Eigen::Vector3d ref =
+        std::abs(tangent.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
     *n = (ref - ref.dot(tangent) * tangent).normalized();
     *b = tangent.cross(*n);
   };

@@ -20,9 +20,9 @@ class SceneRng {
  public:
   explicit SceneRng(uint64_t seed) : state_(seed) {}
   uint64_t Next();
-  double Uniform();                       // [0, 1)
-  double Uniform(double lo, double hi);   // [lo, hi)
-  int Int(int lo, int hi);                // [lo, hi]
+  double Uniform();                      // [0, 1)
+  double Uniform(double lo, double hi);  // [lo, hi)
+  int Int(int lo, int hi);               // [lo, hi]
 
  private:
   uint64_t state_;

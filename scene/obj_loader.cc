@@ -4,14 +4,14 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <string_view>
-#include <vector>
-#include <filesystem>
 #include <map>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -39,9 +39,15 @@ std::shared_ptr<const cv::Mat> ReadTexture(const std::filesystem::path& obj_file
   }
   cv::Mat rgb;
   switch (image.channels()) {
-    case 1: cv::cvtColor(image, rgb, cv::COLOR_GRAY2RGB); break;
-    case 3: rgb = image; break;
-    case 4: cv::cvtColor(image, rgb, cv::COLOR_RGBA2RGB); break;
+    case 1:
+      cv::cvtColor(image, rgb, cv::COLOR_GRAY2RGB);
+      break;
+    case 3:
+      rgb = image;
+      break;
+    case 4:
+      cv::cvtColor(image, rgb, cv::COLOR_RGBA2RGB);
+      break;
     default:
       throw InputError(where + ": expected a 1, 3 or 4 channel image, '" + texture.string() +
                        "' has " + std::to_string(image.channels()));
@@ -72,8 +78,8 @@ std::string ReadText(const std::filesystem::path& path) {
   const auto size = std::filesystem::file_size(path, error);
   if (error) throw InputError(path.string() + ": cannot read file");
   if (static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
-    throw InputError(path.string() + ": larger than " +
-                     std::to_string(limits::kMaxTextFileBytes) + " bytes");
+    throw InputError(path.string() + ": larger than " + std::to_string(limits::kMaxTextFileBytes) +
+                     " bytes");
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open file");
@@ -96,7 +102,8 @@ std::vector<std::string> CheckNumbers(const std::string& text, const std::string
     if (end == std::string::npos) end = text.size();
     std::string_view row(text.data() + begin, end - begin);
     begin = end + 1;
-    if (const size_t hash = row.find('#'); hash != std::string_view::npos) row = row.substr(0, hash);
+    if (const size_t hash = row.find('#'); hash != std::string_view::npos)
+      row = row.substr(0, hash);
     const std::vector<std::string_view> words = Words(row);
     if (words.empty()) continue;
     const std::string where = file + ":" + std::to_string(line) + ": " + std::string(words[0]);
@@ -110,9 +117,8 @@ std::vector<std::string> CheckNumbers(const std::string& text, const std::string
     const size_t count = words.size() - 1;
     if (count < rule->min_count || count > rule->max_count) {
       throw InputError(where + ": expected " + std::to_string(rule->min_count) +
-                       (rule->max_count > rule->min_count
-                            ? " to " + std::to_string(rule->max_count)
-                            : std::string()) +
+                       (rule->max_count > rule->min_count ? " to " + std::to_string(rule->max_count)
+                                                          : std::string()) +
                        " numbers, got " + std::to_string(count));
     }
     for (size_t k = 1; k < words.size(); ++k) {
@@ -136,18 +142,23 @@ std::vector<std::string> CheckNumbers(const std::string& text, const std::string
 
 void CheckObjAndMtlNumbers(const std::filesystem::path& obj_file) {
   // v x y z [w] or v x y z r g b (vertex colours); vt u [v [w]]; vn x y z.
-  const std::vector<std::string> mtllibs =
-      CheckNumbers(ReadText(obj_file), obj_file.string(),
-                   {{"v", 3, 7, false}, {"vt", 1, 3, false}, {"vn", 3, 3, false},
-                    {"vp", 1, 3, false}});
+  const std::vector<std::string> mtllibs = CheckNumbers(
+      ReadText(obj_file), obj_file.string(),
+      {{"v", 3, 7, false}, {"vt", 1, 3, false}, {"vn", 3, 3, false}, {"vp", 1, 3, false}});
   for (const std::string& name : mtllibs) {
     const std::filesystem::path mtl = obj_file.parent_path() / name;
     std::error_code error;
     if (!std::filesystem::is_regular_file(mtl, error)) continue;  // reported below
     CheckNumbers(ReadText(mtl), mtl.string(),
-                 {{"Kd", 3, 3, true}, {"Ka", 3, 3, true}, {"Ks", 3, 3, true},
-                  {"Ke", 3, 3, false}, {"Tf", 3, 3, true}, {"Ns", 1, 1, false},
-                  {"Ni", 1, 1, false}, {"d", 1, 1, true}, {"Tr", 1, 1, true},
+                 {{"Kd", 3, 3, true},
+                  {"Ka", 3, 3, true},
+                  {"Ks", 3, 3, true},
+                  {"Ke", 3, 3, false},
+                  {"Tf", 3, 3, true},
+                  {"Ns", 1, 1, false},
+                  {"Ni", 1, 1, false},
+                  {"d", 1, 1, true},
+                  {"Tr", 1, 1, true},
                   {"illum", 1, 1, false}});
   }
 }
@@ -172,14 +183,16 @@ std::unique_ptr<Scene> LoadObjScene(const std::filesystem::path& obj_file) {
   // error (the user asked for those materials).
   std::istringstream warnings(reader.Warning());
   for (std::string line; std::getline(warnings, line);) {
-    if (line.find("not found") != std::string::npos || line.find("Failed to") != std::string::npos) {
+    if (line.find("not found") != std::string::npos ||
+        line.find("Failed to") != std::string::npos) {
       // "Material file [ x.mtl ] not found in a path : DIR" -> "... not found in DIR".
       std::string text = FirstLine(line);
       const size_t in_path = text.find(" in a path :");
       if (in_path != std::string::npos) {
-        text = text.substr(0, in_path) + " (searched " +
-               (obj_file.parent_path().empty() ? std::string(".") : obj_file.parent_path().string()) +
-               ")";
+        text =
+            text.substr(0, in_path) + " (searched " +
+            (obj_file.parent_path().empty() ? std::string(".") : obj_file.parent_path().string()) +
+            ")";
       }
       throw InputError(file + ": mtllib: " + text);
     }
@@ -201,7 +214,8 @@ std::unique_ptr<Scene> LoadObjScene(const std::filesystem::path& obj_file) {
   const std::filesystem::path mtl_dir = obj_file.parent_path();
   for (const tinyobj::material_t& m : reader.GetMaterials()) {
     Material material;
-    material.base_rgb = Eigen::Vector3f(m.diffuse[0], m.diffuse[1], m.diffuse[2]).cwiseMax(0.0f).cwiseMin(1.0f);
+    material.base_rgb =
+        Eigen::Vector3f(m.diffuse[0], m.diffuse[1], m.diffuse[2]).cwiseMax(0.0f).cwiseMin(1.0f);
     if (!m.diffuse_texname.empty()) {
       std::filesystem::path texture = m.diffuse_texname;
       if (texture.is_relative()) texture = mtl_dir / texture;
@@ -250,8 +264,8 @@ std::unique_ptr<Scene> LoadObjScene(const std::filesystem::path& obj_file) {
         mesh.positions.emplace_back(v[0], v[1], v[2]);
         if (index.texcoord_index >= 0) {
           if (static_cast<size_t>(index.texcoord_index) >= texcoord_count) {
-            throw InputError(file + ": shape '" + shape.name + "' face " +
-                             std::to_string(f + 1) + ": texture coordinate index " +
+            throw InputError(file + ": shape '" + shape.name + "' face " + std::to_string(f + 1) +
+                             ": texture coordinate index " +
                              std::to_string(index.texcoord_index + 1) + " out of range");
           }
           const float* t = &attrib.texcoords[2 * index.texcoord_index];

@@ -31,12 +31,11 @@ ViewRender RenderView(const RadianceSource& source, const calib::Camera& camera,
                       const ViewRenderOptions& options) {
   const int n = options.supersampling;
   if (n < 1 || n > 16) {
-    throw InputError("supersampling: expected 1 to 16 samples per axis, got " +
-                     std::to_string(n));
+    throw InputError("supersampling: expected 1 to 16 samples per axis, got " + std::to_string(n));
   }
   if (camera.width <= 0 || camera.height <= 0) {
-    throw InputError("camera: expected a positive image size, got " +
-                     std::to_string(camera.width) + "x" + std::to_string(camera.height));
+    throw InputError("camera: expected a positive image size, got " + std::to_string(camera.width) +
+                     "x" + std::to_string(camera.height));
   }
   const int width = camera.width, height = camera.height;
   ViewRender render;
@@ -61,10 +60,12 @@ ViewRender RenderView(const RadianceSource& source, const calib::Camera& camera,
         glc::Ray* pixel_rays = &rays[static_cast<size_t>(x) * per_pixel];
         for (int k = 0; k < per_pixel; ++k) {
           Eigen::Vector2d pixel(x, y);
-          if (k < n * n) pixel += Eigen::Vector2d(((k % n) + 0.5) / n - 0.5, ((k / n) + 0.5) / n - 0.5);
+          if (k < n * n)
+            pixel += Eigen::Vector2d(((k % n) + 0.5) / n - 0.5, ((k / n) + 0.5) / n - 0.5);
           // Outside the invertible distortion region: a zero direction = a miss.
           const auto ray = calib::TryPixelToRay(camera, pixel);
-          pixel_rays[k] = ray ? *ray : glc::Ray{calib::CameraCenter(camera), Eigen::Vector3d::Zero()};
+          pixel_rays[k] =
+              ray ? *ray : glc::Ray{calib::CameraCenter(camera), Eigen::Vector3d::Zero()};
         }
       }
       source.Sample(rays, samples);

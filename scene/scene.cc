@@ -48,8 +48,7 @@ void ValidateDescription(const SceneDescription& d) {
 }
 
 bool ValidRay(const glc::Ray& ray) {
-  return ray.origin.allFinite() && ray.direction.allFinite() &&
-         ray.direction.squaredNorm() > 0;
+  return ray.origin.allFinite() && ray.direction.allFinite() && ray.direction.squaredNorm() > 0;
 }
 
 }  // namespace
@@ -117,8 +116,8 @@ struct Scene::Impl {
     RaySample sample;
     if (material.lit) {
       const double lambert = std::max(0.0, hit.normal.dot(sun));
-      const float light = description.ambient + (1.0f - description.ambient) *
-                                                    static_cast<float>(lambert);
+      const float light =
+          description.ambient + (1.0f - description.ambient) * static_cast<float>(lambert);
       albedo *= light;
     }
     sample.rgb = albedo.cwiseMax(0.0f).cwiseMin(1.0f);
@@ -173,12 +172,12 @@ Scene::Scene(SceneDescription description) : impl_(std::make_unique<Impl>()) {
     if (mesh.triangles.empty()) continue;
     RTCGeometry geometry = rtcNewGeometry(impl.device, RTC_GEOMETRY_TYPE_TRIANGLE);
     if (!geometry) EmbreeFailed(impl.device, "rtcNewGeometry");
-    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-        mesh.positions.size()));
-    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-        mesh.triangles.size()));
+    auto* vertices = static_cast<float*>(
+        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                3 * sizeof(float), mesh.positions.size()));
+    auto* indices = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned), mesh.triangles.size()));
     if (!vertices || !indices) EmbreeFailed(impl.device, "rtcSetNewGeometryBuffer");
     for (size_t v = 0; v < mesh.positions.size(); ++v) {
       for (int k = 0; k < 3; ++k) vertices[3 * v + k] = mesh.positions[v][k];

@@ -60,13 +60,13 @@ namespace rayspace::scene {
 // Albedo patterns, evaluated on the surface's uv coordinates (metres for the
 // built-in scenes: `period` is in uv units).
 enum class Pattern {
-  kSolid,     // base
-  kChecker,   // base / accent squares of side period/2
-  kStripes,   // stripes along u, accent width = period * duty
-  kGlyphs,    // rows of text-like 5x7 glyphs (accent ink on base paper), cell = period
-  kWindows,   // facade: window grid, windows accent with frames, floors every period
-  kGrid,      // thin accent lines (width period * duty) on base, both directions
-  kImage,     // image texture (bilinear, repeat), uv in [0,1], v up (OBJ convention)
+  kSolid,       // base
+  kChecker,     // base / accent squares of side period/2
+  kStripes,     // stripes along u, accent width = period * duty
+  kGlyphs,      // rows of text-like 5x7 glyphs (accent ink on base paper), cell = period
+  kWindows,     // facade: window grid, windows accent with frames, floors every period
+  kGrid,        // thin accent lines (width period * duty) on base, both directions
+  kImage,       // image texture (bilinear, repeat), uv in [0,1], v up (OBJ convention)
   kCityGround,  // uv = world xy (m): 10 m roads every `period` m within |x|,|y| <= 100,
                 // lane paint, zebra crossings, tiled sidewalks, grass (base) elsewhere
 };
@@ -80,7 +80,7 @@ struct Material {
   uint64_t seed = 0;    // varies glyph shapes / lit windows, deterministic
   // kImage: CV_32FC3 RGB in [0,1], shared between materials.
   std::shared_ptr<const cv::Mat> image;
-  bool lit = true;      // false: rgb = albedo exactly (no shading)
+  bool lit = true;  // false: rgb = albedo exactly (no shading)
 };
 
 // Albedo of `material` at texture coordinate `uv`, rgb in [0,1].
@@ -108,11 +108,11 @@ struct SceneDescription {
 
 // A ray/scene intersection (closest hit with t > 0).
 struct Hit {
-  double t = 0;                   // hit = origin + t * direction
-  Eigen::Vector3d position;       // world
-  Eigen::Vector3d normal;         // unit geometric normal, facing the ray
-  Eigen::Vector2d uv;             // interpolated texture coordinate
-  int mesh = -1;                  // index into SceneDescription::meshes
+  double t = 0;              // hit = origin + t * direction
+  Eigen::Vector3d position;  // world
+  Eigen::Vector3d normal;    // unit geometric normal, facing the ray
+  Eigen::Vector2d uv;        // interpolated texture coordinate
+  int mesh = -1;             // index into SceneDescription::meshes
   int triangle = -1;
 };
 

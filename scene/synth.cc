@@ -58,8 +58,7 @@ std::unique_ptr<Scene> LoadSceneByName(const std::string& name, uint64_t seed) {
 
 calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
                                        const std::vector<calib::Camera>& cameras,
-                                       calib::Sequence sequence,
-                                       const SynthOutputOptions& output) {
+                                       calib::Sequence sequence, const SynthOutputOptions& output) {
   CheckSupersampling(output.supersampling);
   CheckOutputDirectory(output.directory, output.force);
   if (cameras.empty()) throw InputError("camera path: no cameras to render");
@@ -98,7 +97,8 @@ calib::Sequence SynthesizeFlight(const FlightSynthOptions& options) {
   const std::unique_ptr<Scene> scene = LoadSceneByName(options.scene, options.seed);
   calib::Sequence sequence;
   sequence.kind = calib::SequenceKind::kFlightPath;
-  sequence.metadata = BaseMetadata(options.scene, options.seed, options.output.supersampling, *scene);
+  sequence.metadata =
+      BaseMetadata(options.scene, options.seed, options.output.supersampling, *scene);
   return WriteSyntheticSequence(*scene, cameras, std::move(sequence), options.output);
 }
 
@@ -110,7 +110,8 @@ calib::Sequence SynthesizeTurntable(const TurntableSynthOptions& options) {
   calib::Sequence sequence;
   sequence.kind = calib::SequenceKind::kTurntable;
   sequence.turntable = calib::Turntable{options.path.center, options.path.axis.normalized()};
-  sequence.metadata = BaseMetadata(options.scene, options.seed, options.output.supersampling, *scene);
+  sequence.metadata =
+      BaseMetadata(options.scene, options.seed, options.output.supersampling, *scene);
   return WriteSyntheticSequence(*scene, cameras, std::move(sequence), options.output);
 }
 

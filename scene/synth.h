@@ -36,11 +36,11 @@ struct SynthOutputOptions {
 
 // Renders every camera and writes the sequence (see the file comment). `sequence`
 // supplies kind, turntable and metadata; its views are replaced by the rendered
-// ones (ids "000000", "000001", ..., see calib::ViewsForCameras). Returns the sequence as written (absolute paths).
+// ones (ids "000000", "000001", ..., see calib::ViewsForCameras). Returns the sequence as written
+// (absolute paths).
 calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
                                        const std::vector<calib::Camera>& cameras,
-                                       calib::Sequence sequence,
-                                       const SynthOutputOptions& output);
+                                       calib::Sequence sequence, const SynthOutputOptions& output);
 
 // Throws InputError if `directory` exists, is not a directory, or is non-empty
 // without `force`.

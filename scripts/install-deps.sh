@@ -23,6 +23,7 @@ packages=(
   opencv-doc           # real test images (chessboard left01..14.jpg, Middlebury aloe stereo pair)
   colmap               # tests: a model written by COLMAP itself
   python3-numpy        # tests: the .npy ray export read back by NumPy (/usr/bin/python3)
+  clang-format         # scripts/check-format.sh: the CI style check (.clang-format)
   clang libclang-rt-14-dev  # scripts/sanitize.sh, scripts/fuzz.sh: ASan/UBSan, libFuzzer
   slurm-wlm munge      # tests: rayspace slurm on a single-node cluster (scripts/slurm_test.sh)
   ffmpeg               # tests: ffprobe reads back animate --video (H.264: OpenCV videoio, libx264)

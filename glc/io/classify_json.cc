@@ -20,7 +20,8 @@ using nlohmann::ordered_json;
 Eigen::Vector3d RequireVector3(const json& value, const std::string& where) {
   const json& array = json_io::RequireArray(value, where, 3);
   Eigen::Vector3d v;
-  for (int i = 0; i < 3; ++i) v(i) = json_io::RequireFiniteNumber(array[i], json_io::IndexName(where, i));
+  for (int i = 0; i < 3; ++i)
+    v(i) = json_io::RequireFiniteNumber(array[i], json_io::IndexName(where, i));
   return v;
 }
 
@@ -73,9 +74,8 @@ Glc GlcFromJson(const json& case_object, std::string_view where) {
     }
     world_rays[i].origin = RequireVector3(json_io::RequireField(rays[i], "origin", name),
                                           json_io::FieldName(name, "origin"));
-    world_rays[i].direction =
-        RequireVector3(json_io::RequireField(rays[i], "direction", name),
-                       json_io::FieldName(name, "direction"));
+    world_rays[i].direction = RequireVector3(json_io::RequireField(rays[i], "direction", name),
+                                             json_io::FieldName(name, "direction"));
     if (world_rays[i].direction.norm() == 0.0) {
       throw InputError(json_io::FieldName(name, "direction") + ": must be non-zero");
     }
@@ -103,7 +103,8 @@ ordered_json ClassificationToJson(const Classification& c, const ClassifyJsonOpt
   if (!c.slits.empty()) {
     ordered_json slits = ordered_json::array();
     for (const Line& slit : c.slits) {
-      slits.push_back(ordered_json{{"point", ToJson(slit.point)}, {"direction", ToJson(slit.direction)}});
+      slits.push_back(
+          ordered_json{{"point", ToJson(slit.point)}, {"direction", ToJson(slit.direction)}});
     }
     out["slits"] = std::move(slits);
   }
@@ -111,7 +112,8 @@ ordered_json ClassificationToJson(const Classification& c, const ClassifyJsonOpt
     ordered_json roots = ordered_json::array();
     for (int i = 0; i < c.root_count; ++i) roots.push_back(c.roots[i]);
     out["roots"] = std::move(roots);
-    out["coefficients"] = ordered_json{{"a", c.a}, {"b", c.b}, {"c", c.c}, {"discriminant", c.discriminant}};
+    out["coefficients"] =
+        ordered_json{{"a", c.a}, {"b", c.b}, {"c", c.c}, {"discriminant", c.discriminant}};
     ordered_json decisions = ordered_json::object();
     for (const NamedDecision& named : NamedDecisions(c)) {
       if (named.decision->tolerance > 0) {
@@ -155,7 +157,7 @@ ordered_json MapCases(
 }
 
 ordered_json ClassifyJson(const json& input, std::string_view source_name,
-                  const ClassifyJsonOptions& options) {
+                          const ClassifyJsonOptions& options) {
   return MapCases(input, source_name, [&](const json& case_object, const std::string& where) {
     return ClassificationToJson(ClassifyCase(GlcFromJson(case_object, where), where), options);
   });

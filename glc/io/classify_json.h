@@ -40,11 +40,11 @@ Glc GlcFromJson(const nlohmann::json& case_object, std::string_view where);
 
 // The output object of one classification.
 nlohmann::ordered_json ClassificationToJson(const Classification& classification,
-                                    const ClassifyJsonOptions& options);
+                                            const ClassifyJsonOptions& options);
 
 // Classifies every case of `input` (object or array); same shape out.
 nlohmann::ordered_json ClassifyJson(const nlohmann::json& input, std::string_view source_name,
-                            const ClassifyJsonOptions& options);
+                                    const ClassifyJsonOptions& options);
 
 // Classify(glc), or InputError("<where>generators are collinear in ray space ...").
 Classification ClassifyCase(const Glc& glc, std::string_view where);

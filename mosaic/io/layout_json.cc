@@ -5,8 +5,8 @@
 #include <set>
 
 #include "base/error.h"
-#include "io/json_io.h"
 #include "io/atomic_file.h"
+#include "io/json_io.h"
 
 namespace rayspace::mosaic {
 namespace {
@@ -108,8 +108,8 @@ FragmentSpec ReadFragment(const json& value, size_t index, const std::string& wh
                                        FieldName(body_where, "from_view"));
     spec.to_view = io::RequireString(io::RequireField(body, "to_view", body_where),
                                      FieldName(body_where, "to_view"));
-    const auto size = ReadSize(io::RequireField(body, "size", body_where),
-                               FieldName(body_where, "size"));
+    const auto size =
+        ReadSize(io::RequireField(body, "size", body_where), FieldName(body_where, "size"));
     spec.width = size[0];
     spec.height = size[1];
     if (const json* f = io::OptionalField(body, "focal_px", body_where)) {
@@ -124,13 +124,13 @@ FragmentSpec ReadFragment(const json& value, size_t index, const std::string& wh
     spec.kind = FragmentKind::kGlc;
     if (!body.is_object()) throw InputError(body_where + ": expected an object");
     RequireKnownKeys(body, {"size", "generators"}, body_where);
-    const auto size = ReadSize(io::RequireField(body, "size", body_where),
-                               FieldName(body_where, "size"));
+    const auto size =
+        ReadSize(io::RequireField(body, "size", body_where), FieldName(body_where, "size"));
     spec.width = size[0];
     spec.height = size[1];
     const std::string gw = FieldName(body_where, "generators");
-    const json& generators = io::RequireArray(io::RequireField(body, "generators", body_where),
-                                              gw, 3);
+    const json& generators =
+        io::RequireArray(io::RequireField(body, "generators", body_where), gw, 3);
     for (size_t i = 0; i < 3; ++i) {
       const std::string w = IndexName(gw, i);
       const json& g = generators[i];
@@ -191,10 +191,10 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
 
   const json& output = io::RequireField(value, "output", top);
   RequireKnownKeys(output, {"width", "height"}, top + "output");
-  layout.width = io::RequireInt(io::RequireField(output, "width", top + "output"),
-                                top + "output.width");
-  layout.height = io::RequireInt(io::RequireField(output, "height", top + "output"),
-                                 top + "output.height");
+  layout.width =
+      io::RequireInt(io::RequireField(output, "width", top + "output"), top + "output.width");
+  layout.height =
+      io::RequireInt(io::RequireField(output, "height", top + "output"), top + "output.height");
   if (const json* mesh = io::OptionalField(value, "mesh", top)) {
     RequireKnownKeys(*mesh, {"cell_px"}, top + "mesh");
     if (const json* cell = io::OptionalField(*mesh, "cell_px", top + "mesh")) {
@@ -233,7 +233,8 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
     if (plane && !(plane->is_string() && plane->get<std::string>() == "auto")) {
       const std::string pw = w + ".plane";
       if (!plane->is_object()) {
-        throw InputError(pw + ": expected {\"point\": [x, y, z], \"normal\": [x, y, z]} or \"auto\"");
+        throw InputError(pw +
+                         ": expected {\"point\": [x, y, z], \"normal\": [x, y, z]} or \"auto\"");
       }
       RequireKnownKeys(*plane, {"point", "normal"}, pw);
       glc::Plane spec;
@@ -261,8 +262,8 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
   if (const json* ss = io::OptionalField(value, "supersampling", top)) {
     layout.supersampling = io::RequireInt(*ss, top + "supersampling");
   }
-  const json& fragments = io::RequireArray(io::RequireField(value, "fragments", top),
-                                           top + "fragments");
+  const json& fragments =
+      io::RequireArray(io::RequireField(value, "fragments", top), top + "fragments");
   for (size_t i = 0; i < fragments.size(); ++i) {
     layout.fragments.push_back(ReadFragment(fragments[i], i, IndexName(top + "fragments", i)));
   }
@@ -308,8 +309,8 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
   if (layout.uncovered_transparent) {
     out["uncovered"] = "transparent";
   } else {
-    out["uncovered"] = json::array(
-        {layout.uncovered_rgb.x(), layout.uncovered_rgb.y(), layout.uncovered_rgb.z()});
+    out["uncovered"] =
+        json::array({layout.uncovered_rgb.x(), layout.uncovered_rgb.y(), layout.uncovered_rgb.z()});
   }
   out["supersampling"] = layout.supersampling;
   json fragments = json::array();
@@ -318,7 +319,9 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
     fragment["name"] = f.name;
     json source;
     switch (f.kind) {
-      case FragmentKind::kView: source["view"] = f.view; break;
+      case FragmentKind::kView:
+        source["view"] = f.view;
+        break;
       case FragmentKind::kPushbroom:
       case FragmentKind::kXslit: {
         json body = {{"from_view", f.from_view},
@@ -332,8 +335,9 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
       case FragmentKind::kGlc: {
         json generators = json::array();
         for (const auto& g : f.generators) {
-          generators.push_back(
-              {{"pixel", Vec(g.pixel)}, {"origin", Vec(g.origin)}, {"direction", Vec(g.direction)}});
+          generators.push_back({{"pixel", Vec(g.pixel)},
+                                {"origin", Vec(g.origin)},
+                                {"direction", Vec(g.direction)}});
         }
         source["glc"] = {{"size", json::array({f.width, f.height})}, {"generators", generators}};
         break;
@@ -346,9 +350,8 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
       fragment["crop"] = crop;
     }
     const auto& m = f.output_from_fragment.matrix();
-    fragment["placement"] = {
-        {"matrix", json::array({json::array({m(0, 0), m(0, 1), m(0, 2)}),
-                                json::array({m(1, 0), m(1, 1), m(1, 2)})})}};
+    fragment["placement"] = {{"matrix", json::array({json::array({m(0, 0), m(0, 1), m(0, 2)}),
+                                                     json::array({m(1, 0), m(1, 1), m(1, 2)})})}};
     fragments.push_back(fragment);
   }
   out["fragments"] = fragments;
@@ -357,7 +360,8 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
 
 void SaveLayout(const Layout& layout, const std::filesystem::path& file) {
   ValidateLayout(layout);
-  io::WriteJsonFileAtomic(file, LayoutToJson(layout, std::filesystem::absolute(file).parent_path()));
+  io::WriteJsonFileAtomic(file,
+                          LayoutToJson(layout, std::filesystem::absolute(file).parent_path()));
 }
 
 }  // namespace rayspace::mosaic

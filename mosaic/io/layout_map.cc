@@ -14,14 +14,22 @@ namespace rayspace::mosaic {
 
 cv::Vec3b LayoutColor(glc::GlcType type) {
   switch (type) {
-    case glc::GlcType::kPinhole: return {0, 0, 255};
-    case glc::GlcType::kXslit: return {255, 0, 0};
-    case glc::GlcType::kPushbroom: return {0, 200, 0};
-    case glc::GlcType::kOrthographic: return {0, 220, 220};
-    case glc::GlcType::kPencil: return {255, 150, 0};
-    case glc::GlcType::kTwistedOrthographic: return {220, 0, 220};
-    case glc::GlcType::kBilinear: return {240, 230, 0};
-    case glc::GlcType::kEpi: return {150, 150, 150};
+    case glc::GlcType::kPinhole:
+      return {0, 0, 255};
+    case glc::GlcType::kXslit:
+      return {255, 0, 0};
+    case glc::GlcType::kPushbroom:
+      return {0, 200, 0};
+    case glc::GlcType::kOrthographic:
+      return {0, 220, 220};
+    case glc::GlcType::kPencil:
+      return {255, 150, 0};
+    case glc::GlcType::kTwistedOrthographic:
+      return {220, 0, 220};
+    case glc::GlcType::kBilinear:
+      return {240, 230, 0};
+    case glc::GlcType::kEpi:
+      return {150, 150, 150};
   }
   return {255, 255, 255};
 }
@@ -37,12 +45,13 @@ cv::Vec3b MarginColor(double margin) {
 }
 
 cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report, LayoutMapColours colours) {
-  RAYSPACE_CHECK(report.types.size() == mesh.triangles.size(),
-                 "report of " << report.types.size() << " triangles for a mesh of "
-                              << mesh.triangles.size());
+  RAYSPACE_CHECK(
+      report.types.size() == mesh.triangles.size(),
+      "report of " << report.types.size() << " triangles for a mesh of " << mesh.triangles.size());
   RAYSPACE_CHECK(mesh.width > 0 && mesh.height > 0);
-  RAYSPACE_CHECK(colours != LayoutMapColours::kMargin || report.margins.size() == report.types.size(),
-                 "margin map of a report without margins");
+  RAYSPACE_CHECK(
+      colours != LayoutMapColours::kMargin || report.margins.size() == report.types.size(),
+      "margin map of a report without margins");
   cv::Mat map(mesh.height, mesh.width, CV_8UC4, cv::Scalar(0, 0, 0, 0));
   // Triangles, with 4 bits of sub-pixel precision. Vertex positions are in the
   // pixel-centre convention, which is OpenCV's drawing convention as well.
@@ -63,7 +72,7 @@ cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report, LayoutMap
     cv::Scalar colour(unclassified[0], unclassified[1], unclassified[2], 255);
     if (report.types[i]) {
       const cv::Vec3b c = colours == LayoutMapColours::kMargin ? MarginColor(report.margins[i])
-                                                              : LayoutColor(*report.types[i]);
+                                                               : LayoutColor(*report.types[i]);
       colour = cv::Scalar(c[0], c[1], c[2], 255);
     }
     cv::fillConvexPoly(map, points, 3, colour, cv::LINE_8, kShift);
@@ -71,8 +80,9 @@ cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report, LayoutMap
   // Violations: white rings at the shared edges.
   const int radius = std::max(3, std::min(mesh.width, mesh.height) / 100);
   for (const TilingViolation& v : report.violations) {
-    cv::circle(map, cv::Point(static_cast<int>(std::lround(v.pixel.x())),
-                              static_cast<int>(std::lround(v.pixel.y()))),
+    cv::circle(map,
+               cv::Point(static_cast<int>(std::lround(v.pixel.x())),
+                         static_cast<int>(std::lround(v.pixel.y()))),
                radius, cv::Scalar(255, 255, 255, 255), 1, cv::LINE_AA);
   }
   // Legend: one row per type present (and "not a GLC", "violation" if any).
@@ -115,8 +125,8 @@ cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report, LayoutMap
   int text_w = 0;
   for (const Row& row : rows) {
     int baseline = 0;
-    text_w = std::max(text_w, cv::getTextSize(row.text, cv::FONT_HERSHEY_SIMPLEX, font, 1,
-                                              &baseline).width);
+    text_w = std::max(
+        text_w, cv::getTextSize(row.text, cv::FONT_HERSHEY_SIMPLEX, font, 1, &baseline).width);
   }
   const int box_w = std::min(mesh.width, pad * 3 + swatch + text_w);
   const int box_h = std::min(mesh.height, pad * 2 + row_h * static_cast<int>(rows.size()));
@@ -125,7 +135,8 @@ cv::Mat DrawLayoutMap(const RayMesh& mesh, const TilingReport& report, LayoutMap
     const int y = pad + static_cast<int>(r) * row_h;
     const int swatch_y = y + (row_h - swatch) / 2;
     cv::rectangle(map, cv::Rect(pad, swatch_y, swatch, swatch), rows[r].colour, cv::FILLED);
-    cv::putText(map, rows[r].text, cv::Point(2 * pad + swatch, y + row_h - (row_h - swatch) / 2 - 1),
+    cv::putText(map, rows[r].text,
+                cv::Point(2 * pad + swatch, y + row_h - (row_h - swatch) / 2 - 1),
                 cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(255, 255, 255, 255), 1, cv::LINE_AA);
   }
   return map;

@@ -64,7 +64,8 @@ const fs::path& Turntable() {
 std::string LayoutWith(const std::string& fragments) {
   return R"({"version": 1, "sequence": ")" + (Turntable() / "views.json").string() +
          R"(", "output": {"width": 64, "height": 64}, "mesh": {"cell_px": 4},
-  "radiance": {"proxy": "depth_maps", "views": 2}, "fragments": )" + fragments + "}";
+  "radiance": {"proxy": "depth_maps", "views": 2}, "fragments": )" +
+         fragments + "}";
 }
 
 // Head = left part of view 3 (x < 36), body = right part (x > 28): they overlap
@@ -171,7 +172,8 @@ TEST(Animation, FramesDifferOnlyWhereTheAnimatedFragmentIs) {
   }
   // The middle frame's head is view 3 = the base layout: the frame equals a
   // render of the base layout, so its head columns equal the source image's.
-  const cv::Mat source = io::ReadImage(Turntable() / "images" / "000003.png", io::PixelType::kUint8);
+  const cv::Mat source =
+      io::ReadImage(Turntable() / "images" / "000003.png", io::PixelType::kUint8);
   cv::Mat rgb;
   cv::Mat channels[4];
   cv::split(frames[1], channels);
@@ -329,8 +331,8 @@ TEST(AnimationVideo, OneH264FramePerPngAndAContactSheet) {
   AnimationJob job;
   job.spec = dir / "spec.json";
   job.output_dir = dir / "out";
-  job.video = dir / "faux.mp4";                      // beside the folder
-  job.contact_sheet = dir / "out" / "sheet.png";    // inside it
+  job.video = dir / "faux.mp4";                   // beside the folder
+  job.contact_sheet = dir / "out" / "sheet.png";  // inside it
   job.fps = 25;
   job.quiet = true;
   const nlohmann::json report = RunAnimation(job);
@@ -387,26 +389,42 @@ TEST(AnimationVideo, OneH264FramePerPngAndAContactSheet) {
 }
 
 TEST(AnimationVideo, BadOptions) {
-  ExpectBadJob("no_folder", [](AnimationJob* j) { j->video = j->output_dir / "../nope/a.mp4"; },
-               "does not exist");
-  ExpectBadJob("a_folder", [](AnimationJob* j) { j->video = j->spec.parent_path() / "d.mp4";
-                                                 fs::create_directory(j->video); },
-               "is a directory");
-  ExpectBadJob("extension", [](AnimationJob* j) { j->video = j->spec.parent_path() / "a.avi"; },
-               "--video");
-  ExpectBadJob("sheet_extension",
-               [](AnimationJob* j) { j->contact_sheet = j->spec.parent_path() / "s.jpg"; },
-               "--contact-sheet");
-  ExpectBadJob("exists", [](AnimationJob* j) { j->video = j->spec; j->video.replace_extension(".mp4");
-                                               WriteText(j->video, "mine"); },
-               "exists");
+  ExpectBadJob(
+      "no_folder", [](AnimationJob* j) { j->video = j->output_dir / "../nope/a.mp4"; },
+      "does not exist");
+  ExpectBadJob(
+      "a_folder",
+      [](AnimationJob* j) {
+        j->video = j->spec.parent_path() / "d.mp4";
+        fs::create_directory(j->video);
+      },
+      "is a directory");
+  ExpectBadJob(
+      "extension", [](AnimationJob* j) { j->video = j->spec.parent_path() / "a.avi"; }, "--video");
+  ExpectBadJob(
+      "sheet_extension",
+      [](AnimationJob* j) { j->contact_sheet = j->spec.parent_path() / "s.jpg"; },
+      "--contact-sheet");
+  ExpectBadJob(
+      "exists",
+      [](AnimationJob* j) {
+        j->video = j->spec;
+        j->video.replace_extension(".mp4");
+        WriteText(j->video, "mine");
+      },
+      "exists");
   for (const double fps : {0.0, -3.0, std::nan(""), 1e9}) {
-    ExpectBadJob("fps", [fps](AnimationJob* j) { j->fps = fps; j->video = j->spec.parent_path() / "a.mp4"; },
-                 "--fps");
+    ExpectBadJob(
+        "fps",
+        [fps](AnimationJob* j) {
+          j->fps = fps;
+          j->video = j->spec.parent_path() / "a.mp4";
+        },
+        "--fps");
   }
-  ExpectBadJob("frame_name",
-               [](AnimationJob* j) { j->contact_sheet = j->output_dir / "frame_0001.png"; },
-               "--contact-sheet");
+  ExpectBadJob(
+      "frame_name", [](AnimationJob* j) { j->contact_sheet = j->output_dir / "frame_0001.png"; },
+      "--contact-sheet");
 }
 
 // Head (x <= 24), body (16..48) and tail (x >= 40) of view 3; head and tail sweep

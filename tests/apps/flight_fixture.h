@@ -25,8 +25,8 @@ namespace rayspace::apps::testing {
 namespace fs = std::filesystem;
 
 inline fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("rayspace_apps_test_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("rayspace_apps_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -34,7 +34,6 @@ inline fs::path TempDir(const std::string& name) {
 
 inline constexpr int kWidth = 96, kHeight = 72;
 inline constexpr double kAltitude = 40, kFocal = 60;
-
 
 // Smooth colour of the ground at in-plane coordinates (a, b).
 inline Eigen::Vector3f GroundColor(double a, double b) {
@@ -47,12 +46,16 @@ inline Eigen::Vector3f GroundColor(double a, double b) {
 struct World {
   Eigen::Vector3d up, a, b;
 };
-inline World ZUp() { return {Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()}; }
-inline World YUp() { return {Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitZ()}; }
+inline World ZUp() {
+  return {Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()};
+}
+inline World YUp() {
+  return {Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitZ()};
+}
 
 // The ground (through the origin, normal `up`) seen by `ray`: colour, or none.
 inline std::optional<Eigen::Vector3f> Trace(const World& world, const Eigen::Vector3d& origin,
-                                     const Eigen::Vector3d& direction) {
+                                            const Eigen::Vector3d& direction) {
   const double along = direction.dot(world.up);
   if (!(along < 0)) return std::nullopt;
   const double t = -origin.dot(world.up) / along;
@@ -62,7 +65,8 @@ inline std::optional<Eigen::Vector3f> Trace(const World& world, const Eigen::Vec
 }
 
 // Views at ground coordinate a = xs looking down (image x = a, image y = -b).
-inline fs::path WriteFlight(const fs::path& dir, const World& world, const std::vector<double>& xs) {
+inline fs::path WriteFlight(const fs::path& dir, const World& world,
+                            const std::vector<double>& xs) {
   fs::create_directories(dir / "images");
   calib::Sequence sequence;
   sequence.kind = calib::SequenceKind::kFlightPath;
@@ -126,7 +130,8 @@ inline Measured RenderAndMeasure(const fs::path& dir, const World& world, const 
       if (!(p[3] > 0.99f)) continue;
       ++covered;
       const float* r = rays.ptr<float>(y) + 6 * x;
-      const auto truth = Trace(world, Eigen::Vector3d(r[0], r[1], r[2]), Eigen::Vector3d(r[3], r[4], r[5]));
+      const auto truth =
+          Trace(world, Eigen::Vector3d(r[0], r[1], r[2]), Eigen::Vector3d(r[3], r[4], r[5]));
       if (!truth) {
         ++m.wrong_rays;
         continue;

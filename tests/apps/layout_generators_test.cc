@@ -120,16 +120,19 @@ TEST(PanoramaLayout, BadSequences) {
     view.image = dir / "view.png";
     turntable.views.push_back(view);
   }
-  io::WriteImage(dir / "view.png", cv::Mat(32, 32, CV_8UC3, cv::Scalar::all(128)), io::PixelType::kUint8);
+  io::WriteImage(dir / "view.png", cv::Mat(32, 32, CV_8UC3, cv::Scalar::all(128)),
+                 io::PixelType::kUint8);
   calib::SaveSequence(turntable, dir / "turntable.json");
   ExpectError([&] { MakePanoramaLayout(dir / "turntable.json", {}); }, "turntable");
   StripOptions strip;
   ExpectError([&] { MakeStripLayout(dir / "turntable.json", strip); }, "turntable");
-  ExpectError([&] {
-    PanoramaOptions bad;
-    bad.transition_fraction = 1.5;
-    MakePanoramaLayout(one, bad);
-  }, "--transition-width");
+  ExpectError(
+      [&] {
+        PanoramaOptions bad;
+        bad.transition_fraction = 1.5;
+        MakePanoramaLayout(one, bad);
+      },
+      "--transition-width");
   fs::remove_all(dir);
 }
 

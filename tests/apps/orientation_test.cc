@@ -11,8 +11,8 @@
 #include "apps/render_job.h"
 #include "base/error.h"
 #include "calib/sequence.h"
-#include "io/image_io.h"
 #include "flight_fixture.h"
+#include "io/image_io.h"
 
 namespace rayspace::apps {
 namespace {
@@ -25,7 +25,8 @@ fs::path WriteLayout(const fs::path& dir, const std::string& radiance) {
   const fs::path file = dir / "layout.json";
   std::ofstream(file) << R"({"version": 1, "sequence": "views.json",
     "output": {"width": 120, "height": 60}, "mesh": {"cell_px": 8},
-    "radiance": )" << radiance << R"(,
+    "radiance": )" << radiance
+                      << R"(,
     "fragments": [{"source": {"pushbroom": {"from_view": "0000", "to_view": "0002",
                    "size": [120, 60]}}}]})";
   return file;
@@ -53,15 +54,18 @@ TEST(Orientation, ExplicitPlaneAndPlaneZShorthand) {
   WriteFlight(dir, world, {-8, 0, 8});
   const Measured given = RenderAndMeasure(
       dir, world,
-      WriteLayout(dir, R"({"proxy": "plane", "plane": {"point": [0, 0, 0], "normal": [0, 2, 0]}})"));
+      WriteLayout(dir,
+                  R"({"proxy": "plane", "plane": {"point": [0, 0, 0], "normal": [0, 2, 0]}})"));
   EXPECT_GE(given.covered, 0.99);
   EXPECT_GE(given.psnr_db, 35);
   EXPECT_EQ(given.result.summary.at("proxy").at("plane").at("source"), "layout");
   // plane_z = 0 is a plane the y-up views look along: warned, mostly uncovered.
-  const Measured along = RenderAndMeasure(dir, world, WriteLayout(dir, R"({"proxy": "plane", "plane_z": 0})"));
+  const Measured along =
+      RenderAndMeasure(dir, world, WriteLayout(dir, R"({"proxy": "plane", "plane_z": 0})"));
   ASSERT_TRUE(along.result.summary.contains("warnings"));
-  EXPECT_NE(along.result.summary["warnings"][0].get<std::string>().find("look along the proxy plane"),
-            std::string::npos);
+  EXPECT_NE(
+      along.result.summary["warnings"][0].get<std::string>().find("look along the proxy plane"),
+      std::string::npos);
   EXPECT_LT(along.covered, 0.9);
   fs::remove_all(dir);
 }

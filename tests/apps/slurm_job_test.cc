@@ -93,9 +93,8 @@ TEST(SlurmJob, SubmitsTheArrayThenTheMergeAfterIt) {
   const fs::path dir = TempDir("submit");
   // Stand-in sbatch: logs its arguments, answers with the next job id.
   const fs::path sbatch = dir / "sbatch";
-  WriteText(sbatch, "#!/bin/sh\necho \"$@\" >> " + (dir / "calls.txt").string() +
-                        "\nn=$(wc -l < " + (dir / "calls.txt").string() +
-                        ")\necho \"$((100 + n));cluster\"\n");
+  WriteText(sbatch, "#!/bin/sh\necho \"$@\" >> " + (dir / "calls.txt").string() + "\nn=$(wc -l < " +
+                        (dir / "calls.txt").string() + ")\necho \"$((100 + n));cluster\"\n");
   ::chmod(sbatch.c_str(), 0755);
   SlurmJob job = Job(dir);
   job.sbatch = sbatch.string();
@@ -103,8 +102,10 @@ TEST(SlurmJob, SubmitsTheArrayThenTheMergeAfterIt) {
   EXPECT_EQ(s.render_job_id, "101");
   EXPECT_EQ(s.merge_job_id, "102");
   const std::string work = s.work_dir.string();
-  EXPECT_EQ(Read(dir / "calls.txt"), "--parsable " + work + "/render.sbatch\n--parsable "
-                                     "--dependency=afterok:101 " + work + "/merge.sbatch\n");
+  EXPECT_EQ(Read(dir / "calls.txt"), "--parsable " + work +
+                                         "/render.sbatch\n--parsable "
+                                         "--dependency=afterok:101 " +
+                                         work + "/merge.sbatch\n");
   EXPECT_EQ(Read(s.work_dir / "render.sbatch"), s.render_script);
   EXPECT_EQ(Read(s.work_dir / "merge.sbatch"), s.merge_script);
 

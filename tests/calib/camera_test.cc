@@ -142,7 +142,8 @@ TEST(Camera, PointPixelRayRoundTrip) {
     std::uniform_real_distribution<double> xy(-0.5, 0.5), z(1, 100);
     for (int i = 0; i < 200; ++i) {
       const double depth = z(rng);
-      const Eigen::Vector3d point = camera.world_from_cam * Eigen::Vector3d(xy(rng) * depth, xy(rng) * depth, depth);
+      const Eigen::Vector3d point =
+          camera.world_from_cam * Eigen::Vector3d(xy(rng) * depth, xy(rng) * depth, depth);
       const auto pixel = ProjectToPixel(camera, point);
       ASSERT_TRUE(pixel);
       const glc::Ray ray = PixelToRay(camera, *pixel);
@@ -197,7 +198,8 @@ TEST(Camera, WorldToPixelRejectsFoldedDistortion) {
 
 TEST(Camera, UnsupportedDistortionSize) {
   Camera camera = MakeCamera({0.1, 0.2});
-  EXPECT_THROW(ProjectToPixel(camera, camera.world_from_cam * Eigen::Vector3d(0, 0, 10)), InputError);
+  EXPECT_THROW(ProjectToPixel(camera, camera.world_from_cam * Eigen::Vector3d(0, 0, 10)),
+               InputError);
 }
 
 TEST(Camera, UndistortionMapsMatchOpenCv) {
@@ -215,8 +217,10 @@ TEST(Camera, UndistortionMapsMatchOpenCv) {
     double worst = 0;
     for (int v = 0; v < camera.height; ++v) {
       for (int u = 0; u < camera.width; ++u) {
-        worst = std::max<double>(worst, std::abs(maps.map_x.at<float>(v, u) - map_x.at<float>(v, u)));
-        worst = std::max<double>(worst, std::abs(maps.map_y.at<float>(v, u) - map_y.at<float>(v, u)));
+        worst =
+            std::max<double>(worst, std::abs(maps.map_x.at<float>(v, u) - map_x.at<float>(v, u)));
+        worst =
+            std::max<double>(worst, std::abs(maps.map_y.at<float>(v, u) - map_y.at<float>(v, u)));
       }
     }
     // Both are float maps of the same formula: a few float ulps at |x| ~ 1000.

@@ -28,10 +28,11 @@ std::vector<fs::path> LeftImages() {
   return images;
 }
 
-#define REQUIRE_OPENCV_DOC()                                                                  \
-  if (!fs::exists(kData / "left_intrinsics.yml") || LeftImages().size() < 3)                  \
-  GTEST_SKIP() << kData << "/left*.jpg and left_intrinsics.yml missing: install the opencv-doc " \
-                          "package (scripts/install-deps.sh does)"
+#define REQUIRE_OPENCV_DOC()                                                            \
+  if (!fs::exists(kData / "left_intrinsics.yml") || LeftImages().size() < 3)            \
+  GTEST_SKIP() << kData                                                                 \
+               << "/left*.jpg and left_intrinsics.yml missing: install the opencv-doc " \
+                  "package (scripts/install-deps.sh does)"
 
 CheckerboardOptions LeftOptions() {
   CheckerboardOptions options;
@@ -66,11 +67,11 @@ TEST(Checkerboard, MatchesOpenCvsOwnCalibration) {
   EXPECT_NEAR(in.cx, ref.cx, 1.0);
   EXPECT_NEAR(in.cy, ref.cy, 1.0);
   ASSERT_EQ(in.distortion.size(), 5u);
-  EXPECT_NEAR(in.distortion[0], ref.distortion[0], 0.01);   // k1 -0.2653 vs -0.2664
-  EXPECT_NEAR(in.distortion[1], ref.distortion[1], 0.03);   // k2 -0.045 vs -0.039
-  EXPECT_NEAR(in.distortion[2], ref.distortion[2], 5e-4);   // p1
-  EXPECT_NEAR(in.distortion[3], ref.distortion[3], 5e-4);   // p2
-  EXPECT_NEAR(in.distortion[4], ref.distortion[4], 0.05);   // k3 0.250 vs 0.238
+  EXPECT_NEAR(in.distortion[0], ref.distortion[0], 0.01);  // k1 -0.2653 vs -0.2664
+  EXPECT_NEAR(in.distortion[1], ref.distortion[1], 0.03);  // k2 -0.045 vs -0.039
+  EXPECT_NEAR(in.distortion[2], ref.distortion[2], 5e-4);  // p1
+  EXPECT_NEAR(in.distortion[3], ref.distortion[3], 5e-4);  // p2
+  EXPECT_NEAR(in.distortion[4], ref.distortion[4], 0.05);  // k3 0.250 vs 0.238
   // RMS: 0.409 px vs the reference's 0.393 px.
   EXPECT_NEAR(result.rms_px, 0.3926, 0.05);
   // left02 is the worst view in both (reference 1.18 px).
@@ -81,8 +82,9 @@ TEST(Checkerboard, MatchesOpenCvsOwnCalibration) {
   for (const View& view : result.sequence.views) {
     EXPECT_GT(CameraCenter(view.camera).z(), 0) << view.id;
     EXPECT_LT(OpticalAxis(view.camera).z(), 0) << view.id;
-    for (const Eigen::Vector3d& corner : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.2, 0, 0),
-                                          Eigen::Vector3d(0, -0.125, 0), Eigen::Vector3d(0.2, -0.125, 0)}) {
+    for (const Eigen::Vector3d& corner :
+         {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.2, 0, 0), Eigen::Vector3d(0, -0.125, 0),
+          Eigen::Vector3d(0.2, -0.125, 0)}) {
       EXPECT_TRUE(WorldToPixel(view.camera, corner)) << view.id;
     }
   }
@@ -152,7 +154,8 @@ TEST(Checkerboard, BadInput) {
 
 TEST(Checkerboard, ExpandsGlobsSorted) {
   REQUIRE_OPENCV_DOC();
-  const auto files = ExpandImagePatterns({(kData / "left1*.jpg").string(), (kData / "left01.jpg").string()});
+  const auto files =
+      ExpandImagePatterns({(kData / "left1*.jpg").string(), (kData / "left01.jpg").string()});
   ASSERT_GE(files.size(), 2u);
   EXPECT_EQ(files.front().filename(), "left01.jpg");
   EXPECT_TRUE(std::is_sorted(files.begin(), files.end()));

@@ -8,10 +8,10 @@
 
 #include <gtest/gtest.h>
 
+#include "base/error.h"
+#include "calib/path.h"
 #include "calib/sequence.h"
 #include "calib/show.h"
-#include "calib/path.h"
-#include "base/error.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
 #include "tests/calib/test_util.h"
@@ -35,7 +35,8 @@ std::string ReadAll(const fs::path& path) {
 
 CommandResult Rayspace(const testing::TempDir& dir, const std::string& args) {
   const std::string command = std::string("'") + RAYSPACE_BINARY + "' " + args + " > '" +
-                              (dir / "stdout").string() + "' 2> '" + (dir / "stderr").string() + "'";
+                              (dir / "stdout").string() + "' 2> '" + (dir / "stderr").string() +
+                              "'";
   const int status = std::system(command.c_str());
   CommandResult run;
   run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -44,20 +45,24 @@ CommandResult Rayspace(const testing::TempDir& dir, const std::string& args) {
   return run;
 }
 
-int Lines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
+int Lines(const std::string& text) {
+  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+}
 
 TEST(CalibCli, PathShowAndPlot) {
   testing::TempDir dir;
   const fs::path views = dir / "flight/views.json";
-  CommandResult run = Rayspace(dir, "calib path flight --frames 4 --pitch 60 --width 320 --height 240 -q -o '" +
-                              views.string() + "'");
+  CommandResult run =
+      Rayspace(dir, "calib path flight --frames 4 --pitch 60 --width 320 --height 240 -q -o '" +
+                        views.string() + "'");
   ASSERT_EQ(run.code, 0) << run.err;
   const Sequence sequence = LoadSequence(views, {.check_files = false});
   ASSERT_EQ(sequence.views.size(), 4u);
   EXPECT_EQ(sequence.views[0].image, (dir.path() / "flight/images/000000.png").lexically_normal());
   EXPECT_EQ(sequence.metadata["generator"]["shape"], "line");
 
-  run = Rayspace(dir, "calib show '" + views.string() + "' --plot '" + (dir / "plot.png").string() + "'");
+  run = Rayspace(
+      dir, "calib show '" + views.string() + "' --plot '" + (dir / "plot.png").string() + "'");
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_CONTAINS(run.out, "views: 4");
   EXPECT_CONTAINS(run.out, "look direction below horizon [deg]: 60.0");
@@ -87,10 +92,12 @@ TEST(CalibCli, BadInputIsOneLineExitTwoNoOutput) {
   const fs::path out = dir / "views.json";
   for (const std::string& args : {
            std::string("calib path turntable --elevation 95 -o '") + out.string() + "'",
-           std::string("calib path flight --shape waypoints --waypoint 0,0,80 -o '") + out.string() + "'",
-           std::string("calib import --colmap '") + RAYSPACE_SOURCE_DIR + "/tests/data/calib/colmap_text' -o '" +
+           std::string("calib path flight --shape waypoints --waypoint 0,0,80 -o '") +
                out.string() + "'",
-           std::string("calib import --nerf '") + (dir / "absent.json").string() + "' -o '" + out.string() + "'",
+           std::string("calib import --colmap '") + RAYSPACE_SOURCE_DIR +
+               "/tests/data/calib/colmap_text' -o '" + out.string() + "'",
+           std::string("calib import --nerf '") + (dir / "absent.json").string() + "' -o '" +
+               out.string() + "'",
            std::string("calib checkerboard --images '") + (dir / "*.jpg").string() + "' -o '" +
                (dir / "cam.yml").string() + "'",
            std::string("calib show '") + (dir / "absent.json").string() + "'",
@@ -125,7 +132,8 @@ TEST(Show, SummaryAndPlot) {
     cv::Mat roi = plot(cv::Rect(panel * 200 + 5, 30, 190, 140));
     int inked = 0;
     for (int y = 0; y < roi.rows; ++y) {
-      for (int x = 0; x < roi.cols; ++x) inked += roi.at<cv::Vec3b>(y, x) != cv::Vec3b(255, 255, 255);
+      for (int x = 0; x < roi.cols; ++x)
+        inked += roi.at<cv::Vec3b>(y, x) != cv::Vec3b(255, 255, 255);
     }
     EXPECT_GT(inked, 100) << "panel " << panel;
   }

@@ -34,8 +34,9 @@ std::string ImportError(const fs::path& dir, const ColmapImportOptions& options 
 
 // COLMAP's own projection, written independently of calib/: X_cam = R(q) X + t,
 // pinhole u = fx X/Z + cx with COLMAP's principal point (pixel centres at +0.5).
-Eigen::Vector2d ColmapPinholeProject(const Eigen::Quaterniond& q, const Eigen::Vector3d& t, double fx,
-                                     double fy, double cx, double cy, const Eigen::Vector3d& x) {
+Eigen::Vector2d ColmapPinholeProject(const Eigen::Quaterniond& q, const Eigen::Vector3d& t,
+                                     double fx, double fy, double cx, double cy,
+                                     const Eigen::Vector3d& x) {
   const Eigen::Vector3d p = q.normalized() * x + t;
   return {fx * p.x() / p.z() + cx, fy * p.y() / p.z() + cy};
 }
@@ -54,7 +55,8 @@ TEST(Colmap, TextModelWithKnownPoses) {
   EXPECT_EQ(sequence.views[0].id, "a_identity");  // ImportedViewIds: no extension
   EXPECT_EQ(sequence.views[4].id, "e_opencv");
   // Images default to the model folder (no images/ next to it).
-  EXPECT_EQ(sequence.views[0].image, (fs::absolute(kTextModel) / "a_identity.png").lexically_normal());
+  EXPECT_EQ(sequence.views[0].image,
+            (fs::absolute(kTextModel) / "a_identity.png").lexically_normal());
 
   // a: SIMPLE_PINHOLE f=500 c=(320,240), identity rotation, t = (0,0,5): centre (0,0,-5).
   const Camera& a = sequence.views[0].camera;
@@ -67,8 +69,8 @@ TEST(Colmap, TextModelWithKnownPoses) {
   EXPECT_LT((CameraCenter(a) - Eigen::Vector3d(0, 0, -5)).norm(), 1e-15);
   // Same pixel as COLMAP's projection, minus the half pixel.
   const Eigen::Vector3d point(1, 0.5, 5);
-  const Eigen::Vector2d colmap_pixel =
-      ColmapPinholeProject(Eigen::Quaterniond(1, 0, 0, 0), Eigen::Vector3d(0, 0, 5), 500, 500, 320, 240, point);
+  const Eigen::Vector2d colmap_pixel = ColmapPinholeProject(
+      Eigen::Quaterniond(1, 0, 0, 0), Eigen::Vector3d(0, 0, 5), 500, 500, 320, 240, point);
   EXPECT_EQ(colmap_pixel, Eigen::Vector2d(370, 265));
   const auto pixel = ProjectToPixel(a, point);
   ASSERT_TRUE(pixel);
@@ -85,8 +87,11 @@ TEST(Colmap, TextModelWithKnownPoses) {
   const Eigen::Vector3d far_point(3, -4, 20);
   const auto pb = ProjectToPixel(b, far_point);
   ASSERT_TRUE(pb);
-  EXPECT_LT((*pb - (ColmapPinholeProject(qb, Eigen::Vector3d(1, 2, 3), 500, 510, 330, 250, far_point) -
-                    Eigen::Vector2d(0.5, 0.5))).norm(), 1e-9);
+  EXPECT_LT(
+      (*pb - (ColmapPinholeProject(qb, Eigen::Vector3d(1, 2, 3), 500, 510, 330, 250, far_point) -
+              Eigen::Vector2d(0.5, 0.5)))
+          .norm(),
+      1e-9);
 
   // c: SIMPLE_RADIAL k = -0.1; 180 degrees about x, t = (0,0,10): nadir camera at z = 10.
   const Camera& c = sequence.views[2].camera;
@@ -95,7 +100,8 @@ TEST(Colmap, TextModelWithKnownPoses) {
   EXPECT_LT((OpticalAxis(c) - Eigen::Vector3d(0, 0, -1)).norm(), 1e-15);
 
   // d: RADIAL k1 k2.
-  EXPECT_EQ(sequence.views[3].camera.intrinsics.distortion, (std::vector<double>{-0.1, 0.02, 0, 0}));
+  EXPECT_EQ(sequence.views[3].camera.intrinsics.distortion,
+            (std::vector<double>{-0.1, 0.02, 0, 0}));
   EXPECT_DOUBLE_EQ(sequence.views[3].camera.intrinsics.cx, 30.5);
   // e: OPENCV fx fy cx cy k1 k2 p1 p2.
   const Camera& e = sequence.views[4].camera;
@@ -122,7 +128,8 @@ void ExpectSameSequence(const Sequence& a, const Sequence& b, double tolerance) 
     const auto ka = PaddedDistortion(ca.intrinsics.distortion);
     const auto kb = PaddedDistortion(cb.intrinsics.distortion);
     for (int k = 0; k < kMaxDistortion; ++k) EXPECT_NEAR(ka[k], kb[k], tolerance);
-    EXPECT_LT((ca.world_from_cam.matrix() - cb.world_from_cam.matrix()).cwiseAbs().maxCoeff(), tolerance);
+    EXPECT_LT((ca.world_from_cam.matrix() - cb.world_from_cam.matrix()).cwiseAbs().maxCoeff(),
+              tolerance);
   }
 }
 
@@ -165,17 +172,23 @@ TEST(Colmap, ImagesMustExistAndMatch) {
   testing::TempDir dir;
   fs::copy(kTextModel, dir / "sparse");
   // Missing: the error names images.txt's line.
-  EXPECT_CONTAINS(ImportError(dir / "sparse", ColmapImportOptions()), "images.txt:5 (image 10).image: file not found");
+  EXPECT_CONTAINS(ImportError(dir / "sparse", ColmapImportOptions()),
+                  "images.txt:5 (image 10).image: file not found");
   // Found in ../images (COLMAP's project layout), sizes checked.
-  const std::vector<std::pair<std::string, cv::Size>> files = {
-      {"a_identity.png", {640, 480}}, {"b_rotz90.png", {640, 480}}, {"c_nadir.png", {64, 48}},
-      {"d_radial.png", {64, 48}},     {"e_opencv.png", {64, 40}}};
+  const std::vector<std::pair<std::string, cv::Size>> files = {{"a_identity.png", {640, 480}},
+                                                               {"b_rotz90.png", {640, 480}},
+                                                               {"c_nadir.png", {64, 48}},
+                                                               {"d_radial.png", {64, 48}},
+                                                               {"e_opencv.png", {64, 40}}};
   fs::create_directories(dir / "images");
   for (const auto& [name, size] : files) {
-    io::WriteImage(dir / "images" / name, cv::Mat(size, CV_8UC3, cv::Scalar::all(0)), io::PixelType::kUint8);
+    io::WriteImage(dir / "images" / name, cv::Mat(size, CV_8UC3, cv::Scalar::all(0)),
+                   io::PixelType::kUint8);
   }
-  EXPECT_CONTAINS(ImportError(dir / "sparse", ColmapImportOptions()), "e_opencv.png is 64x40 but the camera is 64x48");
-  io::WriteImage(dir / "images/e_opencv.png", cv::Mat(48, 64, CV_8UC3, cv::Scalar::all(0)), io::PixelType::kUint8);
+  EXPECT_CONTAINS(ImportError(dir / "sparse", ColmapImportOptions()),
+                  "e_opencv.png is 64x40 but the camera is 64x48");
+  io::WriteImage(dir / "images/e_opencv.png", cv::Mat(48, 64, CV_8UC3, cv::Scalar::all(0)),
+                 io::PixelType::kUint8);
   const Sequence sequence = ImportColmap(dir / "sparse");
   EXPECT_EQ(sequence.views[0].image, (dir.path() / "images/a_identity.png").lexically_normal());
 }
@@ -190,13 +203,20 @@ TEST(Colmap, BadInput) {
   const std::string image = "1 1 0 0 0 0 0 0 1 x.png\n\n";
   EXPECT_CONTAINS(model("1 OPENCV_FISHEYE 10 10 5 5 5 5 0 0 0 0\n", image),
                   "cameras.txt:1 (camera 1): MODEL: camera model OPENCV_FISHEYE is not supported");
-  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5\n", image), "cameras.txt:1: PARAMS: PINHOLE needs 4 parameters, got 3");
-  EXPECT_CONTAINS(model("# c\n1 PINHOLE 10 10 5 5 abc 5\n", image), "cameras.txt:2: PARAMS[2]: expected a finite number, got \"abc\"");
-  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5 5\n", "1 1 0 0 0 0 0 0 2 x.png\n\n"), "images.txt:1 (image 1): CAMERA_ID: no camera 2");
-  EXPECT_CONTAINS(model("1 PINHOLE 10 10 -5 5 5 5\n", image), "cameras.txt:1 (camera 1) intrinsics.fx: must be > 0");
-  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5 5\n", "1 0 0 0 0 0 0 0 1 x.png\n\n"), "images.txt:1 (image 1): quaternion: zero quaternion");
-  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5 5\n", "1 1 0 0 0 0 0 1 x.png\n\n"), "images.txt:1: expected IMAGE_ID");
-  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5 5\n1 PINHOLE 10 10 5 5 5 5\n", image), "duplicate camera id");
+  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5\n", image),
+                  "cameras.txt:1: PARAMS: PINHOLE needs 4 parameters, got 3");
+  EXPECT_CONTAINS(model("# c\n1 PINHOLE 10 10 5 5 abc 5\n", image),
+                  "cameras.txt:2: PARAMS[2]: expected a finite number, got \"abc\"");
+  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5 5\n", "1 1 0 0 0 0 0 0 2 x.png\n\n"),
+                  "images.txt:1 (image 1): CAMERA_ID: no camera 2");
+  EXPECT_CONTAINS(model("1 PINHOLE 10 10 -5 5 5 5\n", image),
+                  "cameras.txt:1 (camera 1) intrinsics.fx: must be > 0");
+  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5 5\n", "1 0 0 0 0 0 0 0 1 x.png\n\n"),
+                  "images.txt:1 (image 1): quaternion: zero quaternion");
+  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5 5\n", "1 1 0 0 0 0 0 1 x.png\n\n"),
+                  "images.txt:1: expected IMAGE_ID");
+  EXPECT_CONTAINS(model("1 PINHOLE 10 10 5 5 5 5\n1 PINHOLE 10 10 5 5 5 5\n", image),
+                  "duplicate camera id");
   EXPECT_CONTAINS(ImportError(dir / "absent"), "not a folder");
   fs::create_directories(dir / "empty");
   EXPECT_CONTAINS(ImportError(dir / "empty"), "no COLMAP model");

@@ -18,7 +18,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Camera Looking(const Eigen::Vector3d& center, const Eigen::Vector3d& axis, const Eigen::Vector3d& up) {
+Camera Looking(const Eigen::Vector3d& center, const Eigen::Vector3d& axis,
+               const Eigen::Vector3d& up) {
   Camera camera;
   camera.width = 80;
   camera.height = 60;
@@ -87,8 +88,8 @@ TEST(DominantPlane, TurntableViewsLookAlongIt) {
 }
 
 TEST(DominantPlane, FittedToDepthMapsOfATiltedGroundWithABox) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("rayspace_dominant_plane_test_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("rayspace_dominant_plane_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   // Ground: normal n through q; a box top 6 m above it covers part of the views.
   const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.1, 1).normalized();

@@ -88,7 +88,8 @@ TEST(Nerf, ImagesAndErrors) {
   root.erase("w");
   root.erase("h");
   root["frames"] = json::array({root["frames"][0]});
-  io::WriteImage(dir / "train/r_0.png", cv::Mat(30, 40, CV_8UC3, cv::Scalar::all(0)), io::PixelType::kUint8);
+  io::WriteImage(dir / "train/r_0.png", cv::Mat(30, 40, CV_8UC3, cv::Scalar::all(0)),
+                 io::PixelType::kUint8);
   io::WriteJsonFileAtomic(dir / "transforms.json", root);
   const Sequence sequence = ImportNerf(dir / "transforms.json");
   EXPECT_EQ(sequence.views[0].camera.width, 40);
@@ -97,7 +98,8 @@ TEST(Nerf, ImagesAndErrors) {
   json bad = root;
   bad.erase("camera_angle_x");
   io::WriteJsonFileAtomic(dir / "transforms.json", bad);
-  EXPECT_CONTAINS(ErrorOf([&] { ImportNerf(dir / "transforms.json"); }), "frames[0]: no focal length");
+  EXPECT_CONTAINS(ErrorOf([&] { ImportNerf(dir / "transforms.json"); }),
+                  "frames[0]: no focal length");
   bad = root;
   bad["frames"][0]["transform_matrix"][0][0] = 2;
   io::WriteJsonFileAtomic(dir / "transforms.json", bad);
@@ -106,11 +108,13 @@ TEST(Nerf, ImagesAndErrors) {
   bad = root;
   bad["camera_angle_x"] = 4;
   io::WriteJsonFileAtomic(dir / "transforms.json", bad);
-  EXPECT_CONTAINS(ErrorOf([&] { ImportNerf(dir / "transforms.json"); }), "camera_angle_x: expected 0 < angle < pi");
+  EXPECT_CONTAINS(ErrorOf([&] { ImportNerf(dir / "transforms.json"); }),
+                  "camera_angle_x: expected 0 < angle < pi");
   bad = root;
   bad["frames"][0].erase("file_path");
   io::WriteJsonFileAtomic(dir / "transforms.json", bad);
-  EXPECT_CONTAINS(ErrorOf([&] { ImportNerf(dir / "transforms.json"); }), "frames[0].file_path: missing");
+  EXPECT_CONTAINS(ErrorOf([&] { ImportNerf(dir / "transforms.json"); }),
+                  "frames[0].file_path: missing");
 }
 
 TEST(OpenCvYaml, ReadsOpenCvSampleFile) {
@@ -132,7 +136,8 @@ TEST(OpenCvYaml, WriteReadRoundTrip) {
   Camera camera;
   camera.width = 1280;
   camera.height = 720;
-  camera.intrinsics = {1000.25, 999.5, 640.125, 360.75, 0.5, {-0.1, 0.01, 1e-4, -2e-4, 0.003, 0.1, 0.02, 0.003}};
+  camera.intrinsics = {1000.25, 999.5, 640.125,
+                       360.75,  0.5,   {-0.1, 0.01, 1e-4, -2e-4, 0.003, 0.1, 0.02, 0.003}};
   for (const char* name : {"cam.yml", "cam.yaml", "cam.xml"}) {
     SCOPED_TRACE(name);
     WriteOpenCvIntrinsics(dir / name, camera, {{"avg_reprojection_error", 0.25}, {"nframes", 3}});
@@ -150,21 +155,26 @@ TEST(OpenCvYaml, WriteReadRoundTrip) {
 TEST(OpenCvYaml, BadIntrinsicsFiles) {
   testing::TempDir dir;
   testing::WriteText(dir / "a.yml", "%YAML:1.0\n---\nimage_width: 640\n");
-  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "a.yml"); }), "a.yml: camera_matrix: missing");
-  testing::WriteText(dir / "b.yml",
-                     "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 2\n   cols: 2\n   dt: d\n"
-                     "   data: [ 1., 0., 0., 1. ]\n");
-  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "b.yml"); }), "b.yml: camera_matrix: expected 3x3");
-  testing::WriteText(dir / "c.yml",
-                     "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
-                     "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n"
-                     "distortion_coefficients: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n"
-                     "   data: [ 0.1, 0.2, 0.3 ]\n");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "a.yml"); }),
+                  "a.yml: camera_matrix: missing");
+  testing::WriteText(
+      dir / "b.yml",
+      "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 2\n   cols: 2\n   dt: d\n"
+      "   data: [ 1., 0., 0., 1. ]\n");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "b.yml"); }),
+                  "b.yml: camera_matrix: expected 3x3");
+  testing::WriteText(
+      dir / "c.yml",
+      "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n"
+      "distortion_coefficients: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n"
+      "   data: [ 0.1, 0.2, 0.3 ]\n");
   EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "c.yml"); }),
                   "c.yml: distortion_coefficients: expected 4, 5, 8, 12 or 14 numbers, got 3");
   testing::WriteText(dir / "d.yml", "this: [is not: valid");
   EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "d.yml"); }), "d.yml: ");
-  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "absent.yml"); }), "absent.yml: cannot open file");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "absent.yml"); }),
+                  "absent.yml: cannot open file");
 }
 
 TEST(OpenCvYaml, DeeplyNestedFilesAreRejectedBeforeOpenCvParsesThem) {
@@ -198,10 +208,12 @@ TEST(OpenCvYaml, HugeRotationVectorsAreNotWrittenAsNanPoses) {
   camera.height = 480;
   camera.intrinsics = {530, 530, 320.5, 240.25, 0, {}};
   WriteOpenCvIntrinsics(dir / "cam.yml", camera);
-  const json poses = {{"poses", {{{"image", "a.png"}, {"rvec", {1e308, 1e308, 1e308}}, {"tvec", {0, 0, 1}}}}}};
+  const json poses = {
+      {"poses", {{{"image", "a.png"}, {"rvec", {1e308, 1e308, 1e308}}, {"tvec", {0, 0, 1}}}}}};
   testing::WriteText(dir / "poses.json", poses.dump());
-  EXPECT_CONTAINS(ErrorOf([&] { ImportOpenCv(dir / "cam.yml", dir / "poses.json", {.check_files = false}); }),
-                  "poses[0].world_from_cam: must be finite");
+  EXPECT_CONTAINS(
+      ErrorOf([&] { ImportOpenCv(dir / "cam.yml", dir / "poses.json", {.check_files = false}); }),
+      "poses[0].world_from_cam: must be finite");
 }
 
 TEST(OpenCvYaml, ImportWithPosesMatchesProjectPoints) {
@@ -214,12 +226,15 @@ TEST(OpenCvYaml, ImportWithPosesMatchesProjectPoints) {
   const cv::Vec3d rvec(0.1, -0.2, 0.3), tvec(0.5, -0.25, 4);
   const json poses = {
       {"poses",
-       {{{"image", "img/0.png"}, {"rvec", {rvec[0], rvec[1], rvec[2]}}, {"tvec", {tvec[0], tvec[1], tvec[2]}}},
+       {{{"image", "img/0.png"},
+         {"rvec", {rvec[0], rvec[1], rvec[2]}},
+         {"tvec", {tvec[0], tvec[1], tvec[2]}}},
         {{"image", "img/1.png"},
          {"id", "nadir"},
          {"world_from_cam", {{1, 0, 0, 0}, {0, -1, 0, 0}, {0, 0, -1, 10}, {0, 0, 0, 1}}}}}}};
   io::WriteJsonFileAtomic(dir / "poses.json", poses);
-  const Sequence sequence = ImportOpenCv(dir / "cam.yml", dir / "poses.json", {.check_files = false});
+  const Sequence sequence =
+      ImportOpenCv(dir / "cam.yml", dir / "poses.json", {.check_files = false});
   ASSERT_EQ(sequence.views.size(), 2u);
   EXPECT_EQ(sequence.views[0].id, "0");
   EXPECT_EQ(sequence.views[1].id, "nadir");
@@ -231,8 +246,8 @@ TEST(OpenCvYaml, ImportWithPosesMatchesProjectPoints) {
   cv::projectPoints(points, rvec, tvec, cv::Mat(CameraMatrix(camera.intrinsics)),
                     cv::Mat(camera.intrinsics.distortion, true), expected);
   for (size_t i = 0; i < points.size(); ++i) {
-    const auto pixel =
-        ProjectToPixel(sequence.views[0].camera, Eigen::Vector3d(points[i].x, points[i].y, points[i].z));
+    const auto pixel = ProjectToPixel(sequence.views[0].camera,
+                                      Eigen::Vector3d(points[i].x, points[i].y, points[i].z));
     ASSERT_TRUE(pixel);
     EXPECT_NEAR(pixel->x(), expected[i].x, 1e-9);
     EXPECT_NEAR(pixel->y(), expected[i].y, 1e-9);
@@ -244,13 +259,15 @@ TEST(OpenCvYaml, ImportWithPosesMatchesProjectPoints) {
   json both = poses;
   both["poses"][1]["rvec"] = {0, 0, 0};
   io::WriteJsonFileAtomic(dir / "poses.json", both);
-  EXPECT_CONTAINS(ErrorOf([&] { ImportOpenCv(dir / "cam.yml", dir / "poses.json", {.check_files = false}); }),
-                  "poses[1]: give either \"world_from_cam\" or \"rvec\" and \"tvec\"");
+  EXPECT_CONTAINS(
+      ErrorOf([&] { ImportOpenCv(dir / "cam.yml", dir / "poses.json", {.check_files = false}); }),
+      "poses[1]: give either \"world_from_cam\" or \"rvec\" and \"tvec\"");
   json partial = poses;
   partial["poses"][0].erase("tvec");
   io::WriteJsonFileAtomic(dir / "poses.json", partial);
-  EXPECT_CONTAINS(ErrorOf([&] { ImportOpenCv(dir / "cam.yml", dir / "poses.json", {.check_files = false}); }),
-                  "poses[0]: \"rvec\" and \"tvec\" go together");
+  EXPECT_CONTAINS(
+      ErrorOf([&] { ImportOpenCv(dir / "cam.yml", dir / "poses.json", {.check_files = false}); }),
+      "poses[0]: \"rvec\" and \"tvec\" go together");
 }
 
 }  // namespace

@@ -30,8 +30,10 @@ TEST(FlightPath, LineNadirDefaults) {
     EXPECT_NEAR(c.z(), 80, kExact);
     EXPECT_LT((OpticalAxis(cameras[i]) + Eigen::Vector3d::UnitZ()).norm(), kExact);
     // Image up (-y) points along the direction of travel (+x); right is -y world.
-    EXPECT_LT((-cameras[i].world_from_cam.linear().col(1) - Eigen::Vector3d::UnitX()).norm(), kExact);
-    EXPECT_LT((cameras[i].world_from_cam.linear().col(0) + Eigen::Vector3d::UnitY()).norm(), kExact);
+    EXPECT_LT((-cameras[i].world_from_cam.linear().col(1) - Eigen::Vector3d::UnitX()).norm(),
+              kExact);
+    EXPECT_LT((cameras[i].world_from_cam.linear().col(0) + Eigen::Vector3d::UnitY()).norm(),
+              kExact);
     ExpectRotation(cameras[i]);
   }
   // 60 degree horizontal field of view over 640 px.
@@ -167,7 +169,8 @@ TEST(FlightPath, WaypointCurvePassesThroughWaypoints) {
     // (central difference over +-1 mm: angle error ~1e-6 rad at curvature 0.1/m).
     EXPECT_LT((OpticalAxis(cameras[i]) + Eigen::Vector3d::UnitZ()).norm(), kExact);
     const double si = step * i;
-    const auto ends = FlightPathPoints(options, {std::max(si - 1e-3, 0.0), std::min(si + 1e-3, length)});
+    const auto ends =
+        FlightPathPoints(options, {std::max(si - 1e-3, 0.0), std::min(si + 1e-3, length)});
     Eigen::Vector3d tangent = ends[1] - ends[0];
     tangent.z() = 0;
     const Eigen::Vector3d up_in_image = -cameras[i].world_from_cam.linear().col(1);

@@ -57,7 +57,8 @@ TEST(ReprojectionError, CeresRecoversAPerturbedPose) {
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector3d>> observations;
   for (int i = 0; i < 40; ++i) {
     const double depth = z(rng);
-    const Eigen::Vector3d point = camera.world_from_cam * Eigen::Vector3d(xy(rng) * depth, xy(rng) * depth, depth);
+    const Eigen::Vector3d point =
+        camera.world_from_cam * Eigen::Vector3d(xy(rng) * depth, xy(rng) * depth, depth);
     observations.emplace_back(*ProjectToPixel(camera, point), point);
   }
   const auto truth = CamFromWorldBlock(camera);
@@ -72,7 +73,8 @@ TEST(ReprojectionError, CeresRecoversAPerturbedPose) {
   auto k = PaddedDistortion(in.distortion);
   ceres::Problem problem;
   for (const auto& [pixel, point] : observations) {
-    problem.AddResidualBlock(ReprojectionError::Create(pixel, point), nullptr, pose.data(), intrinsics, k.data());
+    problem.AddResidualBlock(ReprojectionError::Create(pixel, point), nullptr, pose.data(),
+                             intrinsics, k.data());
   }
   problem.SetParameterBlockConstant(intrinsics);
   problem.SetParameterBlockConstant(k.data());

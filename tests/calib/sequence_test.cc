@@ -15,25 +15,32 @@ namespace fs = std::filesystem;
 
 void WritePng(const fs::path& path, int width, int height) {
   fs::create_directories(path.parent_path());
-  io::WriteImage(path, cv::Mat(height, width, CV_8UC3, cv::Scalar(10, 20, 30)), io::PixelType::kUint8);
+  io::WriteImage(path, cv::Mat(height, width, CV_8UC3, cv::Scalar(10, 20, 30)),
+                 io::PixelType::kUint8);
 }
 
 // A valid two-view sequence JSON whose images exist in `dir`.
 json ValidJson(const fs::path& dir) {
   WritePng(dir / "images/a.png", 64, 48);
   WritePng(dir / "images/b.png", 64, 48);
-  json view = {
-      {"id", "a"},
-      {"image", "images/a.png"},
-      {"width", 64},
-      {"height", 48},
-      {"intrinsics", {{"fx", 50.0}, {"fy", 50.0}, {"cx", 31.5}, {"cy", 23.5}, {"skew", 0.0},
-                      {"distortion", {0.01, 0.0, 0.0, 0.0}}}},
-      {"world_from_cam", {{1, 0, 0, 1}, {0, -1, 0, 2}, {0, 0, -1, 80}, {0, 0, 0, 1}}}};
+  json view = {{"id", "a"},
+               {"image", "images/a.png"},
+               {"width", 64},
+               {"height", 48},
+               {"intrinsics",
+                {{"fx", 50.0},
+                 {"fy", 50.0},
+                 {"cx", 31.5},
+                 {"cy", 23.5},
+                 {"skew", 0.0},
+                 {"distortion", {0.01, 0.0, 0.0, 0.0}}}},
+               {"world_from_cam", {{1, 0, 0, 1}, {0, -1, 0, 2}, {0, 0, -1, 80}, {0, 0, 0, 1}}}};
   json second = view;
   second["id"] = "b";
   second["image"] = "images/b.png";
-  return json{{"version", 1}, {"kind", "flight_path"}, {"metadata", {{"note", "x"}}},
+  return json{{"version", 1},
+              {"kind", "flight_path"},
+              {"metadata", {{"note", "x"}}},
               {"views", {view, second}}};
 }
 
@@ -75,7 +82,8 @@ TEST(Sequence, SaveLoadRoundTripIsExact) {
   std::mt19937 rng(5);
   sequence.views[1].camera.world_from_cam.linear() = testing::RandomRotation(rng);
   sequence.views[1].camera.world_from_cam.translation() = Eigen::Vector3d(0.1, 1e5, -3e-7);
-  sequence.views[1].camera.intrinsics.distortion = {0.1, -0.2, 0.001, 0.002, 0.03, 0.1, 0.01, 0.001};
+  sequence.views[1].camera.intrinsics.distortion = {0.1,  -0.2, 0.001, 0.002,
+                                                    0.03, 0.1,  0.01,  0.001};
   sequence.views[1].depth = dir / "depth/b.exr";
   sequence.kind = SequenceKind::kTurntable;
   sequence.turntable = Turntable{Eigen::Vector3d(1, 2, 3), Eigen::Vector3d::UnitZ()};
@@ -91,11 +99,14 @@ TEST(Sequence, SaveLoadRoundTripIsExact) {
   for (size_t i = 0; i < 2; ++i) {
     EXPECT_EQ(back.views[i].image, sequence.views[i].image);
     EXPECT_EQ(back.views[i].id, sequence.views[i].id);
-    EXPECT_EQ(back.views[i].camera.intrinsics.distortion, sequence.views[i].camera.intrinsics.distortion);
+    EXPECT_EQ(back.views[i].camera.intrinsics.distortion,
+              sequence.views[i].camera.intrinsics.distortion);
     // 17 significant digits in JSON: the pose comes back to rounding (the
     // projection onto the nearest rotation moves it by ~1e-16).
     EXPECT_LT((back.views[i].camera.world_from_cam.matrix() -
-               sequence.views[i].camera.world_from_cam.matrix()).cwiseAbs().maxCoeff(),
+               sequence.views[i].camera.world_from_cam.matrix())
+                  .cwiseAbs()
+                  .maxCoeff(),
               1e-15 * 1e5);
   }
   EXPECT_EQ(*back.views[1].depth, *sequence.views[1].depth);
@@ -176,7 +187,8 @@ TEST(SequenceValidation, NonFiniteIntrinsics) {
   EXPECT_CONTAINS(LoadError(dir, root), "views[0].intrinsics.cx: expected a finite number");
   root = ValidJson(dir.path());
   root["views"][0]["intrinsics"]["distortion"][2] = nullptr;
-  EXPECT_CONTAINS(LoadError(dir, root), "views[0].intrinsics.distortion[2]: expected a finite number");
+  EXPECT_CONTAINS(LoadError(dir, root),
+                  "views[0].intrinsics.distortion[2]: expected a finite number");
 }
 
 TEST(SequenceValidation, NonPositiveFocal) {

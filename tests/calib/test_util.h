@@ -6,14 +6,14 @@
 #include <random>
 #include <string>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 // EXPECT_CONTAINS(text, part): `part` occurs in `text`.
-#define EXPECT_CONTAINS(text, part)                                         \
-  do {                                                                      \
-    const std::string contains_text_ = (text);                              \
-    EXPECT_NE(contains_text_.find(part), std::string::npos)                 \
+#define EXPECT_CONTAINS(text, part)                                               \
+  do {                                                                            \
+    const std::string contains_text_ = (text);                                    \
+    EXPECT_NE(contains_text_.find(part), std::string::npos)                       \
         << "expected to contain: " << (part) << "\n  actual: " << contains_text_; \
   } while (false)
 

@@ -53,8 +53,7 @@ void MakeInputs(const path& work, const path& logs) {
   testing::WriteFile(work / "in/wide.json",
                      Replace(views, "\"width\": 64", "\"width\": 4294967456"));
   testing::WriteFile(work / "in/deep.json", std::string(100000, '[') + std::string(100000, ']'));
-  testing::WriteFile(work / "in/deep.yml",
-                     "%YAML:1.0\n---\na: " + std::string(100000, '[') + "\n");
+  testing::WriteFile(work / "in/deep.yml", "%YAML:1.0\n---\na: " + std::string(100000, '[') + "\n");
   testing::WriteFile(work / "in/cam.yml",
                      "%YAML:1.0\n---\nimage_width: 64\nimage_height: 48\n"
                      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
@@ -111,8 +110,7 @@ std::vector<Case> Cases() {
       {"frames above the limit", "calib path flight --frames 2000000000 -o out/views.json"},
       {"width above the limit", "calib path flight --width 100000 -o out/views.json"},
       {"turntable without frames", "calib path turntable --frames 0 -o out/views.json"},
-      {"huge plot panel",
-       "calib show in/views.json --plot out/plot.png --panel-size 200000"},
+      {"huge plot panel", "calib show in/views.json --plot out/plot.png --panel-size 200000"},
       // Outputs that are folders.
       {"output is a folder", "calib path flight --frames 3 -o out/folder.json"},
       {"plot is a folder", "calib show in/views.json --plot out/folder.png"},
@@ -125,8 +123,9 @@ std::vector<Case> Cases() {
       {"deep JSON transforms", "calib import --nerf in/deep.json -o out/views.json"},
       {"deep OpenCV YAML",
        "calib import --opencv in/deep.yml --poses in/poses.json -o out/views.json"},
-      {"rvec 1e308", "calib import --opencv in/cam.yml --poses in/poses.json --no-check-files "
-                     "-o out/views.json"},
+      {"rvec 1e308",
+       "calib import --opencv in/cam.yml --poses in/poses.json --no-check-files "
+       "-o out/views.json"},
       {"no COLMAP model", "calib import --colmap in -o out/views.json"},
       {"deep layout", "render in/deep.json -o out/plot.png"},
       {"wide layout", "render in/wide_layout.json -o out/plot.png"},
@@ -134,8 +133,7 @@ std::vector<Case> Cases() {
       {"mesh of 10^9 cells", "render in/fine_layout.json -o out/plot.png"},
       {"deep animation spec", "animate in/deep.json -o out/animation"},
       // Checkerboard options OpenCV would throw on.
-      {"subpixel window larger than the image",
-       board + "--subpixel-window 100000 -o out/cam.yml"},
+      {"subpixel window larger than the image", board + "--subpixel-window 100000 -o out/cam.yml"},
       {"board larger than any image", board + "--board 5000x5000 -o out/cam.yml"},
       {"infinite aspect ratio", board + "--fix-aspect-ratio inf -o out/cam.yml"},
       // synth: rejected before any folder exists.

@@ -36,9 +36,9 @@ class TempDir {
  public:
   TempDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("rayspace_cli_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-             std::to_string(std::random_device{}()));
+    path_ =
+        fs::temp_directory_path() / ("rayspace_cli_" + std::string(info->test_suite_name()) + "_" +
+                                     info->name() + "_" + std::to_string(std::random_device{}()));
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -90,8 +90,10 @@ inline std::string Difference(const std::map<std::string, std::string>& before,
   std::string text;
   for (const auto& [name, bytes] : after) {
     const auto it = before.find(name);
-    if (it == before.end()) text += " new:" + name;
-    else if (it->second != bytes) text += " changed:" + name;
+    if (it == before.end())
+      text += " new:" + name;
+    else if (it->second != bytes)
+      text += " changed:" + name;
   }
   for (const auto& [name, bytes] : before) {
     if (!after.count(name)) text += " removed:" + name;

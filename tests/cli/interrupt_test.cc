@@ -68,8 +68,8 @@ TEST_P(Interrupt, SynthIntoANewFolderLeavesNothing) {
   fs::create_directories(work);
   testing::WriteFile(work / "keep.txt", "earlier\n");
   const auto before = testing::Snapshot(work);
-  const pid_t pid = Start(work, {"synth", "flight", "--frames", "400", "--width", "160",
-                                 "--height", "120", "-s", "1", "-q", "-j", "1", "-o", "out/seq"});
+  const pid_t pid = Start(work, {"synth", "flight", "--frames", "400", "--width", "160", "--height",
+                                 "120", "-s", "1", "-q", "-j", "1", "-o", "out/seq"});
   ASSERT_GT(pid, 0);
   // Interrupt once the run has written its first image (and so holds temporaries
   // and a folder of its own).

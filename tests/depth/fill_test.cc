@@ -34,13 +34,15 @@ TEST(FillSmallHoles, AHoleAcrossAnEdgeTakesTheDepthOfTheSideItsGreyMatches) {
     }
   }
   // Known pixels are unchanged.
-  EXPECT_EQ(cv::countNonZero(filled.depth(cv::Rect(0, 0, 100, 20)) != d.depth(cv::Rect(0, 0, 100, 20))), 0);
+  EXPECT_EQ(
+      cv::countNonZero(filled.depth(cv::Rect(0, 0, 100, 20)) != d.depth(cv::Rect(0, 0, 100, 20))),
+      0);
 }
 
 TEST(FillSmallHoles, KeepsTheSweepDepthWhereItAgreesAndLeavesLargeHoles) {
   cv::Mat grey;
   ConsistentDepth d = TwoSurfaces(grey);
-  d.depth(cv::Rect(10, 10, 4, 4)).setTo(0.0f);   // small: 16 px
+  d.depth(cv::Rect(10, 10, 4, 4)).setTo(0.0f);    // small: 16 px
   d.depth(cv::Rect(60, 10, 30, 30)).setTo(0.0f);  // large: 900 px, 15 %
   cv::Mat sweep(60, 100, CV_32FC1, cv::Scalar(0));
   sweep(cv::Rect(10, 10, 4, 4)).setTo(10.1f);  // agrees within 2 %

@@ -21,10 +21,10 @@ struct LoaderRun {
 };
 
 LoaderRun RunWithLoaderLog(const std::string& arguments) {
-  const fs::path log = fs::temp_directory_path() /
-                       ("rayspace_cli_library_" + std::to_string(::getpid()) + ".txt");
-  const std::string command = std::string("LD_DEBUG=libs '") + RAYSPACE_BINARY + "' " +
-                              arguments + " > /dev/null 2> '" + log.string() + "'";
+  const fs::path log =
+      fs::temp_directory_path() / ("rayspace_cli_library_" + std::to_string(::getpid()) + ".txt");
+  const std::string command = std::string("LD_DEBUG=libs '") + RAYSPACE_BINARY + "' " + arguments +
+                              " > /dev/null 2> '" + log.string() + "'";
   const int status = std::system(command.c_str());
   LoaderRun run;
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

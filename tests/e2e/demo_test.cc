@@ -11,12 +11,12 @@
 #include <sstream>
 #include <string>
 
+#include "apps/demo.h"
 #include "base/error.h"
-#include "mosaic/io/layout_json.h"
 #include "calib/sequence.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
-#include "apps/demo.h"
+#include "mosaic/io/layout_json.h"
 #include "mosaic/layout.h"
 
 namespace rayspace::apps {
@@ -117,8 +117,8 @@ TEST_F(DemoTest, OutputFilesExistAndParse) {
   const nlohmann::json report = io::ReadJsonFile(dir / "report.json");
   EXPECT_EQ(report["psnr_db"], (*report_)["psnr_db"]);
   const int width = report["sizes"]["panorama"][0], height = report["sizes"]["panorama"][1];
-  for (const char* name : {"panorama.png", "panorama_plane.png", "ground_truth.png",
-                           "layout_map.png"}) {
+  for (const char* name :
+       {"panorama.png", "panorama_plane.png", "ground_truth.png", "layout_map.png"}) {
     const io::ImageHeader header = io::ReadImageHeader(dir / name);
     EXPECT_EQ(header.width, width) << name;
     EXPECT_EQ(header.height, height) << name;
@@ -146,10 +146,9 @@ TEST_F(DemoTest, LayoutReRendersWithRayspaceRender) {
   const fs::path out = TempDir("rerender");
   fs::remove_all(out);
   fs::create_directories(out);
-  const CommandResult result =
-      RunRayspace("render " + (*dir_ / "layout.json").string() + " -o " + (out / "again.png").string() +
-              " -q",
-          out);
+  const CommandResult result = RunRayspace(
+      "render " + (*dir_ / "layout.json").string() + " -o " + (out / "again.png").string() + " -q",
+      out);
   ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
   const cv::Mat again = io::ReadImage(out / "again.png", io::PixelType::kUint8);
   const cv::Mat panorama = io::ReadImage(*dir_ / "panorama.png", io::PixelType::kUint8);
@@ -214,8 +213,8 @@ TEST(DemoDeterminismTest, SameBytesForOneAndTwoThreads) {
   const std::string small = " -q --width 96 --height 72 --spacing 15 --key-views 3 -o ";
   ASSERT_EQ(RunRayspace("demo -j 1" + small + (scratch / "one").string(), scratch).exit_code, 0);
   ASSERT_EQ(RunRayspace("demo -j 2" + small + (scratch / "two").string(), scratch).exit_code, 0);
-  for (const char* name : {"panorama.png", "ground_truth.png", "layout_map.png", "rays.exr",
-                           "layout.json"}) {
+  for (const char* name :
+       {"panorama.png", "ground_truth.png", "layout_map.png", "rays.exr", "layout.json"}) {
     const std::string one = FileBytes(scratch / "one" / name);
     EXPECT_FALSE(one.empty()) << name;
     EXPECT_EQ(one, FileBytes(scratch / "two" / name)) << name;

@@ -37,9 +37,12 @@ Eigen::Vector4d RayFrom(const Eigen::Vector2d& uv, const Eigen::Vector2d& slope)
 // The shared rays of each relation.
 Eigen::Vector2d SharedSlopeDifference(RayPairRelation relation) {
   switch (relation) {
-    case RayPairRelation::kParallel: return {0, 0};
-    case RayPairRelation::kIntersecting: return {1, 0};
-    default: return {0, 1};
+    case RayPairRelation::kParallel:
+      return {0, 0};
+    case RayPairRelation::kIntersecting:
+      return {1, 0};
+    default:
+      return {0, 1};
   }
 }
 
@@ -93,8 +96,7 @@ bool Contains(const Glc& glc, const Eigen::Vector4d& r) {
   return svd.singularValues()(2) < 1e-12 * svd.singularValues()(0);
 }
 
-const RayPairRelation kRelations[] = {RayPairRelation::kParallel,
-                                      RayPairRelation::kIntersecting,
+const RayPairRelation kRelations[] = {RayPairRelation::kParallel, RayPairRelation::kIntersecting,
                                       RayPairRelation::kSkew};
 
 TEST(AdjacencyTest, TableIsSymmetricAndMatchesThePaper) {

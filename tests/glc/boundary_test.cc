@@ -27,9 +27,9 @@ constexpr double kInside = 1e-12;
 constexpr double kOutside = 1e-6;
 
 Classification ClassifyField(const Eigen::Matrix2d& m) {
-  return Classify(GlcFromField(m, Eigen::Vector2d(0.5, -0.25),
-                               {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0.2),
-                                Eigen::Vector2d(-0.1, 1)}));
+  return Classify(
+      GlcFromField(m, Eigen::Vector2d(0.5, -0.25),
+                   {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0.2), Eigen::Vector2d(-0.1, 1)}));
 }
 
 using Field = Eigen::Matrix2d (*)(double eps);
@@ -155,12 +155,11 @@ TEST(BoundaryTest, ExactBoundaryValuesAreDecidedZero) {
   EXPECT_EQ(ClassifyField(Make(0, 0, 0, 0)).direction_spread.Margin(), 0.0);
 }
 
-
 // ClassificationMargin: near 1 exactly where a sweep across a boundary changes type.
 TEST(BoundaryTest, ClassificationMarginIsSmallOnlyAtTheBoundary) {
   const std::pair<Field, const char*> sweeps[] = {
-      {[](double e) { return Make(1 + e, 0, 0, 1); }, "waist"},  // pinhole -> xslit
-      {[](double e) { return Make(1, e, 0, 1); }, "waist"},      // pinhole -> pencil
+      {[](double e) { return Make(1 + e, 0, 0, 1); }, "waist"},         // pinhole -> xslit
+      {[](double e) { return Make(1, e, 0, 1); }, "waist"},             // pinhole -> pencil
       {[](double e) { return Make(e, 0, 0, e); }, "direction_spread"},  // orthographic -> pinhole
   };
   for (const auto& [field, boundary] : sweeps) {

@@ -13,7 +13,8 @@ namespace {
 using nlohmann::json;
 
 void ExpectError(const std::string& text, const std::vector<std::string>& needles) {
-  testing::ExpectJsonInputError([](const json& input) { ClassifyJson(input, "in.json", {}); }, text, needles);
+  testing::ExpectJsonInputError([](const json& input) { ClassifyJson(input, "in.json", {}); }, text,
+                                needles);
 }
 
 const char* kPencil = R"({"rays": [[0,0,0,0],[2,0,1,0],[1,2,0,1]]})";
@@ -45,14 +46,16 @@ TEST(ClassifyJsonTest, DefaultNormalIsZ) {
   // Parallel rays tilted in x: orthographic with that direction.
   const auto out = ClassifyJson(json::parse(R"({"rays": [
       {"origin": [0,0,0], "direction": [1,0,1]}, {"origin": [1,0,0], "direction": [2,0,2]},
-      {"origin": [0,1,5], "direction": [1,0,1]}]})"), "in.json", {});
+      {"origin": [0,1,5], "direction": [1,0,1]}]})"),
+                                "in.json", {});
   EXPECT_EQ(out["type"], "orthographic");
   EXPECT_NEAR(out["direction"][0].get<double>(), std::sqrt(0.5), 1e-12);
   EXPECT_NEAR(out["direction"][2].get<double>(), std::sqrt(0.5), 1e-12);
   // With planes whose normal is y the same rays are parallel to the planes.
   ExpectError(R"({"normal": [0,1,0], "rays": [
       {"origin": [0,0,0], "direction": [1,0,1]}, {"origin": [1,0,0], "direction": [2,0,2]},
-      {"origin": [0,1,5], "direction": [1,0,1]}]})", {"case 0: rays[0]", "parallel"});
+      {"origin": [0,1,5], "direction": [1,0,1]}]})",
+              {"case 0: rays[0]", "parallel"});
 }
 
 TEST(ClassifyJsonTest, EveryKindOfInvalidInputNamesCaseAndField) {

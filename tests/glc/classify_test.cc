@@ -47,10 +47,16 @@ void ExpectSingularGeometryOnGenerators(const Glc& glc, const Classification& c)
       EXPECT_TRUE(c.center.has_value());
       EXPECT_TRUE(c.slits.empty());
       break;
-    case GlcType::kOrthographic: EXPECT_TRUE(c.direction.has_value()); break;
-    case GlcType::kXslit: EXPECT_EQ(c.slits.size(), 2u); break;
+    case GlcType::kOrthographic:
+      EXPECT_TRUE(c.direction.has_value());
+      break;
+    case GlcType::kXslit:
+      EXPECT_EQ(c.slits.size(), 2u);
+      break;
     case GlcType::kPushbroom:
-    case GlcType::kPencil: EXPECT_EQ(c.slits.size(), 1u); break;
+    case GlcType::kPencil:
+      EXPECT_EQ(c.slits.size(), 1u);
+      break;
     default:
       EXPECT_FALSE(c.center || c.direction);
       EXPECT_TRUE(c.slits.empty());
@@ -60,9 +66,9 @@ void ExpectSingularGeometryOnGenerators(const Glc& glc, const Classification& c)
 TEST(ClassifyTest, HandWorkedPinhole) {
   // Slopes (s-u, t-v) = (u,v) + (1, 2): at depth z the ray is at (1+z)(u,v) + z(1,2),
   // so every ray passes through (-1, -2, -1).
-  const Glc glc = GlcFromField(Eigen::Matrix2d::Identity(), Eigen::Vector2d(1, 2),
-                               {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0),
-                                Eigen::Vector2d(0, 1)});
+  const Glc glc =
+      GlcFromField(Eigen::Matrix2d::Identity(), Eigen::Vector2d(1, 2),
+                   {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 1)});
   // Paper eq. 2-3 literally: A = det[s-u t-v 1] = 1 (slopes (1,2),(2,2),(1,3)),
   // C = det[u v 1] = 1, B = det[s v 1] - det[t u 1] - 2C = 2: (l + 1)^2 = 0.
   const CharacteristicCoefficients k = CharacteristicEquation(glc);
@@ -119,8 +125,7 @@ TEST(ClassifyTest, RandomGlcsOfEveryTypeAreClassified) {
       const double scale = std::abs(k.a) + std::abs(k.b) + std::abs(k.c);
       for (int r = 0; r < c.root_count; ++r) {
         const double l = c.roots[r];
-        EXPECT_NEAR((k.a * l + k.b) * l + k.c, 0.0, 1e-8 * scale * (1 + l * l))
-            << ToString(type);
+        EXPECT_NEAR((k.a * l + k.b) * l + k.c, 0.0, 1e-8 * scale * (1 + l * l)) << ToString(type);
       }
     }
   }
@@ -198,7 +203,8 @@ TEST(ClassifyTest, CollinearGeneratorsDefineNoGlc) {
     for (Ray& r : rays) r = {p, Eigen::Vector3d(real(rng), 0.0, 1.0)};
     EXPECT_FALSE(TryClassify(GlcFromWorld(rays, Eigen::Vector3d::UnitZ())).has_value());
     // Parallel rays in one plane.
-    for (Ray& r : rays) r = {Eigen::Vector3d(real(rng), 0.0, real(rng)), Eigen::Vector3d(0.3, 0, 1)};
+    for (Ray& r : rays)
+      r = {Eigen::Vector3d(real(rng), 0.0, real(rng)), Eigen::Vector3d(0.3, 0, 1)};
     EXPECT_FALSE(TryClassify(GlcFromWorld(rays, Eigen::Vector3d::UnitZ())).has_value());
   }
   Glc glc;

@@ -3,15 +3,15 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <unistd.h>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
-#include <algorithm>
-#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -66,12 +66,13 @@ class CliTest : public ::testing::Test {
                         const std::string& subcommand = "classify") {
     const fs::path input = Write("bad.json", json_text);
     const fs::path output = dir_ / "result.json";
-    const CommandResult run = Rayspace("glc " + subcommand + " '" + input.string() + "' -o '" +
-                                       output.string() + "'");
+    const CommandResult run =
+        Rayspace("glc " + subcommand + " '" + input.string() + "' -o '" + output.string() + "'");
     EXPECT_EQ(run.exit_code, 2) << json_text << "\n" << run.err;
     EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
     for (const std::string& needle : needles) {
-      EXPECT_NE(run.err.find(needle), std::string::npos) << "'" << needle << "' not in: " << run.err;
+      EXPECT_NE(run.err.find(needle), std::string::npos)
+          << "'" << needle << "' not in: " << run.err;
     }
     EXPECT_TRUE(run.out.empty());
     EXPECT_FALSE(fs::exists(output)) << "partial output left behind";
@@ -84,12 +85,13 @@ const char* kGood = R"({"rays": [[0,0,0,0],[2,0,1,0],[1,2,0,1]]})";
 
 TEST_F(CliTest, AllTypesExampleKeepsOrderAndShape) {
   const CommandResult run = Rayspace(std::string("glc classify '") + RAYSPACE_SOURCE_DIR +
-                           "/examples/glc/all_types.json'");
+                                     "/examples/glc/all_types.json'");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const nlohmann::json out = nlohmann::json::parse(run.out);
   ASSERT_TRUE(out.is_array());
-  const std::vector<std::string> expected = {"pinhole", "orthographic", "pushbroom", "xslit",
-                                             "pencil", "twisted_orthographic", "bilinear", "epi"};
+  const std::vector<std::string> expected = {"pinhole",  "orthographic", "pushbroom",
+                                             "xslit",    "pencil",       "twisted_orthographic",
+                                             "bilinear", "epi"};
   ASSERT_EQ(out.size(), expected.size());
   for (size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(out[i]["type"], expected[i]);
   EXPECT_EQ(out[0]["center"].size(), 3u);
@@ -155,11 +157,10 @@ TEST_F(CliTest, InvalidInputExitsTwoWithOneLineNamingTheCase) {
                    {"case 1", "collinear"});
 }
 
-
 // `glc project`.
 
-const std::vector<std::string> kExampleTypes = {"pinhole", "orthographic", "pushbroom",
-                                                "xslit",   "pencil",       "twisted_orthographic",
+const std::vector<std::string> kExampleTypes = {"pinhole",  "orthographic", "pushbroom",
+                                                "xslit",    "pencil",       "twisted_orthographic",
                                                 "bilinear", "epi"};
 
 nlohmann::json ReadJson(const fs::path& path) {
@@ -288,9 +289,9 @@ TEST_F(CliTest, ProjectRoundTripsRaySamplesOfEveryExample) {
 TEST_F(CliTest, ProjectInvalidInputExitsTwoWithOneLine) {
   const std::string rays = R"("rays": [[1,0,2,-1],[-1,0,-2,-2],[2,0,4,1]])";
   ExpectInputError("{" + rays + "}", {"case 0", "points"}, "project");
-  ExpectInputError("[{" + rays + R"(, "points": [[0,0,0]]}, {)" + rays +
-                       R"(, "points": [[0,0,"x"]]}])",
-                   {"case 1", "points[0][2]", "finite"}, "project");
+  ExpectInputError(
+      "[{" + rays + R"(, "points": [[0,0,0]]}, {)" + rays + R"(, "points": [[0,0,"x"]]}])",
+      {"case 1", "points[0][2]", "finite"}, "project");
   // An existing output is left alone on error.
   const fs::path output = Write("keep.json", "keep");
   const fs::path bad = Write("bad.json", "{" + rays + "}");

@@ -54,8 +54,11 @@ inline Glc RandomGlc(GlcType type, std::mt19937_64& rng, bool integer) {
       j << mu, 0, 0, mu;
       break;
     }
-    case GlcType::kOrthographic: break;
-    case GlcType::kPushbroom: j << 0, 0, 0, value(0.3); break;
+    case GlcType::kOrthographic:
+      break;
+    case GlcType::kPushbroom:
+      j << 0, 0, 0, value(0.3);
+      break;
     case GlcType::kXslit: {
       const double mu1 = value(0.3);
       double mu2;
@@ -70,7 +73,9 @@ inline Glc RandomGlc(GlcType type, std::mt19937_64& rng, bool integer) {
       j << mu, value(0.3), 0, mu;
       break;
     }
-    case GlcType::kTwistedOrthographic: j << 0, value(0.3), 0, 0; break;
+    case GlcType::kTwistedOrthographic:
+      j << 0, value(0.3), 0, 0;
+      break;
     case GlcType::kBilinear: {
       const double alpha = integer ? double(small_int(rng)) : real(rng);
       const double beta = value(0.3);

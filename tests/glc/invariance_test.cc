@@ -11,8 +11,8 @@
 namespace rayspace::glc {
 namespace {
 
-using testing::PlanesShifted;
 using testing::Permuted;
+using testing::PlanesShifted;
 using testing::RandomGlc;
 using testing::RandomSimilarity;
 using testing::Transformed;
@@ -33,8 +33,8 @@ std::string Describe(const Classification& c) {
 
 // The zero decisions of a degenerate type are small; the non-zero ones large.
 void ExpectClearDecisions(const Classification& c) {
-  for (const Decision* d : {&c.direction_spread, &c.waist, &c.singular_pencil,
-                            &c.edge_parallel, &c.double_root, &c.zero_root}) {
+  for (const Decision* d : {&c.direction_spread, &c.waist, &c.singular_pencil, &c.edge_parallel,
+                            &c.double_root, &c.zero_root}) {
     if (d->tolerance == 0) continue;  // not reached
     EXPECT_TRUE(d->Margin() < kExactMargin || d->Margin() > 1e3) << Describe(c);
   }
@@ -52,8 +52,7 @@ TEST(InvarianceTest, IntegerDegenerateConfigurationsUnderSimilarities) {
       for (double scale : scales) {
         const Glc moved = Transformed(exact, RandomSimilarity(rng, scale));
         const Classification c = Classify(moved);
-        ASSERT_EQ(c.type, type) << "scale " << scale << " trial " << trial << " "
-                                << Describe(c);
+        ASSERT_EQ(c.type, type) << "scale " << scale << " trial " << trial << " " << Describe(c);
         ExpectClearDecisions(c);
       }
     }
@@ -64,8 +63,7 @@ TEST(InvarianceTest, PermutationsAndPlaneShifts) {
   std::mt19937_64 rng(99);
   std::uniform_real_distribution<double> shift(-5.0, 5.0);
   std::uniform_real_distribution<double> log_spacing(-3.0, 3.0);
-  const int permutations[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2},
-                                  {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  const int permutations[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
   for (GlcType type : kAllGlcTypes) {
     for (int trial = 0; trial < 20; ++trial) {
       const Glc glc = RandomGlc(type, rng, trial % 2 == 0);

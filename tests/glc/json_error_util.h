@@ -16,8 +16,7 @@ namespace rayspace::glc::testing {
 // Runs `run` on the parsed `text` (source name "in.json") and expects one
 // InputError line starting "in.json: " that contains every needle.
 inline void ExpectJsonInputError(const std::function<void(const nlohmann::json&)>& run,
-                                 const std::string& text,
-                                 const std::vector<std::string>& needles) {
+                                 const std::string& text, const std::vector<std::string>& needles) {
   std::string message;
   try {
     run(nlohmann::json::parse(text));

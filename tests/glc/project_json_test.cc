@@ -13,7 +13,8 @@ namespace {
 using nlohmann::json;
 
 void ExpectError(const std::string& text, const std::vector<std::string>& needles) {
-  testing::ExpectJsonInputError([](const json& input) { ProjectJson(input, "in.json"); }, text, needles);
+  testing::ExpectJsonInputError([](const json& input) { ProjectJson(input, "in.json"); }, text,
+                                needles);
 }
 
 // Rays through the slit {z = 1, y = 0} and the slit {z = 2, x = 0}.
@@ -52,7 +53,8 @@ TEST(ProjectJsonTest, XslitPointsInPlaneCoordinates) {
 
 TEST(ProjectJsonTest, WorldRaysAndArrays) {
   const char* pinhole = R"({"normal": [0, 0, 1], "points": [[0, 0, 2], [0.2, 0, 1], [1, 0, 2]],
-    "rays": [{"origin": [0,0,2], "direction": [0,0,-1]}, {"origin": [0,0,2], "direction": [0.2,0,-1]},
+    "rays": [{"origin": [0,0,2], "direction": [0,0,-1]},
+             {"origin": [0,0,2], "direction": [0.2,0,-1]},
              {"origin": [0,0,2], "direction": [0,0.2,-1]}]})";
   const auto out =
       ProjectJson(json::parse(std::string("[") + pinhole + "," + pinhole + "]"), "in.json");

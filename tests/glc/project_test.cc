@@ -69,8 +69,8 @@ TEST(ProjectTest, PointsOnTheSingularSetHaveNoUniqueRay) {
   std::mt19937_64 rng(13);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (int trial = 0; trial < 50; ++trial) {
-    for (GlcType type : {GlcType::kPinhole, GlcType::kXslit, GlcType::kPushbroom,
-                         GlcType::kPencil}) {
+    for (GlcType type :
+         {GlcType::kPinhole, GlcType::kXslit, GlcType::kPushbroom, GlcType::kPencil}) {
       const Glc glc = RandomGlc(type, rng, true);
       const Classification c = Classify(glc);
       if (c.center) {
@@ -88,7 +88,6 @@ TEST(ProjectTest, PointsOnTheSingularSetHaveNoUniqueRay) {
   const Glc epi = RandomGlc(GlcType::kEpi, rng, true);
   EXPECT_FALSE(Project(epi, Eigen::Vector3d(0.1, 0.7, 0.3)).has_value());
 }
-
 
 // ProjectPoint: the `glc project` answer.
 
@@ -135,8 +134,7 @@ TEST(ProjectPointTest, RayPointsRoundTripForEveryType) {
 TEST(ProjectPointTest, TypesWithoutSingularSetProjectEveryPoint) {
   std::mt19937_64 rng(22);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (GlcType type :
-       {GlcType::kOrthographic, GlcType::kTwistedOrthographic, GlcType::kBilinear}) {
+  for (GlcType type : {GlcType::kOrthographic, GlcType::kTwistedOrthographic, GlcType::kBilinear}) {
     for (int trial = 0; trial < 100; ++trial) {
       const Glc glc = RandomGlc(type, rng, trial % 2 == 0);
       const Classification c = Classify(glc);

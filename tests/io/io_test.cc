@@ -23,15 +23,15 @@ class IoTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("rayspace_io_test_" + std::string(::testing::UnitTest::GetInstance()
-                                                  ->current_test_info()
-                                                  ->name()));
+           ("rayspace_io_test_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
   size_t FileCount() const {
-    return static_cast<size_t>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
+    return static_cast<size_t>(
+        std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
   }
   fs::path dir_;
 };
@@ -60,11 +60,11 @@ TEST_F(IoTest, ImagesRoundTripInEveryWrittenFormat) {
     PixelType type;
     double tolerance;  // quantisation step of the file's pixel type
   };
-  for (const Case& c : {Case{"a.png", PixelType::kUint8, 0.5 / 255 + 1e-6},
-                        Case{"b.png", PixelType::kUint16, 0.5 / 65535 + 1e-6},
-                        Case{"c.tif", PixelType::kUint16, 0.5 / 65535 + 1e-6},
-                        Case{"d.exr", PixelType::kHalf, 1e-3},
-                        Case{"e.exr", PixelType::kFloat, 0.0}}) {
+  for (const Case& c :
+       {Case{"a.png", PixelType::kUint8, 0.5 / 255 + 1e-6},
+        Case{"b.png", PixelType::kUint16, 0.5 / 65535 + 1e-6},
+        Case{"c.tif", PixelType::kUint16, 0.5 / 65535 + 1e-6},
+        Case{"d.exr", PixelType::kHalf, 1e-3}, Case{"e.exr", PixelType::kFloat, 0.0}}) {
     WriteImage(dir_ / c.name, image, c.type);
     const cv::Mat back = ReadImage(dir_ / c.name, PixelType::kFloat);
     ASSERT_EQ(back.size(), image.size()) << c.name;

@@ -64,8 +64,9 @@ TEST_F(LimitsTest, DeeplyNestedJsonIsAnInputErrorBeforeParsing) {
 
 TEST_F(LimitsTest, IntegersAreRangeCheckedNotTruncated) {
   const nlohmann::json wide = nlohmann::json::parse("4294967456");  // 2^32 + 160
-  EXPECT_NE(MessageOf([&] { RequireInt(wide, "f: width"); })
-                .find("f: width: must be in -2147483648..2147483647, got 4294967456"),
+  EXPECT_NE(MessageOf([&] {
+              RequireInt(wide, "f: width");
+            }).find("f: width: must be in -2147483648..2147483647, got 4294967456"),
             std::string::npos);
   EXPECT_EQ(RequireInt(nlohmann::json(-7), "x"), -7);
   EXPECT_EQ(RequireInt(nlohmann::json(12), "x", 1, 12), 12);

@@ -31,7 +31,7 @@ constexpr double kAltitude = 40;
 
 struct Truth {
   Eigen::Vector3f rgb;
-  double t;            // ray parameter of the hit
+  double t;  // ray parameter of the hit
   bool plateau;
 };
 
@@ -132,7 +132,8 @@ TEST_F(LightFieldTest, SelectsTheViewWithTheSmallestAngle) {
       {0.1, -0.05, -1}, {-0.2, 0.1, -1}, {0.0, 0.0, -1}, {0.05, 0.02, -1}};
   for (size_t r = 0; r < origins.size(); ++r) {
     const glc::Ray ray{origins[r], directions[r]};
-    const Eigen::Vector3d ground = ray.origin + (-ray.origin.z() / ray.direction.z()) * ray.direction;
+    const Eigen::Vector3d ground =
+        ray.origin + (-ray.origin.z() / ray.direction.z()) * ray.direction;
     int best = -1;
     double best_angle = 1e9;
     for (size_t v = 0; v < sequence_->views.size(); ++v) {
@@ -196,9 +197,8 @@ TEST_F(LightFieldTest, SourcePixelRayReturnsThatPixel) {
 TEST_F(LightFieldTest, SampleViewIsBilinearAndTransparentOutside) {
   const LightField field(*sequence_, {});
   const cv::Mat image = io::ReadImage(sequence_->views[2].image, io::PixelType::kUint8);
-  const std::vector<Eigen::Vector2d> pixels = {{10, 20}, {10.5, 20}, {10.25, 20.75},
-                                               {-0.5, -0.5}, {95.5, 71.5}, {-0.6, 3},
-                                               {3, 71.6}};
+  const std::vector<Eigen::Vector2d> pixels = {
+      {10, 20}, {10.5, 20}, {10.25, 20.75}, {-0.5, -0.5}, {95.5, 71.5}, {-0.6, 3}, {3, 71.6}};
   std::vector<scene::RaySample> out(pixels.size());
   field.SampleView(2, pixels, out);
   auto at = [&](int x, int y, int c) { return image.at<cv::Vec3b>(y, x)[c] / 255.0f; };
@@ -208,7 +208,7 @@ TEST_F(LightFieldTest, SampleViewIsBilinearAndTransparentOutside) {
     const float expected = 0.75f * 0.25f * at(10, 20, c) + 0.25f * 0.25f * at(11, 20, c) +
                            0.75f * 0.75f * at(10, 21, c) + 0.25f * 0.75f * at(11, 21, c);
     EXPECT_NEAR(out[2].rgb[c], expected, 1e-5f);
-    EXPECT_NEAR(out[3].rgb[c], at(0, 0, c), 1e-6f);    // border: clamped
+    EXPECT_NEAR(out[3].rgb[c], at(0, 0, c), 1e-6f);  // border: clamped
     EXPECT_NEAR(out[4].rgb[c], at(95, 71, c), 1e-6f);
   }
   EXPECT_EQ(out[0].alpha, 1.0f);
@@ -247,7 +247,8 @@ NovelErrors RenderNovel(const LightField& field) {
   const calib::Camera novel = NadirCamera(2.0, 2.5);
   std::vector<glc::Ray> rays;
   for (int y = 0; y < novel.height; ++y) {
-    for (int x = 0; x < novel.width; ++x) rays.push_back(calib::PixelToRay(novel, Eigen::Vector2d(x, y)));
+    for (int x = 0; x < novel.width; ++x)
+      rays.push_back(calib::PixelToRay(novel, Eigen::Vector2d(x, y)));
   }
   std::vector<scene::RaySample> out(rays.size());
   field.Sample(rays, out);
@@ -438,10 +439,9 @@ TEST_F(LightFieldTest, NoViewSeesTheRayGivesAlphaZero) {
     LightFieldOptions options;
     options.proxy = proxy;
     const LightField field(*sequence_, options);
-    const std::vector<glc::Ray> rays = {
-        {{500, 500, 40}, {0, 0, -1}},      // far away from every view
-        {{0, 0, 40}, {0, 0, 1}},           // upwards
-        {{0, 0, 40}, {0, 0, 0}}};          // no direction
+    const std::vector<glc::Ray> rays = {{{500, 500, 40}, {0, 0, -1}},  // far away from every view
+                                        {{0, 0, 40}, {0, 0, 1}},       // upwards
+                                        {{0, 0, 40}, {0, 0, 0}}};      // no direction
     std::vector<scene::RaySample> out(rays.size());
     field.Sample(rays, out);
     for (const auto& s : out) {
@@ -452,7 +452,8 @@ TEST_F(LightFieldTest, NoViewSeesTheRayGivesAlphaZero) {
 }
 
 TEST(LightFieldCacheTest, MemoryStaysWithinTheBudgetWithManyViews) {
-  const fs::path dir = fs::temp_directory_path() / ("rayspace_lf_cache_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("rayspace_lf_cache_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   std::vector<double> xs;
   for (int i = 0; i < 40; ++i) xs.push_back(-40 + 2 * i);
@@ -526,8 +527,7 @@ TEST_F(LightFieldTest, ManyLightFieldsUsedFromWorkerThreadsReadEveryImage) {
       tbb::parallel_for(0, batches, [&](int b) {
         const size_t begin = static_cast<size_t>(b) * kBatch;
         const size_t count = std::min<size_t>(kBatch, rays.size() - begin);
-        field.Sample(std::span(rays).subspan(begin, count),
-                     std::span(out).subspan(begin, count));
+        field.Sample(std::span(rays).subspan(begin, count), std::span(out).subspan(begin, count));
       });
     }
     std::vector<scene::RaySample>& expected = reference[round % 2];

@@ -6,14 +6,14 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <sys/wait.h>
 #include <cstdlib>
 #include <fstream>
-#include <sys/wait.h>
 
 #include "base/error.h"
-#include "mosaic/io/layout_json.h"
 #include "calib/sequence.h"
 #include "io/image_io.h"
+#include "mosaic/io/layout_json.h"
 #include "mosaic/ray_mesh.h"
 #include "tests/mosaic/test_doubles.h"
 
@@ -30,12 +30,11 @@ fs::path TempDir(const std::string& name) {
   return dir;
 }
 
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+void WriteText(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
 
 // A valid layout with `fragment` as its only fragment.
-std::string LayoutText(const std::string& fragment, const std::string& output = R"({"width": 64, "height": 48})") {
+std::string LayoutText(const std::string& fragment,
+                       const std::string& output = R"({"width": 64, "height": 48})") {
   return R"({"version": 1, "sequence": "seq/views.json", "output": )" + output +
          R"(, "mesh": {"cell_px": 8}, "fragments": [)" + fragment + "]}";
 }
@@ -58,7 +57,8 @@ void ExpectBad(const std::string& text, const std::vector<std::string>& parts) {
 
 TEST(Layout, ExamplesParse) {
   int count = 0;
-  for (const auto& entry : fs::directory_iterator(fs::path(RAYSPACE_SOURCE_DIR) / "examples/layouts")) {
+  for (const auto& entry :
+       fs::directory_iterator(fs::path(RAYSPACE_SOURCE_DIR) / "examples/layouts")) {
     if (entry.path().extension() != ".json") continue;
     const Layout layout = LoadLayout(entry.path());
     EXPECT_GT(layout.width, 0);
@@ -80,7 +80,8 @@ TEST(Layout, ParsesEveryFieldAndRoundTrips) {
     "fragments": [
       {"name": "k", "source": {"view": "0003"}, "crop": [[0, 0], [10, 0], [5, 8]],
        "placement": {"translate": [5, 6], "rotate_deg": 30, "scale": [2, 0.5]}},
-      {"source": {"pushbroom": {"from_view": "0", "to_view": "9", "size": [100, 50], "focal_px": 300}},
+      {"source": {"pushbroom": {"from_view": "0", "to_view": "9", "size": [100, 50],
+                                 "focal_px": 300}},
        "placement": {"matrix": [[1, 0.2, 3], [0, 1, 4]]}},
       {"source": {"xslit": {"from_view": "0", "to_view": "9", "size": [100, 50],
                             "second_slit_distance": -40}}},
@@ -127,8 +128,9 @@ TEST(Layout, BadLayoutsNameTheField) {
   ExpectBad(LayoutText(view, R"({"width": 64, "height": -3})"), {"output"});
   ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [5, 5]]})"),
             {"fragments[0].crop", "at least 3 points"});
-  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [10, 10], [10, 0], [0, 10]]})"),
-            {"fragments[0].crop", "crosses itself"});
+  ExpectBad(
+      LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [10, 10], [10, 0], [0, 10]]})"),
+      {"fragments[0].crop", "crosses itself"});
   ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [5, 0], [10, 0]]})"),
             {"fragments[0].crop"});
   // JSON has no NaN literal: overflowing numbers (inf) and non-numbers stand in.
@@ -138,22 +140,28 @@ TEST(Layout, BadLayoutsNameTheField) {
             {"fragments[0].placement.translate[0]", "finite"});
   ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placement": {"rotate_deg": "nan"}})"),
             {"fragments[0].placement.rotate_deg", "finite"});
-  ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placement": {"matrix": [[1, 0, 0], [null, 1, 0]]}})"),
-            {"fragments[0].placement.matrix[1][0]"});
+  ExpectBad(
+      LayoutText(
+          R"({"source": {"view": "0000"}, "placement": {"matrix": [[1, 0, 0], [null, 1, 0]]}})"),
+      {"fragments[0].placement.matrix[1][0]"});
   ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placement": {"scale": 0}})"),
             {"fragments[0].placement", "singular"});
   ExpectBad(LayoutText(R"({"source": {"spherical": {}}})"), {"fragments[0].source", "spherical"});
   ExpectBad(LayoutText(R"({"source": {"view": "0000"}, "placment": {}})"),
             {"fragments[0].placment", "unknown field"});
-  ExpectBad(LayoutText(R"({"source": {"xslit": {"from_view": "0", "to_view": "1", "size": [10, 10], "second_slit_distance": 0}}})"),
+  ExpectBad(LayoutText(
+                R"({"source": {"xslit": {"from_view": "0", "to_view": "1", "size": [10, 10],
+                                 "second_slit_distance": 0}}})"),
             {"fragments[0].source.xslit.second_slit_distance"});
   ExpectBad(LayoutText(R"({"source": {"glc": {"size": [10, 10], "generators": [
       {"pixel": [0, 0], "origin": [0, 0, 0], "direction": [0, 0, 1]},
       {"pixel": [5, 5], "origin": [1, 0, 0], "direction": [0, 0, 1]},
       {"pixel": [9, 9], "origin": [0, 1, 0], "direction": [0, 0, 1]}]}}})"),
             {"fragments[0].source.glc.generators", "collinear"});
-  ExpectBad(R"({"version": 1, "sequence": "s.json", "output": {"width": 4, "height": 4}, "fragments": []})",
-            {"fragments", "no fragments"});
+  ExpectBad(
+      R"({"version": 1, "sequence": "s.json", "output": {"width": 4, "height": 4},
+          "fragments": []})",
+      {"fragments", "no fragments"});
   ExpectBad(LayoutText(view) + "x", {});  // JSON syntax error names the file
 }
 
@@ -171,7 +179,8 @@ TEST(Layout, BadReferencesToTheSequenceNameTheField) {
     BuildMesh(layout, sequence);
     ADD_FAILURE();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("my_layout.json: fragments[0].source.view: unknown view \"nope\""),
+    EXPECT_NE(std::string(e.what()).find(
+                  "my_layout.json: fragments[0].source.view: unknown view \"nope\""),
               std::string::npos)
         << e.what();
   }
@@ -181,7 +190,8 @@ TEST(Layout, BadReferencesToTheSequenceNameTheField) {
     BuildMesh(layout, sequence);
     ADD_FAILURE();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("my_layout.json: fragments[0].placement"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("my_layout.json: fragments[0].placement"),
+              std::string::npos);
     EXPECT_NE(std::string(e.what()).find("entirely outside"), std::string::npos) << e.what();
   }
   layout.fragments[0].output_from_fragment = MakePlacement({10, 10});
@@ -193,9 +203,10 @@ TEST(Layout, BadReferencesToTheSequenceNameTheField) {
   // A view looking 150 degrees away from a nadir one cannot share its frame: the
   // mean direction is 75 degrees from both, their fields of view reach past 85.
   calib::Camera side = testing::NadirCamera({0, 0, 10}, 32, 24, 30);
-  side.world_from_cam.linear() = Eigen::AngleAxisd(2.6, Eigen::Vector3d::UnitX()).matrix() *
-                                 side.world_from_cam.linear();
-  const calib::Sequence two = testing::MakeSequence({testing::NadirCamera({0, 0, 10}, 32, 24, 30), side});
+  side.world_from_cam.linear() =
+      Eigen::AngleAxisd(2.6, Eigen::Vector3d::UnitX()).matrix() * side.world_from_cam.linear();
+  const calib::Sequence two =
+      testing::MakeSequence({testing::NadirCamera({0, 0, 10}, 32, 24, 30), side});
   layout.fragments[0].output_from_fragment = Eigen::Affine2d::Identity();
   FragmentSpec g;
   g.view = "0001";
@@ -204,8 +215,10 @@ TEST(Layout, BadReferencesToTheSequenceNameTheField) {
     BuildMesh(layout, two);
     ADD_FAILURE();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("my_layout.json: fragments["), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("degrees with the mosaic frame's normal"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("my_layout.json: fragments["), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("degrees with the mosaic frame's normal"),
+              std::string::npos);
   }
 }
 
@@ -242,11 +255,12 @@ TEST(RenderCommand, BadLayoutsExitWithCode2AndWriteNothing) {
   // covered in-process above.) A good layout first: it renders.
   WriteText(dir / "good.json", LayoutText(R"({"source": {"view": "0000"}},
       {"source": {"view": "0001"}, "placement": {"translate": [10, 2]}})"));
-  ASSERT_EQ(RunCommand(binary + " render " + (dir / "good.json").string() + " -o " +
-                    (out / "good.png").string() + " --export-rays " + (out / "rays.exr").string() +
-                    " --layout-map " + (out / "map.png").string() + " -q",
-                &err),
-            0)
+  ASSERT_EQ(
+      RunCommand(binary + " render " + (dir / "good.json").string() + " -o " +
+                     (out / "good.png").string() + " --export-rays " + (out / "rays.exr").string() +
+                     " --layout-map " + (out / "map.png").string() + " -q",
+                 &err),
+      0)
       << err;
   EXPECT_TRUE(fs::exists(out / "good.png"));
   EXPECT_TRUE(fs::exists(out / "rays.exr"));
@@ -256,7 +270,8 @@ TEST(RenderCommand, BadLayoutsExitWithCode2AndWriteNothing) {
 
   const std::vector<std::pair<std::string, std::string>> cases = {
       {LayoutText(R"({"source": {"view": "9999"}})"), "fragments[0].source.view"},
-      {LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [1, 1]]})"), "fragments[0].crop"},
+      {LayoutText(R"({"source": {"view": "0000"}, "crop": [[0, 0], [1, 1]]})"),
+       "fragments[0].crop"},
       {LayoutText(R"({"source": {"view": "0000"}, "placement": {"translate": ["NaN", 0]}})"),
        "fragments[0].placement.translate[0]"},
       {LayoutText(R"({"source": {"view": "0000"}, "placement": {"translate": [-500, 0]}})"),
@@ -265,10 +280,11 @@ TEST(RenderCommand, BadLayoutsExitWithCode2AndWriteNothing) {
   for (size_t i = 0; i < cases.size(); ++i) {
     const fs::path layout = dir / ("bad" + std::to_string(i) + ".json");
     WriteText(layout, cases[i].first);
-    const int code = RunCommand(binary + " render " + layout.string() + " -o " + (out / "p.png").string() +
-                             " --export-rays " + (out / "r.exr").string() + " --layout-map " +
-                             (out / "m.png").string() + " -q",
-                         &err);
+    const int code =
+        RunCommand(binary + " render " + layout.string() + " -o " + (out / "p.png").string() +
+                       " --export-rays " + (out / "r.exr").string() + " --layout-map " +
+                       (out / "m.png").string() + " -q",
+                   &err);
     EXPECT_EQ(code, 2) << cases[i].first << "\n" << err;
     EXPECT_NE(err.find(layout.filename().string()), std::string::npos) << err;
     EXPECT_NE(err.find(cases[i].second), std::string::npos) << err;

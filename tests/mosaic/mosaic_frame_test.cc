@@ -57,7 +57,8 @@ double MaxReprojection(const RayMesh& mesh, const calib::Camera& camera) {
       const int triangle = TriangleAt(mesh, x, y);
       const Eigen::Vector4d stuv = TriangleRayMap(mesh, triangle) * Eigen::Vector3d(x, y, 1);
       const glc::Ray ray = glc::FromTwoPlane(mesh.frame, stuv);
-      const auto pixel = calib::ProjectToPixel(camera, ray.origin + 10 * ray.direction.normalized());
+      const auto pixel =
+          calib::ProjectToPixel(camera, ray.origin + 10 * ray.direction.normalized());
       if (!pixel) return 1e9;
       worst = std::max(worst, (*pixel - Eigen::Vector2d(x, y)).norm());
     }
@@ -113,13 +114,14 @@ TEST(MosaicFrame, SpacingReachesTheProxyPlaneInAnyOrientation) {
   camera.intrinsics.fx = camera.intrinsics.fy = 50;
   camera.intrinsics.cx = 31.5;
   camera.intrinsics.cy = 23.5;
-  camera.world_from_cam = calib::LookAt(Eigen::Vector3d(30, 0, 2), -Eigen::Vector3d::UnitX(),
-                                        Eigen::Vector3d::UnitZ());
+  camera.world_from_cam =
+      calib::LookAt(Eigen::Vector3d(30, 0, 2), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ());
   const calib::Sequence sequence = testing::MakeSequence({camera});
   Layout layout;
   layout.width = 64;
   layout.height = 48;
-  layout.radiance.plane = glc::Plane{Eigen::Vector3d(0, 5, 5), Eigen::Vector3d(-3, 0, 0).normalized()};
+  layout.radiance.plane =
+      glc::Plane{Eigen::Vector3d(0, 5, 5), Eigen::Vector3d(-3, 0, 0).normalized()};
   FragmentSpec spec;
   spec.view = sequence.views[0].id;
   layout.fragments.push_back(spec);

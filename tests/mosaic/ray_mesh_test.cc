@@ -45,7 +45,8 @@ Layout TwoFragmentLayout() {
   layout.cell_px = 1;
   layout.frame = FrameSpec{Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(), 1.0};
   layout.fragments.push_back(GlcFragment(
-      "A", 16, 16, {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1.5, 0, 0), Eigen::Vector3d(0, 1.5, 0)},
+      "A", 16, 16,
+      {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1.5, 0, 0), Eigen::Vector3d(0, 1.5, 0)},
       {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.1, 0, 1)}));
   FragmentSpec b = GlcFragment(
       "B", 16, 16, {Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(3, 0, 0), Eigen::Vector3d(2, 1, 0)},
@@ -281,8 +282,9 @@ TEST(MeshBuilder, SourceViewVerticesAreExactPixelRays) {
 // Synthesised fragments are true GLCs of their kind: every triangle of a
 // pushbroom fragment classifies as pushbroom, of an xslit fragment as xslit.
 TEST(MeshBuilder, PushbroomAndXslitFragmentsClassifyAsSuch) {
-  const calib::Sequence sequence = testing::MakeSequence(
-      {testing::NadirCamera({-30, 5, 80}, 64, 48, 60), testing::NadirCamera({30, 5, 80}, 64, 48, 60)});
+  const calib::Sequence sequence =
+      testing::MakeSequence({testing::NadirCamera({-30, 5, 80}, 64, 48, 60),
+                             testing::NadirCamera({30, 5, 80}, 64, 48, 60)});
   for (const auto& [kind, expected] :
        {std::pair{FragmentKind::kPushbroom, glc::GlcType::kPushbroom},
         std::pair{FragmentKind::kXslit, glc::GlcType::kXslit}}) {
@@ -302,8 +304,9 @@ TEST(MeshBuilder, PushbroomAndXslitFragmentsClassifyAsSuch) {
     const RayMesh mesh = BuildMesh(layout, sequence);
     int classified = 0;
     for (const auto& tri : mesh.triangles) {
-      glc::Glc camera{mesh.frame, {mesh.vertices[tri[0]].stuv, mesh.vertices[tri[1]].stuv,
-                                   mesh.vertices[tri[2]].stuv}};
+      glc::Glc camera{
+          mesh.frame,
+          {mesh.vertices[tri[0]].stuv, mesh.vertices[tri[1]].stuv, mesh.vertices[tri[2]].stuv}};
       EXPECT_EQ(glc::Classify(camera).type, expected) << ToString(kind);
       ++classified;
     }

@@ -41,7 +41,8 @@ RayMesh CameraMesh(const calib::Camera& camera, int cell_px) {
   RayMesh mesh = MakeGrid(camera.width, camera.height, cell_px,
                           glc::MakeTwoPlaneFrame(axis, calib::CameraCenter(camera), 50.0));
   for (size_t v = 0; v < mesh.vertices.size(); ++v) {
-    mesh.vertices[v].stuv = glc::ToTwoPlane(mesh.frame, calib::PixelToRay(camera, mesh.positions[v]));
+    mesh.vertices[v].stuv =
+        glc::ToTwoPlane(mesh.frame, calib::PixelToRay(camera, mesh.positions[v]));
     mesh.vertices[v].covered = true;
     mesh.vertices[v].single_fragment = 0;
   }
@@ -73,7 +74,8 @@ TEST(SamplingMapTest, UniformWeightsAreTheAffineMap) {
     const Eigen::Vector2d q = a * mesh.positions[static_cast<size_t>(tri[0])] +
                               b * mesh.positions[static_cast<size_t>(tri[1])] +
                               (1 - a - b) * mesh.positions[static_cast<size_t>(tri[2])];
-    const Eigen::Vector4d affine = TriangleRayMap(mesh, triangle) * Eigen::Vector3d(q.x(), q.y(), 1);
+    const Eigen::Vector4d affine =
+        TriangleRayMap(mesh, triangle) * Eigen::Vector3d(q.x(), q.y(), 1);
     EXPECT_LE((SampledRay(mesh, {}, triangle, q) - affine).norm(), 1e-12);
   }
 }

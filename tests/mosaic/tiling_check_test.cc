@@ -263,8 +263,8 @@ TEST(TilingMarginTest, TheTriangleNearestABoundaryIsListedFirst) {
   const nlohmann::json json = TilingReportToJson(report);
   EXPECT_EQ(json["margins"]["min_per_type"]["pinhole"]["triangle"], 1);
   EXPECT_EQ(json["margins"]["min_per_type"]["pinhole"]["decision"], "waist");
-  EXPECT_NEAR(json["margins"]["min_per_type"]["pinhole"]["margin"].get<double>(),
-              report.margins[1], 1e-9 * report.margins[1]);
+  EXPECT_NEAR(json["margins"]["min_per_type"]["pinhole"]["margin"].get<double>(), report.margins[1],
+              1e-9 * report.margins[1]);
   EXPECT_EQ(json["margins"]["nearest_boundary"].size(), 2u);
   EXPECT_FALSE(json["margins"]["min_per_type"].contains("xslit"));
 

@@ -38,9 +38,9 @@ std::string Bytes(const fs::path& file) {
 // cropped so that it blends with the first (ray path), leaving a corner
 // uncovered; 101 rows, a prime, so that bands have unequal sizes.
 struct Scene {
-  calib::Sequence sequence = mosaic::testing::MakeSequence(
-      {mosaic::testing::NadirCamera({2, -1, 20}, 64, 48, 40),
-       mosaic::testing::NadirCamera({8, -3, 20}, 64, 48, 40)});
+  calib::Sequence sequence =
+      mosaic::testing::MakeSequence({mosaic::testing::NadirCamera({2, -1, 20}, 64, 48, 40),
+                                     mosaic::testing::NadirCamera({8, -3, 20}, 64, 48, 40)});
   mosaic::testing::GroundPlane ground;
   mosaic::testing::ImageViews views{ground, sequence};
   mosaic::RayMesh mesh;
@@ -149,7 +149,8 @@ TEST(Parts, MergedPartsEqualTheWholeRender) {
 TEST(Parts, BadSetsOfPartsAreInputErrorsAndWriteNothing) {
   const Scene scene;
   const fs::path dir = TempDir("bad");
-  for (int k = 1; k <= 3; ++k) RenderPart(scene, Info(k, 3), dir / ("p" + std::to_string(k) + ".exr"));
+  for (int k = 1; k <= 3; ++k)
+    RenderPart(scene, Info(k, 3), dir / ("p" + std::to_string(k) + ".exr"));
   RenderPart(scene, Info(2, 3, "other"), dir / "other_source.exr");
   RenderPart(scene, Info(2, 3, "src", R"({"samples":3})"), dir / "other_settings.exr");
   RenderPart(scene, Info(2, 4), dir / "of_four.exr");

@@ -3,8 +3,8 @@
 #include "render/tiler.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 #include <tbb/task_arena.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -27,7 +27,8 @@ using mosaic::testing::ImageViews;
 
 struct Fixture {
   calib::Camera camera = mosaic::testing::NadirCamera({3, -2, 20}, 64, 48, 40);
-  calib::Sequence sequence = mosaic::testing::MakeSequence({camera, mosaic::testing::NadirCamera({9, -2, 20}, 64, 48, 40)});
+  calib::Sequence sequence = mosaic::testing::MakeSequence(
+      {camera, mosaic::testing::NadirCamera({9, -2, 20}, 64, 48, 40)});
   GroundPlane ground;
   ImageViews views{ground, sequence};
 };
@@ -63,7 +64,8 @@ std::string ReadBytes(const fs::path& path) {
 
 TEST(Tiler, IdentityPlacedViewIsCopiedExactly) {
   Fixture fx;
-  const mosaic::RayMesh mesh = mosaic::BuildMesh(OneViewLayout(Eigen::Affine2d::Identity(), 64, 48, 8), fx.sequence);
+  const mosaic::RayMesh mesh =
+      mosaic::BuildMesh(OneViewLayout(Eigen::Affine2d::Identity(), 64, 48, 8), fx.sequence);
   RenderOptions options;
   options.quiet = true;
   const RenderResult result = Render(mesh, fx.ground, &fx.views, options);
@@ -102,7 +104,8 @@ TEST(Tiler, PlacedViewMatchesTheViewUpToResampling) {
       const cv::Vec4f got = copy.rgba.at<cv::Vec4f>(y, x);
       if (got[3] == 0) continue;  // triangle reaching outside the crop: uncovered
       ASSERT_EQ(got[3], 1.0f);
-      for (int c = 0; c < 3; ++c) max_error = std::max(max_error, double(std::abs(got[c] - want[c])));
+      for (int c = 0; c < 3; ++c)
+        max_error = std::max(max_error, double(std::abs(got[c] - want[c])));
       ++compared;
     }
   }
@@ -131,8 +134,8 @@ TEST(Tiler, ExportedRaysOfAPinholeFragmentArePixelToRay) {
   RenderOptions options;
   options.quiet = true;
   options.export_rays = true;
-  for (const ViewSampler* sampler : {static_cast<const ViewSampler*>(&fx.views),
-                                     static_cast<const ViewSampler*>(nullptr)}) {
+  for (const ViewSampler* sampler :
+       {static_cast<const ViewSampler*>(&fx.views), static_cast<const ViewSampler*>(nullptr)}) {
     const RenderResult result = Render(mesh, fx.ground, sampler, options);
     ASSERT_EQ(result.rays.type(), CV_32FC(6));
     int checked = 0;
@@ -173,7 +176,8 @@ TEST(Tiler, WithoutASamplerCopyTrianglesUseTheViewsExactRays) {
   for (int y = 0; y < 60; y += 3) {
     for (int x = 0; x < 80; x += 3) {
       if (mosaic::CopyFragment(mesh, mosaic::TriangleAt(mesh, x, y)) < 0) continue;
-      const glc::Ray ray = calib::PixelToRay(fx.camera, placement.inverse() * Eigen::Vector2d(x, y));
+      const glc::Ray ray =
+          calib::PixelToRay(fx.camera, placement.inverse() * Eigen::Vector2d(x, y));
       const Eigen::Vector3d hit = ray.origin - ray.origin.z() / ray.direction.z() * ray.direction;
       const Eigen::Vector3f want = mosaic::testing::GroundColor(hit.x(), hit.y());
       const cv::Vec4f got = result.rgba.at<cv::Vec4f>(y, x);
@@ -256,7 +260,8 @@ TEST(Tiler, PinnedCopyEqualsTheSampleViewCopy) {
 
 TEST(Tiler, SupersamplingAveragesSubpixelSamples) {
   Fixture fx;
-  const mosaic::RayMesh mesh = mosaic::BuildMesh(OneViewLayout(Eigen::Affine2d::Identity(), 64, 48, 8), fx.sequence);
+  const mosaic::RayMesh mesh =
+      mosaic::BuildMesh(OneViewLayout(Eigen::Affine2d::Identity(), 64, 48, 8), fx.sequence);
   RenderOptions options;
   options.quiet = true;
   options.use_copy_path = false;
@@ -335,7 +340,8 @@ TEST(Tiler, SamplingWeightsGiveTheWeightedRayPerPixel) {
 TEST(Tiler, UncoveredPolicy) {
   Fixture fx;
   // The view placed in the left part of a wider output: the rest is uncovered.
-  const mosaic::RayMesh mesh = mosaic::BuildMesh(OneViewLayout(Eigen::Affine2d::Identity(), 100, 48, 8), fx.sequence);
+  const mosaic::RayMesh mesh =
+      mosaic::BuildMesh(OneViewLayout(Eigen::Affine2d::Identity(), 100, 48, 8), fx.sequence);
   RenderOptions options;
   options.quiet = true;
   const RenderResult transparent = Render(mesh, fx.ground, &fx.views, options);
@@ -398,7 +404,8 @@ TEST(Tiler, StripOutputEqualsWholeImageOutput) {
 
 TEST(Tiler, BadOutputFormatsFailBeforeWriting) {
   Fixture fx;
-  const mosaic::RayMesh mesh = mosaic::BuildMesh(OneViewLayout(Eigen::Affine2d::Identity(), 64, 48, 8), fx.sequence);
+  const mosaic::RayMesh mesh =
+      mosaic::BuildMesh(OneViewLayout(Eigen::Affine2d::Identity(), 64, 48, 8), fx.sequence);
   const fs::path dir = TempDir("formats");
   RenderOptions options;
   options.quiet = true;

@@ -93,7 +93,8 @@ TEST(BuiltinScenesTest, TeapotAndFigureFitTheirStand) {
     if (name != "teapot") {
       // The figure has distinct head, body and tail (the paper's faux animation).
       EXPECT_TRUE(names.count("figure_head") && names.count("figure_body") &&
-                  names.count("figure_tail")) << name;
+                  names.count("figure_tail"))
+          << name;
     }
   }
 }

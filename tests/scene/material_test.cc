@@ -63,7 +63,7 @@ TEST(MaterialTest, GlyphsAndWindowsHaveDetailAndAreSeeded) {
   // Facade (period 3 m, duty 0.5): glass at bay fraction [0.25, 0.75] x floor
   // fraction [0.25, 0.8], a frame 0.04 wide around it.
   const Material windows = Make(Pattern::kWindows, 3.0, 0.5);
-  EXPECT_EQ(EvaluateAlbedo(windows, {0.1, 0.1}), kBase);   // wall between windows
+  EXPECT_EQ(EvaluateAlbedo(windows, {0.1, 0.1}), kBase);           // wall between windows
   EXPECT_EQ(EvaluateAlbedo(windows, {0.69, 1.5}), 0.35f * kBase);  // frame, left of the glass
   const Eigen::Vector3f glass = EvaluateAlbedo(windows, {1.2, 1.5});
   EXPECT_NE(glass, kBase);

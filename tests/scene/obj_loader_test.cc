@@ -48,8 +48,8 @@ TEST(ObjLoaderTest, TexturedQuadHitsAndSamplesItsTexture) {
   EXPECT_TRUE(scene->Bounds().min().isApprox(Eigen::Vector3d(0, 0, 0)));
   EXPECT_TRUE(scene->Bounds().max().isApprox(Eigen::Vector3d(4, 2, 0)));
   // Texel centres at u = 0.25 (x = 1) and u = 0.75 (x = 3); illum 0 = unshaded.
-  std::vector<glc::Ray> rays = {{{1, 1, 5}, {0, 0, -1}}, {{3, 1, 5}, {0, 0, -1}},
-                                {{5, 1, 5}, {0, 0, -1}}};
+  std::vector<glc::Ray> rays = {
+      {{1, 1, 5}, {0, 0, -1}}, {{3, 1, 5}, {0, 0, -1}}, {{5, 1, 5}, {0, 0, -1}}};
   std::vector<RaySample> out(3);
   scene->Sample(rays, out);
   EXPECT_TRUE(out[0].rgb.isApprox(Eigen::Vector3f(1, 0, 0), 1e-6f)) << out[0].rgb.transpose();
@@ -137,8 +137,8 @@ TEST(ObjLoaderTest, UnreadableTextureAndMissingMtlAreErrors) {
 }
 
 TEST(ObjLoaderTest, ExamplePlazaLoads) {
-  const auto scene = LoadObjScene(std::filesystem::path(RAYSPACE_SOURCE_DIR) /
-                                  "examples/scenes/plaza/plaza.obj");
+  const auto scene =
+      LoadObjScene(std::filesystem::path(RAYSPACE_SOURCE_DIR) / "examples/scenes/plaza/plaza.obj");
   EXPECT_EQ(scene->TriangleCount(), 2u + 2u + 10u);
   // The sign (y = 0, x in [-2, 2], z in [0.5, 4.5]) is hit from -y at t = 10.
   const auto hit = scene->Intersect({{0, -10, 2.5}, {0, 1, 0}});

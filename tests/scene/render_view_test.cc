@@ -87,7 +87,8 @@ TEST(RenderViewTest, DistortedCameraDepthFollowsTheUndistortedRays) {
     for (int x = 0; x < camera.width; ++x) {
       const auto xy = calib::PixelToNormalized(camera.intrinsics, Eigen::Vector2d(x, y));
       ASSERT_TRUE(xy.has_value());
-      const Eigen::Vector3d d_world = camera.world_from_cam.linear() * Eigen::Vector3d(xy->x(), xy->y(), 1);
+      const Eigen::Vector3d d_world =
+          camera.world_from_cam.linear() * Eigen::Vector3d(xy->x(), xy->y(), 1);
       const double expected = 50 / -d_world.z();
       ASSERT_NEAR(render.depth.at<float>(y, x), expected, 2e-6 * expected) << x << "," << y;
     }
@@ -180,8 +181,8 @@ TEST(RenderViewTest, TexturedPlaneMatchesHomographyWarp) {
   rt.col(1) = cam_from_world.linear().col(1);
   rt.col(2) = cam_from_world.translation();
   Eigen::Matrix3d k;
-  k << camera.intrinsics.fx, 0, camera.intrinsics.cx, 0, camera.intrinsics.fy,
-      camera.intrinsics.cy, 0, 0, 1;
+  k << camera.intrinsics.fx, 0, camera.intrinsics.cx, 0, camera.intrinsics.fy, camera.intrinsics.cy,
+      0, 0, 1;
   const Eigen::Matrix3d image_from_texel = k * rt * plane_from_texel;
   cv::Matx33d h;
   for (int r = 0; r < 3; ++r) {

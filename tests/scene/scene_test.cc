@@ -41,13 +41,14 @@ TEST(SceneTest, PlaneHitMatchesAnalyticRayPlaneIntersection) {
   const Scene scene(PlaneScene(100));
   const Eigen::Vector3d origin(3, -4, 50);
   for (const Eigen::Vector3d& direction :
-       {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0.3, -0.2, -1), Eigen::Vector3d(-1, 0.5, -0.7)}) {
+       {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0.3, -0.2, -1),
+        Eigen::Vector3d(-1, 0.5, -0.7)}) {
     const auto hit = scene.Intersect({origin, direction});
     ASSERT_TRUE(hit.has_value());
     const double t = origin.z() / -direction.z();  // z(t) = 50 + t dz = 0
     EXPECT_NEAR(hit->t, t, kExact * t);
     EXPECT_TRUE(hit->position.isApprox(origin + t * direction, kExact));
-    EXPECT_NEAR(hit->normal.z(), 1.0, kExact);  // faces the ray (from above)
+    EXPECT_NEAR(hit->normal.z(), 1.0, kExact);          // faces the ray (from above)
     EXPECT_NEAR(hit->uv.x(), hit->position.x(), 1e-6);  // uv = world xy on this quad
     EXPECT_NEAR(hit->uv.y(), hit->position.y(), 1e-6);
   }
@@ -76,11 +77,11 @@ TEST(SceneTest, BoxFacesHitAtAnalyticDistances) {
     Eigen::Vector3d normal;
   };
   const std::vector<Case> cases = {
-      {{-3, 4, 2}, {1, 0, 0}, 4, {-1, 0, 0}},   // west wall x = 1
-      {{7, 4, 2}, {-2, 0, 0}, 2.5, {1, 0, 0}},  // east wall x = 2, direction length 2
-      {{1.5, 0, 1}, {0, 1, 0}, 3, {0, -1, 0}},  // south wall y = 3
-      {{1.5, 9, 1}, {0, -1, 0}, 4, {0, 1, 0}},  // north wall y = 5
-      {{1.5, 4, 10}, {0, 0, -1}, 6, {0, 0, 1}}, // roof z = 4
+      {{-3, 4, 2}, {1, 0, 0}, 4, {-1, 0, 0}},     // west wall x = 1
+      {{7, 4, 2}, {-2, 0, 0}, 2.5, {1, 0, 0}},    // east wall x = 2, direction length 2
+      {{1.5, 0, 1}, {0, 1, 0}, 3, {0, -1, 0}},    // south wall y = 3
+      {{1.5, 9, 1}, {0, -1, 0}, 4, {0, 1, 0}},    // north wall y = 5
+      {{1.5, 4, 10}, {0, 0, -1}, 6, {0, 0, 1}},   // roof z = 4
       {{1.5, 4, 2}, {1, 0, 0}, 0.5, {-1, 0, 0}},  // from inside: the east wall, facing back
   };
   for (const Case& c : cases) {
@@ -109,8 +110,8 @@ TEST(SceneTest, SphereMeshHitsWithinTessellationError) {
   // An inscribed polyhedron: every hit lies between the sphere and the
   // inscribed radius r cos(pi/segments) cos(pi/(2 rings)) (half the longitude
   // and latitude step), and its normal within the step angle of the radial.
-  const double inner = radius * std::cos(std::numbers::pi / segments) *
-                       std::cos(std::numbers::pi / (2 * rings));
+  const double inner =
+      radius * std::cos(std::numbers::pi / segments) * std::cos(std::numbers::pi / (2 * rings));
   std::mt19937 rng(7);
   std::normal_distribution<double> gauss;
   int hits = 0;
@@ -118,7 +119,8 @@ TEST(SceneTest, SphereMeshHitsWithinTessellationError) {
     const Eigen::Vector3d toward = Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)).normalized();
     const Eigen::Vector3d origin = center + 20 * toward;
     // Aim at the centre, offset by up to 0.9 radius sideways.
-    Eigen::Vector3d side = toward.cross(Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng))).normalized();
+    Eigen::Vector3d side =
+        toward.cross(Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng))).normalized();
     const double offset = 0.9 * radius * std::uniform_real_distribution<double>(0, 1)(rng);
     const Eigen::Vector3d target = center + offset * side;
     const auto hit = scene.Intersect({origin, target - origin});
@@ -138,7 +140,8 @@ TEST(SceneTest, SphereMeshHitsWithinTessellationError) {
   }
   EXPECT_EQ(hits, 500);
   // Rays passing 1.01 radii from the centre miss.
-  EXPECT_FALSE(scene.Intersect({center + Eigen::Vector3d(-20, 1.01 * radius, 0), {1, 0, 0}}).has_value());
+  EXPECT_FALSE(
+      scene.Intersect({center + Eigen::Vector3d(-20, 1.01 * radius, 0), {1, 0, 0}}).has_value());
 }
 
 TEST(SceneTest, SampleReportsHitsMissesAndInvalidRays) {

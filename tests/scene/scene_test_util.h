@@ -53,7 +53,8 @@ inline double Psnr(const cv::Mat& a, const cv::Mat& b) {
   cv::absdiff(a, b, diff);
   diff = diff.mul(diff);
   const cv::Scalar sum = cv::sum(diff);
-  const double mse = (sum[0] + sum[1] + sum[2] + sum[3]) / (static_cast<double>(a.total()) * a.channels());
+  const double mse =
+      (sum[0] + sum[1] + sum[2] + sum[3]) / (static_cast<double>(a.total()) * a.channels());
   return mse == 0 ? 1e9 : 10.0 * std::log10(1.0 / mse);
 }
 

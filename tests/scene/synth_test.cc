@@ -4,12 +4,12 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
-#include <algorithm>
-#include <cstdlib>
-#include <iterator>
 #include <sys/wait.h>
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "base/error.h"
@@ -51,7 +51,8 @@ TEST(SynthTest, FlightLoadsBackThroughCalibWithExactCamerasAndDepth) {
   for (size_t i = 0; i < loaded.views.size(); ++i) {
     const calib::View& view = loaded.views[i];
     // Cameras exact (JSON round trip of doubles).
-    EXPECT_TRUE(view.camera.world_from_cam.matrix().isApprox(cameras[i].world_from_cam.matrix(), 1e-12));
+    EXPECT_TRUE(
+        view.camera.world_from_cam.matrix().isApprox(cameras[i].world_from_cam.matrix(), 1e-12));
     EXPECT_DOUBLE_EQ(view.camera.intrinsics.fx, cameras[i].intrinsics.fx);
     ASSERT_TRUE(view.depth.has_value());
     const cv::Mat image = io::ReadImage(view.image, io::PixelType::kFloat);
@@ -151,7 +152,8 @@ TEST(SynthCliTest, FlightWritesALoadableSequence) {
   testing::TempDir tmp;
   std::string err;
   const auto dir = tmp.path() / "cli";
-  ASSERT_EQ(RunRayspace("synth flight -q -o " + dir.string() +
+  ASSERT_EQ(RunRayspace(
+                "synth flight -q -o " + dir.string() +
                     " --frames 2 --width 32 --height 24 --from -20 0 --to 20 0 --altitude 90 -j 2",
                 &err),
             0)
@@ -180,20 +182,22 @@ TEST(SynthCliTest, SameOutputForOneAndTwoThreads) {
     EXPECT_EQ(FileBytes(tmp.path() / "j1" / png), FileBytes(tmp.path() / "j2" / png)) << id;
     // EXR headers carry a capture date, so compare the pixels.
     const auto exr = std::filesystem::path("depth") / (std::string(id) + ".exr");
-    const cv::Mat d1 = io::ReadImage(tmp.path() / "j1" / exr), d2 = io::ReadImage(tmp.path() / "j2" / exr);
+    const cv::Mat d1 = io::ReadImage(tmp.path() / "j1" / exr),
+                  d2 = io::ReadImage(tmp.path() / "j2" / exr);
     ASSERT_EQ(d1.size(), d2.size());
     EXPECT_EQ(cv::norm(d1, d2, cv::NORM_INF), 0.0) << id;
   }
   // Paths in views.json are relative to its folder, so the files are equal too.
-  EXPECT_EQ(FileBytes(tmp.path() / "j1" / "views.json"), FileBytes(tmp.path() / "j2" / "views.json"));
+  EXPECT_EQ(FileBytes(tmp.path() / "j1" / "views.json"),
+            FileBytes(tmp.path() / "j2" / "views.json"));
 }
 
 TEST(SynthCliTest, MissingObjIsAOneLineInputError) {
   testing::TempDir tmp;
   std::string err;
   EXPECT_EQ(RunRayspace("synth turntable -q --scene /nonexistent/model.obj -o " +
-                    (tmp.path() / "x").string(),
-                &err),
+                            (tmp.path() / "x").string(),
+                        &err),
             2);
   EXPECT_NE(err.find("/nonexistent/model.obj"), std::string::npos) << err;
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
