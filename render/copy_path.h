@@ -52,7 +52,9 @@ inline scene::RaySample CopySample(const PinnedViewImage& image, double x, doubl
 // from `image` with source pixel = source * (x, y, 1), written to out[0 ..
 // x_end - x_begin) as associated-alpha RGBA: (BilinearRgb8, 1) where the source
 // pixel is inside [-0.5, size - 0.5], `outside` elsewhere. What CopySample and
-// the tiler's mean over one sample give, without the intermediate sample.
+// the tiler's mean over one sample give, without the intermediate sample: the
+// same bits (where all four taps are inside the image, BilinearRgb8's float
+// arithmetic is done unclamped, three channels at once, in the same order).
 void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
              int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out);
 

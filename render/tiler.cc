@@ -302,15 +302,16 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   stats->rays_sampled += static_cast<int64_t>(ray_batch.size() + span_sample.size());
 
   const float inverse_count = 1.0f / static_cast<float>(samples_per_pixel);
+  // Counted locally (kind is int8_t: stores through it may alias *stats).
+  int64_t copy_pixels = 0, ray_pixels = 0, uncovered_pixels = 0, unseen_pixels = 0;
   for (int py = 0; py < th; ++py) {
     auto* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin);
     auto* out_coverage =
         coverage != nullptr ? coverage->ptr<cv::Vec2f>(y0 + py - row_begin) : nullptr;
     for (int px = 0; px < tw; ++px) {
       const size_t base = (static_cast<size_t>(py) * tw + px) * samples_per_pixel;
-      ++stats->pixels;
       if (kind[base] == kDirectCopy) {  // supersampling 1: written by CopyRow
-        ++stats->copy_pixels;
+        ++copy_pixels;
         if (out_coverage != nullptr) out_coverage[x0 + px] = cv::Vec2f(1.0f, out[x0 + px][3]);
         continue;
       }
@@ -339,16 +340,21 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
       if (out_coverage != nullptr) {
         out_coverage[x0 + px] = cv::Vec2f(covered * inverse_count, seen * inverse_count);
       }
-      if (covered > 0 && seen == 0) ++stats->unseen_pixels;
+      if (covered > 0 && seen == 0) ++unseen_pixels;
       if (covered == 0) {
-        ++stats->uncovered_pixels;
+        ++uncovered_pixels;
       } else if (copied == covered) {
-        ++stats->copy_pixels;
+        ++copy_pixels;
       } else {
-        ++stats->ray_pixels;
+        ++ray_pixels;
       }
     }
   }
+  stats->pixels += static_cast<int64_t>(tw) * th;
+  stats->copy_pixels += copy_pixels;
+  stats->ray_pixels += ray_pixels;
+  stats->uncovered_pixels += uncovered_pixels;
+  stats->unseen_pixels += unseen_pixels;
 
   if (rays != nullptr) {
     for (int py = 0; py < th; ++py) {
