@@ -252,6 +252,11 @@ ResolvedAnimation ResolveAnimation(const AnimationSpec& spec) {
     throw InputError(layout_where + ": " + spec.layout.string() + ": no such file");
   }
   result.base = mosaic::LoadLayout(spec.layout);
+  if (const auto& model = result.base.radiance.model) {
+    throw InputError(layout_where + ": " + spec.layout.string() + ": " + model->Field() +
+                     ": the layout ray traces a 3D model; animate moves view fragments through "
+                     "the views of a sequence");
+  }
   result.sequence = calib::LoadSequence(result.base.sequence);
   const int view_count = static_cast<int>(result.sequence.views.size());
   for (size_t i = 0; i < spec.sweeps.size(); ++i) {

@@ -133,6 +133,23 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   // --- Inputs.
   auto start = Clock::now();
   mosaic::Layout layout = mosaic::LoadLayout(job.layout);
+  // A 3D model (paper sec. 5.1: "render each pixel ... by ray tracing"): no
+  // sequence, no light field, no copy path; every pixel is ray traced.
+  const std::optional<mosaic::RadianceSpec::Model> model = layout.radiance.model;
+  if (model) {
+    // Options that need a sequence's source views.
+    const std::string what =
+        layout.where + ": " + model->Field() + ": the layout ray traces a 3D model";
+    if (job.ground_truth) {
+      throw InputError("--ground-truth: " + what + ", so the render is that ray-traced image");
+    }
+    if (job.sampling_planes) {
+      throw InputError("--sampling-planes: fitted against the sequence's camera centres; " + what);
+    }
+    if (job.quality) {
+      throw InputError("--quality: chooses light-field settings; " + what);
+    }
+  }
   std::optional<int> supersampling = job.supersampling;
   if (job.quality) {
     // The layout's speed/accuracy settings from a measured trade table.
@@ -151,10 +168,24 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
                                  {"reason", choice.reason},
                                  {"trade_table", where}};
   }
-  const calib::Sequence sequence = calib::LoadSequence(layout.sequence);
-  // The plane first: the mesh frame's spacing and the light field share it.
-  const ResolvedRadiance radiance = ResolveRadiance(&layout, sequence, job.cache_bytes);
-  const lightfield::LightFieldOptions& light_options = radiance.options;
+  calib::Sequence sequence;  // none for a model
+  std::optional<ResolvedRadiance> radiance;
+  std::unique_ptr<scene::Scene> model_scene;
+  if (model) {
+    start = Clock::now();
+    try {
+      model_scene = model->obj.empty() ? scene::MakeBuiltinScene(model->builtin, model->seed)
+                                       : scene::LoadObjScene(model->obj);
+    } catch (const InputError& error) {
+      throw InputError(layout.where + ": " + model->Field() + ": " + error.what());
+    }
+    timings["scene_build_s"] = SecondsSince(start);
+    start = Clock::now();
+  } else {
+    sequence = calib::LoadSequence(layout.sequence);
+    // The plane first: the mesh frame's spacing and the light field share it.
+    radiance = ResolveRadiance(&layout, sequence, job.cache_bytes);
+  }
   // A part's band and header, before the mesh: a part count above the output's
   // rows fails at once.
   std::optional<render::Band> band;
@@ -164,9 +195,10 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
                                      {"views", layout.radiance.views},
                                      {"proxy", static_cast<int>(layout.radiance.proxy)},
                                      {"sampling_planes", job.sampling_planes}};
-    band = render::PartBand(
-        {*job.part, render::HashFiles({job.layout, layout.sequence}), settings.dump()},
-        layout.height);
+    std::vector<std::filesystem::path> inputs = {job.layout};
+    if (!model) inputs.push_back(layout.sequence);
+    if (model && !model->obj.empty()) inputs.push_back(model->obj);
+    band = render::PartBand({*job.part, render::HashFiles(inputs), settings.dump()}, layout.height);
   }
   mosaic::MeshBuilder builder(layout, sequence);
   const mosaic::RayMesh& mesh = builder.mesh();
@@ -214,7 +246,12 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
         std::to_string(v.pixel.y()) + ")");
   }
 
-  const lightfield::LightField light_field(sequence, light_options);
+  std::optional<lightfield::LightField> light_field;
+  if (radiance) light_field.emplace(sequence, radiance->options);
+  // The light field, or the model ray traced (no source views: no copy path).
+  const scene::RadianceSource& source =
+      model_scene ? static_cast<const scene::RadianceSource&>(*model_scene) : *light_field;
+  const render::ViewSampler* sampler = light_field ? &*light_field : nullptr;
 
   render::RenderOptions options;
   options.supersampling = supersampling.value_or(layout.supersampling);
@@ -225,7 +262,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
 
   if (job.sampling_planes) {
     start = Clock::now();
-    const auto depths = mosaic::VertexSceneDepths(mesh, light_field);
+    const auto depths = mosaic::VertexSceneDepths(mesh, *light_field);
     const mosaic::SamplingFit fit = mosaic::FitSamplingDepths(
         mesh, depths, mosaic::ReferenceDepth(mesh, sequence), mosaic::SamplingOptions{});
     options.sampling_weights = fit.weights;
@@ -277,7 +314,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     result.summary["part"] = {{"part", render::ToString(*job.part)},
                               {"rows", {band->y_begin, band->y_end}}};
   }
-  result.panorama = render::RenderToFiles(mesh, light_field, &light_field, options, files);
+  result.panorama = render::RenderToFiles(mesh, source, sampler, options, files);
   timings["render_s"] = SecondsSince(start);
   if (truth) {
     start = Clock::now();
@@ -311,10 +348,18 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   result.summary["tiling"] = mosaic::TilingReportToJson(result.tiling, 20);
   result.summary["panorama"] = StatsJson(result.panorama);
   if (result.ground_truth) result.summary["ground_truth"] = StatsJson(*result.ground_truth);
-  result.summary["proxy"] = RadianceReport(radiance, light_field.Stats());
-  if (!radiance.warnings.empty()) result.summary["warnings"] = radiance.warnings;
+  if (model) {
+    result.summary["radiance"] = {
+        {"ray_traced", model->obj.empty()
+                           ? nlohmann::json{{"builtin", model->builtin}, {"seed", model->seed}}
+                           : nlohmann::json{{"model", model->obj.string()}}},
+        {"triangles", model_scene->TriangleCount()}};
+  } else {
+    result.summary["proxy"] = RadianceReport(*radiance, light_field->Stats());
+    if (!radiance->warnings.empty()) result.summary["warnings"] = radiance->warnings;
+    result.summary["views_per_ray"] = radiance->options.views;
+  }
   result.summary["supersampling"] = options.supersampling;
-  result.summary["views_per_ray"] = light_options.views;
   result.summary["timings"] = timings;
   if (job.report) io::WriteJsonFileAtomic(*job.report, result.summary);
   return result;

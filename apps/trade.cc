@@ -225,6 +225,11 @@ TradeResult RunTrade(const TradeOptions& options) {
   std::set<std::string> swept;
   for (const std::string& sweep : options.sweeps) ApplySweep(sweep, &grid, &swept);
   mosaic::Layout layout = mosaic::LoadLayout(options.layout);
+  if (const auto& model = layout.radiance.model) {
+    throw InputError(layout.where + ": " + model->Field() +
+                     ": the layout ray traces a 3D model; trade measures light-field settings "
+                     "of a sequence against its ray-traced truth");
+  }
   const calib::Sequence sequence = calib::LoadSequence(layout.sequence);
   // The proxy plane (and the depth fallback) every row shares; the rows vary views
   // and proxy.

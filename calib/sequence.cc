@@ -177,6 +177,29 @@ SequenceKind ParseSequenceKind(std::string_view name, std::string_view where) {
                   std::string(name) + "\"");
 }
 
+Camera CameraFromJson(const json& entry, const std::string& where) {
+  Camera camera;
+  camera.width = static_cast<int>(io::RequireInt(io::RequireField(entry, "width", where),
+                                                 where + ".width", 1, limits::kMaxImageSide));
+  camera.height = static_cast<int>(io::RequireInt(io::RequireField(entry, "height", where),
+                                                  where + ".height", 1, limits::kMaxImageSide));
+  camera.intrinsics =
+      ReadIntrinsics(io::RequireField(entry, "intrinsics", where), where + ".intrinsics");
+  const std::string pose_where = where + ".world_from_cam";
+  const Eigen::Matrix4d m =
+      Matrix4FromJson(io::RequireField(entry, "world_from_cam", where), pose_where);
+  camera.world_from_cam = RigidPoseFromMatrix(m, pose_where);
+  ValidateCamera(camera, where);
+  return camera;
+}
+
+json CameraToJson(const Camera& camera) {
+  return json{{"width", camera.width},
+              {"height", camera.height},
+              {"intrinsics", IntrinsicsJson(camera.intrinsics)},
+              {"world_from_cam", MatrixJson(camera.world_from_cam)}};
+}
+
 void ValidateCamera(const Camera& camera, std::string_view where) {
   limits::CheckRange(camera.width, 1, limits::kMaxImageSide, io::FieldName(where, "width"));
   limits::CheckRange(camera.height, 1, limits::kMaxImageSide, io::FieldName(where, "height"));
@@ -276,18 +299,7 @@ Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::st
     }
     if (!ids.insert(view.id).second) Fail(v_where + ".id", "duplicate id \"" + view.id + "\"");
 
-    Camera& camera = view.camera;
-    camera.width = static_cast<int>(io::RequireInt(io::RequireField(entry, "width", v_where),
-                                                   v_where + ".width", 1, limits::kMaxImageSide));
-    camera.height = static_cast<int>(io::RequireInt(io::RequireField(entry, "height", v_where),
-                                                    v_where + ".height", 1, limits::kMaxImageSide));
-    camera.intrinsics =
-        ReadIntrinsics(io::RequireField(entry, "intrinsics", v_where), v_where + ".intrinsics");
-    const std::string pose_where = v_where + ".world_from_cam";
-    const Eigen::Matrix4d m =
-        Matrix4FromJson(io::RequireField(entry, "world_from_cam", v_where), pose_where);
-    camera.world_from_cam = RigidPoseFromMatrix(m, pose_where);
-    ValidateCamera(camera, v_where);
+    view.camera = CameraFromJson(entry, v_where);
 
     view.image =
         ResolvePath(io::RequireField(entry, "image", v_where), base_dir, v_where + ".image");
@@ -341,10 +353,7 @@ json SequenceToJson(const Sequence& sequence, const fs::path& base_dir_in) {
     if (view.depth) entry["depth"] = RelativeText(*view.depth, base_dir);
     if (view.confidence) entry["confidence"] = RelativeText(*view.confidence, base_dir);
     if (view.mask) entry["mask"] = RelativeText(*view.mask, base_dir);
-    entry["width"] = view.camera.width;
-    entry["height"] = view.camera.height;
-    entry["intrinsics"] = IntrinsicsJson(view.camera.intrinsics);
-    entry["world_from_cam"] = MatrixJson(view.camera.world_from_cam);
+    entry.update(CameraToJson(view.camera));
     views.push_back(std::move(entry));
   }
   root["views"] = std::move(views);

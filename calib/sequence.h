@@ -99,6 +99,13 @@ nlohmann::json SequenceToJson(const Sequence& sequence, const std::filesystem::p
 // Validates the in-memory sequence (not the files) first; throws InputError.
 void SaveSequence(const Sequence& sequence, const std::filesystem::path& file);
 
+// One camera as the fields of a view: "width", "height", "intrinsics",
+// "world_from_cam" (other fields of `value` are not read), validated as on load
+// (ValidateCamera); throws InputError naming `where` ("views.json: views[3]"). And
+// back: those four fields.
+Camera CameraFromJson(const nlohmann::json& value, const std::string& where);
+nlohmann::json CameraToJson(const Camera& camera);
+
 // Validation of one camera, shared with the importers; `where` is the field
 // prefix ("views.json: views[3]"). Throws InputError.
 void ValidateCamera(const Camera& camera, std::string_view where);

@@ -100,6 +100,11 @@ Fragment ResolveFragment(const Layout& layout, size_t index, const calib::Sequen
       }
       break;
     }
+    case FragmentKind::kCamera:
+      fragment.camera = spec.camera;  // view_index stays -1: no source image to copy
+      fragment.width = spec.camera.width;
+      fragment.height = spec.camera.height;
+      break;
     case FragmentKind::kGlc:
       fragment.generators = spec.generators;
       fragment.width = spec.width;
@@ -141,7 +146,7 @@ std::vector<glc::Ray> RepresentativeRays(const Fragment& fragment) {
   pixels.push_back(centroid / static_cast<double>(fragment.crop.size()));
   if (!fragment.representative.empty()) return fragment.representative;
   std::vector<glc::Ray> rays;
-  if (fragment.kind == FragmentKind::kView) {
+  if (IsCameraKind(fragment.kind)) {
     for (const auto& p : pixels) {
       if (auto ray = calib::TryPixelToRay(fragment.camera, p)) rays.push_back(*ray);
     }
@@ -154,7 +159,7 @@ std::vector<glc::Ray> RepresentativeRays(const Fragment& fragment) {
 FragmentRays::FragmentRays(const Fragment& fragment, const glc::TwoPlaneFrame& frame,
                            std::string where)
     : fragment_(&fragment), frame_(frame), glc_map_(Eigen::Matrix<double, 4, 3>::Zero()) {
-  if (fragment.kind == FragmentKind::kView) return;
+  if (IsCameraKind(fragment.kind)) return;
   // stuv(p) = sum_i bary_i(p) G_i: with P = [p_i; 1] (3x3), bary = P^-1 (x, y, 1).
   Eigen::Matrix3d pixels;
   Eigen::Matrix<double, 4, 3> rays;
@@ -173,7 +178,7 @@ FragmentRays::FragmentRays(const Fragment& fragment, const glc::TwoPlaneFrame& f
 }
 
 std::optional<Eigen::Vector4d> FragmentRays::At(const Eigen::Vector2d& p) const {
-  if (fragment_->kind == FragmentKind::kView) {
+  if (IsCameraKind(fragment_->kind)) {
     const auto ray = calib::TryPixelToRay(fragment_->camera, p);
     if (!ray) return std::nullopt;
     return glc::TryToTwoPlane(frame_, *ray);

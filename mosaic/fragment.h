@@ -47,7 +47,7 @@ struct Fragment {
   std::string name;
   FragmentKind kind = FragmentKind::kView;  // kPushbroom/kXslit are resolved to generators
   int view_index = -1;                      // kView: index into the sequence's views
-  calib::Camera camera;                     // kView
+  calib::Camera camera;                     // kView, kCamera (view_index -1: a virtual camera)
   std::array<GlcGenerator, 3> generators;   // every other kind
   int width = 0, height = 0;                // fragment pixels
   std::vector<Eigen::Vector2d> crop;        // closed polygon in fragment pixels (>= 3 points)

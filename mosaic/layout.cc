@@ -6,6 +6,7 @@
 
 #include "base/error.h"
 #include "base/limits.h"
+#include "calib/sequence.h"
 #include "mosaic/fragment.h"
 
 namespace rayspace::mosaic {
@@ -20,6 +21,8 @@ std::string_view ToString(FragmentKind kind) {
       return "xslit";
     case FragmentKind::kGlc:
       return "glc";
+    case FragmentKind::kCamera:
+      return "camera";
   }
   return "?";
 }
@@ -91,6 +94,16 @@ void ValidateLayout(const Layout& layout) {
     if (frame.normal.norm() < 1e-12) throw InputError(top + "frame.normal: zero vector");
     if (!(frame.spacing > 0)) throw InputError(top + "frame.spacing: must be > 0");
   }
+  if (layout.radiance.model) {
+    const RadianceSpec::Model& model = *layout.radiance.model;
+    if (!layout.sequence.empty()) {
+      throw InputError(top + "sequence: a layout renders a sequence or " + model.Field() +
+                       ", not both");
+    }
+    if (model.obj.empty() == model.builtin.empty()) {
+      throw InputError(top + "radiance: give one of \"model\" (an OBJ file) or \"builtin\"");
+    }
+  }
   if (layout.fragments.empty()) throw InputError(top + "fragments: no fragments");
   for (size_t i = 0; i < layout.fragments.size(); ++i) {
     const FragmentSpec& f = layout.fragments[i];
@@ -104,10 +117,17 @@ void ValidateLayout(const Layout& layout) {
       throw InputError(w + ".placement: singular transform (determinant " + std::to_string(det) +
                        ")");
     }
+    if (layout.radiance.model && NeedsSequence(f.kind)) {
+      throw InputError(w + ".source." + std::string(ToString(f.kind)) +
+                       ": needs a sequence; a layout that renders radiance.model takes glc or "
+                       "camera fragments");
+    }
     if (f.kind == FragmentKind::kView && f.view.empty()) {
       throw InputError(w + ".source.view: empty view id");
     }
-    if (f.kind != FragmentKind::kView && (f.width < 2 || f.height < 2)) {
+    if (f.kind == FragmentKind::kCamera) {
+      calib::ValidateCamera(f.camera, w + ".source.camera");
+    } else if (f.kind != FragmentKind::kView && (f.width < 2 || f.height < 2)) {
       throw InputError(w + ".source." + std::string(ToString(f.kind)) +
                        ".size: must be at least 2 x 2, got " + std::to_string(f.width) + " x " +
                        std::to_string(f.height));

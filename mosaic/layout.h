@@ -1,5 +1,6 @@
 // Layout: what a multiperspective image is made of — an output size, a mesh cell
-// size, the calibrated sequence it draws on, an optional explicit two-plane
+// size, the radiance source it draws on (a calibrated sequence, or a 3D model that
+// is ray traced: paper sec. 5.1), an optional explicit two-plane
 // frame, radiance-lookup options, the uncovered-pixel policy, and a list of
 // fragments (GLC images cropped by a polygon and placed by an affine map).
 // Paper sec. 4.2 ("image layout").
@@ -10,12 +11,14 @@
 //
 //   {
 //     "version": 1,
-//     "sequence": "../seq/views.json",
+//     "sequence": "../seq/views.json",            // or a 3D model in "radiance"
 //     "output": {"width": 1600, "height": 600},
 //     "mesh": {"cell_px": 16},                      // optional, default 16
 //     "frame": {"origin": [x,y,z], "normal": [x,y,z], "spacing": 80},  // optional
 //     "radiance": {"proxy": "auto"|"depth_maps"|"plane", "views": 2,
 //                  "plane": {"point": [x,y,z], "normal": [x,y,z]} | "auto"},  // or "plane_z": z
+//     // without "sequence": "radiance": {"model": "scene.obj"} | {"builtin": "teapot",
+//     //                                                          "seed": 1}
 //     "uncovered": "transparent" | [r, g, b],       // optional, default transparent
 //     "supersampling": 1,                            // optional, per axis
 //     "fragments": [
@@ -31,8 +34,15 @@
 //                             "size": [800, 480], "focal_px": 500,
 //                             "second_slit_distance": 300}}, ...},
 //       {"source": {"glc": {"size": [w, h], "generators": [
-//           {"pixel": [x, y], "origin": [x,y,z], "direction": [x,y,z]}, x3]}}}]
+//           {"pixel": [x, y], "origin": [x,y,z], "direction": [x,y,z]}, x3]}}},
+//       {"source": {"camera": {"width": w, "height": h,       // a virtual pinhole camera
+//           "intrinsics": {"fx": .., "fy": .., "cx": .., "cy": ..},
+//           "world_from_cam": [[..], [..], [..], [0, 0, 0, 1]]}}}]  // or "look_at":
+//           // {"center": [x,y,z], "target": [x,y,z], "up": [x,y,z]}
 //   }
+//
+// A layout with a model has no sequence: its fragments are glc or camera ones
+// (view, pushbroom and xslit fragments are views of a sequence).
 //
 // Placement: output_pixel = translate + R(rotate_deg) * diag(scale) * fragment_pixel
 // (scale first, then rotation, then translation), or an explicit 2x3 matrix. Any
@@ -40,6 +50,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -48,6 +59,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "calib/camera.h"
 #include "glc/plane.h"
 
 namespace rayspace::mosaic {
@@ -59,8 +71,19 @@ enum class FragmentKind {
   kPushbroom,  // synthesised from a flight segment (see fragment.h)
   kXslit,      // synthesised from a flight segment and a second slit (see fragment.h)
   kGlc,        // three explicit generator rays at three fragment pixels
+  kCamera,     // a virtual pinhole camera (intrinsics + pose), no source images
 };
-std::string_view ToString(FragmentKind kind);  // "view", "pushbroom", "xslit", "glc"
+// "view", "pushbroom", "xslit", "glc", "camera"
+std::string_view ToString(FragmentKind kind);
+// kView and kCamera: a pinhole camera whose rays are calib::PixelToRay.
+inline bool IsCameraKind(FragmentKind kind) {
+  return kind == FragmentKind::kView || kind == FragmentKind::kCamera;
+}
+// kView, kPushbroom, kXslit: defined by views of a sequence.
+inline bool NeedsSequence(FragmentKind kind) {
+  return kind == FragmentKind::kView || kind == FragmentKind::kPushbroom ||
+         kind == FragmentKind::kXslit;
+}
 
 struct GlcGenerator {
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();       // fragment pixels
@@ -77,6 +100,7 @@ struct FragmentSpec {
   double second_slit_distance = 0;  // kXslit: metres along from_view's optical axis (!= 0)
   int width = 0, height = 0;        // kPushbroom, kXslit, kGlc: fragment size (kView: the camera's)
   std::array<GlcGenerator, 3> generators;  // kGlc
+  calib::Camera camera;                    // kCamera (its width and height are the fragment's)
   std::vector<Eigen::Vector2d> crop;       // polygon in fragment pixels; empty = whole fragment
   Eigen::Affine2d output_from_fragment = Eigen::Affine2d::Identity();
 };
@@ -97,10 +121,20 @@ struct RadianceSpec {
   // sequence's dominant surface (calib/dominant_plane.h), resolved when rendering.
   std::optional<glc::Plane> plane;
   int views = 2;  // k: views blended per ray
+  // A 3D model that is ray traced instead of a sequence's light field.
+  struct Model {
+    std::filesystem::path obj;  // a Wavefront OBJ (+ MTL), absolute after LoadLayout; or
+    std::string builtin;        // a built-in scene (scene::BuiltinSceneNames())
+    uint64_t seed = 1;          // the built-in scene's seed
+    // The layout field that names it, for messages: "radiance.model" or
+    // "radiance.builtin".
+    std::string Field() const { return obj.empty() ? "radiance.builtin" : "radiance.model"; }
+  };
+  std::optional<Model> model;  // set: Layout::sequence is empty
 };
 
 struct Layout {
-  std::filesystem::path sequence;  // absolute after LoadLayout
+  std::filesystem::path sequence;  // absolute after LoadLayout; empty with radiance.model
   int width = 0, height = 0;       // output pixels
   int cell_px = 16;                // mesh cell size in pixels (speed/accuracy knob)
   std::optional<FrameSpec> frame;  // none: chosen from the rays (see mosaic_frame.h)

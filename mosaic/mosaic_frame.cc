@@ -103,7 +103,7 @@ Eigen::Vector3d MeanDirection(const std::vector<glc::Ray>& rays) {
 }  // namespace
 
 Eigen::Vector3d PreferredNormal(const Fragment& fragment) {
-  if (fragment.kind == FragmentKind::kView) return calib::OpticalAxis(fragment.camera);
+  if (IsCameraKind(fragment.kind)) return calib::OpticalAxis(fragment.camera);
   const Eigen::Vector3d mean = MeanDirection(RepresentativeRays(fragment));
   if (!(mean.norm() > 0)) return mean;
   if (fragment.kind == FragmentKind::kGlc && GeneratorsMeet(fragment.generators)) {

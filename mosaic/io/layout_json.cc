@@ -1,12 +1,16 @@
 #include "mosaic/io/layout_json.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
 
 #include "base/error.h"
+#include "calib/camera.h"
+#include "calib/sequence.h"
 #include "io/atomic_file.h"
 #include "io/json_io.h"
+#include "scene/scene.h"
 
 namespace rayspace::mosaic {
 namespace {
@@ -90,7 +94,8 @@ FragmentSpec ReadFragment(const json& value, size_t index, const std::string& wh
   const json& source = io::RequireField(value, "source", where);
   if (!source.is_object() || source.size() != 1) {
     throw InputError(source_where +
-                     ": expected an object with exactly one of view, pushbroom, xslit, glc");
+                     ": expected an object with exactly one of view, pushbroom, xslit, glc, "
+                     "camera");
   }
   const std::string kind = source.begin().key();
   const json& body = source.begin().value();
@@ -142,9 +147,44 @@ FragmentSpec ReadFragment(const json& value, size_t index, const std::string& wh
       spec.generators[i].direction =
           ReadVec3(io::RequireField(g, "direction", w), FieldName(w, "direction"));
     }
+  } else if (kind == "camera") {
+    spec.kind = FragmentKind::kCamera;
+    if (!body.is_object()) throw InputError(body_where + ": expected an object");
+    RequireKnownKeys(body, {"width", "height", "intrinsics", "world_from_cam", "look_at"},
+                     body_where);
+    json camera = body;
+    if (const json* look_at = io::OptionalField(body, "look_at", body_where)) {
+      // A pose from a centre, a point looked at and the world's up (calib::LookAt).
+      const std::string w = FieldName(body_where, "look_at");
+      if (body.contains("world_from_cam")) {
+        throw InputError(w + ": give \"world_from_cam\" or \"look_at\", not both");
+      }
+      if (!look_at->is_object()) throw InputError(w + ": expected an object");
+      RequireKnownKeys(*look_at, {"center", "target", "up"}, w);
+      const Eigen::Vector3d center =
+          ReadVec3(io::RequireField(*look_at, "center", w), FieldName(w, "center"));
+      const Eigen::Vector3d target =
+          ReadVec3(io::RequireField(*look_at, "target", w), FieldName(w, "target"));
+      Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+      if (const json* u = io::OptionalField(*look_at, "up", w))
+        up = ReadVec3(*u, FieldName(w, "up"));
+      if (!((target - center).norm() > 0)) throw InputError(w + ": target equals center");
+      Eigen::Isometry3d pose;
+      try {
+        pose = calib::LookAt(center, target - center, up);
+      } catch (const InputError& error) {
+        throw InputError(w + ": " + error.what());
+      }
+      camera.erase("look_at");
+      camera["world_from_cam"] =
+          calib::CameraToJson(calib::Camera{1, 1, {}, pose})["world_from_cam"];
+    }
+    spec.camera = calib::CameraFromJson(camera, body_where);
+    spec.width = spec.camera.width;
+    spec.height = spec.camera.height;
   } else {
     throw InputError(source_where + ": unknown fragment source \"" + kind +
-                     "\" (expected view, pushbroom, xslit or glc)");
+                     "\" (expected view, pushbroom, xslit, glc or camera)");
   }
   if (const json* crop = io::OptionalField(value, "crop", where)) {
     const std::string w = FieldName(where, "crop");
@@ -184,10 +224,69 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
   }
   Layout layout;
   layout.where = where;
-  const std::filesystem::path sequence =
-      io::RequireString(io::RequireField(value, "sequence", top), top + "sequence");
-  if (sequence.empty()) throw InputError(top + "sequence: empty path");
-  layout.sequence = sequence.is_absolute() ? sequence : (base_dir / sequence).lexically_normal();
+  // The radiance source: a 3D model (radiance.model / radiance.builtin) or a sequence.
+  const json* radiance = io::OptionalField(value, "radiance", top);
+  const json* model = radiance ? io::OptionalField(*radiance, "model", top + "radiance") : nullptr;
+  const json* builtin =
+      radiance ? io::OptionalField(*radiance, "builtin", top + "radiance") : nullptr;
+  if (model || builtin) {
+    const std::string w = top + "radiance";
+    if (model && builtin) {
+      throw InputError(w + ": give \"model\" (an OBJ file) or \"builtin\", not both");
+    }
+    if (value.contains("sequence")) {
+      throw InputError(top + "sequence: a layout renders a sequence or the 3D model of " +
+                       std::string(model ? "radiance.model" : "radiance.builtin") + ", not both");
+    }
+    for (const char* key : {"proxy", "views", "plane", "plane_z"}) {
+      if (radiance->contains(key)) {
+        throw InputError(w + "." + key +
+                         ": for a sequence's light field; a 3D model is ray traced");
+      }
+    }
+    RadianceSpec::Model spec;
+    if (model) {
+      const std::filesystem::path obj = io::RequireString(*model, w + ".model");
+      if (obj.empty()) throw InputError(w + ".model: empty path");
+      spec.obj = obj.is_absolute() ? obj : (base_dir / obj).lexically_normal();
+      if (radiance->contains("seed")) {
+        throw InputError(w + ".seed: for a built-in scene, not an OBJ model");
+      }
+      std::error_code error;
+      if (!std::filesystem::is_regular_file(spec.obj, error)) {
+        throw InputError(w + ".model: no such file " + spec.obj.string());
+      }
+    } else {
+      spec.builtin = io::RequireString(*builtin, w + ".builtin");
+      const std::vector<std::string> names = scene::BuiltinSceneNames();
+      if (std::find(names.begin(), names.end(), spec.builtin) == names.end()) {
+        std::string known;
+        for (const auto& name : names) known += (known.empty() ? "" : ", ") + name;
+        throw InputError(w + ".builtin: unknown built-in scene \"" + spec.builtin +
+                         "\" (expected " + known + ")");
+      }
+      if (const json* seed = io::OptionalField(*radiance, "seed", w)) {
+        if (!seed->is_number_unsigned()) {
+          throw InputError(w + ".seed: expected an unsigned integer");
+        }
+        spec.seed = seed->get<uint64_t>();
+      }
+    }
+    layout.radiance.model = spec;
+  } else {
+    if (radiance && radiance->contains("seed")) {
+      throw InputError(top + "radiance.seed: for a built-in scene (radiance.builtin)");
+    }
+    if (!value.contains("sequence")) {
+      throw InputError(top +
+                       "sequence: missing (or give a 3D model as radiance.model or "
+                       "radiance.builtin)");
+    }
+    const std::filesystem::path sequence =
+        io::RequireString(io::RequireField(value, "sequence", top), top + "sequence");
+    if (sequence.empty()) throw InputError(top + "sequence: empty path");
+    layout.sequence = sequence.is_absolute() ? sequence : (base_dir / sequence).lexically_normal();
+  }
 
   const json& output = io::RequireField(value, "output", top);
   RequireKnownKeys(output, {"width", "height"}, top + "output");
@@ -210,9 +309,10 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
     spec.spacing = io::RequireFiniteNumber(io::RequireField(*frame, "spacing", w), w + ".spacing");
     layout.frame = spec;
   }
-  if (const json* radiance = io::OptionalField(value, "radiance", top)) {
+  if (radiance) {
     const std::string w = top + "radiance";
-    RequireKnownKeys(*radiance, {"proxy", "plane", "plane_z", "views"}, w);
+    RequireKnownKeys(*radiance, {"proxy", "plane", "plane_z", "views", "model", "builtin", "seed"},
+                     w);
     if (const json* proxy = io::OptionalField(*radiance, "proxy", w)) {
       const std::string name = io::RequireString(*proxy, w + ".proxy");
       if (name == "auto") {
@@ -285,13 +385,16 @@ Layout LoadLayout(const std::filesystem::path& file) {
 json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
   json out;
   out["version"] = kLayoutVersion;
-  std::filesystem::path sequence = layout.sequence;
-  if (!base_dir.empty() && sequence.is_absolute()) {
-    const std::filesystem::path relative =
-        sequence.lexically_relative(std::filesystem::absolute(base_dir));
-    if (!relative.empty()) sequence = relative;
-  }
-  out["sequence"] = sequence.generic_string();
+  // Paths relative to `base_dir` where they lie below it.
+  auto relative = [&](std::filesystem::path path) {
+    if (!base_dir.empty() && path.is_absolute()) {
+      const std::filesystem::path below =
+          path.lexically_relative(std::filesystem::absolute(base_dir));
+      if (!below.empty()) path = below;
+    }
+    return path.generic_string();
+  };
+  if (!layout.radiance.model) out["sequence"] = relative(layout.sequence);
   out["output"] = {{"width", layout.width}, {"height", layout.height}};
   out["mesh"] = {{"cell_px", layout.cell_px}};
   if (layout.frame) {
@@ -299,11 +402,16 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
                     {"normal", Vec(layout.frame->normal)},
                     {"spacing", layout.frame->spacing}};
   }
-  out["radiance"] = {{"proxy", std::string(ToString(layout.radiance.proxy))},
-                     {"views", layout.radiance.views}};
+  if (const auto& model = layout.radiance.model) {
+    out["radiance"] = model->obj.empty() ? json{{"builtin", model->builtin}, {"seed", model->seed}}
+                                         : json{{"model", relative(model->obj)}};
+  } else {
+    out["radiance"] = {{"proxy", std::string(ToString(layout.radiance.proxy))},
+                       {"views", layout.radiance.views}};
+  }
   if (const auto& plane = layout.radiance.plane) {
     out["radiance"]["plane"] = {{"point", Vec(plane->point)}, {"normal", Vec(plane->normal)}};
-  } else {
+  } else if (!layout.radiance.model) {
     out["radiance"]["plane"] = "auto";
   }
   if (layout.uncovered_transparent) {
@@ -342,6 +450,9 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
         source["glc"] = {{"size", json::array({f.width, f.height})}, {"generators", generators}};
         break;
       }
+      case FragmentKind::kCamera:
+        source["camera"] = calib::CameraToJson(f.camera);
+        break;
     }
     fragment["source"] = source;
     if (!f.crop.empty()) {

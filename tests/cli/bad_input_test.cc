@@ -84,6 +84,24 @@ void MakeInputs(const path& work, const path& logs) {
                      "{\"version\": 1, \"sequence\": \"views.json\", \"output\": "
                      "{\"width\": 100000, \"height\": 10000}, \"mesh\": {\"cell_px\": 1}, "
                      "\"fragments\": []}");
+  // Layouts that ray trace a 3D model (a camera fragment; fx replaced to break it).
+  const std::string camera =
+      "{\"source\": {\"camera\": {\"width\": 64, \"height\": 48, \"intrinsics\": "
+      "{\"fx\": 50, \"fy\": 50, \"cx\": 31.5, \"cy\": 23.5}, \"look_at\": "
+      "{\"center\": [3, 0, 1], \"target\": [0, 0, 0]}}}}";
+  const auto model_layout = [&](const std::string& radiance, const std::string& fragment) {
+    return "{\"version\": 1, \"output\": {\"width\": 64, \"height\": 48}, \"radiance\": " +
+           radiance + ", \"fragments\": [" + fragment + "]}";
+  };
+  testing::WriteFile(work / "in/nan_model.json", model_layout("{\"model\": \"nan.obj\"}", camera));
+  testing::WriteFile(work / "in/no_such_builtin.json",
+                     model_layout("{\"builtin\": \"teapotx\"}", camera));
+  testing::WriteFile(
+      work / "in/bad_camera.json",
+      model_layout("{\"builtin\": \"teapot\"}", Replace(camera, "\"fx\": 50", "\"fx\": -5")));
+  testing::WriteFile(work / "in/model_and_sequence.json",
+                     Replace(model_layout("{\"builtin\": \"teapot\"}", camera), "\"version\": 1,",
+                             "\"version\": 1, \"sequence\": \"views.json\","));
   testing::WriteFile(work / "out/views.json", "earlier views\n");
   testing::WriteFile(work / "out/plot.png", "earlier plot\n");
   testing::WriteFile(work / "out/classes.json", "earlier classes\n");
@@ -132,6 +150,10 @@ std::vector<Case> Cases() {
       {"output of 10^12 pixels", "render in/huge_layout.json -o out/plot.png"},
       {"mesh of 10^9 cells", "render in/fine_layout.json -o out/plot.png"},
       {"deep animation spec", "animate in/deep.json -o out/animation"},
+      {"model: OBJ that does not parse", "render in/nan_model.json -o out/plot.png"},
+      {"model: unknown built-in scene", "render in/no_such_builtin.json -o out/plot.png"},
+      {"model: camera fragment with fx < 0", "render in/bad_camera.json -o out/plot.png"},
+      {"model and sequence", "render in/model_and_sequence.json -o out/plot.png"},
       // Checkerboard options OpenCV would throw on.
       {"subpixel window larger than the image", board + "--subpixel-window 100000 -o out/cam.yml"},
       {"board larger than any image", board + "--board 5000x5000 -o out/cam.yml"},

@@ -11,8 +11,10 @@
 #include <fstream>
 
 #include "base/error.h"
+#include "calib/camera.h"
 #include "calib/sequence.h"
 #include "io/image_io.h"
+#include "io/json_io.h"
 #include "mosaic/io/layout_json.h"
 #include "mosaic/ray_mesh.h"
 #include "tests/mosaic/test_doubles.h"
@@ -67,6 +69,22 @@ TEST(Layout, ExamplesParse) {
     ++count;
   }
   EXPECT_GE(count, 3);
+}
+
+TEST(Layout, ModelExamplesParse) {
+  int count = 0;
+  for (const auto& entry :
+       fs::directory_iterator(fs::path(RAYSPACE_SOURCE_DIR) / "examples/models")) {
+    if (entry.path().extension() != ".json") continue;
+    const Layout layout = LoadLayout(entry.path());
+    ASSERT_TRUE(layout.radiance.model.has_value()) << entry.path();
+    EXPECT_TRUE(layout.sequence.empty());
+    if (!layout.radiance.model->obj.empty()) {
+      EXPECT_TRUE(fs::is_regular_file(layout.radiance.model->obj));
+    }
+    ++count;
+  }
+  EXPECT_GE(count, 2);
 }
 
 TEST(Layout, ParsesEveryFieldAndRoundTrips) {
@@ -163,6 +181,95 @@ TEST(Layout, BadLayoutsNameTheField) {
           "fragments": []})",
       {"fragments", "no fragments"});
   ExpectBad(LayoutText(view) + "x", {});  // JSON syntax error names the file
+}
+
+// A layout that ray traces a 3D model: no sequence, glc or camera fragments.
+std::string ModelLayoutText(const std::string& radiance, const std::string& fragment,
+                            const std::string& extra = "") {
+  return R"({"version": 1, "output": {"width": 64, "height": 48}, "radiance": )" + radiance +
+         extra + R"(, "fragments": [)" + fragment + "]}";
+}
+
+const char* const kCameraFragment = R"({"source": {"camera": {"width": 64, "height": 48,
+    "intrinsics": {"fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5},
+    "look_at": {"center": [3, 0, 1], "target": [0, 0, 0]}}}})";
+
+TEST(Layout, ModelLayoutsParseAndRoundTrip) {
+  const fs::path dir = TempDir("model");
+  WriteText(dir / "scene.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  WriteText(dir / "obj.json", ModelLayoutText(R"({"model": "scene.obj"})", kCameraFragment));
+  const Layout obj = LoadLayout(dir / "obj.json");
+  ASSERT_TRUE(obj.radiance.model.has_value());
+  EXPECT_EQ(obj.radiance.model->obj, (dir / "scene.obj").lexically_normal());
+  EXPECT_TRUE(obj.sequence.empty());
+  ASSERT_EQ(obj.fragments[0].kind, FragmentKind::kCamera);
+  const calib::Camera& camera = obj.fragments[0].camera;
+  EXPECT_EQ(camera.width, 64);
+  // look_at: the optical axis points from the centre at the target.
+  EXPECT_LT((calib::CameraCenter(camera) - Eigen::Vector3d(3, 0, 1)).norm(), 1e-12);
+  EXPECT_LT((calib::OpticalAxis(camera) - Eigen::Vector3d(-3, 0, -1).normalized()).norm(), 1e-12);
+  // Written and read back: the same model, camera and no sequence.
+  SaveLayout(obj, dir / "saved.json");
+  const nlohmann::json saved = io::ReadJsonFile(dir / "saved.json");
+  EXPECT_FALSE(saved.contains("sequence"));
+  EXPECT_EQ(saved["radiance"]["model"], "scene.obj");
+  const Layout back = LoadLayout(dir / "saved.json");
+  EXPECT_EQ(back.radiance.model->obj, obj.radiance.model->obj);
+  EXPECT_LT(
+      (back.fragments[0].camera.world_from_cam.matrix() - camera.world_from_cam.matrix()).norm(),
+      1e-12);
+  WriteText(dir / "builtin.json",
+            ModelLayoutText(R"({"builtin": "teapot", "seed": 3})", kCameraFragment));
+  const Layout builtin = LoadLayout(dir / "builtin.json");
+  EXPECT_EQ(builtin.radiance.model->builtin, "teapot");
+  EXPECT_EQ(builtin.radiance.model->seed, 3u);
+  fs::remove_all(dir);
+}
+
+TEST(Layout, BadModelLayoutsNameTheField) {
+  const std::string camera = kCameraFragment;
+  ExpectBad(ModelLayoutText(R"({"model": "missing.obj"})", camera),
+            {"radiance.model", "no such file", "missing.obj"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapotx"})", camera),
+            {"radiance.builtin", "unknown built-in scene \"teapotx\"",
+             "(expected city, teapot, figure, turntable)"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot"})", camera, R"(, "sequence": "s.json")"),
+            {"sequence", "not both"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot", "model": "a.obj"})", camera),
+            {"radiance", "not both"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot", "proxy": "plane"})", camera),
+            {"radiance.proxy"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot", "plane_z": 0})", camera),
+            {"radiance.plane_z", "a 3D model is ray traced"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot", "seed": -1})", camera),
+            {"radiance.seed", "unsigned integer"});
+  ExpectBad(ModelLayoutText(R"({"model": "scene.obj", "seed": 2})", camera), {"radiance.seed"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot"})", R"({"source": {"pushbroom": {
+      "from_view": "0000", "to_view": "0001", "size": [8, 8]}}})"),
+            {"fragments[0].source.pushbroom", "needs a sequence"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot"})", R"({"source": {"camera": {"width": 0,
+      "height": 48, "intrinsics": {"fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5},
+      "look_at": {"center": [3, 0, 1], "target": [0, 0, 0]}}}})"),
+            {"fragments[0].source.camera.width"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot"})", R"({"source": {"camera": {"width": 64,
+      "height": 48, "intrinsics": {"fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5},
+      "look_at": {"center": [3, 0, 1], "target": [0, 0, 0]}, "world_from_cam": []}}})"),
+            {"fragments[0].source.camera.look_at", "not both"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot"})", R"({"source": {"view": "0000"}})"),
+            {"fragments[0].source.view", "needs a sequence"});
+  ExpectBad(R"({"version": 1, "output": {"width": 4, "height": 4}, "fragments": []})",
+            {"sequence", "missing"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot"})", R"({"source": {"camera": {"width": 64,
+      "height": 48, "intrinsics": {"fx": -5, "fy": 50, "cx": 31.5, "cy": 23.5},
+      "look_at": {"center": [3, 0, 1], "target": [0, 0, 0]}}}})"),
+            {"fragments[0].source.camera.intrinsics"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot"})", R"({"source": {"camera": {"width": 64,
+      "height": 48, "intrinsics": {"fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5}}}})"),
+            {"fragments[0].source.camera", "world_from_cam"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot"})", R"({"source": {"camera": {"width": 64,
+      "height": 48, "intrinsics": {"fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5},
+      "look_at": {"center": [0, 0, 1], "target": [0, 0, 0]}}}})"),
+            {"fragments[0].source.camera.look_at"});  // looking along up
 }
 
 TEST(Layout, BadReferencesToTheSequenceNameTheField) {
