@@ -119,8 +119,8 @@ void ValidateLayout(const Layout& layout) {
     }
     if (layout.radiance.model && NeedsSequence(f.kind)) {
       throw InputError(w + ".source." + std::string(ToString(f.kind)) +
-                       ": needs a sequence; a layout that renders radiance.model takes glc or "
-                       "camera fragments");
+                       ": needs a sequence; a layout that renders " +
+                       layout.radiance.model->Field() + " takes glc or camera fragments");
     }
     if (f.kind == FragmentKind::kView && f.view.empty()) {
       throw InputError(w + ".source.view: empty view id");
