@@ -126,11 +126,11 @@ void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& so
       const __m128 t10 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(top, 6), zero));
       const __m128 t01 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(bottom, zero));
       const __m128 t11 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(bottom, 6), zero));
-      const float* w = weights[i];
-      __m128 sum = _mm_mul_ps(_mm_set1_ps(w[0]), t00);
-      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w[1]), t10));
-      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w[2]), t01));
-      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w[3]), t11));
+      const __m128 w = _mm_load_ps(weights[i]);
+      __m128 sum = _mm_mul_ps(_mm_shuffle_ps(w, w, _MM_SHUFFLE(0, 0, 0, 0)), t00);
+      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)), t10));
+      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)), t01));
+      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)), t11));
       sum = _mm_mul_ps(sum, scale);
       _mm_storeu_ps(&(*out)[0], _mm_or_ps(_mm_and_ps(sum, rgb_lanes), alpha));
     }

@@ -113,6 +113,37 @@ struct TileScratch {
 
 constexpr int8_t kDirectCopy = 2;
 
+// The exported rays of tile [x0,x1) x [y0,y1) (RenderResult::rays).
+void ExportTileRays(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& jobs, int first,
+                    int x0, int x1, int y0, int y1, int row_begin, cv::Mat* rays) {
+  const int tw = x1 - x0, th = y1 - y0;
+  for (int py = 0; py < th; ++py) {
+    const double y = y0 + py;
+    float* out = rays->ptr<float>(y0 + py - row_begin);
+    for (int px = 0; px < tw; ++px) {
+      const double x = x0 + px;
+      const TriangleJob& job = jobs[mosaic::TriangleAt(mesh, x, y) - first];
+      float* o = out + 6 * (x0 + px);
+      std::fill(o, o + 6, 0.0f);
+      std::optional<glc::Ray> ray;
+      if (job.kind == TriangleJob::kRay) {
+        const Eigen::Vector3d q(x, y, 1.0);
+        const Eigen::Matrix<double, 6, 1> value = job.world_ray * q / job.denominator.dot(q);
+        ray = glc::Ray{value.head<3>(), value.tail<3>()};
+      } else if (job.kind == TriangleJob::kCopy) {
+        ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera,
+                                   job.source * Eigen::Vector3d(x, y, 1.0));
+      }
+      if (!ray || ray->direction.norm() == 0) continue;
+      const Eigen::Vector3d d = ray->direction.normalized();
+      for (int c = 0; c < 3; ++c) {
+        o[c] = static_cast<float>(ray->origin[c]);
+        o[3 + c] = static_cast<float>(d[c]);
+      }
+    }
+  }
+}
+
 // Renders one tile [x0,x1) x [y0,y1) (absolute output rows) into rgba/rays rows
 // offset by `row_begin`.
 void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& jobs, int first,
@@ -176,11 +207,52 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   }
   const int* column_cell = scratch.column_cell.data();
   const double* column_fraction = scratch.column_fraction.data();
+  auto cell_row = [&](double y) {
+    return std::clamp(static_cast<int>(std::floor((y + 0.5) / c)), 0, mesh.cells_y - 1);
+  };
+
+  // Supersampling 1, every triangle the tile's pixels fall in copied from one
+  // fragment (they share its placement, so one affine warp): each row is one
+  // CopyRow, what the runs below would write run by run.
+  if (n == 1 && copy_via_sampler) {
+    const int j0 = cell_row(y0), j1 = cell_row(y1 - 1);
+    const int i0 = column_cell[0], i1 = column_cell[columns - 1];
+    const TriangleJob* single = &jobs[2 * (j0 * mesh.cells_x + i0) - first];
+    for (int j = j0; j <= j1 && single != nullptr; ++j) {
+      for (int t = 2 * (j * mesh.cells_x + i0); t <= 2 * (j * mesh.cells_x + i1) + 1; ++t) {
+        const TriangleJob& job = jobs[t - first];
+        if (job.kind != TriangleJob::kCopy || job.fragment != single->fragment ||
+            job.source != single->source) {
+          single = nullptr;
+          break;
+        }
+      }
+    }
+    const PinnedViewImage* image =
+        single != nullptr ? images.Get(mesh, *sampler, single->fragment) : nullptr;
+    if (image != nullptr) {
+      for (int py = 0; py < th; ++py) {
+        cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin);
+        CopyRow(*image, single->source, y0 + py, x0, x1, copy_outside, out + x0);
+        if (coverage != nullptr) {
+          auto* out_coverage = coverage->ptr<cv::Vec2f>(y0 + py - row_begin);
+          for (int x = x0; x < x1; ++x) out_coverage[x] = cv::Vec2f(1.0f, out[x][3]);
+        }
+      }
+      images.Clear();
+      const int64_t pixels = static_cast<int64_t>(tw) * th;
+      stats->pixels += pixels;
+      stats->copy_pixels += pixels;
+      stats->view_samples += pixels;
+      if (rays != nullptr) ExportTileRays(mesh, jobs, first, x0, x1, y0, y1, row_begin, rays);
+      return;
+    }
+  }
 
   for (int py = 0; py < th; ++py) {
     for (int sy = 0; sy < n; ++sy) {
       const double y = y0 + py + (sy + 0.5) / n - 0.5;
-      const int j = std::clamp(static_cast<int>(std::floor((y + 0.5) / c)), 0, mesh.cells_y - 1);
+      const int j = cell_row(y);
       const double h = std::min((j + 1) * c, static_cast<double>(mesh.height)) - j * c;
       const double row_fraction = (y - (-0.5 + j * c)) / h;
       const int row_triangle = 2 * j * mesh.cells_x;
@@ -356,33 +428,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   stats->uncovered_pixels += uncovered_pixels;
   stats->unseen_pixels += unseen_pixels;
 
-  if (rays != nullptr) {
-    for (int py = 0; py < th; ++py) {
-      const double y = y0 + py;
-      float* out = rays->ptr<float>(y0 + py - row_begin);
-      for (int px = 0; px < tw; ++px) {
-        const double x = x0 + px;
-        const TriangleJob& job = jobs[mosaic::TriangleAt(mesh, x, y) - first];
-        float* o = out + 6 * (x0 + px);
-        std::fill(o, o + 6, 0.0f);
-        std::optional<glc::Ray> ray;
-        if (job.kind == TriangleJob::kRay) {
-          const Eigen::Vector3d q(x, y, 1.0);
-          const Eigen::Matrix<double, 6, 1> value = job.world_ray * q / job.denominator.dot(q);
-          ray = glc::Ray{value.head<3>(), value.tail<3>()};
-        } else if (job.kind == TriangleJob::kCopy) {
-          ray = calib::TryPixelToRay(mesh.fragments[job.fragment].camera,
-                                     job.source * Eigen::Vector3d(x, y, 1.0));
-        }
-        if (!ray || ray->direction.norm() == 0) continue;
-        const Eigen::Vector3d d = ray->direction.normalized();
-        for (int c = 0; c < 3; ++c) {
-          o[c] = static_cast<float>(ray->origin[c]);
-          o[3 + c] = static_cast<float>(d[c]);
-        }
-      }
-    }
-  }
+  if (rays != nullptr) ExportTileRays(mesh, jobs, first, x0, x1, y0, y1, row_begin, rays);
 }
 
 void CheckOptions(const RenderOptions& options) {
