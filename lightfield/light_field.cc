@@ -153,6 +153,8 @@ struct LightField::Impl {
   // kOutsideGrid (unbounded views only) or kAllViews.
   static constexpr int kOutsideGrid = -1, kAllViews = -2;
   std::span<const int> Candidates(const glc::Ray& ray, int* list = nullptr) const;
+  // The list id of a ray with plane parameter t and plane point origin + t direction.
+  int CandidateId(double t, const Eigen::Vector3d& point) const;
   std::span<const int> CandidateList(int list) const {
     return list == kAllViews      ? std::span<const int>(all_views)
            : list == kOutsideGrid ? std::span<const int>(unbounded)
@@ -372,17 +374,19 @@ void LightField::Impl::BuildFootprints() {
 
 std::span<const int> LightField::Impl::Candidates(const glc::Ray& ray, int* list) const {
   const double t = glc::PlaneRayParameter(options.plane, ray.origin, ray.direction);
-  int id = kAllViews;
-  if (t > 0 && !grid.empty()) {
-    id = kOutsideGrid;
-    const Eigen::Vector2d p = PlaneXy(ray.origin + t * ray.direction);
-    const double gx = (p.x() - grid_min.x()) / grid_cell, gy = (p.y() - grid_min.y()) / grid_cell;
-    if (gx >= 0 && gy >= 0 && gx < grid_nx && gy < grid_ny) {
-      id = static_cast<int>(static_cast<size_t>(gy) * grid_nx + static_cast<size_t>(gx));
-    }
-  }
+  const int id = CandidateId(t, ray.origin + t * ray.direction);
   if (list != nullptr) *list = id;
   return CandidateList(id);
+}
+
+int LightField::Impl::CandidateId(double t, const Eigen::Vector3d& point) const {
+  if (!(t > 0) || grid.empty()) return kAllViews;
+  const Eigen::Vector2d p = PlaneXy(point);
+  const double gx = (p.x() - grid_min.x()) / grid_cell, gy = (p.y() - grid_min.y()) / grid_cell;
+  if (gx >= 0 && gy >= 0 && gx < grid_nx && gy < grid_ny) {
+    return static_cast<int>(static_cast<size_t>(gy) * grid_nx + static_cast<size_t>(gx));
+  }
+  return kOutsideGrid;
 }
 
 bool LightField::Impl::IntersectDepth(const glc::Ray& ray, int view, const Block& depth,
@@ -777,7 +781,7 @@ void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
     points[i] = ray.origin + t * d;
     lists[i] = kNoPlane;
     if (d.squaredNorm() > 0 && d.allFinite() && ray.origin.allFinite() && t > 0) {
-      Candidates(ray, &lists[i]);
+      lists[i] = CandidateId(t, points[i]);  // Candidates(ray), without recomputing t
       unit[i] = d.normalized();
     }
     invalid_prefix[i + 1] = invalid_prefix[i] + (lists[i] == kNoPlane ? 1 : 0);
