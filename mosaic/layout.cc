@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <sstream>
 #include <string>
 
 #include "base/error.h"
@@ -86,13 +87,36 @@ void ValidateLayout(const Layout& layout) {
   if (!(layout.uncovered_rgb.minCoeff() >= 0 && layout.uncovered_rgb.maxCoeff() <= 1)) {
     throw InputError(top + "uncovered: colour components must be in [0, 1]");
   }
-  if (layout.frame) {
-    const FrameSpec& frame = *layout.frame;
+  auto check_frame = [&](const FrameSpec& frame, const std::string& w) {
     if (!frame.origin.allFinite() || !frame.normal.allFinite() || !std::isfinite(frame.spacing)) {
-      throw InputError(top + "frame: non-finite number");
+      throw InputError(w + ": non-finite number");
     }
-    if (frame.normal.norm() < 1e-12) throw InputError(top + "frame.normal: zero vector");
-    if (!(frame.spacing > 0)) throw InputError(top + "frame.spacing: must be > 0");
+    if (frame.normal.norm() < 1e-12) throw InputError(w + ".normal: zero vector");
+    if (!(frame.spacing > 0)) throw InputError(w + ".spacing: must be > 0");
+  };
+  if (layout.frame) check_frame(*layout.frame, top + "frame");
+  if (layout.frame && !layout.frames.empty()) {
+    throw InputError(top + "frames: give either \"frame\" or \"frames\", not both");
+  }
+  for (size_t i = 0; i < layout.frames.size(); ++i) {
+    const ColumnFrameSpec& spec = layout.frames[i];
+    const std::string w = top + "frames[" + std::to_string(i) + "]";
+    check_frame(spec.frame, w);
+    const double expected_begin = i == 0 ? -0.5 : layout.frames[i - 1].x_end;
+    if (!(spec.x_begin == expected_begin)) {
+      std::ostringstream message;
+      message << w << ".x: must begin at " << expected_begin
+              << (i == 0 ? " (the output's left edge)" : " (where the previous frame ends)")
+              << ", got " << spec.x_begin;
+      throw InputError(message.str());
+    }
+    if (!(spec.x_end > spec.x_begin)) throw InputError(w + ".x: must end after it begins");
+    if (i + 1 == layout.frames.size() && !(spec.x_end == layout.width - 0.5)) {
+      std::ostringstream message;
+      message << w << ".x: the last frame must end at the output's right edge "
+              << layout.width - 0.5 << ", got " << spec.x_end;
+      throw InputError(message.str());
+    }
   }
   if (layout.radiance.model) {
     const RadianceSpec::Model& model = *layout.radiance.model;

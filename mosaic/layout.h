@@ -15,6 +15,8 @@
 //     "output": {"width": 1600, "height": 600},
 //     "mesh": {"cell_px": 16},                      // optional, default 16
 //     "frame": {"origin": [x,y,z], "normal": [x,y,z], "spacing": 80},  // optional
+//     "frames": [{"x": [x0, x1], "origin": ..., "normal": ..., "spacing": ...}, ...],
+//                                                   // optional, not with "frame"
 //     "radiance": {"proxy": "auto"|"depth_maps"|"plane", "views": 2,
 //                  "plane": {"point": [x,y,z], "normal": [x,y,z]} | "auto"},  // or "plane_z": z
 //     // without "sequence": "radiance": {"model": "scene.obj"} | {"builtin": "teapot",
@@ -111,6 +113,15 @@ struct FrameSpec {                                     // an explicit mosaic Two
   double spacing = 1;                                  // world distance between the planes (> 0)
 };
 
+// One frame of a mosaic over several frames (mosaic/ray_mesh.h "Several frames"):
+// the mesh cells whose centre lies in [x_begin, x_end) of the output (the last
+// interval closed) are interpolated in `frame`. The intervals of a layout's
+// `frames` are given in order and tile [-0.5, width - 0.5] exactly.
+struct ColumnFrameSpec {
+  double x_begin = 0, x_end = 0;  // output pixels
+  FrameSpec frame;
+};
+
 enum class ProxyChoice { kAuto, kDepthMaps, kPlane };  // kAuto: depth maps if every view has one
 std::string_view ToString(ProxyChoice proxy);          // "auto", "depth_maps", "plane"
 
@@ -138,6 +149,8 @@ struct Layout {
   int width = 0, height = 0;       // output pixels
   int cell_px = 16;                // mesh cell size in pixels (speed/accuracy knob)
   std::optional<FrameSpec> frame;  // none: chosen from the rays (see mosaic_frame.h)
+  std::vector<ColumnFrameSpec>
+      frames;  // non-empty: several frames by output column (not with frame)
   RadianceSpec radiance;
   bool uncovered_transparent = true;  // else opaque uncovered_rgb
   Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();

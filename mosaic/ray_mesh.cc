@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <set>
 #include <sstream>
 
@@ -59,12 +60,45 @@ Eigen::Matrix3d TriangleBarycentricMap(const RayMesh& mesh, int triangle) {
   return pixels.inverse();
 }
 
-Eigen::Matrix<double, 4, 3> TriangleRayMap(const RayMesh& mesh, int triangle) {
-  const Eigen::Matrix3d barycentric = TriangleBarycentricMap(mesh, triangle);
+const glc::TwoPlaneFrame& FrameAt(const RayMesh& mesh, int index) {
+  if (mesh.frames.empty()) return mesh.frame;
+  RAYSPACE_CHECK(index >= 0 && index < static_cast<int>(mesh.frames.size()), "frame " << index);
+  return mesh.frames[index];
+}
+
+int TriangleFrameIndex(const RayMesh& mesh, int triangle) {
+  if (mesh.frames.empty()) return 0;
+  return mesh.column_frame[(triangle / 2) % mesh.cells_x];
+}
+
+int VertexFrameIndex(const RayMesh& mesh, int vertex) {
+  if (mesh.frames.empty()) return 0;
+  const int column = vertex % (mesh.cells_x + 1);
+  return mesh.column_frame[std::min(column, mesh.cells_x - 1)];
+}
+
+Eigen::Vector4d VertexRayIn(const RayMesh& mesh, int vertex, int frame_index) {
+  const int own = VertexFrameIndex(mesh, vertex);
+  const Eigen::Vector4d& stuv = mesh.vertices[vertex].stuv;
+  if (own == frame_index) return stuv;
+  const auto converted =
+      glc::TryToTwoPlane(FrameAt(mesh, frame_index), glc::FromTwoPlane(FrameAt(mesh, own), stuv));
+  RAYSPACE_CHECK(converted, "vertex " << vertex << " has no rays in frame " << frame_index);
+  return *converted;
+}
+
+Eigen::Matrix<double, 4, 3> TriangleVertexRays(const RayMesh& mesh, int triangle, int frame_index) {
+  const int frame = frame_index >= 0 ? frame_index : TriangleFrameIndex(mesh, triangle);
   const auto& t = mesh.triangles[triangle];
   Eigen::Matrix<double, 4, 3> rays;
-  for (int k = 0; k < 3; ++k) rays.col(k) = mesh.vertices[t[k]].stuv;
-  return rays * barycentric;
+  for (int k = 0; k < 3; ++k) {
+    rays.col(k) = mesh.frames.empty() ? mesh.vertices[t[k]].stuv : VertexRayIn(mesh, t[k], frame);
+  }
+  return rays;
+}
+
+Eigen::Matrix<double, 4, 3> TriangleRayMap(const RayMesh& mesh, int triangle) {
+  return TriangleVertexRays(mesh, triangle) * TriangleBarycentricMap(mesh, triangle);
 }
 
 int TriangleAt(const RayMesh& mesh, double x, double y) {
@@ -81,11 +115,18 @@ int TriangleAt(const RayMesh& mesh, double x, double y) {
 int CopyFragment(const RayMesh& mesh, int triangle) {
   const auto& t = mesh.triangles[triangle];
   const int f = mesh.vertices[t[0]].single_fragment;
-  if (f < 0 || mesh.vertices[t[1]].single_fragment != f ||
-      mesh.vertices[t[2]].single_fragment != f) {
-    return -1;
+  if (f < 0 || mesh.fragments[f].view_index < 0) return -1;
+  // Pieces of one view placed alike are one copy (a view cut around a hole).
+  for (int k = 1; k < 3; ++k) {
+    const int g = mesh.vertices[t[k]].single_fragment;
+    if (g == f) continue;
+    if (g < 0 || mesh.fragments[g].view_index != mesh.fragments[f].view_index ||
+        mesh.fragments[g].output_from_fragment.matrix() !=
+            mesh.fragments[f].output_from_fragment.matrix()) {
+      return -1;
+    }
   }
-  return mesh.fragments[f].view_index >= 0 ? f : -1;
+  return f;
 }
 
 // --- MeshBuilder -------------------------------------------------------------
@@ -93,7 +134,8 @@ int CopyFragment(const RayMesh& mesh, int triangle) {
 struct MeshBuilder::Impl {
   std::string where;
   std::vector<Fragment> fragments;
-  std::vector<FragmentRays> rays;
+  // rays[f][k]: fragment f's rays in frame k, made when a vertex in frame k needs them.
+  std::vector<std::vector<std::unique_ptr<FragmentRays>>> rays;
   // Per fragment: (vertex, stuv) for every vertex it covers, ascending vertex.
   std::vector<std::vector<std::pair<int, Eigen::Vector4d>>> contributions;
   RayMesh mesh;
@@ -140,9 +182,18 @@ struct MeshBuilder::Impl {
     const Eigen::Affine2d fragment_from_output = fragments[f].output_from_fragment.inverse();
     std::vector<std::pair<int, Eigen::Vector4d>> out(covered.size());
     std::vector<char> failed(covered.size(), 0);
+    for (int v : covered) {
+      const int k = VertexFrameIndex(mesh, v);
+      if (!rays[f][k]) {
+        std::string what = FragmentWhere(f) + ".source";
+        if (!mesh.frames.empty()) what += " (in " + where + ": frames[" + std::to_string(k) + "])";
+        rays[f][k] = std::make_unique<FragmentRays>(fragments[f], FrameAt(mesh, k), what);
+      }
+    }
     tbb::parallel_for(size_t{0}, covered.size(), [&](size_t k) {
       const int v = covered[k];
-      const auto stuv = rays[f].At(fragment_from_output * mesh.positions[v]);
+      const auto stuv =
+          rays[f][VertexFrameIndex(mesh, v)]->At(fragment_from_output * mesh.positions[v]);
       out[k] = {v, stuv.value_or(Eigen::Vector4d::Zero())};
       failed[k] = !stuv;
     });
@@ -151,13 +202,46 @@ struct MeshBuilder::Impl {
         const Eigen::Vector2d p = fragment_from_output * mesh.positions[covered[k]];
         std::ostringstream message;
         message << FragmentWhere(f) << ": the ray at fragment pixel (" << p.x() << ", " << p.y()
-                << ") has no two-plane coordinates in the mosaic frame (parallel "
-                << "to its planes, or outside the lens model)";
+                << ") has no two-plane coordinates in the mosaic frame"
+                << (mesh.frames.empty()
+                        ? std::string()
+                        : " frames[" + std::to_string(VertexFrameIndex(mesh, covered[k])) + "]")
+                << " (parallel to its planes, or outside the lens model)";
         throw InputError(message.str());
       }
     }
     stats.ray_evaluations += static_cast<int64_t>(out.size());
     return out;
+  }
+
+  // Several frames: every covered vertex ray among `vertices` must be within
+  // kMaxRayAngleDeg of the normal of each frame that interpolates it (the frames
+  // of the cell columns on either side).
+  void CheckFrames(const std::vector<int>& vertices) const {
+    if (mesh.frames.empty()) return;
+    const double min_cos = std::cos(kMaxRayAngleDeg * std::numbers::pi / 180.0);
+    for (int v : vertices) {
+      if (!mesh.vertices[v].covered) continue;
+      const int column = v % (mesh.cells_x + 1);
+      const glc::Ray ray =
+          glc::FromTwoPlane(FrameAt(mesh, VertexFrameIndex(mesh, v)), mesh.vertices[v].stuv);
+      for (const int c : {column - 1, column}) {
+        if (c < 0 || c >= mesh.cells_x) continue;
+        const int k = mesh.column_frame[c];
+        const Eigen::Vector3d normal = mesh.frames[k].world_from_frame.linear().col(2);
+        const double cosine = ray.direction.normalized().dot(normal);
+        if (!(cosine >= min_cos) || !glc::TryToTwoPlane(mesh.frames[k], ray)) {
+          const Eigen::Vector2d& p = mesh.positions[v];
+          std::ostringstream message;
+          message << where << ": frames[" << k << "]: the ray at output pixel (" << p.x() << ", "
+                  << p.y() << ") makes "
+                  << std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi
+                  << " degrees with this frame's normal (at most " << kMaxRayAngleDeg
+                  << " allowed): give the columns there a frame that faces their rays";
+          throw InputError(message.str());
+        }
+      }
+    }
   }
 
   // Re-blends `vertices` (all of them if empty and `all`).
@@ -204,6 +288,7 @@ struct MeshBuilder::Impl {
         vertex.single_fragment = list[last].first;
       }
     });
+    CheckFrames(vertices);
     stats.reblended_vertices = static_cast<int64_t>(vertices.size());
     stats.covered_vertices = 0;
     stats.blended_vertices = 0;
@@ -226,10 +311,34 @@ MeshBuilder::MeshBuilder(const Layout& layout, const calib::Sequence& sequence)
   for (size_t f = 0; f < layout.fragments.size(); ++f) {
     m.fragments.push_back(ResolveFragment(layout, f, sequence));
   }
-  const glc::TwoPlaneFrame frame = ChooseFrame(layout, m.fragments);
-  m.mesh = MakeGrid(layout.width, layout.height, layout.cell_px, frame);
+  if (layout.frames.empty()) {
+    m.mesh =
+        MakeGrid(layout.width, layout.height, layout.cell_px, ChooseFrame(layout, m.fragments));
+  } else {
+    std::vector<glc::TwoPlaneFrame> frames;
+    for (const ColumnFrameSpec& spec : layout.frames) {
+      frames.push_back(
+          glc::MakeTwoPlaneFrame(spec.frame.normal, spec.frame.origin, spec.frame.spacing));
+    }
+    m.mesh = MakeGrid(layout.width, layout.height, layout.cell_px, frames.front());
+    m.mesh.frames = std::move(frames);
+    // A cell column's frame: the interval holding its centre (the last one closed).
+    for (int i = 0; i < m.mesh.cells_x; ++i) {
+      const double centre = 0.5 * (m.mesh.positions[VertexIndex(m.mesh, i, 0)].x() +
+                                   m.mesh.positions[VertexIndex(m.mesh, i + 1, 0)].x());
+      int k = 0;
+      while (k + 1 < static_cast<int>(layout.frames.size()) && centre >= layout.frames[k].x_end)
+        ++k;
+      m.mesh.column_frame.push_back(k);
+    }
+  }
+  const size_t frame_count = std::max<size_t>(1, m.mesh.frames.size());
   for (size_t f = 0; f < m.fragments.size(); ++f) {
-    m.rays.emplace_back(m.fragments[f], frame, m.FragmentWhere(f) + ".source");
+    m.rays.emplace_back(frame_count);
+    if (m.mesh.frames.empty()) {
+      m.rays[f][0] = std::make_unique<FragmentRays>(m.fragments[f], m.mesh.frame,
+                                                    m.FragmentWhere(f) + ".source");
+    }
     m.mesh.fragments.push_back({m.fragments[f].name, m.fragments[f].view_index,
                                 m.fragments[f].camera, m.fragments[f].output_from_fragment});
     m.CheckInsideImage(f, m.PlacedPolygon(f));

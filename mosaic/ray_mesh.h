@@ -30,6 +30,24 @@
 // vertex takes sum_f w_f r_f(P) in (s,t,u,v). For two fragments this is
 // w_A = d_B / (d_A + d_B): continuous, 1 on A's exclusive boundary, 1/2 half-way.
 //
+// Several frames (layout "frames"; a 360-degree turntable has rays all around,
+// which no one pair of planes holds): each cell column of the grid is
+// interpolated in one of several TwoPlaneFrames, `RayMesh::frames`, chosen by the
+// cell centre's x (mosaic/layout.h ColumnFrameSpec). A vertex ray is stored as
+// (s,t,u,v) in its vertex frame: the frame of the cell column to its right (the
+// last column's for the right edge). A triangle is interpolated, classified and
+// checked in its own frame: TriangleVertexRays gives its three vertex rays there,
+// converted through the world ray for a seam vertex (one whose left cell is in
+// another frame). So the rays at the seam's vertices are the same world rays on
+// both sides; along a seam edge the two frames interpolate between the same end
+// rays, which agree exactly when the edge's rays lie in one plane and the two
+// frames are mirror images across it (or when both triangles are copies of one
+// view, which do not interpolate at all); CheckTiling measures how far they
+// differ (TilingReport::seams). Algorithm 1 blends in the vertex frame. A GLC
+// fragment (three generators) is the GLC of its generators in the frame of each
+// vertex. Every vertex ray must be within kMaxRayAngleDeg of the normal of each
+// frame that interpolates it.
+//
 // Incremental updates (sec. 4.2: "each time a transformation is performed, we
 // simply recompute ... the ray coordinates for all vertexes ... inside the
 // fragment"): MeshBuilder caches each fragment's r_f at the vertices it covers;
@@ -82,6 +100,10 @@ struct RayMesh {
   int cell_px = 0;
   int cells_x = 0, cells_y = 0;
   std::vector<MeshFragmentInfo> fragments;  // layout order
+  // Several frames (see the file comment): column_frame[i] indexes `frames` for
+  // cell column i, and `frame` is frames[0]. Empty: every triangle uses `frame`.
+  std::vector<glc::TwoPlaneFrame> frames;
+  std::vector<int> column_frame;
 };
 
 // Vertex index of grid vertex (i, j), 0 <= i <= cells_x, 0 <= j <= cells_y.
@@ -91,6 +113,26 @@ inline int VertexIndex(const RayMesh& mesh, int i, int j) { return j * (mesh.cel
 // on width, height or cell_px < 1.
 RayMesh MakeGrid(int width, int height, int cell_px, const glc::TwoPlaneFrame& frame);
 
+// Frames of a mesh (see "Several frames"): frame `index` (mesh.frame for a mesh
+// with one frame), the index of triangle `triangle`'s frame, and of vertex
+// `vertex`'s (the frame its stuv is in); 0 for a mesh with one frame.
+const glc::TwoPlaneFrame& FrameAt(const RayMesh& mesh, int index);
+int TriangleFrameIndex(const RayMesh& mesh, int triangle);
+int VertexFrameIndex(const RayMesh& mesh, int vertex);
+inline const glc::TwoPlaneFrame& TriangleFrame(const RayMesh& mesh, int triangle) {
+  return FrameAt(mesh, TriangleFrameIndex(mesh, triangle));
+}
+
+// (s,t,u,v) of vertex `vertex`'s ray in frame `frame_index` (its own stuv, or the
+// same world ray converted). RAYSPACE_CHECK if it has no coordinates there (the
+// builder rejects such meshes).
+Eigen::Vector4d VertexRayIn(const RayMesh& mesh, int vertex, int frame_index);
+
+// The three vertex rays of a triangle, columns in vertex order, in frame
+// `frame_index` (default: the triangle's own frame, TriangleFrame).
+Eigen::Matrix<double, 4, 3> TriangleVertexRays(const RayMesh& mesh, int triangle,
+                                               int frame_index = -1);
+
 // The barycentric coordinates of output pixel (x, y) in triangle `triangle`:
 // (a0, a1, a2) = B * (x, y, 1), weights of the triangle's vertices in order.
 // RAYSPACE_CHECK on a degenerate triangle. Every pixel -> ray map of a triangle
@@ -99,7 +141,7 @@ RayMesh MakeGrid(int width, int height, int cell_px, const glc::TwoPlaneFrame& f
 Eigen::Matrix3d TriangleBarycentricMap(const RayMesh& mesh, int triangle);
 
 // The affine map of triangle `triangle`: stuv(x, y) = M * (x, y, 1) for output
-// pixel (x, y) (exact at its three vertices). RAYSPACE_CHECK on a degenerate
+// pixel (x, y) in TriangleFrame (exact at its three vertices). RAYSPACE_CHECK on a degenerate
 // triangle. The tiler steps M.col(0) along scanlines.
 Eigen::Matrix<double, 4, 3> TriangleRayMap(const RayMesh& mesh, int triangle);
 
@@ -108,7 +150,9 @@ Eigen::Matrix<double, 4, 3> TriangleRayMap(const RayMesh& mesh, int triangle);
 int TriangleAt(const RayMesh& mesh, double x, double y);
 
 // The fragment whose source view a triangle can be copied from: all three
-// vertices have the same single_fragment f and f is a source view; else -1.
+// vertices have a single_fragment, f = the first vertex's, a source view, and the
+// others' are f or fragments of the same view with exactly the same placement
+// (pieces of one view cut around a hole); else -1.
 int CopyFragment(const RayMesh& mesh, int triangle);
 
 struct MeshStats {

@@ -270,6 +270,15 @@ std::vector<double> FitPerVertex(const FitData& data, const std::vector<double>&
   return depths;
 }
 
+// Sampling depths are frame depths of the mesh's one frame.
+void RequireOneFrame(const RayMesh& mesh) {
+  if (!mesh.frames.empty()) {
+    throw InputError(
+        "sampling planes: not available for a layout over several frames (\"frames\"); render "
+        "it without --sampling-planes");
+  }
+}
+
 int CoarseGridParameters(const RayMesh& mesh, const SamplingOptions& options) {
   const int long_side = std::max(mesh.width, mesh.height);
   const int cells_long = std::max(1, options.coarse_cells);
@@ -320,6 +329,7 @@ Eigen::Vector4d SampledRay(const RayMesh& mesh, const SamplingWeights& weights, 
 
 std::vector<std::optional<double>> VertexSceneDepths(const RayMesh& mesh,
                                                      const scene::RadianceSource& depth_source) {
+  RequireOneFrame(mesh);
   std::vector<glc::Ray> rays;
   std::vector<size_t> which;
   for (size_t v = 0; v < mesh.vertices.size(); ++v) {
@@ -339,6 +349,7 @@ std::vector<std::optional<double>> VertexSceneDepths(const RayMesh& mesh,
 }
 
 double ReferenceDepth(const RayMesh& mesh, const calib::Sequence& sequence) {
+  RequireOneFrame(mesh);
   RAYSPACE_CHECK(!sequence.views.empty(), "ReferenceDepth of an empty sequence");
   double sum = 0;
   for (const calib::View& view : sequence.views) {
@@ -350,6 +361,7 @@ double ReferenceDepth(const RayMesh& mesh, const calib::Sequence& sequence) {
 SamplingFit FitSamplingDepths(const RayMesh& mesh,
                               std::span<const std::optional<double>> scene_depths,
                               double reference_z, const SamplingOptions& options) {
+  RequireOneFrame(mesh);
   RAYSPACE_CHECK(scene_depths.size() == mesh.vertices.size(),
                  "one scene depth (or none) per vertex");
   FitData data{mesh, scene_depths, reference_z, 0, 0, {}};
@@ -406,6 +418,7 @@ SamplingFit FitSamplingDepths(const RayMesh& mesh,
 
 DistortionStats MeasureDistortion(const RayMesh& mesh, const SamplingWeights& weights,
                                   std::span<const std::optional<double>> scene_depths) {
+  RequireOneFrame(mesh);
   RAYSPACE_CHECK(scene_depths.size() == mesh.vertices.size(),
                  "one scene depth (or none) per vertex");
   // Interior sample points (barycentric): away from the edges so that the

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -83,6 +84,26 @@ bool Compatible(const glc::TwoPlaneFrame& frame, glc::GlcType a, const Eigen::Ve
   return glc::MayShareEdge(a, b);
 }
 
+// Edge p-q shared by triangles a and b of different frames: both interpolate the
+// edge's midpoint ray from the same end rays, each in its own frame.
+void MeasureSeam(const RayMesh& mesh, int a, int b, int p, int q, SeamReport* seams) {
+  const int fa = TriangleFrameIndex(mesh, a), fb = TriangleFrameIndex(mesh, b);
+  const glc::Ray ra = glc::FromTwoPlane(
+      FrameAt(mesh, fa), 0.5 * (VertexRayIn(mesh, p, fa) + VertexRayIn(mesh, q, fa)));
+  const glc::Ray rb = glc::FromTwoPlane(
+      FrameAt(mesh, fb), 0.5 * (VertexRayIn(mesh, p, fb) + VertexRayIn(mesh, q, fb)));
+  const Eigen::Vector3d da = ra.direction.normalized(), db = rb.direction.normalized();
+  const double angle = std::atan2(da.cross(db).norm(), da.dot(db)) * 180.0 / std::numbers::pi;
+  // Distance between the two lines (parallel: from a's origin to line b).
+  const Eigen::Vector3d offset = rb.origin - ra.origin;
+  const Eigen::Vector3d cross = da.cross(db);
+  const double distance = cross.norm() > 1e-12 ? std::abs(offset.dot(cross)) / cross.norm()
+                                               : (offset - offset.dot(db) * db).norm();
+  ++seams->edges;
+  seams->max_angle_deg = std::max(seams->max_angle_deg, angle);
+  seams->max_line_distance = std::max(seams->max_line_distance, distance);
+}
+
 }  // namespace
 
 TilingReport CheckTiling(const RayMesh& mesh) {
@@ -100,10 +121,10 @@ TilingReport CheckTiling(const RayMesh& mesh) {
   std::vector<char> covered(n, 0);
   std::vector<Eigen::Vector3d> singular(n, Eigen::Vector3d::Zero());  // centre or direction
   std::vector<RayPlane> epi_planes(n);                                // EPI triangles only
-  auto rays_of = [&](size_t i) {
-    const auto& tri = mesh.triangles[i];
-    return std::array<Eigen::Vector4d, 3>{mesh.vertices[tri[0]].stuv, mesh.vertices[tri[1]].stuv,
-                                          mesh.vertices[tri[2]].stuv};
+  // A triangle's vertex rays in frame `frame` (default its own).
+  auto rays_of = [&](size_t i, int frame = -1) {
+    const Eigen::Matrix<double, 4, 3> rays = TriangleVertexRays(mesh, static_cast<int>(i), frame);
+    return std::array<Eigen::Vector4d, 3>{rays.col(0), rays.col(1), rays.col(2)};
   };
 
   // 1. Classify every covered triangle: a GLC with the vertex rays as generators.
@@ -115,12 +136,11 @@ TilingReport CheckTiling(const RayMesh& mesh) {
       const auto& c = mesh.vertices[tri[2]];
       if (!a.covered || !b.covered || !c.covered) continue;
       covered[i] = 1;
-      glc::Glc g{mesh.frame, {a.stuv, b.stuv, c.stuv}};
+      const std::array<Eigen::Vector4d, 3> rays = rays_of(i);
+      glc::Glc g{TriangleFrame(mesh, static_cast<int>(i)), rays};
       if (auto classification = glc::TryClassify(g)) {
         report.types[i] = classification->type;
-        if (classification->type == glc::GlcType::kEpi) {
-          epi_planes[i] = FitRayPlane({a.stuv, b.stuv, c.stuv});
-        }
+        if (classification->type == glc::GlcType::kEpi) epi_planes[i] = FitRayPlane(rays);
         if (classification->center) singular[i] = *classification->center;
         if (classification->direction) singular[i] = *classification->direction;
         const glc::TypeMargin margin = glc::ClassificationMargin(*classification);
@@ -181,16 +201,21 @@ TilingReport CheckTiling(const RayMesh& mesh) {
       if (inserted) continue;
       const Owner other = it->second;
       ++report.checked_edges;
-      if (mesh.vertices[other.p].stuv != mesh.vertices[p].stuv ||
-          mesh.vertices[other.q].stuv != mesh.vertices[q].stuv) {
+      // Compared in one frame: triangle i's (the other triangle's may differ at a seam).
+      const int frame = TriangleFrameIndex(mesh, static_cast<int>(i));
+      const int other_frame = TriangleFrameIndex(mesh, other.triangle);
+      if (VertexRayIn(mesh, other.p, frame) != VertexRayIn(mesh, p, frame) ||
+          VertexRayIn(mesh, other.q, frame) != VertexRayIn(mesh, q, frame)) {
         ++report.torn_edges;
       }
+      if (frame != other_frame)
+        MeasureSeam(mesh, other.triangle, static_cast<int>(i), p, q, &report.seams);
       const glc::GlcType ta = *report.types[other.triangle], tb = *report.types[i];
       const bool compatible =
           ta == glc::GlcType::kEpi && tb == glc::GlcType::kEpi
-              ? SameRayPlane(epi_planes[other.triangle], rays_of(other.triangle), epi_planes[i],
-                             rays_of(i))
-              : Compatible(mesh.frame, ta, singular[other.triangle], tb, singular[i]);
+              ? SameRayPlane(FitRayPlane(rays_of(other.triangle, frame)),
+                             rays_of(other.triangle, frame), epi_planes[i], rays_of(i))
+              : Compatible(FrameAt(mesh, frame), ta, singular[other.triangle], tb, singular[i]);
       if (!compatible) {
         TilingViolation violation;
         violation.triangle_a = std::min(other.triangle, static_cast<int>(i));

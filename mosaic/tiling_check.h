@@ -2,7 +2,8 @@
 // its result is drawn by mosaic/io/layout_map.h.
 //
 // Every covered triangle of a RayMesh (all three vertices covered) is a GLC in
-// the mesh's one TwoPlaneFrame, with the three vertex rays as generators; it is
+// its frame (TriangleFrame: the mesh's one frame, or its column's), with the
+// three vertex rays as generators; it is
 // classified with glc::Classify. Two covered triangles that share an edge
 // represent two GLCs sharing two rays; Table 2 (glc::MayShareEdge) says which
 // type pairs can do that while keeping the image C0 continuous. Pairs it forbids
@@ -63,6 +64,17 @@ struct TriangleMargin {
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // centroid (output pixels)
 };
 
+// Seams of a mesh over several frames (mosaic/ray_mesh.h "Several frames"): the
+// shared edges whose two triangles are interpolated in different frames, and how
+// far the two interpolations of each edge's midpoint ray are apart (the angle
+// between their directions and the distance between the two lines, world units;
+// 0 when the seam is exact).
+struct SeamReport {
+  int64_t edges = 0;
+  double max_angle_deg = 0;
+  double max_line_distance = 0;
+};
+
 // How many triangles TilingReport::nearest_boundary lists.
 inline constexpr size_t kNearestBoundaryCount = 10;
 
@@ -77,6 +89,7 @@ struct TilingReport {
   int64_t checked_edges = 0;      // shared edges between classified triangles
   int64_t torn_edges = 0;         // shared edges whose end rays differ (not C0)
   std::vector<TilingViolation> violations;
+  SeamReport seams;  // several frames only
   // Per triangle: glc::ClassificationMargin of its classification (infinity for
   // uncovered or unclassified triangles).
   std::vector<double> margins;

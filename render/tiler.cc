@@ -37,16 +37,19 @@ struct TriangleJob {
 std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allow_copy,
                                           const std::vector<double>& weights, size_t first,
                                           size_t last) {
-  // FromTwoPlane is affine in (s,t,u,v): world = A stuv + b.
-  Eigen::Matrix<double, 6, 4> affine;
-  Eigen::Matrix<double, 6, 1> offset;
-  {
-    const glc::Ray zero = glc::FromTwoPlane(mesh.frame, Eigen::Vector4d::Zero());
-    offset << zero.origin, zero.direction;
+  // FromTwoPlane is affine in (s,t,u,v): world = A stuv + b, per mesh frame
+  // (several for a mosaic over several frames; each triangle uses its own).
+  const size_t frame_count = std::max<size_t>(1, mesh.frames.size());
+  std::vector<Eigen::Matrix<double, 6, 4>> affine(frame_count);
+  std::vector<Eigen::Matrix<double, 6, 1>> offset(frame_count);
+  for (size_t f = 0; f < frame_count; ++f) {
+    const glc::TwoPlaneFrame& frame = mosaic::FrameAt(mesh, static_cast<int>(f));
+    const glc::Ray zero = glc::FromTwoPlane(frame, Eigen::Vector4d::Zero());
+    offset[f] << zero.origin, zero.direction;
     for (int k = 0; k < 4; ++k) {
-      const glc::Ray ray = glc::FromTwoPlane(mesh.frame, Eigen::Vector4d::Unit(k));
-      affine.col(k) << ray.origin, ray.direction;
-      affine.col(k) -= offset;
+      const glc::Ray ray = glc::FromTwoPlane(frame, Eigen::Vector4d::Unit(k));
+      affine[f].col(k) << ray.origin, ray.direction;
+      affine[f].col(k) -= offset[f];
     }
   }
   std::vector<TriangleJob> jobs(last - first);
@@ -67,23 +70,26 @@ std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allo
     // FromTwoPlane is affine in (s,t,u,v), and (s,t,u,v) is affine in the pixel
     // within the triangle, so the world ray is too: fit it at the three vertices.
     job.kind = TriangleJob::kRay;
+    const int frame = mosaic::TriangleFrameIndex(mesh, static_cast<int>(t));
+    const Eigen::Matrix<double, 4, 3> vertex_rays =
+        mosaic::TriangleVertexRays(mesh, static_cast<int>(t), frame);
     if (!weights.empty()) {
       // stuv(q) = (R W B q) / (w^T B q) with B the barycentric map.
       const Eigen::Matrix3d barycentric = mosaic::TriangleBarycentricMap(mesh, static_cast<int>(t));
       Eigen::Matrix<double, 4, 3> stuv;
       Eigen::Vector3d w;
       for (int k = 0; k < 3; ++k) {
-        stuv.col(k) = mesh.vertices[tri[k]].stuv;
+        stuv.col(k) = vertex_rays.col(k);
         w[k] = weights[tri[k]];
       }
       const Eigen::Matrix<double, 4, 3> numerator = stuv * w.asDiagonal() * barycentric;
       job.denominator = w.transpose() * barycentric;
-      job.world_ray = affine * numerator + offset * job.denominator;
+      job.world_ray = affine[frame] * numerator + offset[frame] * job.denominator;
       return;
     }
     Matrix63 rays;
     for (int k = 0; k < 3; ++k) {
-      const glc::Ray ray = glc::FromTwoPlane(mesh.frame, mesh.vertices[tri[k]].stuv);
+      const glc::Ray ray = glc::FromTwoPlane(mosaic::FrameAt(mesh, frame), vertex_rays.col(k));
       rays.col(k) << ray.origin, ray.direction;
     }
     job.world_ray = rays * mosaic::TriangleBarycentricMap(mesh, static_cast<int>(t));

@@ -214,8 +214,8 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
   const std::string top = where + ": ";
   if (!value.is_object()) throw InputError(where + ": expected a JSON object");
   RequireKnownKeys(value,
-                   {"version", "sequence", "output", "mesh", "frame", "radiance", "uncovered",
-                    "supersampling", "fragments", "comment"},
+                   {"version", "sequence", "output", "mesh", "frame", "frames", "radiance",
+                    "uncovered", "supersampling", "fragments", "comment"},
                    top);
   const int version = io::RequireInt(io::RequireField(value, "version", top), top + "version");
   if (version != kLayoutVersion) {
@@ -300,14 +300,36 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
       layout.cell_px = io::RequireInt(*cell, top + "mesh.cell_px");
     }
   }
+  auto read_frame = [](const json& frame, const std::string& w) {
+    FrameSpec spec;
+    spec.origin = ReadVec3(io::RequireField(frame, "origin", w), w + ".origin");
+    spec.normal = ReadVec3(io::RequireField(frame, "normal", w), w + ".normal");
+    spec.spacing = io::RequireFiniteNumber(io::RequireField(frame, "spacing", w), w + ".spacing");
+    return spec;
+  };
   if (const json* frame = io::OptionalField(value, "frame", top)) {
     const std::string w = top + "frame";
     RequireKnownKeys(*frame, {"origin", "normal", "spacing"}, w);
-    FrameSpec spec;
-    spec.origin = ReadVec3(io::RequireField(*frame, "origin", w), w + ".origin");
-    spec.normal = ReadVec3(io::RequireField(*frame, "normal", w), w + ".normal");
-    spec.spacing = io::RequireFiniteNumber(io::RequireField(*frame, "spacing", w), w + ".spacing");
-    layout.frame = spec;
+    layout.frame = read_frame(*frame, w);
+  }
+  if (const json* frames = io::OptionalField(value, "frames", top)) {
+    if (!frames->is_array() || frames->empty()) {
+      throw InputError(top + "frames: expected a non-empty array of frames");
+    }
+    for (size_t i = 0; i < frames->size(); ++i) {
+      const std::string w = top + "frames[" + std::to_string(i) + "]";
+      const json& frame = (*frames)[i];
+      RequireKnownKeys(frame, {"x", "origin", "normal", "spacing"}, w);
+      const json& x = io::RequireField(frame, "x", w);
+      if (!x.is_array() || x.size() != 2) {
+        throw InputError(w + ".x: expected [x_begin, x_end] in output pixels");
+      }
+      ColumnFrameSpec spec;
+      spec.x_begin = io::RequireFiniteNumber(x[0], w + ".x[0]");
+      spec.x_end = io::RequireFiniteNumber(x[1], w + ".x[1]");
+      spec.frame = read_frame(frame, w);
+      layout.frames.push_back(spec);
+    }
   }
   if (radiance) {
     const std::string w = top + "radiance";
@@ -401,6 +423,12 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
     out["frame"] = {{"origin", Vec(layout.frame->origin)},
                     {"normal", Vec(layout.frame->normal)},
                     {"spacing", layout.frame->spacing}};
+  }
+  for (const ColumnFrameSpec& spec : layout.frames) {
+    out["frames"].push_back({{"x", {spec.x_begin, spec.x_end}},
+                             {"origin", Vec(spec.frame.origin)},
+                             {"normal", Vec(spec.frame.normal)},
+                             {"spacing", spec.frame.spacing}});
   }
   if (const auto& model = layout.radiance.model) {
     out["radiance"] = model->obj.empty() ? json{{"builtin", model->builtin}, {"seed", model->seed}}

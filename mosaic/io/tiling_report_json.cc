@@ -33,16 +33,22 @@ nlohmann::json TilingReportToJson(const TilingReport& report, size_t max_listed)
                           {"types", {glc::ToString(v.type_a), glc::ToString(v.type_b)}},
                           {"pixel", {v.pixel.x(), v.pixel.y()}}});
   }
-  return {{"triangles",
-           {{"covered", report.covered_triangles},
-            {"uncovered", report.uncovered_triangles},
-            {"unclassified", report.unclassified.size()},
-            {"per_type", per_type}}},
-          {"checked_edges", report.checked_edges},
-          {"torn_edges", report.torn_edges},
-          {"violation_count", report.violations.size()},
-          {"violations", violations},
-          {"margins", MarginsToJson(report)}};
+  nlohmann::json out = {{"triangles",
+                         {{"covered", report.covered_triangles},
+                          {"uncovered", report.uncovered_triangles},
+                          {"unclassified", report.unclassified.size()},
+                          {"per_type", per_type}}},
+                        {"checked_edges", report.checked_edges},
+                        {"torn_edges", report.torn_edges},
+                        {"violation_count", report.violations.size()},
+                        {"violations", violations},
+                        {"margins", MarginsToJson(report)}};
+  if (report.seams.edges > 0) {
+    out["seams"] = {{"edges", report.seams.edges},
+                    {"max_angle_deg", report.seams.max_angle_deg},
+                    {"max_line_distance", report.seams.max_line_distance}};
+  }
+  return out;
 }
 
 nlohmann::json MarginsToJson(const TilingReport& report) {
