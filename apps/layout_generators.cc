@@ -11,7 +11,10 @@
 #include "calib/camera.h"
 #include "calib/dominant_plane.h"
 #include "glc/plane.h"
+#include "io/image_io.h"
 #include "mosaic/fragment.h"
+#include "mosaic/ray_mesh.h"
+#include "mosaic/tiling_check.h"
 
 namespace rayspace::apps {
 namespace {
@@ -539,6 +542,638 @@ GeneratedLayout MakeStripLayout(const fs::path& sequence_file, const StripOption
                     {"views", sequence.views.size()},
                     {"plane", PlaneJson(ground.estimate)},
                     {"ground_resolution_m", res},
+                    {"output", {{"width", layout.width}, {"height", layout.height}}}};
+  return result;
+}
+
+}  // namespace rayspace::apps
+
+// --- Turntable layouts (omni, neocubist) ----------------------------------------
+
+namespace rayspace::apps {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A turntable sequence: its axis and centre, and where each view stands on it.
+struct Turntable {
+  std::string where;
+  calib::Sequence sequence;
+  calib::PlaneEstimate plane;  // the layout's radiance.plane
+  Eigen::Vector3d centre, axis;
+  Eigen::Vector3d e1, e2;  // basis across the axis: azimuth = atan2(e2 . r, e1 . r)
+
+  Eigen::Vector3d Radial(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d w = p - centre;
+    return w - w.dot(axis) * axis;
+  }
+  double Azimuth(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d r = Radial(p);
+    return std::atan2(e2.dot(r), e1.dot(r));
+  }
+};
+
+std::string ViewName(const calib::Sequence& sequence, size_t i) {
+  return "views[" + std::to_string(i) + "] (\"" + sequence.views[i].id + "\")";
+}
+
+Turntable MakeTurntable(const fs::path& file, size_t min_views, const std::string& kind) {
+  Turntable t;
+  t.where = file.string();
+  t.sequence = calib::LoadSequence(file);
+  const calib::Sequence& sequence = t.sequence;
+  if (sequence.views.size() < min_views) {
+    throw InputError(t.where + ": views: " + kind + " needs at least " + std::to_string(min_views) +
+                     " views of the turntable, the sequence has " +
+                     std::to_string(sequence.views.size()));
+  }
+  const std::string flight = t.where +
+                             ": the views look the same way (a flight), not from around "
+                             "an object: `" +
+                             kind +
+                             "` needs a turntable sequence (for a flight use `rayspace layout "
+                             "panorama` or `strip`)";
+  if (sequence.kind == calib::SequenceKind::kFlightPath) throw InputError(flight);
+  if (sequence.turntable) {
+    t.centre = sequence.turntable->center;
+    t.axis = sequence.turntable->axis.normalized();
+  } else {
+    const calib::PlaneEstimate cameras = calib::EstimateDominantPlane(sequence, false);
+    if (cameras.source != "turntable") throw InputError(flight);
+    t.centre = cameras.plane.point;
+    t.axis = cameras.plane.normal.normalized();
+  }
+  t.plane = calib::EstimateDominantPlane(sequence);
+  glc::PlaneBasis(t.axis, &t.e1, &t.e2);
+  for (size_t i = 0; i < sequence.views.size(); ++i) {
+    const calib::Camera& camera = sequence.views[i].camera;
+    if (!calib::WorldToPixel(camera, t.centre)) {
+      std::ostringstream message;
+      message << t.where << ": " << ViewName(sequence, i) << ": the turntable centre ("
+              << t.centre.transpose() << ") is outside its image: every view must look at the "
+              << "object on the turntable";
+      throw InputError(message.str());
+    }
+    if (!(t.Radial(calib::CameraCenter(camera)).norm() > 0)) {
+      throw InputError(t.where + ": " + ViewName(sequence, i) +
+                       ": the camera stands on the turntable axis");
+    }
+  }
+  return t;
+}
+
+// The scene point seen at `pixel` of view i: its depth map (the median of the
+// non-zero depths in a 5x5 window), else none.
+std::optional<Eigen::Vector3d> DepthPoint(const calib::View& view, const Eigen::Vector2d& pixel) {
+  if (!view.depth) return std::nullopt;
+  const cv::Mat depth = io::ReadImage(*view.depth, io::PixelType::kFloat);
+  const int px = static_cast<int>(std::lround(pixel.x())),
+            py = static_cast<int>(std::lround(pixel.y()));
+  std::vector<float> values;
+  for (int y = std::max(0, py - 2); y <= std::min(depth.rows - 1, py + 2); ++y) {
+    for (int x = std::max(0, px - 2); x <= std::min(depth.cols - 1, px + 2); ++x) {
+      const float z = depth.ptr<float>(y)[x * depth.channels()];
+      if (std::isfinite(z) && z > 0) values.push_back(z);
+    }
+  }
+  if (values.empty()) return std::nullopt;
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  const double z = values[values.size() / 2];
+  const glc::Ray ray = calib::PixelToRay(view.camera, pixel);
+  const Eigen::Vector3d axis = calib::OpticalAxis(view.camera);
+  return ray.origin + z / ray.direction.dot(axis) * ray.direction;
+}
+
+// The first point of a ray at distance `radius` from the turntable axis.
+std::optional<Eigen::Vector3d> PointAtRadius(const Turntable& t, const glc::Ray& ray,
+                                             double radius) {
+  const Eigen::Vector3d d = ray.direction.normalized();
+  const Eigen::Vector3d rw = t.Radial(ray.origin);
+  const Eigen::Vector3d rd = d - d.dot(t.axis) * t.axis;
+  const double a = rd.squaredNorm(), b = 2 * rw.dot(rd), c = rw.squaredNorm() - radius * radius;
+  const double discriminant = b * b - 4 * a * c;
+  if (!(a > 1e-12) || discriminant < 0) return std::nullopt;
+  const double root = std::sqrt(discriminant);
+  for (const double s : {(-b - root) / (2 * a), (-b + root) / (2 * a)}) {
+    if (s > 0) return Eigen::Vector3d(ray.origin + s * d);
+  }
+  return std::nullopt;
+}
+
+Eigen::Vector2d Principal(const calib::Camera& camera) {
+  return {camera.intrinsics.cx, camera.intrinsics.cy};
+}
+
+// Builds the mesh of a generated layout and checks its tiling: an unusable layout
+// fails here, and the summary says what render will find.
+nlohmann::json CheckGenerated(const mosaic::Layout& layout, const calib::Sequence& sequence,
+                              mosaic::RayMesh* mesh_out = nullptr) {
+  mosaic::RayMesh mesh = mosaic::BuildMesh(layout, sequence);
+  const mosaic::TilingReport report = mosaic::CheckTiling(mesh);
+  nlohmann::json out = {{"violations", report.violations.size()},
+                        {"covered_triangles", report.covered_triangles},
+                        {"uncovered_triangles", report.uncovered_triangles}};
+  if (report.seams.edges > 0) {
+    out["seams"] = {{"edges", report.seams.edges},
+                    {"max_angle_deg", report.seams.max_angle_deg},
+                    {"max_line_distance", report.seams.max_line_distance}};
+  }
+  if (mesh_out) *mesh_out = std::move(mesh);
+  return out;
+}
+
+}  // namespace
+
+double DirectionAzimuthSpanDeg(const mosaic::RayMesh& mesh, const Eigen::Vector3d& axis) {
+  Eigen::Vector3d e1, e2;
+  glc::PlaneBasis(axis.normalized(), &e1, &e2);
+  const int row = mesh.cells_y / 2;
+  double previous = 0, unwrapped = 0, lo = 0, hi = 0;
+  bool first = true;
+  for (int i = 0; i <= mesh.cells_x; ++i) {
+    const int v = mosaic::VertexIndex(mesh, i, row);
+    if (!mesh.vertices[v].covered) continue;
+    const glc::Ray ray = glc::FromTwoPlane(mosaic::FrameAt(mesh, mosaic::VertexFrameIndex(mesh, v)),
+                                           mesh.vertices[v].stuv);
+    const double azimuth = std::atan2(e2.dot(ray.direction), e1.dot(ray.direction));
+    if (first) {
+      unwrapped = lo = hi = azimuth;
+      first = false;
+    } else {
+      double step = azimuth - previous;
+      step -= 2 * kPi * std::round(step / (2 * kPi));
+      unwrapped += step;
+      lo = std::min(lo, unwrapped);
+      hi = std::max(hi, unwrapped);
+    }
+    previous = azimuth;
+  }
+  return (hi - lo) * 180 / kPi;
+}
+
+GeneratedLayout MakeOmniLayout(const fs::path& sequence_file, const OmniOptions& options) {
+  if (!(std::isfinite(options.radius) && options.radius >= 0)) {
+    throw InputError("--radius: must be > 0 metres (or 0 = from the depth maps)");
+  }
+  if (!(options.transition_fraction >= 0 && options.transition_fraction < 1)) {
+    throw InputError("--transition-width: must be in [0, 1)");
+  }
+  if (options.cell_px < 1) throw InputError("--cell: must be at least 1");
+  if (options.views_per_ray < 1) throw InputError("--views-per-ray: must be at least 1");
+  const Turntable t = MakeTurntable(sequence_file, 3, "omni");
+  const calib::Sequence& sequence = t.sequence;
+  const int n = static_cast<int>(sequence.views.size());
+
+  // Azimuth sense: the way each camera's image x axis turns around the axis.
+  double sense_sum = 0;
+  std::vector<double> sense(n);
+  for (int i = 0; i < n; ++i) {
+    const calib::Camera& camera = sequence.views[i].camera;
+    const Eigen::Vector3d tangent = t.axis.cross(t.Radial(calib::CameraCenter(camera)));
+    sense[i] = camera.world_from_cam.linear().col(0).dot(tangent.normalized());
+    sense_sum += sense[i];
+  }
+  const double s = sense_sum >= 0 ? 1.0 : -1.0;
+  for (int i = 0; i < n; ++i) {
+    if (!(s * sense[i] > 0.5)) {
+      throw InputError(t.where + ": " + ViewName(sequence, i) +
+                       ": its image x axis does not follow the turntable's turn like the other "
+                       "views' (rolled or mirrored camera)");
+    }
+  }
+  int start = 0;
+  if (!options.start_view.empty()) {
+    start = -1;
+    for (int i = 0; i < n; ++i) {
+      if (sequence.views[i].id == options.start_view) start = i;
+    }
+    if (start < 0) {
+      throw InputError("--start: no view \"" + options.start_view + "\" in " + t.where);
+    }
+  }
+  // Views in the order of the turn from the start view.
+  const double a0 = s * t.Azimuth(calib::CameraCenter(sequence.views[start].camera));
+  std::vector<std::pair<double, int>> by_azimuth;
+  for (int i = 0; i < n; ++i) {
+    double a = s * t.Azimuth(calib::CameraCenter(sequence.views[i].camera)) - a0;
+    a -= 2 * kPi * std::floor(a / (2 * kPi));
+    if (i == start) a = 0;
+    by_azimuth.push_back({a, i});
+  }
+  std::sort(by_azimuth.begin(), by_azimuth.end());
+  std::vector<int> order;
+  for (const auto& entry : by_azimuth) order.push_back(entry.second);
+  for (int k = 0; k < n; ++k) {
+    const double next = k + 1 < n ? by_azimuth[k + 1].first : 2 * kPi;
+    if (next - by_azimuth[k].first < 1e-6) {
+      throw InputError(t.where + ": " + ViewName(sequence, order[k]) + " and " +
+                       ViewName(sequence, order[(k + 1) % n]) +
+                       " look from the same azimuth: an omni-perspective image shows each side "
+                       "once (drop one of them)");
+    }
+  }
+
+  // The joining radius.
+  double radius = options.radius;
+  std::string radius_source = "--radius";
+  if (radius == 0) {
+    std::vector<double> radii;
+    for (int i = 0; i < n; ++i) {
+      const calib::View& view = sequence.views[i];
+      if (auto p = DepthPoint(view, Principal(view.camera))) radii.push_back(t.Radial(*p).norm());
+    }
+    if (radii.empty()) {
+      throw InputError(t.where +
+                       ": no depth maps to find the object's radius: give --radius (metres from "
+                       "the turntable axis where neighbouring strips join)");
+    }
+    std::nth_element(radii.begin(), radii.begin() + radii.size() / 2, radii.end());
+    radius = radii[radii.size() / 2];
+    radius_source = "median depth at the views' principal points";
+  }
+
+  // Join points and pitches (pixels) between neighbours k, k+1 (cyclic).
+  std::vector<Eigen::Vector3d> join(n);
+  for (int k = 0; k < n; ++k) {
+    const calib::View& view = sequence.views[order[k]];
+    const auto p = PointAtRadius(t, calib::PixelToRay(view.camera, Principal(view.camera)), radius);
+    if (!p) {
+      std::ostringstream message;
+      message << t.where << ": " << ViewName(sequence, order[k])
+              << ": its optical axis does not come within " << radius
+              << " m of the turntable axis (--radius)";
+      throw InputError(message.str());
+    }
+    join[k] = *p;
+  }
+  std::vector<int> cells(n);  // pitch in mesh cells, k -> k+1 (the last: the closing gap)
+  std::vector<double> pitch_px(n);
+  for (int k = 0; k < n; ++k) {
+    const int a = order[k], b = order[(k + 1) % n];
+    const calib::Camera& ca = sequence.views[a].camera;
+    const calib::Camera& cb = sequence.views[b].camera;
+    const auto in_a = calib::WorldToPixel(ca, join[(k + 1) % n]);
+    const auto in_b = calib::WorldToPixel(cb, join[k]);
+    const bool faces =
+        t.Radial(join[(k + 1) % n]).dot(calib::CameraCenter(ca) - join[(k + 1) % n]) > 0 &&
+        t.Radial(join[k]).dot(calib::CameraCenter(cb) - join[k]) > 0;
+    if (!in_a || !in_b || !faces) {
+      std::ostringstream message;
+      message << t.where << ": " << ViewName(sequence, a) << " and " << ViewName(sequence, b)
+              << " do not overlap: neither sees the other's side of the object (the point at "
+              << radius << " m from the axis on its optical axis); use more views";
+      throw InputError(message.str());
+    }
+    const double pitch = 0.5 * ((in_a->x() - ca.intrinsics.cx) + (cb.intrinsics.cx - in_b->x()));
+    pitch_px[k] = pitch;
+    cells[k] = static_cast<int>(std::lround(pitch / options.cell_px));
+    if (cells[k] < 1) {
+      std::ostringstream message;
+      message << t.where << ": " << ViewName(sequence, a) << " and " << ViewName(sequence, b)
+              << ": their strips are " << pitch << " px apart, less than one mesh cell ("
+              << options.cell_px << " px): use a smaller --cell";
+      throw InputError(message.str());
+    }
+  }
+
+  // Output columns: x_k = principal column of the k-th view, on a vertex column.
+  const double c = options.cell_px;
+  const int left_cells = cells[n - 1] / 2, right_cells = cells[n - 1] - left_cells;
+  std::vector<double> x(n);
+  x[0] = -0.5 + left_cells * c;
+  for (int k = 1; k < n; ++k) x[k] = x[k - 1] + cells[k - 1] * c;
+  const double right_edge = x[n - 1] + right_cells * c;
+  mosaic::Layout layout = mosaic::Layout{};
+  layout.where = "generated layout";
+  layout.sequence = fs::absolute(sequence_file).lexically_normal();
+  layout.cell_px = options.cell_px;
+  layout.radiance.proxy = mosaic::ProxyChoice::kAuto;
+  layout.radiance.plane = t.plane.plane;
+  layout.radiance.views = options.views_per_ray;
+  layout.width = static_cast<int>(std::lround(right_edge + 0.5));
+
+  // Rows every view covers, the first view's rows kept.
+  const calib::Camera& first = sequence.views[order[0]].camera;
+  double y_lo = -std::numeric_limits<double>::infinity(), y_hi = -y_lo;
+  std::vector<Eigen::Vector2d> translate(n);
+  for (int k = 0; k < n; ++k) {
+    const calib::Camera& camera = sequence.views[order[k]].camera;
+    translate[k] = {std::round(x[k] - camera.intrinsics.cx),
+                    std::round(first.intrinsics.cy - camera.intrinsics.cy)};
+    y_lo = std::max(y_lo, translate[k].y() - 0.5);
+    y_hi = std::min(y_hi, translate[k].y() + camera.height - 0.5);
+  }
+  layout.height = static_cast<int>(std::floor(y_hi - y_lo));
+  const double f = options.transition_fraction;
+  nlohmann::json views_json = nlohmann::json::array();
+  for (int k = 0; k < n; ++k) {
+    const calib::View& view = sequence.views[order[k]];
+    const double left = k == 0 ? -0.5 : x[k] - cells[k - 1] * c * (1 + f) / 2;
+    const double right = k == n - 1 ? right_edge : x[k] + cells[k] * c * (1 + f) / 2;
+    const double x0 = left - translate[k].x(), x1 = right - translate[k].x();
+    if (x0 < -0.5 || x1 > view.camera.width - 0.5) {
+      const int other = order[x0 < -0.5 ? (k + n - 1) % n : (k + 1) % n];
+      std::ostringstream message;
+      message << t.where << ": " << ViewName(sequence, order[k]) << " and "
+              << ViewName(sequence, other) << " do not overlap enough: the strip between them ("
+              << (x0 < -0.5 ? pitch_px[(k + n - 1) % n] : pitch_px[k])
+              << " px with its transition) does not fit in the view's image; use more views";
+      throw InputError(message.str());
+    }
+    mosaic::FragmentSpec spec;
+    spec.name = "view" + view.id;
+    spec.kind = mosaic::FragmentKind::kView;
+    spec.view = view.id;
+    spec.output_from_fragment =
+        mosaic::MakePlacement(translate[k] - Eigen::Vector2d(0, y_lo + 0.5));
+    spec.crop = {
+        {x0, -0.5}, {x1, -0.5}, {x1, view.camera.height - 0.5}, {x0, view.camera.height - 0.5}};
+    layout.fragments.push_back(spec);
+    const double azimuth = s * t.Azimuth(calib::CameraCenter(view.camera)) - a0;
+    views_json.push_back(
+        {{"view", view.id},
+         {"x", x[k]},
+         {"azimuth_deg", (azimuth - 2 * kPi * std::floor(azimuth / (2 * kPi) + 1e-12)) * 180 / kPi},
+         {"pitch_px", pitch_px[k]}});
+  }
+  // Frames: one per neighbour pair; each next normal the mirror image of the
+  // previous one across the plane of the shared view's principal column.
+  Eigen::Vector3d normal = (calib::OpticalAxis(sequence.views[order[0]].camera) +
+                            calib::OpticalAxis(sequence.views[order[1]].camera))
+                               .normalized();
+  for (int k = 0; k + 1 < n; ++k) {
+    if (k > 0) {
+      const Eigen::Vector3d m =
+          sequence.views[order[k]].camera.world_from_cam.linear().col(0).normalized();
+      normal = (normal - 2 * normal.dot(m) * m).normalized();
+    }
+    const Eigen::Vector3d origin = 0.5 * (calib::CameraCenter(sequence.views[order[k]].camera) +
+                                          calib::CameraCenter(sequence.views[order[k + 1]].camera));
+    double spacing = (t.centre - origin).dot(normal);
+    if (!(spacing > 0)) spacing = (t.centre - origin).norm();
+    mosaic::ColumnFrameSpec frame;
+    frame.x_begin = k == 0 ? -0.5 : x[k];
+    frame.x_end = k + 2 == n ? layout.width - 0.5 : x[k + 1];
+    frame.frame = {origin, normal, spacing};
+    layout.frames.push_back(frame);
+  }
+  mosaic::ValidateLayout(layout);
+  mosaic::RayMesh mesh;
+  const nlohmann::json tiling = CheckGenerated(layout, sequence, &mesh);
+
+  GeneratedLayout result;
+  result.layout = layout;
+  result.summary = {{"kind", "omni"},
+                    {"sequence", layout.sequence.string()},
+                    {"views", views_json},
+                    {"axis",
+                     {{"centre", {t.centre.x(), t.centre.y(), t.centre.z()}},
+                      {"axis", {t.axis.x(), t.axis.y(), t.axis.z()}}}},
+                    {"radius_m", radius},
+                    {"radius_source", radius_source},
+                    {"plane", PlaneJson(t.plane)},
+                    {"frames", layout.frames.size()},
+                    {"direction_azimuth_span_deg", DirectionAzimuthSpanDeg(mesh, t.axis)},
+                    {"tiling", tiling},
+                    {"output", {{"width", layout.width}, {"height", layout.height}}}};
+  return result;
+}
+
+NeocubistRegion ParseNeocubistRegion(const std::string& text, const std::string& where) {
+  NeocubistRegion region;
+  std::string rest = text;
+  const size_t eq = rest.find('=');
+  if (eq != std::string::npos) {
+    region.name = rest.substr(0, eq);
+    rest = rest.substr(eq + 1);
+  }
+  const size_t colon = rest.rfind(':');
+  const std::string expected = where +
+                               ": expected [NAME=]VIEW:X0,Y0,X1,Y1 (a rectangle in the "
+                               "view's pixels), got \"" +
+                               text + "\"";
+  if (colon == std::string::npos || colon == 0) throw InputError(expected);
+  region.view = rest.substr(0, colon);
+  std::istringstream numbers(rest.substr(colon + 1));
+  double v[4];
+  for (int i = 0; i < 4; ++i) {
+    if (!(numbers >> v[i]) || !std::isfinite(v[i])) throw InputError(expected);
+    if (i < 3 && (numbers.get() != ',')) throw InputError(expected);
+  }
+  if (numbers.peek() != std::char_traits<char>::eof()) throw InputError(expected);
+  if (!(v[2] > v[0] && v[3] > v[1])) {
+    throw InputError(where + ": \"" + text + "\": X1 > X0 and Y1 > Y0 expected");
+  }
+  region.box = Eigen::AlignedBox2d(Eigen::Vector2d(v[0], v[1]), Eigen::Vector2d(v[2], v[3]));
+  return region;
+}
+
+namespace {
+
+// The output rectangle minus the holes, as rectangles (vertical slabs between the
+// holes' x edges, cut where holes cross them; neighbours with equal rows merged).
+std::vector<Eigen::AlignedBox2d> RectangleMinusHoles(
+    const Eigen::AlignedBox2d& outer, const std::vector<Eigen::AlignedBox2d>& holes) {
+  std::vector<double> xs = {outer.min().x(), outer.max().x()};
+  for (const auto& h : holes) {
+    xs.push_back(std::clamp(h.min().x(), outer.min().x(), outer.max().x()));
+    xs.push_back(std::clamp(h.max().x(), outer.min().x(), outer.max().x()));
+  }
+  std::sort(xs.begin(), xs.end());
+  xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
+  std::vector<Eigen::AlignedBox2d> out;
+  for (size_t i = 0; i + 1 < xs.size(); ++i) {
+    const double mid = 0.5 * (xs[i] + xs[i + 1]);
+    std::vector<std::pair<double, double>> cut;
+    for (const auto& h : holes) {
+      if (h.min().x() < mid && mid < h.max().x()) cut.push_back({h.min().y(), h.max().y()});
+    }
+    std::sort(cut.begin(), cut.end());
+    double y = outer.min().y();
+    std::vector<std::pair<double, double>> rows;
+    for (const auto& [a, b] : cut) {
+      if (a > y) rows.push_back({y, a});
+      y = std::max(y, b);
+    }
+    if (y < outer.max().y()) rows.push_back({y, outer.max().y()});
+    for (const auto& [a, b] : rows) {
+      const Eigen::AlignedBox2d box(Eigen::Vector2d(xs[i], a), Eigen::Vector2d(xs[i + 1], b));
+      bool merged = false;
+      for (auto& previous : out) {
+        if (previous.max().x() == box.min().x() && previous.min().y() == a &&
+            previous.max().y() == b) {
+          previous.extend(box);
+          merged = true;
+          break;
+        }
+      }
+      if (!merged) out.push_back(box);
+    }
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector2d> BoxPolygon(const Eigen::AlignedBox2d& box) {
+  return {box.min(), {box.max().x(), box.min().y()}, box.max(), {box.min().x(), box.max().y()}};
+}
+
+int FindView(const calib::Sequence& sequence, const std::string& id, const std::string& what,
+             const std::string& where) {
+  for (size_t i = 0; i < sequence.views.size(); ++i) {
+    if (sequence.views[i].id == id) return static_cast<int>(i);
+  }
+  throw InputError(what + ": no view \"" + id + "\" in " + where);
+}
+
+}  // namespace
+
+GeneratedLayout MakeNeocubistLayout(const fs::path& sequence_file,
+                                    const NeocubistOptions& options) {
+  if (!(std::isfinite(options.blend_px) && options.blend_px >= 0)) {
+    throw InputError("--blend: must be >= 0 pixels");
+  }
+  if (options.cell_px < 1) throw InputError("--cell: must be at least 1");
+  if (options.views_per_ray < 1) throw InputError("--views-per-ray: must be at least 1");
+  if (options.regions.empty()) throw InputError("--region: give at least one region");
+  const Turntable t = MakeTurntable(sequence_file, 2, "neocubist");
+  const calib::Sequence& sequence = t.sequence;
+  const int base =
+      options.base_view.empty() ? 0 : FindView(sequence, options.base_view, "--base", t.where);
+  const calib::Camera& base_camera = sequence.views[base].camera;
+  const Eigen::AlignedBox2d output(
+      Eigen::Vector2d(-0.5, -0.5),
+      Eigen::Vector2d(base_camera.width - 0.5, base_camera.height - 0.5));
+  const double half = options.blend_px / 2;
+  mosaic::Layout layout;
+  layout.where = "generated layout";
+  layout.sequence = fs::absolute(sequence_file).lexically_normal();
+  layout.width = base_camera.width;
+  layout.height = base_camera.height;
+  layout.cell_px = options.cell_px;
+  layout.radiance.proxy = mosaic::ProxyChoice::kAuto;
+  layout.radiance.plane = t.plane.plane;
+  layout.radiance.views = options.views_per_ray;
+
+  std::vector<mosaic::FragmentSpec> regions;
+  std::vector<Eigen::AlignedBox2d> holes, grown_placed;
+  nlohmann::json regions_json = nlohmann::json::array();
+  for (size_t r = 0; r < options.regions.size(); ++r) {
+    const NeocubistRegion& region = options.regions[r];
+    const std::string name = region.name.empty() ? "region" + std::to_string(r) : region.name;
+    const std::string what = "--region " + name;
+    const int index = FindView(sequence, region.view, what, t.where);
+    const calib::View& view = sequence.views[index];
+    const Eigen::AlignedBox2d frame_box(
+        Eigen::Vector2d(-0.5, -0.5),
+        Eigen::Vector2d(view.camera.width - 0.5, view.camera.height - 0.5));
+    Eigen::AlignedBox2d grown(region.box.min().array() - half, region.box.max().array() + half);
+    if (!frame_box.contains(grown)) {
+      throw InputError(what + ": the rectangle (grown by half the blend, " + std::to_string(half) +
+                       " px) leaves view \"" + view.id + "\"'s " +
+                       std::to_string(view.camera.width) + " x " +
+                       std::to_string(view.camera.height) + " image");
+    }
+    if (!(region.box.sizes().minCoeff() > options.blend_px)) {
+      throw InputError(what + ": the rectangle must be wider and taller than the blend (--blend " +
+                       std::to_string(options.blend_px) + " px)");
+    }
+    // Anchor: the scene point at the region's centre.
+    const Eigen::Vector2d centre = region.box.center();
+    std::optional<Eigen::Vector3d> anchor = DepthPoint(view, centre);
+    std::string anchor_source = "depth map";
+    if (!anchor) {
+      // The point of the centre ray nearest the turntable axis.
+      const glc::Ray ray = calib::PixelToRay(view.camera, centre);
+      const Eigen::Vector3d d = ray.direction.normalized();
+      const Eigen::Vector3d w = ray.origin - t.centre;
+      const double dd = d.dot(t.axis);
+      const double denominator = 1 - dd * dd;
+      const double s =
+          denominator > 1e-9 ? (dd * w.dot(t.axis) - w.dot(d)) / denominator : -w.dot(d);
+      anchor = ray.origin + s * d;
+      anchor_source = "nearest the turntable axis (no depth map)";
+    }
+    const auto in_base = calib::WorldToPixel(base_camera, *anchor);
+    if (!in_base) {
+      throw InputError(what + ": the base view \"" + sequence.views[base].id +
+                       "\" does not see the region's anchor (the scene point at its centre)");
+    }
+    const Eigen::Vector2d shift = (*in_base - centre).array().round().matrix();
+    const Eigen::AlignedBox2d placed(region.box.min() + shift, region.box.max() + shift);
+    const Eigen::AlignedBox2d placed_grown(grown.min() + shift, grown.max() + shift);
+    if (!output.contains(placed)) {
+      std::ostringstream message;
+      message << what << ": placed where the base view sees its anchor (shifted by " << shift.x()
+              << ", " << shift.y() << " px), the rectangle leaves the " << layout.width << " x "
+              << layout.height << " output";
+      throw InputError(message.str());
+    }
+    for (size_t q = 0; q < grown_placed.size(); ++q) {
+      if (grown_placed[q].intersects(placed_grown)) {
+        throw InputError(what + ": overlaps " + regions[q].name +
+                         " once placed (with the blend band): regions must be apart");
+      }
+    }
+    grown_placed.push_back(placed_grown);
+    holes.emplace_back(placed.min().array() + half, placed.max().array() - half);
+    mosaic::FragmentSpec spec;
+    spec.name = name;
+    spec.kind = mosaic::FragmentKind::kView;
+    spec.view = view.id;
+    spec.crop = BoxPolygon(grown);
+    spec.output_from_fragment = mosaic::MakePlacement(shift);
+    regions.push_back(spec);
+    regions_json.push_back({{"name", name},
+                            {"view", view.id},
+                            {"anchor", {anchor->x(), anchor->y(), anchor->z()}},
+                            {"anchor_source", anchor_source},
+                            {"translate", {shift.x(), shift.y()}}});
+  }
+  const std::vector<Eigen::AlignedBox2d> pieces = RectangleMinusHoles(output, holes);
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    mosaic::FragmentSpec spec;
+    spec.name = pieces.size() == 1 ? "base" : "base" + std::to_string(i);
+    spec.kind = mosaic::FragmentKind::kView;
+    spec.view = sequence.views[base].id;
+    spec.crop = BoxPolygon(pieces[i]);
+    layout.fragments.push_back(spec);
+  }
+  for (const auto& spec : regions) layout.fragments.push_back(spec);
+  // Rays of a blend band that the views do not see (sky) take the base view's
+  // background: the colour of its top-left pixel.
+  if (options.background_from_base) {
+    const cv::Mat image = io::ReadImage(sequence.views[base].image, io::PixelType::kFloat);
+    const float* corner = image.ptr<float>(0);
+    layout.uncovered_transparent = false;
+    for (int k = 0; k < 3; ++k) {
+      layout.uncovered_rgb[k] = std::clamp(corner[std::min(k, image.channels() - 1)], 0.0f, 1.0f);
+    }
+  }
+  mosaic::ValidateLayout(layout);
+  nlohmann::json tiling;
+  try {
+    tiling = CheckGenerated(layout, sequence);
+  } catch (const InputError& error) {
+    const std::string text = error.what();
+    if (text.find("frame's normal") == std::string::npos &&
+        text.find("too many directions") == std::string::npos) {
+      throw;
+    }
+    throw InputError(t.where +
+                     ": the regions' views and the base view cannot share one two-plane "
+                     "frame (choose views within about 90 degrees of the base view): " +
+                     text);
+  }
+  GeneratedLayout result;
+  result.layout = layout;
+  result.summary = {{"kind", "neocubist"},
+                    {"sequence", layout.sequence.string()},
+                    {"base", sequence.views[base].id},
+                    {"regions", regions_json},
+                    {"base_pieces", pieces.size()},
+                    {"blend_px", options.blend_px},
+                    {"plane", PlaneJson(t.plane)},
+                    {"tiling", tiling},
                     {"output", {{"width", layout.width}, {"height", layout.height}}}};
   return result;
 }

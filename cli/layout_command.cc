@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "apps/layout_generators.h"
 #include "cli/command.h"
@@ -17,6 +18,13 @@ namespace fs = std::filesystem;
 void Write(const apps::GeneratedLayout& generated, const fs::path& output, bool quiet) {
   Library().save_layout(generated.layout, output);
   if (!quiet) std::cerr << generated.summary.dump(2) << "\n";
+}
+
+// --cell and --views-per-ray, which every kind has.
+void AddMeshOptions(CLI::App& app, int* cell_px, int* views_per_ray) {
+  app.add_option("--cell", *cell_px, "Mesh cell [px]")->capture_default_str();
+  app.add_option("--views-per-ray", *views_per_ray, "Light field views blended per ray")
+      ->capture_default_str();
 }
 
 void AddPanorama(CLI::App& layout) {
@@ -44,10 +52,7 @@ void AddPanorama(CLI::App& layout) {
                   "Output height [px] (0 = from the resolution)");
   app->add_option("--ground-resolution", state->options.ground_resolution,
                   "Metres per output pixel on the dominant plane (0 = the first key view's)");
-  app->add_option("--cell", state->options.cell_px, "Mesh cell [px]")->capture_default_str();
-  app->add_option("--views-per-ray", state->options.views_per_ray,
-                  "Light field views blended per ray")
-      ->capture_default_str();
+  AddMeshOptions(*app, &state->options.cell_px, &state->options.views_per_ray);
   const CommonOptions* common = &AddCommonOptions(*app);
   app->callback([state, common] {
     state->options.transition = Library().parse_transition(state->transition, "--transition");
@@ -72,10 +77,7 @@ void AddStrip(CLI::App& layout) {
                   "Output height [px] (0 = from the resolution)");
   app->add_option("--ground-resolution", state->options.ground_resolution,
                   "Metres per output pixel on the dominant plane (0 = the first view's)");
-  app->add_option("--cell", state->options.cell_px, "Mesh cell [px]")->capture_default_str();
-  app->add_option("--views-per-ray", state->options.views_per_ray,
-                  "Light field views blended per ray")
-      ->capture_default_str();
+  AddMeshOptions(*app, &state->options.cell_px, &state->options.views_per_ray);
   const CommonOptions* common = &AddCommonOptions(*app);
   app->callback([state, common] {
     state->options.kind = Library().parse_transition(state->kind, "--kind");
@@ -84,14 +86,79 @@ void AddStrip(CLI::App& layout) {
   });
 }
 
+void AddOmni(CLI::App& layout) {
+  struct State {
+    fs::path sequence, output;
+    apps::OmniOptions options;
+  };
+  auto* state = Keep(State());
+  CLI::App* app = layout.add_subcommand(
+      "omni", "Omni-perspective 360 degree image of a turntable object (Figure 11c)");
+  app->add_option("sequence", state->sequence, "Turntable sequence file (views.json)")->required();
+  app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
+  app->add_option("--radius", state->options.radius,
+                  "Metres from the turntable axis where neighbouring strips join (0 = from the "
+                  "depth maps)");
+  app->add_option("--start", state->options.start_view,
+                  "Id of the leftmost view (default: the sequence's first)");
+  app->add_option("--transition-width", state->options.transition_fraction,
+                  "Blend between neighbouring strips as a fraction of their pitch, [0, 1)")
+      ->capture_default_str();
+  AddMeshOptions(*app, &state->options.cell_px, &state->options.views_per_ray);
+  const CommonOptions* common = &AddCommonOptions(*app);
+  app->callback([state, common] {
+    Write(Library().make_omni_layout(state->sequence, state->options), state->output,
+          common->quiet);
+  });
+}
+
+void AddNeocubist(CLI::App& layout) {
+  struct State {
+    fs::path sequence, output;
+    apps::NeocubistOptions options;
+    std::vector<std::string> regions;
+  };
+  auto* state = Keep(State());
+  CLI::App* app = layout.add_subcommand(
+      "neocubist", "Collage of named regions of turntable views over a base view (Figures 1, 11b)");
+  app->add_option("sequence", state->sequence, "Turntable sequence file (views.json)")->required();
+  app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
+  app->add_option("--base", state->options.base_view,
+                  "Id of the base view (default: the sequence's first)");
+  app->add_option("--region", state->regions,
+                  "[NAME=]VIEW:X0,Y0,X1,Y1: a rectangle of that view's pixels, placed where the "
+                  "base view sees its centre (repeatable)")
+      ->required();
+  app->add_flag(
+      "--transparent", [state](int64_t) { state->options.background_from_base = false; },
+      "Leave pixels no view sees transparent (default: the base view's background "
+      "colour, its top-left pixel)");
+  app->add_option("--blend", state->options.blend_px, "Width of the blend around each region [px]")
+      ->capture_default_str();
+  AddMeshOptions(*app, &state->options.cell_px, &state->options.views_per_ray);
+  const CommonOptions* common = &AddCommonOptions(*app);
+  app->callback([state, common] {
+    for (const std::string& text : state->regions) {
+      state->options.regions.push_back(Library().parse_neocubist_region(text, "--region"));
+    }
+    Write(Library().make_neocubist_layout(state->sequence, state->options), state->output,
+          common->quiet);
+  });
+}
+
 void Add(CLI::App& app) {
   app.require_subcommand(1);
   AddPanorama(app);
   AddStrip(app);
+  AddOmni(app);
+  AddNeocubist(app);
 }
 
 const bool registered = RegisterCommand(
-    {"layout", "Generate a layout from a sequence: panorama (Figure 10), strip", &Add});
+    {"layout",
+     "Generate a layout from a sequence: panorama (Figure 10), strip, omni (Figure 11c), "
+     "neocubist (Figures 1, 11b)",
+     &Add});
 
 }  // namespace
 }  // namespace rayspace::cli

@@ -92,6 +92,9 @@ struct LibraryCalls {
   decltype(&apps::ParseTransition) parse_transition;
   decltype(&apps::MakePanoramaLayout) make_panorama_layout;
   decltype(&apps::MakeStripLayout) make_strip_layout;
+  decltype(&apps::MakeOmniLayout) make_omni_layout;
+  decltype(&apps::ParseNeocubistRegion) parse_neocubist_region;
+  decltype(&apps::MakeNeocubistLayout) make_neocubist_layout;
 };
 
 // The name of the one symbol librayspace.so exports: a `const LibraryCalls`.

@@ -61,4 +61,7 @@ const rayspace::cli::LibraryCalls rayspace_library_calls = {
     .parse_transition = &rayspace::apps::ParseTransition,
     .make_panorama_layout = &rayspace::apps::MakePanoramaLayout,
     .make_strip_layout = &rayspace::apps::MakeStripLayout,
+    .make_omni_layout = &rayspace::apps::MakeOmniLayout,
+    .parse_neocubist_region = &rayspace::apps::ParseNeocubistRegion,
+    .make_neocubist_layout = &rayspace::apps::MakeNeocubistLayout,
 };

@@ -8,14 +8,17 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include "apps/render_job.h"
+#include "base/error.h"
 #include "calib/camera.h"
 #include "calib/sequence.h"
 #include "io/image_io.h"
@@ -30,6 +33,17 @@ inline fs::path TempDir(const std::string& name) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
+}
+
+// Expects `call` to throw an InputError whose one-line message contains `part`.
+inline void ExpectError(const std::function<void()>& call, const std::string& part) {
+  try {
+    call();
+    ADD_FAILURE() << "no error, expected one containing \"" << part << "\"";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find(part), std::string::npos) << error.what();
+    EXPECT_EQ(std::string(error.what()).find('\n'), std::string::npos) << error.what();
+  }
 }
 
 inline constexpr int kWidth = 96, kHeight = 72;

@@ -83,15 +83,6 @@ TEST(StripLayout, PushbroomOverTheWholeFlight) {
   fs::remove_all(dir);
 }
 
-void ExpectError(const std::function<void()>& call, const std::string& part) {
-  try {
-    call();
-    ADD_FAILURE() << "no error, expected one containing \"" << part << "\"";
-  } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find(part), std::string::npos) << error.what();
-  }
-}
-
 TEST(PanoramaLayout, BadSequences) {
   const fs::path dir = TempDir("panorama_bad");
   const fs::path one = WriteFlight(dir / "one", ZUp(), {0});
