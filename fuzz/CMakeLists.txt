@@ -9,7 +9,9 @@ set(rayspace_fuzzers
   colmap_text:rayspace_calib
   colmap_binary:rayspace_calib
   obj:rayspace_scene
-  image_header:rayspace_io)
+  image_header:rayspace_io
+  layout_json:rayspace_mosaic_io
+  animation_spec:rayspace_apps)
 foreach(entry IN LISTS rayspace_fuzzers)
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 name)
