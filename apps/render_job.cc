@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <iostream>
 #include <memory>
 
@@ -57,15 +58,28 @@ nlohmann::json StatsJson(const render::RenderStats& s) {
           {"copy_triangles", s.copy_triangles}};
 }
 
+// Associated-alpha float RGBA over white, as 8-bit RGB (what a viewer shows).
+void OverWhiteRgb8(const cv::Mat& rgba, cv::Mat out) {
+  for (int y = 0; y < rgba.rows; ++y) {
+    const auto* in = rgba.ptr<cv::Vec4f>(y);
+    auto* rgb = out.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < rgba.cols; ++x) {
+      const float white = 1.0f - std::clamp(in[x][3], 0.0f, 1.0f);
+      for (int c = 0; c < 3; ++c) rgb[x][c] = cv::saturate_cast<uchar>(255.0f * (in[x][c] + white));
+    }
+  }
+}
+
 }  // namespace
 
 RenderJobResult RunRenderJob(const RenderJob& job) {
   // --- Outputs first: nothing is rendered for a name that cannot be written.
   CheckImagePath(job.output, "-o");
-  if (job.layout_map) {
-    if (Lower(job.layout_map->extension().string()) != ".png") {
-      throw InputError("--layout-map " + job.layout_map->string() + ": expected a .png file");
-    }
+  if (job.layout_map && Lower(job.layout_map->extension().string()) != ".png") {
+    throw InputError("--layout-map " + job.layout_map->string() + ": expected a .png file");
+  }
+  if (job.layout_overlay && Lower(job.layout_overlay->extension().string()) != ".png") {
+    throw InputError("--layout-overlay " + job.layout_overlay->string() + ": expected a .png file");
   }
   if (job.ground_truth) CheckImagePath(*job.ground_truth, "--ground-truth");
   if (job.report && Lower(job.report->extension().string()) != ".json") {
@@ -94,6 +108,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   {
     std::vector<std::filesystem::path> outputs = {job.output};
     if (job.layout_map) outputs.push_back(*job.layout_map);
+    if (job.layout_overlay) outputs.push_back(*job.layout_overlay);
     if (job.ground_truth) outputs.push_back(*job.ground_truth);
     if (job.export_rays) outputs.push_back(*job.export_rays);
     if (job.report) outputs.push_back(*job.report);
@@ -116,10 +131,10 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
       throw InputError(part + ": -o " + job.output.string() +
                        ": a part file is an OpenEXR (.exr), merged by rayspace merge");
     }
-    if (job.layout_map || job.ground_truth || job.export_rays) {
+    if (job.layout_map || job.layout_overlay || job.ground_truth || job.export_rays) {
       throw InputError(part +
-                       ": renders the image only (no --layout-map, --ground-truth or "
-                       "--export-rays)");
+                       ": renders the image only (no --layout-map, --layout-overlay, "
+                       "--ground-truth or --export-rays)");
     }
     if (job.pixel_type && *job.pixel_type != io::PixelType::kFloat) {
       throw InputError(part +
@@ -302,12 +317,24 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   };
   Whole panorama_image, truth_image;
   if (truth) options.export_coverage = true;
+  // The layout overlay's background: the render as 8-bit RGB over white.
+  cv::Mat picture;
+  if (job.layout_overlay) picture = cv::Mat(mesh.height, mesh.width, CV_8UC3);
   start = Clock::now();
   render::RenderFiles files;
   files.image = outputs.Staged(job.output);
   files.image_type = job.pixel_type;
   if (job.export_rays) files.rays = outputs.Staged(*job.export_rays);
-  if (truth) files.on_strip = keep(&panorama_image);
+  std::function<void(int, const render::RenderResult&)> keep_panorama;
+  if (truth) keep_panorama = keep(&panorama_image);
+  if (truth || job.layout_overlay) {
+    files.on_strip = [&](int row_begin, const render::RenderResult& strip) {
+      if (keep_panorama) keep_panorama(row_begin, strip);
+      if (!picture.empty()) {
+        OverWhiteRgb8(strip.rgba, picture.rowRange(row_begin, row_begin + strip.rgba.rows));
+      }
+    };
+  }
   if (band) {
     files.image_type = io::PixelType::kFloat;
     files.band = band;
@@ -316,6 +343,11 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   }
   result.panorama = render::RenderToFiles(mesh, source, sampler, options, files);
   timings["render_s"] = SecondsSince(start);
+  if (job.layout_overlay) {
+    io::WriteImage(outputs.Staged(*job.layout_overlay),
+                   mosaic::DrawLayoutOverlay(mesh, result.tiling, picture, job.layout_map_colours),
+                   io::PixelType::kUint8);
+  }
   if (truth) {
     start = Clock::now();
     render::RenderFiles truth_files;

@@ -23,6 +23,8 @@ struct RenderJob {
   std::filesystem::path output;                     // RGBA image (PNG/TIFF/EXR)
   std::optional<std::filesystem::path> layout_map;  // PNG: triangle types (Figure 10)
   mosaic::LayoutMapColours layout_map_colours = mosaic::LayoutMapColours::kType;  // or margins
+  // PNG: the mesh (edges and tints by the same colours) over the faded render
+  std::optional<std::filesystem::path> layout_overlay;
   std::optional<std::filesystem::path> ground_truth;  // ray-traced image of the same rays
   // The summary as JSON (atomically; what the CLI prints on stderr), with
   // --ground-truth also the accuracy (apps/accuracy.h).

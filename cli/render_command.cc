@@ -21,6 +21,9 @@ void Add(CLI::App& app) {
   app.add_option("-o,--output", job->output, "Output image (PNG 8/16-bit, TIFF 16-bit, EXR)")
       ->required();
   app.add_option("--layout-map", *layout_map, "Also write the triangle-type map (PNG)");
+  auto* layout_overlay = Keep(std::string());
+  app.add_option("--layout-overlay", *layout_overlay,
+                 "Also write the mesh, coloured as the layout map, over the faded render (PNG)");
   app.add_option("--ground-truth", *ground_truth,
                  "Also ray trace the same rays in the sequence's synthetic scene");
   auto* layout_map_by = Keep(std::string("type"));
@@ -63,7 +66,8 @@ void Add(CLI::App& app) {
                "Fit sampling planes to the scene depth (paper sec. 5) and render with them");
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common,
-                pixel_type, report, quality, trade, target_db, target_option, part, layout_map_by] {
+                pixel_type, report, quality, trade, target_db, target_option, part, layout_map_by,
+                layout_overlay] {
     job->pixel_type = Library().pixel_type_from_name(*pixel_type);
     if (!report->empty()) job->report = *report;
     if (*quality == "fast") job->quality = apps::Quality::kFast;
@@ -72,6 +76,7 @@ void Add(CLI::App& app) {
     if (!trade->empty()) job->trade_table = *trade;
     if (target_option->count() > 0) job->target_db = *target_db;
     if (!layout_map->empty()) job->layout_map = *layout_map;
+    if (!layout_overlay->empty()) job->layout_overlay = *layout_overlay;
     if (*layout_map_by == "margin") job->layout_map_colours = mosaic::LayoutMapColours::kMargin;
     if (!ground_truth->empty()) job->ground_truth = *ground_truth;
     if (!export_rays->empty()) job->export_rays = *export_rays;

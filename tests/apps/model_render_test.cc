@@ -297,11 +297,29 @@ TEST(ModelRender, ObjModelPathIsRelativeToTheLayout) {
   job.pixel_type = io::PixelType::kFloat;
   job.report = dir / "report.json";
   job.layout_map = dir / "map.png";
+  job.layout_overlay = dir / "overlay.png";
+  job.strip_rows = 16;  // the overlay's picture is gathered strip by strip
   job.export_rays = dir / "rays.npy";
   job.quiet = true;
   const RenderJobResult result = RunRenderJob(job);
   EXPECT_EQ(result.summary["radiance"]["triangles"], 2);
+  // The overlay: the picture over white, its luminance halfway to white, tinted
+  // 30 % pinhole blue (the 16 px mesh has no edge within 3 px of these pixels).
   const cv::Mat image = io::ReadImage(dir / "out.exr");
+  const cv::Mat overlay = io::ReadImage(dir / "overlay.png", io::PixelType::kUint8);
+  ASSERT_EQ(overlay.size(), cv::Size(64, 48));
+  ASSERT_EQ(overlay.type(), CV_8UC3);
+  for (const cv::Point p : {cv::Point(5, 40), cv::Point(28, 25)}) {  // empty; the square
+    const cv::Vec4f c = image.at<cv::Vec4f>(p);
+    double grey = 0;
+    for (int k = 0; k < 3; ++k)
+      grey += std::array{0.299, 0.587, 0.114}[k] * 255 * (c[k] + 1 - c[3]);
+    const double faded = 0.5 * grey + 127.5;
+    const cv::Vec3b blue = mosaic::LayoutColor(glc::GlcType::kPinhole);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(overlay.at<cv::Vec3b>(p)[k], 0.7 * faded + 0.3 * blue[k], 2.0) << p << " " << k;
+    }
+  }
   // The square spans |x|, |y| <= 1 m = 8 px around the centre at 5 m with f = 40:
   // the centre is covered, the corners see nothing.
   EXPECT_GT(image.at<cv::Vec4f>(23, 31)[3], 0.99f);

@@ -226,6 +226,37 @@ TEST(TilingTest, LayoutMapFillsTrianglesWithTheirTypeColour) {
   EXPECT_EQ(map.at<cv::Vec4b>(1, 1)[3], 255);
 }
 
+// The overlay: a mid-grey picture faded to (128+255)/2, tinted 30 % by each
+// triangle's colour inside, outlined along the shared diagonal, untouched outside.
+TEST(LayoutOverlayTest, TintsTrianglesAndDrawsTheirEdgesOverTheFadedPicture) {
+  MeshMaker m;
+  const int v0 = m.Vertex(kP0, RayThrough(kCentre1, Uv(kP0)));
+  const int v1 = m.Vertex(kP1, RayThrough(kCentre1, Uv(kP1)));
+  const int v2 = m.Vertex(kP2, RayThrough(kCentre1, Uv(kP2)));
+  const int v3 = m.Vertex(kP3, RayThrough(kCentre2, Uv(kP3)));
+  m.Triangle(v0, v1, v2);
+  m.Triangle(v0, v2, v3);
+  const TilingReport report = CheckTiling(m.mesh);
+  const cv::Mat picture(64, 64, CV_8UC3, cv::Scalar(128, 128, 128));
+  const cv::Mat overlay = DrawLayoutOverlay(m.mesh, report, picture);
+  ASSERT_EQ(overlay.type(), CV_8UC3);
+  ASSERT_EQ(overlay.size(), picture.size());
+  const double faded = 0.5 * 128 + 127.5;
+  const Eigen::Vector2d c0 = (kP0 + kP1 + kP2) / 3;
+  const cv::Vec3b inside =
+      overlay.at<cv::Vec3b>(static_cast<int>(c0.y()), static_cast<int>(c0.x()));
+  const cv::Vec3b blue = LayoutColor(glc::GlcType::kPinhole);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(inside[c], 0.7 * faded + 0.3 * blue[c], 1.0) << c;
+  EXPECT_EQ(overlay.at<cv::Vec3b>(62, 3), cv::Vec3b(192, 192, 192));  // uncovered: faded only
+  // On the diagonal kP0-kP2 both triangles draw their outline: darker than inside.
+  const Eigen::Vector2d mid = 0.5 * (kP0 + kP2);
+  const cv::Vec3b edge = overlay.at<cv::Vec3b>(static_cast<int>(std::lround(mid.y())),
+                                               static_cast<int>(std::lround(mid.x())));
+  EXPECT_LT(edge[0] + edge[1], inside[0] + inside[1]);
+  // A picture of the wrong size is a programming error.
+  EXPECT_ANY_THROW(DrawLayoutOverlay(m.mesh, report, cv::Mat(10, 10, CV_8UC3)));
+}
+
 }  // namespace
 }  // namespace rayspace::mosaic
 
