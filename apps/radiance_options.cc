@@ -1,6 +1,8 @@
 #include "apps/radiance_options.h"
 
 #include <algorithm>
+#include <optional>
+#include <sstream>
 
 #include "base/error.h"
 #include "calib/dominant_plane.h"
@@ -25,6 +27,7 @@ ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& 
   switch (layout->radiance.proxy) {
     case mosaic::ProxyChoice::kAuto:
       if (all_depth) {
+        // Decided below, once the plane is known: the plane if the depth maps lie on it.
         options.proxy = lightfield::DepthProxy::kDepthMaps;
         result.reason = "auto: every view has a depth map; " + depth_kind;
       } else {
@@ -48,9 +51,6 @@ ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& 
       result.reason = "the layout asks for the plane";
       break;
   }
-  options.plane_fallback =
-      options.proxy == lightfield::DepthProxy::kDepthMaps && result.estimated_depth;
-
   std::string source = "layout", note = "given by the layout";
   if (!layout->radiance.plane) {
     const calib::PlaneEstimate estimate = calib::EstimateDominantPlane(sequence);
@@ -60,6 +60,23 @@ ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& 
   }
   options.plane = *layout->radiance.plane;
   const glc::Plane& plane = options.plane;
+  // Model only what the scene requires: depth maps that lie on the plane add
+  // nothing but cost.
+  if (layout->radiance.proxy == mosaic::ProxyChoice::kAuto && all_depth) {
+    if (const std::optional<double> flatness = calib::PlaneFlatness(sequence, plane);
+        flatness && *flatness <= kFlatSceneTolerance) {
+      options.proxy = lightfield::DepthProxy::kPlane;
+      std::ostringstream reason;
+      reason.precision(2);
+      reason << "auto: the depth maps lie on the plane (99% of the sampled points within "
+             << 100 * *flatness << "% of the median depth, tolerance " << 100 * kFlatSceneTolerance
+             << "%), so the plane is the proxy: the same rays at a fraction of the cost "
+                "(\"proxy\": \"depth_maps\" to use them anyway)";
+      result.reason = reason.str();
+    }
+  }
+  options.plane_fallback =
+      options.proxy == lightfield::DepthProxy::kDepthMaps && result.estimated_depth;
   result.plane = {{"point", {plane.point.x(), plane.point.y(), plane.point.z()}},
                   {"normal", {plane.normal.x(), plane.normal.y(), plane.normal.z()}},
                   {"source", source},

@@ -3,9 +3,11 @@
 // the report says about it (paper sec. 5.2: "When a light field is used, we can
 // estimate the depth of the scene in terms of disparities").
 //  - proxy "plane": the proxy plane. "depth_maps": every view's depth map
-//    (InputError if a view has none). "auto": depth maps when every view has one,
-//    else the plane (the reason says how many views lack one and that
-//    `rayspace depth` estimates them).
+//    (InputError if a view has none). "auto": the cheapest that suffices — depth
+//    maps when every view has one, unless the scene they show is flat: within
+//    kFlatSceneTolerance of the proxy plane (calib::PlaneFlatness), where the
+//    plane gives the same rays; else the plane (the reason says how many views
+//    lack a depth map and that `rayspace depth` estimates them).
 //  - Depth maps estimated from the images (the views carry confidence maps, as
 //    `rayspace depth` writes them) are incomplete where stereo failed: there the
 //    plane answers (LightFieldOptions::plane_fallback). Exact depth maps (from
@@ -29,6 +31,12 @@
 #include "mosaic/layout.h"
 
 namespace rayspace::apps {
+
+// The flatness (calib::PlaneFlatness: 99th percentile of the distance to the
+// plane over the median depth) below which "auto" takes the plane over depth
+// maps. 0.2 % of the depth moves a point seen by views a disparity D apart by
+// 0.002 D pixels: 0.2 px at D = 100 px.
+inline constexpr double kFlatSceneTolerance = 0.002;
 
 struct ResolvedRadiance {
   lightfield::LightFieldOptions options;

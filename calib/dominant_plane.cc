@@ -168,6 +168,19 @@ std::optional<Eigen::Vector3d> Convergence(const Sequence& sequence) {
 
 }  // namespace
 
+std::optional<double> PlaneFlatness(const Sequence& sequence, const glc::Plane& plane) {
+  double median_depth = 0;
+  const std::vector<Eigen::Vector3d> points = DepthPoints(sequence, &median_depth);
+  if (points.empty() || !(median_depth > 0)) return std::nullopt;
+  std::vector<double> distances;
+  distances.reserve(points.size());
+  for (const auto& p : points) distances.push_back(std::abs(glc::SignedDistance(plane, p)));
+  const size_t p99 = std::min(distances.size() - 1, distances.size() * 99 / 100);
+  std::nth_element(distances.begin(), distances.begin() + static_cast<std::ptrdiff_t>(p99),
+                   distances.end());
+  return distances[p99] / median_depth;
+}
+
 PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_depth_maps) {
   if (sequence.views.empty()) throw InputError("dominant plane: the sequence has no views");
   if (use_depth_maps) {

@@ -24,6 +24,7 @@
 // The normal points towards the cameras' side. Deterministic.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,12 @@ struct PlaneEstimate {
 // Throws InputError for a sequence without views or with an unreadable depth map
 // (naming the file). use_depth_maps = false: from the cameras only.
 PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_depth_maps = true);
+
+// How far the scene lies from `plane`: the 99th percentile of the distance to it
+// of the depth-map points EstimateDominantPlane samples, relative to their median
+// depth (0 for flat ground on the plane). None without depth maps. Throws
+// InputError for an unreadable depth map (naming the file).
+std::optional<double> PlaneFlatness(const Sequence& sequence, const glc::Plane& plane);
 
 // Views whose optical axis makes less than `max_angle_deg` with the plane (they
 // look along it, or nearly: a plane proxy meets their rays at grazing angles or

@@ -87,13 +87,12 @@ TEST(DominantPlane, TurntableViewsLookAlongIt) {
             std::string::npos);
 }
 
-TEST(DominantPlane, FittedToDepthMapsOfATiltedGroundWithABox) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("rayspace_dominant_plane_test_" + std::to_string(::getpid()));
+// A flight over a tilted ground (normal n through q) whose depth maps are
+// written to `dir`; with `box`, a box top 6 m above the ground covers part of
+// the views (pixels x < 20, y < 30).
+Sequence TiltedGroundFlight(const fs::path& dir, const Eigen::Vector3d& n, const Eigen::Vector3d& q,
+                            bool box) {
   fs::create_directories(dir);
-  // Ground: normal n through q; a box top 6 m above it covers part of the views.
-  const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.1, 1).normalized();
-  const Eigen::Vector3d q(1, 2, -3);
   Sequence sequence = Flight(n, n.unitOrthogonal(), 40);
   for (View& view : sequence.views) {
     view.camera.world_from_cam.translation() += q;
@@ -102,8 +101,8 @@ TEST(DominantPlane, FittedToDepthMapsOfATiltedGroundWithABox) {
     for (int y = 0; y < depth.rows; ++y) {
       for (int x = 0; x < depth.cols; ++x) {
         const glc::Ray ray = PixelToRay(view.camera, Eigen::Vector2d(x, y));
-        const bool box = x < 20 && y < 30;
-        const glc::Plane surface{q + (box ? 6.0 : 0.0) * n, n};
+        const bool on_box = box && x < 20 && y < 30;
+        const glc::Plane surface{q + (on_box ? 6.0 : 0.0) * n, n};
         const double t = glc::PlaneRayParameter(surface, ray.origin, ray.direction);
         depth.at<float>(y, x) = static_cast<float>(t * ray.direction.dot(axis));
       }
@@ -111,11 +110,33 @@ TEST(DominantPlane, FittedToDepthMapsOfATiltedGroundWithABox) {
     view.depth = dir / (view.id + ".exr");
     io::WriteImage(*view.depth, depth, io::PixelType::kFloat);
   }
+  return sequence;
+}
+
+TEST(DominantPlane, FittedToDepthMapsOfATiltedGroundWithABox) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("rayspace_dominant_plane_test_" + std::to_string(::getpid()));
+  const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.1, 1).normalized();
+  const Eigen::Vector3d q(1, 2, -3);
+  const Sequence sequence = TiltedGroundFlight(dir / "box", n, q, true);
   const PlaneEstimate estimate = EstimateDominantPlane(sequence);
   EXPECT_EQ(estimate.source, "depth_maps");
   EXPECT_NEAR(estimate.plane.normal.dot(n), 1.0, 1e-6);
   EXPECT_NEAR(SignedDistance(estimate.plane, q), 0.0, 1e-3);
   EXPECT_GT(estimate.inlier_fraction, 0.7);
+  // The box (6 m over a 40 m median depth) is what keeps the scene from being flat.
+  const std::optional<double> with_box = PlaneFlatness(sequence, estimate.plane);
+  ASSERT_TRUE(with_box.has_value());
+  EXPECT_NEAR(*with_box, 6.0 / 40, 0.03);
+
+  const Sequence flat = TiltedGroundFlight(dir / "flat", n, q, false);
+  const std::optional<double> ground = PlaneFlatness(flat, EstimateDominantPlane(flat).plane);
+  ASSERT_TRUE(ground.has_value());
+  EXPECT_LT(*ground, 1e-5);
+  // Measured against another plane (1 m higher), the same ground is not flat on it.
+  EXPECT_NEAR(*PlaneFlatness(flat, {q + n, n}), 1.0 / 40, 0.005);
+  // Without depth maps there is nothing to measure.
+  EXPECT_FALSE(PlaneFlatness(Flight(n, n.unitOrthogonal(), 40), {q, n}).has_value());
   fs::remove_all(dir);
 }
 
