@@ -432,16 +432,20 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
         const double gap = centre_x[j + 1] - centre_x[j];
         const double distance = (ground.points[keys[j]] - calib::CameraCenter(from.camera)).norm();
         const int width = std::max(2, static_cast<int>(std::lround(gap)) + 1);
+        // The strip spans the key views' extent across the track: the view axis
+        // that the key's placement turns into output y.
+        const Eigen::Matrix2d linear = placement[j].linear();
+        const int across = std::abs(linear(1, 0)) > std::abs(linear(1, 1)) ? from.camera.width
+                                                                           : from.camera.height;
         mosaic::FragmentSpec spec = StripSpec(
             std::string(options.transition == Transition::kXslit ? "xslit" : "pushbroom") +
                 std::to_string(j),
-            options.transition, from, to, width, from.camera.height, distance);
+            options.transition, from, to, width, across, distance);
         const mosaic::Fragment fragment = ResolveStrip(spec, sequence, sequence_file);
         const RayAt rays = StripRays(fragment);
-        spec.output_from_fragment =
-            FitPlacement(ground, rays, Eigen::Vector2d(0, 0),
-                         Eigen::Vector2d(width - 1, from.camera.height - 1), spec.name);
-        spec.crop = BandCrop(width, from.camera.height, spec.output_from_fragment,
+        spec.output_from_fragment = FitPlacement(ground, rays, Eigen::Vector2d(0, 0),
+                                                 Eigen::Vector2d(width - 1, across - 1), spec.name);
+        spec.crop = BandCrop(width, across, spec.output_from_fragment,
                              centre_x[j] + (1 - f) * gap / 2 - seam_fraction * gap,
                              centre_x[j + 1] - (1 - f) * gap / 2 + seam_fraction * gap);
         placed.push_back({spec, rays});

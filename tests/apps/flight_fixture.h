@@ -78,9 +78,10 @@ inline std::optional<Eigen::Vector3f> Trace(const World& world, const Eigen::Vec
   return GroundColor(p.dot(world.a), p.dot(world.b));
 }
 
-// Views at ground coordinate a = xs looking down (image x = a, image y = -b).
-inline fs::path WriteFlight(const fs::path& dir, const World& world,
-                            const std::vector<double>& xs) {
+// Views at ground coordinate a = xs looking down (image x = a, image y = -b; with
+// `along_image_y`, image x = b and image y = a: the flight runs down the images).
+inline fs::path WriteFlight(const fs::path& dir, const World& world, const std::vector<double>& xs,
+                            bool along_image_y = false) {
   fs::create_directories(dir / "images");
   calib::Sequence sequence;
   sequence.kind = calib::SequenceKind::kFlightPath;
@@ -96,8 +97,8 @@ inline fs::path WriteFlight(const fs::path& dir, const World& world,
     camera.intrinsics.cx = (kWidth - 1) / 2.0;
     camera.intrinsics.cy = (kHeight - 1) / 2.0;
     Eigen::Matrix3d rotation;
-    rotation.col(0) = world.a;
-    rotation.col(1) = -world.b;
+    rotation.col(0) = along_image_y ? world.b : world.a;
+    rotation.col(1) = along_image_y ? world.a : -world.b;
     rotation.col(2) = -world.up;
     camera.world_from_cam = Eigen::Isometry3d::Identity();
     camera.world_from_cam.linear() = rotation;

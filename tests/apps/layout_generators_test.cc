@@ -25,6 +25,7 @@ struct Case {
   World world;
   std::vector<double> xs;
   Transition transition;
+  bool along_image_y = false;  // the flight runs down the images (strips span their width)
 };
 
 TEST(PanoramaLayout, CoversAndMatchesTheGroundForEveryTransition) {
@@ -32,11 +33,12 @@ TEST(PanoramaLayout, CoversAndMatchesTheGroundForEveryTransition) {
       {"blend_zup", ZUp(), Track(9, 4), Transition::kBlend},
       {"blend_yup_backwards", YUp(), Track(9, -4, 16), Transition::kBlend},
       {"pushbroom", ZUp(), Track(9, 4), Transition::kPushbroom},
-      {"xslit", YUp(), Track(9, 4), Transition::kXslit}};
+      {"xslit", YUp(), Track(9, 4), Transition::kXslit},
+      {"pushbroom_down_the_images", ZUp(), Track(9, 4), Transition::kPushbroom, true}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const fs::path dir = TempDir("panorama_" + c.name);
-    const fs::path views = WriteFlight(dir, c.world, c.xs);
+    const fs::path views = WriteFlight(dir, c.world, c.xs, c.along_image_y);
     PanoramaOptions options;
     options.transition = c.transition;
     options.cell_px = 8;
