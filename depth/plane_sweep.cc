@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -49,6 +50,55 @@ Eigen::Matrix3d Homography(const NeighbourGeometry& g, const Eigen::Matrix3d& k_
   return g.k_rotation_kinv + d * g.k_translation * k_ref_inv.row(2);
 }
 
+// The shift (tx, ty) if `h` is a pure translation (parallel views at the same
+// distance from the plane: flights at one altitude, rectified pairs).
+std::optional<Eigen::Vector2d> TranslationOf(const Eigen::Matrix3d& h) {
+  if (!(std::abs(h(2, 2)) > 0)) return std::nullopt;
+  const Eigen::Matrix3d n = h / h(2, 2);
+  constexpr double kTolerance = 1e-12;
+  if (std::abs(n(0, 0) - 1) > kTolerance || std::abs(n(1, 1) - 1) > kTolerance ||
+      std::abs(n(0, 1)) > kTolerance || std::abs(n(1, 0)) > kTolerance ||
+      std::abs(n(2, 0)) > kTolerance || std::abs(n(2, 1)) > kTolerance || !(h(2, 2) > 0)) {
+    return std::nullopt;
+  }
+  return Eigen::Vector2d(n(0, 2), n(1, 2));
+}
+
+// Warp for a pure shift: one set of bilinear weights for the whole image, so the
+// inner loop is four multiply-adds per channel (vectorised).
+void WarpShift(const cv::Mat& stats, const Eigen::Vector2d& shift, int margin, cv::Mat& warped,
+               cv::Mat& valid) {
+  RAYSPACE_CHECK(margin >= 1);
+  const int w = stats.cols, hh = stats.rows;
+  warped.setTo(cv::Scalar::all(0));
+  valid.setTo(0);
+  const double ix_d = std::floor(shift.x()), iy_d = std::floor(shift.y());
+  if (!(std::abs(ix_d) < 1e6 && std::abs(iy_d) < 1e6)) return;
+  const int ix = static_cast<int>(ix_d), iy = static_cast<int>(iy_d);
+  const float fx = static_cast<float>(shift.x() - ix_d), fy = static_cast<float>(shift.y() - iy_d);
+  // x + shift.x in [margin, w - 1 - margin], likewise y.
+  const int x_begin = std::max(0, static_cast<int>(std::ceil(margin - shift.x())));
+  const int x_end =
+      std::min(warped.cols, static_cast<int>(std::floor(w - 1 - margin - shift.x())) + 1);
+  const int y_begin = std::max(0, static_cast<int>(std::ceil(margin - shift.y())));
+  const int y_end =
+      std::min(warped.rows, static_cast<int>(std::floor(hh - 1 - margin - shift.y())) + 1);
+  if (x_begin >= x_end || y_begin >= y_end) return;
+  const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
+  // margin >= 1 keeps x + ix + 1 <= w - 1 and y + iy + 1 <= hh - 1.
+  for (int y = y_begin; y < y_end; ++y) {
+    const float* r0 = stats.ptr<float>(y + iy);
+    const float* r1 = stats.ptr<float>(y + iy + 1);
+    float* out = warped.ptr<float>(y);
+    float* ok = valid.ptr<float>(y);
+    const int o = 3 * ix;
+    for (int c = 3 * x_begin; c < 3 * x_end; ++c) {
+      out[c] = w00 * r0[c + o] + w01 * r0[c + o + 3] + w10 * r1[c + o] + w11 * r1[c + o + 3];
+    }
+    for (int x = x_begin; x < x_end; ++x) ok[x] = 1;
+  }
+}
+
 // Warps the neighbour's grey level and window statistics (`stats`: CV_32FC3 of
 // grey, window mean, window mean of squares) into the reference through `h`.
 // `valid` = 1 where the sample lies in front of the neighbour and at least
@@ -56,6 +106,10 @@ Eigen::Matrix3d Homography(const NeighbourGeometry& g, const Eigen::Matrix3d& k_
 // samples 0).
 void Warp(const cv::Mat& stats, const Eigen::Matrix3d& h, int margin, cv::Mat& warped,
           cv::Mat& valid) {
+  if (const std::optional<Eigen::Vector2d> shift = TranslationOf(h)) {
+    WarpShift(stats, *shift, margin, warped, valid);
+    return;
+  }
   const int w = stats.cols, hh = stats.rows;
   const double lo = margin, max_u = w - 1 - margin, max_v = hh - 1 - margin;
   for (int y = 0; y < warped.rows; ++y) {
@@ -182,7 +236,12 @@ SweepResult PlaneSweep(const StereoView& ref, const std::vector<const StereoView
         }
         // Neighbours missing from the best `best_of` count as unseen.
         const int use = std::min(best_of, m);
-        std::partial_sort(seen.begin(), seen.begin() + use, seen.begin() + m);
+        for (int i = 1; i < m; ++i) {  // insertion sort: m is a few neighbours
+          const float v = seen[i];
+          int j = i;
+          for (; j > 0 && seen[j - 1] > v; --j) seen[j] = seen[j - 1];
+          seen[j] = v;
+        }
         float sum = static_cast<float>(best_of - use) * kUnseenCost;
         for (int i = 0; i < use; ++i) sum += seen[i];
         const float cost = sum / static_cast<float>(best_of);

@@ -2,25 +2,45 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "base/error.h"
 
 namespace rayspace::depth {
 namespace {
 
-// One path step for `n` hypotheses; returns min_d of the new path cost.
-inline int PathStep(const uint16_t* cost, const uint16_t* prev, int prev_min, int p1, int p2, int n,
-                    uint16_t* out) {
-  const int jump = prev_min + p2;
-  int best = 1 << 30;
-  for (int d = 0; d < n; ++d) {
-    int v = prev[d];
-    if (d > 0) v = std::min(v, prev[d - 1] + p1);
-    if (d + 1 < n) v = std::min(v, prev[d + 1] + p1);
-    v = std::min(v, jump);
-    const int l = cost[d] + v - prev_min;
-    out[d] = static_cast<uint16_t>(l);
+// One path step for `n` hypotheses; returns min_d of the new path cost. Path
+// costs stay below 1024 + P2 + P1 < 32768, so the arithmetic is done in int16
+// lanes (the loop vectorises with SSE2).
+inline int PathStep(const uint16_t* cost_u, const uint16_t* prev_u, int prev_min, int p1, int p2,
+                    int n, uint16_t* out_u) {
+  const auto* cost = reinterpret_cast<const int16_t*>(cost_u);
+  const auto* prev = reinterpret_cast<const int16_t*>(prev_u);
+  auto* out = reinterpret_cast<int16_t*>(out_u);
+  const int16_t jump = static_cast<int16_t>(prev_min + p2);
+  const int16_t penalty = static_cast<int16_t>(p1);
+  const int16_t base = static_cast<int16_t>(prev_min);
+  if (n == 1) {
+    out[0] = static_cast<int16_t>(cost[0] + std::min(prev[0], jump) - base);
+    return out[0];
+  }
+  int16_t best = std::numeric_limits<int16_t>::max();
+  {
+    const int16_t v = std::min({prev[0], static_cast<int16_t>(prev[1] + penalty), jump});
+    out[0] = static_cast<int16_t>(cost[0] + v - base);
+    best = std::min(best, out[0]);
+  }
+  for (int d = 1; d < n - 1; ++d) {
+    const int16_t side = static_cast<int16_t>(std::min(prev[d - 1], prev[d + 1]) + penalty);
+    const int16_t v = std::min(std::min(prev[d], side), jump);
+    const int16_t l = static_cast<int16_t>(cost[d] + v - base);
+    out[d] = l;
     best = std::min(best, l);
+  }
+  {
+    const int16_t v = std::min({prev[n - 1], static_cast<int16_t>(prev[n - 2] + penalty), jump});
+    out[n - 1] = static_cast<int16_t>(cost[n - 1] + v - base);
+    best = std::min(best, out[n - 1]);
   }
   return best;
 }
