@@ -8,5 +8,5 @@ endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 rayspace_module(rayspace_apps DEPS rayspace_lightfield rayspace_render rayspace_mosaic_io
-  rayspace_mosaic rayspace_scene rayspace_calib rayspace_io Ceres::ceres TBB::tbb
+  rayspace_mosaic rayspace_depth rayspace_scene rayspace_calib rayspace_io Ceres::ceres TBB::tbb
   OpenImageIO::OpenImageIO ${OpenCV_LIBS} opencv_videoio nlohmann_json::nlohmann_json PkgConfig::PLPLOT)

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -17,6 +18,8 @@
 #include "calib/camera.h"
 #include "calib/path.h"
 #include "calib/sequence.h"
+#include "depth/accuracy.h"
+#include "depth/depth_job.h"
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
@@ -142,6 +145,43 @@ DemoResult RunDemo(const DemoOptions& options) {
   sequence = scene::WriteSyntheticSequence(*city, cameras, std::move(sequence), synth_output);
   timings["synth_s"] = SecondsSince(start);
 
+  // --- 1b. Estimated depth: the ray-traced maps withheld (depth::EstimateDepth
+  // never reads a view's depth), depth from the images as `rayspace depth` does.
+  const bool estimated = options.depth == DemoDepth::kEstimated;
+  std::optional<calib::Sequence> estimated_sequence;
+  nlohmann::json depth_report;
+  if (estimated) {
+    start = Clock::now();
+    depth::DepthJob job;
+    job.sequence = staging / "sequence" / "views.json";
+    job.output = staging / "estimated_depth";
+    job.options = options.depth_options;
+    job.options.quiet = options.quiet;
+    depth::DepthJobResult result = depth::RunDepthJob(job);
+    timings["depth_estimate_s"] = SecondsSince(start);
+    depth::DepthAccuracyMeter meter;
+    for (size_t i = 0; i < sequence.views.size(); ++i) {
+      meter.Add(io::ReadImage(*result.sequence.views[i].depth, io::PixelType::kFloat),
+                io::ReadImage(*sequence.views[i].depth, io::PixelType::kFloat));
+    }
+    const depth::DepthAccuracy a = meter.Summary();
+    depth_report = {{"coverage", a.coverage},
+                    {"median_relative_error", a.median_relative_error},
+                    {"p90_relative_error", a.p90_relative_error},
+                    {"compared_with", "the ray-traced depth maps (withheld from the estimate)"},
+                    {"options",
+                     {{"neighbours", job.options.neighbours},
+                      {"window", job.options.window},
+                      {"hypotheses", job.options.hypotheses},
+                      {"scale", job.options.scale},
+                      {"consistency", job.options.consistency},
+                      {"smoothing", job.options.smoothing}}}};
+    estimated_sequence = std::move(result.sequence);
+  }
+  // The sequence the panorama is rendered from (and layout.json names).
+  const calib::Sequence& used = estimated ? *estimated_sequence : sequence;
+  const fs::path used_subfolder = estimated ? "estimated_depth" : "sequence";
+
   // --- 2. Layout: key views, cropped, placed so that the ground lines up. ---
   start = Clock::now();
   const int frames = static_cast<int>(sequence.views.size());
@@ -170,7 +210,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   const double max_offset = *std::max_element(offsets.begin(), offsets.end());
   mosaic::Layout layout;
   layout.where = "demo layout";
-  layout.sequence = staging / "sequence" / "views.json";
+  layout.sequence = staging / used_subfolder / "views.json";
   layout.width = static_cast<int>(max_offset - min_offset) + crop_w;
   layout.height = h;
   layout.cell_px = options.cell_px;
@@ -197,7 +237,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   mosaic::ValidateLayout(layout);
 
   // --- 3. Mesh, tiling check, layout map. ---------------------------------
-  const mosaic::RayMesh mesh = mosaic::BuildMesh(layout, sequence);
+  const mosaic::RayMesh mesh = mosaic::BuildMesh(layout, used);
   timings["mesh_s"] = SecondsSince(start);
   start = Clock::now();
   const mosaic::TilingReport tiling = mosaic::CheckTiling(mesh);
@@ -213,15 +253,30 @@ DemoResult RunDemo(const DemoOptions& options) {
   start = Clock::now();
   lightfield::LightFieldOptions depth_options;
   depth_options.proxy = lightfield::DepthProxy::kDepthMaps;
+  depth_options.plane = glc::PlaneAtZ(0);
   depth_options.views = options.views_per_ray;
-  const lightfield::LightField depth_field(sequence, depth_options);
+  // Estimated maps have unknown pixels: the plane answers there (as `rayspace
+  // render` does for a sequence with confidence maps).
+  depth_options.plane_fallback = estimated;
+  const lightfield::LightField depth_field(used, depth_options);
   const render::RenderResult panorama =
       render::Render(mesh, depth_field, &depth_field, render_options);
-  timings["render_depth_maps_s"] = SecondsSince(start);
+  timings[estimated ? "render_estimated_depth_s" : "render_depth_maps_s"] = SecondsSince(start);
   const lightfield::LightFieldStats depth_stats = depth_field.Stats();
+  render_options.export_rays = false;
+
+  // With estimated depth, the same panorama from the ray-traced maps beside it.
+  std::optional<render::RenderResult> ray_traced;
+  if (estimated) {
+    start = Clock::now();
+    lightfield::LightFieldOptions exact_options = depth_options;
+    exact_options.plane_fallback = false;
+    const lightfield::LightField exact_field(sequence, exact_options);
+    ray_traced = render::Render(mesh, exact_field, &exact_field, render_options);
+    timings["render_depth_maps_s"] = SecondsSince(start);
+  }
 
   start = Clock::now();
-  render_options.export_rays = false;
   lightfield::LightFieldOptions plane_options;
   plane_options.proxy = lightfield::DepthProxy::kPlane;
   plane_options.plane = glc::PlaneAtZ(0);
@@ -244,6 +299,11 @@ DemoResult RunDemo(const DemoOptions& options) {
       MeasureAccuracy(panorama.rgba, panorama.coverage, truth.rgba, truth.coverage, labels);
   const AccuracyReport plane_accuracy =
       MeasureAccuracy(plane.rgba, plane.coverage, truth.rgba, truth.coverage, labels);
+  std::optional<AccuracyReport> ray_traced_accuracy;
+  if (ray_traced) {
+    ray_traced_accuracy =
+        MeasureAccuracy(ray_traced->rgba, ray_traced->coverage, truth.rgba, truth.coverage, labels);
+  }
   double pinhole_max_abs = 0;  // copied pixels vs the source view's own pixels, 8-bit units
   std::vector<cv::Mat> key_images(keys.size());
   for (int y = 0; y < mesh.height; ++y) {
@@ -283,12 +343,27 @@ DemoResult RunDemo(const DemoOptions& options) {
   report["psnr_db_copied_regions"] = db(accuracy.copied);
   report["psnr_db_plane_proxy"] = db(plane_accuracy.ray_lookup);
   report["psnr_db_plane_proxy_all_pixels"] = db(plane_accuracy.all);
-  report["depth"] = "depth maps ray traced in the synthetic scene (exact, not estimated)";
   report["covered_pixels"] = accuracy.all.pixels;
   report["light_field_holes"] = accuracy.unseen_compared;
-  report["accuracy"] = {{"depth_maps", ToJson(accuracy)},
-                        {"plane_z0", ToJson(plane_accuracy)},
-                        {"pinhole_vs_source_max_abs_8bit", pinhole_max_abs}};
+  if (estimated) {
+    report["depth"] =
+        "estimated from the images and cameras by rayspace depth (the ray-traced depth maps "
+        "withheld); the plane z = 0 where the estimate has no depth";
+    report["depth_source"] = "estimated";
+    report["psnr_db_ray_traced_depth"] = db(ray_traced_accuracy->ray_lookup);
+    report["psnr_db_ray_traced_depth_all_pixels"] = db(ray_traced_accuracy->all);
+    report["depth_estimate"] = depth_report;
+    report["accuracy"] = {{"estimated_depth", ToJson(accuracy)},
+                          {"depth_maps", ToJson(*ray_traced_accuracy)},
+                          {"plane_z0", ToJson(plane_accuracy)},
+                          {"pinhole_vs_source_max_abs_8bit", pinhole_max_abs}};
+  } else {
+    report["depth"] = "depth maps ray traced in the synthetic scene (exact, not estimated)";
+    report["depth_source"] = "ray_traced";
+    report["accuracy"] = {{"depth_maps", ToJson(accuracy)},
+                          {"plane_z0", ToJson(plane_accuracy)},
+                          {"pinhole_vs_source_max_abs_8bit", pinhole_max_abs}};
+  }
   nlohmann::json per_type = nlohmann::json::object();
   for (glc::GlcType type : glc::kAllGlcTypes) {
     per_type[std::string(glc::ToString(type))] = tiling.counts[static_cast<int>(type)];
@@ -303,7 +378,8 @@ DemoResult RunDemo(const DemoOptions& options) {
                      {"cell_px", options.cell_px},
                      {"triangles", mesh.triangles.size()}};
   report["light_field"] = {{"views_per_ray", options.views_per_ray},
-                           {"proxy", "depth_maps"},
+                           {"proxy", estimated ? "estimated depth maps" : "depth_maps"},
+                           {"plane_fallback_rays", depth_stats.plane_fallbacks},
                            {"peak_resident_bytes", depth_stats.peak_resident_bytes},
                            {"block_loads", depth_stats.loads}};
   report["render_stats"] = {{"copy_pixels", panorama.stats.copy_pixels},
@@ -322,21 +398,25 @@ DemoResult RunDemo(const DemoOptions& options) {
   // --- 6. Write: move the sequence in, then the files (each atomic). --------
   start = Clock::now();
   io::EnsureDirectory(dir);
-  const fs::path final_sequence = dir / "sequence";
-  {
+  std::vector<fs::path> subfolders = {"sequence"};
+  if (estimated) subfolders.push_back("estimated_depth");
+  for (const fs::path& subfolder : subfolders) {
+    const fs::path target = dir / subfolder;
     std::error_code error;
-    fs::remove_all(final_sequence, error);
-    fs::rename(staging / "sequence", final_sequence, error);
+    fs::remove_all(target, error);
+    fs::rename(staging / subfolder, target, error);
     if (error) {
-      throw InputError(final_sequence.string() +
-                       ": cannot move the sequence there: " + error.message());
+      throw InputError(target.string() + ": cannot move the sequence there: " + error.message());
     }
   }
-  layout.sequence = final_sequence / "views.json";
+  layout.sequence = dir / used_subfolder / "views.json";
   layout.where = (dir / "layout.json").string();
   mosaic::SaveLayout(layout, dir / "layout.json");
   io::WriteImage(dir / "panorama.png", panorama.rgba, io::PixelType::kUint8);
   io::WriteImage(dir / "panorama_plane.png", plane.rgba, io::PixelType::kUint8);
+  if (ray_traced) {
+    io::WriteImage(dir / "panorama_ray_traced_depth.png", ray_traced->rgba, io::PixelType::kUint8);
+  }
   io::WriteImage(dir / "ground_truth.png", truth.rgba, io::PixelType::kUint8);
   io::WriteImage(dir / "layout_map.png", layout_map, io::PixelType::kUint8);
   io::WriteImage(dir / "rays.exr", panorama.rays, io::PixelType::kFloat, render::kRayChannelNames);

@@ -21,6 +21,12 @@
 //     for comparison; and the ground truth: the same mesh ray traced in the
 //     scene (no copy path: every pixel's exact ray) with the sources'
 //     supersampling, so that both sides are filtered alike.
+//  With DemoDepth::kEstimated, between 1 and 2: the depth maps are withheld and
+//     estimated from the images and cameras by `rayspace depth`'s code
+//     (depth::RunDepthJob) into DIR/estimated_depth (views.json with depth and
+//     confidence); the panorama and layout.json use that sequence (depth maps
+//     with the plane z = 0 where they have no depth), and a third render with
+//     the ray-traced depth maps is kept for comparison.
 //  5. report: PSNR over covered pixels (all, pinhole regions, transition
 //     regions; depth maps and plane), the pinhole regions' largest difference
 //     from their source view, triangles per GLC type, Table 2 violations,
@@ -30,9 +36,10 @@
 // ground_truth.png, layout_map.png, layout.json (re-renderable with `rayspace
 // render DIR/layout.json -o ...`), rays.exr (float, channels origin.x .. direction.z
 // per pixel, docs/ray_export.md), report.json, sequence/ (views.json, images/,
-// depth/). Nothing is written to DIR before everything has been computed: the
-// sequence is synthesised into a sibling staging folder "DIR.partial-<pid>"
-// (removed on failure) and moved into DIR at the end; the other files are
+// depth/); with kEstimated also panorama_ray_traced_depth.png and
+// estimated_depth/ (views.json, depth/, confidence/, report.json). Nothing is written to DIR before
+// everything has been computed: the sequence is synthesised into a sibling staging folder
+// "DIR.partial-<pid>" (removed on failure) and moved into DIR at the end; the other files are
 // written atomically. Files of earlier runs with the same names are replaced;
 // other files in DIR are left alone.
 #pragma once
@@ -42,7 +49,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "depth/estimate.h"
+
 namespace rayspace::apps {
+
+// Where the light field's depth maps come from.
+enum class DemoDepth {
+  kRayTraced,  // the depth maps ray traced with the views (exact)
+  kEstimated,  // withheld: estimated from the images (depth/estimate.h), as for a real sequence
+};
 
 struct DemoOptions {
   std::filesystem::path output = "out/demo";
@@ -65,6 +80,8 @@ struct DemoOptions {
   int cell_px = 16;             // mesh cell
   int views_per_ray = 2;        // light field k
   int truth_supersampling = 2;  // ground truth per axis (match the sources)
+  DemoDepth depth = DemoDepth::kRayTraced;
+  depth::DepthOptions depth_options;  // kEstimated: the knobs of `rayspace depth`
   bool quiet = false;
 };
 

@@ -28,16 +28,30 @@ void Add(CLI::App& app) {
   app.add_option("--cell", options->cell_px, "Mesh cell size (pixels)")->capture_default_str();
   app.add_option("--views-per-ray", options->views_per_ray, "Light-field views blended per ray")
       ->capture_default_str();
+  auto* depth = Keep(std::string("ray-traced"));
+  app.add_option("--depth", *depth,
+                 "Depth maps of the light field: ray-traced with the views, or estimated from "
+                 "the images as `rayspace depth` does (the ray-traced ones withheld)")
+      ->check(CLI::IsMember({"ray-traced", "estimated"}))
+      ->capture_default_str();
   const CommonOptions* common = &AddCommonOptions(app);
-  app.callback([options, output, common] {
+  app.callback([options, output, depth, common] {
     options->output = *output;
     options->quiet = common->quiet;
+    options->depth =
+        *depth == "estimated" ? apps::DemoDepth::kEstimated : apps::DemoDepth::kRayTraced;
     const apps::DemoResult result = Library().run_demo(*options);
     if (!common->quiet) {
       const nlohmann::json& r = result.report;
       std::cerr << "rayspace demo: wrote " << *output << " (" << r["timings_s"]["total_s"]
-                << " s): transition bands " << r["psnr_db"] << " dB with ray-traced depth maps, "
-                << r["psnr_db_plane_proxy"] << " dB with a plane; all pixels "
+                << " s): transition bands ";
+      if (options->depth == apps::DemoDepth::kEstimated) {
+        std::cerr << r["psnr_db"] << " dB with estimated depth maps, "
+                  << r["psnr_db_ray_traced_depth"] << " dB with the ray-traced ones, ";
+      } else {
+        std::cerr << r["psnr_db"] << " dB with ray-traced depth maps, ";
+      }
+      std::cerr << r["psnr_db_plane_proxy"] << " dB with a plane; all pixels "
                 << r["psnr_db_all_pixels"] << " dB, copied regions " << r["psnr_db_copied_regions"]
                 << " dB\n";
     }
