@@ -7,6 +7,9 @@
 #include <functional>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "apps/radiance_options.h"
 #include "base/error.h"
@@ -27,6 +30,17 @@
 
 namespace rayspace::apps {
 namespace {
+
+// Median of the known vertex depths (frame coordinates), 0 if none is known.
+double MedianDepth(const std::vector<std::optional<double>>& depths) {
+  std::vector<double> known;
+  for (const std::optional<double>& depth : depths) {
+    if (depth) known.push_back(*depth);
+  }
+  if (known.empty()) return 0;
+  std::nth_element(known.begin(), known.begin() + known.size() / 2, known.end());
+  return known[known.size() / 2];
+}
 
 std::string Lower(std::string text) {
   std::transform(text.begin(), text.end(), text.begin(),
@@ -277,7 +291,31 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
 
   if (job.sampling_planes) {
     start = Clock::now();
-    const auto depths = mosaic::VertexSceneDepths(mesh, *light_field);
+    // The scene depth at the vertices: the sequence's depth maps whenever every
+    // view has one (estimated maps too, paper sec. 5.2: "align the sampling plane
+    // closer to the geometries"), with their unknown pixels left out rather than
+    // answered by the plane; the proxy plane only for a sequence without maps.
+    const bool all_depth =
+        std::all_of(sequence.views.begin(), sequence.views.end(),
+                    [](const calib::View& view) { return view.depth.has_value(); });
+    std::optional<lightfield::LightField> map_field;
+    const scene::RadianceSource* depth_source = &*light_field;
+    std::string depth_source_name = "the proxy plane (the sequence has no depth maps)";
+    if (all_depth) {
+      depth_source_name = radiance->estimated_depth
+                              ? "estimated depth maps (unknown pixels left out)"
+                              : "depth maps";
+      const lightfield::LightFieldOptions& light_options = radiance->options;
+      if (light_options.proxy != lightfield::DepthProxy::kDepthMaps ||
+          light_options.plane_fallback) {
+        lightfield::LightFieldOptions map_options = light_options;
+        map_options.proxy = lightfield::DepthProxy::kDepthMaps;
+        map_options.plane_fallback = false;
+        map_field.emplace(sequence, map_options);
+        depth_source = &*map_field;
+      }
+    }
+    const auto depths = mosaic::VertexSceneDepths(mesh, *depth_source);
     const mosaic::SamplingFit fit = mosaic::FitSamplingDepths(
         mesh, depths, mosaic::ReferenceDepth(mesh, sequence), mosaic::SamplingOptions{});
     options.sampling_weights = fit.weights;
@@ -287,6 +325,10 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
         {"model", std::string(ToString(fit.model))},
         {"parameters", fit.parameters},
         {"median_relative_error", fit.median_relative_error},
+        {"depth_source", depth_source_name},
+        {"vertices_with_depth", fit.vertices_with_depth},
+        {"reference_z", fit.reference_z},
+        {"median_vertex_depth", MedianDepth(depths)},
         {"log_scale_stddev_before", before.log_scale_stddev},
         {"log_scale_stddev_after", after.log_scale_stddev},
         {"within_triangle_mean_before", before.within_triangle_mean},
