@@ -1,9 +1,11 @@
-// `rayspace depth SEQUENCE -o DIR`: depth and confidence maps for every view,
-// estimated from the images (depth/depth_job.h).
+// `rayspace depth SEQUENCE -o DIR [--part K/N | --merge]`: depth and confidence
+// maps for every view, estimated from the images (depth/depth_job.h), or a part
+// of the views and the merge of the parts (apps/depth_parts.h).
 #include <iostream>
 #include <string>
 #include <vector>
 
+#include "apps/depth_parts.h"
 #include "base/error.h"
 #include "cli/command.h"
 #include "cli/library.h"
@@ -38,11 +40,31 @@ void Add(CLI::App& app) {
   app.add_option("--depth-range", *range,
                  "NEAR FAR (m) instead of the range found from the cameras and a coarse sweep")
       ->expected(2);
+  auto* part = Keep(std::string());
+  auto* merge = Keep(false);
+  CLI::Option* part_option =
+      app.add_option("--part", *part,
+                     "Estimate only part K of N of the views into DIR (shared by the parts; "
+                     "then --merge; docs/cluster.md)");
+  CLI::Option* merge_option = app.add_flag(
+      "--merge", *merge,
+      "Once every part has finished: write DIR/views.json and report.json (same knobs)");
+  part_option->excludes(merge_option);
   const CommonOptions* common = &AddCommonOptions(app);
-  app.callback([job, range, common] {
+  app.callback([job, range, part, merge, common] {
     if (range->size() == 2) job->options.depth_range = std::make_pair((*range)[0], (*range)[1]);
     job->options.quiet = common->quiet;
-    const depth::DepthJobResult result = Library().run_depth_job(*job);
+    if (!part->empty()) {
+      const apps::DepthPartResult result =
+          Library().run_depth_part(*job, Library().parse_part(*part, "--part"));
+      if (!common->quiet) {
+        std::cerr << "depth: part " << *part << ": views " << result.views.begin + 1 << " to "
+                  << result.views.end << " -> " << job->output.string() << "\n";
+      }
+      return;
+    }
+    const depth::DepthJobResult result =
+        *merge ? Library().merge_depth_parts(*job) : Library().run_depth_job(*job);
     if (!common->quiet) {
       double coverage = 0;
       for (const auto& view : result.report["views"]) coverage += view["coverage"].get<double>();

@@ -28,6 +28,7 @@
 
 #include "apps/animation.h"
 #include "apps/demo.h"
+#include "apps/depth_parts.h"
 #include "apps/layout_generators.h"
 #include "apps/render_job.h"
 #include "apps/slurm_job.h"
@@ -86,6 +87,8 @@ struct LibraryCalls {
   decltype(&apps::RunRenderJob) run_render_job;
   decltype(&apps::RunAnimation) run_animation;
   decltype(&apps::RunDemo) run_demo;
+  decltype(&apps::RunDepthPart) run_depth_part;
+  decltype(&apps::MergeDepthParts) merge_depth_parts;
   decltype(&apps::RunTrade) run_trade;
   decltype(&apps::ShortLabel) short_label;
   decltype(&apps::SubmitSlurm) submit_slurm;

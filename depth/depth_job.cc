@@ -39,6 +39,45 @@ std::string FileStem(const std::string& id) {
 
 }  // namespace
 
+std::vector<std::string> DepthFileStems(const calib::Sequence& sequence) {
+  std::set<std::string> used;
+  std::vector<std::string> stems;
+  for (size_t i = 0; i < sequence.views.size(); ++i) {
+    std::string stem = FileStem(sequence.views[i].id);
+    if (!used.insert(stem).second) {
+      stem += "_" + std::to_string(i);
+      used.insert(stem);
+    }
+    stems.push_back(stem);
+  }
+  return stems;
+}
+
+fs::path DepthMapPath(const fs::path& dir, const std::string& stem) {
+  return dir / "depth" / (stem + ".exr");
+}
+
+fs::path ConfidenceMapPath(const fs::path& dir, const std::string& stem) {
+  return dir / "confidence" / (stem + ".exr");
+}
+
+nlohmann::json DepthSettings(const DepthOptions& options) {
+  nlohmann::json settings = {{"generator", "rayspace depth"}, {"neighbours", options.neighbours},
+                             {"window", options.window},      {"hypotheses", options.hypotheses},
+                             {"scale", options.scale},        {"consistency", options.consistency},
+                             {"smoothing", options.smoothing}};
+  if (options.depth_range) {
+    settings["depth_range"] = {options.depth_range->first, options.depth_range->second};
+  }
+  return settings;
+}
+
+void WriteViewMaps(const ViewDepth& view, const fs::path& depth_file,
+                   const fs::path& confidence_file) {
+  io::WriteImage(depth_file, view.depth, io::PixelType::kFloat);
+  io::WriteImage(confidence_file, view.confidence, io::PixelType::kFloat);
+}
+
 DepthJobResult RunDepthJob(const DepthJob& job) {
   CheckDepthOptions(job.options);
   if (job.output.empty()) throw InputError("-o: an output directory is required");
@@ -56,25 +95,14 @@ DepthJobResult RunDepthJob(const DepthJob& job) {
   }
   // Removed with everything in it on failure or interrupt; kept once renamed into place.
   io::OwnedDirectory staging_folder(staging);
-  std::set<std::string> used;
-  std::vector<std::string> stems;
+  const std::vector<std::string> stems = DepthFileStems(sequence);
   for (size_t i = 0; i < sequence.views.size(); ++i) {
-    std::string stem = FileStem(sequence.views[i].id);
-    if (!used.insert(stem).second) {
-      stem += "_" + std::to_string(i);
-      used.insert(stem);
-    }
-    stems.push_back(stem);
     calib::View& view = sequence.views[i];
-    view.depth = staging / "depth" / (stem + ".exr");
-    view.confidence = staging / "confidence" / (stem + ".exr");
-    io::WriteImage(*view.depth, estimate.views[i].depth, io::PixelType::kFloat);
-    io::WriteImage(*view.confidence, estimate.views[i].confidence, io::PixelType::kFloat);
+    view.depth = DepthMapPath(staging, stems[i]);
+    view.confidence = ConfidenceMapPath(staging, stems[i]);
+    WriteViewMaps(estimate.views[i], *view.depth, *view.confidence);
   }
-  sequence.metadata["depth"] = {
-      {"generator", "rayspace depth"}, {"neighbours", job.options.neighbours},
-      {"window", job.options.window},  {"hypotheses", job.options.hypotheses},
-      {"scale", job.options.scale},    {"consistency", job.options.consistency}};
+  sequence.metadata["depth"] = DepthSettings(job.options);
   calib::SaveSequence(sequence, staging / "views.json");
   DepthJobResult result;
   result.report = estimate.Report(sequence);
@@ -90,8 +118,8 @@ DepthJobResult RunDepthJob(const DepthJob& job) {
   }
   staging_folder.Commit();
   for (size_t i = 0; i < sequence.views.size(); ++i) {
-    sequence.views[i].depth = dir / "depth" / (stems[i] + ".exr");
-    sequence.views[i].confidence = dir / "confidence" / (stems[i] + ".exr");
+    sequence.views[i].depth = DepthMapPath(dir, stems[i]);
+    sequence.views[i].confidence = ConfidenceMapPath(dir, stems[i]);
   }
   result.sequence = std::move(sequence);
   return result;

@@ -15,6 +15,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -37,5 +39,18 @@ struct DepthJobResult {
 // Throws InputError (nothing written) for bad options, an unusable DIR, an
 // invalid sequence, or anything EstimateDepth rejects.
 DepthJobResult RunDepthJob(const DepthJob& job);
+
+// The pieces of DIR, shared with the parts of one run over several machines
+// (apps/depth_parts.h):
+// <name> of every view (see the file comment), in view order.
+std::vector<std::string> DepthFileStems(const calib::Sequence& sequence);
+// DIR/depth/<name>.exr and DIR/confidence/<name>.exr.
+std::filesystem::path DepthMapPath(const std::filesystem::path& dir, const std::string& stem);
+std::filesystem::path ConfidenceMapPath(const std::filesystem::path& dir, const std::string& stem);
+// The knobs that change the maps, as views.json's metadata "depth" records them.
+nlohmann::json DepthSettings(const DepthOptions& options);
+// Writes both maps of `view` (float EXR).
+void WriteViewMaps(const ViewDepth& view, const std::filesystem::path& depth_file,
+                   const std::filesystem::path& confidence_file);
 
 }  // namespace rayspace::depth

@@ -94,7 +94,7 @@ void CheckDepthOptions(const DepthOptions& o) {
 }
 
 DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions& options,
-                            std::string_view where) {
+                            std::string_view where, ViewRange range_of_views) {
   CheckDepthOptions(options);
   const int n = static_cast<int>(sequence.views.size());
   if (n < 2) {
@@ -130,81 +130,131 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
     if (user_range) frustum[i] = *user_range;
   }
 
-  io::Progress progress("depth", 4 * static_cast<int64_t>(n), options.quiet);
+  // Views [begin, end) get maps; the others are computed only where those need
+  // them (the neighbours' sweeps for the consistency check, and what those sweeps
+  // need in turn), each by the same code as in a whole run.
+  const int begin = range_of_views.begin, end = range_of_views.end < 0 ? n : range_of_views.end;
+  RAYSPACE_CHECK(0 <= begin && begin < end && end <= n,
+                 "views [" << begin << ", " << end << ") of " << n);
+  std::vector<int> wanted;
+  for (int i = begin; i < end; ++i) wanted.push_back(i);
+  io::Progress progress("depth", 4 * static_cast<int64_t>(wanted.size()), options.quiet);
+  const auto advance = [&](int i) {
+    if (i >= begin && i < end) progress.Advance();
+  };
+  // The views of `views` not yet `done`, each once, in index order (marked done).
+  const auto missing = [n](const std::vector<int>& views, std::vector<char>& done) {
+    std::vector<char> take(n, 0);
+    for (int i : views) take[i] = !done[i];
+    std::vector<int> result;
+    for (int i = 0; i < n; ++i) {
+      if (take[i]) {
+        result.push_back(i);
+        done[i] = 1;
+      }
+    }
+    return result;
+  };
+  // `views` and the views each of them names in `lists`.
+  const auto with = [](const std::vector<int>& views, const std::vector<std::vector<int>>& lists) {
+    std::vector<int> result = views;
+    for (int i : views) result.insert(result.end(), lists[i].begin(), lists[i].end());
+    return result;
+  };
+
   // --- Images: coarse and sweep resolution.
   std::vector<StereoView> fine(n), coarse(n);
-  tbb::parallel_for(0, n, [&](int i) {
-    const calib::Camera& camera = cameras[i];
-    const double coarse_factor = std::min(
-        options.scale, static_cast<double>(kCoarseSide) / std::max(camera.width, camera.height));
-    std::vector<StereoView> views =
-        PrepareStereoViews(sequence.views[i], {options.scale, coarse_factor},
-                           MatchingSigma(options.smoothing, camera.width));
-    fine[i] = std::move(views[0]);
-    coarse[i] = std::move(views[1]);
-    progress.Advance();
-  });
+  std::vector<calib::Camera> coarse_cameras(n), fine_cameras(n);
+  std::vector<char> prepared(n, 0);
+  const auto prepare = [&](const std::vector<int>& views) {
+    const std::vector<int> todo = missing(views, prepared);
+    tbb::parallel_for(0, static_cast<int>(todo.size()), [&](int t) {
+      const int i = todo[t];
+      const calib::Camera& camera = cameras[i];
+      const double coarse_factor = std::min(
+          options.scale, static_cast<double>(kCoarseSide) / std::max(camera.width, camera.height));
+      std::vector<StereoView> views =
+          PrepareStereoViews(sequence.views[i], {options.scale, coarse_factor},
+                             MatchingSigma(options.smoothing, camera.width));
+      fine[i] = std::move(views[0]);
+      coarse[i] = std::move(views[1]);
+      coarse_cameras[i] = coarse[i].camera;
+      fine_cameras[i] = fine[i].camera;
+      advance(i);
+    });
+  };
 
   // --- 2. Coarse sweep over the frustum range.
   SweepOptions coarse_options;
   coarse_options.window = std::min(options.window, kCoarseWindow);
   coarse_options.hypotheses = 2 * options.hypotheses;
   std::vector<cv::Mat> coarse_depth(n);
-  std::vector<calib::Camera> coarse_cameras(n), fine_cameras(n);
-  for (int i = 0; i < n; ++i) {
-    std::vector<const StereoView*> views;
-    for (int j : candidates[i]) views.push_back(&coarse[j]);
-    const SweepResult sweep = PlaneSweep(coarse[i], views, frustum[i], coarse_options);
-    coarse_depth[i] = sweep.depth.clone();
-    coarse_depth[i].setTo(0, sweep.cost > kCoarseMaxCost);
-    coarse_cameras[i] = coarse[i].camera;
-    fine_cameras[i] = fine[i].camera;
-    progress.Advance();
-  }
-
+  std::vector<char> coarse_swept(n, 0);
+  const auto coarse_sweep = [&](const std::vector<int>& views) {
+    prepare(with(views, candidates));
+    for (int i : missing(views, coarse_swept)) {
+      std::vector<const StereoView*> neighbour_views;
+      for (int j : candidates[i]) neighbour_views.push_back(&coarse[j]);
+      const SweepResult sweep = PlaneSweep(coarse[i], neighbour_views, frustum[i], coarse_options);
+      coarse_depth[i] = sweep.depth.clone();
+      coarse_depth[i].setTo(0, sweep.cost > kCoarseMaxCost);
+      advance(i);
+    }
+  };
   // --- 3. Final neighbours and ranges from the coarse scene points.
   DepthEstimate estimate;
   estimate.views.resize(n);
   std::vector<std::vector<int>> neighbours(n);
-  tbb::parallel_for(0, n, [&](int i) {
-    const ConsistentDepth checked = CheckConsistency(
-        i, coarse_cameras, coarse_depth, candidates[i],
-        {kCoarseConsistency, std::min<int>(2, static_cast<int>(candidates[i].size()))});
-    const std::vector<Eigen::Vector3d> points = PointsOf(checked.depth, coarse_cameras[i]);
-    ViewDepth& view = estimate.views[i];
-    view.neighbours = SelectNeighbours(cameras, i, points, options.neighbours);
-    if (view.neighbours.empty()) {
-      // Nothing matched at the coarse level: keep the candidates.
-      for (int j : candidates[i]) view.neighbours.push_back({j, 0, 0, 0});
-    }
-    for (const Neighbour& neighbour : view.neighbours) neighbours[i].push_back(neighbour.view);
-    if (user_range) {
-      view.range = *user_range;
-      view.range_source = "user";
-    } else if (const std::optional<DepthRange> range = RangeFromPoints(
-                   coarse_cameras[i], points, frustum[i], kRangeQuantile, kRangeMargin)) {
-      view.range = *range;
-      view.range_source = "coarse sweep";
-    } else {
-      view.range = frustum[i];
-      view.range_source = "frustum";
-    }
-  });
+  std::vector<char> selected(n, 0);
+  const auto select = [&](const std::vector<int>& views) {
+    coarse_sweep(with(views, candidates));
+    const std::vector<int> todo = missing(views, selected);
+    tbb::parallel_for(0, static_cast<int>(todo.size()), [&](int t) {
+      const int i = todo[t];
+      const ConsistentDepth checked = CheckConsistency(
+          i, coarse_cameras, coarse_depth, candidates[i],
+          {kCoarseConsistency, std::min<int>(2, static_cast<int>(candidates[i].size()))});
+      const std::vector<Eigen::Vector3d> points = PointsOf(checked.depth, coarse_cameras[i]);
+      ViewDepth& view = estimate.views[i];
+      view.neighbours = SelectNeighbours(cameras, i, points, options.neighbours);
+      if (view.neighbours.empty()) {
+        // Nothing matched at the coarse level: keep the candidates.
+        for (int j : candidates[i]) view.neighbours.push_back({j, 0, 0, 0});
+      }
+      for (const Neighbour& neighbour : view.neighbours) neighbours[i].push_back(neighbour.view);
+      if (user_range) {
+        view.range = *user_range;
+        view.range_source = "user";
+      } else if (const std::optional<DepthRange> range = RangeFromPoints(
+                     coarse_cameras[i], points, frustum[i], kRangeQuantile, kRangeMargin)) {
+        view.range = *range;
+        view.range_source = "coarse sweep";
+      } else {
+        view.range = frustum[i];
+        view.range_source = "frustum";
+      }
+    });
+  };
 
   // --- 4. The sweep at the working resolution.
   SweepOptions sweep_options;
   sweep_options.window = options.window;
   sweep_options.hypotheses = options.hypotheses;
   std::vector<cv::Mat> raw(n);
-  for (int i = 0; i < n; ++i) {
+  std::vector<char> swept(n, 0);
+  select(wanted);
+  const std::vector<int> to_sweep = with(wanted, neighbours);
+  select(to_sweep);
+  prepare(with(to_sweep, neighbours));
+  for (int i : missing(to_sweep, swept)) {
     std::vector<const StereoView*> views;
     for (int j : neighbours[i]) views.push_back(&fine[j]);
     raw[i] = PlaneSweep(fine[i], views, estimate.views[i].range, sweep_options).depth;
-    progress.Advance();
+    advance(i);
   }
 
   // --- 5. Consistency, then the view's own pixels.
-  tbb::parallel_for(0, n, [&](int i) {
+  tbb::parallel_for(begin, end, [&](int i) {
     const ConsistentDepth checked = FillSmallHoles(
         CheckConsistency(i, fine_cameras, raw, neighbours[i], {options.consistency, 1}), raw[i],
         fine[i].grey);
@@ -213,7 +263,7 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
     view.confidence = ToViewPixels(checked.confidence, fine[i], cameras[i], /*is_depth=*/false);
     view.confidence.setTo(0, view.depth <= 0);
     view.coverage = Coverage(view.depth);
-    progress.Advance();
+    advance(i);
   });
   return estimate;
 }

@@ -85,10 +85,22 @@ struct DepthEstimate {
   nlohmann::json Report(const calib::Sequence& sequence) const;  // per-view summary
 };
 
+// The views [begin, end) whose maps are wanted (end -1: to the last view).
+struct ViewRange {
+  int begin = 0;
+  int end = -1;
+};
+
 // `where` names the sequence in errors. Throws InputError for fewer than 2 views,
 // a view that shares no field of view with any other, bad options, or an
-// unreadable image.
+// unreadable image (of a view the estimate reads).
+// With a `views` range (a part of the views, for several machines), only those
+// views get maps (the others' ViewDepth stay empty). The other views are read and
+// swept only where the wanted ones need them: their neighbours' sweeps for the
+// consistency check, the coarse sweeps that choose those neighbours, and the
+// images all of these match against; each with the same code and inputs as in a
+// whole run, so a wanted view's maps are bit for bit those of a whole run.
 DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions& options,
-                            std::string_view where = "sequence");
+                            std::string_view where = "sequence", ViewRange views = {});
 
 }  // namespace rayspace::depth
