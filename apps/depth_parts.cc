@@ -1,10 +1,10 @@
 #include "apps/depth_parts.h"
 
-#include <algorithm>
 #include <map>
-#include <regex>
+#include <string_view>
 #include <system_error>
 
+#include "apps/part_records.h"
 #include "base/error.h"
 #include "calib/sequence.h"
 #include "io/atomic_file.h"
@@ -15,72 +15,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path OutputDir(const depth::DepthJob& job) {
-  if (job.output.empty()) throw InputError("-o: an output directory is required");
-  fs::path dir = fs::absolute(job.output).lexically_normal();
-  if (dir.filename().empty()) dir = dir.parent_path();
-  return dir;
-}
-
-fs::path RecordPath(const fs::path& dir, const render::Part& part) {
-  return dir / "parts" /
-         ("depth-" + std::to_string(part.index) + "-of-" + std::to_string(part.count) + ".json");
-}
-
-struct Record {
-  fs::path file;
-  render::Part part;
-  nlohmann::json json;
-};
-
-// The part records in DIR/parts (none if the folder does not exist).
-std::vector<Record> ReadRecords(const fs::path& dir) {
-  std::vector<Record> records;
-  const fs::path folder = dir / "parts";
-  std::error_code error;
-  if (!fs::is_directory(folder, error)) return records;
-  static const std::regex name(R"(depth-([0-9]+)-of-([0-9]+)\.json)");
-  std::vector<fs::path> files;
-  for (const fs::directory_entry& entry : fs::directory_iterator(folder, error)) {
-    std::smatch match;
-    const std::string file = entry.path().filename().string();
-    if (std::regex_match(file, match, name)) files.push_back(entry.path());
-  }
-  std::sort(files.begin(), files.end());
-  for (const fs::path& file : files) {
-    Record record;
-    record.file = file;
-    record.json = io::ReadJsonFile(file);
-    const std::string where = file.string();
-    if (!record.json.is_object() || !record.json.contains("part") ||
-        !record.json["part"].is_string()) {
-      throw InputError(where + ": part: expected \"K/N\" (not a depth part record)");
-    }
-    record.part = render::ParsePart(record.json["part"].get<std::string>(), where + ": part");
-    records.push_back(std::move(record));
-  }
-  return records;
-}
-
-// A record of another run (sequence file, settings or part count) than this one.
-void CheckSameRun(const Record& record, const std::string& source, const nlohmann::json& settings,
-                  int count) {
-  const std::string where = record.file.string();
-  if (record.json.value("source", std::string()) != source) {
-    throw InputError(where + ": source: a part of another sequence file (SHA-1 " +
-                     record.json.value("source", std::string("missing")) + ", this one " + source +
-                     ")");
-  }
-  if (record.json.value("settings", nlohmann::json()) != settings) {
-    throw InputError(where + ": settings: a part made with other depth settings (" +
-                     record.json.value("settings", nlohmann::json()).dump() + ", these " +
-                     settings.dump() + ")");
-  }
-  if (record.part.count != count) {
-    throw InputError(where + ": part: a part of " + std::to_string(record.part.count) +
-                     " parts, this run has " + std::to_string(count));
-  }
-}
+constexpr std::string_view kKind = "depth";
+constexpr std::string_view kInputs = "sequence file";
 
 void RefuseMerged(const fs::path& dir) {
   std::error_code error;
@@ -95,7 +31,7 @@ void RefuseMerged(const fs::path& dir) {
 
 DepthPartResult RunDepthPart(const depth::DepthJob& job, const render::Part& part) {
   depth::CheckDepthOptions(job.options);
-  const fs::path dir = OutputDir(job);
+  const fs::path dir = PartsOutputDir(job.output);
   std::error_code error;
   if (fs::exists(dir, error) && !fs::is_directory(dir, error)) {
     throw InputError("-o " + dir.string() + ": exists and is not a directory");
@@ -109,8 +45,8 @@ DepthPartResult RunDepthPart(const depth::DepthJob& job, const render::Part& par
   }
   const std::string source = render::HashFiles({job.sequence});
   const nlohmann::json settings = depth::DepthSettings(job.options);
-  for (const Record& record : ReadRecords(dir)) {
-    CheckSameRun(record, source, settings, part.count);
+  for (const PartRecord& record : ReadPartRecords(dir, kKind)) {
+    CheckSameRun(record, kKind, kInputs, source, settings, part.count);
   }
   const render::Range views = render::PartRange(part, total);
   const depth::DepthEstimate estimate = depth::EstimateDepth(
@@ -134,13 +70,13 @@ DepthPartResult RunDepthPart(const depth::DepthJob& job, const render::Part& par
                    {"settings", settings},
                    {"views", {views.begin, views.end}},
                    {"report", entries}};
-  io::WriteJsonFileAtomic(RecordPath(dir, part), result.report);
+  io::WriteJsonFileAtomic(PartRecordPath(dir, kKind, part), result.report);
   return result;
 }
 
 depth::DepthJobResult MergeDepthParts(const depth::DepthJob& job) {
   depth::CheckDepthOptions(job.options);
-  const fs::path dir = OutputDir(job);
+  const fs::path dir = PartsOutputDir(job.output);
   std::error_code error;
   if (!fs::is_directory(dir, error)) {
     throw InputError("-o " + dir.string() + ": no such directory (run the parts first)");
@@ -148,29 +84,14 @@ depth::DepthJobResult MergeDepthParts(const depth::DepthJob& job) {
   RefuseMerged(dir);
   calib::Sequence sequence = calib::LoadSequence(job.sequence);
   const int total = static_cast<int>(sequence.views.size());
-  const std::vector<Record> records = ReadRecords(dir);
-  if (records.empty()) {
-    throw InputError("-o " + dir.string() + ": no part records in " + (dir / "parts").string() +
-                     " (run rayspace depth ... --part K/N first)");
-  }
+  const std::vector<PartRecord> records = ReadPartRecords(dir, kKind);
   const std::string source = render::HashFiles({job.sequence});
   const nlohmann::json settings = depth::DepthSettings(job.options);
-  const int count = records.front().part.count;
-  std::map<int, const Record*> by_index;
-  for (const Record& record : records) {
-    CheckSameRun(record, source, settings, count);
-    by_index[record.part.index] = &record;
+  for (const PartRecord& record : records) {
+    CheckSameRun(record, kKind, kInputs, source, settings, records.front().part.count);
   }
-  std::vector<std::string> missing;
-  for (int k = 1; k <= count; ++k) {
-    if (!by_index.count(k)) missing.push_back(std::to_string(k) + "/" + std::to_string(count));
-  }
-  if (!missing.empty()) {
-    std::string list;
-    for (const std::string& m : missing) list += (list.empty() ? "" : ", ") + m;
-    throw InputError("-o " + dir.string() + ": merge: part " + list + " missing (no " +
-                     (dir / "parts").string() + " record: the part has not finished)");
-  }
+  const std::map<int, const PartRecord*> by_index =
+      EveryPart(records, dir, "run rayspace depth ... --part K/N first");
   const std::vector<std::string> stems = depth::DepthFileStems(sequence);
   nlohmann::json views_json = nlohmann::json::array();
   for (const auto& [k, record] : by_index) {
