@@ -14,6 +14,7 @@
 #include <opencv2/videoio.hpp>
 #include <opencv2/videoio/registry.hpp>
 
+#include "apps/part_records.h"
 #include "apps/radiance_options.h"
 #include "base/error.h"
 #include "base/stopwatch.h"
@@ -451,105 +452,515 @@ bool FrameLinesWanted(bool quiet) {
   return !quiet && !io::Progress::GloballyQuiet() && ::isatty(STDERR_FILENO) != 1;
 }
 
-}  // namespace
-
-nlohmann::json RunAnimation(const AnimationJob& job) {
-  // --- Output folder policy first.
+// The output folder, absolute, checked against the policy of a whole run: new, or
+// an empty directory (any directory with force).
+std::filesystem::path CheckOutputDir(const AnimationJob& job) {
   if (job.output_dir.empty()) throw InputError("-o: an output directory is required");
   const std::filesystem::path output_dir =
       std::filesystem::absolute(job.output_dir).lexically_normal();
-  {
-    std::error_code error;
-    const auto status = std::filesystem::status(output_dir, error);
-    if (std::filesystem::exists(status)) {
-      if (!std::filesystem::is_directory(status)) {
-        throw InputError("-o " + job.output_dir.string() + ": exists and is not a directory");
-      }
-      if (!job.force && !std::filesystem::is_empty(output_dir, error)) {
-        throw InputError("-o " + job.output_dir.string() +
-                         ": directory is not empty (use --force to write into it)");
-      }
+  std::error_code error;
+  const auto status = std::filesystem::status(output_dir, error);
+  if (std::filesystem::exists(status)) {
+    if (!std::filesystem::is_directory(status)) {
+      throw InputError("-o " + job.output_dir.string() + ": exists and is not a directory");
+    }
+    if (!job.force && !std::filesystem::is_empty(output_dir, error)) {
+      throw InputError("-o " + job.output_dir.string() +
+                       ": directory is not empty (use --force to write into it)");
     }
   }
-  const std::optional<ExtraOutput> video =
-      CheckExtraOutput(job.video, "--video", ".mp4", output_dir, job.force);
-  const std::optional<ExtraOutput> sheet =
+  return output_dir;
+}
+
+// The video and contact sheet of a run, checked (extension, folder, existing
+// files, fps, FFmpeg) before any work.
+struct ExtraOutputs {
+  std::optional<ExtraOutput> video, sheet;
+  double fps = kDefaultFps;
+};
+ExtraOutputs CheckExtraOutputs(const AnimationJob& job, const std::filesystem::path& output_dir) {
+  ExtraOutputs extras;
+  extras.video = CheckExtraOutput(job.video, "--video", ".mp4", output_dir, job.force);
+  extras.sheet =
       CheckExtraOutput(job.contact_sheet, "--contact-sheet", ".png", output_dir, job.force);
-  if (video && sheet && video->destination == sheet->destination) {
+  if (extras.video && extras.sheet && extras.video->destination == extras.sheet->destination) {
     throw InputError("--contact-sheet " + job.contact_sheet.string() + ": same file as --video");
   }
   if (job.fps) CheckFps(*job.fps, "--fps");
-  if (video && !cv::videoio_registry::hasBackend(cv::CAP_FFMPEG)) {
+  if (extras.video && !cv::videoio_registry::hasBackend(cv::CAP_FFMPEG)) {
     throw InputError("--video " + job.video.string() +
                      ": this OpenCV has no FFmpeg video backend (needed for H.264 MP4)");
   }
+  return extras;
+}
 
-  // --- Every frame's mesh and tiling check before anything is written.
-  auto start = Clock::now();
-  const AnimationSpec spec = LoadAnimationSpec(job.spec);
-  ResolvedAnimation animation = ResolveAnimation(spec);
-  const double fps = job.fps ? *job.fps : spec.fps.value_or(kDefaultFps);
-  std::set<std::string> names_in_dir = {"report.json"};
-  for (int f = 0; f < spec.frame_count; ++f)
-    names_in_dir.insert(FrameFileName(spec.output_pattern, f));
+// The names a run writes into the output folder: every frame and report.json.
+std::set<std::string> NamesInDir(const AnimationSpec& spec) {
+  std::set<std::string> names = {"report.json"};
+  for (int f = 0; f < spec.frame_count; ++f) names.insert(FrameFileName(spec.output_pattern, f));
+  return names;
+}
+
+// The checks of the video and sheet that need the spec: no frame's name, an even
+// size for H.264.
+void CheckExtrasAgainstSpec(const AnimationJob& job, const ExtraOutputs& extras,
+                            const std::set<std::string>& names_in_dir, const mosaic::Layout& base) {
   for (const auto& [extra, option, given] :
-       {std::tuple(&video, "--video", &job.video),
-        std::tuple(&sheet, "--contact-sheet", &job.contact_sheet)}) {
+       {std::tuple(&extras.video, "--video", &job.video),
+        std::tuple(&extras.sheet, "--contact-sheet", &job.contact_sheet)}) {
     if (*extra && (*extra)->in_output_dir &&
         names_in_dir.count((*extra)->destination.filename().string()) > 0) {
       throw InputError(std::string(option) + " " + given->string() +
                        ": the name of a frame or of report.json in the output directory");
     }
   }
-  if (video && (animation.base.width % 2 != 0 || animation.base.height % 2 != 0)) {
+  if (extras.video && (base.width % 2 != 0 || base.height % 2 != 0)) {
     throw InputError("--video " + job.video.string() +
                      ": H.264 (4:2:0) needs an even width and height; the output is " +
-                     std::to_string(animation.base.width) + "x" +
-                     std::to_string(animation.base.height) + " (" + animation.base.where + ")");
+                     std::to_string(base.width) + "x" + std::to_string(base.height) + " (" +
+                     base.where + ")");
   }
-  // The plane first: every frame's mesh frame and the light field share it.
-  const ResolvedRadiance radiance =
-      ResolveRadiance(&animation.base, animation.sequence, job.cache_bytes);
-  const lightfield::LightFieldOptions& light_options = radiance.options;
-  // One mesh per distinct combination of views: a frame showing the same views
-  // as an earlier one has the same layout, so it reuses that frame's mesh.
-  struct Mesh {
-    mosaic::RayMesh mesh;
-    mosaic::MeshStats stats;
-    mosaic::TilingReport tiling;
-    int first_frame = 0;
-    double seconds = 0;
-  };
-  std::vector<Mesh> meshes;
-  std::vector<int> frame_mesh(spec.frame_count);
-  std::map<std::vector<int>, int> mesh_of_views;
+}
+
+// One mesh per distinct combination of views: a frame showing the same views as
+// an earlier one (of the frames rendered here) has the same layout, so it reuses
+// that frame's mesh and image.
+struct FrameMesh {
+  mosaic::RayMesh mesh;
+  mosaic::MeshStats stats;
+  mosaic::TilingReport tiling;
+  int first_frame = 0;
+  double seconds = 0;
+};
+
+// Everything the frames [frames.begin, frames.end) need, built (every mesh and
+// its Table 2 check, so every input error surfaces) before anything is written.
+// Built in place: the light field refers to the sequence held here.
+struct PreparedFrames {
+  AnimationSpec spec;
+  ResolvedAnimation animation;
+  std::optional<ResolvedRadiance> radiance;
+  render::Range frames;
+  std::vector<FrameMesh> meshes;
+  std::vector<int> frame_mesh;  // index into meshes, per frame of the range
   double mesh_s = 0;
-  for (int f = 0; f < spec.frame_count; ++f) {
+  std::optional<lightfield::LightField> light_field;
+  double prepare_s = 0;
+};
+
+void PrepareFrames(PreparedFrames* prepared, render::Range frames, size_t cache_bytes,
+                   Clock::time_point start) {
+  ResolvedAnimation& animation = prepared->animation;
+  // The plane first: every frame's mesh frame and the light field share it.
+  prepared->radiance.emplace(ResolveRadiance(&animation.base, animation.sequence, cache_bytes));
+  prepared->frames = frames;
+  prepared->frame_mesh.resize(frames.end - frames.begin);
+  std::map<std::vector<int>, int> mesh_of_views;
+  for (int f = frames.begin; f < frames.end; ++f) {
     const std::vector<int> views = FrameViews(animation, f);
-    const auto [found, inserted] = mesh_of_views.emplace(views, static_cast<int>(meshes.size()));
-    frame_mesh[f] = found->second;
+    const auto [found, inserted] =
+        mesh_of_views.emplace(views, static_cast<int>(prepared->meshes.size()));
+    prepared->frame_mesh[f - frames.begin] = found->second;
     if (!inserted) continue;
     const auto mesh_start = Clock::now();
     const mosaic::Layout layout = FrameLayout(animation, f);
     mosaic::MeshBuilder builder(layout, animation.sequence);
-    Mesh mesh;
+    FrameMesh mesh;
     mesh.mesh = builder.mesh();
     mesh.stats = builder.stats();
     mesh.tiling = mosaic::CheckTiling(mesh.mesh);
     mesh.first_frame = f;
     mesh.seconds = SecondsSince(mesh_start);
-    mesh_s += mesh.seconds;
-    meshes.push_back(std::move(mesh));
+    prepared->mesh_s += mesh.seconds;
+    prepared->meshes.push_back(std::move(mesh));
   }
+  prepared->light_field.emplace(animation.sequence, prepared->radiance->options);
+  prepared->prepare_s = SecondsSince(start);
+}
 
-  const lightfield::LightField light_field(animation.sequence, light_options);
-  const double prepare_s = SecondsSince(start);
+struct RenderedFrames {
+  nlohmann::json list = nlohmann::json::array();  // "frames_list" entries
+  int64_t violations = 0;
+  double seconds = 0;
+};
 
+// Renders the prepared frames into `folder` (each PNG atomically; a frame with
+// the same views as an earlier one here is a copy of its file) and returns their
+// report entries.
+RenderedFrames RenderFrames(const PreparedFrames& prepared, const std::filesystem::path& folder,
+                            bool quiet) {
+  const AnimationSpec& spec = prepared.spec;
+  const ResolvedAnimation& animation = prepared.animation;
   render::RenderOptions options;
   options.supersampling = animation.base.supersampling;
   options.uncovered_transparent = animation.base.uncovered_transparent;
   options.uncovered_rgb = animation.base.uncovered_rgb;
   options.quiet = true;  // one bar for the whole animation below
+  const auto start = Clock::now();
+  RenderedFrames rendered;
+  const bool frame_lines = FrameLinesWanted(quiet);
+  std::vector<nlohmann::json> render_stats(prepared.meshes.size());
+  const int count = prepared.frames.end - prepared.frames.begin;
+  io::Progress progress("animate", count, quiet);
+  for (int f = prepared.frames.begin; f < prepared.frames.end; ++f) {
+    const auto frame_start = Clock::now();
+    const int mesh_index = prepared.frame_mesh[f - prepared.frames.begin];
+    const FrameMesh& mesh = prepared.meshes[mesh_index];
+    const std::vector<int> frame_views = FrameViews(animation, f);
+    const std::string name = FrameFileName(spec.output_pattern, f);
+    const bool reused = mesh.first_frame != f;
+    if (reused) {
+      // The same views as an earlier frame: the same layout, so the same bytes
+      // (rendering is deterministic); the earlier frame's file is copied.
+      const std::filesystem::path earlier =
+          folder / FrameFileName(spec.output_pattern, mesh.first_frame);
+      io::WriteFileAtomic(folder / name, [&](const std::filesystem::path& temporary) {
+        std::filesystem::copy_file(earlier, temporary,
+                                   std::filesystem::copy_options::overwrite_existing);
+      });
+    } else {
+      // An opaque "uncovered" colour in the layout also fills rays the light field
+      // does not see (the tiler composites over it), so the frames are opaque.
+      const render::RenderResult render =
+          render::Render(mesh.mesh, *prepared.light_field, &*prepared.light_field, options);
+      io::WriteFileAtomic(folder / name, [&](const std::filesystem::path& temporary) {
+        io::WriteImage(temporary, render.rgba, io::PixelType::kUint8);
+      });
+      render_stats[mesh_index] = {{"copy_pixels", render.stats.copy_pixels},
+                                  {"ray_pixels", render.stats.ray_pixels},
+                                  {"uncovered_pixels", render.stats.uncovered_pixels}};
+    }
+    const double render_s = SecondsSince(frame_start);
+    const double frame_mesh_s = reused ? 0.0 : mesh.seconds;
+    nlohmann::json views = nlohmann::json::object();
+    std::string views_text;
+    for (size_t i = 0; i < spec.sweeps.size(); ++i) {
+      views[spec.sweeps[i].fragment] = frame_views[i];
+      views_text +=
+          (i == 0 ? "" : " ") + spec.sweeps[i].fragment + "=" + std::to_string(frame_views[i]);
+    }
+    rendered.violations += static_cast<int64_t>(mesh.tiling.violations.size());
+    nlohmann::json entry = {{"frame", f},
+                            {"file", name},
+                            {"views", views},
+                            {"seconds", render_s + frame_mesh_s},
+                            {"mesh_seconds", frame_mesh_s},
+                            {"render_seconds", render_s},
+                            {"mesh",
+                             {{"ray_evaluations", mesh.stats.ray_evaluations},
+                              {"covered_vertices", mesh.stats.covered_vertices},
+                              {"blended_vertices", mesh.stats.blended_vertices},
+                              {"triangles", mesh.mesh.triangles.size()}}},
+                            {"render", render_stats[mesh_index]},
+                            {"tiling", mosaic::TilingReportToJson(mesh.tiling, 10)}};
+    if (reused) entry["reused_from"] = mesh.first_frame;
+    rendered.list.push_back(std::move(entry));
+    progress.Advance();
+    if (frame_lines) {
+      std::fprintf(
+          stderr, "animate: frame %d/%d %s (%s; %s; %zu Table 2 violations) %.2f s\n", f + 1,
+          spec.frame_count, name.c_str(), views_text.c_str(),
+          reused
+              ? ("same views as frame " + std::to_string(mesh.first_frame + 1) + ", copied").c_str()
+              : "rendered",
+          mesh.tiling.violations.size(), render_s + frame_mesh_s);
+    }
+  }
+  rendered.seconds = SecondsSince(start);
+  return rendered;
+}
+
+// The H.264 writer of --video, opened on its staged path before the frames are
+// rendered (so that a missing encoder is an error before the work).
+cv::VideoWriter OpenVideo(const AnimationJob& job, const ExtraOutput& video, double fps,
+                          const mosaic::Layout& base) {
+  cv::VideoWriter writer;
+  const int fourcc = cv::VideoWriter::fourcc('a', 'v', 'c', '1');
+  if (!writer.open(video.staged.string(), cv::CAP_FFMPEG, fourcc, fps,
+                   cv::Size(base.width, base.height), true)) {
+    throw InputError("--video " + job.video.string() +
+                     ": FFmpeg cannot encode H.264 (fourcc avc1) here; no video written");
+  }
+  return writer;
+}
+
+// Feeds the frames' PNGs (their own bytes, so the video and the sheet show
+// exactly them) to the open video writer and the contact sheet, and adds their
+// entries to the report.
+void WriteVideoAndSheet(const AnimationJob& job, const ExtraOutputs& extras,
+                        const std::vector<ExtraOutput>& staged, cv::VideoWriter* writer,
+                        const std::vector<std::filesystem::path>& frames, nlohmann::json* report) {
+  if (!extras.video && !extras.sheet) return;
+  std::vector<cv::Mat> thumbnails_source;
+  for (const std::filesystem::path& frame : frames) {
+    const cv::Mat rgb = OpaqueRgb(io::ReadImage(frame, io::PixelType::kUint8));
+    if (extras.video) {
+      cv::Mat bgr;
+      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+      writer->write(bgr);
+    }
+    if (extras.sheet) thumbnails_source.push_back(rgb);
+  }
+  const int frame_count = static_cast<int>(frames.size());
+  if (extras.video) {
+    writer->release();
+    std::error_code error;
+    if (std::filesystem::file_size(staged.front().staged, error) == 0 || error) {
+      throw std::runtime_error("--video " + job.video.string() +
+                               ": the H.264 encoder wrote no data");
+    }
+    (*report)["video"] = {{"file", extras.video->destination.string()},
+                          {"codec", "h264"},
+                          {"fourcc", "avc1"},
+                          {"fps", extras.fps},
+                          {"frames", frame_count}};
+  }
+  if (extras.sheet) {
+    const cv::Mat contact = ContactSheet(thumbnails_source);
+    const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(frame_count))));
+    const int rows = (frame_count + columns - 1) / columns;
+    io::WriteImage(staged.back().staged, contact, io::PixelType::kUint8);
+    (*report)["contact_sheet"] = {{"file", extras.sheet->destination.string()},
+                                  {"columns", columns},
+                                  {"rows", rows},
+                                  {"thumbnail",
+                                   {{"width", (contact.cols - 4 * (columns + 1)) / columns},
+                                    {"height", (contact.rows - 4 * (rows + 1)) / rows}}}};
+  }
+}
+
+// The report's fields that describe the animation, not one process's frames.
+nlohmann::json AnimationReportHead(const AnimationJob& job, const PreparedFrames& prepared) {
+  const AnimationSpec& spec = prepared.spec;
+  nlohmann::json report;
+  report["version"] = kAnimationVersion;
+  report["spec"] = std::filesystem::absolute(job.spec).lexically_normal().string();
+  report["layout"] = spec.layout.string();
+  report["sequence"] = prepared.animation.base.sequence.string();
+  report["frames"] = spec.frame_count;
+  report["output"] = {{"width", prepared.animation.base.width},
+                      {"height", prepared.animation.base.height}};
+  report["mesh_update"] = "rebuild_new_views";
+  report["proxy"] = RadianceReport(*prepared.radiance, prepared.light_field->Stats());
+  if (!prepared.radiance->warnings.empty()) report["warnings"] = prepared.radiance->warnings;
+  return report;
+}
+
+// The video and sheet staged: inside `staging` (moved in with the frames) when
+// they go to the output folder, else beside their destinations through `group`.
+std::vector<ExtraOutput> StageExtras(const ExtraOutputs& extras,
+                                     const std::filesystem::path& staging, io::OutputGroup* group) {
+  std::vector<ExtraOutput> staged;
+  for (const std::optional<ExtraOutput>* extra : {&extras.video, &extras.sheet}) {
+    if (!*extra) continue;
+    ExtraOutput out = **extra;
+    out.staged =
+        out.in_output_dir ? staging / out.destination.filename() : group->Staged(out.destination);
+    staged.push_back(out);
+  }
+  return staged;
+}
+
+// What the parts of one animation share: the hash of its inputs and the knobs.
+constexpr std::string_view kPartKind = "animate";
+constexpr std::string_view kPartInputs = "animation (spec, layout or sequence file)";
+
+std::string AnimationSource(const AnimationJob& job, const PreparedFrames& prepared) {
+  return render::HashFiles({job.spec, prepared.spec.layout, prepared.animation.base.sequence});
+}
+
+nlohmann::json AnimationSettings(const AnimationJob& job) {
+  return {{"cache_bytes", job.cache_bytes}};
+}
+
+// A folder that parts write into: it may hold this animation's frames, its part
+// records and temporaries (hidden files) of parts still running; anything else
+// (and report.json: the animation there is complete) is refused unless force.
+void CheckPartsFolder(const AnimationJob& job, const std::filesystem::path& dir,
+                      const std::set<std::string>& names_in_dir) {
+  std::error_code error;
+  if (std::filesystem::exists(dir / "report.json", error)) {
+    throw InputError("-o " + job.output_dir.string() +
+                     ": report.json exists (the animation there is complete; nothing is "
+                     "overwritten)");
+  }
+  if (job.force || !std::filesystem::is_directory(dir, error)) return;
+  for (const std::filesystem::directory_entry& entry :
+       std::filesystem::directory_iterator(dir, error)) {
+    const std::string name = entry.path().filename().string();
+    if (name == "parts" || name.front() == '.' || names_in_dir.count(name) > 0) continue;
+    throw InputError("-o " + job.output_dir.string() + ": holds " + name +
+                     ", not a frame of this animation (use --force to write into it)");
+  }
+}
+
+nlohmann::json RunAnimationPart(const AnimationJob& job) {
+  const render::Part part = *job.part;
+  if (!job.video.empty() || !job.contact_sheet.empty()) {
+    throw InputError(std::string(!job.video.empty() ? "--video" : "--contact-sheet") +
+                     ": given at the merge (--merge), not to a part");
+  }
+  const std::filesystem::path dir = PartsOutputDir(job.output_dir);
+  std::error_code error;
+  if (std::filesystem::exists(dir, error) && !std::filesystem::is_directory(dir, error)) {
+    throw InputError("-o " + job.output_dir.string() + ": exists and is not a directory");
+  }
+  const auto start = Clock::now();
+  PreparedFrames prepared;
+  prepared.spec = LoadAnimationSpec(job.spec);
+  if (part.count > prepared.spec.frame_count) {
+    throw InputError("--part " + render::ToString(part) + ": more parts than the " +
+                     std::to_string(prepared.spec.frame_count) + " frames of " + job.spec.string());
+  }
+  prepared.animation = ResolveAnimation(prepared.spec);
+  CheckPartsFolder(job, dir, NamesInDir(prepared.spec));
+  const std::string source = AnimationSource(job, prepared);
+  const nlohmann::json settings = AnimationSettings(job);
+  for (const PartRecord& record : ReadPartRecords(dir, kPartKind)) {
+    CheckSameRun(record, kPartKind, kPartInputs, source, settings, part.count);
+  }
+  PrepareFrames(&prepared, render::PartRange(part, prepared.spec.frame_count), job.cache_bytes,
+                start);
+  // Not an OwnedDirectory: the parts share the folder, and one that fails must
+  // not remove the others' frames.
+  io::EnsureDirectory(dir);
+  const RenderedFrames rendered = RenderFrames(prepared, dir, job.quiet);
+  nlohmann::json record = AnimationReportHead(job, prepared);
+  record["part"] = render::ToString(part);
+  record["source"] = source;
+  record["settings"] = settings;
+  record["frames_range"] = {prepared.frames.begin, prepared.frames.end};
+  record["meshes_built"] = prepared.meshes.size();
+  record["violations_total"] = rendered.violations;
+  record["frames_list"] = rendered.list;
+  record["timings"] = {{"prepare_s", prepared.prepare_s},
+                       {"mesh_s", prepared.mesh_s},
+                       {"render_s", rendered.seconds}};
+  io::WriteJsonFileAtomic(PartRecordPath(dir, kPartKind, part), record);
+  return record;
+}
+
+nlohmann::json MergeAnimationParts(const AnimationJob& job) {
+  const std::filesystem::path dir = PartsOutputDir(job.output_dir);
+  std::error_code error;
+  if (!std::filesystem::is_directory(dir, error)) {
+    throw InputError("-o " + job.output_dir.string() + ": no such directory (run the parts first)");
+  }
+  PreparedFrames prepared;
+  prepared.spec = LoadAnimationSpec(job.spec);
+  prepared.animation = ResolveAnimation(prepared.spec);
+  const AnimationSpec& spec = prepared.spec;
+  const std::set<std::string> names_in_dir = NamesInDir(spec);
+  AnimationJob in_place = job;
+  in_place.force = true;  // the folder holds the frames; the video and sheet keep job.force
+  CheckPartsFolder(in_place, dir, names_in_dir);
+  ExtraOutputs extras = CheckExtraOutputs(job, dir);
+  // The video and sheet may not overwrite a frame; in the folder, a file of
+  // their name that is not a frame is refused without force.
+  extras.fps = job.fps ? *job.fps : spec.fps.value_or(kDefaultFps);
+  CheckExtrasAgainstSpec(job, extras, names_in_dir, prepared.animation.base);
+  const std::string source = AnimationSource(job, prepared);
+  const nlohmann::json settings = AnimationSettings(job);
+  const std::vector<PartRecord> records = ReadPartRecords(dir, kPartKind);
+  for (const PartRecord& record : records) {
+    CheckSameRun(record, kPartKind, kPartInputs, source, settings, records.front().part.count);
+  }
+  const std::map<int, const PartRecord*> by_index =
+      EveryPart(records, dir, "run rayspace animate ... --part K/N first");
+  nlohmann::json frames_list = nlohmann::json::array();
+  int64_t violations_total = 0;
+  size_t meshes_built = 0;
+  int64_t plane_fallback_rays = 0, unseen_rays = 0;
+  double prepare_s = 0, mesh_s = 0, render_s = 0;
+  std::vector<std::filesystem::path> frame_files;
+  for (const auto& [k, record] : by_index) {
+    const render::Range range = render::PartRange(record->part, spec.frame_count);
+    const nlohmann::json& list = record->json["frames_list"];
+    if (!list.is_array() || static_cast<int>(list.size()) != range.end - range.begin) {
+      throw InputError(record->file.string() + ": frames_list: expected " +
+                       std::to_string(range.end - range.begin) + " frame entries");
+    }
+    for (int f = range.begin; f < range.end; ++f) {
+      const std::filesystem::path file = dir / FrameFileName(spec.output_pattern, f);
+      if (!std::filesystem::is_regular_file(file, error)) {
+        throw InputError(file.string() +
+                         ": missing (its part's record is there but the frame is not: rerun "
+                         "that part)");
+      }
+      frame_files.push_back(file);
+      frames_list.push_back(list[f - range.begin]);
+    }
+    violations_total += record->json.value("violations_total", int64_t{0});
+    meshes_built += record->json.value("meshes_built", size_t{0});
+    const nlohmann::json proxy = record->json.value("proxy", nlohmann::json::object());
+    plane_fallback_rays += proxy.value("plane_fallback_rays", int64_t{0});
+    unseen_rays += proxy.value("unseen_rays", int64_t{0});
+    const nlohmann::json timings = record->json.value("timings", nlohmann::json::object());
+    prepare_s += timings.value("prepare_s", 0.0);
+    mesh_s += timings.value("mesh_s", 0.0);
+    render_s += timings.value("render_s", 0.0);
+  }
+  nlohmann::json report = records.front().json;
+  for (const char* key : {"part", "source", "settings", "frames_range", "frames_list"}) {
+    report.erase(key);
+  }
+  report["spec"] = std::filesystem::absolute(job.spec).lexically_normal().string();
+  report["parts"] = by_index.size();
+  report["meshes_built"] = meshes_built;
+  report["violations_total"] = violations_total;
+  report["proxy"]["plane_fallback_rays"] = plane_fallback_rays;
+  report["proxy"]["unseen_rays"] = unseen_rays;
+
+  // Video and sheet staged as a whole run stages them (inside the folder: beside
+  // the frames under a temporary name), then everything appears together.
+  const std::filesystem::path staging = dir / (".merge-" + std::to_string(::getpid()));
+  const io::InterruptCleanup staging_cleanup(staging, io::InterruptCleanup::Kind::kTree);
+  io::OutputGroup group;
+  const std::vector<ExtraOutput> staged = StageExtras(extras, staging, &group);
+  try {
+    io::EnsureDirectory(staging);
+    cv::VideoWriter writer;
+    if (extras.video) writer = OpenVideo(job, staged.front(), extras.fps, prepared.animation.base);
+    WriteVideoAndSheet(job, extras, staged, &writer, frame_files, &report);
+    report["frames_list"] = frames_list;
+    report["timings"] = {{"prepare_s", prepare_s},
+                         {"mesh_s", mesh_s},
+                         {"render_s", render_s},
+                         {"seconds_per_frame", render_s / spec.frame_count}};
+    for (const ExtraOutput& extra : staged) {
+      if (extra.in_output_dir) std::filesystem::rename(extra.staged, extra.destination);
+    }
+    group.Commit();
+    io::WriteJsonFileAtomic(dir / "report.json", report);  // last: it marks DIR complete
+  } catch (...) {
+    std::filesystem::remove_all(staging, error);
+    throw;
+  }
+  std::filesystem::remove_all(staging, error);
+  std::filesystem::remove_all(dir / "parts", error);
+  return report;
+}
+
+}  // namespace
+
+nlohmann::json RunAnimation(const AnimationJob& job) {
+  if (job.part && job.merge) throw InputError("--part: not with --merge");
+  if (job.part) return RunAnimationPart(job);
+  if (job.merge) return MergeAnimationParts(job);
+  // --- Output folder policy first.
+  const std::filesystem::path output_dir = CheckOutputDir(job);
+  ExtraOutputs extras = CheckExtraOutputs(job, output_dir);
+
+  // --- Every frame's mesh and tiling check before anything is written.
+  const auto start = Clock::now();
+  PreparedFrames prepared;
+  prepared.spec = LoadAnimationSpec(job.spec);
+  prepared.animation = ResolveAnimation(prepared.spec);
+  const AnimationSpec& spec = prepared.spec;
+  extras.fps = job.fps ? *job.fps : spec.fps.value_or(kDefaultFps);
+  const std::set<std::string> names_in_dir = NamesInDir(spec);
+  CheckExtrasAgainstSpec(job, extras, names_in_dir, prepared.animation.base);
+  PrepareFrames(&prepared, render::Range{0, spec.frame_count}, job.cache_bytes, start);
 
   // --- Render into a staging folder next to the destination.
   const std::filesystem::path staging =
@@ -562,143 +973,25 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
   // Outputs outside the output folder: staged beside their destinations, renamed
   // over them after the folder is in place (removed if anything fails before).
   io::OutputGroup group;
-  std::vector<ExtraOutput> extras;
-  for (const std::optional<ExtraOutput>* extra : {&video, &sheet}) {
-    if (!*extra) continue;
-    ExtraOutput out = **extra;
-    out.staged =
-        out.in_output_dir ? staging / out.destination.filename() : group.Staged(out.destination);
-    extras.push_back(out);
-  }
+  const std::vector<ExtraOutput> staged = StageExtras(extras, staging, &group);
   nlohmann::json report;
   try {
     cv::VideoWriter writer;
-    if (video) {
-      const std::filesystem::path& staged = extras.front().staged;
-      const int fourcc = cv::VideoWriter::fourcc('a', 'v', 'c', '1');
-      if (!writer.open(staged.string(), cv::CAP_FFMPEG, fourcc, fps,
-                       cv::Size(animation.base.width, animation.base.height), true)) {
-        throw InputError("--video " + job.video.string() +
-                         ": FFmpeg cannot encode H.264 (fourcc avc1) here; no video written");
-      }
-    }
-    std::vector<cv::Mat> thumbnails_source;
-    start = Clock::now();
-    nlohmann::json frames_list = nlohmann::json::array();
-    int64_t violations_total = 0;
-    const bool frame_lines = FrameLinesWanted(job.quiet);
-    std::vector<nlohmann::json> render_stats(meshes.size());
-    io::Progress progress("animate", spec.frame_count, job.quiet);
+    if (extras.video) writer = OpenVideo(job, staged.front(), extras.fps, prepared.animation.base);
+    const RenderedFrames rendered = RenderFrames(prepared, staging, job.quiet);
+    report = AnimationReportHead(job, prepared);
+    report["meshes_built"] = prepared.meshes.size();
+    report["violations_total"] = rendered.violations;
+    std::vector<std::filesystem::path> frame_files;
     for (int f = 0; f < spec.frame_count; ++f) {
-      const auto frame_start = Clock::now();
-      const Mesh& mesh = meshes[frame_mesh[f]];
-      const std::vector<int> frame_views = FrameViews(animation, f);
-      const std::string name = FrameFileName(spec.output_pattern, f);
-      const bool reused = mesh.first_frame != f;
-      if (reused) {
-        // The same views as an earlier frame: the same layout, so the same bytes
-        // (rendering is deterministic); the earlier frame's file is copied.
-        std::filesystem::copy_file(staging / FrameFileName(spec.output_pattern, mesh.first_frame),
-                                   staging / name);
-      } else {
-        // An opaque "uncovered" colour in the layout also fills rays the light field
-        // does not see (the tiler composites over it), so the frames are opaque.
-        const render::RenderResult render =
-            render::Render(mesh.mesh, light_field, &light_field, options);
-        io::WriteImage(staging / name, render.rgba, io::PixelType::kUint8);
-        render_stats[frame_mesh[f]] = {{"copy_pixels", render.stats.copy_pixels},
-                                       {"ray_pixels", render.stats.ray_pixels},
-                                       {"uncovered_pixels", render.stats.uncovered_pixels}};
-      }
-      if (video || sheet) {
-        // The PNG's own bytes, so that the video and the sheet show exactly them.
-        const cv::Mat rgb = OpaqueRgb(io::ReadImage(staging / name, io::PixelType::kUint8));
-        if (video) {
-          cv::Mat bgr;
-          cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-          writer.write(bgr);
-        }
-        if (sheet) thumbnails_source.push_back(rgb);
-      }
-      const double render_s = SecondsSince(frame_start);
-      const double frame_mesh_s = reused ? 0.0 : mesh.seconds;
-      nlohmann::json views = nlohmann::json::object();
-      std::string views_text;
-      for (size_t i = 0; i < spec.sweeps.size(); ++i) {
-        views[spec.sweeps[i].fragment] = frame_views[i];
-        views_text +=
-            (i == 0 ? "" : " ") + spec.sweeps[i].fragment + "=" + std::to_string(frame_views[i]);
-      }
-      violations_total += static_cast<int64_t>(mesh.tiling.violations.size());
-      nlohmann::json entry = {{"frame", f},
-                              {"file", name},
-                              {"views", views},
-                              {"seconds", render_s + frame_mesh_s},
-                              {"mesh_seconds", frame_mesh_s},
-                              {"render_seconds", render_s},
-                              {"mesh",
-                               {{"ray_evaluations", mesh.stats.ray_evaluations},
-                                {"covered_vertices", mesh.stats.covered_vertices},
-                                {"blended_vertices", mesh.stats.blended_vertices},
-                                {"triangles", mesh.mesh.triangles.size()}}},
-                              {"render", render_stats[frame_mesh[f]]},
-                              {"tiling", mosaic::TilingReportToJson(mesh.tiling, 10)}};
-      if (reused) entry["reused_from"] = mesh.first_frame;
-      frames_list.push_back(std::move(entry));
-      progress.Advance();
-      if (frame_lines) {
-        std::fprintf(
-            stderr, "animate: frame %d/%d %s (%s; %s; %zu Table 2 violations) %.2f s\n", f + 1,
-            spec.frame_count, name.c_str(), views_text.c_str(),
-            reused ? ("same views as frame " + std::to_string(mesh.first_frame + 1) + ", copied")
-                         .c_str()
-                   : "rendered",
-            mesh.tiling.violations.size(), render_s + frame_mesh_s);
-      }
+      frame_files.push_back(staging / FrameFileName(spec.output_pattern, f));
     }
-    const double render_s = SecondsSince(start);
-    report["version"] = kAnimationVersion;
-    report["spec"] = std::filesystem::absolute(job.spec).lexically_normal().string();
-    report["layout"] = spec.layout.string();
-    report["sequence"] = animation.base.sequence.string();
-    report["frames"] = spec.frame_count;
-    report["output"] = {{"width", animation.base.width}, {"height", animation.base.height}};
-    report["mesh_update"] = "rebuild_new_views";
-    report["meshes_built"] = meshes.size();
-    report["proxy"] = RadianceReport(radiance, light_field.Stats());
-    if (!radiance.warnings.empty()) report["warnings"] = radiance.warnings;
-    report["violations_total"] = violations_total;
-    if (video) {
-      writer.release();
-      std::error_code error;
-      if (std::filesystem::file_size(extras.front().staged, error) == 0 || error) {
-        throw std::runtime_error("--video " + job.video.string() +
-                                 ": the H.264 encoder wrote no data");
-      }
-      report["video"] = {{"file", video->destination.string()},
-                         {"codec", "h264"},
-                         {"fourcc", "avc1"},
-                         {"fps", fps},
-                         {"frames", spec.frame_count}};
-    }
-    if (sheet) {
-      const cv::Mat contact = ContactSheet(thumbnails_source);
-      const int columns =
-          static_cast<int>(std::ceil(std::sqrt(static_cast<double>(spec.frame_count))));
-      const int rows = (spec.frame_count + columns - 1) / columns;
-      io::WriteImage(extras.back().staged, contact, io::PixelType::kUint8);
-      report["contact_sheet"] = {{"file", sheet->destination.string()},
-                                 {"columns", columns},
-                                 {"rows", rows},
-                                 {"thumbnail",
-                                  {{"width", (contact.cols - 4 * (columns + 1)) / columns},
-                                   {"height", (contact.rows - 4 * (rows + 1)) / rows}}}};
-    }
-    report["frames_list"] = frames_list;
-    report["timings"] = {{"prepare_s", prepare_s},
-                         {"mesh_s", mesh_s},
-                         {"render_s", render_s},
-                         {"seconds_per_frame", render_s / spec.frame_count}};
+    WriteVideoAndSheet(job, extras, staged, &writer, frame_files, &report);
+    report["frames_list"] = rendered.list;
+    report["timings"] = {{"prepare_s", prepared.prepare_s},
+                         {"mesh_s", prepared.mesh_s},
+                         {"render_s", rendered.seconds},
+                         {"seconds_per_frame", rendered.seconds / spec.frame_count}};
     io::WriteJsonFileAtomic(staging / "report.json", report);
 
     // --- Move into place (same filesystem: renames). A new or empty output
@@ -719,7 +1012,7 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
     } else {
       io::EnsureDirectory(output_dir);
       std::vector<std::string> names(names_in_dir.begin(), names_in_dir.end());
-      for (const ExtraOutput& extra : extras) {
+      for (const ExtraOutput& extra : staged) {
         if (extra.in_output_dir) names.push_back(extra.destination.filename().string());
       }
       for (const std::string& name : names) {

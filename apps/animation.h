@@ -63,6 +63,7 @@
 
 #include "calib/sequence.h"
 #include "mosaic/layout.h"
+#include "render/parts.h"
 
 namespace rayspace::apps {
 
@@ -135,6 +136,11 @@ struct AnimationJob {
   std::filesystem::path contact_sheet;     // ".png": every frame as a thumbnail, a grid
   size_t cache_bytes = size_t{512} << 20;  // light field image budget
   bool quiet = false;
+  // Several machines (docs/cluster.md): render only part K of N of the frames
+  // into output_dir, which the parts share, or (merge) assemble the parts' frames
+  // there into the run's report.json, video and contact sheet.
+  std::optional<render::Part> part;
+  bool merge = false;
 };
 
 // Loads and resolves the spec, builds and checks every frame's mesh (all input
@@ -171,6 +177,22 @@ struct AnimationJob {
 //
 // Progress: with stderr a terminal, a bar (io/progress.h); otherwise one line per
 // frame ("animate: frame 3/24 ..."); neither when quiet.
+//
+// Parts (job.part = K/N): the frames [floor((K-1) F / N), floor(K F / N)) of the
+// F frames, rendered into output_dir (created if missing; all parts share it),
+// each PNG atomically, then the part's record output_dir/parts/animate-K-of-N.json
+// (the part, the SHA-1 of the spec, layout and sequence files, its frames'
+// report entries). A frame with the same views as an earlier frame of the same
+// part is a copy of it; one whose earlier twin is in another part is rendered
+// (the same bytes). The folder may hold this animation's frames, its records and
+// hidden temporaries of parts still running; anything else, or a report.json (a
+// merged run), is an InputError (anything else: unless force). --video and
+// --contact-sheet are given to the merge. A rerun of a part replaces its frames.
+// Merge (job.merge): checks every record (all N parts, of these files and
+// settings, every frame there), writes the video and contact sheet from the
+// frames, report.json last (its "frames_list" is the parts' entries in frame
+// order; counts and timings are the parts' sums; "parts": N), and removes
+// output_dir/parts. The frames have the bytes of a single run's.
 nlohmann::json RunAnimation(const AnimationJob& job);
 
 // The contact sheet of `frames` (8-bit RGB, all one size): columns =

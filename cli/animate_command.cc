@@ -1,7 +1,7 @@
-// `rayspace animate SPEC -o DIR [--video FILE.mp4] [--fps F] [--contact-sheet FILE.png]`:
-// faux-animation frames (and optionally an H.264 video and a contact sheet of
-// them) from a turntable layout whose fragments sweep their source view
-// (apps/animation.h).
+// `rayspace animate SPEC -o DIR [--video FILE.mp4] [--fps F] [--contact-sheet FILE.png]
+// [--part K/N | --merge]`: faux-animation frames (and optionally an H.264 video and
+// a contact sheet of them) from a turntable layout whose fragments sweep their
+// source view, or a part of the frames and the merge of the parts (apps/animation.h).
 #include <iostream>
 #include <string>
 
@@ -27,11 +27,29 @@ void Add(CLI::App& app) {
       app.add_option("--fps", *fps, "Video frame rate (default: the spec's \"fps\", else 12)");
   app.add_option("--contact-sheet", job->contact_sheet,
                  "Also write every frame as a thumbnail in one grid PNG (FILE.png)");
+  auto* part = Keep(std::string());
+  CLI::Option* part_option = app.add_option(
+      "--part", *part,
+      "Render only part K of N of the frames into DIR (shared by the parts; then --merge; "
+      "docs/cluster.md)");
+  CLI::Option* merge_option = app.add_flag(
+      "--merge", job->merge,
+      "Once every part has finished: write DIR/report.json (and --video, --contact-sheet)");
+  part_option->excludes(merge_option);
   const CommonOptions* common = &AddCommonOptions(app);
-  app.callback([job, common, fps, fps_option] {
+  app.callback([job, common, fps, fps_option, part] {
     job->quiet = common->quiet;
     if (fps_option->count() > 0) job->fps = *fps;
+    if (!part->empty()) job->part = Library().parse_part(*part, "--part");
     const nlohmann::json report = Library().run_animation(*job);
+    if (job->part) {
+      if (!common->quiet) {
+        const nlohmann::json& range = report["frames_range"];
+        std::cerr << "animate: part " << *part << ": frames " << range[0].get<int>() + 1 << " to "
+                  << range[1].get<int>() << " -> " << job->output_dir.string() << "\n";
+      }
+      return;
+    }
     if (!common->quiet) {
       std::cerr << "animate: " << report["frames"].get<int>() << " frames, "
                 << report["violations_total"].get<int64_t>() << " Table 2 violations, "

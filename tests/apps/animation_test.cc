@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <optional>
 #include <set>
 
@@ -513,6 +514,115 @@ TEST(AnimationFragments, OneProgressLinePerFrameWhenStderrIsNotATerminal) {
   }
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 3) << text;
   EXPECT_EQ(text.find('\r'), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace rayspace::apps
+
+// --- Parts over several machines (--part K/N, --merge).
+namespace rayspace::apps {
+namespace {
+
+// Every regular file directly in `dir` (name -> bytes).
+std::map<std::string, std::string> Files(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.is_regular_file()) files[entry.path().filename().string()] = ReadBytes(entry.path());
+  }
+  return files;
+}
+
+TEST(AnimationParts, PartsInAnyOrderThenMergeGiveTheSingleRunsFramesAndSheet) {
+  // Ping-pong over 2..4 in 5 frames: views 2, 3, 4, 3, 2 (frame 3 reuses frame 1
+  // in one run; with 2 parts, frames [2, 5) render view 3 themselves).
+  const fs::path dir = MakeSpecDir("parts", R"({"version": 1, "layout": "base.json",
+    "frames": 5, "animate": [{"fragment": "head", "views": [2, 4]}]})");
+  AnimationJob single = QuietJob(dir);
+  single.output_dir = dir / "single";
+  single.contact_sheet = dir / "single" / "sheet.png";
+  const nlohmann::json one = RunAnimation(single);
+
+  AnimationJob part = QuietJob(dir);
+  part.output_dir = dir / "parted";
+  for (int k : {2, 1}) {
+    part.part = render::Part{k, 2};
+    const nlohmann::json record = RunAnimation(part);
+    EXPECT_EQ(record["part"], std::to_string(k) + "/2");
+  }
+  EXPECT_TRUE(fs::exists(dir / "parted" / "parts" / "animate-1-of-2.json"));
+  EXPECT_FALSE(fs::exists(dir / "parted" / "report.json"));
+
+  AnimationJob merge = QuietJob(dir);
+  merge.output_dir = dir / "parted";
+  merge.merge = true;
+  merge.contact_sheet = dir / "parted" / "sheet.png";
+  const nlohmann::json merged = RunAnimation(merge);
+  EXPECT_EQ(merged["parts"], 2);
+  EXPECT_EQ(merged["frames"], 5);
+  ASSERT_EQ(merged["frames_list"].size(), 5u);
+  for (int f = 0; f < 5; ++f) {
+    EXPECT_EQ(merged["frames_list"][f]["frame"], f);
+    EXPECT_EQ(merged["frames_list"][f]["views"], one["frames_list"][f]["views"]);
+  }
+  EXPECT_EQ(merged["violations_total"], one["violations_total"]);
+  EXPECT_EQ(merged["contact_sheet"]["columns"], one["contact_sheet"]["columns"]);
+  EXPECT_FALSE(fs::exists(dir / "parted" / "parts"));
+
+  const auto a = Files(dir / "single"), b = Files(dir / "parted");
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.size(), 5u + 2);  // frames, sheet.png, report.json
+  for (const auto& [name, bytes] : a) {
+    ASSERT_TRUE(b.count(name)) << name;
+    if (name != "report.json") {
+      EXPECT_TRUE(b.at(name) == bytes) << name << " differs";
+    }
+  }
+  // A merged folder takes no more parts and no second merge.
+  part.part = render::Part{1, 2};
+  EXPECT_THROW(RunAnimation(part), InputError);
+  EXPECT_THROW(RunAnimation(merge), InputError);
+}
+
+// The message of the InputError `run` throws ("" if none).
+std::string ErrorOf(const std::function<void()>& run) {
+  try {
+    run();
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(AnimationParts, WrongPartsAreInputErrorsThatWriteNothing) {
+  const fs::path dir = MakeSpecDir("bad_parts", Spec("3", "head", "[2, 4]"));
+  AnimationJob part = QuietJob(dir);
+  part.part = render::Part{1, 4};  // 4 parts of 3 frames
+  EXPECT_NE(ErrorOf([&] { RunAnimation(part); }).find("more parts than the 3 frames"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  part.part = render::Part{1, 2};
+  part.video = dir / "v.mp4";
+  EXPECT_NE(ErrorOf([&] { RunAnimation(part); }).find("--video"), std::string::npos);
+  part.video.clear();
+
+  // A merge before every part has finished names the missing one.
+  ASSERT_NO_THROW(RunAnimation(part));
+  AnimationJob merge = QuietJob(dir);
+  merge.merge = true;
+  EXPECT_NE(ErrorOf([&] { RunAnimation(merge); }).find("part 2/2 missing"), std::string::npos);
+  // A part of another part count, or of another spec, does not join this run.
+  part.part = render::Part{2, 3};
+  EXPECT_NE(ErrorOf([&] { RunAnimation(part); }).find("parts, this run has 3"), std::string::npos);
+  WriteText(dir / "spec.json", Spec("3", "head", "[2, 5]"));
+  part.part = render::Part{2, 2};
+  EXPECT_NE(ErrorOf([&] { RunAnimation(part); }).find("another animation"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "out" / "frame_0002.png"));
+  // A file that is not a frame of this animation is never written over or mixed in.
+  WriteText(dir / "spec.json", Spec("3", "head", "[2, 4]"));
+  WriteText(dir / "out" / "notes.txt", "mine");
+  EXPECT_NE(ErrorOf([&] { RunAnimation(part); }).find("holds notes.txt"), std::string::npos);
+  EXPECT_EQ(ReadBytes(dir / "out" / "notes.txt"), "mine");
+  EXPECT_FALSE(fs::exists(dir / "out" / "report.json"));
 }
 
 }  // namespace
