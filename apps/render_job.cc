@@ -318,13 +318,37 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     const auto depths = mosaic::VertexSceneDepths(mesh, *depth_source);
     const mosaic::SamplingFit fit = mosaic::FitSamplingDepths(
         mesh, depths, mosaic::ReferenceDepth(mesh, sequence), mosaic::SamplingOptions{});
-    options.sampling_weights = fit.weights;
+    mosaic::SamplingWeights weights = fit.weights;
+    const int copy_vertices = options.use_copy_path ? mosaic::UniformOverCopies(mesh, &weights) : 0;
     const mosaic::DistortionStats before = mosaic::MeasureDistortion(mesh, {}, depths);
-    const mosaic::DistortionStats after = mosaic::MeasureDistortion(mesh, fit.weights, depths);
+    const mosaic::DistortionStats after = mosaic::MeasureDistortion(mesh, weights, depths);
+    // The planes are there to reduce the distortion: applied only if they do.
+    const bool applied = after.within_triangle_mean < before.within_triangle_mean;
+    if (applied) options.sampling_weights = weights;
+    nlohmann::json trials = nlohmann::json::array();
+    for (const mosaic::SamplingFit::Trial& trial : fit.trials) {
+      trials.push_back(
+          {{"model", std::string(ToString(trial.model))},
+           {"parameters", trial.parameters},
+           {"usable", trial.usable},
+           {"median_relative_error",
+            trial.usable ? nlohmann::json(trial.median_relative_error) : nlohmann::json()},
+           {"p90_relative_error",
+            trial.usable ? nlohmann::json(trial.p90_relative_error) : nlohmann::json()},
+           {"solver", trial.solver_message}});
+    }
     result.summary["sampling_planes"] = {
+        {"applied", applied},
+        {"why", applied ? "they reduce the within-triangle distortion"
+                        : "not applied: they do not reduce the within-triangle distortion "
+                          "(the image is rendered with uniform sampling)"},
         {"model", std::string(ToString(fit.model))},
         {"parameters", fit.parameters},
+        {"within_tolerance", fit.within_tolerance},
         {"median_relative_error", fit.median_relative_error},
+        {"p90_relative_error", fit.p90_relative_error},
+        {"trials", trials},
+        {"copied_vertices_uniform", copy_vertices},
         {"depth_source", depth_source_name},
         {"vertices_with_depth", fit.vertices_with_depth},
         {"reference_z", fit.reference_z},
@@ -333,6 +357,12 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
         {"log_scale_stddev_after", after.log_scale_stddev},
         {"within_triangle_mean_before", before.within_triangle_mean},
         {"within_triangle_mean_after", after.within_triangle_mean}};
+    if (!fit.within_tolerance) {
+      radiance->warnings.push_back("sampling planes: no model meets the tolerances (chosen: " +
+                                   std::string(ToString(fit.model)) +
+                                   ", 90th-percentile depth error " +
+                                   std::to_string(fit.p90_relative_error) + ")");
+    }
     timings["sampling_fit_s"] = SecondsSince(start);
   }
   // Every output is written to a temporary beside it and renamed into place only

@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
+#include <string>
+#include <utility>
 
 #include <Eigen/Dense>
 
@@ -100,6 +103,25 @@ double Median(std::vector<double> values) {
   return *middle;
 }
 
+// The value at fraction `p` of the sorted values (index floor(p (n - 1))).
+double Percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0;
+  const auto at = values.begin() + static_cast<std::ptrdiff_t>(p * double(values.size() - 1));
+  std::nth_element(values.begin(), at, values.end());
+  return *at;
+}
+
+// The depths a fit reached and whether Ceres calls them usable.
+struct Solved {
+  std::vector<double> depths;
+  bool usable = true;
+  std::string message;
+};
+
+Solved Result(std::vector<double> depths, const ceres::Solver::Summary& summary) {
+  return {std::move(depths), summary.IsSolutionUsable(), summary.message};
+}
+
 ceres::Solver::Options SolverOptions(const SamplingOptions& options, bool sparse) {
   ceres::Solver::Options solver;
   solver.max_num_iterations = 50;
@@ -131,7 +153,7 @@ struct FitData {
   double Scale(int vertex) const {
     return std::max(*scene_depths[static_cast<size_t>(vertex)] - reference_z, min_gap);
   }
-  double MedianRelativeError(const std::vector<double>& depths) const {
+  std::vector<double> RelativeErrors(const std::vector<double>& depths) const {
     std::vector<double> errors;
     errors.reserve(data_vertices.size());
     for (const int v : data_vertices) {
@@ -139,11 +161,11 @@ struct FitData {
           std::abs(depths[static_cast<size_t>(v)] - *scene_depths[static_cast<size_t>(v)]) /
           Scale(v));
     }
-    return Median(std::move(errors));
+    return errors;
   }
 };
 
-std::vector<double> FitSinglePlane(const FitData& data, const SamplingOptions& options) {
+Solved FitSinglePlane(const FitData& data, const SamplingOptions& options) {
   std::vector<double> scene_z;
   for (const int v : data.data_vertices)
     scene_z.push_back(*data.scene_depths[static_cast<size_t>(v)]);
@@ -167,18 +189,22 @@ std::vector<double> FitSinglePlane(const FitData& data, const SamplingOptions& o
     depths[v] = std::isfinite(z) && std::abs(denominator) > 1e-6 ? z : plane[2];
     depths[v] = std::max(depths[v], data.reference_z + data.min_gap);
   }
-  return depths;
+  return Result(std::move(depths), summary);
 }
 
-std::vector<double> FitCoarseGrid(const FitData& data, const std::vector<double>& start,
-                                  const SamplingOptions& options) {
-  const RayMesh& mesh = data.mesh;
+// The coarse grid's cells across and down: options.coarse_cells along the longer
+// image side, as many of about that size along the other.
+std::pair<int, int> CoarseGridCells(const RayMesh& mesh, const SamplingOptions& options) {
   const int long_side = std::max(mesh.width, mesh.height);
   const int cells_long = std::max(1, options.coarse_cells);
-  const int gx =
-      std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.width) / long_side)));
-  const int gy =
-      std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.height) / long_side)));
+  return {std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.width) / long_side))),
+          std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.height) / long_side)))};
+}
+
+Solved FitCoarseGrid(const FitData& data, const std::vector<double>& start,
+                     const SamplingOptions& options) {
+  const RayMesh& mesh = data.mesh;
+  const auto [gx, gy] = CoarseGridCells(mesh, options);
   const double cell_w = mesh.width / double(gx), cell_h = mesh.height / double(gy);
   const double start_depth = Median(start);
   std::vector<double> controls(static_cast<size_t>((gx + 1) * (gy + 1)), start_depth);
@@ -230,11 +256,11 @@ std::vector<double> FitCoarseGrid(const FitData& data, const std::vector<double>
     depths[v] = c.b[0] * *control(c.i, c.j) + c.b[1] * *control(c.i + 1, c.j) +
                 c.b[2] * *control(c.i, c.j + 1) + c.b[3] * *control(c.i + 1, c.j + 1);
   }
-  return depths;
+  return Result(std::move(depths), summary);
 }
 
-std::vector<double> FitPerVertex(const FitData& data, const std::vector<double>& start,
-                                 const SamplingOptions& options) {
+Solved FitPerVertex(const FitData& data, const std::vector<double>& start,
+                    const SamplingOptions& options) {
   const RayMesh& mesh = data.mesh;
   std::vector<double> depths = start;
   ceres::Problem problem;
@@ -267,7 +293,7 @@ std::vector<double> FitPerVertex(const FitData& data, const std::vector<double>&
   }
   ceres::Solver::Summary summary;
   ceres::Solve(SolverOptions(options, true), &problem, &summary);
-  return depths;
+  return Result(std::move(depths), summary);
 }
 
 // Sampling depths are frame depths of the mesh's one frame.
@@ -280,12 +306,7 @@ void RequireOneFrame(const RayMesh& mesh) {
 }
 
 int CoarseGridParameters(const RayMesh& mesh, const SamplingOptions& options) {
-  const int long_side = std::max(mesh.width, mesh.height);
-  const int cells_long = std::max(1, options.coarse_cells);
-  const int gx =
-      std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.width) / long_side)));
-  const int gy =
-      std::max(1, static_cast<int>(std::lround(cells_long * double(mesh.height) / long_side)));
+  const auto [gx, gy] = CoarseGridCells(mesh, options);
   return (gx + 1) * (gy + 1);
 }
 
@@ -383,37 +404,102 @@ SamplingFit FitSamplingDepths(const RayMesh& mesh,
   SamplingFit fit;
   fit.reference_z = reference_z;
   fit.vertices_with_depth = static_cast<int>(data.data_vertices.size());
-  auto accept = [&](SamplingModel model, int parameters, std::vector<double> depths) {
-    const double error = data.MedianRelativeError(depths);
-    fit.trials.push_back({model, parameters, error});
-    fit.model = model;
-    fit.parameters = parameters;
-    fit.median_relative_error = error;
-    fit.depths = std::move(depths);
-    return options.force_model ? *options.force_model == model : error <= options.tolerance;
-  };
-
   // Fit only as many parameters as the scene needs: one plane, then a coarse
-  // grid, then one depth per vertex.
-  std::vector<double> plane = FitSinglePlane(data, options);
-  bool done = (!options.force_model || *options.force_model == SamplingModel::kSinglePlane) &&
-              accept(SamplingModel::kSinglePlane, 3, plane);
+  // grid, then one depth per vertex; the first that meets the tolerances (or the
+  // forced one) is chosen.
+  std::optional<size_t> best;  // the usable trial with the smallest p90 so far
+  std::vector<std::vector<double>> trial_depths;
+  auto accept = [&](SamplingModel model, int parameters, Solved solved) {
+    SamplingFit::Trial trial{model,        parameters,    std::nan(""),
+                             std::nan(""), solved.usable, solved.message};
+    if (solved.usable) {
+      const std::vector<double> errors = data.RelativeErrors(solved.depths);
+      trial.median_relative_error = Median(errors);
+      trial.p90_relative_error = Percentile(errors, 0.9);
+      if (!best || trial.p90_relative_error < fit.trials[*best].p90_relative_error) {
+        best = fit.trials.size();
+      }
+    }
+    fit.trials.push_back(trial);
+    trial_depths.push_back(std::move(solved.depths));
+    if (options.force_model) {
+      if (!solved.usable) {
+        throw std::runtime_error("sampling planes: Ceres found no usable " +
+                                 std::string(ToString(model)) + " fit (" + trial.solver_message +
+                                 ")");
+      }
+      return *options.force_model == model;
+    }
+    return solved.usable && trial.median_relative_error <= options.tolerance &&
+           trial.p90_relative_error <= options.tolerance_p90;
+  };
+  auto wanted = [&](SamplingModel model) {
+    return !options.force_model || *options.force_model == model;
+  };
+  const Solved plane = FitSinglePlane(data, options);
+  const std::vector<double> plane_depths = plane.depths;
+  bool done = wanted(SamplingModel::kSinglePlane) && accept(SamplingModel::kSinglePlane, 3, plane);
   if (!done) {
-    std::vector<double> grid = FitCoarseGrid(data, plane, options);
-    done = (!options.force_model || *options.force_model == SamplingModel::kCoarseGrid) &&
+    const Solved grid = FitCoarseGrid(data, plane_depths, options);
+    const std::vector<double> grid_depths = grid.depths;
+    done = wanted(SamplingModel::kCoarseGrid) &&
            accept(SamplingModel::kCoarseGrid, CoarseGridParameters(mesh, options), grid);
     if (!done) {
       int covered = 0;
       for (const VertexRay& v : mesh.vertices) covered += v.covered ? 1 : 0;
-      accept(SamplingModel::kPerVertex, covered, FitPerVertex(data, grid, options));
+      done = accept(SamplingModel::kPerVertex, covered, FitPerVertex(data, grid_depths, options));
     }
   }
+  size_t chosen = fit.trials.size() - 1;
+  fit.within_tolerance = done;
+  if (!done) {
+    if (!best) {
+      throw std::runtime_error("sampling planes: Ceres found no usable fit (" +
+                               fit.trials.back().solver_message + ")");
+    }
+    chosen = *best;
+  }
+  const SamplingFit::Trial& trial = fit.trials[chosen];
+  fit.model = trial.model;
+  fit.parameters = trial.parameters;
+  fit.median_relative_error = trial.median_relative_error;
+  fit.p90_relative_error = trial.p90_relative_error;
+  fit.depths = std::move(trial_depths[chosen]);
 
   fit.weights.resize(fit.depths.size());
   for (size_t v = 0; v < fit.depths.size(); ++v) {
     fit.weights[v] = std::max(fit.depths[v] - reference_z, data.min_gap);
   }
   return fit;
+}
+
+int UniformOverCopies(const RayMesh& mesh, SamplingWeights* weights) {
+  if (weights->empty()) return 0;
+  RAYSPACE_CHECK(weights->size() == mesh.vertices.size(), "one weight per vertex");
+  // The fragment whose copy each vertex takes (-1: in no copied triangle).
+  std::vector<int> copied_by(mesh.vertices.size(), -1);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int fragment = CopyFragment(mesh, static_cast<int>(t));
+    if (fragment < 0) continue;
+    for (const int v : mesh.triangles[t]) {
+      if (copied_by[static_cast<size_t>(v)] < 0) copied_by[static_cast<size_t>(v)] = fragment;
+    }
+  }
+  std::vector<double> sum(mesh.fragments.size(), 0.0);
+  std::vector<int> count(mesh.fragments.size(), 0);
+  for (size_t v = 0; v < copied_by.size(); ++v) {
+    if (copied_by[v] < 0) continue;
+    sum[static_cast<size_t>(copied_by[v])] += (*weights)[v];
+    ++count[static_cast<size_t>(copied_by[v])];
+  }
+  int set = 0;
+  for (size_t v = 0; v < copied_by.size(); ++v) {
+    if (copied_by[v] < 0) continue;
+    const auto f = static_cast<size_t>(copied_by[v]);
+    (*weights)[v] = sum[f] / count[f];
+    ++set;
+  }
+  return set;
 }
 
 DistortionStats MeasureDistortion(const RayMesh& mesh, const SamplingWeights& weights,

@@ -30,6 +30,7 @@
 
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -69,14 +70,22 @@ std::string_view ToString(SamplingModel model);  // "single_plane", "coarse_grid
 struct SamplingOptions {
   // Frame depth of the centres of projection; none: ReferenceDepth of the sequence.
   std::optional<double> reference_z;
-  // A model is accepted when the median relative depth error |z_i - z*_i| /
-  // (z*_i - z_ref) over vertices with a scene depth is at most this.
+  // A model is accepted when the relative depth error |z_i - z*_i| / (z*_i - z_ref)
+  // over the vertices with a scene depth is at most `tolerance` at the median and
+  // at most `tolerance_p90` at the 90th percentile (so that a plane that explains
+  // half the image well and misses the rest is not accepted), and Ceres reports a
+  // usable solution (Solver::Summary::IsSolutionUsable).
   double tolerance = 0.02;
+  double tolerance_p90 = 0.1;
   double huber_delta = 0.05;  // relative depth error where the loss turns linear
   double smoothness = 0.1;    // weight of neighbour differences (relative depth units)
   int coarse_cells = 4;       // coarse grid: cells along the longer image side
   std::optional<SamplingModel> force_model;  // skip the selection
-  int threads = 1;                           // Ceres threads
+  // Ceres threads. Callers keep 1: Ceres's multi-threaded evaluation sums the
+  // per-thread costs and gradients in scheduling order, so the fitted depths
+  // (and the image) could change in the last bits with the thread count; the
+  // fits are small (3 to a few thousand parameters, milliseconds to a second).
+  int threads = 1;
 };
 
 struct SamplingFit {
@@ -84,13 +93,20 @@ struct SamplingFit {
   int parameters = 0;  // depths fitted by the chosen model
   double reference_z = 0;
   double median_relative_error = 0;  // of the chosen model (see tolerance)
-  std::vector<double> depths;        // z_i per vertex (frame coordinates)
-  SamplingWeights weights;           // w_i = z_i - z_ref per vertex
+  double p90_relative_error = 0;     // of the chosen model (see tolerance_p90)
+  // The chosen model met the tolerances (or was forced). When no model does, the
+  // usable one with the smallest 90th-percentile error is chosen and this is false.
+  bool within_tolerance = true;
+  std::vector<double> depths;  // z_i per vertex (frame coordinates)
+  SamplingWeights weights;     // w_i = z_i - z_ref per vertex
   // What each model tried reached, in order (single plane first).
   struct Trial {
     SamplingModel model;
     int parameters;
-    double median_relative_error;
+    double median_relative_error;  // NaN when the solution is not usable
+    double p90_relative_error;     // NaN when the solution is not usable
+    bool usable = true;            // Solver::Summary::IsSolutionUsable
+    std::string solver_message;    // Solver::Summary::message
   };
   std::vector<Trial> trials;
   int vertices_with_depth = 0;
@@ -106,7 +122,8 @@ std::vector<std::optional<double>> VertexSceneDepths(const RayMesh& mesh,
 double ReferenceDepth(const RayMesh& mesh, const calib::Sequence& sequence);
 
 // Fits sampling depths to `scene_depths` (VertexSceneDepths). Throws InputError
-// if no vertex has a scene depth in front of z_ref.
+// if no vertex has a scene depth in front of z_ref, std::runtime_error (naming
+// Ceres's message) if no model has a usable solution (or a forced one has none).
 SamplingFit FitSamplingDepths(const RayMesh& mesh,
                               std::span<const std::optional<double>> scene_depths,
                               double reference_z, const SamplingOptions& options);
@@ -121,6 +138,16 @@ struct DistortionStats {
   double within_triangle_max = 0;   // max over triangles of max/min scale - 1
   double log_scale_stddev = 0;      // spread of log(scale) over all samples
 };
+// Copied triangles (CopyFragment >= 0) show their source view's own pixels: the
+// tiler copies them whatever the weights, so weights there would only make the
+// rays of the copy disagree with the pixels shown. Gives every vertex of a copied
+// triangle one weight per fragment (the mean of the fitted weights over the
+// fragment's copied vertices; a vertex copied by two fragments takes the first's),
+// so copied triangles keep the affine rays, and the ray-looked-up triangles
+// beside them share those vertex weights (C0 is kept). Returns the number of
+// vertices it set.
+int UniformOverCopies(const RayMesh& mesh, SamplingWeights* weights);
+
 DistortionStats MeasureDistortion(const RayMesh& mesh, const SamplingWeights& weights,
                                   std::span<const std::optional<double>> scene_depths);
 

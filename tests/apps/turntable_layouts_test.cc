@@ -50,13 +50,15 @@ struct Rendered {
   double covered = 0;  // compared + unseen share of the pixels inside fragments
 };
 
-Rendered RenderWithTruth(const fs::path& dir, const GeneratedLayout& generated) {
+Rendered RenderWithTruth(const fs::path& dir, const GeneratedLayout& generated,
+                         bool sampling_planes = false) {
   mosaic::SaveLayout(generated.layout, dir / "layout.json");
   RenderJob job;
   job.layout = dir / "layout.json";
   job.output = dir / "out.png";
   job.ground_truth = dir / "truth.png";
   job.fail_on_violations = true;
+  job.sampling_planes = sampling_planes;
   job.quiet = true;
   Rendered r;
   r.result = RunRenderJob(job);
@@ -192,6 +194,29 @@ TEST(NeocubistLayout, RegionsOfOtherViewsWhereTheBaseSeesThemAsCopies) {
               r.result.accuracy->copied.psnr_db);
   EXPECT_GE(*r.result.accuracy->copied.psnr_db, 45);
   EXPECT_GE(*r.result.accuracy->all.psnr_db, 22.5);
+  fs::remove_all(dir);
+}
+
+TEST(NeocubistLayout, SamplingPlanesLeaveTheCopiesAlone) {
+  // The copied regions show the views' own pixels; weights there would only make
+  // the truth of the rays disagree with them (UniformOverCopies).
+  const fs::path dir = TempDir("neocubist_sampling");
+  NeocubistOptions options;
+  options.base_view = "000009";
+  options.regions = {ParseNeocubistRegion("spout=000005:40,45,95,95", "--region")};
+  const GeneratedLayout generated = MakeNeocubistLayout(Teapot(36), options);
+  const Rendered plain = RenderWithTruth(dir, generated);
+  const Rendered planes = RenderWithTruth(dir, generated, /*sampling_planes=*/true);
+  const nlohmann::json& s = planes.result.summary.at("sampling_planes");
+  EXPECT_GT(s["copied_vertices_uniform"].get<int>(), 0);
+  ASSERT_FALSE(s["trials"].empty());
+  EXPECT_TRUE(s["trials"][0]["usable"].get<bool>());
+  // Applied only if they reduce the distortion; the image is never worse for it.
+  EXPECT_EQ(s["applied"].get<bool>(), s["within_triangle_mean_after"].get<double>() <
+                                          s["within_triangle_mean_before"].get<double>());
+  ASSERT_TRUE(planes.result.accuracy && planes.result.accuracy->copied.psnr_db);
+  EXPECT_GE(*planes.result.accuracy->copied.psnr_db, 45);
+  EXPECT_GE(*planes.result.accuracy->all.psnr_db, *plain.result.accuracy->all.psnr_db - 0.5);
   fs::remove_all(dir);
 }
 

@@ -155,6 +155,38 @@ TEST(SamplingFitTest, ARaisedBlockNeedsMoreThanOnePlane) {
   EXPECT_LT(fine.median_relative_error, 0.01);
 }
 
+TEST(SamplingFitTest, APlaneThatFitsMostVerticesButMissesTheRestIsNotAccepted) {
+  // The ground, except that 3 vertices in 10, spread over the image, see
+  // something 40% nearer or farther (alternately): the plane fits the other 70%
+  // exactly, so its median error is 0, but its 90th percentile is 40%.
+  const RayMesh mesh = CameraMesh(ObliqueCamera(), 20);
+  auto depths = GroundDepths(mesh);
+  for (size_t v = 0; v < depths.size(); ++v) {
+    if (v % 10 < 3) *depths[v] *= (v % 20 < 10) ? 0.6 : 1.4;
+  }
+  const SamplingFit fit = FitSamplingDepths(mesh, depths, 0.0, {});
+  ASSERT_GE(fit.trials.size(), 2u);
+  const SamplingFit::Trial& plane = fit.trials[0];
+  EXPECT_EQ(plane.model, SamplingModel::kSinglePlane);
+  EXPECT_TRUE(plane.usable) << plane.solver_message;
+  EXPECT_LE(plane.median_relative_error, 0.02);  // the median alone would accept it
+  EXPECT_GT(plane.p90_relative_error, 0.3);
+  EXPECT_NE(fit.model, SamplingModel::kSinglePlane);
+}
+
+TEST(SamplingFitTest, NoModelWithinTheTolerancesTakesTheBestAndSaysSo) {
+  const RayMesh mesh = CameraMesh(ObliqueCamera(), 20);
+  const auto depths = GroundDepths(mesh, /*step_x=*/5.0, /*step_height=*/20.0);
+  SamplingOptions strict;
+  strict.tolerance = strict.tolerance_p90 = 1e-9;  // nothing fits a step that well
+  const SamplingFit fit = FitSamplingDepths(mesh, depths, 0.0, strict);
+  EXPECT_FALSE(fit.within_tolerance);
+  ASSERT_EQ(fit.trials.size(), 3u);
+  for (const SamplingFit::Trial& trial : fit.trials) {
+    EXPECT_LE(fit.p90_relative_error, trial.p90_relative_error);  // the best one
+  }
+}
+
 TEST(SamplingFitTest, NoSceneDepthIsAnInputError) {
   const RayMesh mesh = CameraMesh(ObliqueCamera(), 80);
   const std::vector<std::optional<double>> none(mesh.vertices.size());
