@@ -192,6 +192,41 @@ struct LightField::Impl {
   };
   // The plane proxy along a segment (see SampleSpans).
   void PlaneSegment(const Segment& segment, Pinned& pinned, std::span<scene::RaySample> out) const;
+  // The plane proxy over a whole mesh triangle (see SampleSpans): the views its
+  // three vertices blend, if they agree, with their weights as linear functions
+  // of the output pixel (barycentric interpolation of the vertices' weights).
+  static constexpr size_t kMaxTriangleViews = 8;
+  // Functions of the offset (dx, dy) of an output pixel from the triangle's
+  // first vertex: affine {c, c_x, c_y} and quadratic {c, c_x, c_y, c_xx, c_xy, c_yy}.
+  using Affine2 = std::array<double, 3>;
+  using Quadratic2 = std::array<double, 6>;
+  struct TrianglePlan {
+    bool usable = false;
+    size_t count = 0;
+    Eigen::Vector2d origin = Eigen::Vector2d::Zero();  // the first vertex
+    Affine2 alpha{}, beta{};                           // plane parameter t = alpha / beta
+    Quadratic2 e{};                                    // s beta (see PlaneTriangleSpan)
+    std::array<int, kMaxTriangleViews> views{};
+    std::array<Affine2, kMaxTriangleViews> weight{};                   // interpolated weights
+    std::array<std::array<Quadratic2, 3>, kMaxTriangleViews> pixel{};  // U, V, W per view
+    std::array<const Block*, kMaxTriangleViews> images{};
+  };
+  TrianglePlan PlanTriangle(const render::RaySpan& span, Pinned& pinned) const;
+  // Select's views (ascending) and weights at a vertex ray, remembered within
+  // one SampleSpans call of a thread (triangles share vertices).
+  struct VertexViews {
+    std::array<double, 6> ray;
+    size_t count = 0;
+    std::array<std::pair<int, double>, kMaxTriangleViews> views;
+  };
+  const VertexViews& ViewsAtVertex(const glc::Ray& ray, Pinned& pinned) const;
+  static std::vector<VertexViews>& VertexCache();
+  // k > 1: the samples of a span without a usable plan (see light_field.cc).
+  void PlaneGridSpan(const render::RaySpan& span, Pinned& pinned,
+                     std::span<scene::RaySample> out) const;
+  // The samples of a span of a usable triangle.
+  void PlaneTriangleSpan(const render::RaySpan& span, const TrianglePlan& plan, Pinned& pinned,
+                         std::span<scene::RaySample> out) const;
   bool IntersectDepth(const glc::Ray& ray, int view, const Block& depth, double t_min, double t_max,
                       double* t, Eigen::Vector2d* pixel) const;
 };
@@ -667,6 +702,12 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
   std::vector<Impl::Candidate> chosen;
   std::vector<double> weights;
   thread_local Impl::Segment segment;
+  // The plans of the triangles met in this call (ids name triangles within it).
+  thread_local std::vector<Impl::TrianglePlan> plans;
+  thread_local std::vector<int> plan_triangle;  // plans[i] is of triangle plan_triangle[i]
+  plans.clear();
+  plan_triangle.clear();
+  impl_->VertexCache().clear();
   size_t offset = 0;
   int64_t fallbacks = 0;
   for (size_t first = 0, last; first < spans.size(); first = last) {
@@ -686,17 +727,53 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
     offset += count;
     segment.rays.clear();
     segment.x.clear();
+    if (impl_->options.proxy == DepthProxy::kPlane) {
+      // Spans of triangles whose vertices agree on their views take the
+      // triangle's plan; runs of the others PlaneSegment.
+      size_t done = 0, pending_begin = 0;
+      auto flush = [&] {
+        if (segment.rays.empty()) return;
+        impl_->PlaneSegment(segment, pinned,
+                            segment_out.subspan(pending_begin, segment.rays.size()));
+        segment.rays.clear();
+        segment.x.clear();
+      };
+      for (size_t s = first; s < last; ++s) {
+        const render::RaySpan& span = spans[s];
+        const Impl::TrianglePlan* plan = nullptr;
+        if (span.triangle >= 0) {
+          // (Recent triangles first: a tile row meets a few triangles in turn.)
+          size_t index = plans.size();
+          while (index > 0 && plan_triangle[index - 1] != span.triangle) --index;
+          if (index == 0) {
+            plans.push_back(impl_->PlanTriangle(span, pinned));
+            plan_triangle.push_back(span.triangle);
+            index = plans.size();
+          }
+          plan = &plans[index - 1];
+        }
+        if (plan != nullptr && plan->usable) {
+          flush();
+          impl_->PlaneTriangleSpan(span, *plan, pinned, segment_out.subspan(done, span.count));
+        } else if (impl_->options.views > 1) {
+          impl_->PlaneGridSpan(span, pinned, segment_out.subspan(done, span.count));
+        } else {
+          if (segment.rays.empty()) pending_begin = done;
+          for (int i = 0; i < span.count; ++i) {
+            segment.rays.push_back(span.Ray(i));
+            segment.x.push_back(span.x + i * span.step);
+          }
+        }
+        done += span.count;
+      }
+      flush();
+      continue;
+    }
     for (size_t s = first; s < last; ++s) {
       for (int i = 0; i < spans[s].count; ++i) {
         segment.rays.push_back(spans[s].Ray(i));
         segment.x.push_back(spans[s].x + i * spans[s].step);
       }
-    }
-    // (With k > 1 the bounds separate too few blocks of the tiler benchmark for
-    // the anchors to pay off: those rays get Select.)
-    if (impl_->options.proxy == DepthProxy::kPlane && impl_->options.views == 1) {
-      impl_->PlaneSegment(segment, pinned, segment_out);
-      continue;
     }
     for (size_t i = 0; i < count; ++i) {
       fallbacks += impl_->Select(segment.rays[i], pinned, chosen, weights) ? 1 : 0;
@@ -726,23 +803,275 @@ scene::RaySample LightField::Impl::Blend(Pinned& pinned, const std::vector<Candi
   return sample;
 }
 
-// The plane proxy along a segment of coherent rays (one sub-row of the tiler).
-// A ray blends the k smallest angles theta_v = angle(d, P - C_v) among its
-// candidate views that see P (weighed with the (k+1)-th). Between two rays a and
+std::vector<LightField::Impl::VertexViews>& LightField::Impl::VertexCache() {
+  thread_local std::vector<VertexViews> cache;
+  return cache;
+}
+
+const LightField::Impl::VertexViews& LightField::Impl::ViewsAtVertex(const glc::Ray& ray,
+                                                                     Pinned& pinned) const {
+  const std::array<double, 6> key = {ray.origin.x(),    ray.origin.y(),    ray.origin.z(),
+                                     ray.direction.x(), ray.direction.y(), ray.direction.z()};
+  std::vector<VertexViews>& vertex_cache = VertexCache();
+  // (The recent entries only: a miss recomputes the same answer.)
+  constexpr size_t kSearched = 48;
+  const size_t oldest = vertex_cache.size() > kSearched ? vertex_cache.size() - kSearched : 0;
+  for (size_t i = vertex_cache.size(); i > oldest; --i) {
+    if (vertex_cache[i - 1].ray == key) return vertex_cache[i - 1];
+  }
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  Select(ray, pinned, chosen, weights);
+  VertexViews& entry = vertex_cache.emplace_back();
+  entry.ray = key;
+  if (chosen.size() > kMaxTriangleViews) return entry;  // count 0: not planned
+  entry.count = chosen.size();
+  for (size_t j = 0; j < chosen.size(); ++j) entry.views[j] = {chosen[j].view, weights[j]};
+  std::sort(entry.views.begin(), entry.views.begin() + entry.count);
+  return entry;
+}
+
+// A triangle's plan: Select at its three vertex rays. Usable if every vertex
+// blends the same views (at most kMaxTriangleViews, none with lens distortion:
+// the triangle's projection into the view is then the rational map below).
+LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RaySpan& span,
+                                                              Pinned& pinned) const {
+  TrianglePlan plan;
+  std::array<std::array<double, kMaxTriangleViews>, 3> vertex_weights{};
+  for (int corner = 0; corner < 3; ++corner) {
+    const Eigen::Vector3d q(span.corners(0, corner), span.corners(1, corner), 1.0);
+    Eigen::Matrix<double, 6, 1> value = span.world_ray * q;
+    if (span.denominator != Eigen::RowVector3d(0, 0, 1)) value /= span.denominator.dot(q);
+    const VertexViews& at = ViewsAtVertex({value.head<3>(), value.tail<3>()}, pinned);
+    if (at.count == 0) return plan;
+    if (corner == 0) {
+      plan.count = at.count;
+      for (size_t j = 0; j < plan.count; ++j) plan.views[j] = at.views[j].first;
+    } else if (at.count != plan.count) {
+      return plan;
+    }
+    for (size_t j = 0; j < plan.count; ++j) {
+      if (at.views[j].first != plan.views[j]) return plan;
+      vertex_weights[corner][j] = at.views[j].second;
+    }
+  }
+  for (size_t j = 0; j < plan.count; ++j) {
+    if (geometry[plan.views[j]].distorted) return plan;
+  }
+  // Barycentric coordinates = B (x, y, 1).
+  Eigen::Matrix3d corners;
+  corners.topRows<2>() = span.corners;
+  corners.row(2).setOnes();
+  const double det = corners.determinant();
+  if (!(std::abs(det) > 1e-9)) return plan;
+  const Eigen::Matrix3d barycentric = corners.inverse();
+  plan.origin = span.corners.col(0);
+  const Eigen::Vector3d q0(plan.origin.x(), plan.origin.y(), 1.0);
+  // An affine function f . q as a function of the offset from the first vertex.
+  auto affine = [&](const Eigen::RowVector3d& f) { return Affine2{f.dot(q0), f.x(), f.y()}; };
+  // The product of two affine (vector) functions as a quadratic.
+  auto product = [](const Affine2& f, const Affine2& g) {
+    return Quadratic2{f[0] * g[0], f[0] * g[1] + f[1] * g[0], f[0] * g[2] + f[2] * g[0],
+                      f[1] * g[1], f[1] * g[2] + f[2] * g[1], f[2] * g[2]};
+  };
+  auto add = [](const Quadratic2& f, const Quadratic2& g) {
+    Quadratic2 sum;
+    for (int c = 0; c < 6; ++c) sum[c] = f[c] + g[c];
+    return sum;
+  };
+  for (size_t j = 0; j < plan.count; ++j) {
+    const Eigen::RowVector3d at_corners(vertex_weights[0][j], vertex_weights[1][j],
+                                        vertex_weights[2][j]);
+    plan.weight[j] = affine(at_corners * barycentric);
+    plan.images[j] = &Get(pinned, 2 * plan.views[j]);
+  }
+  // With o(q) = O q / s(q), d(q) = D q / s(q) (s = denominator . q) and the
+  // plane n . X = c: t = (a . q) / (b . q) with a = c denominator - n^T O and
+  // b = n^T D, and (P - C) s (b . q) = (O q - C s)(b . q) + (a . q)(D q).
+  const Eigen::Vector3d& n = options.plane.normal;
+  const double c = n.dot(options.plane.point);
+  const Eigen::Matrix3d o_map = span.world_ray.topRows<3>();
+  const Eigen::Matrix3d d_map = span.world_ray.bottomRows<3>();
+  plan.alpha = affine(c * span.denominator - n.transpose() * o_map);
+  plan.beta = affine(n.transpose() * d_map);
+  plan.e = product(affine(span.denominator), plan.beta);
+  for (size_t j = 0; j < plan.count; ++j) {
+    const ViewGeometry& g = geometry[plan.views[j]];
+    // The camera frame's (P - C) s (b . q), row by row, then K.
+    const Eigen::Matrix3d relative = g.cam_from_world * (o_map - g.center * span.denominator);
+    const Eigen::Matrix3d direction = g.cam_from_world * d_map;
+    std::array<Quadratic2, 3> h;
+    for (int r = 0; r < 3; ++r) {
+      h[r] = add(product(affine(relative.row(r)), plan.beta),
+                 product(plan.alpha, affine(direction.row(r))));
+    }
+    for (int k = 0; k < 6; ++k) {
+      plan.pixel[j][0][k] = g.fx * h[0][k] + g.skew * h[1][k] + g.cx * h[2][k];
+      plan.pixel[j][1][k] = g.fy * h[1][k] + g.cy * h[2][k];
+      plan.pixel[j][2][k] = h[2][k];
+    }
+  }
+  plan.usable = true;
+  return plan;
+}
+
+// A usable triangle's span: a view's pixel is a ratio of quadratics in the
+// output pixel (PlanTriangle), evaluated per sample by Horner's rule in the
+// offset from the span's start (double precision); the weights are the
+// vertices' interpolated. A sample that a blended view does not see (or that
+// misses the plane) gets Select.
+void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const TrianglePlan& plan,
+                                         Pinned& pinned, std::span<scene::RaySample> out) const {
+  // Along the span's row, in xi = x - (the first vertex's x), whatever sample
+  // the span starts at (so that tiles do not change the bits): affine f0 + f1 xi,
+  // quadratic f0 + xi (f1 + xi f2).
+  const double dy = span.y - plan.origin.y();
+  struct Along {
+    double f0, f1, f2;
+    double At(double xi) const { return f0 + xi * (f1 + xi * f2); }
+  };
+  auto along_affine = [&](const Affine2& f) { return Along{f[0] + f[2] * dy, f[1], 0}; };
+  auto along_quadratic = [&](const Quadratic2& f) {
+    return Along{f[0] + f[2] * dy + f[5] * dy * dy, f[1] + f[4] * dy, f[3]};
+  };
+  const Along alpha = along_affine(plan.alpha), beta = along_affine(plan.beta);
+  const Along e = along_quadratic(plan.e);
+  const double beta_min = 1e-9 * std::abs(beta.f0);
+  struct ViewMap {
+    Along u, v, w, weight;
+    double x_max, y_max;
+    const uint8_t* rgb;
+    int width, height;
+  };
+  std::array<ViewMap, kMaxTriangleViews> maps;
+  const size_t m_count = plan.count;
+  for (size_t j = 0; j < m_count; ++j) {
+    const ViewGeometry& g = geometry[plan.views[j]];
+    maps[j] = {along_quadratic(plan.pixel[j][0]),
+               along_quadratic(plan.pixel[j][1]),
+               along_quadratic(plan.pixel[j][2]),
+               m_count == 1 ? Along{1, 0, 0} : along_affine(plan.weight[j]),
+               g.width - 0.5,
+               g.height - 0.5,
+               plan.images[j]->rgb.data(),
+               plan.images[j]->width,
+               plan.images[j]->height};
+  }
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  for (int i = 0; i < span.count; ++i) {
+    const double xi = (span.x + i * span.step) - plan.origin.x();
+    const double b = beta.At(xi);
+    const double t = alpha.At(xi) / b;
+    const double s = e.At(xi);
+    bool seen = t > 0 && std::abs(b) > beta_min;
+    alignas(16) float rgb[4] = {0, 0, 0, 0};
+    double depth = 0;
+    for (size_t j = 0; j < m_count && seen; ++j) {
+      const ViewMap& m = maps[j];
+      const double w = m.w.At(xi);
+      const double inverse = 1 / w;
+      const double px = m.u.At(xi) * inverse, py = m.v.At(xi) * inverse;
+      seen = w * s > 0 && px >= -0.5 && py >= -0.5 && px <= m.x_max && py <= m.y_max;
+      if (!seen) break;
+      const double weight = m.weight.At(xi);
+      render::AddBilinearRgb8(m.rgb, m.width, m.height, px, py, static_cast<float>(weight), rgb);
+      depth += weight * t;
+    }
+    scene::RaySample& sample = out[i];
+    if (!seen) {
+      Select(span.Ray(i), pinned, chosen, weights);
+      sample = Blend(pinned, chosen, weights);
+      continue;
+    }
+    sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
+    sample.alpha = 1;
+    sample.depth = static_cast<float>(depth);
+  }
+}
+
+// k > 1, a span without a usable triangle plan: anchors at the multiples of 16
+// of x on the span's row, selected in full with the span's map (so that they do
+// not depend on where tiles or other triangles cut the row). A sample between
+// two anchors that blend the same views blends those at its exact projections,
+// with the anchors' weights interpolated linearly in x; the others get Select.
+void LightField::Impl::PlaneGridSpan(const render::RaySpan& span, Pinned& pinned,
+                                     std::span<scene::RaySample> out) const {
+  constexpr double kGrid = 16;
+  const double x_last = span.x + (span.count - 1) * span.step;
+  const double first = std::floor(span.x / kGrid);
+  const int anchors = std::max(2, static_cast<int>(std::ceil(x_last / kGrid) - first) + 1);
+  thread_local std::vector<VertexViews> at;
+  at.resize(anchors);
+  const bool weighted = span.denominator != Eigen::RowVector3d(0, 0, 1);
+  for (int a = 0; a < anchors; ++a) {
+    const Eigen::Vector3d q((first + a) * kGrid, span.y, 1.0);
+    Eigen::Matrix<double, 6, 1> value = span.world_ray * q;
+    if (weighted) value /= span.denominator.dot(q);
+    at[a] = ViewsAtVertex({value.head<3>(), value.tail<3>()}, pinned);
+  }
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  for (int i = 0; i < span.count; ++i) {
+    const double x = span.x + i * span.step;
+    const int a = std::clamp(static_cast<int>(std::floor(x / kGrid) - first), 0, anchors - 2);
+    const VertexViews& left = at[a];
+    const VertexViews& right = at[a + 1];
+    bool same = left.count > 0 && left.count == right.count;
+    for (size_t j = 0; j < left.count && same; ++j) {
+      same = left.views[j].first == right.views[j].first;
+    }
+    const glc::Ray ray = span.Ray(i);
+    const Eigen::Vector3d& d = ray.direction;
+    const double t = glc::PlaneRayParameter(options.plane, ray.origin, d);
+    same = same && t > 0 && d.allFinite() && ray.origin.allFinite();
+    const double lambda = (x - (first + a) * kGrid) / kGrid;
+    alignas(16) float rgb[4] = {0, 0, 0, 0};
+    double depth = 0;
+    const Eigen::Vector3d p = ray.origin + t * d;
+    for (size_t j = 0; j < left.count && same; ++j) {
+      const ViewGeometry& g = geometry[left.views[j].first];
+      const Eigen::Vector3d pc = g.cam_from_world * (p - g.center);
+      if (!(pc.z() > 0)) {
+        same = false;
+        break;
+      }
+      const Eigen::Vector2d px = CamToPixel(g, pc);
+      same = InsideImage(g, px);
+      if (!same) break;
+      const double weight = (1 - lambda) * left.views[j].second + lambda * right.views[j].second;
+      const Block& image = Get(pinned, 2 * left.views[j].first);
+      render::AddBilinearRgb8(image.rgb.data(), image.width, image.height, px.x(), px.y(),
+                              static_cast<float>(weight), rgb);
+      depth += weight * t;
+    }
+    scene::RaySample& sample = out[i];
+    if (!same) {
+      Select(ray, pinned, chosen, weights);
+      sample = Blend(pinned, chosen, weights);
+      continue;
+    }
+    sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
+    sample.alpha = 1;
+    sample.depth = static_cast<float>(depth);
+  }
+}
+
+// The plane proxy along a segment of coherent rays (one sub-row of the tiler),
+// k = 1. A ray blends the smallest angle theta_v = angle(d, P - C_v) among its
+// candidate views that see P. Between two rays a and
 // b of the segment each theta_v changes by at most the angle the ray direction
 // turns (at most the sum of the chords between consecutive unit directions,
 // times 1.001) plus the angle the plane points sweep as seen from C_v (at most
 // their path length over their distance to C_v, times 1.01). If these bounds, from a and b,
-// separate the same k views from all others, every ray in between blends exactly those: only they
-// (and, for k > 1, the views that can be the (k+1)-th) are projected and weighed,
-// with Select's very expressions — the same bits as Select. Anchor rays (a, b)
+// separate the same view from all others, every ray in between blends exactly it: only it
+// is projected, with Select's very expressions — the same bits as Select. Anchor rays (a, b)
 // are at most 16 pixels apart; where the bounds do not separate, the block is
 // halved down to 4 rays, then its rays get Select.
 void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
                                     std::span<scene::RaySample> out) const {
   const std::vector<glc::Ray>& rays = segment.rays;
   const int n = static_cast<int>(rays.size());
-  const size_t k = static_cast<size_t>(options.views);
   thread_local std::vector<Candidate> chosen, ranked;
   thread_local std::vector<double> weights;
   thread_local std::vector<Eigen::Vector3d> points;
@@ -856,40 +1185,31 @@ void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
       ends.push_back(e);
     }
   };
-  constexpr size_t kMaxViews = 8;  // k: more blend by Select
-  // The k views blended all along (a, b) and the views that can be the
-  // (k+1)-th; false if the bounds do not show them.
-  std::array<int, kMaxViews> best{};
-  thread_local std::vector<int> contenders;
-  int threshold_view = -1;  // a contender seen by every ray makes the (k+1)-th safe
+  // k = 1: the view blended all along (a, b); false if the bounds do not show it.
+  std::array<int, 1> best{};
   auto separate = [&](int a, int b) {
-    threshold_view = -1;
-    if (invalid_prefix[b + 1] != invalid_prefix[a] || k > kMaxViews) return false;
+    if (invalid_prefix[b + 1] != invalid_prefix[a]) return false;
     end_views(a, b);
-    std::array<std::array<std::pair<int, double>, kMaxViews>, 2> top;
+    std::array<int, 2> top{};
     for (int side = 0; side < 2; ++side) {
-      thread_local std::vector<std::pair<double, int>> seen;
-      seen.clear();
-      for (const EndView& e : ends) {
-        if (e.sees[side]) seen.emplace_back(e.angle[side], e.view);
+      double smallest = std::numeric_limits<double>::infinity();
+      int view = -1;
+      for (const EndView& e : ends) {  // ascending views: ties go to the lower one, as in Weigh
+        if (e.sees[side] && e.angle[side] < smallest) {
+          smallest = e.angle[side];
+          view = e.view;
+        }
       }
-      if (seen.size() < k) return false;
-      std::partial_sort(seen.begin(), seen.begin() + k, seen.end());
-      for (size_t j = 0; j < k; ++j) top[side][j] = {seen[j].second, 0.0};
-      std::sort(top[side].begin(), top[side].begin() + k);
+      if (view < 0) return false;
+      top[side] = view;
     }
-    for (size_t j = 0; j < k; ++j) {
-      if (top[0][j].first != top[1][j].first) return false;
-      best[j] = top[0][j].first;
-    }
+    if (top[0] != top[1]) return false;
+    best[0] = top[0];
     const double path = path_prefix[b] - path_prefix[a];
     const double turn = turn_prefix[b] - turn_prefix[a];
     if (!std::isfinite(turn) || !std::isfinite(path)) return false;
     double best_upper = -std::numeric_limits<double>::infinity();
     double rest_lower = std::numeric_limits<double>::infinity();
-    double rest_upper = std::numeric_limits<double>::infinity();  // min over the rest
-    thread_local std::vector<std::pair<double, int>> rest;        // (lower bound, view)
-    rest.clear();
     for (const EndView& e : ends) {
       const Eigen::Vector3d& c = geometry[e.view].center;
       const double r = std::min((points[a] - c).norm(), (points[b] - c).norm()) - path;
@@ -900,67 +1220,41 @@ void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
       // (The directions turn at most `turn` between a and b; the angle a view
       // sees the plane points sweep is at most the second term.)
       const double sum = e.angle[0] + e.angle[1];
-      if (std::find(best.begin(), best.begin() + k, e.view) != best.begin() + k) {
+      if (e.view == best[0]) {
         best_upper = std::max(best_upper, 0.5 * (sum + sweep));
       } else {
         rest_lower = std::min(rest_lower, 0.5 * (sum - sweep));
-        if (0.5 * (sum + sweep) < rest_upper) {
-          rest_upper = 0.5 * (sum + sweep);
-          threshold_view = e.view;
-        }
-        rest.emplace_back(0.5 * (sum - sweep), e.view);
       }
     }
-    if (!(rest_lower > best_upper)) return false;
-    contenders.clear();
-    if (k > 1) {
-      for (const auto& [lower, view] : rest) {
-        if (lower <= rest_upper) contenders.push_back(view);
-      }
-    }
-    return true;
+    return rest_lower > best_upper;
   };
-  // The rays strictly between two anchors, given the separation.
+  // The projection of plane point p into view g, Select's expressions; false if
+  // the view does not see it.
+  auto project = [&](const ViewGeometry& g, const Eigen::Vector3d& p, Eigen::Vector2d* px) {
+    const Eigen::Vector3d pc = g.cam_from_world * (p - g.center);
+    if (!(pc.z() > 0)) return false;
+    *px = CamToPixel(g, pc);
+    return InsideImage(g, *px);
+  };
+  // k = 1: the rays strictly between two anchors, given the separation: the one
+  // view has weight 1 whatever its angle (see Weigh), so only its projection is
+  // needed; Blend's expressions for one view of weight 1.
   auto interior = [&](int a, int b) {
+    const int v = best[0];
+    const ViewGeometry& g = geometry[v];
+    const Block& image = Get(pinned, 2 * v);
     for (int i = a + 1; i < b; ++i) {
-      if (lists[i] != lists[a] && lists[i] != lists[b]) {
+      Eigen::Vector2d px;
+      if ((lists[i] != lists[a] && lists[i] != lists[b]) || !project(g, points[i], &px)) {
         full(i);
         continue;
       }
-      const glc::Ray& ray = rays[i];
-      const Eigen::Vector3d& p = points[i];
-      ranked.clear();
-      bool seen = true, threshold_seen = threshold_view < 0;
-      auto project = [&](int v, bool blended) {
-        const ViewGeometry& g = geometry[v];
-        const Eigen::Vector3d pc = g.cam_from_world * (p - g.center);
-        if (!(pc.z() > 0)) return false;
-        const Eigen::Vector2d px = CamToPixel(g, pc);
-        if (!InsideImage(g, px)) return false;
-        // k = 1: the one view has weight 1 whatever its angle (see Weigh).
-        const double angle = k == 1 && blended ? 0.0 : AngleBetween(ray.direction, p - g.center);
-        ranked.push_back({v, angle, plane_t[i], px});
-        return true;
-      };
-      for (size_t j = 0; j < k && seen; ++j) seen = project(best[j], true);
-      if (!seen) {
-        full(i);
-        continue;
-      }
-      if (k == 1) {
-        chosen.assign(1, ranked[0]);
-        weights.assign(1, 1.0);  // what Weigh gives for k = 1
-      } else {
-        for (int v : contenders) {
-          if (project(v, false) && v == threshold_view) threshold_seen = true;
-        }
-        if (!threshold_seen) {
-          full(i);
-          continue;
-        }
-        Weigh(ranked, chosen, weights);
-      }
-      out[i] = Blend(pinned, chosen, weights);
+      scene::RaySample& sample = out[i];
+      sample.rgb = (Eigen::Vector3f::Zero() + 1.0f * BilinearRgb(image, px.x(), px.y()))
+                       .cwiseMax(0.0f)
+                       .cwiseMin(1.0f);
+      sample.alpha = 1;
+      sample.depth = static_cast<float>(0.0 + 1.0 * plane_t[i]);
     }
   };
   // Blocks between anchors, halved where the bounds do not separate.

@@ -26,6 +26,12 @@ struct RaySpan {
   Eigen::RowVector3d denominator = Eigen::RowVector3d(0, 0, 1);
   double x = 0, y = 0, step = 1;
   int count = 0;
+  // The mesh triangle the run lies in, over which the same map gives the rays:
+  // an id that names it within one SampleSpans call (-1: not given), and its
+  // three vertices in output pixels (columns). A source may evaluate what it
+  // needs at the vertices once per triangle and interpolate (lightfield::LightField).
+  int triangle = -1;
+  Eigen::Matrix<double, 2, 3> corners = Eigen::Matrix<double, 2, 3>::Zero();
 
   glc::Ray Ray(int i) const {
     const Eigen::Vector3d q(x + i * step, y, 1.0);

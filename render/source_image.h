@@ -16,6 +16,10 @@
 
 #include <Eigen/Core>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "scene/radiance.h"
 
 namespace rayspace::render {
@@ -42,6 +46,45 @@ inline Eigen::Vector3f BilinearRgb8(const uint8_t* rgb, int width, int height, d
     c[ch] = (w00 * p00[ch] + w10 * p10[ch] + w01 * p01[ch] + w11 * p11[ch]) * kScale;
   }
   return c;
+}
+
+// acc[c] += weight * BilinearRgb8(...)[c] for c = 0, 1, 2, the same bits (float
+// products and sums in the same order); acc[3] is scratch. Where the four taps
+// are inside the image (nothing to clamp) the three channels are done at once
+// in SSE2 lanes, reading 8 bytes per tap row.
+inline void AddBilinearRgb8(const uint8_t* rgb, int width, int height, double x, double y,
+                            float weight, float* acc) {
+#if defined(__SSE2__)
+  if (x >= 0 && y >= 0 && x < width - 1 && y < height - 1) {
+    const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+    const size_t row_bytes = static_cast<size_t>(width) * 3;
+    const size_t offset = static_cast<size_t>(y0) * row_bytes + static_cast<size_t>(x0) * 3;
+    if (offset + row_bytes + 8 <= row_bytes * static_cast<size_t>(height)) {
+      const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
+      const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay,
+                  w11 = ax * ay;
+      const __m128i zero = _mm_setzero_si128();
+      const uint8_t* p00 = rgb + offset;
+      const __m128i top =
+          _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p00)), zero);
+      const __m128i bottom = _mm_unpacklo_epi8(
+          _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p00 + row_bytes)), zero);
+      const __m128 t00 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(top, zero));
+      const __m128 t10 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(top, 6), zero));
+      const __m128 t01 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(bottom, zero));
+      const __m128 t11 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(bottom, 6), zero));
+      __m128 sum = _mm_mul_ps(_mm_set1_ps(w00), t00);
+      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w10), t10));
+      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w01), t01));
+      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w11), t11));
+      sum = _mm_mul_ps(sum, _mm_set1_ps(1.0f / 255.0f));
+      _mm_storeu_ps(acc, _mm_add_ps(_mm_loadu_ps(acc), _mm_mul_ps(_mm_set1_ps(weight), sum)));
+      return;
+    }
+  }
+#endif
+  const Eigen::Vector3f value = BilinearRgb8(rgb, width, height, x, y);
+  for (int c = 0; c < 3; ++c) acc[c] += weight * value[c];
 }
 
 // One view's decoded 8-bit RGB image, held in memory (pinned in the

@@ -30,6 +30,7 @@ struct TriangleJob {
   Eigen::RowVector3d denominator = Eigen::RowVector3d(0, 0, 1);
   Matrix23 source;    // kCopy: source-view pixel = source * (x, y, 1)
   int fragment = -1;  // kCopy
+  Matrix23 corners;   // kRay: the triangle's vertices (output pixels, columns)
 };
 
 // Jobs for triangles [first, last) (a strip's cell rows: memory stays bounded
@@ -70,6 +71,7 @@ std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allo
     // FromTwoPlane is affine in (s,t,u,v), and (s,t,u,v) is affine in the pixel
     // within the triangle, so the world ray is too: fit it at the three vertices.
     job.kind = TriangleJob::kRay;
+    for (int k = 0; k < 3; ++k) job.corners.col(k) = mesh.positions[tri[k]];
     const int frame = mosaic::TriangleFrameIndex(mesh, static_cast<int>(t));
     const Eigen::Matrix<double, 4, 3> vertex_rays =
         mosaic::TriangleVertexRays(mesh, static_cast<int>(t), frame);
@@ -105,6 +107,7 @@ struct TileScratch {
   std::vector<int8_t> kind;
   std::vector<scene::RaySample> values;  // per sample: its answer (covered samples)
   std::vector<int> column_cell;          // per sample column: grid cell column i
+  std::vector<int> column_sample;        // per sample column k: (k / n) n^2 + k % n
   std::vector<double> column_fraction;   // per sample column: (x - x_i) / w_i
   std::vector<glc::Ray> ray_batch;
   std::vector<int> ray_sample;  // sample of each ray in ray_batch
@@ -118,6 +121,7 @@ struct TileScratch {
 };
 
 constexpr int8_t kDirectCopy = 2;
+constexpr int8_t kDirectRay = 3;  // supersampling 1: a span's sample written straight to the output
 
 // The exported rays of tile [x0,x1) x [y0,y1) (RenderResult::rays).
 void ExportTileRays(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& jobs, int first,
@@ -172,8 +176,9 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   ray_sample.clear();
   std::vector<RaySpan>& spans = scratch.spans;
   spans.clear();
-  std::vector<int>& span_sample = scratch.span_sample;
+  std::vector<int>& span_sample = scratch.span_sample;  // supersampling 1: per span, its first
   span_sample.clear();
+  size_t span_samples = 0;
   std::map<int, int> group_of_fragment;  // fragment -> view group (ordered: deterministic)
   std::vector<int> group_fragment;
   auto& group_pixels = scratch.group_pixels;
@@ -203,15 +208,18 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   const int columns = tw * n;
   const double c = mesh.cell_px;
   scratch.column_cell.resize(columns);
+  scratch.column_sample.resize(columns);
   scratch.column_fraction.resize(columns);
   for (int k = 0; k < columns; ++k) {
     const double x = x0 + (k + 0.5) / n - 0.5;
     const int i = std::clamp(static_cast<int>(std::floor((x + 0.5) / c)), 0, mesh.cells_x - 1);
     const double w = std::min((i + 1) * c, static_cast<double>(mesh.width)) - i * c;
     scratch.column_cell[k] = i;
+    scratch.column_sample[k] = (k / n) * samples_per_pixel + k % n;
     scratch.column_fraction[k] = (x - (-0.5 + i * c)) / w;
   }
   const int* column_cell = scratch.column_cell.data();
+  const int* column_sample = scratch.column_sample.data();
   const double* column_fraction = scratch.column_fraction.data();
   auto cell_row = [&](double y) {
     return std::clamp(static_cast<int>(std::floor((y + 0.5) / c)), 0, mesh.cells_y - 1);
@@ -265,9 +273,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
       auto triangle_at = [&](int k) {
         return row_triangle + 2 * column_cell[k] + (row_fraction <= column_fraction[k] ? 0 : 1);
       };
-      auto sample_at = [&](int k) {
-        return (static_cast<size_t>(py) * tw + k / n) * samples_per_pixel + sy * n + k % n;
-      };
+      const size_t row_sample = static_cast<size_t>(py) * tw * samples_per_pixel + sy * n;
+      auto sample_at = [&](int k) { return row_sample + column_sample[k]; };
       auto x_at = [&](int k) { return x0 + (k + 0.5) / n - 0.5; };
       const double step = 1.0 / n;
       // Walk the sub-row in runs of samples of one triangle, left to right,
@@ -279,12 +286,21 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         const TriangleJob& job = jobs[triangle - first];
         if (job.kind == TriangleJob::kUncovered) continue;
         if (job.kind == TriangleJob::kRay && span_source != nullptr) {
-          spans.push_back({job.world_ray, job.denominator, x_at(begin), y, step, end - begin});
+          spans.push_back({job.world_ray, job.denominator, x_at(begin), y, step, end - begin,
+                           triangle, job.corners});
+          if (n == 1) {  // one entry per span: its samples are consecutive
+            std::fill(kind.begin() + sample_at(begin), kind.begin() + sample_at(end - 1) + 1,
+                      kDirectRay);
+            span_sample.push_back(static_cast<int>(sample_at(begin)));
+            span_samples += end - begin;
+            continue;
+          }
           for (int k = begin; k < end; ++k) {
             const size_t sample = sample_at(k);
             kind[sample] = 0;
             span_sample.push_back(static_cast<int>(sample));
           }
+          span_samples += end - begin;
           continue;
         }
         if (job.kind == TriangleJob::kRay) {
@@ -364,10 +380,43 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   ray_out.resize(ray_batch.size());
   if (!ray_batch.empty()) source.Sample(ray_batch, ray_out);
   for (size_t r = 0; r < ray_batch.size(); ++r) values[ray_sample[r]] = ray_out[r];
+  // One covered sample into a pixel's sums (the mean below; the direct spans).
+  // An opaque background colour also fills what the source does not see (alpha
+  // < 1, e.g. sky rays a light field finds no surface for), so an opaque layout
+  // renders opaque everywhere; associated alpha.
+  auto add_answer = [&](const scene::RaySample& answer, Eigen::Vector3f& rgb, float& alpha,
+                        float& seen) {
+    rgb += answer.alpha * answer.rgb + (1.0f - answer.alpha) * uncovered_alpha * uncovered_rgb;
+    alpha += answer.alpha + (1.0f - answer.alpha) * uncovered_alpha;
+    seen += answer.alpha;
+  };
+  int64_t direct_ray_pixels = 0, direct_unseen_pixels = 0;
   if (!spans.empty()) {
-    ray_out.resize(span_sample.size());
+    ray_out.resize(span_samples);
     span_source->SampleSpans(spans, ray_out);
-    for (size_t r = 0; r < span_sample.size(); ++r) values[span_sample[r]] = ray_out[r];
+    if (n == 1) {
+      // What the mean below gives for one sample (1.0f / 1 = 1: the same bits).
+      const float one = 1.0f / static_cast<float>(samples_per_pixel);
+      size_t r = 0;
+      for (size_t s = 0; s < spans.size(); ++s) {
+        const int sample = span_sample[s];
+        const int py = sample / tw, px = sample % tw;
+        cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin) + x0 + px;
+        cv::Vec2f* out_coverage =
+            coverage != nullptr ? coverage->ptr<cv::Vec2f>(y0 + py - row_begin) + x0 + px : nullptr;
+        for (int i = 0; i < spans[s].count; ++i, ++r) {
+          Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
+          float alpha = 0, seen = 0;
+          add_answer(ray_out[r], rgb, alpha, seen);
+          out[i] = cv::Vec4f(rgb.x() * one, rgb.y() * one, rgb.z() * one, alpha * one);
+          if (out_coverage != nullptr) out_coverage[i] = cv::Vec2f(one, seen * one);
+          if (seen == 0) ++direct_unseen_pixels;
+        }
+        direct_ray_pixels += spans[s].count;
+      }
+    } else {
+      for (size_t r = 0; r < span_sample.size(); ++r) values[span_sample[r]] = ray_out[r];
+    }
   }
   std::vector<scene::RaySample>& group_out = scratch.group_out;
   for (size_t g = 0; g < groups; ++g) {
@@ -377,11 +426,12 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
     view_samples += static_cast<int64_t>(group_pixels[g].size());
   }
   stats->view_samples += view_samples;
-  stats->rays_sampled += static_cast<int64_t>(ray_batch.size() + span_sample.size());
+  stats->rays_sampled += static_cast<int64_t>(ray_batch.size() + span_samples);
 
   const float inverse_count = 1.0f / static_cast<float>(samples_per_pixel);
   // Counted locally (kind is int8_t: stores through it may alias *stats).
-  int64_t copy_pixels = 0, ray_pixels = 0, uncovered_pixels = 0, unseen_pixels = 0;
+  int64_t copy_pixels = 0, ray_pixels = direct_ray_pixels, uncovered_pixels = 0,
+          unseen_pixels = direct_unseen_pixels;
   for (int py = 0; py < th; ++py) {
     auto* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin);
     auto* out_coverage =
@@ -393,6 +443,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         if (out_coverage != nullptr) out_coverage[x0 + px] = cv::Vec2f(1.0f, out[x0 + px][3]);
         continue;
       }
+      if (kind[base] == kDirectRay) continue;  // written (and counted) above
       Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
       float alpha = 0, seen = 0;
       int covered = 0, copied = 0;
@@ -403,13 +454,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
           alpha += uncovered_alpha;
           continue;
         }
-        // An opaque background colour also fills what the source does not see
-        // (alpha < 1, e.g. sky rays a light field finds no surface for), so an
-        // opaque layout renders opaque everywhere; associated alpha.
-        const scene::RaySample& answer = values[base + s];
-        rgb += answer.alpha * answer.rgb + (1.0f - answer.alpha) * uncovered_alpha * uncovered_rgb;
-        alpha += answer.alpha + (1.0f - answer.alpha) * uncovered_alpha;
-        seen += answer.alpha;
+        add_answer(values[base + s], rgb, alpha, seen);
         ++covered;
         copied += sample_kind;
       }

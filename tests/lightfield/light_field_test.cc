@@ -404,9 +404,72 @@ std::vector<render::RaySpan> TestSpans(int variant) {
   return spans;
 }
 
+// TestSpans' maps cut as the tiler cuts a mesh of 16-pixel cells (each split by
+// its diagonal into two triangles, named and given their vertices): runs of one
+// triangle along each row.
+std::vector<render::RaySpan> TriangleSpans(int variant) {
+  std::vector<render::RaySpan> spans;
+  constexpr double kCell = 16;
+  const render::RaySpan map = TestSpans(variant)[0];
+  const double step = map.step;
+  for (int y = 0; y < 40; ++y) {
+    const int j = static_cast<int>(std::floor((y + 0.5) / kCell));
+    const double fy = (y - (-0.5 + j * kCell)) / kCell;
+    auto triangle_at = [&](double x) {
+      const int i = static_cast<int>(std::floor((x + 0.5) / kCell));
+      const double fx = (x - (-0.5 + i * kCell)) / kCell;
+      return 2 * (j * 64 + i) + (fy <= fx ? 0 : 1);
+    };
+    for (double x = 0; x < 96;) {
+      const int triangle = triangle_at(x);
+      render::RaySpan span = map;
+      span.x = x;
+      span.y = y;
+      span.count = 0;
+      for (; x < 96 && triangle_at(x) == triangle; x += step) ++span.count;
+      span.triangle = triangle;
+      const int cell = triangle / 2, i = cell % 64;
+      const double x0 = -0.5 + i * kCell, y0 = -0.5 + j * kCell;
+      const double x1 = x0 + kCell, y1 = y0 + kCell;
+      if (triangle % 2 == 0) {
+        span.corners << x0, x1, x1, y0, y0, y1;
+      } else {
+        span.corners << x0, x1, x0, y0, y1, y1;
+      }
+      spans.push_back(span);
+    }
+  }
+  return spans;
+}
+
+// The largest colour difference between SampleSpans and Sample of the same rays
+// (an alpha that differs counts as 1).
+double MaxSpanDifference(const LightField& field, const std::vector<render::RaySpan>& spans,
+                         int* seen = nullptr) {
+  std::vector<glc::Ray> rays;
+  for (const render::RaySpan& span : spans) {
+    for (int i = 0; i < span.count; ++i) rays.push_back(span.Ray(i));
+  }
+  std::vector<scene::RaySample> by_span(rays.size()), by_ray(rays.size());
+  field.SampleSpans(spans, by_span);
+  field.Sample(rays, by_ray);
+  double worst = 0;
+  if (seen != nullptr) *seen = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    if (by_span[i].alpha != by_ray[i].alpha) return 1;
+    worst = std::max(worst,
+                     static_cast<double>((by_span[i].rgb - by_ray[i].rgb).cwiseAbs().maxCoeff()));
+    if (seen != nullptr) *seen += by_ray[i].alpha > 0;
+  }
+  return worst;
+}
+
+// Where SampleSpans gives Sample's very bits: one view per ray with the plane
+// (the bounds prove the view of every ray between two anchors) and the depth maps.
 TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     for (int k : {1, 2, 3}) {
+      if (proxy == DepthProxy::kPlane && k > 1) continue;  // interpolated weights: below
       LightFieldOptions options;
       options.views = k;
       options.proxy = proxy;
@@ -432,6 +495,57 @@ TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
       }
     }
   }
+}
+
+// The plane proxy's fast paths against Sample (the exact per-ray path): spans of
+// whole triangles (views chosen at the vertices, each view's pixel from the
+// triangle's rational map, weights interpolated) and, for k > 1, spans without
+// triangles (weights interpolated between anchors 16 pixels apart). The
+// tolerance docs/lightfield.md states: measured at most 0.009 (2.3 levels of
+// 8 bits; 0 for k = 1) on these tilted-pinhole, pushbroom and weighted maps.
+// A real error is larger: a view fewer, or the plane 1 m off (40 m below the
+// cameras), changes these smooth colours by more than twice the tolerance.
+TEST_F(LightFieldTest, SampleSpansMatchSampleWithinTheTolerance) {
+  constexpr double kTolerance = 0.012;
+  for (int k : {1, 2, 3, 4}) {
+    LightFieldOptions options;
+    options.views = k;
+    const LightField field(*sequence_, options);
+    for (int variant = 0; variant < 3; ++variant) {
+      int seen = 0;
+      const double triangles = MaxSpanDifference(field, TriangleSpans(variant), &seen);
+      EXPECT_LE(triangles, k == 1 ? 1e-6 : kTolerance) << k << " " << variant;
+      EXPECT_GT(seen, 3000) << k << " " << variant;
+      if (k > 1) {
+        EXPECT_LE(MaxSpanDifference(field, TestSpans(variant)), kTolerance) << k;
+      }
+    }
+  }
+  // Controls: the exact path with one view more, or with the plane moved, differs
+  // from the exact path by more than the tolerance.
+  std::vector<glc::Ray> rays;
+  for (const render::RaySpan& span : TriangleSpans(1)) {
+    for (int i = 0; i < span.count; ++i) rays.push_back(span.Ray(i));
+  }
+  auto exact = [&](int k, double plane_z) {
+    LightFieldOptions options;
+    options.views = k;
+    options.plane = glc::PlaneAtZ(plane_z);
+    std::vector<scene::RaySample> out(rays.size());
+    LightField(*sequence_, options).Sample(rays, out);
+    return out;
+  };
+  auto max_difference = [](const std::vector<scene::RaySample>& a,
+                           const std::vector<scene::RaySample>& b) {
+    double worst = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      worst = std::max(worst, static_cast<double>((a[i].rgb - b[i].rgb).cwiseAbs().maxCoeff()));
+    }
+    return worst;
+  };
+  const std::vector<scene::RaySample> two = exact(2, 0);
+  EXPECT_GT(max_difference(two, exact(1, 0)), 3 * kTolerance);
+  EXPECT_GT(max_difference(two, exact(2, 1)), 2 * kTolerance);
 }
 
 TEST_F(LightFieldTest, NoViewSeesTheRayGivesAlphaZero) {
