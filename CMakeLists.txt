@@ -19,8 +19,10 @@ option(RAYSPACE_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (clang onl
 add_library(rayspace_warnings INTERFACE)
 target_compile_options(rayspace_warnings INTERFACE -Wall -Wextra -Wpedantic
   -Wno-deprecated-enum-enum-conversion  # OpenCV 4.6 headers under C++20
-  -Wno-maybe-uninitialized  # GCC 12 false positives inside Eigen's fixed-size SVD/LU
-  -Wno-restrict)  # GCC 12 false positive on "literal" + std::string (GCC bug 105329)
+  # GCC 12 false positives inside Eigen's fixed-size SVD/LU, and on "literal" +
+  # std::string (GCC bug 105329); clang (scripts/sanitize.sh) knows neither flag.
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 if(RAYSPACE_WERROR)
   target_compile_options(rayspace_warnings INTERFACE -Werror)
 endif()

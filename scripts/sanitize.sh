@@ -17,8 +17,10 @@ source scripts/sanitizer-env.sh
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined"
+# -gline-tables-only: file:line in sanitizer reports without full debug info,
+# which makes the build markedly slower on two cores.
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_COMPILER=clang++ \
-  -DCMAKE_CXX_FLAGS="-O1 -g -fno-omit-frame-pointer $sanitize -fsanitize=fuzzer-no-link" \
+  -DCMAKE_CXX_FLAGS="-O1 -gline-tables-only -fno-omit-frame-pointer $sanitize -fsanitize=fuzzer-no-link" \
   -DCMAKE_EXE_LINKER_FLAGS="$sanitize" -DRAYSPACE_BUILD_BENCHMARKS=OFF \
   -DRAYSPACE_BUILD_FUZZERS=ON "${launcher[@]}" >/dev/null
 cmake --build build-asan -j "$(nproc)"

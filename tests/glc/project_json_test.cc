@@ -40,7 +40,7 @@ TEST(ProjectJsonTest, XslitPointsInPlaneCoordinates) {
   EXPECT_NEAR(p[0]["ray"]["origin"][2].get<double>(), 0.0, 1e-15);
   EXPECT_NEAR(p[0]["ray"]["direction"][2].get<double>(), 1.0, 1e-15);
   EXPECT_TRUE(p[0].contains("a") && p[0].contains("b"));
-  EXPECT_EQ(p[0]["point"], json::parse("[0.5, 0.5, 0.5]"));
+  EXPECT_EQ(p[0]["point"], nlohmann::ordered_json::parse("[0.5, 0.5, 0.5]"));
   EXPECT_EQ(p[1]["status"], "singular");
   EXPECT_EQ(p[1]["on"], "slit");
   EXPECT_EQ(p[1]["slit"], 0);
