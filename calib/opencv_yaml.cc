@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -26,6 +27,19 @@ namespace fs = std::filesystem;
 cv::Mat ReadMatrixNode(const cv::FileStorage& storage, const char* name, const std::string& where) {
   const cv::FileNode node = storage[name];
   if (node.empty()) return {};
+  // OpenCV allocates rows x cols before it reads the data, so a header claiming a
+  // huge matrix is refused here: it may not claim more elements than data holds.
+  const std::string expected = ": not a matrix (expected rows, cols, dt and data)";
+  if (!node.isMap()) throw InputError(where + name + expected);
+  const cv::FileNode rows = node["rows"], cols = node["cols"], data = node["data"];
+  if (!rows.isInt() || !cols.isInt() || data.empty()) throw InputError(where + name + expected);
+  const int64_t row_count = static_cast<int>(rows), col_count = static_cast<int>(cols);
+  const int64_t values = data.isSeq() ? static_cast<int64_t>(data.size()) : 1;
+  if (row_count < 1 || col_count < 1 || row_count * col_count > values) {
+    throw InputError(where + name + ": " + std::to_string(row_count) + "x" +
+                     std::to_string(col_count) + " does not fit the " + std::to_string(values) +
+                     " numbers of data");
+  }
   cv::Mat m;
   try {
     node >> m;
