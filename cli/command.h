@@ -13,6 +13,9 @@
 // failure (exit code 1). No math and no file formats live in cli/.
 #pragma once
 
+#include <charconv>
+#include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -42,12 +45,17 @@ T* Keep(T value) {
   return pointer;
 }
 
-// For options read into unsigned integers (seeds): CLI11 2.1 would wrap "-1" to
-// 2^64 - 1 without a word.
-inline const CLI::Validator kNotNegative(
+// For options read into uint64_t (seeds): CLI11 2.1 would wrap "-1" to 2^64 - 1,
+// and 2^64 + 1 to 1, without a word.
+inline const CLI::Validator kUint64(
     [](std::string& value) {
-      return value.find('-') == std::string::npos ? std::string()
-                                                  : "must not be negative, got " + value;
+      uint64_t parsed = 0;
+      const char* end = value.data() + value.size();
+      const auto [stop, error] = std::from_chars(value.data(), end, parsed);
+      return !value.empty() && error == std::errc() && stop == end
+                 ? std::string()
+                 : "must be a whole number in 0.." +
+                       std::to_string(std::numeric_limits<uint64_t>::max()) + ", got " + value;
     },
     "UINT");
 

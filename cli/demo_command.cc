@@ -14,7 +14,7 @@ void Add(CLI::App& app) {
   auto* options = Keep(apps::DemoOptions());
   auto* output = Keep(std::string(options->output.string()));
   app.add_option("-o,--output", *output, "Output directory")->capture_default_str();
-  app.add_option("--seed", options->seed, "City seed")->check(kNotNegative)->capture_default_str();
+  app.add_option("--seed", options->seed, "City seed")->check(kUint64)->capture_default_str();
   app.add_option("--width", options->image_width, "Source view width (pixels)")
       ->capture_default_str();
   app.add_option("--height", options->image_height, "Source view height (pixels)")

@@ -16,7 +16,7 @@ void AddOutputOptions(CLI::App& app, scene::SynthOutputOptions& output, uint64_t
                  "Built-in scene (city, teapot, figure, turntable) or an .obj file")
       ->capture_default_str();
   app.add_option("--seed", seed, "Seed of the procedural scene")
-      ->check(kNotNegative)
+      ->check(kUint64)
       ->capture_default_str();
   app.add_option("-o,--output", output.directory, "Output directory")->required();
   app.add_option("-s,--supersampling", output.supersampling, "Samples per pixel per axis (1-16)")

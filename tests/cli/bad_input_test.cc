@@ -58,6 +58,11 @@ void MakeInputs(const path& work, const path& logs) {
                      "%YAML:1.0\n---\nimage_width: 64\nimage_height: 48\n"
                      "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
                      "   data: [ 50., 0., 32., 0., 50., 24., 0., 0., 1. ]\n");
+  // OpenCV allocates a matrix header's rows x cols before it reads the data.
+  testing::WriteFile(work / "in/big_matrix.yml",
+                     "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 3\n"
+                     "   cols: 2147483647\n   dt: d\n"
+                     "   data: [ 50., 0., 32., 0., 50., 24., 0., 0., 1. ]\n");
   testing::WriteFile(work / "in/poses.json",
                      "{\"poses\": [{\"image\": \"a.png\", \"rvec\": [1e308, 1e308, 1e308], "
                      "\"tvec\": [0, 0, 1]}]}");
@@ -141,6 +146,9 @@ std::vector<Case> Cases() {
       {"deep JSON transforms", "calib import --nerf in/deep.json -o out/views.json"},
       {"deep OpenCV YAML",
        "calib import --opencv in/deep.yml --poses in/poses.json -o out/views.json"},
+      {"OpenCV matrix claiming 2^31 columns",
+       "calib import --opencv in/big_matrix.yml --poses in/poses.json --no-check-files "
+       "-o out/views.json"},
       {"rvec 1e308",
        "calib import --opencv in/cam.yml --poses in/poses.json --no-check-files "
        "-o out/views.json"},
@@ -163,9 +171,11 @@ std::vector<Case> Cases() {
       {"synth: abc vertex", "synth turntable --scene in/abc.obj -o out/synth"},
       {"synth: truncated PNG texture", "synth turntable --scene in/cut.obj -o out/synth"},
       {"synth: negative seed", "synth flight --seed -1 -o out/synth"},
+      {"synth: seed above 2^64", "synth flight --seed 18446744073709551617 -o out/synth"},
       {"synth: width above the limit", "synth flight --width 100000 -o out/synth"},
       {"synth: frames above the limit", "synth flight --frames 2000000000 -o out/synth"},
       {"demo: negative seed", "demo --seed -1 -o out/demo"},
+      {"demo: seed above 2^64", "demo --seed 99999999999999999999 -o out/demo"},
       {"demo: width above 2^31", "demo --width 4294967456 -o out/demo"},
   };
 }
