@@ -11,14 +11,17 @@ export RAYSPACE="${RAYSPACE:-$PWD/build/cli/rayspace}"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 mkdir -p docs/figures
-# shrink IN OUT: an RGB PNG at most 640 px wide (oiiotool, from openimageio-tools).
+# shrink IN OUT: an RGB PNG at most 640 px wide (oiiotool, from openimageio-tools);
+# transparent pixels (holes: rays no source view sees) over white, as on the page.
 shrink() {
-  local width
+  local width resize=()
   width=$(oiiotool --info "$1" | sed -E 's/.*: *([0-9]+) x +[0-9]+.*/\1/')
-  if [ "$width" -gt 640 ]; then
-    oiiotool "$1" --resize 640x0 --ch R,G,B -o "$2"
+  [ "$width" -gt 640 ] && resize=(--resize 640x0)
+  if [ "$(oiiotool --info "$1" | grep -c '4 channel')" -gt 0 ]; then
+    oiiotool "$1" --pattern constant:color=1,1,1,1 "{TOP.width}x{TOP.height}" 4 --over \
+      "${resize[@]}" --ch R,G,B -o "$2"
   else
-    oiiotool "$1" --ch R,G,B -o "$2"
+    oiiotool "$1" "${resize[@]}" --ch R,G,B -o "$2"
   fi
 }
 for script in examples/figures/figure*.sh; do

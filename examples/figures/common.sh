@@ -37,3 +37,23 @@ document[key] = value
 json.dump(document, open(target, "w"), indent=2)
 PY
 }
+
+# render_with_truth NAME: renders OUT/NAME.json into OUT/NAME.png with its layout map
+# (OUT/map.png), the ray-traced truth of the same rays (OUT/truth.png) and the
+# accuracy report (OUT/report.json); fails on any Table 2 violation; prints the
+# PSNR of all covered pixels and of the ray-looked-up (resampled) ones.
+render_with_truth() {
+  rs render "$out/$1.json" -o "$out/$1.png" --layout-map "$out/map.png" \
+    --ground-truth "$out/truth.png" --report "$out/report.json" --fail-on-violations
+  python3 - "$out/report.json" "$name" <<'PY'
+import json, sys
+report, name = json.load(open(sys.argv[1])), sys.argv[2]
+accuracy = report["accuracy"]
+def db(region):
+    return "n/a" if region["psnr_db"] is None else "%.2f dB" % region["psnr_db"]
+print("%s: PSNR against the ray tracer: %s (all pixels), %s (ray-looked-up pixels); "
+      "%d Table 2 violations" % (name, db(accuracy), db(accuracy["regions"]["ray_lookup"]),
+                                report["tiling"]["violation_count"]), file=sys.stderr)
+PY
+  echo "$name: wrote $out/$1.png and $out/map.png" >&2
+}

@@ -9,6 +9,4 @@
 source "$(dirname "$0")/common.sh"
 rs synth flight -o "$out/flight" --frames 24 --from -60 0 --to 60 0 --width 480 --height 360
 rs layout strip "$out/flight/views.json" -o "$out/curved.json" --kind xslit
-rs render "$out/curved.json" -o "$out/curved.png" --layout-map "$out/map.png" \
-  --ground-truth "$out/truth.png" --report "$out/report.json" --fail-on-violations
-echo "$name: wrote $out/curved.png and $out/map.png" >&2
+render_with_truth curved

@@ -9,6 +9,4 @@
 source "$(dirname "$0")/common.sh"
 rs synth flight -o "$out/flight" --frames 30 --from -90 0 --to 90 0 --width 480 --height 360
 rs layout panorama "$out/flight/views.json" -o "$out/panorama.json" --transition pushbroom
-rs render "$out/panorama.json" -o "$out/panorama.png" --layout-map "$out/map.png" \
-  --ground-truth "$out/truth.png" --report "$out/report.json" --fail-on-violations
-echo "$name: wrote $out/panorama.png and $out/map.png" >&2
+render_with_truth panorama
