@@ -455,21 +455,8 @@ bool FrameLinesWanted(bool quiet) {
 // The output folder, absolute, checked against the policy of a whole run: new, or
 // an empty directory (any directory with force).
 std::filesystem::path CheckOutputDir(const AnimationJob& job) {
-  if (job.output_dir.empty()) throw InputError("-o: an output directory is required");
-  const std::filesystem::path output_dir =
-      std::filesystem::absolute(job.output_dir).lexically_normal();
-  std::error_code error;
-  const auto status = std::filesystem::status(output_dir, error);
-  if (std::filesystem::exists(status)) {
-    if (!std::filesystem::is_directory(status)) {
-      throw InputError("-o " + job.output_dir.string() + ": exists and is not a directory");
-    }
-    if (!job.force && !std::filesystem::is_empty(output_dir, error)) {
-      throw InputError("-o " + job.output_dir.string() +
-                       ": directory is not empty (use --force to write into it)");
-    }
-  }
-  return output_dir;
+  io::CheckOutputDirectory(job.output_dir, io::ExistingOutput::kMustBeEmpty, job.force, "--force");
+  return std::filesystem::absolute(job.output_dir).lexically_normal();
 }
 
 // The video and contact sheet of a run, checked (extension, folder, existing

@@ -66,27 +66,12 @@ void CheckOptions(const DemoOptions& o) {
   require(frames <= 5000, "frame_spacing: more than 5000 views");
 }
 
-// DIR must be a writable directory or creatable.
-void CheckOutput(const fs::path& dir) {
-  if (dir.empty()) throw InputError("demo: -o: empty output directory");
-  std::error_code error;
-  const fs::file_status status = fs::status(dir, error);
-  if (fs::exists(status)) {
-    if (!fs::is_directory(status)) {
-      throw InputError("-o " + dir.string() + ": exists and is not a directory");
-    }
-    if (::access(dir.c_str(), W_OK) != 0) {
-      throw InputError("-o " + dir.string() + ": directory is not writable");
-    }
-  }
-}
-
 }  // namespace
 
 DemoResult RunDemo(const DemoOptions& options) {
   CheckOptions(options);
   const fs::path dir = fs::absolute(options.output).lexically_normal();
-  CheckOutput(dir);
+  io::CheckOutputDirectory(dir, io::ExistingOutput::kWritable);
   nlohmann::json timings = nlohmann::json::object();
   const auto total_start = Clock::now();
 

@@ -1,7 +1,5 @@
 #include "apps/trade.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -102,20 +100,6 @@ void ApplySweep(const std::string& sweep, Grid* grid, std::set<std::string>* swe
   } else {
     throw InputError("--sweep " + sweep + ": unknown knob \"" + key +
                      "\" (expected cell_px, supersampling, views or proxy)");
-  }
-}
-
-void CheckOutputDirectory(const fs::path& dir) {
-  if (dir.empty()) throw InputError("trade: -o: empty output directory");
-  std::error_code error;
-  const fs::file_status status = fs::status(dir, error);
-  if (fs::exists(status)) {
-    if (!fs::is_directory(status)) {
-      throw InputError("-o " + dir.string() + ": exists and is not a directory");
-    }
-    if (::access(dir.c_str(), W_OK) != 0) {
-      throw InputError("-o " + dir.string() + ": directory is not writable");
-    }
   }
 }
 
@@ -220,7 +204,7 @@ TradeResult RunTrade(const TradeOptions& options) {
     throw InputError("--target-db: expected a finite number");
   }
   const fs::path dir = fs::absolute(options.output).lexically_normal();
-  CheckOutputDirectory(dir);
+  io::CheckOutputDirectory(dir, io::ExistingOutput::kWritable);
   Grid grid;
   std::set<std::string> swept;
   for (const std::string& sweep : options.sweeps) ApplySweep(sweep, &grid, &swept);

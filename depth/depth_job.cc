@@ -16,18 +16,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void CheckOutput(const fs::path& dir) {
-  std::error_code error;
-  const fs::file_status status = fs::status(dir, error);
-  if (!fs::exists(status)) return;
-  if (!fs::is_directory(status)) {
-    throw InputError("-o " + dir.string() + ": exists and is not a directory");
-  }
-  if (!fs::is_empty(dir, error)) {
-    throw InputError("-o " + dir.string() + ": directory is not empty (nothing is overwritten)");
-  }
-}
-
 std::string FileStem(const std::string& id) {
   std::string stem = fs::path(id).stem().string();
   if (stem.empty() || stem == "." || stem == "..") stem = id;
@@ -83,7 +71,7 @@ DepthJobResult RunDepthJob(const DepthJob& job) {
   if (job.output.empty()) throw InputError("-o: an output directory is required");
   fs::path dir = fs::absolute(job.output).lexically_normal();
   if (dir.filename().empty()) dir = dir.parent_path();
-  CheckOutput(dir);
+  io::CheckOutputDirectory(dir, io::ExistingOutput::kMustBeEmpty);
   calib::Sequence sequence = calib::LoadSequence(job.sequence);
   const DepthEstimate estimate = EstimateDepth(sequence, job.options, job.sequence.string());
 

@@ -179,6 +179,31 @@ void EnsureDirectory(const std::filesystem::path& directory) {
   }
 }
 
+void CheckOutputDirectory(const std::filesystem::path& directory, ExistingOutput policy, bool force,
+                          std::string_view force_option) {
+  if (directory.empty()) throw InputError("-o: an output directory is required");
+  const std::string where = "-o " + directory.string();
+  std::error_code error;
+  const std::filesystem::file_status status = std::filesystem::status(directory, error);
+  if (!std::filesystem::exists(status)) return;
+  if (!std::filesystem::is_directory(status)) {
+    throw InputError(where + ": exists and is not a directory");
+  }
+  if (policy == ExistingOutput::kWritable) {
+    if (::access(directory.c_str(), W_OK | X_OK) != 0) {
+      throw InputError(where + ": directory is not writable");
+    }
+    return;
+  }
+  if (!force && !std::filesystem::is_empty(directory, error)) {
+    throw InputError(where + ": directory is not empty (" +
+                     (force_option.empty()
+                          ? std::string("nothing is overwritten")
+                          : "use " + std::string(force_option) + " to write into it") +
+                     ")");
+  }
+}
+
 }  // namespace rayspace::io
 
 namespace rayspace::io {

@@ -33,6 +33,18 @@ void WriteTextFileAtomic(const std::filesystem::path& destination, std::string_v
 // Creates `directory` (and parents) or throws InputError naming it.
 void EnsureDirectory(const std::filesystem::path& directory);
 
+// What a command accepts as its output folder (-o DIR), checked before any work.
+enum class ExistingOutput {
+  kMustBeEmpty,  // new, or an empty directory (any directory with `force`)
+  kWritable,     // new, or a writable directory (the command adds its own names)
+};
+// Throws InputError "-o DIR: ..." if `directory` is empty (no name given), exists
+// and is not a directory, or breaks `policy` (a non-empty directory without
+// `force`: "directory is not empty", with "use --force" when `force_option`
+// names one; a directory that is not writable).
+void CheckOutputDirectory(const std::filesystem::path& directory, ExistingOutput policy,
+                          bool force = false, std::string_view force_option = "");
+
 // Registers `path` (a file, or a folder removed with everything in it) for
 // removal if the process is interrupted while this object lives. Destruction
 // unregisters without removing: commit (rename) or clean up before that.

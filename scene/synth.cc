@@ -36,20 +36,6 @@ nlohmann::json BaseMetadata(const std::string& scene_name, uint64_t seed, int su
 
 }  // namespace
 
-void CheckOutputDirectory(const std::filesystem::path& directory, bool force) {
-  if (directory.empty()) throw InputError("-o: an output directory is required");
-  std::error_code error;
-  const auto status = std::filesystem::status(directory, error);
-  if (!std::filesystem::exists(status)) return;
-  if (!std::filesystem::is_directory(status)) {
-    throw InputError("-o " + directory.string() + ": exists and is not a directory");
-  }
-  if (!force && !std::filesystem::is_empty(directory, error)) {
-    throw InputError("-o " + directory.string() +
-                     ": directory is not empty (use --force to write into it)");
-  }
-}
-
 std::unique_ptr<Scene> LoadSceneByName(const std::string& name, uint64_t seed) {
   const std::filesystem::path path(name);
   if (path.extension() == ".obj" || path.extension() == ".OBJ") return LoadObjScene(path);
@@ -60,7 +46,8 @@ calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
                                        const std::vector<calib::Camera>& cameras,
                                        calib::Sequence sequence, const SynthOutputOptions& output) {
   CheckSupersampling(output.supersampling);
-  CheckOutputDirectory(output.directory, output.force);
+  io::CheckOutputDirectory(output.directory, io::ExistingOutput::kMustBeEmpty, output.force,
+                           "--force");
   if (cameras.empty()) throw InputError("camera path: no cameras to render");
   for (size_t i = 0; i < cameras.size(); ++i) {
     calib::ValidateCamera(cameras[i], "camera path: camera " + std::to_string(i));
@@ -92,7 +79,8 @@ calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
 calib::Sequence SynthesizeFlight(const FlightSynthOptions& options) {
   // Validate everything before the (slow) scene build and before any output.
   CheckSupersampling(options.output.supersampling);
-  CheckOutputDirectory(options.output.directory, options.output.force);
+  io::CheckOutputDirectory(options.output.directory, io::ExistingOutput::kMustBeEmpty,
+                           options.output.force, "--force");
   const std::vector<calib::Camera> cameras = calib::GenerateFlightPath(options.path);
   const std::unique_ptr<Scene> scene = LoadSceneByName(options.scene, options.seed);
   calib::Sequence sequence;
@@ -104,7 +92,8 @@ calib::Sequence SynthesizeFlight(const FlightSynthOptions& options) {
 
 calib::Sequence SynthesizeTurntable(const TurntableSynthOptions& options) {
   CheckSupersampling(options.output.supersampling);
-  CheckOutputDirectory(options.output.directory, options.output.force);
+  io::CheckOutputDirectory(options.output.directory, io::ExistingOutput::kMustBeEmpty,
+                           options.output.force, "--force");
   const std::vector<calib::Camera> cameras = calib::GenerateTurntable(options.path);
   const std::unique_ptr<Scene> scene = LoadSceneByName(options.scene, options.seed);
   calib::Sequence sequence;

@@ -42,10 +42,6 @@ calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
                                        const std::vector<calib::Camera>& cameras,
                                        calib::Sequence sequence, const SynthOutputOptions& output);
 
-// Throws InputError if `directory` exists, is not a directory, or is non-empty
-// without `force`.
-void CheckOutputDirectory(const std::filesystem::path& directory, bool force);
-
 struct FlightSynthOptions {
   std::string scene = "city";  // built-in scene name or an .obj path
   uint64_t seed = 1;
