@@ -435,8 +435,19 @@ GeneratedLayout MakePanoramaLayout(const fs::path& sequence_file, const Panorama
         // The strip spans the key views' extent across the track: the view axis
         // that the key's placement turns into output y.
         const Eigen::Matrix2d linear = placement[j].linear();
-        const int across = std::abs(linear(1, 0)) > std::abs(linear(1, 1)) ? from.camera.width
-                                                                           : from.camera.height;
+        const bool across_is_x = std::abs(linear(1, 0)) > std::abs(linear(1, 1));
+        const int view_rows = across_is_x ? from.camera.width : from.camera.height;
+        // The strip's middle row looks along the view's optical axis, which meets
+        // the image at the principal point, not necessarily at its middle: rows
+        // beyond the view's at either end (at least one, more for an off-centre
+        // principal point) so that, placed on the ground, the strip reaches the
+        // keys' first and last rows (else the output's last cell row under the
+        // strip is a hole).
+        const double principal =
+            across_is_x ? from.camera.intrinsics.cx : from.camera.intrinsics.cy;
+        const int margin =
+            1 + static_cast<int>(std::ceil(std::abs(principal - (view_rows - 1) / 2.0)));
+        const int across = view_rows + 2 * margin;
         mosaic::FragmentSpec spec = StripSpec(
             std::string(options.transition == Transition::kXslit ? "xslit" : "pushbroom") +
                 std::to_string(j),

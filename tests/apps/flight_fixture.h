@@ -80,8 +80,9 @@ inline std::optional<Eigen::Vector3f> Trace(const World& world, const Eigen::Vec
 
 // Views at ground coordinate a = xs looking down (image x = a, image y = -b; with
 // `along_image_y`, image x = b and image y = a: the flight runs down the images).
+// The principal point is the image's middle moved by `principal_offset` pixels.
 inline fs::path WriteFlight(const fs::path& dir, const World& world, const std::vector<double>& xs,
-                            bool along_image_y = false) {
+                            bool along_image_y = false, double principal_offset = 0) {
   fs::create_directories(dir / "images");
   calib::Sequence sequence;
   sequence.kind = calib::SequenceKind::kFlightPath;
@@ -94,8 +95,8 @@ inline fs::path WriteFlight(const fs::path& dir, const World& world, const std::
     camera.width = kWidth;
     camera.height = kHeight;
     camera.intrinsics.fx = camera.intrinsics.fy = kFocal;
-    camera.intrinsics.cx = (kWidth - 1) / 2.0;
-    camera.intrinsics.cy = (kHeight - 1) / 2.0;
+    camera.intrinsics.cx = (kWidth - 1) / 2.0 + principal_offset;
+    camera.intrinsics.cy = (kHeight - 1) / 2.0 + principal_offset;
     Eigen::Matrix3d rotation;
     rotation.col(0) = along_image_y ? world.b : world.a;
     rotation.col(1) = along_image_y ? world.a : -world.b;

@@ -25,7 +25,8 @@ struct Case {
   World world;
   std::vector<double> xs;
   Transition transition;
-  bool along_image_y = false;  // the flight runs down the images (strips span their width)
+  bool along_image_y = false;   // the flight runs down the images (strips span their width)
+  double principal_offset = 0;  // pixels from the image's middle (synth: 0.5)
 };
 
 TEST(PanoramaLayout, CoversAndMatchesTheGroundForEveryTransition) {
@@ -34,19 +35,40 @@ TEST(PanoramaLayout, CoversAndMatchesTheGroundForEveryTransition) {
       {"blend_yup_backwards", YUp(), Track(9, -4, 16), Transition::kBlend},
       {"pushbroom", ZUp(), Track(9, 4), Transition::kPushbroom},
       {"xslit", YUp(), Track(9, 4), Transition::kXslit},
-      {"pushbroom_down_the_images", ZUp(), Track(9, 4), Transition::kPushbroom, true}};
+      {"pushbroom_down_the_images", ZUp(), Track(9, 4), Transition::kPushbroom, true},
+      // The strips' middle rows look through the principal point: off the image's
+      // middle, they must still reach the keys' first and last rows.
+      {"pushbroom_principal_half_off", ZUp(), Track(9, 4), Transition::kPushbroom, false, 0.5},
+      {"xslit_principal_off", YUp(), Track(9, 4), Transition::kXslit, true, -2.5}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const fs::path dir = TempDir("panorama_" + c.name);
-    const fs::path views = WriteFlight(dir, c.world, c.xs, c.along_image_y);
+    const fs::path views = WriteFlight(dir, c.world, c.xs, c.along_image_y, c.principal_offset);
     PanoramaOptions options;
     options.transition = c.transition;
     options.cell_px = 8;
     const GeneratedLayout generated = MakePanoramaLayout(views, options);
     EXPECT_GE(generated.summary["keys"].size(), 3u);
+    // Every strip spans the output's rows: its crop, placed, reaches the top and
+    // bottom edges (else the mesh vertices there fall outside it, and the last
+    // cell row under the strip is a hole where the keys do not reach).
+    for (const mosaic::FragmentSpec& fragment : generated.layout.fragments) {
+      if (fragment.kind != mosaic::FragmentKind::kPushbroom &&
+          fragment.kind != mosaic::FragmentKind::kXslit) {
+        continue;
+      }
+      double top = 1e9, bottom = -1e9;
+      for (const Eigen::Vector2d& p : fragment.crop) {
+        const double y = (fragment.output_from_fragment * p).y();
+        top = std::min(top, y);
+        bottom = std::max(bottom, y);
+      }
+      EXPECT_LE(top, -0.5 + 1e-6) << fragment.name;
+      EXPECT_GE(bottom, generated.layout.height - 0.5 - 1e-6) << fragment.name;
+    }
     mosaic::SaveLayout(generated.layout, dir / "layout.json");
     const Measured m = RenderAndMeasure(dir, c.world, dir / "layout.json");
-    EXPECT_GE(m.covered, 0.99);
+    EXPECT_GE(m.covered, 0.999);
     EXPECT_EQ(m.wrong_rays, 0);
     EXPECT_GE(m.psnr_db, 45);
     EXPECT_TRUE(m.result.tiling.violations.empty());
