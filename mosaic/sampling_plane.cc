@@ -204,7 +204,10 @@ std::pair<int, int> CoarseGridCells(const RayMesh& mesh, const SamplingOptions& 
 Solved FitCoarseGrid(const FitData& data, const std::vector<double>& start,
                      const SamplingOptions& options) {
   const RayMesh& mesh = data.mesh;
-  const auto [gx, gy] = CoarseGridCells(mesh, options);
+  // Plain ints, not a structured binding: the lambdas below capture them, which
+  // clang 14 (scripts/sanitize.sh) does not allow for structured bindings.
+  const std::pair<int, int> cells = CoarseGridCells(mesh, options);
+  const int gx = cells.first, gy = cells.second;
   const double cell_w = mesh.width / double(gx), cell_h = mesh.height / double(gy);
   const double start_depth = Median(start);
   std::vector<double> controls(static_cast<size_t>((gx + 1) * (gy + 1)), start_depth);
