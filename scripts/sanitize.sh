@@ -27,6 +27,6 @@ cmake --build build-asan -j "$(nproc)"
 if [ "$ci_subset" = 1 ]; then
   # Everything but the end-to-end demo and the ray-traced scene renders, which
   # take several minutes each under ASan on 2 cores (they run in scripts/test.sh).
-  set -- -E '^(DemoTest|E2e|RenderViewTest|BuiltinScenes)' "$@"
+  set -- -E '^(DemoTest|DemoEstimatedTest|E2e|RenderViewTest|BuiltinScenes)' "$@"
 fi
 ctest --test-dir build-asan --output-on-failure -j "$(nproc)" "$@"
