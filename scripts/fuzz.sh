@@ -4,12 +4,15 @@
 # for FUZZ_SECONDS (default 60) per harness from the seed corpus fuzz/corpus/NAME
 # plus what earlier runs found (build-asan/fuzz-corpus/NAME). Stops at the first
 # finding and names the input it saved (build-asan/fuzz-artifacts/).
+# FUZZ_SEED fixes libFuzzer's random seed (CI sets 1, so that a run can be
+# repeated exactly; unset or 0 draws a new seed each run).
 # Arguments: harness names to run (default: all).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=scripts/sanitizer-env.sh
 source scripts/sanitizer-env.sh
 seconds="${FUZZ_SECONDS:-60}"
+seed="${FUZZ_SEED:-0}"
 names=("$@")
 if [ ${#names[@]} -eq 0 ]; then
   for seeds in fuzz/corpus/*/; do names+=("$(basename "$seeds")"); done
@@ -28,7 +31,7 @@ for name in "${names[@]}"; do
   fi
   mkdir -p build-asan/fuzz-corpus/"$name"
   echo "fuzz: $name for ${seconds} s"
-  if ! "$fuzzer" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=4096 -max_len=16384 \
+  if ! "$fuzzer" -max_total_time="$seconds" -seed="$seed" -timeout=30 -rss_limit_mb=4096 -max_len=16384 \
       -print_final_stats=1 -artifact_prefix=build-asan/fuzz-artifacts/"$name"- \
       build-asan/fuzz-corpus/"$name" fuzz/corpus/"$name" \
       >build-asan/fuzz-artifacts/"$name".log 2>&1; then
