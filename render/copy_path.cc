@@ -33,6 +33,7 @@ const PinnedViewImage* PinnedFragments::Get(const mosaic::RayMesh& mesh, const V
   return pinned->has_value() ? &**pinned : nullptr;
 }
 
+#if !defined(__SSE2__)
 namespace {
 
 constexpr float kScale = 1.0f / 255.0f;
@@ -52,6 +53,7 @@ inline void InteriorBilinearScalar(const uint8_t* p00, size_t row_bytes, float a
 }
 
 }  // namespace
+#endif
 
 void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
              int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out) {
@@ -79,9 +81,7 @@ void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& so
 #if defined(__SSE2__)
   const __m128d ac = _mm_set_pd(c, a), b = _mm_set_pd(by, bx);
   const __m128d lower = _mm_setzero_pd(), upper = _mm_set_pd(y_inner, x_inner);
-  const __m128i zero = _mm_setzero_si128();
   const __m128 ones = _mm_set1_ps(1.0f);
-  const __m128 scale = _mm_set1_ps(kScale);
   const __m128 alpha = _mm_set_ps(1.0f, 0.0f, 0.0f, 0.0f);
   const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
   // In chunks: first the weights and tap offsets of every pixel (independent
@@ -116,22 +116,12 @@ void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& so
         border(_mm_cvtsd_f64(s), _mm_cvtsd_f64(_mm_unpackhi_pd(s, s)));
         continue;
       }
-      // Two taps per 8-byte read: bytes p, p + 3 -> floats (r, g, b, next).
-      const uint8_t* p00 = rgb + offsets[i];
-      const __m128i top =
-          _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p00)), zero);
-      const __m128i bottom = _mm_unpacklo_epi8(
-          _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p00 + row_bytes)), zero);
-      const __m128 t00 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(top, zero));
-      const __m128 t10 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(top, 6), zero));
-      const __m128 t01 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(bottom, zero));
-      const __m128 t11 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(bottom, 6), zero));
       const __m128 w = _mm_load_ps(weights[i]);
-      __m128 sum = _mm_mul_ps(_mm_shuffle_ps(w, w, _MM_SHUFFLE(0, 0, 0, 0)), t00);
-      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)), t10));
-      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)), t01));
-      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)), t11));
-      sum = _mm_mul_ps(sum, scale);
+      const __m128 sum = InteriorBilinearSse2(rgb + offsets[i], row_bytes,
+                                              _mm_shuffle_ps(w, w, _MM_SHUFFLE(0, 0, 0, 0)),
+                                              _mm_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)),
+                                              _mm_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)),
+                                              _mm_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)));
       _mm_storeu_ps(&(*out)[0], _mm_or_ps(_mm_and_ps(sum, rgb_lanes), alpha));
     }
     x += count;

@@ -48,6 +48,32 @@ inline Eigen::Vector3f BilinearRgb8(const uint8_t* rgb, int width, int height, d
   return c;
 }
 
+#if defined(__SSE2__)
+// BilinearRgb8's arithmetic where its four taps are inside the image without
+// clamping: p00 = (x0, y0), p10 = p00 + 3, p01 = p00 + row_bytes, p11 = p01 + 3,
+// read as two 8-byte loads (bytes p00..p00+7 and p01..p01+7 must be inside the
+// image), weights w00..w11 broadcast or per lane. Lanes (r, g, b, x): the same
+// products and sums in the same order as BilinearRgb8, so the same bits; lane 3
+// mixes the next pixel's red and is the caller's to ignore.
+inline __m128 InteriorBilinearSse2(const uint8_t* p00, size_t row_bytes, __m128 w00, __m128 w10,
+                                   __m128 w01, __m128 w11) {
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i top =
+      _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p00)), zero);
+  const __m128i bottom =
+      _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p00 + row_bytes)), zero);
+  const __m128 t00 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(top, zero));
+  const __m128 t10 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(top, 6), zero));
+  const __m128 t01 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(bottom, zero));
+  const __m128 t11 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(bottom, 6), zero));
+  __m128 sum = _mm_mul_ps(w00, t00);
+  sum = _mm_add_ps(sum, _mm_mul_ps(w10, t10));
+  sum = _mm_add_ps(sum, _mm_mul_ps(w01, t01));
+  sum = _mm_add_ps(sum, _mm_mul_ps(w11, t11));
+  return _mm_mul_ps(sum, _mm_set1_ps(1.0f / 255.0f));
+}
+#endif
+
 // acc[c] += weight * BilinearRgb8(...)[c] for c = 0, 1, 2, the same bits (float
 // products and sums in the same order); acc[3] is scratch. Where the four taps
 // are inside the image (nothing to clamp) the three channels are done at once
@@ -63,21 +89,8 @@ inline void AddBilinearRgb8(const uint8_t* rgb, int width, int height, double x,
       const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
       const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay,
                   w11 = ax * ay;
-      const __m128i zero = _mm_setzero_si128();
-      const uint8_t* p00 = rgb + offset;
-      const __m128i top =
-          _mm_unpacklo_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p00)), zero);
-      const __m128i bottom = _mm_unpacklo_epi8(
-          _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p00 + row_bytes)), zero);
-      const __m128 t00 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(top, zero));
-      const __m128 t10 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(top, 6), zero));
-      const __m128 t01 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(bottom, zero));
-      const __m128 t11 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_srli_si128(bottom, 6), zero));
-      __m128 sum = _mm_mul_ps(_mm_set1_ps(w00), t00);
-      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w10), t10));
-      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w01), t01));
-      sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(w11), t11));
-      sum = _mm_mul_ps(sum, _mm_set1_ps(1.0f / 255.0f));
+      const __m128 sum = InteriorBilinearSse2(rgb + offset, row_bytes, _mm_set1_ps(w00),
+                                              _mm_set1_ps(w10), _mm_set1_ps(w01), _mm_set1_ps(w11));
       _mm_storeu_ps(acc, _mm_add_ps(_mm_loadu_ps(acc), _mm_mul_ps(_mm_set1_ps(weight), sum)));
       return;
     }
