@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
 
+#include "tests/temp_dir.h"
+
 // EXPECT_CONTAINS(text, part): `part` occurs in `text`.
 #define EXPECT_CONTAINS(text, part)                                               \
   do {                                                                            \
@@ -19,27 +21,7 @@
 
 namespace rayspace::calib::testing {
 
-// A folder under the system temp dir, unique per test, removed at the end.
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("rayspace_calib_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-             std::to_string(std::random_device{}()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    std::filesystem::remove_all(path_, ignored);
-  }
-  const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+using test_support::TempDir;
 
 inline void WriteText(const std::filesystem::path& path, const std::string& text) {
   std::filesystem::create_directories(path.parent_path());

@@ -17,30 +17,11 @@
 #include "calib/sequence.h"
 #include "scene/scene.h"
 #include "scene/synth.h"
+#include "tests/temp_dir.h"
 
 namespace rayspace::depth::testing {
 
-// A folder under the system temp dir, unique per test, removed at the end.
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("rayspace_depth_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-             std::to_string(std::random_device{}()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    std::filesystem::remove_all(path_, ignored);
-  }
-  const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+using test_support::TempDir;
 
 // A nadir flight along +x over the city at 80 m, image right = direction of
 // travel (the demo's flight), `frames` views `spacing` m apart centred on x = 0.

@@ -10,26 +10,11 @@
 #include <opencv2/core.hpp>
 
 #include "calib/camera.h"
+#include "tests/temp_dir.h"
 
 namespace rayspace::scene::testing {
 
-// A fresh, empty directory under the system temp dir, removed at destruction.
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("rayspace_scene_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-             std::to_string(std::random_device{}()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
+using test_support::TempDir;
 
 // A pinhole camera at `center` looking at `target` (world z up), square pixels,
 // principal point at the image centre.
