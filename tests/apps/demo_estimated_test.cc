@@ -12,50 +12,25 @@
 #include "io/image_io.h"
 #include "io/json_io.h"
 #include "mosaic/io/layout_json.h"
+#include "tests/demo_run.h"
 
 namespace rayspace::apps {
 namespace {
 
 namespace fs = std::filesystem;
 
-class DemoEstimatedTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() /
-                        ("rayspace_demo_estimated_" + std::to_string(::getpid())));
-    fs::remove_all(*dir_);
-    DemoOptions options;
-    options.output = *dir_;
-    options.image_width = 160;
-    options.image_height = 120;
-    options.frame_spacing = 10;
+class DemoEstimatedTest : public test_support::DemoRunTest<DemoEstimatedTest> {
+ public:
+  static constexpr const char* kName = "demo_estimated";
+  static DemoOptions Options(const fs::path& output) {
+    DemoOptions options = test_support::SmallDemo(output);
     options.depth = DemoDepth::kEstimated;
-    options.quiet = true;
-    try {
-      report_ = new nlohmann::json(RunDemo(options).report);
-    } catch (const std::exception& e) {
-      setup_error_ = new std::string(e.what());
-    }
+    return options;
   }
-  void SetUp() override {
-    if (setup_error_ != nullptr) FAIL() << "set-up: " << *setup_error_;
-  }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete dir_;
-    delete report_;
-    delete setup_error_;
-  }
-  static fs::path* dir_;
-  static nlohmann::json* report_;
-  static std::string* setup_error_;
 };
-fs::path* DemoEstimatedTest::dir_ = nullptr;
-nlohmann::json* DemoEstimatedTest::report_ = nullptr;
-std::string* DemoEstimatedTest::setup_error_ = nullptr;
 
 TEST_F(DemoEstimatedTest, ReportsBothDepthsSideBySide) {
-  const nlohmann::json& r = *report_;
+  const nlohmann::json& r = demo_report();
   EXPECT_EQ(r["depth_source"], "estimated");
   ASSERT_TRUE(r["psnr_db"].is_number());
   ASSERT_TRUE(r["psnr_db_ray_traced_depth"].is_number());
@@ -83,7 +58,7 @@ TEST_F(DemoEstimatedTest, ReportsBothDepthsSideBySide) {
 }
 
 TEST_F(DemoEstimatedTest, LayoutUsesTheEstimatedSequence) {
-  const fs::path& dir = *dir_;
+  const fs::path& dir = demo_dir();
   const mosaic::Layout layout = mosaic::LoadLayout(dir / "layout.json");
   EXPECT_EQ(fs::weakly_canonical(layout.sequence),
             fs::weakly_canonical(dir / "estimated_depth" / "views.json"));
@@ -103,7 +78,7 @@ TEST_F(DemoEstimatedTest, LayoutUsesTheEstimatedSequence) {
   const cv::Mat b = io::ReadImage(*exact.views[0].depth, io::PixelType::kFloat);
   EXPECT_GT(cv::norm(a, b, cv::NORM_INF), 0.0);
   const nlohmann::json report = io::ReadJsonFile(dir / "report.json");
-  EXPECT_EQ(report["psnr_db"], (*report_)["psnr_db"]);
+  EXPECT_EQ(report["psnr_db"], demo_report()["psnr_db"]);
   for (const char* name : {"panorama.png", "panorama_ray_traced_depth.png"}) {
     EXPECT_TRUE(fs::is_regular_file(dir / name)) << name;
   }

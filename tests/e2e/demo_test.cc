@@ -18,6 +18,7 @@
 #include "io/json_io.h"
 #include "mosaic/io/layout_json.h"
 #include "mosaic/layout.h"
+#include "tests/demo_run.h"
 
 namespace rayspace::apps {
 namespace {
@@ -28,17 +29,7 @@ fs::path TempDir(const std::string& name) {
   return fs::temp_directory_path() / ("rayspace_e2e_" + name + "_" + std::to_string(::getpid()));
 }
 
-// The reduced configuration: 160x120 views every ~10 m, 4 key views.
-DemoOptions SmallDemo(const fs::path& output) {
-  DemoOptions options;
-  options.output = output;
-  options.image_width = 160;
-  options.image_height = 120;
-  options.frame_spacing = 10;
-  options.key_views = 4;
-  options.quiet = true;
-  return options;
-}
+using test_support::SmallDemo;
 
 struct CommandResult {
   int exit_code;
@@ -56,37 +47,14 @@ CommandResult RunRayspace(const std::string& arguments, const fs::path& scratch)
   return {WEXITSTATUS(status), text.str()};
 }
 
-class DemoTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new fs::path(TempDir("demo"));
-    fs::remove_all(*dir_);
-    try {
-      report_ = new nlohmann::json(RunDemo(SmallDemo(*dir_)).report);
-    } catch (const std::exception& e) {
-      setup_error_ = new std::string(e.what());
-    }
-  }
-  // A failed set-up fails every test (gtest would only skip them).
-  void SetUp() override {
-    if (setup_error_ != nullptr) FAIL() << "set-up: " << *setup_error_;
-  }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete dir_;
-    delete report_;
-    delete setup_error_;
-  }
-  static fs::path* dir_;
-  static nlohmann::json* report_;
-  static std::string* setup_error_;
+class DemoTest : public test_support::DemoRunTest<DemoTest> {
+ public:
+  static constexpr const char* kName = "e2e_demo";
+  static DemoOptions Options(const fs::path& output) { return SmallDemo(output); }
 };
-fs::path* DemoTest::dir_ = nullptr;
-nlohmann::json* DemoTest::report_ = nullptr;
-std::string* DemoTest::setup_error_ = nullptr;
 
 TEST_F(DemoTest, LightFieldPanoramaMatchesTheRayTracedTruth) {
-  const nlohmann::json& r = *report_;
+  const nlohmann::json& r = demo_report();
   // psnr_db is the transition bands (the light field's resampling): measured
   // 27.0 dB (depth maps) and 23.5 dB (plane z = 0) at this size; all pixels 30.6
   // dB. Bounds with ~1.5 dB of slack.
@@ -113,9 +81,9 @@ TEST_F(DemoTest, LightFieldPanoramaMatchesTheRayTracedTruth) {
 }
 
 TEST_F(DemoTest, OutputFilesExistAndParse) {
-  const fs::path& dir = *dir_;
+  const fs::path& dir = demo_dir();
   const nlohmann::json report = io::ReadJsonFile(dir / "report.json");
-  EXPECT_EQ(report["psnr_db"], (*report_)["psnr_db"]);
+  EXPECT_EQ(report["psnr_db"], demo_report()["psnr_db"]);
   const int width = report["sizes"]["panorama"][0], height = report["sizes"]["panorama"][1];
   for (const char* name :
        {"panorama.png", "panorama_plane.png", "ground_truth.png", "layout_map.png"}) {
@@ -146,12 +114,12 @@ TEST_F(DemoTest, LayoutReRendersWithRayspaceRender) {
   const fs::path out = TempDir("rerender");
   fs::remove_all(out);
   fs::create_directories(out);
-  const CommandResult result = RunRayspace(
-      "render " + (*dir_ / "layout.json").string() + " -o " + (out / "again.png").string() + " -q",
-      out);
+  const CommandResult result = RunRayspace("render " + (demo_dir() / "layout.json").string() +
+                                               " -o " + (out / "again.png").string() + " -q",
+                                           out);
   ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
   const cv::Mat again = io::ReadImage(out / "again.png", io::PixelType::kUint8);
-  const cv::Mat panorama = io::ReadImage(*dir_ / "panorama.png", io::PixelType::kUint8);
+  const cv::Mat panorama = io::ReadImage(demo_dir() / "panorama.png", io::PixelType::kUint8);
   ASSERT_EQ(again.size(), panorama.size());
   cv::Mat diff;
   cv::absdiff(again, panorama, diff);
