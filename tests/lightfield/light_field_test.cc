@@ -442,20 +442,32 @@ std::vector<render::RaySpan> TriangleSpans(int variant) {
   return spans;
 }
 
-// The largest colour difference between SampleSpans and Sample of the same rays
-// (an alpha that differs counts as 1).
-double MaxSpanDifference(const LightField& field, const std::vector<render::RaySpan>& spans,
-                         int* seen = nullptr) {
+// The rays of `spans` sampled twice: by SampleSpans and by Sample, ray by ray.
+struct SpanAndRaySamples {
+  std::vector<scene::RaySample> by_span, by_ray;
+};
+
+SpanAndRaySamples SampleBothWays(const LightField& field,
+                                 const std::vector<render::RaySpan>& spans) {
   std::vector<glc::Ray> rays;
   for (const render::RaySpan& span : spans) {
     for (int i = 0; i < span.count; ++i) rays.push_back(span.Ray(i));
   }
-  std::vector<scene::RaySample> by_span(rays.size()), by_ray(rays.size());
-  field.SampleSpans(spans, by_span);
-  field.Sample(rays, by_ray);
+  SpanAndRaySamples samples{std::vector<scene::RaySample>(rays.size()),
+                            std::vector<scene::RaySample>(rays.size())};
+  field.SampleSpans(spans, samples.by_span);
+  field.Sample(rays, samples.by_ray);
+  return samples;
+}
+
+// The largest colour difference between SampleSpans and Sample of the same rays
+// (an alpha that differs counts as 1).
+double MaxSpanDifference(const LightField& field, const std::vector<render::RaySpan>& spans,
+                         int* seen = nullptr) {
+  const auto [by_span, by_ray] = SampleBothWays(field, spans);
   double worst = 0;
   if (seen != nullptr) *seen = 0;
-  for (size_t i = 0; i < rays.size(); ++i) {
+  for (size_t i = 0; i < by_ray.size(); ++i) {
     if (by_span[i].alpha != by_ray[i].alpha) return 1;
     worst = std::max(worst,
                      static_cast<double>((by_span[i].rgb - by_ray[i].rgb).cwiseAbs().maxCoeff()));
@@ -476,22 +488,15 @@ TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
       const LightField field(*sequence_, options);
       for (int variant = 0; variant < 3; ++variant) {
         if (proxy == DepthProxy::kDepthMaps && variant != 0) continue;  // (slow; same code)
-        const std::vector<render::RaySpan> spans = TestSpans(variant);
-        std::vector<glc::Ray> rays;
-        for (const render::RaySpan& span : spans) {
-          for (int i = 0; i < span.count; ++i) rays.push_back(span.Ray(i));
-        }
-        std::vector<scene::RaySample> by_span(rays.size()), by_ray(rays.size());
-        field.SampleSpans(spans, by_span);
-        field.Sample(rays, by_ray);
+        const auto [by_span, by_ray] = SampleBothWays(field, TestSpans(variant));
         int seen = 0;
-        for (size_t i = 0; i < rays.size(); ++i) {
+        for (size_t i = 0; i < by_ray.size(); ++i) {
           ASSERT_EQ(by_span[i].alpha, by_ray[i].alpha) << i;
           ASSERT_EQ(by_span[i].depth, by_ray[i].depth) << i;
           for (int c = 0; c < 3; ++c) ASSERT_EQ(by_span[i].rgb[c], by_ray[i].rgb[c]) << i;
           seen += by_ray[i].alpha > 0;
         }
-        EXPECT_GT(seen, static_cast<int>(rays.size()) / 2) << k << " " << variant;
+        EXPECT_GT(seen, static_cast<int>(by_ray.size()) / 2) << k << " " << variant;
       }
     }
   }

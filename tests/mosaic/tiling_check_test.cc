@@ -55,14 +55,21 @@ const Eigen::Vector3d kCentre2(-0.4, 0.5, -3.0);
 const Eigen::Vector2d kP0(20, 30), kP1(60, 30), kP2(60, 62), kP3(20, 62);
 Eigen::Vector2d Uv(const Eigen::Vector2d& p) { return p / 64.0; }
 
-TEST(TilingTest, OnePinholeCameraHasNoViolation) {
+// The square kP0 kP1 kP2 kP3 as two triangles sharing the diagonal kP0-kP2: the
+// rays of kP0, kP1 and kP2 through kCentre1, the ray of kP3 through `fourth`.
+MeshMaker SquareOfTwoTriangles(const Eigen::Vector3d& fourth) {
   MeshMaker m;
   const int v0 = m.Vertex(kP0, RayThrough(kCentre1, Uv(kP0)));
   const int v1 = m.Vertex(kP1, RayThrough(kCentre1, Uv(kP1)));
   const int v2 = m.Vertex(kP2, RayThrough(kCentre1, Uv(kP2)));
-  const int v3 = m.Vertex(kP3, RayThrough(kCentre1, Uv(kP3)));
+  const int v3 = m.Vertex(kP3, RayThrough(fourth, Uv(kP3)));
   m.Triangle(v0, v1, v2);
   m.Triangle(v0, v2, v3);
+  return m;
+}
+
+TEST(TilingTest, OnePinholeCameraHasNoViolation) {
+  const MeshMaker m = SquareOfTwoTriangles(kCentre1);
   const TilingReport report = CheckTiling(m.mesh);
   ASSERT_EQ(report.types.size(), 2u);
   EXPECT_EQ(report.types[0], glc::GlcType::kPinhole);
@@ -75,13 +82,7 @@ TEST(TilingTest, OnePinholeCameraHasNoViolation) {
 }
 
 TEST(TilingTest, PinholeNextToATransitionGlcIsAllowed) {
-  MeshMaker m;
-  const int v0 = m.Vertex(kP0, RayThrough(kCentre1, Uv(kP0)));
-  const int v1 = m.Vertex(kP1, RayThrough(kCentre1, Uv(kP1)));
-  const int v2 = m.Vertex(kP2, RayThrough(kCentre1, Uv(kP2)));
-  const int v3 = m.Vertex(kP3, RayThrough(kCentre2, Uv(kP3)));  // another centre
-  m.Triangle(v0, v1, v2);
-  m.Triangle(v0, v2, v3);
+  const MeshMaker m = SquareOfTwoTriangles(kCentre2);  // another centre
   const TilingReport report = CheckTiling(m.mesh);
   EXPECT_EQ(report.types[0], glc::GlcType::kPinhole);
   ASSERT_TRUE(report.types[1]);
@@ -201,13 +202,7 @@ TEST(TilingTest, LayoutColoursFollowFigure10AndAreDistinct) {
 }
 
 TEST(TilingTest, LayoutMapFillsTrianglesWithTheirTypeColour) {
-  MeshMaker m;
-  const int v0 = m.Vertex(kP0, RayThrough(kCentre1, Uv(kP0)));
-  const int v1 = m.Vertex(kP1, RayThrough(kCentre1, Uv(kP1)));
-  const int v2 = m.Vertex(kP2, RayThrough(kCentre1, Uv(kP2)));
-  const int v3 = m.Vertex(kP3, RayThrough(kCentre2, Uv(kP3)));
-  m.Triangle(v0, v1, v2);
-  m.Triangle(v0, v2, v3);
+  const MeshMaker m = SquareOfTwoTriangles(kCentre2);
   const TilingReport report = CheckTiling(m.mesh);
   const cv::Mat map = DrawLayoutMap(m.mesh, report);
   ASSERT_EQ(map.type(), CV_8UC4);
@@ -229,13 +224,7 @@ TEST(TilingTest, LayoutMapFillsTrianglesWithTheirTypeColour) {
 // The overlay: a mid-grey picture faded to (128+255)/2, tinted 30 % by each
 // triangle's colour inside, outlined along the shared diagonal, untouched outside.
 TEST(LayoutOverlayTest, TintsTrianglesAndDrawsTheirEdgesOverTheFadedPicture) {
-  MeshMaker m;
-  const int v0 = m.Vertex(kP0, RayThrough(kCentre1, Uv(kP0)));
-  const int v1 = m.Vertex(kP1, RayThrough(kCentre1, Uv(kP1)));
-  const int v2 = m.Vertex(kP2, RayThrough(kCentre1, Uv(kP2)));
-  const int v3 = m.Vertex(kP3, RayThrough(kCentre2, Uv(kP3)));
-  m.Triangle(v0, v1, v2);
-  m.Triangle(v0, v2, v3);
+  const MeshMaker m = SquareOfTwoTriangles(kCentre2);
   const TilingReport report = CheckTiling(m.mesh);
   const cv::Mat picture(64, 64, CV_8UC3, cv::Scalar(128, 128, 128));
   const cv::Mat overlay = DrawLayoutOverlay(m.mesh, report, picture);
@@ -266,14 +255,8 @@ namespace {
 // Two pinhole triangles of (almost) one camera: the second's third ray misses the
 // centre by 1e-11, so its type is decided with a much smaller margin.
 TEST(TilingMarginTest, TheTriangleNearestABoundaryIsListedFirst) {
-  MeshMaker m;
   const Eigen::Vector3d nudged = kCentre1 + Eigen::Vector3d(1e-11, 0, 0);
-  const int v0 = m.Vertex(kP0, RayThrough(kCentre1, Uv(kP0)));
-  const int v1 = m.Vertex(kP1, RayThrough(kCentre1, Uv(kP1)));
-  const int v2 = m.Vertex(kP2, RayThrough(kCentre1, Uv(kP2)));
-  const int v3 = m.Vertex(kP3, RayThrough(nudged, Uv(kP3)));
-  m.Triangle(v0, v1, v2);
-  m.Triangle(v0, v2, v3);
+  const MeshMaker m = SquareOfTwoTriangles(nudged);
   const TilingReport report = CheckTiling(m.mesh);
   ASSERT_EQ(report.types[1], glc::GlcType::kPinhole);
   ASSERT_EQ(report.margins.size(), 2u);
