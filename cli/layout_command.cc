@@ -1,6 +1,7 @@
 // `rayspace layout KIND SEQUENCE -o LAYOUT.json`: generate a layout from a
 // sequence (apps/layout_generators.h); prints what it chose.
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -20,11 +21,25 @@ void Write(const apps::GeneratedLayout& generated, const fs::path& output, bool 
   if (!quiet) std::cerr << generated.summary.dump(2) << "\n";
 }
 
-// --cell and --views-per-ray, which every kind has.
-void AddMeshOptions(CLI::App& app, int* cell_px, int* views_per_ray) {
+// A `layout KIND` subcommand with the two arguments every kind has: the sequence
+// and -o. The kind then adds its own options and calls Finish.
+CLI::App* AddKind(CLI::App& layout, const std::string& name, const std::string& description,
+                  const std::string& sequence_help, fs::path* sequence, fs::path* output) {
+  CLI::App* app = layout.add_subcommand(name, description);
+  app->add_option("sequence", *sequence, sequence_help)->required();
+  app->add_option("-o,--output", *output, "Layout JSON to write")->required();
+  return app;
+}
+
+// The options every kind ends with (--cell, --views-per-ray, -j, -q), and the
+// callback: `make` builds the layout, which is written to `output`.
+void Finish(CLI::App& app, int* cell_px, int* views_per_ray, const fs::path* output,
+            std::function<apps::GeneratedLayout()> make) {
   app.add_option("--cell", *cell_px, "Mesh cell [px]")->capture_default_str();
   app.add_option("--views-per-ray", *views_per_ray, "Light field views blended per ray")
       ->capture_default_str();
+  const CommonOptions* common = &AddCommonOptions(app);
+  app.callback([common, output, make = std::move(make)] { Write(make(), *output, common->quiet); });
 }
 
 void AddPanorama(CLI::App& layout) {
@@ -34,11 +49,10 @@ void AddPanorama(CLI::App& layout) {
     std::string transition = "blend";
   };
   auto* state = Keep(State());
-  CLI::App* app = layout.add_subcommand(
-      "panorama",
-      "Figure 10 panorama of a flight: key views along the path, blended or strip transitions");
-  app->add_option("sequence", state->sequence, "Sequence file (views.json)")->required();
-  app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
+  CLI::App* app = AddKind(
+      layout, "panorama",
+      "Figure 10 panorama of a flight: key views along the path, blended or strip transitions",
+      "Sequence file (views.json)", &state->sequence, &state->output);
   app->add_option("--every-m", state->options.every_m,
                   "A key view every M metres along the ground track (0 = automatic)");
   app->add_option("--every", state->options.every_views,
@@ -52,12 +66,9 @@ void AddPanorama(CLI::App& layout) {
                   "Output height [px] (0 = from the resolution)");
   app->add_option("--ground-resolution", state->options.ground_resolution,
                   "Metres per output pixel on the dominant plane (0 = the first key view's)");
-  AddMeshOptions(*app, &state->options.cell_px, &state->options.views_per_ray);
-  const CommonOptions* common = &AddCommonOptions(*app);
-  app->callback([state, common] {
+  Finish(*app, &state->options.cell_px, &state->options.views_per_ray, &state->output, [state] {
     state->options.transition = Library().parse_transition(state->transition, "--transition");
-    Write(Library().make_panorama_layout(state->sequence, state->options), state->output,
-          common->quiet);
+    return Library().make_panorama_layout(state->sequence, state->options);
   });
 }
 
@@ -68,21 +79,18 @@ void AddStrip(CLI::App& layout) {
     std::string kind = "pushbroom";
   };
   auto* state = Keep(State());
-  CLI::App* app = layout.add_subcommand(
-      "strip", "One pushbroom or cross-slit strip over a straight flight, first to last view");
-  app->add_option("sequence", state->sequence, "Sequence file (views.json)")->required();
-  app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
+  CLI::App* app =
+      AddKind(layout, "strip",
+              "One pushbroom or cross-slit strip over a straight flight, first to last view",
+              "Sequence file (views.json)", &state->sequence, &state->output);
   app->add_option("--kind", state->kind, "pushbroom | xslit")->capture_default_str();
   app->add_option("--height", state->options.height,
                   "Output height [px] (0 = from the resolution)");
   app->add_option("--ground-resolution", state->options.ground_resolution,
                   "Metres per output pixel on the dominant plane (0 = the first view's)");
-  AddMeshOptions(*app, &state->options.cell_px, &state->options.views_per_ray);
-  const CommonOptions* common = &AddCommonOptions(*app);
-  app->callback([state, common] {
+  Finish(*app, &state->options.cell_px, &state->options.views_per_ray, &state->output, [state] {
     state->options.kind = Library().parse_transition(state->kind, "--kind");
-    Write(Library().make_strip_layout(state->sequence, state->options), state->output,
-          common->quiet);
+    return Library().make_strip_layout(state->sequence, state->options);
   });
 }
 
@@ -92,10 +100,9 @@ void AddOmni(CLI::App& layout) {
     apps::OmniOptions options;
   };
   auto* state = Keep(State());
-  CLI::App* app = layout.add_subcommand(
-      "omni", "Omni-perspective 360 degree image of a turntable object (Figure 11c)");
-  app->add_option("sequence", state->sequence, "Turntable sequence file (views.json)")->required();
-  app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
+  CLI::App* app = AddKind(layout, "omni",
+                          "Omni-perspective 360 degree image of a turntable object (Figure 11c)",
+                          "Turntable sequence file (views.json)", &state->sequence, &state->output);
   app->add_option("--radius", state->options.radius,
                   "Metres from the turntable axis where neighbouring strips join (0 = from the "
                   "depth maps)");
@@ -104,12 +111,8 @@ void AddOmni(CLI::App& layout) {
   app->add_option("--transition-width", state->options.transition_fraction,
                   "Blend between neighbouring strips as a fraction of their pitch, [0, 1)")
       ->capture_default_str();
-  AddMeshOptions(*app, &state->options.cell_px, &state->options.views_per_ray);
-  const CommonOptions* common = &AddCommonOptions(*app);
-  app->callback([state, common] {
-    Write(Library().make_omni_layout(state->sequence, state->options), state->output,
-          common->quiet);
-  });
+  Finish(*app, &state->options.cell_px, &state->options.views_per_ray, &state->output,
+         [state] { return Library().make_omni_layout(state->sequence, state->options); });
 }
 
 void AddNeocubist(CLI::App& layout) {
@@ -119,10 +122,10 @@ void AddNeocubist(CLI::App& layout) {
     std::vector<std::string> regions;
   };
   auto* state = Keep(State());
-  CLI::App* app = layout.add_subcommand(
-      "neocubist", "Collage of named regions of turntable views over a base view (Figures 1, 11b)");
-  app->add_option("sequence", state->sequence, "Turntable sequence file (views.json)")->required();
-  app->add_option("-o,--output", state->output, "Layout JSON to write")->required();
+  CLI::App* app =
+      AddKind(layout, "neocubist",
+              "Collage of named regions of turntable views over a base view (Figures 1, 11b)",
+              "Turntable sequence file (views.json)", &state->sequence, &state->output);
   app->add_option("--base", state->options.base_view,
                   "Id of the base view (default: the sequence's first)");
   app->add_option("--region", state->regions,
@@ -135,14 +138,11 @@ void AddNeocubist(CLI::App& layout) {
       "colour, its top-left pixel)");
   app->add_option("--blend", state->options.blend_px, "Width of the blend around each region [px]")
       ->capture_default_str();
-  AddMeshOptions(*app, &state->options.cell_px, &state->options.views_per_ray);
-  const CommonOptions* common = &AddCommonOptions(*app);
-  app->callback([state, common] {
+  Finish(*app, &state->options.cell_px, &state->options.views_per_ray, &state->output, [state] {
     for (const std::string& text : state->regions) {
       state->options.regions.push_back(Library().parse_neocubist_region(text, "--region"));
     }
-    Write(Library().make_neocubist_layout(state->sequence, state->options), state->output,
-          common->quiet);
+    return Library().make_neocubist_layout(state->sequence, state->options);
   });
 }
 
