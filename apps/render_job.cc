@@ -104,20 +104,13 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
         "--quality: needs --trade FILE (a trade.json written by `rayspace trade` "
         "for this layout)");
   }
-  if (job.pixel_type == io::PixelType::kHalf || job.pixel_type == io::PixelType::kFloat) {
-    for (const auto* path : {&job.output, job.ground_truth ? &*job.ground_truth : nullptr}) {
-      if (path != nullptr && Lower(path->extension().string()) == ".png") {
-        throw InputError("--pixel-type: " + path->string() +
-                         ": PNG files hold 8/16-bit integers, not float");
-      }
-    }
-  }
-  if (job.export_rays) {
-    const std::string extension = Lower(job.export_rays->extension().string());
-    if (extension != ".exr" && extension != ".npy") {
-      throw InputError("--export-rays " + job.export_rays->string() +
-                       ": writes a float EXR or a NumPy .npy; name it *.exr or *.npy");
-    }
+  // The image's pixel type and the rays' format, as RenderToFiles will check them.
+  render::CheckRenderFiles(
+      {.image = job.output, .image_type = job.pixel_type, .rays = job.export_rays});
+  if ((job.pixel_type == io::PixelType::kHalf || job.pixel_type == io::PixelType::kFloat) &&
+      job.ground_truth && Lower(job.ground_truth->extension().string()) == ".png") {
+    throw InputError("--pixel-type: " + job.ground_truth->string() +
+                     ": PNG files hold 8/16-bit integers, not float");
   }
   {
     std::vector<std::filesystem::path> outputs = {job.output};
