@@ -981,14 +981,15 @@ nlohmann::json RunAnimation(const AnimationJob& job) {
                          {"seconds_per_frame", rendered.seconds / spec.frame_count}};
     io::WriteJsonFileAtomic(staging / "report.json", report);
 
-    // --- Move into place (same filesystem: renames). A new or empty output
-    // folder is replaced by the staging folder in one rename, which fails if
-    // another run filled the folder meanwhile: of two runs into one new folder,
-    // one refuses. With --force the frames are renamed in one by one. The
-    // outputs outside the folder follow (OutputGroup::Commit).
+    // --- Move into place (same filesystem: renames). Without --force the
+    // output folder (new or empty when checked) is replaced by the staging
+    // folder in one rename, which fails if another run filled the folder
+    // meanwhile: of two runs into one new folder, one refuses. With --force
+    // into a folder that holds files, the frames are renamed in one by one.
+    // The outputs outside the folder follow (OutputGroup::Commit).
     std::error_code error;
-    const bool replace_whole =
-        !std::filesystem::exists(output_dir, error) || std::filesystem::is_empty(output_dir, error);
+    const bool replace_whole = !job.force || !std::filesystem::exists(output_dir, error) ||
+                               std::filesystem::is_empty(output_dir, error);
     if (replace_whole) {
       std::filesystem::rename(staging, output_dir, error);
       if (error) {

@@ -8,13 +8,18 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <map>
 #include <optional>
 #include <set>
+#include <string>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -244,6 +249,40 @@ void ExpectBad(const std::string& name, const std::string& spec, const std::stri
 void ExpectBadJob(const std::string& name, const std::function<void(AnimationJob*)>& set,
                   const std::string& expected) {
   ExpectBadRun(name, Spec(), set, {expected});
+}
+
+// Two `rayspace animate` processes into one new folder at once: one writes it,
+// the other refuses with one line and exit 2 (whether it finds the folder filled
+// when it starts or when it moves its frames in), and leaves nothing behind.
+TEST(Animation, TwoRunsIntoOneNewFolderOneRefuses) {
+  const fs::path dir = MakeSpecDir("two_runs", Spec());
+  auto run = [&](int i) {
+    const std::string n = std::to_string(i);
+    return "(" + std::string(RAYSPACE_BINARY) + " animate " + (dir / "spec.json").string() +
+           " -o " + (dir / "out").string() + " -q -j 1 2>" + (dir / ("err" + n)).string() +
+           "; echo $? >" + (dir / ("code" + n)).string() + ")";
+  };
+  ASSERT_EQ(std::system((run(1) + " & " + run(2) + " & wait").c_str()), 0);
+  auto read = [&](const std::string& name) {
+    std::ifstream in(dir / name);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  std::vector<std::string> codes = {read("code1"), read("code2")};
+  std::sort(codes.begin(), codes.end());
+  ASSERT_EQ(codes, (std::vector<std::string>{"0\n", "2\n"})) << read("err1") << read("err2");
+  const std::string refusal = read(codes[0] == read("code1") ? "err2" : "err1");
+  EXPECT_EQ(refusal.rfind("rayspace: error: ", 0), 0u) << refusal;
+  EXPECT_EQ(std::count(refusal.begin(), refusal.end(), '\n'), 1) << refusal;
+  std::set<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir / "out")) {
+    names.insert(entry.path().filename().string());
+  }
+  EXPECT_EQ(names, (std::set<std::string>{"frame_0000.png", "frame_0001.png", "frame_0002.png",
+                                          "report.json"}));
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().filename().string().find(".out.partial-"), std::string::npos)
+        << entry.path();
+  }
 }
 
 TEST(Animation, BadSpecs) {
