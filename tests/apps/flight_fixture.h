@@ -56,9 +56,13 @@ inline Eigen::Vector3f GroundColor(double a, double b) {
           static_cast<float>(0.5 + 0.25 * std::sin(0.3 * (a + b)))};
 }
 
-// World "up" and the two ground axes for each convention.
+// World "up" and the two ground axes for each convention; the whole scene
+// (ground, cameras) scaled by `scale` and moved by `offset` (stability at the
+// extremes: the same flight in micrometres or megametres, far from the origin).
 struct World {
   Eigen::Vector3d up, a, b;
+  double scale = 1;
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
 };
 inline World ZUp() {
   return {Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()};
@@ -67,14 +71,14 @@ inline World YUp() {
   return {Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitZ()};
 }
 
-// The ground (through the origin, normal `up`) seen by `ray`: colour, or none.
+// The ground (through world.offset, normal `up`) seen by `ray`: colour, or none.
 inline std::optional<Eigen::Vector3f> Trace(const World& world, const Eigen::Vector3d& origin,
                                             const Eigen::Vector3d& direction) {
   const double along = direction.dot(world.up);
   if (!(along < 0)) return std::nullopt;
-  const double t = -origin.dot(world.up) / along;
+  const double t = (world.offset - origin).dot(world.up) / along;
   if (!(t > 0)) return std::nullopt;
-  const Eigen::Vector3d p = origin + t * direction;
+  const Eigen::Vector3d p = (origin + t * direction - world.offset) / world.scale;
   return GroundColor(p.dot(world.a), p.dot(world.b));
 }
 
@@ -103,7 +107,8 @@ inline fs::path WriteFlight(const fs::path& dir, const World& world, const std::
     rotation.col(2) = -world.up;
     camera.world_from_cam = Eigen::Isometry3d::Identity();
     camera.world_from_cam.linear() = rotation;
-    camera.world_from_cam.translation() = xs[i] * world.a + kAltitude * world.up;
+    camera.world_from_cam.translation() =
+        world.offset + world.scale * (xs[i] * world.a + kAltitude * world.up);
     cv::Mat rgb(kHeight, kWidth, CV_32FC3);
     for (int y = 0; y < kHeight; ++y) {
       for (int x = 0; x < kWidth; ++x) {
