@@ -25,7 +25,8 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 cv::Mat ReadMatrixNode(const cv::FileStorage& storage, const char* name, const std::string& where) {
-  const cv::FileNode node = storage[name];
+  // The top level is a map (checked after opening); OpenCV asserts otherwise.
+  const cv::FileNode node = storage.root()[name];
   if (node.empty()) return {};
   // OpenCV allocates rows x cols before it reads the data, so a header claiming a
   // huge matrix is refused here: it may not claim more elements than data holds.
@@ -166,6 +167,11 @@ OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
                      ")");
   }
   if (!storage.isOpened()) throw InputError(file.string() + ": cannot open as OpenCV FileStorage");
+  if (!storage.root().isMap()) {
+    throw InputError(file.string() +
+                     ": expected named matrices (camera_matrix, ...) at the top level, not a " +
+                     (storage.root().isSeq() ? "sequence" : "single value"));
+  }
 
   OpenCvIntrinsics result;
   const cv::Mat k = ReadMatrixNode(storage, "camera_matrix", where);
@@ -202,7 +208,7 @@ OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
     for (int i = 0; i < std::min(n, 8); ++i) in.distortion.push_back(d.at<double>(i));
   }
   for (const char* name : {"image_width", "image_height"}) {
-    const cv::FileNode node = storage[name];
+    const cv::FileNode node = storage.root()[name];
     if (node.empty()) continue;
     if (!node.isInt()) throw InputError(where + name + ": expected an integer");
     const int value = static_cast<int>(node);

@@ -175,6 +175,13 @@ TEST(OpenCvYaml, BadIntrinsicsFiles) {
   EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "d.yml"); }), "d.yml: ");
   EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "absent.yml"); }),
                   "absent.yml: cannot open file");
+  // A top level that is not a map (OpenCV asserts on a name lookup there).
+  testing::WriteText(dir / "seq.yml", "%YAML:1.0\n- a\n- b\n");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "seq.yml"); }),
+                  "seq.yml: expected named matrices (camera_matrix, ...) at the top level, not a "
+                  "sequence");
+  testing::WriteText(dir / "seq.json", "[1, 2]");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "seq.json"); }), "seq.json: ");
 }
 
 TEST(OpenCvYaml, DeeplyNestedFilesAreRejectedBeforeOpenCvParsesThem) {
