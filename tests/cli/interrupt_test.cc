@@ -1,9 +1,11 @@
 // SIGINT / SIGTERM in the middle of a run: the process ends as killed by the
-// signal and leaves nothing behind (no temporaries, no partial folders).
+// signal and leaves nothing behind (no temporaries, no partial folders, earlier
+// outputs unchanged).
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <functional>
@@ -80,6 +82,76 @@ TEST_P(Interrupt, SynthIntoANewFolderLeavesNothing) {
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
   EXPECT_EQ(WTERMSIG(status), GetParam());
+  EXPECT_EQ(testing::Difference(before, testing::Snapshot(work)), "");
+}
+
+bool HasTemporaryIn(const fs::path& folder) {
+  std::error_code error;
+  for (const auto& entry : fs::directory_iterator(folder, error)) {
+    if (entry.path().filename().string().find(".tmp") != std::string::npos) return true;
+  }
+  return false;
+}
+
+// Runs `rayspace ARGS...` in `cwd` to its end: true if it exited with 0.
+bool RunToEnd(const fs::path& cwd, const std::vector<std::string>& args) {
+  const pid_t pid = Start(cwd, args);
+  int status = 0;
+  return pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) &&
+         WEXITSTATUS(status) == 0;
+}
+
+// In `work`: a 6-view synthetic flight (seq/) and a pushbroom strip over it of
+// `height` rows (strip.json).
+bool MakeStrip(const fs::path& work, int height) {
+  fs::create_directories(work);
+  return RunToEnd(work, {"synth", "flight", "--frames", "6", "--width", "160", "--height", "120",
+                         "-s", "1", "-q", "-o", "seq"}) &&
+         RunToEnd(work, {"layout", "strip", "seq/views.json", "-o", "strip.json", "--height",
+                         std::to_string(height), "-q"});
+}
+
+// A render interrupted while it writes its strips: the temporaries of the image
+// and of --layout-map go, an existing image of that name is kept as it was.
+TEST_P(Interrupt, RenderLeavesTheOutputsAsTheyWere) {
+  testing::TempDir dir;
+  const fs::path work = dir / "work";
+  // A tall strip: about a minute on one thread, so the signal comes mid-render.
+  ASSERT_TRUE(MakeStrip(work, 2000));
+  testing::WriteFile(work / "out.png", "an earlier image\n");
+  const auto before = testing::Snapshot(work);
+  const pid_t pid = Start(
+      work, {"render", "strip.json", "-o", "out.png", "--layout-map", "map.png", "-q", "-j", "1"});
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitFor(pid, [&] { return HasTemporaryIn(work); }))
+      << "the render ended before it wrote a strip";
+  ASSERT_EQ(kill(pid, GetParam()), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+  EXPECT_EQ(WTERMSIG(status), GetParam());
+  EXPECT_EQ(testing::Difference(before, testing::Snapshot(work)), "");
+}
+
+// A render that fails part-way (a view's PNG is cut short: its header reads,
+// its pixels do not, so the failure comes when the render first needs them):
+// exit 2 with one line naming the file, earlier outputs kept, nothing new.
+TEST(FailedRender, LeavesTheOutputsAsTheyWere) {
+  testing::TempDir dir;
+  const fs::path work = dir / "work";
+  ASSERT_TRUE(MakeStrip(work, 200));
+  const fs::path image = work / "seq/images/000002.png";
+  const std::string bytes = testing::ReadFile(image);
+  testing::WriteFile(image, bytes.substr(0, bytes.size() / 2));
+  testing::WriteFile(work / "out.png", "an earlier image\n");
+  testing::WriteFile(work / "map.png", "an earlier map\n");
+  const auto before = testing::Snapshot(work);
+  const testing::Run run =
+      testing::Rayspace(work, dir / "logs", "render strip.json -o out.png --layout-map map.png -q");
+  EXPECT_EQ(run.code, 2) << run.err;
+  EXPECT_EQ(run.err.rfind("rayspace: error: ", 0), 0u) << run.err;
+  EXPECT_NE(run.err.find("000002.png"), std::string::npos) << run.err;
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
   EXPECT_EQ(testing::Difference(before, testing::Snapshot(work)), "");
 }
 
