@@ -139,32 +139,15 @@ void CheckFileStorageNesting(const std::string& text, const fs::path& file) {
 
 }  // namespace
 
-OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
-  const std::string where = file.string() + ": ";
-  std::error_code error;
-  if (!fs::is_regular_file(file, error)) throw InputError(file.string() + ": cannot open file");
-  {
-    std::string extension = file.extension().string();
-    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    // OpenCV would decompress these itself, past the nesting check below.
-    if (extension == ".gz")
-      throw InputError(file.string() + ": compressed FileStorage files are not supported");
-    const auto size = fs::file_size(file, error);
-    if (error || static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
-      throw InputError(file.string() + ": cannot read, or larger than " +
-                       std::to_string(limits::kMaxTextFileBytes) + " bytes");
-    }
-    std::ifstream in(file, std::ios::binary);
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (!in && !in.eof()) throw InputError(file.string() + ": cannot read file");
-    CheckFileStorageNesting(text, file);
-  }
+namespace {
+
+// The intrinsics of a FileStorage file that passed the checks above.
+OpenCvIntrinsics ReadCheckedFileStorage(const fs::path& file, const std::string& where) {
   cv::FileStorage storage;
   try {
     storage.open(file.string(), cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
-    throw InputError(file.string() + ": not an OpenCV FileStorage file (" + FirstLine(e.what()) +
-                     ")");
+    throw InputError(where + "not an OpenCV FileStorage file (" + FirstLine(e.what()) + ")");
   }
   if (!storage.isOpened()) throw InputError(file.string() + ": cannot open as OpenCV FileStorage");
   if (!storage.root().isMap()) {
@@ -216,6 +199,41 @@ OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
     (std::string(name) == "image_width" ? result.width : result.height) = value;
   }
   return result;
+}
+
+}  // namespace
+
+OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
+  const std::string where = file.string() + ": ";
+  std::error_code error;
+  if (!fs::is_regular_file(file, error)) throw InputError(file.string() + ": cannot open file");
+  {
+    std::string extension = file.extension().string();
+    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    // OpenCV would decompress these itself, past the nesting check below.
+    if (extension == ".gz")
+      throw InputError(file.string() + ": compressed FileStorage files are not supported");
+    const auto size = fs::file_size(file, error);
+    if (error || static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
+      throw InputError(file.string() + ": cannot read, or larger than " +
+                       std::to_string(limits::kMaxTextFileBytes) + " bytes");
+    }
+    std::ifstream in(file, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in && !in.eof()) throw InputError(file.string() + ": cannot read file");
+    CheckFileStorageNesting(text, file);
+  }
+  // OpenCV's parser and accessors throw cv::Exception, and standard exceptions
+  // (std::length_error, std::bad_alloc, ...) too, on malformed input: all of them
+  // are input errors here.
+  try {
+    return ReadCheckedFileStorage(file, where);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(where + "not a readable OpenCV FileStorage file (" + FirstLine(e.what()) +
+                     ")");
+  }
 }
 
 void WriteOpenCvIntrinsics(const fs::path& file, const Camera& camera, const json& extra) {
