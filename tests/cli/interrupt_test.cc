@@ -93,6 +93,42 @@ bool HasTemporaryIn(const fs::path& folder) {
   return false;
 }
 
+// The demo, interrupted while it synthesizes its views into its staging folder
+// (out/demo.partial-PID): the folder goes, nothing is left.
+TEST_P(Interrupt, DemoLeavesNothing) {
+  testing::TempDir dir;
+  const fs::path work = dir / "work";
+  fs::create_directories(work);
+  testing::WriteFile(work / "keep.txt", "earlier\n");
+  const auto before = testing::Snapshot(work);
+  const pid_t pid =
+      Start(work, {"demo", "-o", "out/demo", "--width", "320", "--height", "240", "-q", "-j", "1"});
+  ASSERT_GT(pid, 0);
+  const bool started = WaitFor(pid, [&] {
+    std::error_code error;
+    for (const auto& entry : fs::directory_iterator(work / "out", error)) {
+      if (entry.path().filename().string().find(".partial-") != std::string::npos &&
+          HasFileUnder(entry.path())) {
+        return true;
+      }
+    }
+    return false;
+  });
+  ASSERT_TRUE(started) << "the demo ended before it wrote anything";
+  ASSERT_EQ(kill(pid, GetParam()), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+  EXPECT_EQ(WTERMSIG(status), GetParam());
+  // The demo made out/ for its folder; it may stay (empty), nothing else.
+  std::error_code error;
+  if (fs::is_directory(work / "out", error)) {
+    EXPECT_TRUE(fs::is_empty(work / "out"));
+  }
+  fs::remove(work / "out", error);
+  EXPECT_EQ(testing::Difference(before, testing::Snapshot(work)), "");
+}
+
 // Runs `rayspace ARGS...` in `cwd` to its end: true if it exited with 0.
 bool RunToEnd(const fs::path& cwd, const std::vector<std::string>& args) {
   const pid_t pid = Start(cwd, args);
