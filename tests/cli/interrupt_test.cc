@@ -62,6 +62,18 @@ bool HasFileUnder(const fs::path& folder) {
   return false;
 }
 
+// Sends `signal` to `pid` once `ready` holds, and expects the process to end
+// killed by that signal.
+void InterruptWhen(pid_t pid, const std::function<bool()>& ready, int signal) {
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(WaitFor(pid, ready)) << "the run ended before it was interrupted";
+  ASSERT_EQ(kill(pid, signal), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+  EXPECT_EQ(WTERMSIG(status), signal);
+}
+
 class Interrupt : public ::testing::TestWithParam<int> {};
 
 TEST_P(Interrupt, SynthIntoANewFolderLeavesNothing) {
@@ -72,16 +84,10 @@ TEST_P(Interrupt, SynthIntoANewFolderLeavesNothing) {
   const auto before = testing::Snapshot(work);
   const pid_t pid = Start(work, {"synth", "flight", "--frames", "400", "--width", "160", "--height",
                                  "120", "-s", "1", "-q", "-j", "1", "-o", "out/seq"});
-  ASSERT_GT(pid, 0);
   // Interrupt once the run has written its first image (and so holds temporaries
   // and a folder of its own).
-  const bool started = WaitFor(pid, [&] { return HasFileUnder(work / "out/seq/images"); });
-  ASSERT_TRUE(started) << "the run ended before it wrote anything";
-  ASSERT_EQ(kill(pid, GetParam()), 0);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
-  EXPECT_EQ(WTERMSIG(status), GetParam());
+  ASSERT_NO_FATAL_FAILURE(InterruptWhen(
+      pid, [&] { return HasFileUnder(work / "out/seq/images"); }, GetParam()));
   EXPECT_EQ(testing::Difference(before, testing::Snapshot(work)), "");
 }
 
@@ -103,23 +109,19 @@ TEST_P(Interrupt, DemoLeavesNothing) {
   const auto before = testing::Snapshot(work);
   const pid_t pid =
       Start(work, {"demo", "-o", "out/demo", "--width", "320", "--height", "240", "-q", "-j", "1"});
-  ASSERT_GT(pid, 0);
-  const bool started = WaitFor(pid, [&] {
-    std::error_code error;
-    for (const auto& entry : fs::directory_iterator(work / "out", error)) {
-      if (entry.path().filename().string().find(".partial-") != std::string::npos &&
-          HasFileUnder(entry.path())) {
-        return true;
-      }
-    }
-    return false;
-  });
-  ASSERT_TRUE(started) << "the demo ended before it wrote anything";
-  ASSERT_EQ(kill(pid, GetParam()), 0);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
-  EXPECT_EQ(WTERMSIG(status), GetParam());
+  ASSERT_NO_FATAL_FAILURE(InterruptWhen(
+      pid,
+      [&] {
+        std::error_code error;
+        for (const auto& entry : fs::directory_iterator(work / "out", error)) {
+          if (entry.path().filename().string().find(".partial-") != std::string::npos &&
+              HasFileUnder(entry.path())) {
+            return true;
+          }
+        }
+        return false;
+      },
+      GetParam()));
   // The demo made out/ for its folder; it may stay (empty), nothing else.
   std::error_code error;
   if (fs::is_directory(work / "out", error)) {
@@ -158,14 +160,8 @@ TEST_P(Interrupt, RenderLeavesTheOutputsAsTheyWere) {
   const auto before = testing::Snapshot(work);
   const pid_t pid = Start(
       work, {"render", "strip.json", "-o", "out.png", "--layout-map", "map.png", "-q", "-j", "1"});
-  ASSERT_GT(pid, 0);
-  ASSERT_TRUE(WaitFor(pid, [&] { return HasTemporaryIn(work); }))
-      << "the render ended before it wrote a strip";
-  ASSERT_EQ(kill(pid, GetParam()), 0);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
-  EXPECT_EQ(WTERMSIG(status), GetParam());
+  ASSERT_NO_FATAL_FAILURE(InterruptWhen(
+      pid, [&] { return HasTemporaryIn(work); }, GetParam()));
   EXPECT_EQ(testing::Difference(before, testing::Snapshot(work)), "");
 }
 
