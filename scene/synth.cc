@@ -1,6 +1,7 @@
 // Synthetic sequences (synth.h).
 #include "scene/synth.h"
 
+#include <functional>
 #include <string>
 #include <system_error>
 
@@ -76,32 +77,40 @@ calib::Sequence WriteSyntheticSequence(const RadianceSource& source,
   return sequence;
 }
 
+namespace {
+
+// What a flight and a turntable share: every check before the (slow) scene build
+// and before any output, then the scene, its metadata in `sequence`, the images.
+calib::Sequence Synthesize(const std::string& scene_name, uint64_t seed,
+                           const SynthOutputOptions& output,
+                           const std::function<std::vector<calib::Camera>()>& make_cameras,
+                           calib::Sequence sequence) {
+  CheckSupersampling(output.supersampling);
+  io::CheckOutputDirectory(output.directory, io::ExistingOutput::kMustBeEmpty, output.force,
+                           "--force");
+  const std::vector<calib::Camera> cameras = make_cameras();
+  const std::unique_ptr<Scene> scene = LoadSceneByName(scene_name, seed);
+  sequence.metadata = BaseMetadata(scene_name, seed, output.supersampling, *scene);
+  return WriteSyntheticSequence(*scene, cameras, std::move(sequence), output);
+}
+
+}  // namespace
+
 calib::Sequence SynthesizeFlight(const FlightSynthOptions& options) {
-  // Validate everything before the (slow) scene build and before any output.
-  CheckSupersampling(options.output.supersampling);
-  io::CheckOutputDirectory(options.output.directory, io::ExistingOutput::kMustBeEmpty,
-                           options.output.force, "--force");
-  const std::vector<calib::Camera> cameras = calib::GenerateFlightPath(options.path);
-  const std::unique_ptr<Scene> scene = LoadSceneByName(options.scene, options.seed);
   calib::Sequence sequence;
   sequence.kind = calib::SequenceKind::kFlightPath;
-  sequence.metadata =
-      BaseMetadata(options.scene, options.seed, options.output.supersampling, *scene);
-  return WriteSyntheticSequence(*scene, cameras, std::move(sequence), options.output);
+  return Synthesize(
+      options.scene, options.seed, options.output,
+      [&] { return calib::GenerateFlightPath(options.path); }, std::move(sequence));
 }
 
 calib::Sequence SynthesizeTurntable(const TurntableSynthOptions& options) {
-  CheckSupersampling(options.output.supersampling);
-  io::CheckOutputDirectory(options.output.directory, io::ExistingOutput::kMustBeEmpty,
-                           options.output.force, "--force");
-  const std::vector<calib::Camera> cameras = calib::GenerateTurntable(options.path);
-  const std::unique_ptr<Scene> scene = LoadSceneByName(options.scene, options.seed);
   calib::Sequence sequence;
   sequence.kind = calib::SequenceKind::kTurntable;
   sequence.turntable = calib::Turntable{options.path.center, options.path.axis.normalized()};
-  sequence.metadata =
-      BaseMetadata(options.scene, options.seed, options.output.supersampling, *scene);
-  return WriteSyntheticSequence(*scene, cameras, std::move(sequence), options.output);
+  return Synthesize(
+      options.scene, options.seed, options.output,
+      [&] { return calib::GenerateTurntable(options.path); }, std::move(sequence));
 }
 
 }  // namespace rayspace::scene
