@@ -13,6 +13,7 @@
 #include "calib/sequence.h"
 #include "calib/show.h"
 #include "cli/command.h"
+#include "cli/image_options.h"
 #include "cli/library.h"
 
 namespace rayspace::cli {
@@ -28,15 +29,6 @@ Eigen::Vector2d Vec2(const std::vector<double>& v, const char* option) {
 Eigen::Vector3d Vec3(const std::vector<double>& v, const char* option) {
   if (v.size() != 3) throw InputError(std::string(option) + ": expected X,Y,Z");
   return {v[0], v[1], v[2]};
-}
-
-void AddImageOptions(CLI::App& app, calib::ImageOptions& image) {
-  app.add_option("--width", image.width, "Image width [px]")->capture_default_str();
-  app.add_option("--height", image.height, "Image height [px]")->capture_default_str();
-  app.add_option("--focal", image.focal_px, "Focal length [px] (0 = from --fov)")
-      ->capture_default_str();
-  app.add_option("--fov", image.horizontal_fov_deg, "Horizontal field of view [deg]")
-      ->capture_default_str();
 }
 
 void AddPathCommands(CLI::App& calib) {

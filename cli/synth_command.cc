@@ -4,6 +4,7 @@
 
 #include "base/error.h"
 #include "cli/command.h"
+#include "cli/image_options.h"
 #include "cli/library.h"
 #include "scene/synth.h"
 
@@ -22,15 +23,6 @@ void AddOutputOptions(CLI::App& app, scene::SynthOutputOptions& output, uint64_t
   app.add_option("-s,--supersampling", output.supersampling, "Samples per pixel per axis (1-16)")
       ->capture_default_str();
   app.add_flag("--force", output.force, "Write into a non-empty output directory");
-}
-
-void AddImageOptions(CLI::App& app, calib::ImageOptions& image) {
-  app.add_option("--width", image.width, "Image width (px)")->capture_default_str();
-  app.add_option("--height", image.height, "Image height (px)")->capture_default_str();
-  app.add_option("--focal", image.focal_px, "Focal length (px); > 0 overrides --fov")
-      ->capture_default_str();
-  app.add_option("--fov", image.horizontal_fov_deg, "Horizontal field of view (deg)")
-      ->capture_default_str();
 }
 
 Eigen::Vector2d Vec2(const std::vector<double>& v) { return {v[0], v[1]}; }
