@@ -857,7 +857,7 @@ nlohmann::json MergeAnimationParts(const AnimationJob& job) {
   nlohmann::json frames_list = nlohmann::json::array();
   int64_t violations_total = 0;
   size_t meshes_built = 0;
-  int64_t plane_fallback_rays = 0, unseen_rays = 0;
+  int64_t plane_fallback_rays = 0, infinity_rays = 0, unseen_rays = 0;
   double prepare_s = 0, mesh_s = 0, render_s = 0;
   std::vector<std::filesystem::path> frame_files;
   for (const auto& [k, record] : by_index) {
@@ -881,6 +881,7 @@ nlohmann::json MergeAnimationParts(const AnimationJob& job) {
     meshes_built += record->json.value("meshes_built", size_t{0});
     const nlohmann::json proxy = record->json.value("proxy", nlohmann::json::object());
     plane_fallback_rays += proxy.value("plane_fallback_rays", int64_t{0});
+    infinity_rays += proxy.value("infinity_rays", int64_t{0});
     unseen_rays += proxy.value("unseen_rays", int64_t{0});
     const nlohmann::json timings = record->json.value("timings", nlohmann::json::object());
     prepare_s += timings.value("prepare_s", 0.0);
@@ -896,6 +897,7 @@ nlohmann::json MergeAnimationParts(const AnimationJob& job) {
   report["meshes_built"] = meshes_built;
   report["violations_total"] = violations_total;
   report["proxy"]["plane_fallback_rays"] = plane_fallback_rays;
+  report["proxy"]["infinity_rays"] = infinity_rays;
   report["proxy"]["unseen_rays"] = unseen_rays;
 
   // Video and sheet staged as a whole run stages them (inside the folder: beside

@@ -365,6 +365,7 @@ DemoResult RunDemo(const DemoOptions& options) {
   report["light_field"] = {{"views_per_ray", options.views_per_ray},
                            {"proxy", estimated ? "estimated depth maps" : "depth_maps"},
                            {"plane_fallback_rays", depth_stats.plane_fallbacks},
+                           {"infinity_rays", depth_stats.infinity_rays},
                            {"peak_resident_bytes", depth_stats.peak_resident_bytes},
                            {"block_loads", depth_stats.loads}};
   report["render_stats"] = {{"copy_pixels", panorama.stats.copy_pixels},

@@ -113,8 +113,9 @@ struct NeocubistOptions {
   std::string base_view;  // view id of the base; empty = the sequence's first view
   std::vector<NeocubistRegion> regions;
   double blend_px = 16;
-  // Uncovered and unseen pixels (sky rays in a blend band) take the colour of the
-  // base view's top-left pixel, its background; false: transparent.
+  // Uncovered and unseen pixels (sky rays in a blend band that no view saw as
+  // background at infinity) take the colour of the base view's top-left pixel, its
+  // background; false: transparent.
   bool background_from_base = true;
   int cell_px = 8;
   int views_per_ray = 2;

@@ -91,10 +91,13 @@ ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& 
 nlohmann::json RadianceReport(const ResolvedRadiance& radiance,
                               const lightfield::LightFieldStats& stats) {
   const bool depth_maps = radiance.options.proxy == lightfield::DepthProxy::kDepthMaps;
-  nlohmann::json report = {
-      {"used", depth_maps ? "depth_maps" : "plane"},  {"reason", radiance.reason},
-      {"estimated_depth", radiance.estimated_depth},  {"plane", radiance.plane},
-      {"plane_fallback_rays", stats.plane_fallbacks}, {"unseen_rays", stats.unseen_rays}};
+  nlohmann::json report = {{"used", depth_maps ? "depth_maps" : "plane"},
+                           {"reason", radiance.reason},
+                           {"estimated_depth", radiance.estimated_depth},
+                           {"plane", radiance.plane},
+                           {"plane_fallback_rays", stats.plane_fallbacks},
+                           {"infinity_rays", stats.infinity_rays},
+                           {"unseen_rays", stats.unseen_rays}};
   return report;
 }
 

@@ -11,7 +11,8 @@
 //  - Depth maps estimated from the images (the views carry confidence maps, as
 //    `rayspace depth` writes them) are incomplete where stereo failed: there the
 //    plane answers (LightFieldOptions::plane_fallback). Exact depth maps (from
-//    `rayspace synth`) have no fallback: a ray no depth map answers sees nothing.
+//    `rayspace synth`) have no plane fallback: a ray no depth map answers meets no
+//    surface and sees the views' background at infinity (light_field.h, step 4).
 //  - plane: the layout's (radiance.plane or plane_z), else the sequence's dominant
 //    surface (calib::EstimateDominantPlane: depth maps, else the cameras). The
 //    resolved plane is written back into the layout so that the mesh frame's
@@ -51,7 +52,7 @@ ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& 
                                  size_t cache_bytes);
 
 // {"used": "depth_maps"|"plane", "reason", "estimated_depth", "plane",
-//  "plane_fallback_rays", "unseen_rays"} after a render (the warnings go to the
+//  "plane_fallback_rays", "infinity_rays", "unseen_rays"} after a render (the warnings go to the
 // summary's top-level "warnings").
 nlohmann::json RadianceReport(const ResolvedRadiance& radiance,
                               const lightfield::LightFieldStats& stats);

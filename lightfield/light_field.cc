@@ -99,6 +99,22 @@ inline float SurfaceDepth(const Block& b, double x, double y) {
   return nearest > 0 ? nearest : std::numeric_limits<float>::infinity();
 }
 
+// True if the depth map has no surface (0) at the four pixels that bilinear
+// sampling at (x, y) reads (BilinearRgb8's clamped taps) and at the pixels next
+// to them: a 4 x 4 window, clipped to the image.
+inline bool NothingAround(const Block& b, double x, double y) {
+  const double xc = std::clamp(x, 0.0, static_cast<double>(b.width - 1));
+  const double yc = std::clamp(y, 0.0, static_cast<double>(b.height - 1));
+  const int x0 = std::min(static_cast<int>(xc), std::max(b.width - 2, 0));
+  const int y0 = std::min(static_cast<int>(yc), std::max(b.height - 2, 0));
+  for (int yy = std::max(y0 - 1, 0); yy <= std::min(y0 + 2, b.height - 1); ++yy) {
+    for (int xx = std::max(x0 - 1, 0); xx <= std::min(x0 + 2, b.width - 1); ++xx) {
+      if (b.depth[static_cast<size_t>(yy) * b.width + xx] != 0) return false;
+    }
+  }
+  return true;
+}
+
 // Per-call set of pinned blocks (few views per coherent batch: linear search).
 struct Pinned {
   std::vector<std::pair<int, BlockPtr>> blocks;
@@ -168,16 +184,35 @@ struct LightField::Impl {
     double t = 0;           // ray parameter of the scene point
     Eigen::Vector2d pixel;  // in the view
   };
-  // Returns true if the depth-map proxy found no surface and the plane answered
-  // instead (options.plane_fallback).
-  bool Select(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& chosen,
-              std::vector<double>& weights) const;
+  // What answered a ray that the depth-map proxy found no surface for.
+  enum class Fallback { kNone, kPlane, kInfinity };
+  // kPlane: the plane answered (options.plane_fallback); kInfinity: the views'
+  // background at infinity (RankAtInfinity).
+  Fallback Select(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& chosen,
+                  std::vector<double>& weights) const;
   // The candidates that see the ray's intersection with the plane, into `ranked`.
   void RankOnPlane(const glc::Ray& ray, std::span<const int> candidates,
                    std::vector<Candidate>& ranked) const;
-  // Adds a batch's plane fallbacks and its samples that no view sees to the totals.
-  void CountBatch(std::span<const scene::RaySample> out, int64_t fallbacks) const;
-  mutable std::atomic<int64_t> plane_fallbacks{0}, unseen_rays{0};
+  // kDepthMaps, a ray that meets no surface: the views that saw nothing where the
+  // point at infinity in the ray's direction projects, into `ranked` (see the
+  // file comment of light_field.h, step 4).
+  void RankAtInfinity(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& ranked) const;
+  // The views whose depth maps are exact (no confidence map: 0 = no surface,
+  // calib/sequence.h), ascending, and the sequence's scale (RMS distance of the
+  // view centres from their mean; 1 if that is 0), RankAtInfinity's length unit.
+  std::vector<int> exact_depth_views;
+  double view_spread = 1;
+  // Per batch: the rays the plane answered and those answered at infinity.
+  struct FallbackCounts {
+    int64_t plane = 0, infinity = 0;
+    void Add(Fallback fallback) {
+      plane += fallback == Fallback::kPlane ? 1 : 0;
+      infinity += fallback == Fallback::kInfinity ? 1 : 0;
+    }
+  };
+  // Adds a batch's fallbacks and its samples that no view sees to the totals.
+  void CountBatch(std::span<const scene::RaySample> out, const FallbackCounts& counts) const;
+  mutable std::atomic<int64_t> plane_fallbacks{0}, infinity_rays{0}, unseen_rays{0};
   // Select's last step: the k best of `ranked` (partially sorted in place) and
   // their ULR weights.
   void Weigh(std::vector<Candidate>& ranked, std::vector<Candidate>& chosen,
@@ -517,22 +552,25 @@ void LightField::Impl::RankOnPlane(const glc::Ray& ray, std::span<const int> can
   }
 }
 
-void LightField::Impl::CountBatch(std::span<const scene::RaySample> out, int64_t fallbacks) const {
+void LightField::Impl::CountBatch(std::span<const scene::RaySample> out,
+                                  const FallbackCounts& counts) const {
   const auto unseen =
       std::count_if(out.begin(), out.end(), [](const scene::RaySample& s) { return s.alpha == 0; });
   if (unseen > 0) unseen_rays += unseen;
-  if (fallbacks > 0) plane_fallbacks += fallbacks;
+  if (counts.plane > 0) plane_fallbacks += counts.plane;
+  if (counts.infinity > 0) infinity_rays += counts.infinity;
 }
 
-bool LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& chosen,
-                              std::vector<double>& weights) const {
+LightField::Impl::Fallback LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned,
+                                                    std::vector<Candidate>& chosen,
+                                                    std::vector<double>& weights) const {
   chosen.clear();
   weights.clear();
   const int k = options.views;
   const std::span<const int> scratch = Candidates(ray);
   const Eigen::Vector3d d = ray.direction;
-  if (!(d.squaredNorm() > 0) || !d.allFinite() || !ray.origin.allFinite()) return false;
-  bool fell_back = false;
+  if (!(d.squaredNorm() > 0) || !d.allFinite() || !ray.origin.allFinite()) return Fallback::kNone;
+  Fallback fallback = Fallback::kNone;
 
   // Small (the candidates of one grid cell); reused from ray to ray of a thread
   // (an allocation per ray cost more than the plane proxy's projection).
@@ -588,11 +626,63 @@ bool LightField::Impl::Select(const glc::Ray& ray, Pinned& pinned, std::vector<C
     });
     if (ranked.empty() && options.plane_fallback) {
       RankOnPlane(ray, scratch, ranked);
-      fell_back = !ranked.empty();
+      if (!ranked.empty()) fallback = Fallback::kPlane;
+    }
+    if (ranked.empty()) {
+      RankAtInfinity(ray, pinned, ranked);
+      if (!ranked.empty()) fallback = Fallback::kInfinity;
     }
   }
   Weigh(ranked, chosen, weights);
-  return fell_back;
+  return fallback;
+}
+
+// A ray that meets no surface sees what lies at infinity in its direction d. In
+// view v that point is at the pixel K R_v d (camera-frame z > 0, inside the
+// image), and the view's colour there is a sample of it only if the view itself
+// saw nothing there: its exact depth map is 0 (no surface) over the bilinear
+// footprint and one pixel around it (the sources are supersampled and their depth
+// comes from the pixel-centre ray, so a pixel next to a surface may hold part of
+// its colour). Estimated maps are left out: their 0 is "unknown", not "nothing".
+// Ranking: every view sees a point at infinity along d itself, so the ULR angle
+// is 0 for all of them; at a reference point X far along the ray it is
+// delta_v / |X - C_v| -> delta_v / |X|, with delta_v the distance of the view's
+// centre from the ray's line (the view nearest the line sees the least parallax
+// of whatever is nearer than infinity). So views rank by delta_v (ties: lower
+// index), the first valid k + 1 of at most kMaxInfinityViews tried are kept, and
+// Weigh gets delta_v / view_spread as the angle: the ULR weights' ratios do not
+// depend on the length unit, which only puts delta on the scale of Weigh's
+// angle floor and margin. t = 0: no finite scene point.
+void LightField::Impl::RankAtInfinity(const glc::Ray& ray, Pinned& pinned,
+                                      std::vector<Candidate>& ranked) const {
+  if (exact_depth_views.empty()) return;
+  const Eigen::Vector3d d = ray.direction.normalized();
+  struct Seen {
+    double offset;
+    int view;
+    Eigen::Vector2d pixel;
+  };
+  thread_local std::vector<Seen> order;  // reused from ray to ray, like Select's
+  order.clear();
+  for (int v : exact_depth_views) {
+    const ViewGeometry& g = geometry[v];
+    const Eigen::Vector3d direction_in_cam = g.cam_from_world * d;
+    if (!(direction_in_cam.z() > 0)) continue;
+    const Eigen::Vector2d px = CamToPixel(g, direction_in_cam);
+    if (!InsideImage(g, px)) continue;
+    order.push_back({(g.center - ray.origin).cross(d).norm(), v, px});
+  }
+  std::sort(order.begin(), order.end(), [](const Seen& a, const Seen& b) {
+    return a.offset < b.offset || (a.offset == b.offset && a.view < b.view);
+  });
+  // As many views as the depth intersection tries at most.
+  constexpr size_t kMaxInfinityViews = 16;
+  const size_t wanted = static_cast<size_t>(options.views) + 1;
+  for (size_t i = 0; i < order.size() && i < kMaxInfinityViews && ranked.size() < wanted; ++i) {
+    const Seen& seen = order[i];
+    if (!NothingAround(Get(pinned, 2 * seen.view + 1), seen.pixel.x(), seen.pixel.y())) continue;
+    ranked.push_back({seen.view, seen.offset / view_spread, 0.0, seen.pixel});
+  }
 }
 
 void LightField::Impl::Weigh(std::vector<Candidate>& ranked, std::vector<Candidate>& chosen,
@@ -678,6 +768,18 @@ LightField::LightField(const calib::Sequence& sequence, const LightFieldOptions&
   for (size_t i = 0; i < 2 * sequence.views.size(); ++i) {
     impl_->load_mutex.push_back(std::make_unique<std::mutex>());
   }
+  if (options.proxy == DepthProxy::kDepthMaps) {
+    for (size_t i = 0; i < sequence.views.size(); ++i) {
+      if (!sequence.views[i].confidence) impl_->exact_depth_views.push_back(static_cast<int>(i));
+    }
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const ViewGeometry& g : impl_->geometry) mean += g.center;
+  mean /= static_cast<double>(impl_->geometry.size());
+  double spread = 0;
+  for (const ViewGeometry& g : impl_->geometry) spread += (g.center - mean).squaredNorm();
+  spread = std::sqrt(spread / static_cast<double>(impl_->geometry.size()));
+  impl_->view_spread = spread > 0 && std::isfinite(spread) ? spread : 1.0;
   impl_->BuildFootprints();
 }
 
@@ -688,9 +790,9 @@ void LightField::Sample(std::span<const glc::Ray> rays, std::span<scene::RaySamp
   Pinned pinned;
   std::vector<Impl::Candidate> chosen;
   std::vector<double> weights;
-  int64_t fallbacks = 0;
+  Impl::FallbackCounts fallbacks;
   for (size_t r = 0; r < rays.size(); ++r) {
-    fallbacks += impl_->Select(rays[r], pinned, chosen, weights) ? 1 : 0;
+    fallbacks.Add(impl_->Select(rays[r], pinned, chosen, weights));
     out[r] = impl_->Blend(pinned, chosen, weights);
   }
   impl_->CountBatch(out, fallbacks);
@@ -709,7 +811,7 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
   plan_triangle.clear();
   impl_->VertexCache().clear();
   size_t offset = 0;
-  int64_t fallbacks = 0;
+  Impl::FallbackCounts fallbacks;
   for (size_t first = 0, last; first < spans.size(); first = last) {
     // A segment: spans that continue one another along one sub-row.
     size_t count = spans[first].count;
@@ -776,7 +878,7 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
       }
     }
     for (size_t i = 0; i < count; ++i) {
-      fallbacks += impl_->Select(segment.rays[i], pinned, chosen, weights) ? 1 : 0;
+      fallbacks.Add(impl_->Select(segment.rays[i], pinned, chosen, weights));
       segment_out[i] = impl_->Blend(pinned, chosen, weights);
     }
   }
@@ -1343,6 +1445,7 @@ LightFieldStats LightField::Stats() const {
           impl_->loads,
           impl_->hits,
           impl_->plane_fallbacks.load(),
+          impl_->infinity_rays.load(),
           impl_->unseen_rays.load()};
 }
 

@@ -33,9 +33,23 @@
 //     1.5 theta_k + 1e-4 if there is none), normalised to sum 1. The colour is
 //     sum w_i * bilinear(image_i, project_i(P)). k = 1 gives the single best
 //     view (weight 1). With depth maps the per-view P_i is used for projection.
-//  4. No view sees the ray (no candidate projects P inside its image, or every
-//     depth intersection is invalid): alpha 0, rgb 0, depth 0. Otherwise alpha
-//     1 and depth = t of P (hit = o + t d).
+//  4. kDepthMaps, a ray that meets no surface in any view's depth map: with
+//     plane_fallback, the plane proxy's answer (step 2, kPlane). If that finds
+//     nothing too (or the fallback is off), the ray sees what lies at infinity
+//     in its direction: in view v the pixel K R_v d (camera-frame z > 0, inside
+//     the image), a valid sample of the view only if its depth map says "no
+//     surface" there (0 over the bilinear footprint and one pixel around it) —
+//     the view itself saw background there. Only exact depth maps take part: a
+//     view with a confidence map (estimated depth, `rayspace depth`) writes 0
+//     for "unknown", not for "nothing" (calib/sequence.h). Views rank by the
+//     distance of their centre from the ray's line (the limit of the ULR angle
+//     at a reference point far along the ray, see RankAtInfinity), the first
+//     k + 1 valid of the 16 nearest are weighed as in step 3 with that distance
+//     over the sequence's spread as the angle; depth (t) 0.
+//  5. No view sees the ray (no candidate projects P inside its image, every
+//     depth intersection is invalid and no view saw background at infinity):
+//     alpha 0, rgb 0, depth 0. Otherwise alpha 1 and depth = t of P (hit =
+//     o + t d; 0 for a ray answered at infinity).
 //
 // Image memory. Each source image is decoded whole, once per residency, by its
 // own OpenImageIO ImageInput (io::ReadImage; no ImageCache object is shared
@@ -44,7 +58,8 @@
 // at most `cache_bytes` (a block in use by a running Sample call is pinned, so
 // memory may exceed the budget by the blocks one batch needs at once: the colour
 // blocks of the views it blends and, with depth maps, the depth blocks of the
-// views it intersects, at most k + 16 per concurrent batch; a decode's staging
+// views it intersects or checks at infinity (step 4), at most k + 16 per ray of
+// a coherent batch, which shares most of them; a decode's staging
 // Mat is freed as soon as it is copied). Untiled JPEG/PNG sources cannot be read
 // partially without decoding from the top, so a tile cache would thrash; whole
 // blocks are resampled in a tight loop (no per-sample TextureSystem lookups).
@@ -82,7 +97,9 @@ struct LightFieldOptions {
   // kDepthMaps: a ray that no view's depth map answers (unknown pixels of
   // estimated, incomplete depth maps) is intersected with the plane instead of
   // coming out transparent. Off for exact depth maps: there, no answer means
-  // the ray sees nothing (sky).
+  // the ray meets no surface, and the views' background at infinity answers it
+  // (step 4 of the file comment; whatever the option, only from views without a
+  // confidence map, and only where the plane found nothing).
   bool plane_fallback = false;
   size_t cache_bytes = size_t{512} << 20;  // LRU budget for decoded images (> 0)
 };
@@ -93,6 +110,7 @@ struct LightFieldStats {
   int64_t loads = 0;               // blocks decoded (misses)
   int64_t hits = 0;                // block requests served from the LRU
   int64_t plane_fallbacks = 0;     // kDepthMaps rays answered by the plane (plane_fallback)
+  int64_t infinity_rays = 0;       // kDepthMaps rays that meet no surface, answered at infinity
   int64_t unseen_rays = 0;         // rays that no view sees (alpha 0)
 };
 
@@ -136,8 +154,8 @@ class LightField : public scene::RadianceSource,
   struct ViewWeight {
     int view = -1;
     double weight = 0;
-    double angle_rad = 0;
-    double t = 0;                                     // ray parameter of the scene point
+    double angle_rad = 0;  // ULR angle (at infinity: line distance over the views' spread)
+    double t = 0;          // ray parameter of the scene point; 0: the point at infinity (step 4)
     Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // where the view is sampled
   };
   std::vector<ViewWeight> SelectViews(const glc::Ray& ray) const;

@@ -17,7 +17,9 @@ namespace rayspace::scene {
 //  rgb   : display values in [0,1] (not linear radiance; no tone mapping needed).
 //  alpha : 1 = the ray hit a surface (or the source covers it), 0 = miss.
 //  depth : ray parameter t of the hit, hit = origin + t * direction (so it is in
-//          metres only if the direction is unit); 0 on a miss.
+//          metres only if the direction is unit); 0 on a miss, and for a ray that
+//          sees only what lies at infinity (LightField's answer from the views'
+//          background: alpha 1, no finite point).
 struct RaySample {
   Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
   float alpha = 0;

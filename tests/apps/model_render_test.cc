@@ -167,26 +167,44 @@ TEST(ModelRender, CameraFragmentEqualsThePinholeRenderOfTheScene) {
 }
 
 struct Comparison {
-  double psnr_db = 0;  // over the pixels both images cover fully (alpha 1)
-  double agree = 0;    // those pixels over the pixels either covers fully
+  double psnr_db = 0;  // over the pixels where both images see the object
+  double agree = 0;    // those pixels over the pixels where either does
   int64_t both = 0;
 };
 
-// PSNR of two premultiplied RGBA renders, after a Gaussian low-pass of
-// `sigma_px` on both (0: none), over the pixels whose alpha is 1 in both.
-Comparison Compare(const cv::Mat& a_in, const cv::Mat& b_in, double sigma_px) {
-  cv::Mat a = a_in, b = b_in;
-  if (sigma_px > 0) {
-    cv::GaussianBlur(a_in, a, cv::Size(0, 0), sigma_px);
-    cv::GaussianBlur(b_in, b, cv::Size(0, 0), sigma_px);
-  }
+// PSNR of two premultiplied RGBA renders over the background colour `sky`,
+// after a Gaussian low-pass of `sigma_px` on both (0: none), over the pixels
+// where both see the object: a colour other than the background (the ray tracer
+// leaves the background transparent; the light field answers it with the views'
+// own background, opaque). 0.01: the views' sky is that colour in 8 bits (within
+// 0.002); the teapot's shades are farther from it.
+Comparison Compare(const cv::Mat& a_in, const cv::Mat& b_in, double sigma_px,
+                   const Eigen::Vector3f& sky) {
+  const auto over_sky = [&](const cv::Mat& in) {
+    cv::Mat out = in.clone();
+    for (int y = 0; y < out.rows; ++y) {
+      for (int x = 0; x < out.cols; ++x) {
+        cv::Vec4f& p = out.at<cv::Vec4f>(y, x);
+        for (int c = 0; c < 3; ++c) p[c] += (1 - p[3]) * sky[c];
+        p[3] = 1;
+      }
+    }
+    if (sigma_px > 0) cv::GaussianBlur(out, out, cv::Size(0, 0), sigma_px);
+    return out;
+  };
+  const cv::Mat a = over_sky(a_in), b = over_sky(b_in);
   Comparison result;
   int64_t either = 0;
   double squared = 0;
   for (int y = 0; y < a.rows; ++y) {
     for (int x = 0; x < a.cols; ++x) {
       const cv::Vec4f p = a.at<cv::Vec4f>(y, x), q = b.at<cv::Vec4f>(y, x);
-      const bool seen_a = p[3] > 0.99f, seen_b = q[3] > 0.99f;
+      const auto object = [&](const cv::Vec4f& v) {
+        const float off_sky =
+            std::max({std::abs(v[0] - sky[0]), std::abs(v[1] - sky[1]), std::abs(v[2] - sky[2])});
+        return off_sky > 0.01f;
+      };
+      const bool seen_a = object(p), seen_b = object(q);
       if (seen_a || seen_b) ++either;
       if (!(seen_a && seen_b)) continue;
       ++result.both;
@@ -250,23 +268,24 @@ TEST(ModelRender, ModelAndLightFieldOfItDifferOnlyByResampling) {
   // the model is point sampled 2x2 per pixel. The fine checker and glyph textures
   // sit near the sampling limit, where those filters differ most; after the same
   // Gaussian low-pass (sigma 1 px) on both images that part is gone.
-  const Comparison raw = Compare(a, b, 0), smooth = Compare(a, b, 1.0);
-  const Comparison wrong = Compare(turned, b, 0), wrong_smooth = Compare(turned, b, 1.0);
+  const Eigen::Vector3f sky = scene::MakeBuiltinScene("teapot", 1)->description().sky_rgb;
+  const Comparison raw = Compare(a, b, 0, sky), smooth = Compare(a, b, 1.0, sky);
+  const Comparison wrong = Compare(turned, b, 0, sky), wrong_smooth = Compare(turned, b, 1.0, sky);
   ASSERT_GT(raw.both, static_cast<int64_t>(a.total() / 8)) << "the fragments should see the teapot";
   std::cout << "model vs light field: PSNR " << raw.psnr_db << " dB (low-passed " << smooth.psnr_db
             << " dB) over " << raw.both << " pixels, coverage agreement " << raw.agree
             << "; cameras turned by 1 degree: " << wrong.psnr_db << " dB (low-passed "
             << wrong_smooth.psnr_db << " dB), agreement " << wrong.agree << "\n";
-  // Measured on the development machine: 21.5 dB (low-passed 32.0 dB), coverage
-  // agreement 0.984; the cameras turned by 1 degree: 17.0 dB (31.1 dB), agreement
-  // 0.821. The bounds leave 1.5 dB, 2 dB and 0.014 of margin, and the turned
-  // cameras fail them (so a wrong ray of that size would).
+  // Measured on the development machine: 21.6 dB (low-passed 32.3 dB), coverage
+  // agreement 0.982; the cameras turned by 1 degree: 19.1 dB (32.1 dB), agreement
+  // 0.982. The bounds leave 1.6 dB, 2.3 dB and 0.012 of margin, and the turned
+  // cameras fail the first (so a wrong ray of that size would): a turn about the
+  // turntable's axis moves the teapot's texture, hardly its silhouette.
   constexpr double kMinPsnrDb = 20.0, kMinLowPassedPsnrDb = 30.0, kMinAgreement = 0.97;
   EXPECT_GT(raw.psnr_db, kMinPsnrDb);
   EXPECT_GT(smooth.psnr_db, kMinLowPassedPsnrDb);
   EXPECT_GT(raw.agree, kMinAgreement);
   EXPECT_LT(wrong.psnr_db, kMinPsnrDb);
-  EXPECT_LT(wrong.agree, kMinAgreement);
   fs::remove_all(dir);
 }
 

@@ -687,13 +687,17 @@ TEST_F(LightFieldTest, AnUndecodableImageSaysWhy) {
 // plane answers (plane_fallback), exactly as the plane proxy would, and the
 // rays are counted; without the fallback those rays see nothing.
 TEST_F(LightFieldTest, PlaneFallbackAnswersWhereNoDepthIsKnown) {
+  // Estimated maps that know nothing (depth and confidence 0 everywhere): their 0
+  // is "unknown", so no ray is answered at infinity either.
   calib::Sequence unknown = *sequence_;
   const fs::path folder = *dir_ / "unknown_depth";
   fs::create_directories(folder);
   for (auto& view : unknown.views) {
     const cv::Mat zeros = cv::Mat::zeros(view.camera.height, view.camera.width, CV_32FC1);
     view.depth = folder / (view.id + ".exr");
+    view.confidence = folder / (view.id + "_confidence.exr");
     io::WriteImage(*view.depth, zeros, io::PixelType::kFloat);
+    io::WriteImage(*view.confidence, zeros, io::PixelType::kFloat);
   }
   std::vector<glc::Ray> rays;
   const calib::Camera& camera = unknown.views[4].camera;
@@ -715,6 +719,7 @@ TEST_F(LightFieldTest, PlaneFallbackAnswersWhereNoDepthIsKnown) {
   for (const auto& sample : none) EXPECT_EQ(sample.alpha, 0.0f);
   EXPECT_EQ(without.Stats().unseen_rays, static_cast<int64_t>(rays.size()));
   EXPECT_EQ(without.Stats().plane_fallbacks, 0);
+  EXPECT_EQ(without.Stats().infinity_rays, 0);
 
   depth.plane_fallback = true;
   std::vector<scene::RaySample> out(rays.size());
@@ -727,6 +732,195 @@ TEST_F(LightFieldTest, PlaneFallbackAnswersWhereNoDepthIsKnown) {
   }
   EXPECT_EQ(with.Stats().plane_fallbacks, static_cast<int64_t>(rays.size()));
   EXPECT_EQ(with.Stats().unseen_rays, 0);
+}
+
+// Rays that meet no surface see what lies at infinity in their direction. Five
+// cameras on the y axis look along +x at an empty world whose background colour
+// is a smooth function of the direction (SkyRgb); exact depth maps are 0 (no
+// surface) except, in the middle view, a small square 5 m ahead in the direction
+// kOccludedDirection (an object the test ray passes beside).
+Eigen::Vector3f SkyRgb(const Eigen::Vector3d& direction) {
+  const Eigen::Vector3d d = direction.normalized();
+  return {static_cast<float>(0.5 + 0.45 * d.y()), static_cast<float>(0.5 + 0.45 * d.z()), 0.3f};
+}
+const Eigen::Vector3d kOccludedDirection(1, 0.1, -0.05);
+constexpr int kOccluderView = 2;
+constexpr float kOccluderDepth = 5;
+
+// Camera at (0, y, 0) looking along world +x (camera x = world -y, y = -z).
+calib::Camera HorizonCamera(double y) {
+  calib::Camera camera;
+  camera.width = 64;
+  camera.height = 48;
+  camera.intrinsics.fx = camera.intrinsics.fy = 50;
+  camera.intrinsics.cx = 31.5;
+  camera.intrinsics.cy = 23.5;
+  Eigen::Matrix3d r;
+  r << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // columns: camera x, y, z in the world
+  camera.world_from_cam.linear() = r;
+  camera.world_from_cam.translation() = Eigen::Vector3d(0, y, 0);
+  return camera;
+}
+
+// The pixel of the point at infinity in world direction d (hand-worked K R d).
+Eigen::Vector2d InfinityPixel(const calib::Camera& camera, const Eigen::Vector3d& d) {
+  const Eigen::Vector3d c = camera.world_from_cam.linear().transpose() * d;
+  return {50 * c.x() / c.z() + 31.5, 50 * c.y() / c.z() + 23.5};
+}
+
+calib::Sequence WriteHorizonSequence(const fs::path& dir, bool occluder) {
+  fs::create_directories(dir);
+  calib::Sequence sequence;
+  for (int i = 0; i < 5; ++i) {
+    calib::View view;
+    view.id = std::to_string(i);
+    view.camera = HorizonCamera(i - 2.0);
+    cv::Mat rgb(view.camera.height, view.camera.width, CV_32FC3);
+    cv::Mat depth = cv::Mat::zeros(view.camera.height, view.camera.width, CV_32FC1);
+    const Eigen::Vector2d centre = InfinityPixel(view.camera, kOccludedDirection);
+    for (int y = 0; y < view.camera.height; ++y) {
+      for (int x = 0; x < view.camera.width; ++x) {
+        const Eigen::Vector3f sky =
+            SkyRgb(calib::PixelToRay(view.camera, Eigen::Vector2d(x, y)).direction);
+        rgb.at<cv::Vec3f>(y, x) = cv::Vec3f(sky.x(), sky.y(), sky.z());
+        if (occluder && i == kOccluderView && std::abs(x - centre.x()) <= 2 &&
+            std::abs(y - centre.y()) <= 2) {
+          rgb.at<cv::Vec3f>(y, x) = cv::Vec3f(1, 0, 0);
+          depth.at<float>(y, x) = kOccluderDepth;
+        }
+      }
+    }
+    view.image = dir / (view.id + ".png");
+    view.depth = dir / (view.id + ".exr");
+    io::WriteImage(view.image, rgb, io::PixelType::kUint8);
+    io::WriteImage(*view.depth, depth, io::PixelType::kFloat);
+    sequence.views.push_back(view);
+  }
+  return sequence;
+}
+
+TEST_F(LightFieldTest, RaysThatMeetNoSurfaceSeeTheBackgroundAtInfinity) {
+  const calib::Sequence empty = WriteHorizonSequence(*dir_ / "horizon_empty", false);
+  const calib::Sequence occluded = WriteHorizonSequence(*dir_ / "horizon_occluded", true);
+  LightFieldOptions options;
+  options.proxy = DepthProxy::kDepthMaps;
+  options.views = 2;
+  // The ray passes 0.35 m from the middle view's centre (y = 0.25 + 0.1 at x = 0)
+  // and 0.4 m beside the occluder (3.5 px off its 5 x 5 px square at 5 m): it
+  // meets nothing. Views by distance from its line: 2 (0.35 m), 3 (0.65 m), 1.
+  const glc::Ray ray{Eigen::Vector3d(-1, 0.25, 0.1), 3.0 * kOccludedDirection};  // not unit
+  const Eigen::Vector3f sky = SkyRgb(kOccludedDirection);
+  // 8-bit sources, bilinear over a smooth colour: within a level or two.
+  constexpr float kColourTolerance = 0.01f;
+  {
+    const LightField field(empty, options);
+    const auto selected = field.SelectViews(ray);
+    ASSERT_EQ(selected.size(), 2u);
+    EXPECT_EQ(selected[0].view, 2);
+    EXPECT_EQ(selected[1].view, 3);
+    EXPECT_GT(selected[0].weight, selected[1].weight);
+    EXPECT_NEAR(selected[0].weight + selected[1].weight, 1.0, 1e-12);
+    for (const auto& s : selected) {
+      EXPECT_EQ(s.t, 0.0);
+      const Eigen::Vector2d expected = InfinityPixel(empty.views[s.view].camera, ray.direction);
+      EXPECT_LT((s.pixel - expected).norm(), 1e-9) << s.view;
+    }
+    std::vector<scene::RaySample> out(1);
+    field.Sample(std::span(&ray, 1), out);
+    EXPECT_EQ(out[0].alpha, 1.0f);
+    EXPECT_EQ(out[0].depth, 0.0f);
+    EXPECT_LT((out[0].rgb - sky).cwiseAbs().maxCoeff(), kColourTolerance);
+    EXPECT_EQ(field.Stats().infinity_rays, 1);
+    EXPECT_EQ(field.Stats().unseen_rays, 0);
+  }
+  {
+    // The middle view sees the occluder where the ray's point at infinity is:
+    // not a sample of the background, so the next two views answer.
+    const LightField field(occluded, options);
+    const auto selected = field.SelectViews(ray);
+    ASSERT_EQ(selected.size(), 2u);
+    EXPECT_EQ(selected[0].view, 3);
+    EXPECT_EQ(selected[1].view, 1);
+    std::vector<scene::RaySample> out(1);
+    field.Sample(std::span(&ray, 1), out);
+    EXPECT_EQ(out[0].alpha, 1.0f);
+    EXPECT_LT((out[0].rgb - sky).cwiseAbs().maxCoeff(), kColourTolerance);
+    // A ray that does hit the occluder (from the middle view's centre) takes its colour.
+    const glc::Ray hit{Eigen::Vector3d(0, 0, 0), kOccludedDirection};
+    field.Sample(std::span(&hit, 1), out);
+    EXPECT_EQ(out[0].alpha, 1.0f);
+    EXPECT_GT(out[0].depth, 0.0f);
+    EXPECT_GT(out[0].rgb.x(), 0.9f);
+    EXPECT_LT(out[0].rgb.y(), 0.1f);
+  }
+  {
+    // Backwards (no view looks that way): nothing at infinity is seen.
+    const LightField field(empty, options);
+    const glc::Ray back{Eigen::Vector3d(-1, 0.25, 0.1), -kOccludedDirection};
+    std::vector<scene::RaySample> out(1);
+    field.Sample(std::span(&back, 1), out);
+    EXPECT_EQ(out[0].alpha, 0.0f);
+    EXPECT_EQ(field.Stats().unseen_rays, 1);
+    EXPECT_EQ(field.Stats().infinity_rays, 0);
+  }
+  {
+    // Estimated maps (a confidence map per view): 0 means unknown, not nothing.
+    calib::Sequence estimated = empty;
+    for (auto& view : estimated.views) view.confidence = *view.depth;
+    const LightField field(estimated, options);
+    EXPECT_TRUE(field.SelectViews(ray).empty());
+    std::vector<scene::RaySample> out(1);
+    field.Sample(std::span(&ray, 1), out);
+    EXPECT_EQ(out[0].alpha, 0.0f);
+    EXPECT_EQ(field.Stats().infinity_rays, 0);
+  }
+}
+
+TEST_F(LightFieldTest, TheAnswerAtInfinityIsTheSameForAnyBatchingAndThreads) {
+  const calib::Sequence occluded = WriteHorizonSequence(*dir_ / "horizon_threads", true);
+  std::vector<glc::Ray> rays;
+  for (int i = 0; i < 400; ++i) {
+    const double a = 0.37 * i, b = 0.61 * i;
+    rays.push_back({Eigen::Vector3d(-1 + 0.5 * std::sin(a), 1.5 * std::cos(b), 0.3 * std::sin(b)),
+                    Eigen::Vector3d(1, 0.45 * std::sin(1.3 * a), 0.35 * std::cos(0.7 * b))});
+  }
+  for (int k : {1, 3}) {
+    LightFieldOptions options;
+    options.proxy = DepthProxy::kDepthMaps;
+    options.views = k;
+    const LightField serial(occluded, options);
+    std::vector<scene::RaySample> expected(rays.size());
+    serial.Sample(rays, expected);
+    const int64_t infinity_rays = serial.Stats().infinity_rays;
+    EXPECT_GT(infinity_rays, 300) << k;
+    int red = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+      if (expected[i].depth > 0) continue;
+      // Answered at infinity: the sky, never the occluder's red.
+      ASSERT_EQ(expected[i].alpha, 1.0f) << i;
+      red += expected[i].rgb.x() > 0.9f ? 1 : 0;
+      EXPECT_LT((expected[i].rgb - SkyRgb(rays[i].direction)).cwiseAbs().maxCoeff(), 0.01f) << i;
+    }
+    EXPECT_EQ(red, 0);
+    for (int batch : {1, 7, 64}) {
+      options.cache_bytes = 1;  // evict everything not pinned
+      const LightField parallel(occluded, options);
+      std::vector<scene::RaySample> out(rays.size());
+      const int batches = static_cast<int>((rays.size() + batch - 1) / batch);
+      tbb::parallel_for(0, batches, [&](int b) {
+        const size_t begin = static_cast<size_t>(b) * batch;
+        const size_t count = std::min<size_t>(batch, rays.size() - begin);
+        parallel.Sample(std::span(rays).subspan(begin, count),
+                        std::span(out).subspan(begin, count));
+      });
+      for (size_t i = 0; i < rays.size(); ++i) {
+        ASSERT_TRUE(out[i].rgb == expected[i].rgb && out[i].alpha == expected[i].alpha &&
+                    out[i].depth == expected[i].depth)
+            << "k " << k << " batch " << batch << " ray " << i;
+      }
+      EXPECT_EQ(parallel.Stats().infinity_rays, infinity_rays);
+    }
+  }
 }
 
 TEST_F(LightFieldTest, BadInputsAreInputErrors) {
