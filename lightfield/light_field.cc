@@ -59,9 +59,9 @@ struct Block {
 };
 using BlockPtr = std::shared_ptr<const Block>;
 
-// Bilinear colour at pixel (x, y) (clamped to the border pixels).
-inline Eigen::Vector3f BilinearRgb(const Block& b, double x, double y) {
-  return render::BilinearRgb8(b.rgb.data(), b.width, b.height, x, y);
+// The kernel's colour at pixel (x, y) (clamped to the border pixels).
+inline Eigen::Vector3f SourceRgb(const Block& b, scene::Interpolation kernel, double x, double y) {
+  return render::SampleRgb8(kernel, b.rgb.data(), b.width, b.height, x, y);
 }
 
 // Depth cells whose 4 samples differ by more than this fraction of the nearest
@@ -896,7 +896,7 @@ scene::RaySample LightField::Impl::Blend(Pinned& pinned, const std::vector<Candi
   for (size_t i = 0; i < chosen.size(); ++i) {
     const Block& image = Get(pinned, 2 * chosen[i].view);
     rgb += static_cast<float>(weights[i]) *
-           BilinearRgb(image, chosen[i].pixel.x(), chosen[i].pixel.y());
+           SourceRgb(image, options.interpolation, chosen[i].pixel.x(), chosen[i].pixel.y());
     t += weights[i] * chosen[i].t;
   }
   sample.rgb = rgb.cwiseMax(0.0f).cwiseMin(1.0f);
@@ -1077,7 +1077,8 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
       seen = w * s > 0 && px >= -0.5 && py >= -0.5 && px <= m.x_max && py <= m.y_max;
       if (!seen) break;
       const double weight = m.weight.At(xi);
-      render::AddBilinearRgb8(m.rgb, m.width, m.height, px, py, static_cast<float>(weight), rgb);
+      render::AddSampleRgb8(options.interpolation, m.rgb, m.width, m.height, px, py,
+                            static_cast<float>(weight), rgb);
       depth += weight * t;
     }
     scene::RaySample& sample = out[i];
@@ -1143,8 +1144,8 @@ void LightField::Impl::PlaneGridSpan(const render::RaySpan& span, Pinned& pinned
       if (!same) break;
       const double weight = (1 - lambda) * left.views[j].second + lambda * right.views[j].second;
       const Block& image = Get(pinned, 2 * left.views[j].first);
-      render::AddBilinearRgb8(image.rgb.data(), image.width, image.height, px.x(), px.y(),
-                              static_cast<float>(weight), rgb);
+      render::AddSampleRgb8(options.interpolation, image.rgb.data(), image.width, image.height,
+                            px.x(), px.y(), static_cast<float>(weight), rgb);
       depth += weight * t;
     }
     scene::RaySample& sample = out[i];
@@ -1352,9 +1353,10 @@ void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
         continue;
       }
       scene::RaySample& sample = out[i];
-      sample.rgb = (Eigen::Vector3f::Zero() + 1.0f * BilinearRgb(image, px.x(), px.y()))
-                       .cwiseMax(0.0f)
-                       .cwiseMin(1.0f);
+      sample.rgb =
+          (Eigen::Vector3f::Zero() + 1.0f * SourceRgb(image, options.interpolation, px.x(), px.y()))
+              .cwiseMax(0.0f)
+              .cwiseMin(1.0f);
       sample.alpha = 1;
       sample.depth = static_cast<float>(0.0 + 1.0 * plane_t[i]);
     }
@@ -1404,7 +1406,7 @@ void LightField::SampleView(size_t view_index, std::span<const Eigen::Vector2d> 
       s = scene::RaySample{};
       continue;
     }
-    s.rgb = BilinearRgb(b, x, y);
+    s.rgb = SourceRgb(b, impl_->options.interpolation, x, y);
     s.alpha = 1;
     s.depth = 0;
   }
@@ -1418,6 +1420,7 @@ std::optional<render::PinnedViewImage> LightField::PinViewImage(size_t view_inde
   image.rgb = block->rgb.data();
   image.width = block->width;
   image.height = block->height;
+  image.kernel = impl_->options.interpolation;
   image.hold = block;
   return image;
 }

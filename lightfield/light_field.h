@@ -31,7 +31,8 @@
 //     (P - C_i); the k smallest are kept, w_i = (1 - theta_i / theta_thr) /
 //     max(theta_i, 1e-6) with theta_thr the (k+1)-th smallest angle (or
 //     1.5 theta_k + 1e-4 if there is none), normalised to sum 1. The colour is
-//     sum w_i * bilinear(image_i, project_i(P)). k = 1 gives the single best
+//     sum w_i * kernel(image_i, project_i(P)) (LightFieldOptions::interpolation:
+//     bilinear by default, bicubic or Lanczos-3). k = 1 gives the single best
 //     view (weight 1). With depth maps the per-view P_i is used for projection.
 //  4. kDepthMaps, a ray that meets no surface in any view's depth map: with
 //     plane_fallback, the plane proxy's answer (step 2, kPlane). If that finds
@@ -102,6 +103,9 @@ struct LightFieldOptions {
   // confidence map, and only where the plane found nothing).
   bool plane_fallback = false;
   size_t cache_bytes = size_t{512} << 20;  // LRU budget for decoded images (> 0)
+  // How each view's image is read at a projected position (render::SampleRgb8), for
+  // Sample, SampleSpans, SampleView and the pinned images of the copy path alike.
+  scene::Interpolation interpolation = scene::Interpolation::kBilinear;
 };
 
 struct LightFieldStats {
@@ -138,7 +142,7 @@ class LightField : public scene::RadianceSource,
   void SampleSpans(std::span<const render::RaySpan> spans,
                    std::span<scene::RaySample> out) const override;
 
-  // Copy path: bilinear samples of view `view_index`'s image at its pixels
+  // Copy path: samples (options().interpolation) of view `view_index`'s image at its pixels
   // (centre of the top-left pixel at (0,0); samples in [-0.5, size - 0.5] are
   // clamped to the border pixels, outside gives alpha 0). depth is 0.
   // RAYSPACE_CHECK on view_index out of range or size mismatch.

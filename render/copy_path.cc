@@ -75,9 +75,15 @@ void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& so
       *out = outside;
       return;
     }
-    const Eigen::Vector3f value = BilinearRgb8(rgb, image.width, image.height, sx, sy);
+    const Eigen::Vector3f value = SampleRgb8(image.kernel, rgb, image.width, image.height, sx, sy);
     *out = cv::Vec4f(value.x(), value.y(), value.z(), 1.0f);
   };
+  if (image.kernel != scene::Interpolation::kBilinear) {
+    // Bicubic and Lanczos-3: 16 or 36 taps per pixel dominate; the kernel per pixel
+    // (CopySample's very expressions, so the light field's bits).
+    for (; x < x_end; ++x, ++out) border(a * x + bx, c * x + by);
+    return;
+  }
 #if defined(__SSE2__)
   const __m128d ac = _mm_set_pd(c, a), b = _mm_set_pd(by, bx);
   const __m128d lower = _mm_setzero_pd(), upper = _mm_set_pd(y_inner, x_inner);

@@ -1,7 +1,8 @@
 // The tiler's copy path (paper sec. 4.3): a triangle whose three vertices come
 // from one source-view fragment exclusively "can be directly copied from the
 // image fragment": output pixel q is the view's pixel placement^-1(q), read from
-// the view's pinned 8-bit image (ViewSampler::PinViewImage) with BilinearRgb8.
+// the view's pinned 8-bit image (ViewSampler::PinViewImage) with the image's
+// kernel (SampleRgb8: bilinear, bicubic or Lanczos-3).
 #pragma once
 
 #include <cstdint>
@@ -35,14 +36,14 @@ class PinnedFragments {
   std::vector<std::pair<int, std::optional<PinnedViewImage>>> images_;
 };
 
-// A copied sample at the view's pixel (x, y): BilinearRgb8 with alpha 1 inside
+// A copied sample at the view's pixel (x, y): SampleRgb8 (the image's kernel) with alpha 1 inside
 // [-0.5, size - 0.5], alpha 0 outside (ViewSampler::SampleView's rule); depth 0.
 inline scene::RaySample CopySample(const PinnedViewImage& image, double x, double y) {
   if (!(x >= -0.5 && y >= -0.5 && x <= image.width - 0.5 && y <= image.height - 0.5)) {
     return scene::RaySample{};
   }
   scene::RaySample value;
-  value.rgb = BilinearRgb8(image.rgb, image.width, image.height, x, y);
+  value.rgb = SampleRgb8(image.kernel, image.rgb, image.width, image.height, x, y);
   value.alpha = 1;
   value.depth = 0;
   return value;
@@ -50,11 +51,12 @@ inline scene::RaySample CopySample(const PinnedViewImage& image, double x, doubl
 
 // Supersampling 1: output pixels x in [x_begin, x_end) of output row y copied
 // from `image` with source pixel = source * (x, y, 1), written to out[0 ..
-// x_end - x_begin) as associated-alpha RGBA: (BilinearRgb8, 1) where the source
-// pixel is inside [-0.5, size - 0.5], `outside` elsewhere. What CopySample and
-// the tiler's mean over one sample give, without the intermediate sample: the
-// same bits (where all four taps are inside the image, BilinearRgb8's float
-// arithmetic is done unclamped, three channels at once, in the same order).
+// x_end - x_begin) as associated-alpha RGBA: (SampleRgb8 with the image's kernel,
+// 1) where the source pixel is inside [-0.5, size - 0.5], `outside` elsewhere.
+// What CopySample and the tiler's mean over one sample give, without the
+// intermediate sample: the same bits (bilinear: where all four taps are inside
+// the image, BilinearRgb8's float arithmetic is done unclamped, three channels at
+// once, in the same order; bicubic and Lanczos-3: SampleRgb8 per pixel).
 void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
              int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out);
 

@@ -1,4 +1,5 @@
-// ViewSampler: bilinear samples of one source view's image at pixel positions.
+// ViewSampler: samples of one source view's image at pixel positions (bilinear,
+// bicubic or Lanczos-3: scene::Interpolation).
 //
 // The tiler's copy path uses it for triangles whose three vertices come from one
 // reference image (paper section 4.3: such a triangle "can be directly copied from
@@ -8,9 +9,12 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <span>
 
@@ -20,6 +24,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "scene/interpolation.h"
 #include "scene/radiance.h"
 
 namespace rayspace::render {
@@ -100,12 +105,141 @@ inline void AddBilinearRgb8(const uint8_t* rgb, int width, int height, double x,
   for (int c = 0; c < 3; ++c) acc[c] += weight * value[c];
 }
 
+// Bicubic colour of an 8-bit RGB image at pixel (x, y), the same conventions as
+// BilinearRgb8: Keys cubic convolution with a = -0.5 (Keys 1981: the choice that
+// reproduces polynomials up to degree 2), separable, 4x4 taps around (x, y). The
+// position is clamped to [0, size - 1] and the taps to the border pixels (as
+// BilinearRgb8 does); channels clamped to [0, 1] (the kernel rings at edges).
+// Weights and sums in double, rows first.
+inline Eigen::Vector3f BicubicRgb8(const uint8_t* rgb, int width, int height, double x, double y);
+
+// Lanczos-3 colour: the same conventions with the windowed sinc
+// L(d) = sinc(d) sinc(d / 3) for |d| < 3 (sinc(d) = sin(pi d) / (pi d)), 6x6
+// taps, each axis's weights normalised to sum 1. Not exactly linear: a ramp is
+// reproduced to within 0.02 px of its position (the normalised weights' first
+// moment), where bicubic is exact.
+inline Eigen::Vector3f Lanczos3Rgb8(const uint8_t* rgb, int width, int height, double x, double y);
+
+namespace source_image_internal {
+// Keys cubic convolution weights, a = -0.5, for the taps x0 - 1 .. x0 + 2 of a
+// position x0 + t, t in [0, 1): k(1 + t), k(t), k(1 - t), k(2 - t) with
+// k(s) = 1.5 |s|^3 - 2.5 |s|^2 + 1 (|s| <= 1), -0.5 |s|^3 + 2.5 |s|^2 - 4 |s| + 2
+// (1 < |s| < 2).
+inline std::array<double, 4> CubicWeights(double t) {
+  const double u = 1 - t;
+  return {((-0.5 * t + 1) * t - 0.5) * t,   // k(1 + t) = -0.5 t^3 + t^2 - 0.5 t
+          (1.5 * t - 2.5) * t * t + 1,      // k(t)
+          (1.5 * u - 2.5) * u * u + 1,      // k(1 - t)
+          ((-0.5 * u + 1) * u - 0.5) * u};  // k(2 - t) = k(1 + u), u = 1 - t
+}
+
+// Lanczos-3 weights for the taps x0 - 2 .. x0 + 3 of x0 + t, t in [0, 1):
+// L(t - k), k = -2..3, normalised to sum 1. sin(pi (t - k)) = (-1)^k sin(pi t),
+// and sin(pi (t - k) / 3) by the angle difference from sin and cos of pi t / 3, so
+// three trigonometric calls per axis; t = 0 gives the single tap x0 exactly.
+inline std::array<double, 6> Lanczos3Weights(double t) {
+  std::array<double, 6> w{};
+  if (t == 0) {
+    w[2] = 1;
+    return w;
+  }
+  constexpr double kPi = std::numbers::pi;
+  const double s = std::sin(kPi * t);
+  const double s3 = std::sin(kPi * t / 3), c3 = std::cos(kPi * t / 3);
+  // sin(k pi / 3) and cos(k pi / 3) for k = -2..3.
+  constexpr double kHalfRoot3 = 0.86602540378443864676;
+  constexpr std::array<double, 6> kSin = {-kHalfRoot3, -kHalfRoot3, 0, kHalfRoot3, kHalfRoot3, 0};
+  constexpr std::array<double, 6> kCos = {-0.5, 0.5, 1, 0.5, -0.5, -1};
+  double sum = 0;
+  for (int i = 0; i < 6; ++i) {
+    const int k = i - 2;
+    const double d = t - k;
+    const double sin_d = (k % 2 == 0) ? s : -s;         // sin(pi d)
+    const double sin_d3 = s3 * kCos[i] - c3 * kSin[i];  // sin(pi d / 3)
+    w[i] = 3 * sin_d * sin_d3 / (kPi * kPi * d * d);
+    sum += w[i];
+  }
+  for (double& weight : w) weight /= sum;
+  return w;
+}
+
+// The separable sum over N x N taps starting at (x0 - kBefore, y0 - kBefore),
+// clamped to the border pixels; rows first, then the column of row sums.
+template <size_t N>
+Eigen::Vector3f Separable(const uint8_t* rgb, int width, int height, double x, double y,
+                          std::array<double, N> (*weights)(double)) {
+  constexpr int kBefore = static_cast<int>(N) / 2 - 1;
+  x = std::clamp(x, 0.0, static_cast<double>(width - 1));
+  y = std::clamp(y, 0.0, static_cast<double>(height - 1));
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);  // floor: x, y >= 0
+  const std::array<double, N> wx = weights(x - x0), wy = weights(y - y0);
+  std::array<size_t, N> columns;
+  for (size_t j = 0; j < N; ++j) {
+    columns[j] =
+        static_cast<size_t>(std::clamp(x0 - kBefore + static_cast<int>(j), 0, width - 1)) * 3;
+  }
+  double sum[3] = {0, 0, 0};
+  for (size_t i = 0; i < N; ++i) {
+    const int row = std::clamp(y0 - kBefore + static_cast<int>(i), 0, height - 1);
+    const uint8_t* p = rgb + static_cast<size_t>(row) * width * 3;
+    double row_sum[3] = {0, 0, 0};
+    for (size_t j = 0; j < N; ++j) {
+      for (int ch = 0; ch < 3; ++ch) row_sum[ch] += wx[j] * p[columns[j] + ch];
+    }
+    for (int ch = 0; ch < 3; ++ch) sum[ch] += wy[i] * row_sum[ch];
+  }
+  Eigen::Vector3f c;
+  for (int ch = 0; ch < 3; ++ch) {
+    c[ch] = static_cast<float>(std::clamp(sum[ch] * (1.0 / 255.0), 0.0, 1.0));
+  }
+  return c;
+}
+}  // namespace source_image_internal
+
+inline Eigen::Vector3f BicubicRgb8(const uint8_t* rgb, int width, int height, double x, double y) {
+  return source_image_internal::Separable<4>(rgb, width, height, x, y,
+                                             &source_image_internal::CubicWeights);
+}
+
+inline Eigen::Vector3f Lanczos3Rgb8(const uint8_t* rgb, int width, int height, double x, double y) {
+  return source_image_internal::Separable<6>(rgb, width, height, x, y,
+                                             &source_image_internal::Lanczos3Weights);
+}
+
+// The colour `kernel` gives at (x, y): BilinearRgb8, BicubicRgb8 or Lanczos3Rgb8.
+inline Eigen::Vector3f SampleRgb8(scene::Interpolation kernel, const uint8_t* rgb, int width,
+                                  int height, double x, double y) {
+  switch (kernel) {
+    case scene::Interpolation::kBicubic:
+      return BicubicRgb8(rgb, width, height, x, y);
+    case scene::Interpolation::kLanczos3:
+      return Lanczos3Rgb8(rgb, width, height, x, y);
+    case scene::Interpolation::kBilinear:
+      break;
+  }
+  return BilinearRgb8(rgb, width, height, x, y);
+}
+
+// acc[c] += weight * SampleRgb8(kernel, ...)[c] for c = 0, 1, 2, the same bits
+// (AddBilinearRgb8 for bilinear); acc[3] is scratch.
+inline void AddSampleRgb8(scene::Interpolation kernel, const uint8_t* rgb, int width, int height,
+                          double x, double y, float weight, float* acc) {
+  if (kernel == scene::Interpolation::kBilinear) {
+    AddBilinearRgb8(rgb, width, height, x, y, weight, acc);
+    return;
+  }
+  const Eigen::Vector3f value = SampleRgb8(kernel, rgb, width, height, x, y);
+  for (int c = 0; c < 3; ++c) acc[c] += weight * value[c];
+}
+
 // One view's decoded 8-bit RGB image, held in memory (pinned in the
-// sampler's memory) while this object lives. Read with BilinearRgb8.
+// sampler's memory) while this object lives. Read with SampleRgb8(kernel, ...).
 struct PinnedViewImage {
   std::shared_ptr<const void> hold;
   const uint8_t* rgb = nullptr;  // row-major, 3 bytes per pixel, 3 * width per row
   int width = 0, height = 0;
+  // The kernel the sampler's own lookups (SampleView) use on this image.
+  scene::Interpolation kernel = scene::Interpolation::kBilinear;
 };
 
 class ViewSampler {
@@ -118,8 +252,8 @@ class ViewSampler {
 
   // The fast form of SampleView for callers that sample many pixels of one view
   // (the tiler's copy path): the view's 8-bit RGB image held in memory while the
-  // result lives, such that SampleView(view, {p}) equals BilinearRgb8 at p
-  // (alpha 1) inside [-0.5, size - 0.5] and alpha 0 outside. None if the sampler
+  // result lives, such that SampleView(view, {p}) equals SampleRgb8(kernel, ...)
+  // at p (alpha 1) inside [-0.5, size - 0.5] and alpha 0 outside. None if the sampler
   // has no such image (the caller then uses SampleView).
   virtual std::optional<PinnedViewImage> PinViewImage(size_t /*view_index*/) const {
     return std::nullopt;

@@ -16,6 +16,7 @@
 #include "base/error.h"
 #include "calib/camera.h"
 #include "io/image_io.h"
+#include "render/copy_path.h"
 
 namespace rayspace::lightfield {
 namespace {
@@ -215,6 +216,32 @@ TEST_F(LightFieldTest, SampleViewIsBilinearAndTransparentOutside) {
   EXPECT_EQ(out[3].alpha, 1.0f);
   EXPECT_EQ(out[5].alpha, 0.0f);
   EXPECT_EQ(out[6].alpha, 0.0f);
+}
+
+// Every lookup of the light field reads with options.interpolation: SampleView
+// is SampleRgb8 of that kernel on the decoded image, and the pinned image the
+// copy path reads carries the same kernel.
+TEST_F(LightFieldTest, SampleViewAndPinnedImagesUseTheKernel) {
+  const cv::Mat image = io::ReadImage(sequence_->views[2].image, io::PixelType::kUint8);
+  const std::vector<Eigen::Vector2d> pixels = {{10.3, 20.6}, {0.2, 70.9}, {-0.4, 3.5}, {50, 30}};
+  for (scene::Interpolation kernel :
+       {scene::Interpolation::kBilinear, scene::Interpolation::kBicubic,
+        scene::Interpolation::kLanczos3}) {
+    LightFieldOptions options;
+    options.interpolation = kernel;
+    const LightField field(*sequence_, options);
+    std::vector<scene::RaySample> out(pixels.size());
+    field.SampleView(2, pixels, out);
+    const std::optional<render::PinnedViewImage> pinned = field.PinViewImage(2);
+    ASSERT_TRUE(pinned.has_value());
+    EXPECT_EQ(pinned->kernel, kernel);
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      const Eigen::Vector3f want = render::SampleRgb8(kernel, image.ptr<uint8_t>(), image.cols,
+                                                      image.rows, pixels[i].x(), pixels[i].y());
+      EXPECT_EQ(out[i].rgb, want) << ToString(kernel) << " " << i;
+      EXPECT_EQ(render::CopySample(*pinned, pixels[i].x(), pixels[i].y()).rgb, want);
+    }
+  }
 }
 
 // How clearly source view `camera` sees world point p: the distance (metres) by

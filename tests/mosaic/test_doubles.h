@@ -81,8 +81,8 @@ inline calib::Sequence MakeSequence(const std::vector<calib::Camera>& cameras) {
 // The views' images rendered from a source (point samples at pixel centres,
 // stored as 8-bit RGB like decoded files) and bilinear lookups into them with
 // the LightField's rules: PinViewImage hands out the 8-bit image (the tiler's
-// fast copy path), SampleView is BilinearRgb8 over it with alpha 0 outside
-// [-0.5, size - 0.5].
+// fast copy path), SampleView is SampleRgb8(kernel) over it (bilinear unless
+// `kernel` is set) with alpha 0 outside [-0.5, size - 0.5].
 class ImageViews : public render::ViewSampler {
  public:
   ImageViews(const scene::RadianceSource& source, const calib::Sequence& sequence) {
@@ -109,6 +109,8 @@ class ImageViews : public render::ViewSampler {
       images_.push_back(image);
     }
   }
+  scene::Interpolation kernel = scene::Interpolation::kBilinear;  // SampleView's and the pins'
+
   // View i's image (CV_8UC3, RGB order).
   const cv::Mat& image(size_t i) const { return *images_.at(i); }
 
@@ -119,7 +121,7 @@ class ImageViews : public render::ViewSampler {
       out[i] = {};
       const double x = pixels[i].x(), y = pixels[i].y();
       if (!(x >= -0.5 && y >= -0.5 && x <= image.cols - 0.5 && y <= image.rows - 0.5)) continue;
-      out[i].rgb = render::BilinearRgb8(image.ptr<uint8_t>(), image.cols, image.rows, x, y);
+      out[i].rgb = render::SampleRgb8(kernel, image.ptr<uint8_t>(), image.cols, image.rows, x, y);
       out[i].alpha = 1;
     }
   }
@@ -131,6 +133,7 @@ class ImageViews : public render::ViewSampler {
     pinned.rgb = image->ptr<uint8_t>();
     pinned.width = image->cols;
     pinned.height = image->rows;
+    pinned.kernel = kernel;
     return pinned;
   }
 

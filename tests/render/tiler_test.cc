@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -239,23 +240,74 @@ TEST(Tiler, PinnedCopyEqualsTheSampleViewCopy) {
   const UnpinnableViews unpinnable(fx.views);
   const Eigen::Affine2d placement = mosaic::MakePlacement({20, 4}, 12, {0.9, 1.1});
   const mosaic::RayMesh mesh = mosaic::BuildMesh(OneViewLayout(placement, 90, 70, 6), fx.sequence);
-  for (int samples : {1, 2}) {
-    for (bool transparent : {true, false}) {
-      RenderOptions options;
-      options.quiet = true;
-      options.supersampling = samples;
-      options.uncovered_transparent = transparent;
-      options.uncovered_rgb = {0.25f, 0.5f, 0.75f};
-      const RenderResult pinned = Render(mesh, fx.ground, &fx.views, options);
-      const RenderResult sampled = Render(mesh, fx.ground, &unpinnable, options);
-      EXPECT_GT(pinned.stats.copy_pixels, 2000);
-      EXPECT_EQ(pinned.stats.copy_pixels, sampled.stats.copy_pixels);
-      EXPECT_EQ(pinned.stats.view_samples, sampled.stats.view_samples);
-      // The source position is stepped along a run in one and evaluated per
-      // pixel in the other: equal up to rounding.
-      EXPECT_LT(cv::norm(pinned.rgba, sampled.rgba, cv::NORM_INF), 1e-5);
+  for (scene::Interpolation kernel :
+       {scene::Interpolation::kBilinear, scene::Interpolation::kBicubic,
+        scene::Interpolation::kLanczos3}) {
+    fx.views.kernel = kernel;
+    SCOPED_TRACE(ToString(kernel));
+    for (int samples : {1, 2}) {
+      for (bool transparent : {true, false}) {
+        RenderOptions options;
+        options.quiet = true;
+        options.supersampling = samples;
+        options.uncovered_transparent = transparent;
+        options.uncovered_rgb = {0.25f, 0.5f, 0.75f};
+        const RenderResult pinned = Render(mesh, fx.ground, &fx.views, options);
+        const RenderResult sampled = Render(mesh, fx.ground, &unpinnable, options);
+        EXPECT_GT(pinned.stats.copy_pixels, 2000);
+        EXPECT_EQ(pinned.stats.copy_pixels, sampled.stats.copy_pixels);
+        EXPECT_EQ(pinned.stats.view_samples, sampled.stats.view_samples);
+        // The source position is stepped along a run in one and evaluated per
+        // pixel in the other: equal up to rounding.
+        EXPECT_LT(cv::norm(pinned.rgba, sampled.rgba, cv::NORM_INF), 1e-5);
+      }
     }
   }
+}
+
+// The copy path with each kernel: the light field's lookup of the same source
+// position (CopyRow = CopySample = SampleRgb8 of the pinned image's kernel), and
+// bicubic and Lanczos-3 closer than bilinear to the view's exact colours.
+TEST(Tiler, CopyPathUsesThePinnedImagesKernel) {
+  Fixture fx;
+  const Eigen::Affine2d placement = mosaic::MakePlacement({20, 4}, 12, {0.9, 1.1});
+  const mosaic::RayMesh mesh = mosaic::BuildMesh(OneViewLayout(placement, 90, 70, 6), fx.sequence);
+  const Eigen::Affine2d source_from_output = placement.inverse();
+  std::map<scene::Interpolation, double> squared;
+  for (scene::Interpolation kernel :
+       {scene::Interpolation::kBilinear, scene::Interpolation::kBicubic,
+        scene::Interpolation::kLanczos3}) {
+    SCOPED_TRACE(ToString(kernel));
+    fx.views.kernel = kernel;
+    RenderOptions options;
+    options.quiet = true;
+    const RenderResult copy = Render(mesh, fx.ground, &fx.views, options);
+    EXPECT_GT(copy.stats.copy_pixels, 2000);
+    int compared = 0;
+    double worst = 0;
+    for (int y = 0; y < 70; ++y) {
+      for (int x = 0; x < 90; ++x) {
+        const cv::Vec4f got = copy.rgba.at<cv::Vec4f>(y, x);
+        if (got[3] == 0) continue;
+        const Eigen::Vector2d source = source_from_output * Eigen::Vector2d(x, y);
+        scene::RaySample want;
+        fx.views.SampleView(0, std::span(&source, 1), std::span(&want, 1));
+        for (int c = 0; c < 3; ++c) worst = std::max(worst, double(std::abs(got[c] - want.rgb[c])));
+        if (source.x() < 2 || source.y() < 2 || source.x() > 61 || source.y() > 45) continue;
+        const glc::Ray ray = calib::PixelToRay(fx.camera, source);
+        const Eigen::Vector3d hit = ray.origin - ray.origin.z() / ray.direction.z() * ray.direction;
+        const Eigen::Vector3f truth = mosaic::testing::GroundColor(hit.x(), hit.y());
+        for (int c = 0; c < 3; ++c) squared[kernel] += std::pow(got[c] - truth[c], 2);
+        ++compared;
+      }
+    }
+    EXPECT_GT(compared, 1500);
+    // The placement is stepped along a run in the tiler and applied per pixel
+    // here: equal up to the rounding of the source position.
+    EXPECT_LT(worst, 1e-5);
+  }
+  EXPECT_LT(squared[scene::Interpolation::kBicubic], squared[scene::Interpolation::kBilinear]);
+  EXPECT_LT(squared[scene::Interpolation::kLanczos3], squared[scene::Interpolation::kBilinear]);
 }
 
 TEST(Tiler, SupersamplingAveragesSubpixelSamples) {
