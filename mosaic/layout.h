@@ -18,6 +18,7 @@
 //     "frames": [{"x": [x0, x1], "origin": ..., "normal": ..., "spacing": ...}, ...],
 //                                                   // optional, not with "frame"
 //     "radiance": {"proxy": "auto"|"depth_maps"|"plane", "views": 2,
+//                  "interpolation": "bilinear"|"bicubic"|"lanczos3",  // optional
 //                  "plane": {"point": [x,y,z], "normal": [x,y,z]} | "auto"},  // or "plane_z": z
 //     // without "sequence": "radiance": {"model": "scene.obj"} | {"builtin": "teapot",
 //     //                                                          "seed": 1}
@@ -63,6 +64,7 @@
 
 #include "calib/camera.h"
 #include "glc/plane.h"
+#include "scene/interpolation.h"
 
 namespace rayspace::mosaic {
 
@@ -132,6 +134,8 @@ struct RadianceSpec {
   // sequence's dominant surface (calib/dominant_plane.h), resolved when rendering.
   std::optional<glc::Plane> plane;
   int views = 2;  // k: views blended per ray
+  // How source images are read between their pixels ("interpolation").
+  scene::Interpolation interpolation = scene::Interpolation::kBilinear;
   // A 3D model that is ray traced instead of a sequence's light field.
   struct Model {
     std::filesystem::path obj;  // a Wavefront OBJ (+ MTL), absolute after LoadLayout; or

@@ -238,7 +238,7 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
       throw InputError(top + "sequence: a layout renders a sequence or the 3D model of " +
                        std::string(model ? "radiance.model" : "radiance.builtin") + ", not both");
     }
-    for (const char* key : {"proxy", "views", "plane", "plane_z"}) {
+    for (const char* key : {"proxy", "views", "plane", "plane_z", "interpolation"}) {
       if (radiance->contains(key)) {
         throw InputError(w + "." + key +
                          ": for a sequence's light field; a 3D model is ray traced");
@@ -333,8 +333,9 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
   }
   if (radiance) {
     const std::string w = top + "radiance";
-    RequireKnownKeys(*radiance, {"proxy", "plane", "plane_z", "views", "model", "builtin", "seed"},
-                     w);
+    RequireKnownKeys(
+        *radiance,
+        {"proxy", "plane", "plane_z", "views", "interpolation", "model", "builtin", "seed"}, w);
     if (const json* proxy = io::OptionalField(*radiance, "proxy", w)) {
       const std::string name = io::RequireString(*proxy, w + ".proxy");
       if (name == "auto") {
@@ -368,6 +369,15 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
     }
     if (const json* k = io::OptionalField(*radiance, "views", w)) {
       layout.radiance.views = io::RequireInt(*k, w + ".views");
+    }
+    if (const json* kernel = io::OptionalField(*radiance, "interpolation", w)) {
+      const std::string name = io::RequireString(*kernel, w + ".interpolation");
+      const std::optional<scene::Interpolation> parsed = scene::ParseInterpolation(name);
+      if (!parsed) {
+        throw InputError(w + ".interpolation: unknown kernel \"" + name + "\" (expected " +
+                         std::string(scene::kInterpolationNames) + ")");
+      }
+      layout.radiance.interpolation = *parsed;
     }
   }
   if (const json* uncovered = io::OptionalField(value, "uncovered", top)) {
@@ -436,6 +446,11 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
   } else {
     out["radiance"] = {{"proxy", std::string(ToString(layout.radiance.proxy))},
                        {"views", layout.radiance.views}};
+    // Written only when not the default, so that existing layouts read and write back
+    // unchanged.
+    if (layout.radiance.interpolation != scene::Interpolation::kBilinear) {
+      out["radiance"]["interpolation"] = std::string(ToString(layout.radiance.interpolation));
+    }
   }
   if (const auto& plane = layout.radiance.plane) {
     out["radiance"]["plane"] = {{"point", Vec(plane->point)}, {"normal", Vec(plane->normal)}};

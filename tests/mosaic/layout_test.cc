@@ -137,6 +137,52 @@ TEST(Layout, ParsesEveryFieldAndRoundTrips) {
   EXPECT_EQ(LayoutToJson(a, dir), LayoutToJson(b, dir));
 }
 
+// radiance.interpolation: each kernel by name, written back only when not the
+// default (bilinear), so layouts without the field read and write unchanged.
+TEST(Layout, InterpolationParsesAndRoundTrips) {
+  const fs::path dir = TempDir("interpolation");
+  const std::string view = R"({"source": {"view": "0000"}})";
+  const std::string plain = LayoutText(view);
+  WriteText(dir / "plain.json", plain);
+  const Layout a = LoadLayout(dir / "plain.json");
+  EXPECT_EQ(a.radiance.interpolation, scene::Interpolation::kBilinear);
+  EXPECT_FALSE(LayoutToJson(a, dir).at("radiance").contains("interpolation"));
+  for (const auto& [name, kernel] : {std::pair{"bilinear", scene::Interpolation::kBilinear},
+                                     std::pair{"bicubic", scene::Interpolation::kBicubic},
+                                     std::pair{"lanczos3", scene::Interpolation::kLanczos3}}) {
+    std::string text = plain;
+    text.replace(text.find(R"("mesh")"), 0,
+                 std::string(R"("radiance": {"interpolation": ")") + name + R"("}, )");
+    WriteText(dir / "k.json", text);
+    const Layout b = LoadLayout(dir / "k.json");
+    EXPECT_EQ(b.radiance.interpolation, kernel) << name;
+    SaveLayout(b, dir / "k2.json");
+    EXPECT_EQ(LoadLayout(dir / "k2.json").radiance.interpolation, kernel) << name;
+    EXPECT_EQ(LayoutToJson(b, dir).at("radiance").contains("interpolation"),
+              kernel != scene::Interpolation::kBilinear)
+        << name;
+  }
+  // A bad kernel: one line naming the file and the field.
+  for (const char* bad : {R"("nearest")", "3", R"("")"}) {
+    std::string text = plain;
+    text.replace(text.find(R"("mesh")"), 0,
+                 std::string(R"("radiance": {"interpolation": )") + bad + "}, ");
+    WriteText(dir / "bad_layout.json", text);
+    try {
+      LoadLayout(dir / "bad_layout.json");
+      ADD_FAILURE() << "no error for " << bad;
+    } catch (const InputError& error) {
+      const std::string message = error.what();
+      EXPECT_NE(message.find("bad_layout.json"), std::string::npos) << message;
+      EXPECT_NE(message.find("radiance.interpolation"), std::string::npos) << message;
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    }
+  }
+  ExpectBad(R"({"version": 1, "output": {"width": 64, "height": 48},
+              "radiance": {"builtin": "teapot", "interpolation": "bicubic"}, "fragments": []})",
+            {"radiance.interpolation", "a 3D model is ray traced"});
+}
+
 TEST(Layout, BadLayoutsNameTheField) {
   const std::string view = R"({"source": {"view": "0000"}})";
   ExpectBad(R"({"sequence": "s.json", "output": {"width": 1, "height": 1}, "fragments": []})",
