@@ -171,7 +171,11 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     if (job.quality) {
       throw InputError("--quality: chooses light-field settings; " + what);
     }
+    if (job.interpolation) {
+      throw InputError("--interpolation: reads the sequence's source images; " + what);
+    }
   }
+  if (job.interpolation) layout.radiance.interpolation = *job.interpolation;
   std::optional<int> supersampling = job.supersampling;
   if (job.quality) {
     // The layout's speed/accuracy settings from a measured trade table.
@@ -212,11 +216,16 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   // rows fails at once.
   std::optional<render::Band> band;
   if (job.part) {
-    const nlohmann::json settings = {{"samples", supersampling.value_or(layout.supersampling)},
-                                     {"cell_px", layout.cell_px},
-                                     {"views", layout.radiance.views},
-                                     {"proxy", static_cast<int>(layout.radiance.proxy)},
-                                     {"sampling_planes", job.sampling_planes}};
+    nlohmann::json settings = {{"samples", supersampling.value_or(layout.supersampling)},
+                               {"cell_px", layout.cell_px},
+                               {"views", layout.radiance.views},
+                               {"proxy", static_cast<int>(layout.radiance.proxy)},
+                               {"sampling_planes", job.sampling_planes}};
+    // Parts of different kernels must not merge (only named when not the default, so
+    // that the settings of existing parts are unchanged).
+    if (layout.radiance.interpolation != scene::Interpolation::kBilinear) {
+      settings["interpolation"] = std::string(ToString(layout.radiance.interpolation));
+    }
     std::vector<std::filesystem::path> inputs = {job.layout};
     if (!model) inputs.push_back(layout.sequence);
     if (model && !model->obj.empty()) inputs.push_back(model->obj);
@@ -455,6 +464,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     result.summary["proxy"] = RadianceReport(*radiance, light_field->Stats());
     if (!radiance->warnings.empty()) result.summary["warnings"] = radiance->warnings;
     result.summary["views_per_ray"] = radiance->options.views;
+    result.summary["interpolation"] = std::string(ToString(radiance->options.interpolation));
   }
   result.summary["supersampling"] = options.supersampling;
   result.summary["timings"] = timings;

@@ -31,8 +31,11 @@ struct RenderJob {
   std::optional<std::filesystem::path> report;
   std::optional<std::filesystem::path> export_rays;  // *.exr or *.npy (docs/ray_export.md)
   std::optional<int> supersampling;                  // overrides the layout's
-  std::optional<io::PixelType> pixel_type;           // output and ground truth; none: by extension
-  bool fail_on_violations = false;                   // Table 2 violations -> InputError
+  // --interpolation: overrides the layout's radiance.interpolation (a sequence's
+  // light field and copy path; InputError for a layout that ray traces a model).
+  std::optional<scene::Interpolation> interpolation;
+  std::optional<io::PixelType> pixel_type;  // output and ground truth; none: by extension
+  bool fail_on_violations = false;          // Table 2 violations -> InputError
   // --quality fast|best|auto: cell size, supersampling, views per ray and proxy
   // chosen from a trade table (trade.json of `rayspace trade` for this layout,
   // apps/trade.h; target_db for auto). Overrides the layout's and `supersampling`.

@@ -7,6 +7,7 @@
 #include "apps/render_job.h"
 #include "cli/command.h"
 #include "cli/library.h"
+#include "scene/interpolation.h"
 
 namespace rayspace::cli {
 namespace {
@@ -37,6 +38,11 @@ void Add(CLI::App& app) {
                  "channels, or NumPy .npy (H x W x 6 float32)");
   CLI::Option* samples_option =
       app.add_option("--samples", *samples, "Supersampling per axis, 1-16 (default: the layout's)");
+  auto* interpolation = Keep(std::string());
+  app.add_option("--interpolation", *interpolation,
+                 "Source-image kernel: bilinear, bicubic or lanczos3 (default: the layout's "
+                 "radiance.interpolation, else bilinear)")
+      ->check(CLI::IsMember({"bilinear", "bicubic", "lanczos3"}));
   auto* pixel_type = Keep(std::string());
   app.add_option("--pixel-type", *pixel_type,
                  "Output pixel type: uint8, uint16, half, float (default: PNG uint8, TIFF "
@@ -67,7 +73,7 @@ void Add(CLI::App& app) {
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common,
                 pixel_type, report, quality, trade, target_db, target_option, part, layout_map_by,
-                layout_overlay] {
+                layout_overlay, interpolation] {
     job->pixel_type = Library().pixel_type_from_name(*pixel_type);
     if (!report->empty()) job->report = *report;
     if (*quality == "fast") job->quality = apps::Quality::kFast;
@@ -81,6 +87,7 @@ void Add(CLI::App& app) {
     if (!ground_truth->empty()) job->ground_truth = *ground_truth;
     if (!export_rays->empty()) job->export_rays = *export_rays;
     if (samples_option->count() > 0) job->supersampling = *samples;
+    if (!interpolation->empty()) job->interpolation = scene::ParseInterpolation(*interpolation);
     if (!part->empty()) job->part = Library().parse_part(*part, "--part");
     job->quiet = common->quiet;
     const apps::RenderJobResult result = Library().run_render_job(*job);

@@ -107,6 +107,7 @@ void MakeInputs(const path& work, const path& logs) {
   testing::WriteFile(work / "in/model_and_sequence.json",
                      Replace(model_layout("{\"builtin\": \"teapot\"}", camera), "\"version\": 1,",
                              "\"version\": 1, \"sequence\": \"views.json\","));
+  testing::WriteFile(work / "in/teapot.json", model_layout("{\"builtin\": \"teapot\"}", camera));
   testing::WriteFile(work / "out/views.json", "earlier views\n");
   testing::WriteFile(work / "out/plot.png", "earlier plot\n");
   testing::WriteFile(work / "out/classes.json", "earlier classes\n");
@@ -162,6 +163,10 @@ std::vector<Case> Cases() {
       {"model: unknown built-in scene", "render in/no_such_builtin.json -o out/plot.png"},
       {"model: camera fragment with fx < 0", "render in/bad_camera.json -o out/plot.png"},
       {"model and sequence", "render in/model_and_sequence.json -o out/plot.png"},
+      {"render: unknown interpolation",
+       "render in/teapot.json --interpolation nearest -o out/plot.png"},
+      {"render: interpolation for a 3D model",
+       "render in/teapot.json --interpolation bicubic -o out/plot.png"},
       // Checkerboard options OpenCV would throw on.
       {"subpixel window larger than the image", board + "--subpixel-window 100000 -o out/cam.yml"},
       {"board larger than any image", board + "--board 5000x5000 -o out/cam.yml"},
