@@ -1,6 +1,7 @@
 // Tiler throughput (output megapixels per second) next to cv::remap on the same
 // output size in the same run: the copy path (a warp of one source view) and
-// light-field lookups with 1, 2 and 4 blended views (plane and depth-map proxy);
+// light-field lookups with 1, 2 and 4 blended views (plane and depth-map proxy),
+// bilinear; BM_TilerKernel: bicubic and Lanczos-3 on the copy path and the plane;
 // BM_TilerThreads: the speed-up of 2 threads over 1 on the same render
 // (threads_2_speedup = time with 1 thread / time with 2).
 // Counters: MPix_per_s (this benchmark), remap_MPix_per_s (cv::remap INTER_LINEAR
@@ -17,6 +18,7 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <string>
 
 #include <opencv2/imgproc.hpp>
 
@@ -141,12 +143,17 @@ void BM_Remap(benchmark::State& state) {
 BENCHMARK(BM_Remap)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // mode: 0 copy path, 1 light field with the plane proxy, 2 with depth maps.
-void BM_Tiler(benchmark::State& state) {
+const char* ModeLabel(int mode) {
+  return mode == 0 ? "copy path" : mode == 1 ? "light field, plane" : "light field, depth maps";
+}
+
+// One render of the fixture's mesh per iteration with `kernel` for every source lookup.
+void RunTiler(benchmark::State& state, int mode, int views, scene::Interpolation kernel) {
   const Fixture& f = GetFixture();
-  const int mode = static_cast<int>(state.range(0));
   lightfield::LightFieldOptions options;
-  options.views = static_cast<int>(state.range(1));
+  options.views = views;
   options.proxy = mode == 2 ? lightfield::DepthProxy::kDepthMaps : lightfield::DepthProxy::kPlane;
+  options.interpolation = kernel;
   const lightfield::LightField field(f.sequence, options);
   RenderOptions render;
   render.quiet = true;
@@ -162,9 +169,13 @@ void BM_Tiler(benchmark::State& state) {
   }
   SetCounters(state, kWidth * kHeight);
   FinishRatio(state, kWidth * kHeight * state.iterations(), seconds);
-  state.SetLabel(mode == 0   ? "copy path"
-                 : mode == 1 ? "light field, plane"
-                             : "light field, depth maps");
+}
+
+// Bilinear lookups (the default).
+void BM_Tiler(benchmark::State& state) {
+  const int mode = static_cast<int>(state.range(0));
+  RunTiler(state, mode, static_cast<int>(state.range(1)), scene::Interpolation::kBilinear);
+  state.SetLabel(ModeLabel(mode));
 }
 BENCHMARK(BM_Tiler)
     ->ArgNames({"mode", "views"})
@@ -175,6 +186,26 @@ BENCHMARK(BM_Tiler)
     ->Args({2, 1})
     ->Args({2, 2})
     ->Args({2, 4})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The other kernels (kernel: 1 bicubic, 2 Lanczos-3) on the copy path and the
+// plane proxy; labels "copy path, bicubic" etc. (BM_Tiler has bilinear).
+void BM_TilerKernel(benchmark::State& state) {
+  const int mode = static_cast<int>(state.range(0));
+  const scene::Interpolation kernel =
+      state.range(2) == 1 ? scene::Interpolation::kBicubic : scene::Interpolation::kLanczos3;
+  RunTiler(state, mode, static_cast<int>(state.range(1)), kernel);
+  state.SetLabel(std::string(ModeLabel(mode)) + ", " + std::string(ToString(kernel)));
+}
+BENCHMARK(BM_TilerKernel)
+    ->ArgNames({"mode", "views", "kernel"})
+    ->Args({0, 1, 1})
+    ->Args({0, 1, 2})
+    ->Args({1, 1, 1})
+    ->Args({1, 1, 2})
+    ->Args({1, 2, 1})
+    ->Args({1, 2, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -206,9 +237,7 @@ void BM_TilerThreads(benchmark::State& state) {
     }
   }
   state.counters["threads_2_speedup"] = seconds[0] / seconds[1];
-  state.SetLabel(mode == 0   ? "copy path"
-                 : mode == 1 ? "light field, plane"
-                             : "light field, depth maps");
+  state.SetLabel(ModeLabel(mode));
 }
 BENCHMARK(BM_TilerThreads)
     ->ArgNames({"mode", "views"})
