@@ -132,9 +132,9 @@ TEST(SourceImage, BordersClampToTheEdgePixelsAndRingingIsClamped) {
       highest = std::max(highest, v.maxCoeff());
     }
     EXPECT_EQ(lowest, 0.0f) << ToString(kernel);
-    EXPECT_LE(highest, 1.0f) << ToString(kernel);
-    // The overshoot clamped: exactly 1 (bilinear never overshoots, and 255 / 255 in
-    // its float arithmetic is 1 - 2^-24).
+    // Bilinear does not ring (its float weights may sum to 1 + 1 ulp, not clamped,
+    // as before); the others' overshoot is clamped to exactly 1.
+    EXPECT_LE(highest, 1.0f + 1e-6f) << ToString(kernel);
     if (kernel != Interpolation::kBilinear) {
       EXPECT_EQ(highest, 1.0f) << ToString(kernel);
     }
