@@ -1,10 +1,12 @@
 #include "calib/opencv_yaml.h"
 
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <set>
 #include <string_view>
 #include <vector>
@@ -14,6 +16,7 @@
 
 #include "base/error.h"
 #include "base/limits.h"
+#include "calib/filestorage_text.h"
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
@@ -24,140 +27,91 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-cv::Mat ReadMatrixNode(const cv::FileStorage& storage, const char* name, const std::string& where) {
-  // The top level is a map (checked after opening); OpenCV asserts otherwise.
-  const cv::FileNode node = storage.root()[name];
-  if (node.empty()) return {};
-  // OpenCV allocates rows x cols before it reads the data, so a header claiming a
-  // huge matrix is refused here: it may not claim more elements than data holds.
+// A scalar's number: OpenCV writes "1.", "-2.5e-01", ".Nan" and ".Inf".
+bool ParseNumber(const StorageNode& node, double* value) {
+  if (node.kind != StorageNode::Kind::kScalar || node.quoted) return false;
+  std::string_view text = node.scalar;
+  if (text.starts_with('+')) text.remove_prefix(1);
+  for (const char* nan : {".nan", ".NaN", ".NAN"}) {
+    if (text == nan) {
+      *value = std::numeric_limits<double>::quiet_NaN();
+      return true;
+    }
+  }
+  const bool negative = text.starts_with('-');
+  for (const char* inf : {".inf", ".Inf", ".INF"}) {
+    if (text.substr(negative ? 1 : 0) == inf) {
+      *value = negative ? -std::numeric_limits<double>::infinity()
+                        : std::numeric_limits<double>::infinity();
+      return true;
+    }
+  }
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), *value);
+  return error == std::errc() && end == text.data() + text.size() && !text.empty();
+}
+
+bool ParseInteger(const StorageNode& node, int64_t* value) {
+  if (node.kind != StorageNode::Kind::kScalar || node.quoted) return false;
+  std::string_view text = node.scalar;
+  if (text.starts_with('+')) text.remove_prefix(1);
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), *value);
+  return error == std::errc() && end == text.data() + text.size() && !text.empty();
+}
+
+// An "opencv-matrix" member of the top level (rows, cols, dt, data) as CV_64F;
+// empty if there is no such member.
+cv::Mat ReadMatrixNode(const StorageNode& root, const char* name, const std::string& where) {
+  const StorageNode* node = root.Find(name);
+  if (!node) return {};
+  const std::string what = where + name;
   const std::string expected = ": not a matrix (expected rows, cols, dt and data)";
-  if (!node.isMap()) throw InputError(where + name + expected);
-  const cv::FileNode rows = node["rows"], cols = node["cols"], data = node["data"];
-  if (!rows.isInt() || !cols.isInt() || data.empty()) throw InputError(where + name + expected);
-  const int64_t row_count = static_cast<int>(rows), col_count = static_cast<int>(cols);
-  const int64_t values = data.isSeq() ? static_cast<int64_t>(data.size()) : 1;
-  if (row_count < 1 || col_count < 1 || row_count * col_count > values) {
-    throw InputError(where + name + ": " + std::to_string(row_count) + "x" +
-                     std::to_string(col_count) + " does not fit the " + std::to_string(values) +
-                     " numbers of data");
+  if (node->kind != StorageNode::Kind::kMap) throw InputError(what + expected);
+  const StorageNode *rows = node->Find("rows"), *cols = node->Find("cols"), *dt = node->Find("dt"),
+                    *data = node->Find("data");
+  if (!rows || !cols || !dt || !data) throw InputError(what + expected);
+  int64_t row_count = 0, col_count = 0;
+  if (!ParseInteger(*rows, &row_count) || !ParseInteger(*cols, &col_count))
+    throw InputError(what + ": rows and cols must be integers");
+  if (dt->kind != StorageNode::Kind::kScalar ||
+      !std::set<std::string>{"u", "c", "w", "s", "i", "f", "d", "h", "1u", "1c", "1w", "1s", "1i",
+                             "1f", "1d", "1h"}
+           .contains(dt->scalar)) {
+    throw InputError(what + ".dt: expected a one-channel element type (d, f, i, ...)");
   }
-  cv::Mat m;
-  try {
-    node >> m;
-  } catch (const cv::Exception& e) {
-    throw InputError(where + name + ": not a matrix (" + FirstLine(e.what()) + ")");
+  if (data->kind == StorageNode::Kind::kMap || data->kind == StorageNode::Kind::kEmpty)
+    throw InputError(what + ".data: expected numbers");
+  const std::vector<StorageNode> single{*data};
+  const std::vector<StorageNode>& values =
+      data->kind == StorageNode::Kind::kSequence ? data->items : single;
+  const auto count = static_cast<int64_t>(values.size());
+  if (row_count < 1 || col_count < 1 || row_count > count || col_count > count ||
+      row_count * col_count != count) {
+    throw InputError(what + ": " + std::to_string(row_count) + "x" + std::to_string(col_count) +
+                     " does not fit the " + std::to_string(count) + " numbers of data");
   }
-  if (m.empty()) throw InputError(where + name + ": not a matrix");
-  cv::Mat m64;
-  m.convertTo(m64, CV_64F);
-  for (int i = 0; i < static_cast<int>(m64.total()); ++i) {
-    if (!std::isfinite(m64.at<double>(i))) throw InputError(where + name + ": not finite");
+  cv::Mat m(static_cast<int>(row_count), static_cast<int>(col_count), CV_64F);
+  for (int64_t i = 0; i < count; ++i) {
+    double& value = m.at<double>(static_cast<int>(i));
+    if (!ParseNumber(values[i], &value))
+      throw InputError(what + ".data[" + std::to_string(i) + "]: not a number");
+    if (!std::isfinite(value)) throw InputError(what + ": not finite");
   }
-  return m64;
+  return m;
 }
 
-[[noreturn]] void TooDeep(const fs::path& file, size_t line) {
-  throw InputError(file.string() + ":" + std::to_string(line) + ": nested deeper than " +
-                   std::to_string(limits::kMaxNestingDepth) + " levels");
-}
-
-// OpenCV's FileStorage parsers recurse once per nesting level, so a file nested
-// tens of thousands of levels deep overflows the stack. This linear scan bounds
-// the depth first: XML elements; or, for YAML and JSON, flow brackets outside
-// quotes and comments plus YAML block levels (indentation and "- " items).
-void CheckFileStorageNesting(const std::string& text, const fs::path& file) {
-  const int max_depth = limits::kMaxNestingDepth;
-  const size_t first = text.find_first_not_of(" \t\r\n");
-  if (first == std::string::npos) return;
-  size_t line = 1;
-  if (text[first] == '<') {
-    int depth = 0;
-    for (size_t i = first; i < text.size(); ++i) {
-      if (text[i] == '\n') ++line;
-      if (text[i] != '<' || i + 1 >= text.size()) continue;
-      const char next = text[i + 1];
-      if (next == '/') {
-        if (depth > 0) --depth;
-      } else if (next != '?' && next != '!') {
-        const size_t close = text.find('>', i);
-        if (close == std::string::npos) return;  // OpenCV reports the syntax error
-        if (text[close - 1] != '/' && ++depth > max_depth) TooDeep(file, line);
-      }
-    }
-    return;
-  }
-  int flow = 0;                // open [ and { (may span lines)
-  std::vector<size_t> blocks;  // indentation of the open YAML block levels
-  bool in_double = false, in_single = false;
-  size_t begin = 0;
-  while (begin < text.size()) {
-    size_t end = text.find('\n', begin);
-    if (end == std::string::npos) end = text.size();
-    const std::string_view row(text.data() + begin, end - begin);
-    size_t i = 0;
-    if (flow == 0 && !in_double && !in_single) {
-      while (i < row.size() && (row[i] == ' ' || row[i] == '\t')) ++i;
-      const bool blank = i == row.size() || row[i] == '#' || row[i] == '\r';
-      if (!blank) {
-        while (!blocks.empty() && blocks.back() >= i) blocks.pop_back();
-        blocks.push_back(i);
-        // "- - - x": each dash opens one more level.
-        while (i + 1 < row.size() && row[i] == '-' && (row[i + 1] == ' ' || row[i + 1] == '\t')) {
-          i += 2;
-          while (i < row.size() && (row[i] == ' ' || row[i] == '\t')) ++i;
-          blocks.push_back(i);
-        }
-        if (static_cast<int>(blocks.size()) > max_depth) TooDeep(file, line);
-      }
-    }
-    for (; i < row.size(); ++i) {
-      const char c = row[i];
-      if (in_double) {
-        if (c == '\\') {
-          ++i;
-        } else if (c == '"') {
-          in_double = false;
-        }
-      } else if (in_single) {
-        if (c == '\'') in_single = false;
-      } else if (c == '"') {
-        in_double = true;
-      } else if (c == '\'') {
-        in_single = true;
-      } else if (c == '#' && (i == 0 || row[i - 1] == ' ' || row[i - 1] == '\t')) {
-        break;  // comment to the end of the line
-      } else if (c == '[' || c == '{') {
-        if (static_cast<int>(blocks.size()) + ++flow > max_depth) TooDeep(file, line);
-      } else if ((c == ']' || c == '}') && flow > 0) {
-        --flow;
-      }
-    }
-    begin = end + 1;
-    ++line;
-  }
-}
-
-}  // namespace
-
-namespace {
-
-// The intrinsics of a FileStorage file that passed the checks above.
-OpenCvIntrinsics ReadCheckedFileStorage(const fs::path& file, const std::string& where) {
-  cv::FileStorage storage;
-  try {
-    storage.open(file.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    throw InputError(where + "not an OpenCV FileStorage file (" + FirstLine(e.what()) + ")");
-  }
-  if (!storage.isOpened()) throw InputError(file.string() + ": cannot open as OpenCV FileStorage");
-  if (!storage.root().isMap()) {
+// The intrinsics of a FileStorage file's top level.
+OpenCvIntrinsics ReadIntrinsicsNode(const StorageNode& root, const fs::path& file) {
+  const std::string where = file.string() + ": ";
+  if (root.kind != StorageNode::Kind::kMap) {
     throw InputError(file.string() +
                      ": expected named matrices (camera_matrix, ...) at the top level, not a " +
-                     (storage.root().isSeq() ? "sequence" : "single value"));
+                     (root.kind == StorageNode::Kind::kSequence ? "sequence"
+                      : root.kind == StorageNode::Kind::kScalar ? "single value"
+                                                                : "empty file"));
   }
 
   OpenCvIntrinsics result;
-  const cv::Mat k = ReadMatrixNode(storage, "camera_matrix", where);
+  const cv::Mat k = ReadMatrixNode(root, "camera_matrix", where);
   if (k.empty()) throw InputError(where + "camera_matrix: missing");
   if (k.rows != 3 || k.cols != 3) {
     throw InputError(where + "camera_matrix: expected 3x3, got " + std::to_string(k.rows) + "x" +
@@ -173,7 +127,7 @@ OpenCvIntrinsics ReadCheckedFileStorage(const fs::path& file, const std::string&
   in.cx = k.at<double>(0, 2);
   in.fy = k.at<double>(1, 1);
   in.cy = k.at<double>(1, 2);
-  const cv::Mat d = ReadMatrixNode(storage, "distortion_coefficients", where);
+  const cv::Mat d = ReadMatrixNode(root, "distortion_coefficients", where);
   if (!d.empty()) {
     if (d.rows != 1 && d.cols != 1)
       throw InputError(where + "distortion_coefficients: expected a vector");
@@ -191,12 +145,12 @@ OpenCvIntrinsics ReadCheckedFileStorage(const fs::path& file, const std::string&
     for (int i = 0; i < std::min(n, 8); ++i) in.distortion.push_back(d.at<double>(i));
   }
   for (const char* name : {"image_width", "image_height"}) {
-    const cv::FileNode node = storage.root()[name];
-    if (node.empty()) continue;
-    if (!node.isInt()) throw InputError(where + name + ": expected an integer");
-    const int value = static_cast<int>(node);
+    const StorageNode* node = root.Find(name);
+    if (!node) continue;
+    int64_t value = 0;
+    if (!ParseInteger(*node, &value)) throw InputError(where + name + ": expected an integer");
     limits::CheckRange(value, 1, limits::kMaxImageSide, where + name);
-    (std::string(name) == "image_width" ? result.width : result.height) = value;
+    (std::string(name) == "image_width" ? result.width : result.height) = static_cast<int>(value);
   }
   return result;
 }
@@ -204,36 +158,21 @@ OpenCvIntrinsics ReadCheckedFileStorage(const fs::path& file, const std::string&
 }  // namespace
 
 OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
-  const std::string where = file.string() + ": ";
   std::error_code error;
   if (!fs::is_regular_file(file, error)) throw InputError(file.string() + ": cannot open file");
-  {
-    std::string extension = file.extension().string();
-    for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    // OpenCV would decompress these itself, past the nesting check below.
-    if (extension == ".gz")
-      throw InputError(file.string() + ": compressed FileStorage files are not supported");
-    const auto size = fs::file_size(file, error);
-    if (error || static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
-      throw InputError(file.string() + ": cannot read, or larger than " +
-                       std::to_string(limits::kMaxTextFileBytes) + " bytes");
-    }
-    std::ifstream in(file, std::ios::binary);
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (!in && !in.eof()) throw InputError(file.string() + ": cannot read file");
-    CheckFileStorageNesting(text, file);
+  std::string extension = file.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".gz")
+    throw InputError(file.string() + ": compressed FileStorage files are not supported");
+  const auto size = fs::file_size(file, error);
+  if (error || static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
+    throw InputError(file.string() + ": cannot read, or larger than " +
+                     std::to_string(limits::kMaxTextFileBytes) + " bytes");
   }
-  // OpenCV's parser and accessors throw cv::Exception, and standard exceptions
-  // (std::length_error, std::bad_alloc, ...) too, on malformed input: all of them
-  // are input errors here.
-  try {
-    return ReadCheckedFileStorage(file, where);
-  } catch (const InputError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw InputError(where + "not a readable OpenCV FileStorage file (" + FirstLine(e.what()) +
-                     ")");
-  }
+  std::ifstream in(file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in && !in.eof()) throw InputError(file.string() + ": cannot read file");
+  return ReadIntrinsicsNode(ParseFileStorageText(text, file), file);
 }
 
 void WriteOpenCvIntrinsics(const fs::path& file, const Camera& camera, const json& extra) {

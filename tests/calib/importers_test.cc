@@ -172,10 +172,11 @@ TEST(OpenCvYaml, BadIntrinsicsFiles) {
   EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "c.yml"); }),
                   "c.yml: distortion_coefficients: expected 4, 5, 8, 12 or 14 numbers, got 3");
   testing::WriteText(dir / "d.yml", "this: [is not: valid");
-  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "d.yml"); }), "d.yml: ");
+  EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "d.yml"); }),
+                  "d.yml:1: '[' is not closed");
   EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "absent.yml"); }),
                   "absent.yml: cannot open file");
-  // A top level that is not a map (OpenCV asserts on a name lookup there).
+  // A top level that is not a map.
   testing::WriteText(dir / "seq.yml", "%YAML:1.0\n- a\n- b\n");
   EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "seq.yml"); }),
                   "seq.yml: expected named matrices (camera_matrix, ...) at the top level, not a "
@@ -184,7 +185,7 @@ TEST(OpenCvYaml, BadIntrinsicsFiles) {
   EXPECT_CONTAINS(ErrorOf([&] { ReadOpenCvIntrinsics(dir / "seq.json"); }), "seq.json: ");
 }
 
-TEST(OpenCvYaml, DeeplyNestedFilesAreRejectedBeforeOpenCvParsesThem) {
+TEST(OpenCvYaml, DeeplyNestedFilesAreRejected) {
   testing::TempDir dir;
   const std::string deep = std::string(100000, '[') + std::string(100000, ']');
   testing::WriteText(dir / "flow.yml", "%YAML:1.0\n---\na: " + deep + "\n");
