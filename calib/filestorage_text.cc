@@ -336,23 +336,20 @@ class YamlParser {
       }
       if (c_.AtEnd()) c_.Fail("quoted string is not closed", start);
       const char escaped = c_.Next();
-      switch (escaped) {
-        case 'n': text += '\n'; break;
-        case 't': text += '\t'; break;
-        case 'r': text += '\r'; break;
-        case 'b': text += '\b'; break;
-        case 'f': text += '\f'; break;
-        case '"':
-        case '\'':
-        case '\\':
-        case '/': text += escaped; break;
-        case 'u': text += ParseUnicodeEscape(); break;
-        default: c_.Fail(std::string("unsupported escape \\") + escaped);
+      if (escaped == 'u') {
+        text += ParseUnicodeEscape();
+        continue;
       }
+      // Pairs of an escape's letter and its character.
+      static constexpr std::string_view kEscapes = "n\nt\tr\rb\bf\f\"\"''\\\\//";
+      size_t i = 0;
+      while (i < kEscapes.size() && kEscapes[i] != escaped) i += 2;
+      if (i == kEscapes.size()) c_.Fail(std::string("unsupported escape \\") + escaped);
+      text += kEscapes[i + 1];
     }
   }
 
-  // The four hex digits after "\\u" (and a second "\\uXXXX" after a high
+  // The four hex digits after "\u" (and a second "\uXXXX" after a high
   // surrogate), as UTF-8.
   std::string ParseUnicodeEscape() {
     const auto four = [&] {

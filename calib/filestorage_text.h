@@ -38,10 +38,10 @@ struct StorageNode {
   struct Member;  // a map's key and value
   enum class Kind { kEmpty, kScalar, kSequence, kMap };
   Kind kind = Kind::kEmpty;
-  std::string scalar;   // kScalar: the text, quotes removed and escapes resolved
-  bool quoted = false;  // kScalar: written as a quoted string
-  std::string type_id;  // e.g. "opencv-matrix"; empty if none
-  std::vector<StorageNode> items;                            // kSequence
+  std::string scalar;              // kScalar: the text, quotes removed and escapes resolved
+  bool quoted = false;             // kScalar: written as a quoted string
+  std::string type_id;             // e.g. "opencv-matrix"; empty if none
+  std::vector<StorageNode> items;  // kSequence
   std::vector<Member> members;     // kMap, in file order
 
   // kMap: the first member named `name`; nullptr if there is none (or not a map).

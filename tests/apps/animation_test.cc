@@ -28,9 +28,12 @@
 #include "io/image_io.h"
 #include "io/json_io.h"
 #include "scene/synth.h"
+#include "tests/error_of.h"
 
 namespace rayspace::apps {
 namespace {
+
+using test_support::ErrorOf;
 
 namespace fs = std::filesystem;
 
@@ -623,14 +626,6 @@ TEST(AnimationParts, PartsInAnyOrderThenMergeGiveTheSingleRunsFramesAndSheet) {
 }
 
 // The message of the InputError `run` throws ("" if none).
-std::string ErrorOf(const std::function<void()>& run) {
-  try {
-    run();
-  } catch (const InputError& error) {
-    return error.what();
-  }
-  return "";
-}
 
 TEST(AnimationParts, WrongPartsAreInputErrorsThatWriteNothing) {
   const fs::path dir = MakeSpecDir("bad_parts", Spec("3", "head", "[2, 4]"));

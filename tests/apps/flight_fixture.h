@@ -22,6 +22,7 @@
 #include "calib/camera.h"
 #include "calib/sequence.h"
 #include "io/image_io.h"
+#include "tests/pinhole_camera.h"
 
 namespace rayspace::apps::testing {
 
@@ -95,20 +96,17 @@ inline fs::path WriteFlight(const fs::path& dir, const World& world, const std::
     char id[32];
     std::snprintf(id, sizeof(id), "%04zu", i);
     view.id = id;
+    Eigen::Matrix3d axes;
+    axes.col(0) = along_image_y ? world.b : world.a;
+    axes.col(1) = along_image_y ? world.a : -world.b;
+    axes.col(2) = -world.up;
     calib::Camera& camera = view.camera;
-    camera.width = kWidth;
-    camera.height = kHeight;
-    camera.intrinsics.fx = camera.intrinsics.fy = kFocal;
-    camera.intrinsics.cx = (kWidth - 1) / 2.0 + principal_offset;
-    camera.intrinsics.cy = (kHeight - 1) / 2.0 + principal_offset;
-    Eigen::Matrix3d rotation;
-    rotation.col(0) = along_image_y ? world.b : world.a;
-    rotation.col(1) = along_image_y ? world.a : -world.b;
-    rotation.col(2) = -world.up;
-    camera.world_from_cam = Eigen::Isometry3d::Identity();
-    camera.world_from_cam.linear() = rotation;
-    camera.world_from_cam.translation() =
-        world.offset + world.scale * (xs[i] * world.a + kAltitude * world.up);
+    camera = test_support::PinholeCamera(
+        kWidth, kHeight, kFocal,
+        test_support::CameraPose(
+            axes, world.offset + world.scale * (xs[i] * world.a + kAltitude * world.up)));
+    camera.intrinsics.cx += principal_offset;
+    camera.intrinsics.cy += principal_offset;
     cv::Mat rgb(kHeight, kWidth, CV_32FC3);
     for (int y = 0; y < kHeight; ++y) {
       for (int x = 0; x < kWidth; ++x) {

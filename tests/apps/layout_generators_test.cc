@@ -8,6 +8,7 @@
 #include "base/error.h"
 #include "flight_fixture.h"
 #include "mosaic/io/layout_json.h"
+#include "tests/pinhole_camera.h"
 
 namespace rayspace::apps {
 namespace {
@@ -126,12 +127,9 @@ TEST(PanoramaLayout, BadSequences) {
     calib::View view;
     view.id = std::to_string(i);
     const double a = i * 3.14159265358979 / 4;
-    view.camera.width = 32;
-    view.camera.height = 32;
-    view.camera.intrinsics.fx = view.camera.intrinsics.fy = 30;
-    view.camera.intrinsics.cx = view.camera.intrinsics.cy = 15.5;
     const Eigen::Vector3d c(4 * std::cos(a), 4 * std::sin(a), 1);
-    view.camera.world_from_cam = calib::LookAt(c, -c, Eigen::Vector3d::UnitZ());
+    view.camera =
+        test_support::PinholeCamera(32, 32, 30, calib::LookAt(c, -c, Eigen::Vector3d::UnitZ()));
     view.image = dir / "view.png";
     turntable.views.push_back(view);
   }

@@ -28,6 +28,7 @@
 #include "scene/scene.h"
 #include "scene/synth.h"
 #include "tests/apps/flight_fixture.h"
+#include "tests/pinhole_camera.h"
 
 namespace rayspace::apps {
 namespace {
@@ -294,13 +295,8 @@ json SquareLayout(const fs::path& dir) {
   fs::create_directories(dir / "models");
   std::ofstream(dir / "models" / "square.obj") << "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"
                                                   "f 1 2 3\nf 1 3 4\n";
-  calib::Camera camera;
-  camera.width = 64;
-  camera.height = 48;
-  camera.intrinsics.fx = camera.intrinsics.fy = 40;
-  camera.intrinsics.cx = 31.5;
-  camera.intrinsics.cy = 23.5;
-  camera.world_from_cam = calib::LookAt({0, 0, 5}, {0, 0, -1}, Eigen::Vector3d::UnitY());  // nadir
+  const calib::Camera camera = test_support::PinholeCamera(
+      64, 48, 40, calib::LookAt({0, 0, 5}, {0, 0, -1}, Eigen::Vector3d::UnitY()));  // nadir
   return {{"version", 1},
           {"output", {{"width", 64}, {"height", 48}}},
           {"radiance", {{"model", "models/square.obj"}}},

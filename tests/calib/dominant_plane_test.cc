@@ -12,6 +12,7 @@
 #include "base/error.h"
 #include "calib/path.h"
 #include "io/image_io.h"
+#include "tests/pinhole_camera.h"
 
 namespace rayspace::calib {
 namespace {
@@ -20,14 +21,7 @@ namespace fs = std::filesystem;
 
 Camera Looking(const Eigen::Vector3d& center, const Eigen::Vector3d& axis,
                const Eigen::Vector3d& up) {
-  Camera camera;
-  camera.width = 80;
-  camera.height = 60;
-  camera.intrinsics.fx = camera.intrinsics.fy = 70;
-  camera.intrinsics.cx = 39.5;
-  camera.intrinsics.cy = 29.5;
-  camera.world_from_cam = LookAt(center, axis, up);
-  return camera;
+  return test_support::PinholeCamera(80, 60, 70, LookAt(center, axis, up));
 }
 
 Sequence Flight(const Eigen::Vector3d& up, const Eigen::Vector3d& along, double height) {

@@ -9,41 +9,41 @@
 
 #include "base/error.h"
 #include "tests/calib/test_util.h"
+#include "tests/error_of.h"
 
 namespace rayspace::calib {
 namespace {
+
+using test_support::ErrorOf;
 
 using namespace std::string_literals;
 using Kind = StorageNode::Kind;
 const std::filesystem::path kFile = "cam.yml";
 
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
-
 // What OpenCV writes with every kind of node a calibration file holds.
 std::string WrittenByOpenCv(const char* format) {
   cv::FileStorage out(format, cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   out << "nframes" << 13 << "square_size" << 0.025 << "aspectRatio" << 1.0;
-  out << "calibration_time" << "Tue Dec 22 15:00:00 2026";
-  out << "note" << "a \"quoted\" <tag> & 'apostrophe': # not a comment";
+  out << "calibration_time"
+      << "Tue Dec 22 15:00:00 2026";
+  out << "note"
+      << "a \"quoted\" <tag> & 'apostrophe': # not a comment";
   out << "camera_matrix" << cv::Mat(cv::Matx33d(535.9, 0, 342.3, 0, 535.9, 235.6, 0, 0, 1));
   out << "per_view_errors" << cv::Mat(cv::Matx<float, 4, 1>(0.19f, 1.18f, -2.5e-7f, 3e8f));
   out << "counts" << std::vector<int>{1, -2, 3};
   out << "empty_list" << std::vector<int>{};
-  out << "board" << "{" << "width" << 9 << "height" << 6 << "}";
-  out << "views" << "[";
+  out << "board"
+      << "{"
+      << "width" << 9 << "height" << 6 << "}";
+  out << "views"
+      << "[";
   for (int i = 0; i < 3; ++i) {
-    out << "{" << "id" << i << "pose" << cv::Mat(cv::Matx13d(0.1 * i, -0.2, 1e-300)) << "}";
+    out << "{"
+        << "id" << i << "pose" << cv::Mat(cv::Matx13d(0.1 * i, -0.2, 1e-300)) << "}";
   }
   out << "]";
-  out << "points" << "[:" << 1.5 << 2.5 << "]";
+  out << "points"
+      << "[:" << 1.5 << 2.5 << "]";
   return out.releaseAndGetString();
 }
 
@@ -65,7 +65,8 @@ void ExpectSame(const StorageNode& node, const cv::FileNode& expected, const std
     ASSERT_EQ(node.kind, Kind::kSequence);
     ASSERT_EQ(node.items.size(), expected.size());
     for (size_t i = 0; i < node.items.size(); ++i) {
-      ExpectSame(node.items[i], expected[static_cast<int>(i)], where + "[" + std::to_string(i) + "]");
+      ExpectSame(node.items[i], expected[static_cast<int>(i)],
+                 where + "[" + std::to_string(i) + "]");
     }
   } else if (expected.isInt()) {
     ASSERT_EQ(node.kind, Kind::kScalar);
@@ -183,7 +184,8 @@ TEST(FileStorageText, ErrorsNameTheFileAndLine) {
   EXPECT_EQ(error("<a>&bogus;</a>", "c.xml"), "c.xml:1: unknown entity &bogus;");
   EXPECT_EQ(error("<a></a><b/>", "c.xml"), "c.xml:1: unexpected content after </a>");
   EXPECT_EQ(error("{\"a\": }", "c.json"), "c.json:1: expected a value");
-  EXPECT_EQ(error("{\"a\": \"\\ud800\"}", "c.json"), "c.json:1: unpaired surrogate in a \\u escape");
+  EXPECT_EQ(error("{\"a\": \"\\ud800\"}", "c.json"),
+            "c.json:1: unpaired surrogate in a \\u escape");
 }
 
 TEST(FileStorageText, NestingIsBoundedInEveryFormat) {

@@ -8,25 +8,18 @@
 #include "io/image_io.h"
 #include "io/json_io.h"
 #include "tests/calib/test_util.h"
+#include "tests/error_of.h"
 
 namespace rayspace::calib {
 namespace {
+
+using test_support::ErrorOf;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 const fs::path kNerf = fs::path(RAYSPACE_SOURCE_DIR) / "tests/data/calib/nerf/transforms.json";
 const fs::path kOpenCvData = "/usr/share/doc/opencv-doc/examples/data";
-
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
 
 TEST(Nerf, KnownPosesAndIntrinsics) {
   const Sequence sequence = ImportNerf(kNerf, {.check_files = false});

@@ -17,6 +17,7 @@
 #include "calib/camera.h"
 #include "io/image_io.h"
 #include "render/copy_path.h"
+#include "tests/pinhole_camera.h"
 
 namespace rayspace::lightfield {
 namespace {
@@ -776,17 +777,10 @@ constexpr float kOccluderDepth = 5;
 
 // Camera at (0, y, 0) looking along world +x (camera x = world -y, y = -z).
 calib::Camera HorizonCamera(double y) {
-  calib::Camera camera;
-  camera.width = 64;
-  camera.height = 48;
-  camera.intrinsics.fx = camera.intrinsics.fy = 50;
-  camera.intrinsics.cx = 31.5;
-  camera.intrinsics.cy = 23.5;
-  Eigen::Matrix3d r;
-  r << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // columns: camera x, y, z in the world
-  camera.world_from_cam.linear() = r;
-  camera.world_from_cam.translation() = Eigen::Vector3d(0, y, 0);
-  return camera;
+  Eigen::Matrix3d axes;
+  axes << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // columns: camera x, y, z in the world
+  return test_support::PinholeCamera(64, 48, 50,
+                                     test_support::CameraPose(axes, Eigen::Vector3d(0, y, 0)));
 }
 
 // The pixel of the point at infinity in world direction d (hand-worked K R d).

@@ -14,6 +14,7 @@
 #include "mosaic/fragment.h"
 #include "mosaic/ray_mesh.h"
 #include "test_doubles.h"
+#include "tests/pinhole_camera.h"
 
 namespace rayspace::mosaic {
 namespace {
@@ -108,14 +109,10 @@ TEST(MosaicFrame, ViewFragmentFrameIsNormalToItsImagePlane) {
 
 TEST(MosaicFrame, SpacingReachesTheProxyPlaneInAnyOrientation) {
   // A camera 30 m in front of a wall x = 0, looking along -x.
-  calib::Camera camera;
-  camera.width = 64;
-  camera.height = 48;
-  camera.intrinsics.fx = camera.intrinsics.fy = 50;
-  camera.intrinsics.cx = 31.5;
-  camera.intrinsics.cy = 23.5;
-  camera.world_from_cam =
-      calib::LookAt(Eigen::Vector3d(30, 0, 2), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ());
+  const calib::Camera camera = test_support::PinholeCamera(
+      64, 48, 50,
+      calib::LookAt(Eigen::Vector3d(30, 0, 2), -Eigen::Vector3d::UnitX(),
+                    Eigen::Vector3d::UnitZ()));
   const calib::Sequence sequence = testing::MakeSequence({camera});
   Layout layout;
   layout.width = 64;

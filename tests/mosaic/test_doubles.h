@@ -17,6 +17,7 @@
 #include "calib/sequence.h"
 #include "render/source_image.h"
 #include "scene/radiance.h"
+#include "tests/pinhole_camera.h"
 
 namespace rayspace::mosaic::testing {
 
@@ -47,20 +48,9 @@ class GroundPlane : public scene::RadianceSource {
 // Camera at `center` looking straight down: image x = world +x, image y = world -y.
 inline calib::Camera NadirCamera(const Eigen::Vector3d& center, int width, int height,
                                  double focal_px) {
-  calib::Camera camera;
-  camera.width = width;
-  camera.height = height;
-  camera.intrinsics.fx = camera.intrinsics.fy = focal_px;
-  camera.intrinsics.cx = (width - 1) / 2.0;
-  camera.intrinsics.cy = (height - 1) / 2.0;
-  Eigen::Matrix3d rotation;
-  rotation.col(0) = Eigen::Vector3d::UnitX();
-  rotation.col(1) = -Eigen::Vector3d::UnitY();
-  rotation.col(2) = -Eigen::Vector3d::UnitZ();
-  camera.world_from_cam = Eigen::Isometry3d::Identity();
-  camera.world_from_cam.linear() = rotation;
-  camera.world_from_cam.translation() = center;
-  return camera;
+  return test_support::PinholeCamera(
+      width, height, focal_px,
+      test_support::CameraPose(Eigen::Vector3d(1, -1, -1).asDiagonal(), center));
 }
 
 inline calib::Sequence MakeSequence(const std::vector<calib::Camera>& cameras) {

@@ -8,24 +8,18 @@
 #include "io/image_io.h"
 #include "scene/scene.h"
 #include "scene_test_util.h"
+#include "tests/error_of.h"
 
 namespace rayspace::scene {
 namespace {
+
+using test_support::ErrorOf;
 
 void WriteText(const std::filesystem::path& path, const std::string& text) {
   std::ofstream(path) << text;
 }
 
 // The InputError message of `f`, or "" if it does not throw one.
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& error) {
-    return error.what();
-  }
-  return "";
-}
 
 constexpr const char* kQuadObj =
     "mtllib quad.mtl\n"

@@ -15,6 +15,7 @@
 #include "scene/mesh_builder.h"
 #include "scene/scene.h"
 #include "scene_test_util.h"
+#include "tests/pinhole_camera.h"
 
 namespace rayspace::scene {
 namespace {
@@ -215,15 +216,10 @@ TEST(RenderViewTest, SupersamplingGivesFractionalCoverageAtAnEdge) {
                     {1, 1}, {0, 1});
   d.meshes.push_back(mesh);
   const Scene scene(std::move(d));
-  calib::Camera camera;
-  camera.width = 21;
-  camera.height = 5;
-  camera.intrinsics.fx = camera.intrinsics.fy = 100;
-  camera.intrinsics.cx = 10;
-  camera.intrinsics.cy = 2;
   // Camera x = world x, camera y = world -y, camera z = world -z (looking down).
-  camera.world_from_cam.linear() << 1, 0, 0, 0, -1, 0, 0, 0, -1;
-  camera.world_from_cam.translation() = Eigen::Vector3d(0, 0, 10);
+  const calib::Camera camera = test_support::PinholeCamera(
+      21, 5, 100,
+      test_support::CameraPose(Eigen::Vector3d(1, -1, -1).asDiagonal(), Eigen::Vector3d(0, 0, 10)));
   for (const int n : {2, 4}) {
     const ViewRender render = RenderView(scene, camera, {n});
     for (int y = 0; y < camera.height; ++y) {

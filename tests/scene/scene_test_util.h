@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "calib/camera.h"
+#include "tests/pinhole_camera.h"
 #include "tests/temp_dir.h"
 
 namespace rayspace::scene::testing {
@@ -21,15 +22,9 @@ using test_support::TempDir;
 inline calib::Camera LookAtCamera(const Eigen::Vector3d& center, const Eigen::Vector3d& target,
                                   int width, int height, double horizontal_fov_deg,
                                   const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ()) {
-  calib::Camera camera;
-  camera.width = width;
-  camera.height = height;
-  const double f = calib::FocalFromHorizontalFov(width, horizontal_fov_deg * M_PI / 180.0);
-  camera.intrinsics.fx = camera.intrinsics.fy = f;
-  camera.intrinsics.cx = (width - 1) / 2.0;
-  camera.intrinsics.cy = (height - 1) / 2.0;
-  camera.world_from_cam = calib::LookAt(center, target - center, up);
-  return camera;
+  return test_support::PinholeCamera(
+      width, height, calib::FocalFromHorizontalFov(width, horizontal_fov_deg * M_PI / 180.0),
+      calib::LookAt(center, target - center, up));
 }
 
 // PSNR (dB) of two float images with values in [0, 1].
