@@ -1,0 +1,131 @@
+#include "lightfield/depth_intersection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <utility>
+
+namespace rayspace::lightfield {
+namespace {
+
+// Depth cells whose 4 samples differ by more than this fraction of the nearest
+// are depth discontinuities (object edges): bilinear interpolation there would
+// invent "curtain" surfaces. 3% keeps facades seen more than ~4 degrees off
+// grazing continuous (their per-pixel depth step is < 2% at 50 m and f = 550 px).
+constexpr float kDiscontinuity = 0.03f;
+
+}  // namespace
+
+float SurfaceDepth(const Block& b, double x, double y) {
+  if (x < -0.5 || y < -0.5 || x > b.width - 0.5 || y > b.height - 0.5) {
+    return std::numeric_limits<float>::infinity();
+  }
+  const double xc = std::clamp(x, 0.0, static_cast<double>(b.width - 1));
+  const double yc = std::clamp(y, 0.0, static_cast<double>(b.height - 1));
+  const int x0 = std::min(static_cast<int>(xc), std::max(b.width - 2, 0));
+  const int y0 = std::min(static_cast<int>(yc), std::max(b.height - 2, 0));
+  const int x1 = std::min(x0 + 1, b.width - 1), y1 = std::min(y0 + 1, b.height - 1);
+  const float d00 = b.depth[static_cast<size_t>(y0) * b.width + x0];
+  const float d10 = b.depth[static_cast<size_t>(y0) * b.width + x1];
+  const float d01 = b.depth[static_cast<size_t>(y1) * b.width + x0];
+  const float d11 = b.depth[static_cast<size_t>(y1) * b.width + x1];
+  const float ax = static_cast<float>(xc - x0), ay = static_cast<float>(yc - y0);
+  const float lo = std::min(std::min(d00, d10), std::min(d01, d11));
+  const float hi = std::max(std::max(d00, d10), std::max(d01, d11));
+  if (lo > 0 && hi - lo <= kDiscontinuity * lo) {
+    return (1 - ay) * ((1 - ax) * d00 + ax * d10) + ay * ((1 - ax) * d01 + ax * d11);
+  }
+  const float nearest = ay < 0.5f ? (ax < 0.5f ? d00 : d10) : (ax < 0.5f ? d01 : d11);
+  return nearest > 0 ? nearest : std::numeric_limits<float>::infinity();
+}
+
+bool NothingAround(const Block& b, double x, double y) {
+  const double xc = std::clamp(x, 0.0, static_cast<double>(b.width - 1));
+  const double yc = std::clamp(y, 0.0, static_cast<double>(b.height - 1));
+  const int x0 = std::min(static_cast<int>(xc), std::max(b.width - 2, 0));
+  const int y0 = std::min(static_cast<int>(yc), std::max(b.height - 2, 0));
+  for (int yy = std::max(y0 - 1, 0); yy <= std::min(y0 + 2, b.height - 1); ++yy) {
+    for (int xx = std::max(x0 - 1, 0); xx <= std::min(x0 + 2, b.width - 1); ++xx) {
+      if (b.depth[static_cast<size_t>(yy) * b.width + xx] != 0) return false;
+    }
+  }
+  return true;
+}
+
+bool IntersectDepth(const glc::Ray& ray, const ViewGeometry& g, const Block& depth, double t_min,
+                    double t_max, double* t_hit, Eigen::Vector2d* pixel_hit) {
+  if (depth.depth_max <= 0) return false;
+  // The ray in the camera frame: X(t) = a + t b.
+  const Eigen::Vector3d a = g.cam_from_world * (ray.origin - g.center);
+  const Eigen::Vector3d b = g.cam_from_world * ray.direction;
+  // The part of the ray (t > 0) within the view's depth range (z along the
+  // optical axis), widened by 1% so the range's extreme surfaces are hit.
+  const double z_lo = 0.99 * depth.depth_min, z_hi = 1.01 * depth.depth_max;
+  if (std::abs(b.z()) < 1e-12 * b.norm()) return false;  // parallel to the image plane
+  double t0 = (z_lo - a.z()) / b.z(), t1 = (z_hi - a.z()) / b.z();
+  if (t0 > t1) std::swap(t0, t1);
+  t0 = std::max(t0, t_min);
+  t1 = std::min(t1, t_max);
+  if (!(t1 > t0)) return false;
+  const Eigen::Vector3d xa = a + t0 * b, xb = a + t1 * b;
+  if (!(xa.z() > 0) || !(xb.z() > 0)) return false;
+  // March with the image point moving linearly (perspective-correct: 1/z is
+  // linear in the image), <= ~1 pixel per step.
+  const Eigen::Vector2d pa = CamToPixel(g, xa), pb = CamToPixel(g, xb);
+  const int steps = std::clamp(static_cast<int>(std::ceil((pb - pa).norm())) + 1, 2, 8192);
+  const Eigen::Vector3d qa = xa / xa.z(), qb = xb / xb.z();
+  const double ia = 1 / xa.z(), ib = 1 / xb.z();
+  auto point = [&](double lambda, double* z) {
+    const double inv_z = (1 - lambda) * ia + lambda * ib;
+    *z = 1 / inv_z;
+    return Eigen::Vector3d(((1 - lambda) * qa + lambda * qb) * *z);  // q: x/z, linear in the image
+  };
+  // f = ray z - surface z: negative in front of the surface.
+  auto f = [&](double lambda, Eigen::Vector2d* px, double* z) {
+    const Eigen::Vector3d x = point(lambda, z);
+    *px = CamToPixel(g, x);
+    return *z - SurfaceDepth(depth, px->x(), px->y());
+  };
+  Eigen::Vector2d px;
+  double z;
+  double previous_lambda = 0;
+  // in_front: the previous step was in front of the view's surface. Behind it
+  // (at the start, or after a curtain) the view does not know what the ray
+  // meets; we continue to where the ray comes out in front again and take the
+  // next crossing (a surface hidden from this view may be missed there; other
+  // views that see it report a nearer hit, which wins).
+  bool in_front = f(0, &px, &z) < 0;
+  for (int i = 1; i <= steps; ++i) {
+    const double lambda = static_cast<double>(i) / steps;
+    const double fi = f(lambda, &px, &z);
+    if (!(fi >= 0)) {  // in front (or no surface: -inf)
+      previous_lambda = lambda;
+      in_front = true;
+      continue;
+    }
+    if (!in_front) {
+      previous_lambda = lambda;
+      continue;
+    }
+    in_front = false;
+    // Refine the crossing by bisection (12 halvings of <= 1 pixel).
+    double lo = previous_lambda, hi = lambda;
+    for (int it = 0; it < 12; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (f(mid, &px, &z) >= 0 ? hi : lo) = mid;
+    }
+    const double residual = f(hi, &px, &z);
+    previous_lambda = lambda;
+    // A crossing with a jump (the ray passes behind a discontinuity "curtain"
+    // at an edge) is not a surface this view sees: march on.
+    if (!(std::abs(residual) <= 0.01 * z)) continue;
+    if (!InsideImage(g, px)) return false;
+    *t_hit = (z - a.z()) / b.z();
+    *pixel_hit = px;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace rayspace::lightfield

@@ -1,0 +1,37 @@
+// Internal to lightfield/ (not installed, not for other modules): a ray against one
+// view's depth map, the depth-map proxy of light_field.h (steps 2 and 4).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "glc/ray.h"
+#include "lightfield/image_cache.h"
+#include "lightfield/view_geometry.h"
+
+namespace rayspace::lightfield {
+
+// The first intersection of `ray` (t in [t_min, t_max]) with the surface that the
+// view `g` sees in its depth map `depth` (a depth block of the view): the part of
+// the ray in front of the camera and within the view's depth range (widened by
+// 1%) is projected into the view and marched at <= 1 pixel steps, comparing the
+// ray's z along the optical axis with SurfaceDepth; the first crossing from in
+// front of the surface is refined by bisection. A crossing whose residual exceeds
+// 1% of z (a discontinuity "curtain") is not a surface the view sees: the march
+// goes on to the next crossing after the ray is in front again. On a hit inside
+// the image, *t_hit is the ray parameter and *pixel_hit the view's pixel; false if
+// there is none (or the depth map has no surface at all).
+bool IntersectDepth(const glc::Ray& ray, const ViewGeometry& g, const Block& depth, double t_min,
+                    double t_max, double* t_hit, Eigen::Vector2d* pixel_hit);
+
+// Depth of the view's surface at pixel (x, y): bilinear inside a continuous cell
+// with 4 valid samples (within 3% of the nearest: kDiscontinuity in the .cc),
+// nearest sample otherwise; +inf where there is no surface
+// (0 = miss) or outside the image.
+float SurfaceDepth(const Block& b, double x, double y);
+
+// True if the depth map has no surface (0) at the four pixels that bilinear
+// sampling at (x, y) reads (BilinearRgb8's clamped taps) and at the pixels next
+// to them: a 4 x 4 window, clipped to the image.
+bool NothingAround(const Block& b, double x, double y);
+
+}  // namespace rayspace::lightfield
