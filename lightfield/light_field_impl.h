@@ -1,0 +1,142 @@
+// Internal to lightfield/ (not installed, not for other modules): LightField's state
+// and the steps its .cc files share. Where each step of light_field.h lives:
+//   light_field.cc            the constructor (validation, this state) and the public API
+//   view_geometry.h           a view's flattened camera: CamToPixel, InsideImage, AngleBetween
+//   image_cache.h/.cc         decoded colour and depth blocks in an LRU (ImageCache, Pinned)
+//   footprints.h/.cc          step 1, candidate views from footprints on the plane
+//   depth_intersection.h/.cc  steps 2 and 4, a ray against one view's depth map
+//   view_selection.cc         steps 2 to 5 per ray: Select, RankOnPlane, RankAtInfinity,
+//                             Weigh, Blend
+//   plane_spans.cc            the plane proxy along SampleSpans' runs: PlaneSegment,
+//                             PlanTriangle, PlaneTriangleSpan, PlaneGridSpan
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/sequence.h"
+#include "glc/ray.h"
+#include "lightfield/footprints.h"
+#include "lightfield/image_cache.h"
+#include "lightfield/light_field.h"
+#include "lightfield/view_geometry.h"
+#include "render/ray_span.h"
+#include "scene/radiance.h"
+
+namespace rayspace::lightfield {
+
+struct LightField::Impl {
+  // From a validated sequence and options (see LightField's constructor).
+  Impl(const calib::Sequence& sequence, const LightFieldOptions& options);
+
+  calib::Sequence sequence;
+  LightFieldOptions options;  // plane.normal of unit length
+  std::vector<ViewGeometry> geometry;
+  // Candidate pre-selection (footprints.h).
+  FootprintGrid footprints;
+  // Decoded blocks (key = 2 * view + 0 colour / 1 depth).
+  ImageCache cache;
+
+  // --- View selection (view_selection.cc) ---
+
+  // One view's sample for a ray: scene point, angle, colour source pixel.
+  struct Candidate {
+    int view = -1;
+    double angle = 0;
+    double t = 0;           // ray parameter of the scene point
+    Eigen::Vector2d pixel;  // in the view
+  };
+  // What answered a ray that the depth-map proxy found no surface for.
+  enum class Fallback { kNone, kPlane, kInfinity };
+  // kPlane: the plane answered (options.plane_fallback); kInfinity: the views'
+  // background at infinity (RankAtInfinity).
+  Fallback Select(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& chosen,
+                  std::vector<double>& weights) const;
+  // The candidates that see the ray's intersection with the plane, into `ranked`.
+  void RankOnPlane(const glc::Ray& ray, std::span<const int> candidates,
+                   std::vector<Candidate>& ranked) const;
+  // kDepthMaps, a ray that meets no surface: the views that saw nothing where the
+  // point at infinity in the ray's direction projects, into `ranked` (see the
+  // file comment of light_field.h, step 4).
+  void RankAtInfinity(const glc::Ray& ray, Pinned& pinned, std::vector<Candidate>& ranked) const;
+  // The views whose depth maps are exact (no confidence map: 0 = no surface,
+  // calib/sequence.h), ascending, and the sequence's scale (RMS distance of the
+  // view centres from their mean; 1 if that is 0), RankAtInfinity's length unit.
+  std::vector<int> exact_depth_views;
+  double view_spread = 1;
+  // Select's last step: the k best of `ranked` (partially sorted in place) and
+  // their ULR weights.
+  void Weigh(std::vector<Candidate>& ranked, std::vector<Candidate>& chosen,
+             std::vector<double>& weights) const;
+  // The colour of the chosen views blended (Sample's answer for one ray).
+  scene::RaySample Blend(Pinned& pinned, const std::vector<Candidate>& chosen,
+                         const std::vector<double>& weights) const;
+
+  // --- Batch statistics (light_field.cc) ---
+
+  // Per batch: the rays the plane answered and those answered at infinity.
+  struct FallbackCounts {
+    int64_t plane = 0, infinity = 0;
+    void Add(Fallback fallback) {
+      plane += fallback == Fallback::kPlane ? 1 : 0;
+      infinity += fallback == Fallback::kInfinity ? 1 : 0;
+    }
+  };
+  // Adds a batch's fallbacks and its samples that no view sees to the totals.
+  void CountBatch(std::span<const scene::RaySample> out, const FallbackCounts& counts) const;
+  mutable std::atomic<int64_t> plane_fallbacks{0}, infinity_rays{0}, unseen_rays{0};
+
+  // --- The plane proxy along SampleSpans' runs (plane_spans.cc) ---
+
+  // Rays of consecutive spans along one sub-row, and their x.
+  struct Segment {
+    std::vector<glc::Ray> rays;
+    std::vector<double> x;
+  };
+  // The plane proxy along a segment (see SampleSpans).
+  void PlaneSegment(const Segment& segment, Pinned& pinned, std::span<scene::RaySample> out) const;
+  // The plane proxy over a whole mesh triangle (see SampleSpans): the views its
+  // three vertices blend, if they agree, with their weights as linear functions
+  // of the output pixel (barycentric interpolation of the vertices' weights).
+  static constexpr size_t kMaxTriangleViews = 8;
+  // Functions of the offset (dx, dy) of an output pixel from the triangle's
+  // first vertex: affine {c, c_x, c_y} and quadratic {c, c_x, c_y, c_xx, c_xy, c_yy}.
+  using Affine2 = std::array<double, 3>;
+  using Quadratic2 = std::array<double, 6>;
+  struct TrianglePlan {
+    bool usable = false;
+    size_t count = 0;
+    Eigen::Vector2d origin = Eigen::Vector2d::Zero();  // the first vertex
+    Affine2 alpha{}, beta{};                           // plane parameter t = alpha / beta
+    Quadratic2 e{};                                    // s beta (see PlaneTriangleSpan)
+    std::array<int, kMaxTriangleViews> views{};
+    std::array<Affine2, kMaxTriangleViews> weight{};                   // interpolated weights
+    std::array<std::array<Quadratic2, 3>, kMaxTriangleViews> pixel{};  // U, V, W per view
+    std::array<const Block*, kMaxTriangleViews> images{};
+  };
+  TrianglePlan PlanTriangle(const render::RaySpan& span, Pinned& pinned) const;
+  // Select's views (ascending) and weights at a vertex ray, remembered within
+  // one SampleSpans call of a thread (triangles share vertices).
+  struct VertexViews {
+    std::array<double, 6> ray;
+    size_t count = 0;
+    std::array<std::pair<int, double>, kMaxTriangleViews> views;
+  };
+  const VertexViews& ViewsAtVertex(const glc::Ray& ray, Pinned& pinned) const;
+  static std::vector<VertexViews>& VertexCache();
+  // k > 1: the samples of a span without a usable plan (see plane_spans.cc).
+  void PlaneGridSpan(const render::RaySpan& span, Pinned& pinned,
+                     std::span<scene::RaySample> out) const;
+  // The samples of a span of a usable triangle.
+  void PlaneTriangleSpan(const render::RaySpan& span, const TrianglePlan& plan, Pinned& pinned,
+                         std::span<scene::RaySample> out) const;
+};
+
+}  // namespace rayspace::lightfield

@@ -1,0 +1,512 @@
+// The plane proxy along the tiler's scanline runs (LightField::SampleSpans):
+// the views of a mesh triangle chosen once from its three vertex rays
+// (PlanTriangle, PlaneTriangleSpan), anchors every 16 pixels with interpolated
+// weights for k > 1 (PlaneGridSpan), and for k = 1 anchor rays whose angle bounds
+// prove one view blended in between (PlaneSegment). Every shortcut falls back to
+// Select for a sample it cannot answer (docs/lightfield.md, "Plane proxy").
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include "glc/plane.h"
+#include "lightfield/light_field_impl.h"
+#include "render/source_image.h"
+
+namespace rayspace::lightfield {
+
+std::vector<LightField::Impl::VertexViews>& LightField::Impl::VertexCache() {
+  thread_local std::vector<VertexViews> cache;
+  return cache;
+}
+
+const LightField::Impl::VertexViews& LightField::Impl::ViewsAtVertex(const glc::Ray& ray,
+                                                                     Pinned& pinned) const {
+  const std::array<double, 6> key = {ray.origin.x(),    ray.origin.y(),    ray.origin.z(),
+                                     ray.direction.x(), ray.direction.y(), ray.direction.z()};
+  std::vector<VertexViews>& vertex_cache = VertexCache();
+  // (The recent entries only: a miss recomputes the same answer.)
+  constexpr size_t kSearched = 48;
+  const size_t oldest = vertex_cache.size() > kSearched ? vertex_cache.size() - kSearched : 0;
+  for (size_t i = vertex_cache.size(); i > oldest; --i) {
+    if (vertex_cache[i - 1].ray == key) return vertex_cache[i - 1];
+  }
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  Select(ray, pinned, chosen, weights);
+  VertexViews& entry = vertex_cache.emplace_back();
+  entry.ray = key;
+  if (chosen.size() > kMaxTriangleViews) return entry;  // count 0: not planned
+  entry.count = chosen.size();
+  for (size_t j = 0; j < chosen.size(); ++j) entry.views[j] = {chosen[j].view, weights[j]};
+  std::sort(entry.views.begin(), entry.views.begin() + entry.count);
+  return entry;
+}
+
+// A triangle's plan: Select at its three vertex rays. Usable if every vertex
+// blends the same views (at most kMaxTriangleViews, none with lens distortion:
+// the triangle's projection into the view is then the rational map below).
+LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RaySpan& span,
+                                                              Pinned& pinned) const {
+  TrianglePlan plan;
+  std::array<std::array<double, kMaxTriangleViews>, 3> vertex_weights{};
+  for (int corner = 0; corner < 3; ++corner) {
+    const Eigen::Vector3d q(span.corners(0, corner), span.corners(1, corner), 1.0);
+    Eigen::Matrix<double, 6, 1> value = span.world_ray * q;
+    if (span.denominator != Eigen::RowVector3d(0, 0, 1)) value /= span.denominator.dot(q);
+    const VertexViews& at = ViewsAtVertex({value.head<3>(), value.tail<3>()}, pinned);
+    if (at.count == 0) return plan;
+    if (corner == 0) {
+      plan.count = at.count;
+      for (size_t j = 0; j < plan.count; ++j) plan.views[j] = at.views[j].first;
+    } else if (at.count != plan.count) {
+      return plan;
+    }
+    for (size_t j = 0; j < plan.count; ++j) {
+      if (at.views[j].first != plan.views[j]) return plan;
+      vertex_weights[corner][j] = at.views[j].second;
+    }
+  }
+  for (size_t j = 0; j < plan.count; ++j) {
+    if (geometry[plan.views[j]].distorted) return plan;
+  }
+  // Barycentric coordinates = B (x, y, 1).
+  Eigen::Matrix3d corners;
+  corners.topRows<2>() = span.corners;
+  corners.row(2).setOnes();
+  const double det = corners.determinant();
+  if (!(std::abs(det) > 1e-9)) return plan;
+  const Eigen::Matrix3d barycentric = corners.inverse();
+  plan.origin = span.corners.col(0);
+  const Eigen::Vector3d q0(plan.origin.x(), plan.origin.y(), 1.0);
+  // An affine function f . q as a function of the offset from the first vertex.
+  auto affine = [&](const Eigen::RowVector3d& f) { return Affine2{f.dot(q0), f.x(), f.y()}; };
+  // The product of two affine (vector) functions as a quadratic.
+  auto product = [](const Affine2& f, const Affine2& g) {
+    return Quadratic2{f[0] * g[0], f[0] * g[1] + f[1] * g[0], f[0] * g[2] + f[2] * g[0],
+                      f[1] * g[1], f[1] * g[2] + f[2] * g[1], f[2] * g[2]};
+  };
+  auto add = [](const Quadratic2& f, const Quadratic2& g) {
+    Quadratic2 sum;
+    for (int c = 0; c < 6; ++c) sum[c] = f[c] + g[c];
+    return sum;
+  };
+  for (size_t j = 0; j < plan.count; ++j) {
+    const Eigen::RowVector3d at_corners(vertex_weights[0][j], vertex_weights[1][j],
+                                        vertex_weights[2][j]);
+    plan.weight[j] = affine(at_corners * barycentric);
+    plan.images[j] = &cache.Get(pinned, 2 * plan.views[j]);
+  }
+  // With o(q) = O q / s(q), d(q) = D q / s(q) (s = denominator . q) and the
+  // plane n . X = c: t = (a . q) / (b . q) with a = c denominator - n^T O and
+  // b = n^T D, and (P - C) s (b . q) = (O q - C s)(b . q) + (a . q)(D q).
+  const Eigen::Vector3d& n = options.plane.normal;
+  const double c = n.dot(options.plane.point);
+  const Eigen::Matrix3d o_map = span.world_ray.topRows<3>();
+  const Eigen::Matrix3d d_map = span.world_ray.bottomRows<3>();
+  plan.alpha = affine(c * span.denominator - n.transpose() * o_map);
+  plan.beta = affine(n.transpose() * d_map);
+  plan.e = product(affine(span.denominator), plan.beta);
+  for (size_t j = 0; j < plan.count; ++j) {
+    const ViewGeometry& g = geometry[plan.views[j]];
+    // The camera frame's (P - C) s (b . q), row by row, then K.
+    const Eigen::Matrix3d relative = g.cam_from_world * (o_map - g.center * span.denominator);
+    const Eigen::Matrix3d direction = g.cam_from_world * d_map;
+    std::array<Quadratic2, 3> h;
+    for (int r = 0; r < 3; ++r) {
+      h[r] = add(product(affine(relative.row(r)), plan.beta),
+                 product(plan.alpha, affine(direction.row(r))));
+    }
+    for (int k = 0; k < 6; ++k) {
+      plan.pixel[j][0][k] = g.fx * h[0][k] + g.skew * h[1][k] + g.cx * h[2][k];
+      plan.pixel[j][1][k] = g.fy * h[1][k] + g.cy * h[2][k];
+      plan.pixel[j][2][k] = h[2][k];
+    }
+  }
+  plan.usable = true;
+  return plan;
+}
+
+// A usable triangle's span: a view's pixel is a ratio of quadratics in the
+// output pixel (PlanTriangle), evaluated per sample by Horner's rule in the
+// offset from the span's start (double precision); the weights are the
+// vertices' interpolated. A sample that a blended view does not see (or that
+// misses the plane) gets Select.
+void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const TrianglePlan& plan,
+                                         Pinned& pinned, std::span<scene::RaySample> out) const {
+  // Along the span's row, in xi = x - (the first vertex's x), whatever sample
+  // the span starts at (so that tiles do not change the bits): affine f0 + f1 xi,
+  // quadratic f0 + xi (f1 + xi f2).
+  const double dy = span.y - plan.origin.y();
+  struct Along {
+    double f0, f1, f2;
+    double At(double xi) const { return f0 + xi * (f1 + xi * f2); }
+  };
+  auto along_affine = [&](const Affine2& f) { return Along{f[0] + f[2] * dy, f[1], 0}; };
+  auto along_quadratic = [&](const Quadratic2& f) {
+    return Along{f[0] + f[2] * dy + f[5] * dy * dy, f[1] + f[4] * dy, f[3]};
+  };
+  const Along alpha = along_affine(plan.alpha), beta = along_affine(plan.beta);
+  const Along e = along_quadratic(plan.e);
+  const double beta_min = 1e-9 * std::abs(beta.f0);
+  struct ViewMap {
+    Along u, v, w, weight;
+    double x_max, y_max;
+    const uint8_t* rgb;
+    int width, height;
+  };
+  std::array<ViewMap, kMaxTriangleViews> maps;
+  const size_t m_count = plan.count;
+  for (size_t j = 0; j < m_count; ++j) {
+    const ViewGeometry& g = geometry[plan.views[j]];
+    maps[j] = {along_quadratic(plan.pixel[j][0]),
+               along_quadratic(plan.pixel[j][1]),
+               along_quadratic(plan.pixel[j][2]),
+               m_count == 1 ? Along{1, 0, 0} : along_affine(plan.weight[j]),
+               g.width - 0.5,
+               g.height - 0.5,
+               plan.images[j]->rgb.data(),
+               plan.images[j]->width,
+               plan.images[j]->height};
+  }
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  for (int i = 0; i < span.count; ++i) {
+    const double xi = (span.x + i * span.step) - plan.origin.x();
+    const double b = beta.At(xi);
+    const double t = alpha.At(xi) / b;
+    const double s = e.At(xi);
+    bool seen = t > 0 && std::abs(b) > beta_min;
+    alignas(16) float rgb[4] = {0, 0, 0, 0};
+    double depth = 0;
+    for (size_t j = 0; j < m_count && seen; ++j) {
+      const ViewMap& m = maps[j];
+      const double w = m.w.At(xi);
+      const double inverse = 1 / w;
+      const double px = m.u.At(xi) * inverse, py = m.v.At(xi) * inverse;
+      seen = w * s > 0 && px >= -0.5 && py >= -0.5 && px <= m.x_max && py <= m.y_max;
+      if (!seen) break;
+      const double weight = m.weight.At(xi);
+      render::AddSampleRgb8(options.interpolation, m.rgb, m.width, m.height, px, py,
+                            static_cast<float>(weight), rgb);
+      depth += weight * t;
+    }
+    scene::RaySample& sample = out[i];
+    if (!seen) {
+      Select(span.Ray(i), pinned, chosen, weights);
+      sample = Blend(pinned, chosen, weights);
+      continue;
+    }
+    sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
+    sample.alpha = 1;
+    sample.depth = static_cast<float>(depth);
+  }
+}
+
+// k > 1, a span without a usable triangle plan: anchors at the multiples of 16
+// of x on the span's row, selected in full with the span's map (so that they do
+// not depend on where tiles or other triangles cut the row). A sample between
+// two anchors that blend the same views blends those at its exact projections,
+// with the anchors' weights interpolated linearly in x; the others get Select.
+void LightField::Impl::PlaneGridSpan(const render::RaySpan& span, Pinned& pinned,
+                                     std::span<scene::RaySample> out) const {
+  constexpr double kGrid = 16;
+  const double x_last = span.x + (span.count - 1) * span.step;
+  const double first = std::floor(span.x / kGrid);
+  const int anchors = std::max(2, static_cast<int>(std::ceil(x_last / kGrid) - first) + 1);
+  thread_local std::vector<VertexViews> at;
+  at.resize(anchors);
+  const bool weighted = span.denominator != Eigen::RowVector3d(0, 0, 1);
+  for (int a = 0; a < anchors; ++a) {
+    const Eigen::Vector3d q((first + a) * kGrid, span.y, 1.0);
+    Eigen::Matrix<double, 6, 1> value = span.world_ray * q;
+    if (weighted) value /= span.denominator.dot(q);
+    at[a] = ViewsAtVertex({value.head<3>(), value.tail<3>()}, pinned);
+  }
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  for (int i = 0; i < span.count; ++i) {
+    const double x = span.x + i * span.step;
+    const int a = std::clamp(static_cast<int>(std::floor(x / kGrid) - first), 0, anchors - 2);
+    const VertexViews& left = at[a];
+    const VertexViews& right = at[a + 1];
+    bool same = left.count > 0 && left.count == right.count;
+    for (size_t j = 0; j < left.count && same; ++j) {
+      same = left.views[j].first == right.views[j].first;
+    }
+    const glc::Ray ray = span.Ray(i);
+    const Eigen::Vector3d& d = ray.direction;
+    const double t = glc::PlaneRayParameter(options.plane, ray.origin, d);
+    same = same && t > 0 && d.allFinite() && ray.origin.allFinite();
+    const double lambda = (x - (first + a) * kGrid) / kGrid;
+    alignas(16) float rgb[4] = {0, 0, 0, 0};
+    double depth = 0;
+    const Eigen::Vector3d p = ray.origin + t * d;
+    for (size_t j = 0; j < left.count && same; ++j) {
+      const ViewGeometry& g = geometry[left.views[j].first];
+      const Eigen::Vector3d pc = g.cam_from_world * (p - g.center);
+      if (!(pc.z() > 0)) {
+        same = false;
+        break;
+      }
+      const Eigen::Vector2d px = CamToPixel(g, pc);
+      same = InsideImage(g, px);
+      if (!same) break;
+      const double weight = (1 - lambda) * left.views[j].second + lambda * right.views[j].second;
+      const Block& image = cache.Get(pinned, 2 * left.views[j].first);
+      render::AddSampleRgb8(options.interpolation, image.rgb.data(), image.width, image.height,
+                            px.x(), px.y(), static_cast<float>(weight), rgb);
+      depth += weight * t;
+    }
+    scene::RaySample& sample = out[i];
+    if (!same) {
+      Select(ray, pinned, chosen, weights);
+      sample = Blend(pinned, chosen, weights);
+      continue;
+    }
+    sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
+    sample.alpha = 1;
+    sample.depth = static_cast<float>(depth);
+  }
+}
+
+// The plane proxy along a segment of coherent rays (one sub-row of the tiler),
+// k = 1. A ray blends the smallest angle theta_v = angle(d, P - C_v) among its
+// candidate views that see P. Between two rays a and
+// b of the segment each theta_v changes by at most the angle the ray direction
+// turns (at most the sum of the chords between consecutive unit directions,
+// times 1.001) plus the angle the plane points sweep as seen from C_v (at most
+// their path length over their distance to C_v, times 1.01). If these bounds, from a and b,
+// separate the same view from all others, every ray in between blends exactly it: only it
+// is projected, with Select's very expressions — the same bits as Select. Anchor rays (a, b)
+// are at most 16 pixels apart; where the bounds do not separate, the block is
+// halved down to 4 rays, then its rays get Select.
+void LightField::Impl::PlaneSegment(const Segment& segment, Pinned& pinned,
+                                    std::span<scene::RaySample> out) const {
+  const std::vector<glc::Ray>& rays = segment.rays;
+  const int n = static_cast<int>(rays.size());
+  thread_local std::vector<Candidate> chosen, ranked;
+  thread_local std::vector<double> weights;
+  thread_local std::vector<Eigen::Vector3d> points;
+  thread_local std::vector<double> plane_t;
+  thread_local std::vector<int> lists;         // candidate list id, or kNoPlane
+  thread_local std::vector<int> anchor_first;  // per ray: its views in anchor_views, or -1
+  // Prefix sums over the segment: path length of the plane points, bound on the
+  // turn of the ray direction, rays without a plane point.
+  thread_local std::vector<double> path_prefix, turn_prefix;
+  thread_local std::vector<int> invalid_prefix;
+  thread_local std::vector<Eigen::Vector3d> unit;
+  struct AnchorView {
+    int view;
+    double angle;
+    bool sees;
+    Eigen::Vector2d pixel;
+  };
+  thread_local std::vector<AnchorView> anchor_views;
+  constexpr int kNoPlane = -3;
+  points.resize(n);
+  plane_t.resize(n);
+  lists.resize(n);
+  unit.resize(n);
+  path_prefix.resize(n);
+  turn_prefix.resize(n);
+  invalid_prefix.resize(n + 1);
+  anchor_first.assign(n, -1);
+  anchor_views.clear();
+  invalid_prefix[0] = 0;
+  for (int i = 0; i < n; ++i) {
+    const glc::Ray& ray = rays[i];
+    const Eigen::Vector3d& d = ray.direction;
+    // Select's expressions.
+    const double t = glc::PlaneRayParameter(options.plane, ray.origin, d);
+    plane_t[i] = t;
+    points[i] = ray.origin + t * d;
+    lists[i] = kNoPlane;
+    if (d.squaredNorm() > 0 && d.allFinite() && ray.origin.allFinite() && t > 0) {
+      lists[i] = footprints.CandidateId(t, points[i]);  // Candidates(ray), without recomputing t
+      unit[i] = d.normalized();
+    }
+    invalid_prefix[i + 1] = invalid_prefix[i] + (lists[i] == kNoPlane ? 1 : 0);
+    path_prefix[i] = turn_prefix[i] = 0;
+    if (i > 0 && lists[i] != kNoPlane && lists[i - 1] != kNoPlane) {
+      path_prefix[i] = path_prefix[i - 1] + (points[i] - points[i - 1]).norm();
+      // The angle between unit vectors with chord c is 2 asin(c / 2) <=
+      // 1.001 c for c <= 0.1.
+      const double chord = (unit[i] - unit[i - 1]).norm();
+      turn_prefix[i] = turn_prefix[i - 1] +
+                       (chord <= 0.1 ? 1.001 * chord : std::numeric_limits<double>::infinity());
+    }
+  }
+  auto full = [&](int i) {
+    Select(rays[i], pinned, chosen, weights);
+    out[i] = Blend(pinned, chosen, weights);
+  };
+  // An anchor: its candidates' angles and visibility (Select's plane branch,
+  // kept), and its sample.
+  auto anchor = [&](int i) {
+    if (lists[i] == kNoPlane) {
+      out[i] = scene::RaySample{};  // what Select gives: no view
+      return;
+    }
+    anchor_first[i] = static_cast<int>(anchor_views.size());
+    ranked.clear();
+    for (int v : footprints.CandidateList(lists[i])) {
+      const ViewGeometry& g = geometry[v];
+      const Eigen::Vector3d pc = g.cam_from_world * (points[i] - g.center);
+      AnchorView view{v, AngleBetween(rays[i].direction, points[i] - g.center), false,
+                      Eigen::Vector2d::Zero()};
+      if (pc.z() > 0) {
+        view.pixel = CamToPixel(g, pc);
+        view.sees = InsideImage(g, view.pixel);
+      }
+      anchor_views.push_back(view);
+      if (view.sees) ranked.push_back({v, view.angle, plane_t[i], view.pixel});
+    }
+    Weigh(ranked, chosen, weights);
+    out[i] = Blend(pinned, chosen, weights);
+  };
+  // The views of both anchors' candidate lists with their angles and visibility
+  // at both.
+  struct EndView {
+    int view;
+    double angle[2];
+    bool sees[2];
+  };
+  thread_local std::vector<EndView> ends;
+  auto end_views = [&](int a, int b) {
+    ends.clear();
+    const std::span<const int> la = footprints.CandidateList(lists[a]),
+                               lb = footprints.CandidateList(lists[b]);
+    size_t i = 0, j = 0;
+    while (i < la.size() || j < lb.size()) {
+      const int va = i < la.size() ? la[i] : std::numeric_limits<int>::max();
+      const int vb = j < lb.size() ? lb[j] : std::numeric_limits<int>::max();
+      const int v = std::min(va, vb);
+      EndView e{v, {0, 0}, {false, false}};
+      for (int side = 0; side < 2; ++side) {
+        const bool listed = side == 0 ? va == v : vb == v;
+        const int r = side == 0 ? a : b;
+        if (listed) {
+          const AnchorView& view = anchor_views[anchor_first[r] + (side == 0 ? i : j)];
+          e.angle[side] = view.angle;
+          e.sees[side] = view.sees;
+        } else {
+          e.angle[side] = AngleBetween(rays[r].direction, points[r] - geometry[v].center);
+        }
+      }
+      if (va == v) ++i;
+      if (vb == v) ++j;
+      ends.push_back(e);
+    }
+  };
+  // k = 1: the view blended all along (a, b); false if the bounds do not show it.
+  std::array<int, 1> best{};
+  auto separate = [&](int a, int b) {
+    if (invalid_prefix[b + 1] != invalid_prefix[a]) return false;
+    end_views(a, b);
+    std::array<int, 2> top{};
+    for (int side = 0; side < 2; ++side) {
+      double smallest = std::numeric_limits<double>::infinity();
+      int view = -1;
+      for (const EndView& e : ends) {  // ascending views: ties go to the lower one, as in Weigh
+        if (e.sees[side] && e.angle[side] < smallest) {
+          smallest = e.angle[side];
+          view = e.view;
+        }
+      }
+      if (view < 0) return false;
+      top[side] = view;
+    }
+    if (top[0] != top[1]) return false;
+    best[0] = top[0];
+    const double path = path_prefix[b] - path_prefix[a];
+    const double turn = turn_prefix[b] - turn_prefix[a];
+    if (!std::isfinite(turn) || !std::isfinite(path)) return false;
+    double best_upper = -std::numeric_limits<double>::infinity();
+    double rest_lower = std::numeric_limits<double>::infinity();
+    for (const EndView& e : ends) {
+      const Eigen::Vector3d& c = geometry[e.view].center;
+      const double r = std::min((points[a] - c).norm(), (points[b] - c).norm()) - path;
+      if (!(r > 0) || path > 0.1 * r) return false;
+      // 1.01: a chord of length l at distance >= r subtends at most
+      // 2 asin(l / 2r) <= 1.01 l / r for l / r <= 0.1. Plus rounding.
+      const double sweep = turn * (1 + 1e-9) + 1.01 * path / r + 1e-12;
+      // (The directions turn at most `turn` between a and b; the angle a view
+      // sees the plane points sweep is at most the second term.)
+      const double sum = e.angle[0] + e.angle[1];
+      if (e.view == best[0]) {
+        best_upper = std::max(best_upper, 0.5 * (sum + sweep));
+      } else {
+        rest_lower = std::min(rest_lower, 0.5 * (sum - sweep));
+      }
+    }
+    return rest_lower > best_upper;
+  };
+  // The projection of plane point p into view g, Select's expressions; false if
+  // the view does not see it.
+  auto project = [&](const ViewGeometry& g, const Eigen::Vector3d& p, Eigen::Vector2d* px) {
+    const Eigen::Vector3d pc = g.cam_from_world * (p - g.center);
+    if (!(pc.z() > 0)) return false;
+    *px = CamToPixel(g, pc);
+    return InsideImage(g, *px);
+  };
+  // k = 1: the rays strictly between two anchors, given the separation: the one
+  // view has weight 1 whatever its angle (see Weigh), so only its projection is
+  // needed; Blend's expressions for one view of weight 1.
+  auto interior = [&](int a, int b) {
+    const int v = best[0];
+    const ViewGeometry& g = geometry[v];
+    const Block& image = cache.Get(pinned, 2 * v);
+    for (int i = a + 1; i < b; ++i) {
+      Eigen::Vector2d px;
+      if ((lists[i] != lists[a] && lists[i] != lists[b]) || !project(g, points[i], &px)) {
+        full(i);
+        continue;
+      }
+      scene::RaySample& sample = out[i];
+      sample.rgb =
+          (Eigen::Vector3f::Zero() + 1.0f * SourceRgb(image, options.interpolation, px.x(), px.y()))
+              .cwiseMax(0.0f)
+              .cwiseMin(1.0f);
+      sample.alpha = 1;
+      sample.depth = static_cast<float>(0.0 + 1.0 * plane_t[i]);
+    }
+  };
+  // Blocks between anchors, halved where the bounds do not separate.
+  auto block = [&](auto& self, int a, int b) -> void {
+    if (b - a < 2) return;
+    if (separate(a, b)) {
+      interior(a, b);
+      return;
+    }
+    if (b - a < 4) {
+      for (int i = a + 1; i < b; ++i) full(i);
+      return;
+    }
+    const int mid = (a + b) / 2;
+    anchor(mid);
+    self(self, a, mid);
+    self(self, mid, b);
+  };
+  constexpr double kAnchorPx = 16;
+  int previous = 0;
+  anchor(0);
+  for (int i = 1; i < n; ++i) {
+    const bool last = i == n - 1;
+    if (!last && std::floor(segment.x[i] / kAnchorPx) == std::floor(segment.x[i - 1] / kAnchorPx)) {
+      continue;
+    }
+    anchor(i);
+    block(block, previous, i);
+    previous = i;
+  }
+}
+
+}  // namespace rayspace::lightfield
