@@ -2,6 +2,12 @@
 // sequence of source views (unstructured lumigraph rendering, Buehler et al.
 // 2001, as the paper's "querying a light field", sec. 4.2 and 5.1).
 //
+// The steps below live in lightfield/ by concept (light_field_impl.h lists them):
+// light_field.cc holds the constructor and this interface; view_selection.cc the
+// per-ray choice and weights (steps 2 to 5); footprints.h the candidate grid (step
+// 1); depth_intersection.h a ray against a view's depth map (steps 2 and 4);
+// plane_spans.cc SampleSpans' plane-proxy shortcuts; image_cache.h the image memory.
+//
 // For a wanted ray r (origin o, direction d):
 //  1. Candidate views, cheaply: the ray's point P0 on the proxy plane is
 //     looked up in a 2D bucket grid of the views' footprints on that plane
@@ -53,7 +59,7 @@
 //     o + t d; 0 for a ray answered at infinity).
 //
 // Image memory. Each source image is decoded whole, once per residency, by its
-// own OpenImageIO ImageInput (io::ReadImage; no ImageCache object is shared
+// own OpenImageIO ImageInput (io::ReadImage; no OpenImageIO ImageCache is shared
 // between threads or outlives a LightField), copied into rayspace's own buffers
 // — 8-bit RGB colour and float depth, one block per view — and held in an LRU of
 // at most `cache_bytes` (a block in use by a running Sample call is pinned, so
@@ -138,7 +144,7 @@ class LightField : public scene::RadianceSource,
 
   // Sample of each span's rays, the same samples (render::RaySpanSource). With
   // the plane proxy a run whose two end rays provably bound the views of every
-  // ray in between (see light_field.cc, PlaneSpan) projects only those views.
+  // ray in between (see plane_spans.cc) projects only those views.
   void SampleSpans(std::span<const render::RaySpan> spans,
                    std::span<scene::RaySample> out) const override;
 
