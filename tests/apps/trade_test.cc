@@ -17,6 +17,7 @@
 #include "base/error.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
+#include "tests/run_rayspace.h"
 
 namespace rayspace::apps {
 namespace {
@@ -78,17 +79,9 @@ TEST(TradeQuality, ChoicesFromATable) {
 
 int RunRayspace(const std::string& arguments, const fs::path& scratch,
                 std::string* err_text = nullptr) {
-  const fs::path err = scratch / "stderr.txt";
-  const std::string command =
-      std::string(RAYSPACE_BINARY) + " " + arguments + " 2> " + err.string() + " > /dev/null";
-  const int status = std::system(command.c_str());
-  if (err_text) {
-    std::ifstream in(err);
-    std::stringstream text;
-    text << in.rdbuf();
-    *err_text = text.str();
-  }
-  return WEXITSTATUS(status);
+  const test_support::RayspaceRun run = test_support::RunRayspace(arguments, scratch);
+  if (err_text) *err_text = run.err;
+  return run.code;
 }
 
 class TradeDemoTest : public ::testing::Test {

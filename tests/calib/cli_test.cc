@@ -15,34 +15,17 @@
 #include "io/image_io.h"
 #include "io/json_io.h"
 #include "tests/calib/test_util.h"
+#include "tests/run_rayspace.h"
 
 namespace rayspace::calib {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+using CommandResult = test_support::RayspaceRun;
 
 CommandResult Rayspace(const testing::TempDir& dir, const std::string& args) {
-  const std::string command = std::string("'") + RAYSPACE_BINARY + "' " + args + " > '" +
-                              (dir / "stdout").string() + "' 2> '" + (dir / "stderr").string() +
-                              "'";
-  const int status = std::system(command.c_str());
-  CommandResult run;
-  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  run.out = ReadAll(dir / "stdout");
-  run.err = ReadAll(dir / "stderr");
-  return run;
+  return test_support::RunRayspace(args, dir.path());
 }
 
 int Lines(const std::string& text) {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tests/cli/cli_test_util.h"
+#include "tests/png_header.h"
 
 namespace rayspace::cli {
 namespace {
@@ -18,22 +19,7 @@ namespace fs = std::filesystem;
 constexpr const char* kBoardImage = "/usr/share/doc/opencv-doc/examples/data/left01.jpg";
 
 // A PNG whose header claims 60000 x 60000 pixels (and has no pixel data).
-std::string HugePngHeader() {
-  const auto be32 = [](uint32_t v) {
-    return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16),
-                       static_cast<char>(v >> 8), static_cast<char>(v)};
-  };
-  std::string chunk = "IHDR" + be32(60000) + be32(60000) + std::string("\x08\x02\x00\x00\x00", 5);
-  uint32_t crc = 0xffffffffu;
-  for (unsigned char c : chunk) {
-    crc ^= c;
-    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
-  }
-  // An empty IDAT and IEND: the header reads, the pixels are missing.
-  const std::string tail = be32(0) + "IDAT" + std::string("\x35\xaf\x06\x1e", 4) + be32(0) +
-                           "IEND" + std::string("\xae\x42\x60\x82", 4);
-  return std::string("\x89PNG\r\n\x1a\n", 8) + be32(13) + chunk + be32(crc ^ 0xffffffffu) + tail;
-}
+std::string HugePngHeader() { return test_support::PngHeaderOnly(60000, 60000); }
 
 // `text` with every `from` replaced by `to` (at least one).
 std::string Replace(std::string text, const std::string& from, const std::string& to) {

@@ -15,18 +15,14 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/run_rayspace.h"
 #include "tests/temp_dir.h"
 
 namespace rayspace::cli::testing {
 
 namespace fs = std::filesystem;
 
-inline std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+inline std::string ReadFile(const fs::path& path) { return test_support::ReadWholeFile(path); }
 
 inline void WriteFile(const fs::path& path, const std::string& bytes) {
   fs::create_directories(path.parent_path());
@@ -35,25 +31,12 @@ inline void WriteFile(const fs::path& path, const std::string& bytes) {
 
 using test_support::TempDir;
 
-struct Run {
-  int code = -1;  // exit code, or 128 + signal
-  std::string out, err;
-};
+using Run = test_support::RayspaceRun;
 
 // Runs `rayspace ARGS` with `cwd` as working folder; stdout and stderr go to
 // files in `logs` (outside the folder under test).
 inline Run Rayspace(const fs::path& cwd, const fs::path& logs, const std::string& args) {
-  fs::create_directories(logs);
-  const std::string command = "cd '" + cwd.string() + "' && '" + RAYSPACE_BINARY + "' " + args +
-                              " > '" + (logs / "stdout").string() + "' 2> '" +
-                              (logs / "stderr").string() + "' < /dev/null";
-  const int status = std::system(command.c_str());
-  Run run;
-  if (WIFEXITED(status)) run.code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) run.code = 128 + WTERMSIG(status);
-  run.out = ReadFile(logs / "stdout");
-  run.err = ReadFile(logs / "stderr");
-  return run;
+  return test_support::RunRayspace(args, logs, cwd);
 }
 
 // Every file (with its bytes) and folder under `root`, by relative path.

@@ -39,14 +39,14 @@ TEST(DepthCli, WritesMapsAndSequenceAndLeavesTheInputAlone) {
   testing::TempDir dir;
   const calib::Sequence input = testing::SynthesizeCityFlight(dir / "seq", 160, 120, 4, 20);
   const fs::path views = dir / "seq/views.json";
-  const std::string before = testing::ReadAll(views);
-  const std::string image_before = testing::ReadAll(input.views[0].image);
+  const std::string before = testing::ReadWholeFile(views);
+  const std::string image_before = testing::ReadWholeFile(input.views[0].image);
   const testing::CommandResult run = testing::Rayspace(
       dir, "depth '" + views.string() + "' -o '" + (dir / "out").string() + "' -q -j 2");
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_EQ(run.err, "");
-  EXPECT_EQ(testing::ReadAll(views), before);
-  EXPECT_EQ(testing::ReadAll(input.views[0].image), image_before);
+  EXPECT_EQ(testing::ReadWholeFile(views), before);
+  EXPECT_EQ(testing::ReadWholeFile(input.views[0].image), image_before);
 
   // views.json: relative paths, the images where they were, depth and confidence set.
   const nlohmann::json json = io::ReadJsonFile(dir / "out/views.json");
@@ -70,7 +70,9 @@ TEST(DepthCli, WritesMapsAndSequenceAndLeavesTheInputAlone) {
       dir, "depth '" + views.string() + "' -o '" + (dir / "out1").string() + "' -q -j 1");
   ASSERT_EQ(single.code, 0) << single.err;
   for (const char* file : {"depth/000001.exr", "confidence/000002.exr", "views.json"}) {
-    EXPECT_EQ(testing::ReadAll(dir / "out" / file), testing::ReadAll(dir / "out1" / file)) << file;
+    EXPECT_EQ(testing::ReadWholeFile(dir / "out" / file),
+              testing::ReadWholeFile(dir / "out1" / file))
+        << file;
   }
 
   // A non-empty output folder is refused.

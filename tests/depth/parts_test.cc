@@ -18,7 +18,7 @@ std::map<std::string, std::string> Tree(const fs::path& dir) {
   std::map<std::string, std::string> files;
   for (const auto& entry : fs::recursive_directory_iterator(dir)) {
     if (entry.is_regular_file()) {
-      files[fs::relative(entry.path(), dir).string()] = ReadAll(entry.path());
+      files[fs::relative(entry.path(), dir).string()] = ReadWholeFile(entry.path());
     }
   }
   return files;

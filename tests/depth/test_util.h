@@ -17,10 +17,12 @@
 #include "calib/sequence.h"
 #include "scene/scene.h"
 #include "scene/synth.h"
+#include "tests/run_rayspace.h"
 #include "tests/temp_dir.h"
 
 namespace rayspace::depth::testing {
 
+using test_support::ReadWholeFile;
 using test_support::TempDir;
 
 // A nadir flight along +x over the city at 80 m, image right = direction of
@@ -49,28 +51,10 @@ inline calib::Sequence SynthesizeCityFlight(const std::filesystem::path& dir, in
                                        output);
 }
 
-struct CommandResult {
-  int code = -1;
-  std::string out, err;
-};
-
-inline std::string ReadAll(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+using CommandResult = test_support::RayspaceRun;
 
 inline CommandResult Rayspace(const TempDir& dir, const std::string& args) {
-  const std::string command = std::string("'") + RAYSPACE_BINARY + "' " + args + " > '" +
-                              (dir / "stdout").string() + "' 2> '" + (dir / "stderr").string() +
-                              "'";
-  const int status = std::system(command.c_str());
-  CommandResult run;
-  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  run.out = ReadAll(dir / "stdout");
-  run.err = ReadAll(dir / "stderr");
-  return run;
+  return test_support::RunRayspace(args, dir.path());
 }
 
 }  // namespace rayspace::depth::testing

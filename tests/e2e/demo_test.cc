@@ -19,6 +19,7 @@
 #include "mosaic/io/layout_json.h"
 #include "mosaic/layout.h"
 #include "tests/demo_run.h"
+#include "tests/run_rayspace.h"
 
 namespace rayspace::apps {
 namespace {
@@ -31,21 +32,7 @@ fs::path TempDir(const std::string& name) {
 
 using test_support::SmallDemo;
 
-struct CommandResult {
-  int exit_code;
-  std::string stderr_text;
-};
-
-CommandResult RunRayspace(const std::string& arguments, const fs::path& scratch) {
-  const fs::path err = scratch / "stderr.txt";
-  const std::string command =
-      std::string(RAYSPACE_BINARY) + " " + arguments + " 2> " + err.string() + " > /dev/null";
-  const int status = std::system(command.c_str());
-  std::ifstream in(err);
-  std::stringstream text;
-  text << in.rdbuf();
-  return {WEXITSTATUS(status), text.str()};
-}
+using test_support::RunRayspace;
 
 class DemoTest : public test_support::DemoRunTest<DemoTest> {
  public:
@@ -114,10 +101,11 @@ TEST_F(DemoTest, LayoutReRendersWithRayspaceRender) {
   const fs::path out = TempDir("rerender");
   fs::remove_all(out);
   fs::create_directories(out);
-  const CommandResult result = RunRayspace("render " + (demo_dir() / "layout.json").string() +
-                                               " -o " + (out / "again.png").string() + " -q",
-                                           out);
-  ASSERT_EQ(result.exit_code, 0) << result.stderr_text;
+  const test_support::RayspaceRun result =
+      RunRayspace("render " + (demo_dir() / "layout.json").string() + " -o " +
+                      (out / "again.png").string() + " -q",
+                  out);
+  ASSERT_EQ(result.code, 0) << result.err;
   const cv::Mat again = io::ReadImage(out / "again.png", io::PixelType::kUint8);
   const cv::Mat panorama = io::ReadImage(demo_dir() / "panorama.png", io::PixelType::kUint8);
   ASSERT_EQ(again.size(), panorama.size());
@@ -136,16 +124,17 @@ TEST(DemoOutputTest, BadOutputGivesOneLineErrorAndWritesNothing) {
   // -o names an existing file.
   const fs::path file = scratch / "a_file";
   { std::ofstream(file) << "keep"; }
-  CommandResult result = RunRayspace("demo -q --width 64 --height 48 -o " + file.string(), scratch);
-  EXPECT_EQ(result.exit_code, 2);
-  EXPECT_NE(result.stderr_text.find("a_file"), std::string::npos) << result.stderr_text;
-  EXPECT_NE(result.stderr_text.find("not a directory"), std::string::npos) << result.stderr_text;
-  EXPECT_EQ(std::count(result.stderr_text.begin(), result.stderr_text.end(), '\n'), 1);
+  test_support::RayspaceRun result =
+      RunRayspace("demo -q --width 64 --height 48 -o " + file.string(), scratch);
+  EXPECT_EQ(result.code, 2);
+  EXPECT_NE(result.err.find("a_file"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("not a directory"), std::string::npos) << result.err;
+  EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1);
   // A bad option: nothing is created.
   const fs::path never = scratch / "never";
   result = RunRayspace("demo -q --key-views 1 -o " + never.string(), scratch);
-  EXPECT_EQ(result.exit_code, 2);
-  EXPECT_NE(result.stderr_text.find("key_views"), std::string::npos) << result.stderr_text;
+  EXPECT_EQ(result.code, 2);
+  EXPECT_NE(result.err.find("key_views"), std::string::npos) << result.err;
   EXPECT_FALSE(fs::exists(never));
   // An unwritable directory (root may write anywhere: then only the above).
   if (::geteuid() != 0) {
@@ -153,7 +142,7 @@ TEST(DemoOutputTest, BadOutputGivesOneLineErrorAndWritesNothing) {
     fs::create_directories(locked);
     fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
     result = RunRayspace("demo -q --width 64 --height 48 -o " + (locked / "out").string(), scratch);
-    EXPECT_EQ(result.exit_code, 2) << result.stderr_text;
+    EXPECT_EQ(result.code, 2) << result.err;
     EXPECT_TRUE(fs::is_empty(locked));
     fs::permissions(locked, fs::perms::owner_all);
   }
@@ -163,7 +152,7 @@ TEST(DemoOutputTest, BadOutputGivesOneLineErrorAndWritesNothing) {
     (void)entry;
     ++entries;
   }
-  EXPECT_LE(entries, 3u);  // a_file, stderr.txt (, locked)
+  EXPECT_LE(entries, 4u);  // a_file, stdout, stderr (, locked)
   fs::remove_all(scratch);
 }
 
@@ -179,8 +168,8 @@ TEST(DemoDeterminismTest, SameBytesForOneAndTwoThreads) {
   fs::remove_all(scratch);
   fs::create_directories(scratch);
   const std::string small = " -q --width 96 --height 72 --spacing 15 --key-views 3 -o ";
-  ASSERT_EQ(RunRayspace("demo -j 1" + small + (scratch / "one").string(), scratch).exit_code, 0);
-  ASSERT_EQ(RunRayspace("demo -j 2" + small + (scratch / "two").string(), scratch).exit_code, 0);
+  ASSERT_EQ(RunRayspace("demo -j 1" + small + (scratch / "one").string(), scratch).code, 0);
+  ASSERT_EQ(RunRayspace("demo -j 2" + small + (scratch / "two").string(), scratch).code, 0);
   for (const char* name :
        {"panorama.png", "ground_truth.png", "layout_map.png", "rays.exr", "layout.json"}) {
     const std::string one = FileBytes(scratch / "one" / name);

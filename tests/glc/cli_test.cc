@@ -18,15 +18,11 @@
 #include "glc/classify.h"
 #include "glc/io/classify_json.h"
 #include "glc/ray.h"
+#include "tests/run_rayspace.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CommandResult {
-  int exit_code = -1;
-  std::string out, err;
-};
 
 class CliTest : public ::testing::Test {
  protected:
@@ -45,30 +41,19 @@ class CliTest : public ::testing::Test {
     return path;
   }
   static std::string Read(const fs::path& path) {
-    std::ifstream in(path);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
+    return rayspace::test_support::ReadWholeFile(path);
   }
-  CommandResult Rayspace(const std::string& arguments) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command = std::string("'") + RAYSPACE_BINARY + "' " + arguments + " > '" +
-                                out.string() + "' 2> '" + err.string() + "'";
-    const int status = std::system(command.c_str());
-    CommandResult run;
-    run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    run.out = Read(out);
-    run.err = Read(err);
-    return run;
+  rayspace::test_support::RayspaceRun Rayspace(const std::string& arguments) {
+    return rayspace::test_support::RunRayspace(arguments, dir_);
   }
   // Exit 2, exactly one stderr line containing every needle, nothing on stdout.
   void ExpectInputError(const std::string& json_text, const std::vector<std::string>& needles,
                         const std::string& subcommand = "classify") {
     const fs::path input = Write("bad.json", json_text);
     const fs::path output = dir_ / "result.json";
-    const CommandResult run =
+    const rayspace::test_support::RayspaceRun run =
         Rayspace("glc " + subcommand + " '" + input.string() + "' -o '" + output.string() + "'");
-    EXPECT_EQ(run.exit_code, 2) << json_text << "\n" << run.err;
+    EXPECT_EQ(run.code, 2) << json_text << "\n" << run.err;
     EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
     for (const std::string& needle : needles) {
       EXPECT_NE(run.err.find(needle), std::string::npos)
@@ -84,9 +69,9 @@ class CliTest : public ::testing::Test {
 const char* kGood = R"({"rays": [[0,0,0,0],[2,0,1,0],[1,2,0,1]]})";
 
 TEST_F(CliTest, AllTypesExampleKeepsOrderAndShape) {
-  const CommandResult run = Rayspace(std::string("glc classify '") + RAYSPACE_SOURCE_DIR +
-                                     "/examples/glc/all_types.json'");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const rayspace::test_support::RayspaceRun run = Rayspace(
+      std::string("glc classify '") + RAYSPACE_SOURCE_DIR + "/examples/glc/all_types.json'");
+  ASSERT_EQ(run.code, 0) << run.err;
   const nlohmann::json out = nlohmann::json::parse(run.out);
   ASSERT_TRUE(out.is_array());
   const std::vector<std::string> expected = {"pinhole",  "orthographic", "pushbroom",
@@ -112,14 +97,14 @@ TEST_F(CliTest, AllTypesExampleKeepsOrderAndShape) {
 
 TEST_F(CliTest, ObjectInObjectOutFromStdinAndOutputFile) {
   const fs::path input = Write("one.json", kGood);
-  CommandResult run = Rayspace("glc classify - < '" + input.string() + "'");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
+  rayspace::test_support::RayspaceRun run = Rayspace("glc classify - < '" + input.string() + "'");
+  ASSERT_EQ(run.code, 0) << run.err;
   nlohmann::json out = nlohmann::json::parse(run.out);
   ASSERT_TRUE(out.is_object());
   EXPECT_EQ(out["type"], "pencil");
   const fs::path output = dir_ / "out.json";
   run = Rayspace("glc classify '" + input.string() + "' --details -o '" + output.string() + "'");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
+  ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_TRUE(run.out.empty());
   out = nlohmann::json::parse(Read(output));
   EXPECT_EQ(out["type"], "pencil");
@@ -134,8 +119,9 @@ TEST_F(CliTest, WorldRaysWithNormalAreInInputCoordinates) {
     "rays": [{"origin": [5, -3, 7], "direction": [0.1, 0.2, 1]},
              {"origin": [6, -3, 12], "direction": [0.2, 0, 1]},
              {"origin": [5, -3, 7], "direction": [0, 0.1, 1]}]})";
-  const CommandResult run = Rayspace("glc classify '" + Write("w.json", text).string() + "'");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const rayspace::test_support::RayspaceRun run =
+      Rayspace("glc classify '" + Write("w.json", text).string() + "'");
+  ASSERT_EQ(run.code, 0) << run.err;
   const nlohmann::json out = nlohmann::json::parse(run.out);
   EXPECT_EQ(out["type"], "pinhole");
   EXPECT_NEAR(out["center"][0].get<double>(), 5.0, 1e-9);
@@ -192,8 +178,9 @@ TEST_F(CliTest, ProjectEveryExample) {
   for (size_t i = 0; i < kExampleTypes.size(); ++i) {
     EXPECT_EQ(all[i], ReadJson(ExampleFile(kExampleTypes[i]))) << kExampleTypes[i];
   }
-  const CommandResult run = Rayspace("glc project '" + ExampleFile("all_types").string() + "'");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const rayspace::test_support::RayspaceRun run =
+      Rayspace("glc project '" + ExampleFile("all_types").string() + "'");
+  ASSERT_EQ(run.code, 0) << run.err;
   const nlohmann::json out = nlohmann::json::parse(run.out);
   ASSERT_EQ(out.size(), kExampleTypes.size());
   for (size_t t = 0; t < kExampleTypes.size(); ++t) {
@@ -262,9 +249,9 @@ TEST_F(CliTest, ProjectRoundTripsRaySamplesOfEveryExample) {
     }
     ASSERT_GT(ab[t].size(), 100u) << kExampleTypes[t];
   }
-  const CommandResult run =
+  const rayspace::test_support::RayspaceRun run =
       Rayspace("glc project '" + Write("samples.json", cases.dump()).string() + "'");
-  ASSERT_EQ(run.exit_code, 0) << run.err;
+  ASSERT_EQ(run.code, 0) << run.err;
   const nlohmann::json out = nlohmann::json::parse(run.out);
   ASSERT_EQ(out.size(), cases.size());
   for (size_t t = 0; t < cases.size(); ++t) {
@@ -295,9 +282,9 @@ TEST_F(CliTest, ProjectInvalidInputExitsTwoWithOneLine) {
   // An existing output is left alone on error.
   const fs::path output = Write("keep.json", "keep");
   const fs::path bad = Write("bad.json", "{" + rays + "}");
-  const CommandResult run =
+  const rayspace::test_support::RayspaceRun run =
       Rayspace("glc project '" + bad.string() + "' -o '" + output.string() + "'");
-  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_EQ(run.code, 2);
   EXPECT_EQ(Read(output), "keep");
 }
 

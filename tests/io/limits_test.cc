@@ -13,6 +13,7 @@
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
+#include "tests/png_header.h"
 
 namespace rayspace::io {
 namespace {
@@ -84,32 +85,14 @@ TEST_F(LimitsTest, ErrorMessagesNeverDumpWholeValues) {
   EXPECT_LT(MessageOf([&] { RequireInt(nlohmann::json(long_text), "f: n"); }).size(), 80u);
 }
 
-// A PNG signature and an IHDR chunk (with its CRC) claiming width x height.
-std::string PngHeader(uint32_t width, uint32_t height) {
-  const auto be32 = [](uint32_t v) {
-    return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16),
-                       static_cast<char>(v >> 8), static_cast<char>(v)};
-  };
-  std::string chunk = "IHDR" + be32(width) + be32(height) + std::string("\x08\x02\x00\x00\x00", 5);
-  uint32_t crc = 0xffffffffu;
-  for (unsigned char c : chunk) {
-    crc ^= c;
-    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
-  }
-  // An empty IDAT and IEND: the header reads, the pixels are missing.
-  const std::string tail = be32(0) + "IDAT" + std::string("\x35\xaf\x06\x1e", 4) + be32(0) +
-                           "IEND" + std::string("\xae\x42\x60\x82", 4);
-  return std::string("\x89PNG\r\n\x1a\n", 8) + be32(13) + chunk + be32(crc ^ 0xffffffffu) + tail;
-}
-
 TEST_F(LimitsTest, ImageHeadersClaimingHugeSizesAreRejectedBeforeAllocating) {
-  const fs::path huge = Write("huge.png", PngHeader(60000, 60000));
+  const fs::path huge = Write("huge.png", test_support::PngHeaderOnly(60000, 60000));
   const std::string message = MessageOf([&] { ReadImage(huge); });
   EXPECT_NE(message.find("huge.png: image size 60000x60000 outside the limits"), std::string::npos)
       << message;
   EXPECT_THROW(ReadImageHeader(huge), InputError);
   // A small header of the same form reads as a header (the pixels are missing).
-  EXPECT_EQ(ReadImageHeader(Write("small.png", PngHeader(3, 2))).width, 3);
+  EXPECT_EQ(ReadImageHeader(Write("small.png", test_support::PngHeaderOnly(3, 2))).width, 3);
   EXPECT_THROW(ReadImage(dir_), InputError);  // a folder
 }
 

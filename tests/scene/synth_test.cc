@@ -18,6 +18,7 @@
 #include "scene/render_view.h"
 #include "scene/scene.h"
 #include "scene_test_util.h"
+#include "tests/run_rayspace.h"
 
 namespace rayspace::scene {
 namespace {
@@ -139,13 +140,9 @@ TEST(SynthTest, BadOptionsWriteNothing) {
 // The CLI end to end: exit code 2 and a one-line error naming the file.
 int RunRayspace(const std::string& arguments, std::string* stderr_text) {
   testing::TempDir tmp;
-  const auto err = tmp.path() / "stderr.txt";
-  const std::string command =
-      std::string(RAYSPACE_BINARY) + " " + arguments + " 2> " + err.string() + " > /dev/null";
-  const int status = std::system(command.c_str());
-  std::ifstream in(err);
-  stderr_text->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return WEXITSTATUS(status);
+  const test_support::RayspaceRun run = test_support::RunRayspace(arguments, tmp.path());
+  *stderr_text = run.err;
+  return run.code;
 }
 
 TEST(SynthCliTest, FlightWritesALoadableSequence) {
