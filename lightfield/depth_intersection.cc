@@ -15,9 +15,8 @@ namespace {
 // grazing continuous (their per-pixel depth step is < 2% at 50 m and f = 550 px).
 constexpr float kDiscontinuity = 0.03f;
 
-}  // namespace
-
-float SurfaceDepth(const Block& b, double x, double y) {
+// SurfaceDepth, inlined into the march.
+inline float SurfaceDepthAt(const Block& b, double x, double y) {
   if (x < -0.5 || y < -0.5 || x > b.width - 0.5 || y > b.height - 0.5) {
     return std::numeric_limits<float>::infinity();
   }
@@ -39,6 +38,10 @@ float SurfaceDepth(const Block& b, double x, double y) {
   const float nearest = ay < 0.5f ? (ax < 0.5f ? d00 : d10) : (ax < 0.5f ? d01 : d11);
   return nearest > 0 ? nearest : std::numeric_limits<float>::infinity();
 }
+
+}  // namespace
+
+float SurfaceDepth(const Block& b, double x, double y) { return SurfaceDepthAt(b, x, y); }
 
 bool NothingAround(const Block& b, double x, double y) {
   const double xc = std::clamp(x, 0.0, static_cast<double>(b.width - 1));
@@ -81,25 +84,31 @@ bool IntersectDepth(const glc::Ray& ray, const ViewGeometry& g, const Block& dep
     *z = 1 / inv_z;
     return Eigen::Vector3d(((1 - lambda) * qa + lambda * qb) * *z);  // q: x/z, linear in the image
   };
-  // f = ray z - surface z: negative in front of the surface.
-  auto f = [&](double lambda, Eigen::Vector2d* px, double* z) {
-    const Eigen::Vector3d x = point(lambda, z);
-    *px = CamToPixel(g, x);
-    return *z - SurfaceDepth(depth, px->x(), px->y());
+  // f = ray z - surface z: negative in front of the surface; with the pixel and z
+  // of the ray's point.
+  struct Sample {
+    double f;
+    Eigen::Vector2d px;
+    double z;
   };
-  Eigen::Vector2d px;
-  double z;
+  auto f = [&](double lambda) {
+    Sample s;
+    const Eigen::Vector3d x = point(lambda, &s.z);
+    s.px = CamToPixel(g, x);
+    s.f = s.z - SurfaceDepthAt(depth, s.px.x(), s.px.y());
+    return s;
+  };
   double previous_lambda = 0;
   // in_front: the previous step was in front of the view's surface. Behind it
   // (at the start, or after a curtain) the view does not know what the ray
   // meets; we continue to where the ray comes out in front again and take the
   // next crossing (a surface hidden from this view may be missed there; other
   // views that see it report a nearer hit, which wins).
-  bool in_front = f(0, &px, &z) < 0;
+  bool in_front = f(0).f < 0;
   for (int i = 1; i <= steps; ++i) {
     const double lambda = static_cast<double>(i) / steps;
-    const double fi = f(lambda, &px, &z);
-    if (!(fi >= 0)) {  // in front (or no surface: -inf)
+    const Sample at_lambda = f(lambda);
+    if (!(at_lambda.f >= 0)) {  // in front (or no surface: -inf)
       previous_lambda = lambda;
       in_front = true;
       continue;
@@ -109,20 +118,44 @@ bool IntersectDepth(const glc::Ray& ray, const ViewGeometry& g, const Block& dep
       continue;
     }
     in_front = false;
-    // Refine the crossing by bisection (12 halvings of <= 1 pixel).
+    // Refine the crossing by bisection: 12 halvings of <= 1 pixel, keeping the
+    // sample at the upper end (its f is the crossing's residual). Two halvings
+    // per round: the midpoint and both midpoints of its halves are evaluated
+    // together (independent divisions, not one chain of dependent ones), and
+    // the halving picks the one that a single halving would evaluate next —
+    // the same points, so the same bits.
     double lo = previous_lambda, hi = lambda;
-    for (int it = 0; it < 12; ++it) {
+    Sample at_hi = at_lambda;
+    for (int it = 0; it < 12; it += 2) {
       const double mid = 0.5 * (lo + hi);
-      (f(mid, &px, &z) >= 0 ? hi : lo) = mid;
+      const double left = 0.5 * (lo + mid), right = 0.5 * (mid + hi);
+      const Sample at_mid = f(mid), at_left = f(left), at_right = f(right);
+      if (at_mid.f >= 0) {
+        hi = mid;
+        at_hi = at_mid;
+        if (at_left.f >= 0) {
+          hi = left;
+          at_hi = at_left;
+        } else {
+          lo = left;
+        }
+      } else {
+        lo = mid;
+        if (at_right.f >= 0) {
+          hi = right;
+          at_hi = at_right;
+        } else {
+          lo = right;
+        }
+      }
     }
-    const double residual = f(hi, &px, &z);
     previous_lambda = lambda;
     // A crossing with a jump (the ray passes behind a discontinuity "curtain"
     // at an edge) is not a surface this view sees: march on.
-    if (!(std::abs(residual) <= 0.01 * z)) continue;
-    if (!InsideImage(g, px)) return false;
-    *t_hit = (z - a.z()) / b.z();
-    *pixel_hit = px;
+    if (!(std::abs(at_hi.f) <= 0.01 * at_hi.z)) continue;
+    if (!InsideImage(g, at_hi.px)) return false;
+    *t_hit = (at_hi.z - a.z()) / b.z();
+    *pixel_hit = at_hi.px;
     return true;
   }
   return false;
