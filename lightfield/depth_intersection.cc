@@ -56,6 +56,11 @@ bool NothingAround(const Block& b, double x, double y) {
   return true;
 }
 
+int MarchSteps(const Eigen::Vector2d& pa, const Eigen::Vector2d& pb) {
+  const double span = (pb - pa).norm();  // clamped before the cast (it may be huge, or NaN)
+  return span < 8192 ? std::clamp(static_cast<int>(std::ceil(span)) + 1, 2, 8192) : 8192;
+}
+
 bool IntersectDepth(const glc::Ray& ray, const ViewGeometry& g, const Block& depth, double t_min,
                     double t_max, double* t_hit, Eigen::Vector2d* pixel_hit) {
   if (depth.depth_max <= 0) return false;
@@ -76,7 +81,7 @@ bool IntersectDepth(const glc::Ray& ray, const ViewGeometry& g, const Block& dep
   // March with the image point moving linearly (perspective-correct: 1/z is
   // linear in the image), <= ~1 pixel per step.
   const Eigen::Vector2d pa = CamToPixel(g, xa), pb = CamToPixel(g, xb);
-  const int steps = std::clamp(static_cast<int>(std::ceil((pb - pa).norm())) + 1, 2, 8192);
+  const int steps = MarchSteps(pa, pb);
   const Eigen::Vector3d qa = xa / xa.z(), qb = xb / xb.z();
   const double ia = 1 / xa.z(), ib = 1 / xb.z();
   auto point = [&](double lambda, double* z) {

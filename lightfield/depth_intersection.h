@@ -23,6 +23,10 @@ namespace rayspace::lightfield {
 bool IntersectDepth(const glc::Ray& ray, const ViewGeometry& g, const Block& depth, double t_min,
                     double t_max, double* t_hit, Eigen::Vector2d* pixel_hit);
 
+// Steps of IntersectDepth's march along the image segment pa -> pb: one per
+// pixel of its length plus one, within [2, 8192] (8192 for a NaN length).
+int MarchSteps(const Eigen::Vector2d& pa, const Eigen::Vector2d& pb);
+
 // Depth of the view's surface at pixel (x, y): bilinear inside a continuous cell
 // with 4 valid samples (within 3% of the nearest: kDiscontinuity in the .cc),
 // nearest sample otherwise; +inf where there is no surface

@@ -36,7 +36,7 @@ bool PlainIntersectDepth(const glc::Ray& ray, const ViewGeometry& g, const Block
   const Eigen::Vector3d xa = a + t0 * b, xb = a + t1 * b;
   if (!(xa.z() > 0) || !(xb.z() > 0)) return false;
   const Eigen::Vector2d pa = CamToPixel(g, xa), pb = CamToPixel(g, xb);
-  const int steps = std::clamp(static_cast<int>(std::ceil((pb - pa).norm())) + 1, 2, 8192);
+  const int steps = MarchSteps(pa, pb);
   const Eigen::Vector3d qa = xa / xa.z(), qb = xb / xb.z();
   const double ia = 1 / xa.z(), ib = 1 / xb.z();
   auto f = [&](double lambda, Eigen::Vector2d* px, double* z) {
