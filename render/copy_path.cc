@@ -1,9 +1,17 @@
 #include "render/copy_path.h"
 
 #include <algorithm>
+#include <bit>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
+// A 256-bit form of the bilinear copy, chosen at run time (the default build
+// targets SSE2; GCC and Clang compile a function for AVX2 by attribute).
+#if defined(__SSE2__) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && \
+    !defined(RAYSPACE_COPY_PATH_SSE2_ONLY)
+#define RAYSPACE_COPY_PATH_AVX2 1
+#include <immintrin.h>
 #endif
 
 namespace rayspace::render {
@@ -55,85 +63,261 @@ inline void InteriorBilinearScalar(const uint8_t* p00, size_t row_bytes, float a
 }  // namespace
 #endif
 
+#if defined(__SSE2__)
+namespace {
+
+constexpr int kChunk = 32;              // pixels per pass (a multiple of 4)
+constexpr size_t kBorder = ~size_t{0};  // Chunk::offsets: not an interior pixel
+
+// One output row of the bilinear copy: source pixel (a x + bx, c x + by); an
+// interior pixel has 0 <= sx < x_inner, 0 <= sy < y_inner (BilinearRgb8 clamps
+// nothing) and its taps' offset at most last_read (the 8-byte reads of both tap
+// rows inside the image); the AVX2 form reads 16 bytes per tap row where the
+// offset is at most last_read16.
+struct RowMap {
+  double a, c, bx, by;
+  double x_inner, y_inner;
+  const uint8_t* rgb;
+  size_t row_bytes;
+  size_t last_read, last_read16;
+};
+
+// Per pixel of a chunk: BilinearRgb8's weights (w00, w10, w01, w11) and the
+// offset of its top-left tap, or kBorder.
+struct Chunk {
+  alignas(32) float weights[kChunk][4];
+  alignas(32) size_t offsets[kChunk];
+};
+
+// Bit i for i < count.
+inline uint32_t FirstBits(int count) {
+  return count >= 32 ? ~uint32_t{0} : (uint32_t{1} << count) - 1;
+}
+
+// Weights and offsets of pixels x .. x + count - 1 (and of the lanes up to the
+// next multiple of 4, ignored), two at a time: (sx, sy) by the scalar
+// expressions lane by lane (x exact in double), (ax, ay) = (float) (s - floor s),
+// weights (1 - ax, ax, 1 - ax, ax) * (1 - ay, 1 - ay, ay, ay). Returns the
+// border pixels: bit i for offsets[i] = kBorder.
+uint32_t PrepareSse2(const RowMap& map, int x, int count, Chunk* chunk) {
+  const __m128d a = _mm_set1_pd(map.a), c = _mm_set1_pd(map.c);
+  const __m128d bx = _mm_set1_pd(map.bx), by = _mm_set1_pd(map.by);
+  const __m128d zero = _mm_setzero_pd(), two = _mm_set1_pd(2.0);
+  const __m128d x_inner = _mm_set1_pd(map.x_inner), y_inner = _mm_set1_pd(map.y_inner);
+  const __m128 ones = _mm_set1_ps(1.0f);
+  __m128d xs = _mm_set_pd(x + 1.0, static_cast<double>(x));
+  uint32_t border = 0;
+  for (int i = 0; i < count; i += 2, xs = _mm_add_pd(xs, two)) {
+    const __m128d sx = _mm_add_pd(_mm_mul_pd(a, xs), bx);
+    const __m128d sy = _mm_add_pd(_mm_mul_pd(c, xs), by);
+    const int inside =
+        _mm_movemask_pd(_mm_and_pd(_mm_and_pd(_mm_cmpge_pd(sx, zero), _mm_cmplt_pd(sx, x_inner)),
+                                   _mm_and_pd(_mm_cmpge_pd(sy, zero), _mm_cmplt_pd(sy, y_inner))));
+    const __m128i ix = _mm_cvttpd_epi32(sx), iy = _mm_cvttpd_epi32(sy);  // floor for s >= 0
+    const __m128 f = _mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(sx, _mm_cvtepi32_pd(ix))),
+                                   _mm_cvtpd_ps(_mm_sub_pd(sy, _mm_cvtepi32_pd(iy))));
+    const __m128 g = _mm_sub_ps(ones, f);
+    const __m128 u = _mm_unpacklo_ps(g, f);  // (1 - ax0, ax0, 1 - ax1, ax1)
+    const __m128 v = _mm_unpackhi_ps(g, f);  // (1 - ay0, ay0, 1 - ay1, ay1)
+    _mm_store_ps(chunk->weights[i], _mm_mul_ps(_mm_shuffle_ps(u, u, _MM_SHUFFLE(1, 0, 1, 0)),
+                                               _mm_shuffle_ps(v, v, _MM_SHUFFLE(1, 1, 0, 0))));
+    _mm_store_ps(chunk->weights[i + 1], _mm_mul_ps(_mm_shuffle_ps(u, u, _MM_SHUFFLE(3, 2, 3, 2)),
+                                                   _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 3, 2, 2))));
+    const size_t offset0 = static_cast<size_t>(_mm_cvtsi128_si32(iy)) * map.row_bytes +
+                           static_cast<size_t>(_mm_cvtsi128_si32(ix)) * 3;
+    const size_t offset1 =
+        static_cast<size_t>(_mm_cvtsi128_si32(_mm_srli_si128(iy, 4))) * map.row_bytes +
+        static_cast<size_t>(_mm_cvtsi128_si32(_mm_srli_si128(ix, 4))) * 3;
+    const bool interior0 = (inside & 1) != 0 && offset0 <= map.last_read;
+    const bool interior1 = (inside & 2) != 0 && offset1 <= map.last_read;
+    chunk->offsets[i] = interior0 ? offset0 : kBorder;
+    chunk->offsets[i + 1] = interior1 ? offset1 : kBorder;
+    border |= (interior0 ? 0u : 1u) << i | (interior1 ? 0u : 2u) << i;
+  }
+  return border & FirstBits(count);
+}
+
+// (r, g, b, 1) of interior pixel i of a chunk.
+inline void InteriorPixelSse2(const RowMap& map, const Chunk& chunk, int i, cv::Vec4f* out) {
+  const __m128 w = _mm_load_ps(chunk.weights[i]);
+  const __m128 sum = InteriorBilinearSse2(
+      map.rgb + chunk.offsets[i], map.row_bytes, _mm_shuffle_ps(w, w, _MM_SHUFFLE(0, 0, 0, 0)),
+      _mm_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)), _mm_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)),
+      _mm_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)));
+  const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
+  _mm_storeu_ps(&(*out)[0], _mm_or_ps(_mm_and_ps(sum, rgb_lanes), _mm_set_ps(1, 0, 0, 0)));
+}
+
+// out[i] for the chunk's interior pixels i < count.
+void InteriorSse2(const RowMap& map, const Chunk& chunk, int count, cv::Vec4f* out) {
+  for (int i = 0; i < count; ++i) {
+    if (chunk.offsets[i] != kBorder) InteriorPixelSse2(map, chunk, i, out + i);
+  }
+}
+
+#if defined(RAYSPACE_COPY_PATH_AVX2)
+bool HasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+
+// PrepareSse2 four pixels at a time in 256-bit registers: the same double and
+// float operations per lane (the target is AVX2 alone, without FMA: nothing is
+// contracted), the offsets in 64-bit lanes (row_bytes < 2^32).
+__attribute__((target("avx2"))) uint32_t PrepareAvx2(const RowMap& map, int x, int count,
+                                                     Chunk* chunk) {
+  const __m256d a = _mm256_set1_pd(map.a), c = _mm256_set1_pd(map.c);
+  const __m256d bx = _mm256_set1_pd(map.bx), by = _mm256_set1_pd(map.by);
+  const __m256d zero = _mm256_setzero_pd(), four = _mm256_set1_pd(4.0);
+  const __m256d x_inner = _mm256_set1_pd(map.x_inner), y_inner = _mm256_set1_pd(map.y_inner);
+  const __m128 ones = _mm_set1_ps(1.0f);
+  const __m256i row_bytes = _mm256_set1_epi64x(static_cast<int64_t>(map.row_bytes));
+  const __m256i last_read = _mm256_set1_epi64x(static_cast<int64_t>(map.last_read));
+  const __m256i border = _mm256_set1_epi64x(-1);  // kBorder
+  __m256d xs = _mm256_setr_pd(x, x + 1.0, x + 2.0, x + 3.0);
+  uint32_t border_bits = 0;
+  for (int i = 0; i < count; i += 4, xs = _mm256_add_pd(xs, four)) {
+    const __m256d sx = _mm256_add_pd(_mm256_mul_pd(a, xs), bx);
+    const __m256d sy = _mm256_add_pd(_mm256_mul_pd(c, xs), by);
+    const __m256d inside = _mm256_and_pd(
+        _mm256_and_pd(_mm256_cmp_pd(sx, zero, _CMP_GE_OQ), _mm256_cmp_pd(sx, x_inner, _CMP_LT_OQ)),
+        _mm256_and_pd(_mm256_cmp_pd(sy, zero, _CMP_GE_OQ), _mm256_cmp_pd(sy, y_inner, _CMP_LT_OQ)));
+    const __m128i ix = _mm256_cvttpd_epi32(sx), iy = _mm256_cvttpd_epi32(sy);  // floor for s >= 0
+    const __m128 ax = _mm256_cvtpd_ps(_mm256_sub_pd(sx, _mm256_cvtepi32_pd(ix)));
+    const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(sy, _mm256_cvtepi32_pd(iy)));
+    const __m128 gx = _mm_sub_ps(ones, ax), gy = _mm_sub_ps(ones, ay);
+    __m128 w00 = _mm_mul_ps(gx, gy), w10 = _mm_mul_ps(ax, gy);
+    __m128 w01 = _mm_mul_ps(gx, ay), w11 = _mm_mul_ps(ax, ay);
+    _MM_TRANSPOSE4_PS(w00, w10, w01, w11);  // now pixel i + k's (w00, w10, w01, w11) in row k
+    _mm_store_ps(chunk->weights[i], w00);
+    _mm_store_ps(chunk->weights[i + 1], w10);
+    _mm_store_ps(chunk->weights[i + 2], w01);
+    _mm_store_ps(chunk->weights[i + 3], w11);
+    const __m256i x0 = _mm256_cvtepi32_epi64(ix);
+    const __m256i offset = _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepi32_epi64(iy), row_bytes),
+                                            _mm256_add_epi64(x0, _mm256_add_epi64(x0, x0)));
+    const __m256i interior =
+        _mm256_andnot_si256(_mm256_cmpgt_epi64(offset, last_read), _mm256_castpd_si256(inside));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(chunk->offsets + i),
+                       _mm256_blendv_epi8(border, offset, interior));
+    border_bits |= static_cast<uint32_t>(~_mm256_movemask_pd(_mm256_castsi256_pd(interior)) & 15)
+                   << i;
+  }
+  return border_bits & FirstBits(count);
+}
+
+// 16 bytes at p0 in the low lane, 16 at p1 in the high one.
+__attribute__((target("avx2"), always_inline)) inline __m256i LoadRows(const uint8_t* p0,
+                                                                       const uint8_t* p1) {
+  return _mm256_inserti128_si256(
+      _mm256_castsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p0))),
+      _mm_loadu_si128(reinterpret_cast<const __m128i*>(p1)), 1);
+}
+
+// InteriorSse2 with two pixels per 256-bit register (pixel i in the low lane,
+// i + 1 in the high one) where both read 16 bytes per tap row inside the image:
+// the same float products and sums per lane, so the same bits.
+__attribute__((target("avx2"))) void InteriorAvx2(const RowMap& map, const Chunk& chunk, int count,
+                                                  cv::Vec4f* out) {
+  // Per lane: taps (x0, y) and (x0 + 1, y) as 32-bit integers from bytes 0..3
+  // and 3..6 of the row's 16 bytes.
+  const __m256i left = _mm256_setr_epi8(0, -1, -1, -1, 1, -1, -1, -1, 2, -1, -1, -1, 3, -1, -1, -1,
+                                        0, -1, -1, -1, 1, -1, -1, -1, 2, -1, -1, -1, 3, -1, -1, -1);
+  const __m256i right =
+      _mm256_setr_epi8(3, -1, -1, -1, 4, -1, -1, -1, 5, -1, -1, -1, 6, -1, -1, -1, 3, -1, -1, -1, 4,
+                       -1, -1, -1, 5, -1, -1, -1, 6, -1, -1, -1);
+  const __m256 scale = _mm256_set1_ps(1.0f / 255.0f), ones = _mm256_set1_ps(1.0f);
+  int i = 0;
+  for (; i + 1 < count; i += 2) {
+    const size_t o0 = chunk.offsets[i], o1 = chunk.offsets[i + 1];
+    if (o0 > map.last_read16 || o1 > map.last_read16) {
+      if (o0 != kBorder) InteriorPixelSse2(map, chunk, i, out + i);
+      if (o1 != kBorder) InteriorPixelSse2(map, chunk, i + 1, out + i + 1);
+      continue;
+    }
+    const __m256i top = LoadRows(map.rgb + o0, map.rgb + o1);
+    const __m256i bottom = LoadRows(map.rgb + o0 + map.row_bytes, map.rgb + o1 + map.row_bytes);
+    const __m256 t00 = _mm256_cvtepi32_ps(_mm256_shuffle_epi8(top, left));
+    const __m256 t10 = _mm256_cvtepi32_ps(_mm256_shuffle_epi8(top, right));
+    const __m256 t01 = _mm256_cvtepi32_ps(_mm256_shuffle_epi8(bottom, left));
+    const __m256 t11 = _mm256_cvtepi32_ps(_mm256_shuffle_epi8(bottom, right));
+    const __m256 w = _mm256_load_ps(chunk.weights[i]);  // pixel i's weights, then i + 1's
+    __m256 sum = _mm256_mul_ps(_mm256_shuffle_ps(w, w, _MM_SHUFFLE(0, 0, 0, 0)), t00);
+    sum = _mm256_add_ps(sum, _mm256_mul_ps(_mm256_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)), t10));
+    sum = _mm256_add_ps(sum, _mm256_mul_ps(_mm256_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)), t01));
+    sum = _mm256_add_ps(sum, _mm256_mul_ps(_mm256_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)), t11));
+    _mm256_storeu_ps(&out[i][0], _mm256_blend_ps(_mm256_mul_ps(sum, scale), ones, 0x88));
+  }
+  if (i < count && chunk.offsets[i] != kBorder) InteriorPixelSse2(map, chunk, i, out + i);
+}
+#endif
+
+}  // namespace
+#endif
+
 void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
              int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out) {
   // The source pixel is affine in x along the row: sx = a x + bx, sy = c x + by.
   const double a = source(0, 0), c = source(1, 0);
   const double bx = source(0, 1) * y + source(0, 2), by = source(1, 1) * y + source(1, 2);
   const double x_max = image.width - 0.5, y_max = image.height - 0.5;
+  const uint8_t* rgb = image.rgb;
+  // CopySample's rule and the image's kernel per pixel.
+  auto border = [&](double sx, double sy, cv::Vec4f* pixel) {
+    if (!(sx >= -0.5 && sy >= -0.5 && sx <= x_max && sy <= y_max)) {
+      *pixel = outside;
+      return;
+    }
+    const Eigen::Vector3f value = SampleRgb8(image.kernel, rgb, image.width, image.height, sx, sy);
+    *pixel = cv::Vec4f(value.x(), value.y(), value.z(), 1.0f);
+  };
   // Interior: 0 <= sx < width - 1 and 0 <= sy < height - 1 (BilinearRgb8 clamps
   // nothing there), and the taps' 8-byte reads (two pixels and two bytes past
   // them) inside the image.
   const double x_inner = image.width - 1, y_inner = image.height - 1;
   const size_t row_bytes = static_cast<size_t>(image.width) * 3;
   const size_t total_bytes = row_bytes * static_cast<size_t>(image.height);
-  const size_t last_read = total_bytes >= row_bytes + 8 ? total_bytes - row_bytes - 8 : 0;
-  const uint8_t* rgb = image.rgb;
-  int x = x_begin;
-  auto border = [&](double sx, double sy) {
-    if (!(sx >= -0.5 && sy >= -0.5 && sx <= x_max && sy <= y_max)) {
-      *out = outside;
-      return;
-    }
-    const Eigen::Vector3f value = SampleRgb8(image.kernel, rgb, image.width, image.height, sx, sy);
-    *out = cv::Vec4f(value.x(), value.y(), value.z(), 1.0f);
-  };
-  if (image.kernel != scene::Interpolation::kBilinear) {
-    // Bicubic and Lanczos-3: 16 or 36 taps per pixel dominate; the kernel per pixel
-    // (CopySample's very expressions, so the light field's bits).
-    for (; x < x_end; ++x, ++out) border(a * x + bx, c * x + by);
+  if (image.kernel != scene::Interpolation::kBilinear || total_bytes < row_bytes + 8) {
+    // Bicubic and Lanczos-3 (16 or 36 taps per pixel dominate; CopySample's very
+    // expressions, so the light field's bits), or an image too small for the
+    // 8-byte reads.
+    for (int x = x_begin; x < x_end; ++x, ++out) border(a * x + bx, c * x + by, out);
     return;
   }
+  const size_t last_read = total_bytes - row_bytes - 8;
 #if defined(__SSE2__)
-  const __m128d ac = _mm_set_pd(c, a), b = _mm_set_pd(by, bx);
-  const __m128d lower = _mm_setzero_pd(), upper = _mm_set_pd(y_inner, x_inner);
-  const __m128 ones = _mm_set1_ps(1.0f);
-  const __m128 alpha = _mm_set_ps(1.0f, 0.0f, 0.0f, 0.0f);
-  const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
-  // In chunks: first the weights and tap offsets of every pixel (independent
-  // short chains), then the taps, so that the out-of-order core overlaps pixels.
-  constexpr int kChunk = 32;
-  alignas(16) float weights[kChunk][4];
-  size_t offsets[kChunk];
-  constexpr size_t kBorder = ~size_t{0};
-  while (x < x_end) {
+  // In chunks: the weights and tap offsets of every pixel, then the interior
+  // pixels' taps (no branch on the border inside), then the border pixels.
+  bool avx2 = false;
+#if defined(RAYSPACE_COPY_PATH_AVX2)
+  avx2 = HasAvx2() && total_bytes >= row_bytes + 16 && row_bytes <= 0xffffffffu;
+#endif
+  const RowMap map{a,       c,   bx,        by,        x_inner,
+                   y_inner, rgb, row_bytes, last_read, avx2 ? total_bytes - row_bytes - 16 : 0};
+  Chunk chunk;
+  for (int x = x_begin; x < x_end; x += kChunk, out += kChunk) {
     const int count = std::min(kChunk, x_end - x);
-    for (int i = 0; i < count; ++i) {
-      // (sx, sy) = (a x + bx, c x + by): the scalar expressions, lane by lane.
-      const __m128d s = _mm_add_pd(_mm_mul_pd(ac, _mm_set1_pd(static_cast<double>(x + i))), b);
-      const int inside =
-          _mm_movemask_pd(_mm_and_pd(_mm_cmpge_pd(s, lower), _mm_cmplt_pd(s, upper)));
-      const __m128i s0 = _mm_cvttpd_epi32(s);  // (x0, y0): truncation = floor for s >= 0
-      const int x0 = _mm_cvtsi128_si32(s0), y0 = _mm_cvtsi128_si32(_mm_srli_si128(s0, 4));
-      const size_t offset = static_cast<size_t>(y0) * row_bytes + static_cast<size_t>(x0) * 3;
-      offsets[i] = inside == 3 && offset <= last_read ? offset : kBorder;
-      // (ax, ay) = (float) (s - s0); weights (1 - ax, ax, 1 - ax, ax) * (1 - ay, 1 - ay, ay,
-      // ay) = (w00, w10, w01, w11), BilinearRgb8's products.
-      const __m128 f = _mm_cvtpd_ps(_mm_sub_pd(s, _mm_cvtepi32_pd(s0)));  // (ax, ay, 0, 0)
-      const __m128 g = _mm_sub_ps(ones, f);                               // (1-ax, 1-ay, ..)
-      const __m128 gf = _mm_unpacklo_ps(g, f);                            // (1-ax, ax, 1-ay, ay)
-      const __m128 wx = _mm_shuffle_ps(gf, gf, _MM_SHUFFLE(1, 0, 1, 0));
-      const __m128 wy = _mm_shuffle_ps(gf, gf, _MM_SHUFFLE(3, 3, 2, 2));
-      _mm_store_ps(weights[i], _mm_mul_ps(wx, wy));
+    uint32_t border_pixels;
+#if defined(RAYSPACE_COPY_PATH_AVX2)
+    if (avx2) {
+      border_pixels = PrepareAvx2(map, x, count, &chunk);
+      InteriorAvx2(map, chunk, count, out);
+    } else {
+      border_pixels = PrepareSse2(map, x, count, &chunk);
+      InteriorSse2(map, chunk, count, out);
     }
-    for (int i = 0; i < count; ++i, ++out) {
-      if (offsets[i] == kBorder) {
-        const __m128d s = _mm_add_pd(_mm_mul_pd(ac, _mm_set1_pd(static_cast<double>(x + i))), b);
-        border(_mm_cvtsd_f64(s), _mm_cvtsd_f64(_mm_unpackhi_pd(s, s)));
-        continue;
-      }
-      const __m128 w = _mm_load_ps(weights[i]);
-      const __m128 sum = InteriorBilinearSse2(rgb + offsets[i], row_bytes,
-                                              _mm_shuffle_ps(w, w, _MM_SHUFFLE(0, 0, 0, 0)),
-                                              _mm_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)),
-                                              _mm_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)),
-                                              _mm_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)));
-      _mm_storeu_ps(&(*out)[0], _mm_or_ps(_mm_and_ps(sum, rgb_lanes), alpha));
+#else
+    border_pixels = PrepareSse2(map, x, count, &chunk);
+    InteriorSse2(map, chunk, count, out);
+#endif
+    for (; border_pixels != 0; border_pixels &= border_pixels - 1) {
+      const int i = std::countr_zero(border_pixels);
+      const double xi = x + i;
+      border(a * xi + bx, c * xi + by, out + i);
     }
-    x += count;
   }
 #else
-  for (; x < x_end; ++x, ++out) {
+  for (int x = x_begin; x < x_end; ++x, ++out) {
     const double sx = a * x + bx, sy = c * x + by;
     if (sx >= 0 && sy >= 0 && sx < x_inner && sy < y_inner) {
       const int x0 = static_cast<int>(sx), y0 = static_cast<int>(sy);
@@ -144,7 +328,7 @@ void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& so
         continue;
       }
     }
-    border(sx, sy);
+    border(sx, sy, out);
   }
 #endif
 }

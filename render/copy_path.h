@@ -56,7 +56,10 @@ inline scene::RaySample CopySample(const PinnedViewImage& image, double x, doubl
 // What CopySample and the tiler's mean over one sample give, without the
 // intermediate sample: the same bits (bilinear: where all four taps are inside
 // the image, BilinearRgb8's float arithmetic is done unclamped, three channels at
-// once, in the same order; bicubic and Lanczos-3: SampleRgb8 per pixel).
+// once, in the same order, with SSE2, or two pixels at once where the CPU has
+// AVX2 (chosen at run time; no FMA, so the same roundings); bicubic and
+// Lanczos-3: SampleRgb8 per pixel). A pixel's value depends on `source`, y and
+// its x alone, not on x_begin.
 void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
              int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out);
 
