@@ -225,39 +225,100 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
     return std::clamp(static_cast<int>(std::floor((y + 0.5) / c)), 0, mesh.cells_y - 1);
   };
 
-  // Supersampling 1, every triangle the tile's pixels fall in copied from one
-  // fragment (they share its placement, so one affine warp): each row is one
-  // CopyRow, what the runs below would write run by run.
+  // The triangle of sample column k in the (sub-)row at y: TriangleAt's y part
+  // once per row.
+  struct RowTriangles {
+    int first_triangle;
+    double fraction;
+  };
+  auto row_triangles = [&](double y) {
+    const int j = cell_row(y);
+    const double h = std::min((j + 1) * c, static_cast<double>(mesh.height)) - j * c;
+    return RowTriangles{2 * j * mesh.cells_x, (y - (-0.5 + j * c)) / h};
+  };
+  auto triangle_in_row = [&](const RowTriangles& row, int k) {
+    return row.first_triangle + 2 * column_cell[k] + (row.fraction <= column_fraction[k] ? 0 : 1);
+  };
+
+  // Supersampling 1, every triangle the tile's pixels fall in copied from a
+  // pinned image or uncovered: each row's runs written straight to the output,
+  // what the general walk below writes (CopyRow per copied run, the uncovered
+  // colour per uncovered pixel). A run spans neighbouring triangles copied from
+  // one fragment with one placement (one affine warp: CopyRow's pixels depend
+  // on the map and the pixel alone); where every triangle is such, a row is one
+  // CopyRow.
   if (n == 1 && copy_via_sampler) {
     const int j0 = cell_row(y0), j1 = cell_row(y1 - 1);
     const int i0 = column_cell[0], i1 = column_cell[columns - 1];
     const TriangleJob* single = &jobs[2 * (j0 * mesh.cells_x + i0) - first];
-    for (int j = j0; j <= j1 && single != nullptr; ++j) {
+    bool direct = true;
+    for (int j = j0; j <= j1 && direct; ++j) {
       for (int t = 2 * (j * mesh.cells_x + i0); t <= 2 * (j * mesh.cells_x + i1) + 1; ++t) {
         const TriangleJob& job = jobs[t - first];
-        if (job.kind != TriangleJob::kCopy || job.fragment != single->fragment ||
-            job.source != single->source) {
-          single = nullptr;
+        if (job.kind == TriangleJob::kRay ||
+            (job.kind == TriangleJob::kCopy &&
+             images.Get(mesh, *sampler, job.fragment) == nullptr)) {
+          direct = false;
           break;
+        }
+        if (single != nullptr &&
+            (job.kind != TriangleJob::kCopy || job.fragment != single->fragment ||
+             job.source != single->source)) {
+          single = nullptr;
         }
       }
     }
-    const PinnedViewImage* image =
-        single != nullptr ? images.Get(mesh, *sampler, single->fragment) : nullptr;
-    if (image != nullptr) {
+    if (direct) {
+      // An uncovered pixel: what the mean below gives for one uncovered sample.
+      const cv::Vec4f uncovered(0.0f + uncovered_alpha * uncovered_rgb.x(),
+                                0.0f + uncovered_alpha * uncovered_rgb.y(),
+                                0.0f + uncovered_alpha * uncovered_rgb.z(), 0.0f + uncovered_alpha);
+      int64_t copied = 0;
+      auto same_warp = [](const TriangleJob& a, const TriangleJob& b) {
+        return a.kind == b.kind &&
+               (a.kind != TriangleJob::kCopy || (a.fragment == b.fragment && a.source == b.source));
+      };
       for (int py = 0; py < th; ++py) {
-        cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin);
-        CopyRow(*image, single->source, y0 + py, x0, x1, copy_outside, out + x0);
-        if (coverage != nullptr) {
-          auto* out_coverage = coverage->ptr<cv::Vec2f>(y0 + py - row_begin);
-          for (int x = x0; x < x1; ++x) out_coverage[x] = cv::Vec2f(1.0f, out[x][3]);
+        const double y = y0 + py;
+        cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin) + x0;
+        cv::Vec2f* out_coverage =
+            coverage != nullptr ? coverage->ptr<cv::Vec2f>(y0 + py - row_begin) + x0 : nullptr;
+        const RowTriangles row = row_triangles(y);
+        for (int begin = 0, end; begin < columns; begin = end) {
+          int triangle = triangle_in_row(row, begin);
+          const TriangleJob& job = jobs[triangle - first];
+          end = begin + 1;
+          if (single != nullptr) {
+            end = columns;
+          } else {
+            for (; end < columns; ++end) {
+              const int next = triangle_in_row(row, end);
+              if (next == triangle) continue;
+              if (!same_warp(job, jobs[next - first])) break;
+              triangle = next;
+            }
+          }
+          if (job.kind == TriangleJob::kUncovered) {
+            std::fill(out + begin, out + end, uncovered);
+            if (out_coverage != nullptr) {
+              std::fill(out_coverage + begin, out_coverage + end, cv::Vec2f(0.0f, 0.0f));
+            }
+            continue;
+          }
+          CopyRow(*images.Get(mesh, *sampler, job.fragment), job.source, y, x0 + begin, x0 + end,
+                  copy_outside, out + begin);
+          if (out_coverage != nullptr) {
+            for (int k = begin; k < end; ++k) out_coverage[k] = cv::Vec2f(1.0f, out[k][3]);
+          }
+          copied += end - begin;
         }
       }
       images.Clear();
       const int64_t pixels = static_cast<int64_t>(tw) * th;
       stats->pixels += pixels;
-      stats->copy_pixels += pixels;
-      stats->view_samples += pixels;
+      stats->copy_pixels += copied;
+      stats->uncovered_pixels += pixels - copied;
+      stats->view_samples += copied;
       if (rays != nullptr) ExportTileRays(mesh, jobs, first, x0, x1, y0, y1, row_begin, rays);
       return;
     }
@@ -266,13 +327,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   for (int py = 0; py < th; ++py) {
     for (int sy = 0; sy < n; ++sy) {
       const double y = y0 + py + (sy + 0.5) / n - 0.5;
-      const int j = cell_row(y);
-      const double h = std::min((j + 1) * c, static_cast<double>(mesh.height)) - j * c;
-      const double row_fraction = (y - (-0.5 + j * c)) / h;
-      const int row_triangle = 2 * j * mesh.cells_x;
-      auto triangle_at = [&](int k) {
-        return row_triangle + 2 * column_cell[k] + (row_fraction <= column_fraction[k] ? 0 : 1);
-      };
+      const RowTriangles row = row_triangles(y);
+      auto triangle_at = [&](int k) { return triangle_in_row(row, k); };
       const size_t row_sample = static_cast<size_t>(py) * tw * samples_per_pixel + sy * n;
       auto sample_at = [&](int k) { return row_sample + column_sample[k]; };
       auto x_at = [&](int k) { return x0 + (k + 0.5) / n - 0.5; };
