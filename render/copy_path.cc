@@ -1,7 +1,9 @@
 #include "render/copy_path.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
+#include <limits>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -255,6 +257,48 @@ __attribute__((target("avx2"))) void InteriorAvx2(const RowMap& map, const Chunk
 }  // namespace
 #endif
 
+namespace {
+
+// CopyRow for bicubic (N = 4) and Lanczos-3 (N = 6): CopySample's rule and
+// source_image_internal::Separable's steps per pixel, an axis's weights kept
+// while its fraction repeats bit for bit (a placement without rotation: sy's
+// along the row, sx's while sx stays in one binade), so SampleRgb8's bits.
+template <size_t N>
+void CopyRowSeparable(const PinnedViewImage& image, double a, double c, double bx, double by,
+                      int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out,
+                      std::array<double, N> (*weights)(double)) {
+  const double x_max = image.width - 0.5, y_max = image.height - 0.5;
+  const double x_last = image.width - 1, y_last = image.height - 1;
+  // The fractions whose weights wx and wy hold, as bits (-0 is not +0 here).
+  uint64_t tx_kept = std::bit_cast<uint64_t>(std::numeric_limits<double>::quiet_NaN());
+  uint64_t ty_kept = tx_kept;
+  std::array<double, N> wx{}, wy{};
+  for (int x = x_begin; x < x_end; ++x, ++out) {
+    double sx = a * x + bx, sy = c * x + by;
+    if (!(sx >= -0.5 && sy >= -0.5 && sx <= x_max && sy <= y_max)) {
+      *out = outside;
+      continue;
+    }
+    sx = std::clamp(sx, 0.0, x_last);
+    sy = std::clamp(sy, 0.0, y_last);
+    const int x0 = static_cast<int>(sx), y0 = static_cast<int>(sy);  // floor: sx, sy >= 0
+    const double tx = sx - x0, ty = sy - y0;
+    if (std::bit_cast<uint64_t>(tx) != tx_kept) {
+      wx = weights(tx);
+      tx_kept = std::bit_cast<uint64_t>(tx);
+    }
+    if (std::bit_cast<uint64_t>(ty) != ty_kept) {
+      wy = weights(ty);
+      ty_kept = std::bit_cast<uint64_t>(ty);
+    }
+    const Eigen::Vector3f value = source_image_internal::SeparableSum<N>(
+        image.rgb, image.width, image.height, x0, y0, wx, wy);
+    *out = cv::Vec4f(value.x(), value.y(), value.z(), 1.0f);
+  }
+}
+
+}  // namespace
+
 void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
              int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out) {
   // The source pixel is affine in x along the row: sx = a x + bx, sy = c x + by.
@@ -277,10 +321,17 @@ void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& so
   const double x_inner = image.width - 1, y_inner = image.height - 1;
   const size_t row_bytes = static_cast<size_t>(image.width) * 3;
   const size_t total_bytes = row_bytes * static_cast<size_t>(image.height);
-  if (image.kernel != scene::Interpolation::kBilinear || total_bytes < row_bytes + 8) {
-    // Bicubic and Lanczos-3 (16 or 36 taps per pixel dominate; CopySample's very
-    // expressions, so the light field's bits), or an image too small for the
-    // 8-byte reads.
+  if (image.kernel == scene::Interpolation::kBicubic) {
+    CopyRowSeparable<4>(image, a, c, bx, by, x_begin, x_end, outside, out,
+                        &source_image_internal::CubicWeights);
+    return;
+  }
+  if (image.kernel == scene::Interpolation::kLanczos3) {
+    CopyRowSeparable<6>(image, a, c, bx, by, x_begin, x_end, outside, out,
+                        &source_image_internal::Lanczos3Weights);
+    return;
+  }
+  if (total_bytes < row_bytes + 8) {  // too small for the 8-byte reads: BilinearRgb8 per pixel
     for (int x = x_begin; x < x_end; ++x, ++out) border(a * x + bx, c * x + by, out);
     return;
   }

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <numbers>
 #include <optional>
@@ -163,36 +164,77 @@ inline std::array<double, 6> Lanczos3Weights(double t) {
   return w;
 }
 
-// The separable sum over N x N taps starting at (x0 - kBefore, y0 - kBefore),
-// clamped to the border pixels; rows first, then the column of row sums.
+// The separable sum over N x N taps starting at (x0 - kBefore, y0 - kBefore)
+// (kBefore = N / 2 - 1), clamped to the border pixels, with weights wx and wy:
+// rows first (sum over j of wx[j] p, from 0), then the column of row sums, in
+// double; the colour clamped to [0, 1]. With SSE2 the three channels of a tap
+// are converted and accumulated at once (two lanes for r and g, one for b): the
+// same double products and sums per channel in the same order, so the same bits.
 template <size_t N>
-Eigen::Vector3f Separable(const uint8_t* rgb, int width, int height, double x, double y,
-                          std::array<double, N> (*weights)(double)) {
+Eigen::Vector3f SeparableSum(const uint8_t* rgb, int width, int height, int x0, int y0,
+                             const std::array<double, N>& wx, const std::array<double, N>& wy) {
   constexpr int kBefore = static_cast<int>(N) / 2 - 1;
-  x = std::clamp(x, 0.0, static_cast<double>(width - 1));
-  y = std::clamp(y, 0.0, static_cast<double>(height - 1));
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);  // floor: x, y >= 0
-  const std::array<double, N> wx = weights(x - x0), wy = weights(y - y0);
   std::array<size_t, N> columns;
   for (size_t j = 0; j < N; ++j) {
     columns[j] =
         static_cast<size_t>(std::clamp(x0 - kBefore + static_cast<int>(j), 0, width - 1)) * 3;
   }
+  const size_t row_bytes = static_cast<size_t>(width) * 3;
   double sum[3] = {0, 0, 0};
-  for (size_t i = 0; i < N; ++i) {
-    const int row = std::clamp(y0 - kBefore + static_cast<int>(i), 0, height - 1);
-    const uint8_t* p = rgb + static_cast<size_t>(row) * width * 3;
-    double row_sum[3] = {0, 0, 0};
-    for (size_t j = 0; j < N; ++j) {
-      for (int ch = 0; ch < 3; ++ch) row_sum[ch] += wx[j] * p[columns[j] + ch];
+#if defined(__SSE2__)
+  // A tap's 4-byte read reaches the next pixel: not at the image's last pixel.
+  const int last_row = std::clamp(y0 - kBefore + static_cast<int>(N) - 1, 0, height - 1);
+  if (last_row < height - 1 || columns[N - 1] < row_bytes - 3) {
+    const __m128i zero = _mm_setzero_si128();
+    __m128d sum_rg = _mm_setzero_pd(), sum_b = _mm_setzero_pd();
+    for (size_t i = 0; i < N; ++i) {
+      const int row = std::clamp(y0 - kBefore + static_cast<int>(i), 0, height - 1);
+      const uint8_t* p = rgb + static_cast<size_t>(row) * row_bytes;
+      __m128d row_rg = _mm_setzero_pd(), row_b = _mm_setzero_pd();
+      for (size_t j = 0; j < N; ++j) {
+        int32_t bytes;
+        std::memcpy(&bytes, p + columns[j], 4);
+        const __m128i tap =
+            _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(bytes), zero), zero);
+        const __m128d w = _mm_set1_pd(wx[j]);
+        row_rg = _mm_add_pd(row_rg, _mm_mul_pd(w, _mm_cvtepi32_pd(tap)));
+        row_b = _mm_add_pd(row_b, _mm_mul_pd(w, _mm_cvtepi32_pd(_mm_srli_si128(tap, 8))));
+      }
+      const __m128d w = _mm_set1_pd(wy[i]);
+      sum_rg = _mm_add_pd(sum_rg, _mm_mul_pd(w, row_rg));
+      sum_b = _mm_add_pd(sum_b, _mm_mul_pd(w, row_b));
     }
-    for (int ch = 0; ch < 3; ++ch) sum[ch] += wy[i] * row_sum[ch];
+    _mm_storeu_pd(sum, sum_rg);
+    sum[2] = _mm_cvtsd_f64(sum_b);
+  } else
+#endif
+  {
+    for (size_t i = 0; i < N; ++i) {
+      const int row = std::clamp(y0 - kBefore + static_cast<int>(i), 0, height - 1);
+      const uint8_t* p = rgb + static_cast<size_t>(row) * row_bytes;
+      double row_sum[3] = {0, 0, 0};
+      for (size_t j = 0; j < N; ++j) {
+        for (int ch = 0; ch < 3; ++ch) row_sum[ch] += wx[j] * p[columns[j] + ch];
+      }
+      for (int ch = 0; ch < 3; ++ch) sum[ch] += wy[i] * row_sum[ch];
+    }
   }
   Eigen::Vector3f c;
   for (int ch = 0; ch < 3; ++ch) {
     c[ch] = static_cast<float>(std::clamp(sum[ch] * (1.0 / 255.0), 0.0, 1.0));
   }
   return c;
+}
+
+// The position clamped to [0, size - 1], its taps' first pixel and weights, and
+// SeparableSum.
+template <size_t N>
+Eigen::Vector3f Separable(const uint8_t* rgb, int width, int height, double x, double y,
+                          std::array<double, N> (*weights)(double)) {
+  x = std::clamp(x, 0.0, static_cast<double>(width - 1));
+  y = std::clamp(y, 0.0, static_cast<double>(height - 1));
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);  // floor: x, y >= 0
+  return SeparableSum<N>(rgb, width, height, x0, y0, weights(x - x0), weights(y - y0));
 }
 }  // namespace source_image_internal
 
