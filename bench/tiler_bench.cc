@@ -5,7 +5,8 @@
 // BM_TilerThreads: the speed-up of 2 threads over 1 on the same render
 // (threads_2_speedup = time with 1 thread / time with 2).
 // Counters: MPix_per_s (this benchmark), remap_MPix_per_s (cv::remap INTER_LINEAR
-// of an 8-bit RGB image with float maps, measured once at start-up),
+// of an 8-bit RGB image with float maps, measured at start-up: the median of 11
+// batches of 10),
 // ratio_to_remap = MPix_per_s / remap_MPix_per_s (1 = remap's speed).
 //
 // The fixture synthesises a small nadir flight over the city (5 views of
@@ -15,10 +16,12 @@
 
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -91,12 +94,19 @@ struct Fixture {
     }
     cv::Mat out;
     cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR);  // warm-up
-    constexpr int kRepeats = 30;
-    const auto start = std::chrono::steady_clock::now();
-    for (int i = 0; i < kRepeats; ++i) cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR);
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    remap_mpix_per_s = kRepeats * kWidth * kHeight / seconds / 1e6;
+    // The median rate of several batches: one batch on a shared machine can
+    // land in another process's burst.
+    constexpr int kBatches = 11, kRepeats = 10;
+    std::vector<double> rates;
+    for (int batch = 0; batch < kBatches; ++batch) {
+      const auto start = std::chrono::steady_clock::now();
+      for (int i = 0; i < kRepeats; ++i) cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR);
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      rates.push_back(kRepeats * kWidth * kHeight / seconds / 1e6);
+    }
+    std::nth_element(rates.begin(), rates.begin() + kBatches / 2, rates.end());
+    remap_mpix_per_s = rates[kBatches / 2];
   }
   ~Fixture() { fs::remove_all(dir); }
 };
