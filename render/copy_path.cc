@@ -165,9 +165,13 @@ bool HasAvx2() {
 
 // PrepareSse2 four pixels at a time in 256-bit registers: the same double and
 // float operations per lane (the target is AVX2 alone, without FMA: nothing is
-// contracted), the offsets in 64-bit lanes (row_bytes < 2^32).
-__attribute__((target("avx2"))) uint32_t PrepareAvx2(const RowMap& map, int x, int count,
-                                                     Chunk* chunk) {
+// contracted), the offsets in 64-bit lanes (row_bytes < 2^32). kConstantY: c = 0
+// and by != 0, so c x + by = by exactly and what depends on sy alone is hoisted
+// out of the loop.
+template <bool kConstantY>
+__attribute__((target("avx2"), always_inline)) inline uint32_t PrepareAvx2Loop(const RowMap& map,
+                                                                               int x, int count,
+                                                                               Chunk* chunk) {
   const __m256d a = _mm256_set1_pd(map.a), c = _mm256_set1_pd(map.c);
   const __m256d bx = _mm256_set1_pd(map.bx), by = _mm256_set1_pd(map.by);
   const __m256d zero = _mm256_setzero_pd(), four = _mm256_set1_pd(4.0);
@@ -180,7 +184,7 @@ __attribute__((target("avx2"))) uint32_t PrepareAvx2(const RowMap& map, int x, i
   uint32_t border_bits = 0;
   for (int i = 0; i < count; i += 4, xs = _mm256_add_pd(xs, four)) {
     const __m256d sx = _mm256_add_pd(_mm256_mul_pd(a, xs), bx);
-    const __m256d sy = _mm256_add_pd(_mm256_mul_pd(c, xs), by);
+    const __m256d sy = kConstantY ? by : _mm256_add_pd(_mm256_mul_pd(c, xs), by);
     const __m256d inside = _mm256_and_pd(
         _mm256_and_pd(_mm256_cmp_pd(sx, zero, _CMP_GE_OQ), _mm256_cmp_pd(sx, x_inner, _CMP_LT_OQ)),
         _mm256_and_pd(_mm256_cmp_pd(sy, zero, _CMP_GE_OQ), _mm256_cmp_pd(sy, y_inner, _CMP_LT_OQ)));
@@ -206,6 +210,12 @@ __attribute__((target("avx2"))) uint32_t PrepareAvx2(const RowMap& map, int x, i
                    << i;
   }
   return border_bits & FirstBits(count);
+}
+
+__attribute__((target("avx2"))) uint32_t PrepareAvx2(const RowMap& map, int x, int count,
+                                                     Chunk* chunk) {
+  if (map.c == 0 && map.by != 0) return PrepareAvx2Loop<true>(map, x, count, chunk);
+  return PrepareAvx2Loop<false>(map, x, count, chunk);
 }
 
 // 16 bytes at p0 in the low lane, 16 at p1 in the high one.
