@@ -210,12 +210,16 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   scratch.column_cell.resize(columns);
   scratch.column_sample.resize(columns);
   scratch.column_fraction.resize(columns);
-  for (int k = 0; k < columns; ++k) {
+  for (int k = 0, pixel = 0, sub = 0; k < columns; ++k) {  // k = pixel n + sub
     const double x = x0 + (k + 0.5) / n - 0.5;
     const int i = std::clamp(static_cast<int>(std::floor((x + 0.5) / c)), 0, mesh.cells_x - 1);
     const double w = std::min((i + 1) * c, static_cast<double>(mesh.width)) - i * c;
     scratch.column_cell[k] = i;
-    scratch.column_sample[k] = (k / n) * samples_per_pixel + k % n;
+    scratch.column_sample[k] = pixel * samples_per_pixel + sub;
+    if (++sub == n) {
+      sub = 0;
+      ++pixel;
+    }
     scratch.column_fraction[k] = (x - (-0.5 + i * c)) / w;
   }
   const int* column_cell = scratch.column_cell.data();
