@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cstring>
 #include <limits>
 
 #if defined(__SSE2__)
@@ -269,6 +270,37 @@ __attribute__((target("avx2"))) void InteriorAvx2(const RowMap& map, const Chunk
 
 namespace {
 
+#if defined(RAYSPACE_COPY_PATH_AVX2)
+// source_image_internal::SeparableSum with a tap's r, g, b (and the next byte,
+// ignored) in the four double lanes of one 256-bit register: the same products
+// and sums per channel in the same order, so the same bits.
+template <size_t N>
+__attribute__((target("avx2"))) Eigen::Vector3f SeparableSumAvx2(const uint8_t* rgb, int width,
+                                                                 int height, int x0, int y0,
+                                                                 const std::array<double, N>& wx,
+                                                                 const std::array<double, N>& wy) {
+  const source_image_internal::SeparableTaps<N> taps(width, height, x0, y0);
+  if (!taps.wide_reads) {
+    return source_image_internal::SeparableSum<N>(rgb, width, height, x0, y0, wx, wy);
+  }
+  __m256d sum = _mm256_setzero_pd();
+  for (size_t i = 0; i < N; ++i) {
+    const uint8_t* p = taps.Row(rgb, height, y0, i);
+    __m256d row = _mm256_setzero_pd();
+    for (size_t j = 0; j < N; ++j) {
+      int32_t bytes;
+      std::memcpy(&bytes, p + taps.columns[j], 4);
+      const __m256d tap = _mm256_cvtepi32_pd(_mm_cvtepu8_epi32(_mm_cvtsi32_si128(bytes)));
+      row = _mm256_add_pd(row, _mm256_mul_pd(_mm256_set1_pd(wx[j]), tap));
+    }
+    sum = _mm256_add_pd(sum, _mm256_mul_pd(_mm256_set1_pd(wy[i]), row));
+  }
+  alignas(32) double lanes[4];
+  _mm256_store_pd(lanes, sum);
+  return source_image_internal::SeparableColour(lanes);
+}
+#endif
+
 // CopyRow for bicubic (N = 4) and Lanczos-3 (N = 6): CopySample's rule and
 // source_image_internal::Separable's steps per pixel, an axis's weights kept
 // while its fraction repeats bit for bit (a placement without rotation: sy's
@@ -283,6 +315,10 @@ void CopyRowSeparable(const PinnedViewImage& image, double a, double c, double b
   uint64_t tx_kept = std::bit_cast<uint64_t>(std::numeric_limits<double>::quiet_NaN());
   uint64_t ty_kept = tx_kept;
   std::array<double, N> wx{}, wy{};
+  auto* sum = &source_image_internal::SeparableSum<N>;
+#if defined(RAYSPACE_COPY_PATH_AVX2)
+  if (HasAvx2()) sum = &SeparableSumAvx2<N>;
+#endif
   for (int x = x_begin; x < x_end; ++x, ++out) {
     double sx = a * x + bx, sy = c * x + by;
     if (!(sx >= -0.5 && sy >= -0.5 && sx <= x_max && sy <= y_max)) {
@@ -301,8 +337,7 @@ void CopyRowSeparable(const PinnedViewImage& image, double a, double c, double b
       wy = weights(ty);
       ty_kept = std::bit_cast<uint64_t>(ty);
     }
-    const Eigen::Vector3f value = source_image_internal::SeparableSum<N>(
-        image.rgb, image.width, image.height, x0, y0, wx, wy);
+    const Eigen::Vector3f value = sum(image.rgb, image.width, image.height, x0, y0, wx, wy);
     *out = cv::Vec4f(value.x(), value.y(), value.z(), 1.0f);
   }
 }

@@ -171,29 +171,55 @@ inline std::array<double, 6> Lanczos3Weights(double t) {
 // are converted and accumulated at once (two lanes for r and g, one for b): the
 // same double products and sums per channel in the same order, so the same bits.
 template <size_t N>
+struct SeparableTaps {
+  static constexpr int kBefore = static_cast<int>(N) / 2 - 1;
+  std::array<size_t, N> columns;  // byte offsets in a row, clamped to the border pixels
+  size_t row_bytes;
+  // Whether every tap's 4-byte read (its pixel and the next byte) is inside the
+  // image: not at the image's last pixel.
+  bool wide_reads;
+
+  SeparableTaps(int width, int height, int x0, int y0) {
+    for (size_t j = 0; j < N; ++j) {
+      columns[j] =
+          static_cast<size_t>(std::clamp(x0 - kBefore + static_cast<int>(j), 0, width - 1)) * 3;
+    }
+    row_bytes = static_cast<size_t>(width) * 3;
+    const int last_row = std::clamp(y0 - kBefore + static_cast<int>(N) - 1, 0, height - 1);
+    wide_reads = last_row < height - 1 || columns[N - 1] < row_bytes - 3;
+  }
+  // Tap row i's first byte, clamped to the border rows.
+  const uint8_t* Row(const uint8_t* rgb, int height, int y0, size_t i) const {
+    return rgb +
+           static_cast<size_t>(std::clamp(y0 - kBefore + static_cast<int>(i), 0, height - 1)) *
+               row_bytes;
+  }
+};
+
+// The separable sums' colour: sum / 255 clamped to [0, 1], as float.
+inline Eigen::Vector3f SeparableColour(const double* sum) {
+  Eigen::Vector3f c;
+  for (int ch = 0; ch < 3; ++ch) {
+    c[ch] = static_cast<float>(std::clamp(sum[ch] * (1.0 / 255.0), 0.0, 1.0));
+  }
+  return c;
+}
+
+template <size_t N>
 Eigen::Vector3f SeparableSum(const uint8_t* rgb, int width, int height, int x0, int y0,
                              const std::array<double, N>& wx, const std::array<double, N>& wy) {
-  constexpr int kBefore = static_cast<int>(N) / 2 - 1;
-  std::array<size_t, N> columns;
-  for (size_t j = 0; j < N; ++j) {
-    columns[j] =
-        static_cast<size_t>(std::clamp(x0 - kBefore + static_cast<int>(j), 0, width - 1)) * 3;
-  }
-  const size_t row_bytes = static_cast<size_t>(width) * 3;
+  const SeparableTaps<N> taps(width, height, x0, y0);
   double sum[3] = {0, 0, 0};
 #if defined(__SSE2__)
-  // A tap's 4-byte read reaches the next pixel: not at the image's last pixel.
-  const int last_row = std::clamp(y0 - kBefore + static_cast<int>(N) - 1, 0, height - 1);
-  if (last_row < height - 1 || columns[N - 1] < row_bytes - 3) {
+  if (taps.wide_reads) {
     const __m128i zero = _mm_setzero_si128();
     __m128d sum_rg = _mm_setzero_pd(), sum_b = _mm_setzero_pd();
     for (size_t i = 0; i < N; ++i) {
-      const int row = std::clamp(y0 - kBefore + static_cast<int>(i), 0, height - 1);
-      const uint8_t* p = rgb + static_cast<size_t>(row) * row_bytes;
+      const uint8_t* p = taps.Row(rgb, height, y0, i);
       __m128d row_rg = _mm_setzero_pd(), row_b = _mm_setzero_pd();
       for (size_t j = 0; j < N; ++j) {
         int32_t bytes;
-        std::memcpy(&bytes, p + columns[j], 4);
+        std::memcpy(&bytes, p + taps.columns[j], 4);
         const __m128i tap =
             _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(bytes), zero), zero);
         const __m128d w = _mm_set1_pd(wx[j]);
@@ -206,24 +232,18 @@ Eigen::Vector3f SeparableSum(const uint8_t* rgb, int width, int height, int x0, 
     }
     _mm_storeu_pd(sum, sum_rg);
     sum[2] = _mm_cvtsd_f64(sum_b);
-  } else
+    return SeparableColour(sum);
+  }
 #endif
-  {
-    for (size_t i = 0; i < N; ++i) {
-      const int row = std::clamp(y0 - kBefore + static_cast<int>(i), 0, height - 1);
-      const uint8_t* p = rgb + static_cast<size_t>(row) * row_bytes;
-      double row_sum[3] = {0, 0, 0};
-      for (size_t j = 0; j < N; ++j) {
-        for (int ch = 0; ch < 3; ++ch) row_sum[ch] += wx[j] * p[columns[j] + ch];
-      }
-      for (int ch = 0; ch < 3; ++ch) sum[ch] += wy[i] * row_sum[ch];
+  for (size_t i = 0; i < N; ++i) {
+    const uint8_t* p = taps.Row(rgb, height, y0, i);
+    double row_sum[3] = {0, 0, 0};
+    for (size_t j = 0; j < N; ++j) {
+      for (int ch = 0; ch < 3; ++ch) row_sum[ch] += wx[j] * p[taps.columns[j] + ch];
     }
+    for (int ch = 0; ch < 3; ++ch) sum[ch] += wy[i] * row_sum[ch];
   }
-  Eigen::Vector3f c;
-  for (int ch = 0; ch < 3; ++ch) {
-    c[ch] = static_cast<float>(std::clamp(sum[ch] * (1.0 / 255.0), 0.0, 1.0));
-  }
-  return c;
+  return SeparableColour(sum);
 }
 
 // The position clamped to [0, size - 1], its taps' first pixel and weights, and
