@@ -3,6 +3,8 @@
 # time of `rayspace`, then writes docs/benchmarks.md: the machine, and one table per
 # program with its counters as it prints them (the tiler's ratio_to_remap is measured
 # against cv::remap in the same run). Every number in that page comes from this script.
+# When tiler_bench runs, the kernel-cost table of docs/render.md (the copy path's and
+# the plane proxy's ratio_to_remap per kernel) is written too, between its markers.
 #
 #   scripts/bench.sh                     # 3 repetitions per case, medians
 #   scripts/bench.sh --repetitions 5
@@ -54,3 +56,9 @@ python3 scripts/bench_report.py report "$results" "$output" \
   --compiler "$(grep -m1 '^CMAKE_CXX_COMPILER:' build/CMakeCache.txt | cut -d= -f2-)" \
   --load "$load_before" "$load_after" --repetitions "$repetitions"
 echo "bench.sh: wrote $output" >&2
+
+if [ -f "$results/tiler_bench.json" ]; then
+  python3 scripts/bench_report.py kernel-table "$results/tiler_bench.json" docs/render.md \
+    --load "$load_before" "$load_after" --repetitions "$repetitions"
+  echo "bench.sh: wrote the kernel-cost table of docs/render.md" >&2
+fi

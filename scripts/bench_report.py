@@ -6,6 +6,9 @@
       (wall and CPU time of the process, median of 20 runs).
   bench_report.py report DIR OUT.md --compiler CXX --load BEFORE AFTER --repetitions N
       Writes OUT.md from DIR/*_bench.json (Google Benchmark JSON) and DIR/startup.json.
+  bench_report.py kernel-table TILER.json PAGE.md --load BEFORE AFTER --repetitions N
+      Writes docs/render.md's kernel-cost table (tiler_bench's ratio_to_remap medians
+      of the copy path and the plane proxy per kernel) between PAGE.md's markers.
 """
 import argparse
 import datetime
@@ -158,6 +161,58 @@ def report(args):
     pathlib.Path(args.output).write_text("\n".join(parts) + "\n")
 
 
+# docs/render.md's kernel-cost table: (row label, case per kernel bilinear, bicubic, lanczos3).
+KERNEL_TABLE_ROWS = [
+    ("copy path", ["BM_Tiler/mode:0/views:1/real_time",
+                   "BM_TilerKernel/mode:0/views:1/kernel:1/real_time",
+                   "BM_TilerKernel/mode:0/views:1/kernel:2/real_time"]),
+    ("light field, plane, 1 view", ["BM_Tiler/mode:1/views:1/real_time",
+                                    "BM_TilerKernel/mode:1/views:1/kernel:1/real_time",
+                                    "BM_TilerKernel/mode:1/views:1/kernel:2/real_time"]),
+]
+
+
+KERNEL_TABLE_MARKERS = ("<!-- scripts/bench.sh: kernel costs begin -->",
+                        "<!-- scripts/bench.sh: kernel costs end -->")
+
+
+def ratio(value):
+    """A ratio to cv::remap with two significant digits: 0.55x, 0.040x, 1.2x, 12x."""
+    return f"{value:#.2g}".rstrip(".") + "x"
+
+
+def kernel_table(args):
+    results = json.loads(pathlib.Path(args.results).read_text())
+    medians = {b["run_name"]: b for b in results["benchmarks"]
+               if b.get("aggregate_name", "median") == "median"}
+    missing = [case for _, cases in KERNEL_TABLE_ROWS for case in cases if case not in medians]
+    if missing:
+        sys.exit(f"bench_report.py: {args.results} has no median of {', '.join(missing)}")
+    cpuinfo = pathlib.Path("/proc/cpuinfo").read_text().splitlines()
+    model = next((l.split(":", 1)[1].strip() for l in cpuinfo if l.startswith("model name")),
+                 platform.processor() or "unknown")
+    date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d")
+    lines = [
+        f"Measured {date} on {platform.node()} ({model}, {os.cpu_count()} cores; load average "
+        f"{args.load[0]} before, {args.load[1]} after) by `scripts/bench.sh`: medians of "
+        f"{args.repetitions} repetitions of `ratio_to_remap`.",
+        "",
+        "| | bilinear | bicubic | lanczos3 |",
+        "|---|---|---|---|",
+    ]
+    for label, cases in KERNEL_TABLE_ROWS:
+        cells = [ratio(medians[case]["ratio_to_remap"]) for case in cases]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    page = pathlib.Path(args.page)
+    text = page.read_text()
+    begin, end = KERNEL_TABLE_MARKERS
+    if begin not in text or end not in text:
+        sys.exit(f"bench_report.py: {page} has no markers {begin} ... {end}")
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    page.write_text(head + begin + "\n" + "\n".join(lines) + "\n" + end + tail)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -171,9 +226,16 @@ def main():
     report_parser.add_argument("--compiler", required=True)
     report_parser.add_argument("--load", nargs=2, required=True)
     report_parser.add_argument("--repetitions", required=True)
+    table_parser = commands.add_parser("kernel-table")
+    table_parser.add_argument("results")
+    table_parser.add_argument("page")
+    table_parser.add_argument("--load", nargs=2, required=True)
+    table_parser.add_argument("--repetitions", required=True)
     args = parser.parse_args()
     if args.command == "startup":
         startup(args.binary, args.output)
+    elif args.command == "kernel-table":
+        kernel_table(args)
     else:
         report(args)
 
