@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 
@@ -159,8 +160,11 @@ void InteriorSse2(const RowMap& map, const Chunk& chunk, int count, cv::Vec4f* o
 }
 
 #if defined(RAYSPACE_COPY_PATH_AVX2)
+// The AVX2 forms where the CPU has them, unless RAYSPACE_NO_AVX2 is set (the
+// SSE2 forms give the same bits; tests/e2e/demo_test.cc compares the two).
 bool HasAvx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
+  static const bool has =
+      __builtin_cpu_supports("avx2") && std::getenv("RAYSPACE_NO_AVX2") == nullptr;
   return has;
 }
 

@@ -117,6 +117,32 @@ TEST_F(DemoTest, LayoutReRendersWithRayspaceRender) {
   fs::remove_all(out);
 }
 
+// The copy path's AVX2 and SSE2 forms (RAYSPACE_NO_AVX2 forces SSE2) give the
+// same bits for every kernel. On a CPU without AVX2 both runs take SSE2.
+TEST_F(DemoTest, CopyPathAvx2AndSse2FormsGiveTheSameBits) {
+  const fs::path out = TempDir("simd");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  for (const char* kernel : {"bilinear", "bicubic", "lanczos3"}) {
+    SCOPED_TRACE(kernel);
+    const std::string args = "render '" + (demo_dir() / "layout.json").string() +
+                             "' --interpolation " + kernel + " -q -o '";
+    const fs::path fast = out / (std::string(kernel) + "_fast.exr");
+    const fs::path sse2 = out / (std::string(kernel) + "_sse2.exr");
+    const test_support::RayspaceRun a = RunRayspace(args + fast.string() + "'", out);
+    ASSERT_EQ(a.code, 0) << a.err;
+    ::setenv("RAYSPACE_NO_AVX2", "1", 1);
+    const test_support::RayspaceRun b = RunRayspace(args + sse2.string() + "'", out);
+    ::unsetenv("RAYSPACE_NO_AVX2");
+    ASSERT_EQ(b.code, 0) << b.err;
+    const cv::Mat x = io::ReadImage(fast, io::PixelType::kFloat);
+    const cv::Mat y = io::ReadImage(sse2, io::PixelType::kFloat);
+    ASSERT_EQ(x.size(), y.size());
+    EXPECT_EQ(cv::norm(x, y, cv::NORM_INF), 0.0);
+  }
+  fs::remove_all(out);
+}
+
 TEST(DemoOutputTest, BadOutputGivesOneLineErrorAndWritesNothing) {
   const fs::path scratch = TempDir("bad");
   fs::remove_all(scratch);
