@@ -45,6 +45,8 @@ struct Fixture {
   fs::path dir;
   calib::Sequence sequence;
   mosaic::RayMesh copy_mesh;  // one source view, identity placement: all copy path
+  // cv::remap's input: the same view with the same sub-pixel shift.
+  cv::Mat remap_image, map_x, map_y;
   double remap_mpix_per_s = 0;
 
   Fixture() {
@@ -83,9 +85,9 @@ struct Fixture {
     layout.fragments.push_back(fragment);
     copy_mesh = mosaic::BuildMesh(layout, sequence);
 
-    // cv::remap of the same view with the same sub-pixel shift.
-    const cv::Mat image = io::ReadImage(sequence.views[2].image, io::PixelType::kUint8);
-    cv::Mat map_x(kHeight, kWidth, CV_32FC1), map_y(kHeight, kWidth, CV_32FC1);
+    remap_image = io::ReadImage(sequence.views[2].image, io::PixelType::kUint8);
+    map_x.create(kHeight, kWidth, CV_32FC1);
+    map_y.create(kHeight, kWidth, CV_32FC1);
     for (int y = 0; y < kHeight; ++y) {
       for (int x = 0; x < kWidth; ++x) {
         map_x.at<float>(y, x) = static_cast<float>(x - 0.37);
@@ -93,14 +95,15 @@ struct Fixture {
       }
     }
     cv::Mat out;
-    cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR);  // warm-up
+    cv::remap(remap_image, out, map_x, map_y, cv::INTER_LINEAR);  // warm-up
     // The median rate of several batches: one batch on a shared machine can
     // land in another process's burst.
     constexpr int kBatches = 11, kRepeats = 10;
     std::vector<double> rates;
     for (int batch = 0; batch < kBatches; ++batch) {
       const auto start = std::chrono::steady_clock::now();
-      for (int i = 0; i < kRepeats; ++i) cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR);
+      for (int i = 0; i < kRepeats; ++i)
+        cv::remap(remap_image, out, map_x, map_y, cv::INTER_LINEAR);
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       rates.push_back(kRepeats * kWidth * kHeight / seconds / 1e6);
@@ -131,19 +134,11 @@ void FinishRatio(benchmark::State& state, int64_t pixels, double seconds) {
 
 void BM_Remap(benchmark::State& state) {
   const Fixture& f = GetFixture();
-  const cv::Mat image = io::ReadImage(f.sequence.views[2].image, io::PixelType::kUint8);
-  cv::Mat map_x(kHeight, kWidth, CV_32FC1), map_y(kHeight, kWidth, CV_32FC1);
-  for (int y = 0; y < kHeight; ++y) {
-    for (int x = 0; x < kWidth; ++x) {
-      map_x.at<float>(y, x) = static_cast<float>(x - 0.37);
-      map_y.at<float>(y, x) = static_cast<float>(y - 0.21);
-    }
-  }
   cv::Mat out;
   double seconds = 0;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
-    cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR);
+    cv::remap(f.remap_image, out, f.map_x, f.map_y, cv::INTER_LINEAR);
     benchmark::DoNotOptimize(out.data);
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
