@@ -4,8 +4,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <set>
 #include <string_view>
@@ -20,6 +18,7 @@
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/json_io.h"
+#include "io/text_file.h"
 
 namespace rayspace::calib {
 namespace {
@@ -164,14 +163,7 @@ OpenCvIntrinsics ReadOpenCvIntrinsics(const fs::path& file) {
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (extension == ".gz")
     throw InputError(file.string() + ": compressed FileStorage files are not supported");
-  const auto size = fs::file_size(file, error);
-  if (error || static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
-    throw InputError(file.string() + ": cannot read, or larger than " +
-                     std::to_string(limits::kMaxTextFileBytes) + " bytes");
-  }
-  std::ifstream in(file, std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (!in && !in.eof()) throw InputError(file.string() + ": cannot read file");
+  const std::string text = io::ReadTextFile(file);
   return ReadIntrinsicsNode(ParseFileStorageText(text, file), file);
 }
 

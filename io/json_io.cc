@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <fstream>
 #include <iostream>
 #include <limits>
 #include <sstream>
@@ -10,6 +9,7 @@
 #include "base/error.h"
 #include "base/limits.h"
 #include "io/atomic_file.h"
+#include "io/text_file.h"
 
 namespace rayspace::io {
 namespace {
@@ -30,19 +30,6 @@ std::string Shown(const nlohmann::json& value) {
     default:
       return value.dump();  // number, boolean, null: a few characters
   }
-}
-
-std::string ReadAll(std::istream& in, std::string_view name) {
-  std::string text;
-  char buffer[1 << 16];
-  while (in.read(buffer, sizeof(buffer)) || in.gcount() > 0) {
-    text.append(buffer, static_cast<size_t>(in.gcount()));
-    if (static_cast<int64_t>(text.size()) > limits::kMaxTextFileBytes) {
-      throw InputError(std::string(name) + ": larger than " +
-                       std::to_string(limits::kMaxTextFileBytes) + " bytes");
-    }
-  }
-  return text;
 }
 
 }  // namespace
@@ -85,14 +72,8 @@ nlohmann::json ParseJsonText(std::string_view text, std::string_view name) {
 }
 
 nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
-  if (path == "-") return ParseJsonText(ReadAll(std::cin, "<stdin>"), "<stdin>");
-  std::error_code error;
-  if (std::filesystem::is_directory(path, error)) {
-    throw InputError(path.string() + ": is a directory, expected a JSON file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open file");
-  return ParseJsonText(ReadAll(in, path.string()), path.string());
+  if (path == "-") return ParseJsonText(ReadTextStream(std::cin, "<stdin>"), "<stdin>");
+  return ParseJsonText(ReadTextFile(path), path.string());
 }
 
 void WriteJsonFileAtomic(const std::filesystem::path& path, const nlohmann::json& value) {

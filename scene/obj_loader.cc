@@ -5,8 +5,6 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <map>
 #include <sstream>
 #include <string>
@@ -16,8 +14,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "base/error.h"
-#include "base/limits.h"
 #include "io/image_io.h"
+#include "io/text_file.h"
 #include "scene/scene.h"
 
 namespace rayspace::scene {
@@ -71,19 +69,6 @@ std::vector<std::string_view> Words(std::string_view line) {
     if (i > start) words.push_back(line.substr(start, i - start));
   }
   return words;
-}
-
-std::string ReadText(const std::filesystem::path& path) {
-  std::error_code error;
-  const auto size = std::filesystem::file_size(path, error);
-  if (error) throw InputError(path.string() + ": cannot read file");
-  if (static_cast<int64_t>(size) > limits::kMaxTextFileBytes) {
-    throw InputError(path.string() + ": larger than " + std::to_string(limits::kMaxTextFileBytes) +
-                     " bytes");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open file");
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
 struct NumberRule {
@@ -143,13 +128,13 @@ std::vector<std::string> CheckNumbers(const std::string& text, const std::string
 void CheckObjAndMtlNumbers(const std::filesystem::path& obj_file) {
   // v x y z [w] or v x y z r g b (vertex colours); vt u [v [w]]; vn x y z.
   const std::vector<std::string> mtllibs = CheckNumbers(
-      ReadText(obj_file), obj_file.string(),
+      io::ReadTextFile(obj_file), obj_file.string(),
       {{"v", 3, 7, false}, {"vt", 1, 3, false}, {"vn", 3, 3, false}, {"vp", 1, 3, false}});
   for (const std::string& name : mtllibs) {
     const std::filesystem::path mtl = obj_file.parent_path() / name;
     std::error_code error;
     if (!std::filesystem::is_regular_file(mtl, error)) continue;  // reported below
-    CheckNumbers(ReadText(mtl), mtl.string(),
+    CheckNumbers(io::ReadTextFile(mtl), mtl.string(),
                  {{"Kd", 3, 3, true},
                   {"Ka", 3, 3, true},
                   {"Ks", 3, 3, true},
