@@ -225,6 +225,23 @@ std::vector<ColmapImage> ReadImagesText(const fs::path& path) {
   return images;
 }
 
+// POINT3D_ID X Y Z R G B ERROR TRACK[]: the positions only.
+std::vector<Eigen::Vector3d> ReadPointsText(const fs::path& path) {
+  std::vector<Eigen::Vector3d> points;
+  const auto lines = ReadLines(path);
+  for (size_t i = 0; i < lines.size(); ++i) {
+    if (IsComment(lines[i]) || IsBlank(lines[i])) continue;
+    const std::string where = path.string() + ":" + std::to_string(i + 1);
+    const auto tokens = Tokens(lines[i]);
+    if (tokens.size() < 8) Fail(where, "expected POINT3D_ID X Y Z R G B ERROR TRACK[]");
+    ParseInt(tokens[0], where + ": POINT3D_ID");
+    points.emplace_back(ParseDouble(tokens[1], where + ": X"),
+                        ParseDouble(tokens[2], where + ": Y"),
+                        ParseDouble(tokens[3], where + ": Z"));
+  }
+  return points;
+}
+
 // --- Binary (little-endian, as COLMAP writes it) --------------------------------
 
 class BinaryReader {
@@ -327,6 +344,37 @@ std::vector<ColmapImage> ReadImagesBinary(const fs::path& path) {
   return images;
 }
 
+std::vector<Eigen::Vector3d> ReadPointsBinary(const fs::path& path) {
+  BinaryReader in(path);
+  std::vector<Eigen::Vector3d> points;
+  const uint64_t count = in.Read<uint64_t>("the point count");
+  for (uint64_t i = 0; i < count; ++i) {
+    const std::string record = "point record " + std::to_string(i);
+    in.Read<uint64_t>(record + " POINT3D_ID");
+    Eigen::Vector3d p;
+    for (int k = 0; k < 3; ++k) p[k] = in.Read<double>(record + " XYZ");
+    if (!p.allFinite()) Fail(path.string() + ": " + record + ": XYZ", "not finite");
+    in.Skip(3 + sizeof(double), record + " RGB and ERROR");
+    const uint64_t track = in.Read<uint64_t>(record + " track length");
+    if (track > (uint64_t(1) << 40)) Fail(path.string() + ": " + record, "impossible track length");
+    in.Skip(track * 2 * sizeof(uint32_t), record + " TRACK");
+    points.push_back(p);
+  }
+  if (!in.AtEnd())
+    Fail(path.string(), "unexpected data after " + std::to_string(count) + " points");
+  return points;
+}
+
+// At most kMaxSparsePoints of `points`, evenly spread over the file's order.
+std::vector<Eigen::Vector3d> Subsample(const std::vector<Eigen::Vector3d>& points) {
+  if (points.size() <= kMaxSparsePoints) return points;
+  std::vector<Eigen::Vector3d> kept;
+  kept.reserve(kMaxSparsePoints);
+  for (size_t k = 0; k < kMaxSparsePoints; ++k)
+    kept.push_back(points[k * points.size() / kMaxSparsePoints]);
+  return kept;
+}
+
 fs::path DefaultImageDir(const fs::path& model_dir) {
   for (const fs::path& candidate :
        {model_dir / "images", model_dir / ".." / "images", model_dir / ".." / ".." / "images"}) {
@@ -343,12 +391,16 @@ Sequence ImportColmap(const fs::path& model_dir, const ColmapImportOptions& opti
   if (!fs::is_directory(model_dir, error)) throw InputError(model_dir.string() + ": not a folder");
   std::map<int64_t, ColmapCamera> cameras;
   std::vector<ColmapImage> images;
+  std::vector<Eigen::Vector3d> points;
   if (fs::exists(model_dir / "cameras.txt") || fs::exists(model_dir / "images.txt")) {
     cameras = ReadCamerasText(model_dir / "cameras.txt");
     images = ReadImagesText(model_dir / "images.txt");
+    if (fs::exists(model_dir / "points3D.txt")) points = ReadPointsText(model_dir / "points3D.txt");
   } else if (fs::exists(model_dir / "cameras.bin") || fs::exists(model_dir / "images.bin")) {
     cameras = ReadCamerasBinary(model_dir / "cameras.bin");
     images = ReadImagesBinary(model_dir / "images.bin");
+    if (fs::exists(model_dir / "points3D.bin"))
+      points = ReadPointsBinary(model_dir / "points3D.bin");
   } else {
     throw InputError(model_dir.string() +
                      ": no COLMAP model (cameras.txt + images.txt or cameras.bin + images.bin)");
@@ -388,6 +440,7 @@ Sequence ImportColmap(const fs::path& model_dir, const ColmapImportOptions& opti
     if (options.check_files) CheckViewFiles(view, image.where);
     sequence.views.push_back(std::move(view));
   }
+  sequence.sparse_points = Subsample(points);
   sequence.metadata["source"] = {{"format", "colmap"},
                                  {"model", fs::absolute(model_dir).lexically_normal().string()}};
   return sequence;

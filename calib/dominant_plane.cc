@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -94,11 +95,12 @@ std::vector<Eigen::Vector3d> Inliers(const std::vector<Eigen::Vector3d>& points,
   return inliers;
 }
 
-// RANSAC over deterministic pseudo-random triples, then least squares.
-std::optional<PlaneEstimate> FromDepth(const Sequence& sequence) {
-  double median_depth = 0;
-  const std::vector<Eigen::Vector3d> points = DepthPoints(sequence, &median_depth);
-  if (points.size() < 3) return std::nullopt;
+// RANSAC over deterministic pseudo-random triples (inlier distance 1% of
+// `median_depth`), then least squares; none if fewer than 20% of the points are
+// inliers.
+std::optional<PlaneEstimate> FitToPoints(const std::vector<Eigen::Vector3d>& points,
+                                         double median_depth, const Sequence& sequence) {
+  if (points.size() < 3 || !(median_depth > 0)) return std::nullopt;
   const double threshold = 0.01 * median_depth;
   uint64_t state = 0x9e3779b97f4a7c15ull;
   auto next = [&](size_t n) {
@@ -136,12 +138,45 @@ std::optional<PlaneEstimate> FromDepth(const Sequence& sequence) {
   if (fraction < 0.2) return std::nullopt;
   PlaneEstimate estimate;
   estimate.plane = FacingCameras(best, sequence);
-  estimate.source = "depth_maps";
   estimate.inlier_fraction = fraction;
+  return estimate;
+}
+
+std::optional<PlaneEstimate> FromDepth(const Sequence& sequence) {
+  double median_depth = 0;
+  const std::vector<Eigen::Vector3d> points = DepthPoints(sequence, &median_depth);
+  std::optional<PlaneEstimate> estimate = FitToPoints(points, median_depth, sequence);
+  if (!estimate) return std::nullopt;
+  estimate->source = "depth_maps";
   std::ostringstream note;
-  note << "fitted to " << points.size() << " depth-map points (" << std::lround(100 * fraction)
-       << "% within 1% of the median depth)";
-  estimate.note = note.str();
+  note << "fitted to " << points.size() << " depth-map points ("
+       << std::lround(100 * estimate->inlier_fraction) << "% within 1% of the median depth)";
+  estimate->note = note.str();
+  return estimate;
+}
+
+// The sequence's sparse points; their depth is the distance from the nearest
+// camera centre.
+std::optional<PlaneEstimate> FromSparsePoints(const Sequence& sequence) {
+  const std::vector<Eigen::Vector3d>& points = sequence.sparse_points;
+  if (points.size() < 3) return std::nullopt;
+  std::vector<double> depths;
+  depths.reserve(points.size());
+  for (const Eigen::Vector3d& p : points) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const View& view : sequence.views) {
+      nearest = std::min(nearest, (p - CameraCenter(view.camera)).norm());
+    }
+    depths.push_back(nearest);
+  }
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  std::optional<PlaneEstimate> estimate = FitToPoints(points, depths[depths.size() / 2], sequence);
+  if (!estimate) return std::nullopt;
+  estimate->source = "sparse_points";
+  std::ostringstream note;
+  note << "fitted to " << points.size() << " sparse points ("
+       << std::lround(100 * estimate->inlier_fraction) << "% within 1% of their median depth)";
+  estimate->note = note.str();
   return estimate;
 }
 
@@ -181,10 +216,11 @@ std::optional<double> PlaneFlatness(const Sequence& sequence, const glc::Plane& 
   return distances[p99] / median_depth;
 }
 
-PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_depth_maps) {
+PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_scene_points) {
   if (sequence.views.empty()) throw InputError("dominant plane: the sequence has no views");
-  if (use_depth_maps) {
+  if (use_scene_points) {
     if (auto estimate = FromDepth(sequence)) return *estimate;
+    if (auto estimate = FromSparsePoints(sequence)) return *estimate;
   }
 
   Eigen::Vector3d mean_axis = Eigen::Vector3d::Zero();
@@ -193,8 +229,8 @@ PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_depth_map
   const std::optional<Eigen::Vector3d> converge = Convergence(sequence);
   PlaneEstimate estimate;
   const bool have_depth =
-      use_depth_maps && std::any_of(sequence.views.begin(), sequence.views.end(),
-                                    [](const View& v) { return v.depth.has_value(); });
+      use_scene_points && std::any_of(sequence.views.begin(), sequence.views.end(),
+                                      [](const View& v) { return v.depth.has_value(); });
   const std::string prefix = have_depth ? "the depth maps show no dominant plane; " : "";
 
   if (mean_axis.norm() >= 0.5) {

@@ -9,6 +9,9 @@
 //    inlier distance 1% of the median depth) refined by least squares on its
 //    inliers within 1, 1/4 and 1/16 of that distance. Used if at least 20% of
 //    the points lie within 1% of the median depth of it.
+//  - Else sparse points (Sequence::sparse_points, e.g. COLMAP's points3D): the
+//    same RANSAC and refinement, the inlier distance 1% of the points' median
+//    distance from the nearest camera centre; used on the same 20% rule.
 //  - Cameras only, views that agree on a viewing direction (mean optical axis
 //    of length >= 0.5, a flight): normal = minus the mean optical axis. The
 //    plane passes through the point the optical axes converge to if they do
@@ -35,14 +38,15 @@ namespace rayspace::calib {
 
 struct PlaneEstimate {
   glc::Plane plane;
-  std::string source;          // "depth_maps", "cameras", "turntable"
+  std::string source;          // "depth_maps", "sparse_points", "cameras", "turntable"
   std::string note;            // how it was found (one sentence, for reports)
   double inlier_fraction = 0;  // depth_maps: share of sampled points on the plane
 };
 
 // Throws InputError for a sequence without views or with an unreadable depth map
-// (naming the file). use_depth_maps = false: from the cameras only.
-PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_depth_maps = true);
+// (naming the file). use_scene_points = false: from the cameras only (no depth
+// maps, no sparse points).
+PlaneEstimate EstimateDominantPlane(const Sequence& sequence, bool use_scene_points = true);
 
 // How far the scene lies from `plane`: the 99th percentile of the distance to it
 // of the depth-map points EstimateDominantPlane samples, relative to their median

@@ -279,6 +279,18 @@ Sequence SequenceFromJson(const json& root, const fs::path& base_dir_in, std::st
   if (const json* metadata = io::OptionalField(root, "metadata", top)) {
     sequence.metadata = *metadata;
   }
+  if (const json* points = io::OptionalField(root, "sparse_points", top)) {
+    const std::string p_where = top + "sparse_points";
+    const json& array = io::RequireArray(*points, p_where);
+    if (array.size() > kMaxSparsePoints) {
+      Fail(p_where, "at most " + std::to_string(kMaxSparsePoints) + " points, got " +
+                        std::to_string(array.size()));
+    }
+    sequence.sparse_points.reserve(array.size());
+    for (size_t i = 0; i < array.size(); ++i) {
+      sequence.sparse_points.push_back(ReadVector3(array[i], io::IndexName(p_where, i)));
+    }
+  }
 
   const json& views = io::RequireArray(io::RequireField(root, "views", top), top + "views");
   if (static_cast<int64_t>(views.size()) > limits::kMaxViews) {
@@ -345,6 +357,11 @@ json SequenceToJson(const Sequence& sequence, const fs::path& base_dir_in) {
                              {"axis", Vector3Json(sequence.turntable->axis)}};
   }
   root["metadata"] = sequence.metadata.is_null() ? json::object() : sequence.metadata;
+  if (!sequence.sparse_points.empty()) {
+    json points = json::array();
+    for (const Eigen::Vector3d& p : sequence.sparse_points) points.push_back(Vector3Json(p));
+    root["sparse_points"] = std::move(points);
+  }
   json views = json::array();
   for (const View& view : sequence.views) {
     json entry;
@@ -376,6 +393,14 @@ void SaveSequence(const Sequence& sequence, const fs::path& file) {
   }
   if (sequence.kind != SequenceKind::kTurntable && sequence.turntable) {
     Fail(where + ": turntable", "only allowed with kind turntable");
+  }
+  if (sequence.sparse_points.size() > kMaxSparsePoints) {
+    Fail(where + ": sparse_points", "at most " + std::to_string(kMaxSparsePoints) + " points");
+  }
+  for (size_t i = 0; i < sequence.sparse_points.size(); ++i) {
+    if (!sequence.sparse_points[i].allFinite()) {
+      Fail(io::IndexName(where + ": sparse_points", i), "not finite");
+    }
   }
   io::WriteJsonFileAtomic(file, SequenceToJson(sequence, fs::absolute(file).parent_path()));
 }

@@ -70,10 +70,17 @@ struct View {
   std::optional<std::filesystem::path> confidence;
 };
 
+// The most scene points a sequence keeps (an importer keeps an even subsample).
+inline constexpr size_t kMaxSparsePoints = 20000;
+
 struct Sequence {
   SequenceKind kind = SequenceKind::kUnordered;
   std::optional<Turntable> turntable;
   std::vector<View> views;
+  // Scene points from structure from motion (COLMAP's points3D), world frame, at
+  // most kMaxSparsePoints: the dominant plane (calib/dominant_plane.h) and the
+  // depth stage's range come from them when there are no depth maps.
+  std::vector<Eigen::Vector3d> sparse_points;
   nlohmann::json metadata = nlohmann::json::object();
 };
 

@@ -225,6 +225,11 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
       if (user_range) {
         view.range = *user_range;
         view.range_source = "user";
+      } else if (const std::optional<DepthRange> range =
+                     RangeFromPoints(coarse_cameras[i], sequence.sparse_points, frustum[i],
+                                     kRangeQuantile, kRangeMargin)) {
+        view.range = *range;
+        view.range_source = "sparse points";
       } else if (const std::optional<DepthRange> range = RangeFromPoints(
                      coarse_cameras[i], points, frustum[i], kRangeQuantile, kRangeMargin)) {
         view.range = *range;

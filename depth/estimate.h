@@ -11,7 +11,9 @@
 //  3. From those points: the final neighbours (shared field of view and
 //     triangulation angle) and the depth range (the points' 2 % .. 98 % inverse
 //     depth quantiles, extended over dense clusters beyond them and widened by
-//     25 % of their span; depth_range.h), unless the user gave one.
+//     25 % of their span; depth_range.h), unless the user gave one or the
+//     sequence carries sparse points (COLMAP's points3D) that the view sees:
+//     then the same quantiles of those.
 //  4. The plane sweep at `scale` (plane_sweep.h: ZNCC over the window, best half
 //     of the neighbours, semi-global aggregation, sub-hypothesis refinement).
 //  5. The consistency check against the neighbours' maps (consistency.h), the
@@ -75,7 +77,7 @@ struct ViewDepth {
   cv::Mat depth;             // CV_32FC1, the camera's size; z (m), 0 = unknown
   cv::Mat confidence;        // CV_32FC1, the camera's size, in [0, 1]; 0 where unknown
   DepthRange range;          // the range swept
-  std::string range_source;  // "user", "coarse sweep" or "frustum"
+  std::string range_source;  // "user", "sparse points", "coarse sweep" or "frustum"
   std::vector<Neighbour> neighbours;
   double coverage = 0;  // share of the view's pixels with a depth
 };

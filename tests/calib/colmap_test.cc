@@ -1,5 +1,6 @@
 #include "calib/colmap.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 
@@ -147,6 +148,43 @@ TEST(Colmap, BinaryModelWrittenByColmap) {
   const Sequence binary = ImportColmap(dir.path(), NoFileCheck(kTextModel));
   // COLMAP normalises quaternions and writes doubles: equal to rounding.
   ExpectSameSequence(text, binary, 1e-12);
+}
+
+TEST(Colmap, SparsePointsFromTextAndBinaryModels) {
+  testing::TempDir dir;
+  fs::copy(kTextModel, dir / "text");
+  testing::WriteText(dir / "text/points3D.txt",
+                     "# 3D point list with one line of data per point:\n"
+                     "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n"
+                     "4 1.5 -2 30 255 0 0 0.5\n"
+                     "9 -0.25 1e-3 29.75 0 255 0 1.25\n"
+                     "12 7 8 31 0 0 255 0.75\n");
+  const std::vector<Eigen::Vector3d> expected = {{1.5, -2, 30}, {-0.25, 1e-3, 29.75}, {7, 8, 31}};
+  EXPECT_EQ(ImportColmap(dir / "text", NoFileCheck(kTextModel)).sparse_points, expected);
+  testing::WriteText(dir / "text/points3D.txt", "4 1.5 -2 nan 255 0 0 0.5\n");
+  EXPECT_CONTAINS(ImportError(dir / "text", NoFileCheck(kTextModel)), "points3D.txt:1: Z");
+  if (!HaveColmap()) GTEST_SKIP() << "colmap is not installed (Debian package colmap); skipping";
+  testing::WriteText(
+      dir / "text/points3D.txt",
+      "4 1.5 -2 30 255 0 0 0.5\n9 -0.25 1e-3 29.75 0 255 0 1.25\n12 7 8 31 0 0 255 0.75\n");
+  fs::create_directories(dir / "bin");
+  const std::string command = "QT_QPA_PLATFORM=offscreen colmap model_converter --input_path '" +
+                              (dir / "text").string() + "' --output_path '" +
+                              (dir / "bin").string() + "' --output_type BIN > /dev/null 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  std::vector<Eigen::Vector3d> binary =
+      ImportColmap(dir / "bin", NoFileCheck(kTextModel)).sparse_points;
+  // COLMAP writes its points in its own order.
+  const auto less = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  };
+  std::vector<Eigen::Vector3d> sorted = expected;
+  std::sort(binary.begin(), binary.end(), less);
+  std::sort(sorted.begin(), sorted.end(), less);
+  EXPECT_EQ(binary, sorted);
+  fs::resize_file(dir / "bin/points3D.bin", fs::file_size(dir / "bin/points3D.bin") - 3);
+  EXPECT_CONTAINS(ImportError(dir / "bin", NoFileCheck(kTextModel)),
+                  "points3D.bin: truncated at byte");
 }
 
 TEST(Colmap, WriterRoundTrip) {

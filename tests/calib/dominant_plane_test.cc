@@ -61,6 +61,32 @@ TEST(DominantPlane, CamerasAboveNothingGetAGuessedDistance) {
   EXPECT_NE(estimate.note.find("guessed"), std::string::npos);
 }
 
+TEST(DominantPlane, FittedToSparsePointsWithoutDepthMaps) {
+  // The flight above nothing (as in a COLMAP model) and the model's points: most
+  // on a tilted ground 30 m below the cameras, some on a box, some stray.
+  Sequence sequence = Flight(Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), 0);
+  const glc::Plane ground{Eigen::Vector3d(0, 0, -30), Eigen::Vector3d(0.1, -0.05, 1).normalized()};
+  Eigen::Vector3d e1, e2;
+  glc::PlaneBasis(ground.normal, &e1, &e2);
+  for (int i = 0; i < 300; ++i) {
+    const double a = std::fmod(i * 7.31, 40) - 20, b = std::fmod(i * 3.77, 30) - 15;
+    Eigen::Vector3d p = ground.point + a * e1 + b * e2;
+    if (i % 5 == 0) p += 4 * ground.normal;                       // the box
+    if (i % 17 == 0) p += (i % 2 ? -9.0 : 13.0) * ground.normal;  // stray
+    sequence.sparse_points.push_back(p);
+  }
+  const PlaneEstimate estimate = EstimateDominantPlane(sequence);
+  EXPECT_EQ(estimate.source, "sparse_points");
+  EXPECT_NEAR(estimate.plane.normal.dot(ground.normal), 1.0, 1e-9);
+  EXPECT_NEAR(glc::SignedDistance(estimate.plane, ground.point), 0.0, 1e-6);
+  EXPECT_NE(estimate.note.find("300 sparse points"), std::string::npos) << estimate.note;
+  // Cameras only: the points are not used.
+  EXPECT_EQ(EstimateDominantPlane(sequence, false).source, "cameras");
+  // Too few points on any one plane: the cameras again.
+  sequence.sparse_points.resize(2);
+  EXPECT_EQ(EstimateDominantPlane(sequence).source, "cameras");
+}
+
 TEST(DominantPlane, TurntableViewsLookAlongIt) {
   Sequence sequence;
   sequence.kind = SequenceKind::kTurntable;

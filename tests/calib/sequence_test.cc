@@ -1,5 +1,7 @@
 #include "calib/sequence.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "base/error.h"
@@ -132,6 +134,29 @@ TEST(Sequence, SixteenNumberMatrixAndDefaults) {
 }
 
 // --- One test per validation rule ---------------------------------------------
+
+TEST(Sequence, SparsePointsRoundTripAndAreChecked) {
+  testing::TempDir dir;
+  io::WriteJsonFileAtomic(dir / "in.json", ValidJson(dir.path()));
+  Sequence sequence = LoadSequence(dir / "in.json");
+  EXPECT_TRUE(sequence.sparse_points.empty());
+  EXPECT_FALSE(SequenceToJson(sequence, dir.path()).contains("sparse_points"));
+  sequence.sparse_points = {{1, 2, 3}, {-4.25, 1e-9, 7e8}};
+  SaveSequence(sequence, dir / "out.json");
+  EXPECT_EQ(LoadSequence(dir / "out.json").sparse_points, sequence.sparse_points);
+
+  json root = ValidJson(dir.path());
+  root["sparse_points"] = json::array({json::array({1, 2, 3}), json::array({1, "x", 3})});
+  EXPECT_CONTAINS(LoadError(dir, root), "sparse_points[1][1]");
+  root["sparse_points"] = json::array({json::array({1, 2})});
+  EXPECT_CONTAINS(LoadError(dir, root), "sparse_points[0]");
+  root["sparse_points"] = json::array();
+  for (size_t i = 0; i <= kMaxSparsePoints; ++i) root["sparse_points"].push_back({0, 0, 0});
+  EXPECT_CONTAINS(LoadError(dir, root), "sparse_points: at most 20000 points");
+  sequence.sparse_points[1].y() = std::nan("");
+  EXPECT_THROW(SaveSequence(sequence, dir / "nan.json"), InputError);
+  EXPECT_FALSE(fs::exists(dir / "nan.json"));
+}
 
 TEST(SequenceValidation, MissingImageFile) {
   testing::TempDir dir;
