@@ -22,6 +22,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   opencv-doc           # real test images (chessboard left01..14.jpg, Middlebury aloe stereo pair)
   colmap               # tests: a model written by COLMAP itself
+  povray               # tests: a flight rendered by POV-Ray, imported as a COLMAP model
   python3-numpy        # tests: the .npy ray export read back by NumPy (/usr/bin/python3)
   clang-format         # scripts/check-format.sh: the CI style check (.clang-format)
   clang libclang-rt-14-dev  # scripts/sanitize.sh, scripts/fuzz.sh: ASan/UBSan, libFuzzer
