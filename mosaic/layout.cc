@@ -73,6 +73,14 @@ void ValidateLayout(const Layout& layout) {
     throw InputError(top + "supersampling: must be in 1..16, got " +
                      std::to_string(layout.supersampling));
   }
+  if (layout.sampling_planes && layout.radiance.model) {
+    throw InputError(top + "sampling_planes: fitted to a sequence's depth; the layout ray traces " +
+                     layout.radiance.model->Field());
+  }
+  if (layout.sampling_planes && !layout.frames.empty()) {
+    throw InputError(top + "sampling_planes: not available for a layout over several frames " +
+                     "(\"frames\")");
+  }
   if (layout.radiance.views < 1) {
     throw InputError(top + "radiance.views: must be at least 1, got " +
                      std::to_string(layout.radiance.views));

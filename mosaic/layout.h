@@ -24,6 +24,7 @@
 //     //                                                          "seed": 1}
 //     "uncovered": "transparent" | [r, g, b],       // optional, default transparent
 //     "supersampling": 1,                            // optional, per axis
+//     "sampling_planes": false,                      // optional (paper sec. 5)
 //     "fragments": [
 //       {"name": "key0",                             // optional, default "fragment<i>"
 //        "source": {"view": "0003"},                 // a source view (pinhole GLC)
@@ -159,6 +160,10 @@ struct Layout {
   bool uncovered_transparent = true;  // else opaque uncovered_rgb
   Eigen::Vector3f uncovered_rgb = Eigen::Vector3f::Zero();
   int supersampling = 1;  // per axis, 1..16
+  // Fit sampling planes to the scene depth and render with them where they reduce
+  // the within-triangle distortion (mosaic/sampling_plane.h); `render
+  // --sampling-planes` turns them on too. A sequence's depth only: not with a model.
+  bool sampling_planes = false;
   std::vector<FragmentSpec> fragments;
   // Names the layout in errors ("layouts/demo.json"); set by LoadLayout.
   std::string where = "layout";

@@ -215,7 +215,7 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
   if (!value.is_object()) throw InputError(where + ": expected a JSON object");
   RequireKnownKeys(value,
                    {"version", "sequence", "output", "mesh", "frame", "frames", "radiance",
-                    "uncovered", "supersampling", "fragments", "comment"},
+                    "uncovered", "supersampling", "sampling_planes", "fragments", "comment"},
                    top);
   const int version = io::RequireInt(io::RequireField(value, "version", top), top + "version");
   if (version != kLayoutVersion) {
@@ -394,6 +394,12 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
   if (const json* ss = io::OptionalField(value, "supersampling", top)) {
     layout.supersampling = io::RequireInt(*ss, top + "supersampling");
   }
+  if (const json* planes = io::OptionalField(value, "sampling_planes", top)) {
+    if (!planes->is_boolean()) {
+      throw InputError(top + "sampling_planes: expected true or false, got " + planes->dump());
+    }
+    layout.sampling_planes = planes->get<bool>();
+  }
   const json& fragments =
       io::RequireArray(io::RequireField(value, "fragments", top), top + "fragments");
   for (size_t i = 0; i < fragments.size(); ++i) {
@@ -464,6 +470,8 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
         json::array({layout.uncovered_rgb.x(), layout.uncovered_rgb.y(), layout.uncovered_rgb.z()});
   }
   out["supersampling"] = layout.supersampling;
+  // Written only when on, so that existing layouts read and write back unchanged.
+  if (layout.sampling_planes) out["sampling_planes"] = true;
   json fragments = json::array();
   for (const FragmentSpec& f : layout.fragments) {
     json fragment;

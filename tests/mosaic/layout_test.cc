@@ -183,6 +183,44 @@ TEST(Layout, InterpolationParsesAndRoundTrips) {
             {"radiance.interpolation", "a 3D model is ray traced"});
 }
 
+TEST(Layout, SamplingPlanesParseAndRoundTrip) {
+  const fs::path dir = TempDir("sampling_planes");
+  const std::string plain = LayoutText(R"({"source": {"view": "0000"}})");
+  WriteText(dir / "plain.json", plain);
+  const Layout off = LoadLayout(dir / "plain.json");
+  EXPECT_FALSE(off.sampling_planes);
+  // Off is the default and is not written, so existing layouts write back unchanged.
+  EXPECT_FALSE(LayoutToJson(off, dir).contains("sampling_planes"));
+  for (const bool on : {true, false}) {
+    std::string text = plain;
+    text.replace(text.find(R"("mesh")"), 0,
+                 std::string(R"("sampling_planes": )") + (on ? "true" : "false") + ", ");
+    WriteText(dir / "p.json", text);
+    const Layout layout = LoadLayout(dir / "p.json");
+    EXPECT_EQ(layout.sampling_planes, on);
+    SaveLayout(layout, dir / "p2.json");
+    EXPECT_EQ(LoadLayout(dir / "p2.json").sampling_planes, on);
+    EXPECT_EQ(LayoutToJson(layout, dir).contains("sampling_planes"), on);
+  }
+  // A bad value: one line naming the file and the field.
+  for (const char* bad : {"1", R"("true")", "null", "[true]"}) {
+    std::string text = plain;
+    text.replace(text.find(R"("mesh")"), 0, std::string(R"("sampling_planes": )") + bad + ", ");
+    WriteText(dir / "bad_layout.json", text);
+    try {
+      LoadLayout(dir / "bad_layout.json");
+      ADD_FAILURE() << "no error for " << bad;
+    } catch (const InputError& error) {
+      const std::string message = error.what();
+      EXPECT_NE(message.find("bad_layout.json: sampling_planes: expected true or false"),
+                std::string::npos)
+          << message;
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    }
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Layout, BadLayoutsNameTheField) {
   const std::string view = R"({"source": {"view": "0000"}})";
   ExpectBad(R"({"sequence": "s.json", "output": {"width": 1, "height": 1}, "fragments": []})",
@@ -287,6 +325,8 @@ TEST(Layout, BadModelLayoutsNameTheField) {
             {"radiance.proxy"});
   ExpectBad(ModelLayoutText(R"({"builtin": "teapot", "plane_z": 0})", camera),
             {"radiance.plane_z", "a 3D model is ray traced"});
+  ExpectBad(ModelLayoutText(R"({"builtin": "teapot"})", camera, R"(, "sampling_planes": true)"),
+            {"sampling_planes", "fitted to a sequence's depth", "radiance.builtin"});
   ExpectBad(ModelLayoutText(R"({"builtin": "teapot", "seed": -1})", camera),
             {"radiance.seed", "unsigned integer"});
   ExpectBad(ModelLayoutText(R"({"model": "scene.obj", "seed": 2})", camera), {"radiance.seed"});
