@@ -155,6 +155,8 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   // --- Inputs.
   auto start = Clock::now();
   mosaic::Layout layout = mosaic::LoadLayout(job.layout);
+  // The flag or the layout's field turns the sampling planes on.
+  const bool sampling_planes = job.sampling_planes || layout.sampling_planes;
   // A 3D model (paper sec. 5.1: "render each pixel ... by ray tracing"): no
   // sequence, no light field, no copy path; every pixel is ray traced.
   const std::optional<mosaic::RadianceSpec::Model> model = layout.radiance.model;
@@ -220,7 +222,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
                                {"cell_px", layout.cell_px},
                                {"views", layout.radiance.views},
                                {"proxy", static_cast<int>(layout.radiance.proxy)},
-                               {"sampling_planes", job.sampling_planes}};
+                               {"sampling_planes", sampling_planes}};
     // Parts of different kernels must not merge (only named when not the default, so
     // that the settings of existing parts are unchanged).
     if (layout.radiance.interpolation != scene::Interpolation::kBilinear) {
@@ -291,7 +293,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   options.strip_rows = job.strip_rows;
   options.quiet = job.quiet;
 
-  if (job.sampling_planes) {
+  if (sampling_planes) {
     start = Clock::now();
     // The scene depth at the vertices: the sequence's depth maps whenever every
     // view has one (estimated maps too, paper sec. 5.2: "align the sampling plane
@@ -320,13 +322,41 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     const auto depths = mosaic::VertexSceneDepths(mesh, *depth_source);
     const mosaic::SamplingFit fit = mosaic::FitSamplingDepths(
         mesh, depths, mosaic::ReferenceDepth(mesh, sequence), mosaic::SamplingOptions{});
-    mosaic::SamplingWeights weights = fit.weights;
-    const int copy_vertices = options.use_copy_path ? mosaic::UniformOverCopies(mesh, &weights) : 0;
+    // The planes are there to reduce the distortion: kept only in the ray-looked-up
+    // regions where they do, uniform over the copies and elsewhere.
+    const mosaic::RegionalSampling regional =
+        mosaic::ApplyWhereTheyHelp(mesh, fit.weights, depths, options.use_copy_path);
+    const bool applied = regional.applied_regions > 0;
+    if (applied) options.sampling_weights = regional.weights;
     const mosaic::DistortionStats before = mosaic::MeasureDistortion(mesh, {}, depths);
-    const mosaic::DistortionStats after = mosaic::MeasureDistortion(mesh, weights, depths);
-    // The planes are there to reduce the distortion: applied only if they do.
-    const bool applied = after.within_triangle_mean < before.within_triangle_mean;
-    if (applied) options.sampling_weights = weights;
+    const mosaic::DistortionStats after = mosaic::MeasureDistortion(mesh, regional.weights, depths);
+    // Listed up to kListedRegions (the counts cover them all).
+    constexpr size_t kListedRegions = 50;
+    nlohmann::json regions = nlohmann::json::array();
+    for (const mosaic::RegionSampling& region : regional.regions) {
+      if (regions.size() == kListedRegions) break;
+      const Eigen::AlignedBox2d& box = region.bounds;
+      std::string why = "applied: they reduce the mean within-triangle log distortion here";
+      if (region.measured_triangles == 0) {
+        why = "not applied: no triangle has a scene depth at its three vertices";
+      } else if (!region.applied) {
+        why =
+            "not applied: they do not reduce the mean within-triangle log distortion here "
+            "(uniform sampling)";
+      }
+      regions.push_back(
+          {{"applied", region.applied},
+           {"why", why},
+           {"triangles", region.triangles.size()},
+           {"measured_triangles", region.measured_triangles},
+           {"bounds_px", {box.min().x(), box.min().y(), box.max().x(), box.max().y()}},
+           {"within_triangle_mean_before", region.within_triangle_mean_before},
+           {"within_triangle_mean_fitted", region.within_triangle_mean_fitted},
+           {"within_triangle_mean_after", region.within_triangle_mean_after},
+           {"within_triangle_log_mean_before", region.within_triangle_log_mean_before},
+           {"within_triangle_log_mean_fitted", region.within_triangle_log_mean_fitted},
+           {"within_triangle_log_mean_after", region.within_triangle_log_mean_after}});
+    }
     nlohmann::json trials = nlohmann::json::array();
     for (const mosaic::SamplingFit::Trial& trial : fit.trials) {
       trials.push_back(
@@ -341,16 +371,20 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     }
     result.summary["sampling_planes"] = {
         {"applied", applied},
-        {"why", applied ? "they reduce the within-triangle distortion"
-                        : "not applied: they do not reduce the within-triangle distortion "
-                          "(the image is rendered with uniform sampling)"},
+        {"why", applied ? "applied in the ray-looked-up regions where they reduce the "
+                          "within-triangle log distortion (uniform sampling elsewhere)"
+                        : "not applied: they reduce the within-triangle log distortion in no "
+                          "ray-looked-up region (the image is rendered with uniform sampling)"},
+        {"applied_regions", regional.applied_regions},
+        {"region_count", regional.regions.size()},
+        {"regions", regions},
         {"model", std::string(ToString(fit.model))},
         {"parameters", fit.parameters},
         {"within_tolerance", fit.within_tolerance},
         {"median_relative_error", fit.median_relative_error},
         {"p90_relative_error", fit.p90_relative_error},
         {"trials", trials},
-        {"copied_vertices_uniform", copy_vertices},
+        {"uniform_vertices", regional.uniform_vertices},
         {"depth_source", depth_source_name},
         {"vertices_with_depth", fit.vertices_with_depth},
         {"reference_z", fit.reference_z},
@@ -358,7 +392,11 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
         {"log_scale_stddev_before", before.log_scale_stddev},
         {"log_scale_stddev_after", after.log_scale_stddev},
         {"within_triangle_mean_before", before.within_triangle_mean},
-        {"within_triangle_mean_after", after.within_triangle_mean}};
+        {"within_triangle_mean_after", after.within_triangle_mean},
+        {"within_triangle_log_mean_before", before.within_triangle_log_mean},
+        {"within_triangle_log_mean_after", after.within_triangle_log_mean},
+        {"within_triangle_max_before", before.within_triangle_max},
+        {"within_triangle_max_after", after.within_triangle_max}};
     if (!fit.within_tolerance) {
       radiance->warnings.push_back("sampling planes: no model meets the tolerances (chosen: " +
                                    std::string(ToString(fit.model)) +

@@ -3,7 +3,9 @@
 #include <ceres/ceres.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -375,11 +377,63 @@ std::vector<std::optional<double>> VertexSceneDepths(const RayMesh& mesh,
 double ReferenceDepth(const RayMesh& mesh, const calib::Sequence& sequence) {
   RequireOneFrame(mesh);
   RAYSPACE_CHECK(!sequence.views.empty(), "ReferenceDepth of an empty sequence");
+  // The views the fragments show, each once (a turntable's views circle the object:
+  // the mean over all of them is its centre, not where the rays come from).
+  std::vector<int> shown;
   double sum = 0;
+  for (const MeshFragmentInfo& fragment : mesh.fragments) {
+    if (fragment.view_index < 0 ||
+        std::find(shown.begin(), shown.end(), fragment.view_index) != shown.end()) {
+      continue;
+    }
+    shown.push_back(fragment.view_index);
+    sum += glc::FrameFromWorld(mesh.frame, calib::CameraCenter(fragment.camera)).z();
+  }
+  if (!shown.empty()) return sum / static_cast<double>(shown.size());
   for (const calib::View& view : sequence.views) {
     sum += glc::FrameFromWorld(mesh.frame, calib::CameraCenter(view.camera)).z();
   }
   return sum / static_cast<double>(sequence.views.size());
+}
+
+std::vector<double> CentreDepths(const RayMesh& mesh, double reference_z) {
+  RequireOneFrame(mesh);
+  std::vector<double> centres(mesh.vertices.size(), reference_z);
+  for (int j = 0; j <= mesh.cells_y; ++j) {
+    for (int i = 0; i <= mesh.cells_x; ++i) {
+      const auto v = static_cast<size_t>(VertexIndex(mesh, i, j));
+      if (!mesh.vertices[v].covered) continue;
+      const Eigen::Vector4d& r = mesh.vertices[v].stuv;
+      std::vector<double> meets;
+      for (const auto& [di, dj] :
+           {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+        if (i + di < 0 || i + di > mesh.cells_x || j + dj < 0 || j + dj > mesh.cells_y) continue;
+        const auto n = static_cast<size_t>(VertexIndex(mesh, i + di, j + dj));
+        if (!mesh.vertices[n].covered) continue;
+        // A vertex of one fragment meets that fragment's rays (a pinhole's centre),
+        // not those of a blend beside it.
+        const int own = mesh.vertices[v].single_fragment;
+        if (own >= 0 && mesh.vertices[n].single_fragment != own) continue;
+        // The rays' points at depth z differ by du + z dd; closest at z = -du.dd / |dd|^2.
+        const Eigen::Vector4d& q = mesh.vertices[n].stuv;
+        const Eigen::Vector2d du(q[2] - r[2], q[3] - r[3]);
+        const Eigen::Vector2d dd(q[0] - q[2] - (r[0] - r[2]), q[1] - q[3] - (r[1] - r[3]));
+        // Reason: (nearly) parallel neighbours, e.g. along a pushbroom's flight
+        // line, meet nowhere; 1e-9 of the offset is far below any camera's angle
+        // between neighbouring vertex rays.
+        if (!(dd.norm() > 1e-9 * std::max(1.0, du.norm()))) continue;
+        meets.push_back(-du.dot(dd) / dd.squaredNorm());
+      }
+      // A blend's neighbours across its seam come from other views and meet near
+      // the scene, not at a centre; the nearest meeting is the one along the seam.
+      if (!meets.empty()) {
+        centres[v] = mesh.vertices[v].single_fragment >= 0
+                         ? Median(meets)
+                         : *std::min_element(meets.begin(), meets.end());
+      }
+    }
+  }
+  return centres;
 }
 
 SamplingFit FitSamplingDepths(const RayMesh& mesh,
@@ -469,40 +523,307 @@ SamplingFit FitSamplingDepths(const RayMesh& mesh,
   fit.p90_relative_error = trial.p90_relative_error;
   fit.depths = std::move(trial_depths[chosen]);
 
+  fit.centre_depths = CentreDepths(mesh, reference_z);
   fit.weights.resize(fit.depths.size());
   for (size_t v = 0; v < fit.depths.size(); ++v) {
-    fit.weights[v] = std::max(fit.depths[v] - reference_z, data.min_gap);
+    fit.weights[v] = std::max(fit.depths[v] - fit.centre_depths[v], data.min_gap);
   }
   return fit;
 }
 
-int UniformOverCopies(const RayMesh& mesh, SamplingWeights* weights) {
+namespace {
+
+// Union-find root of vertex `v` (path halving).
+int Root(std::vector<int>* parent, int v) {
+  while ((*parent)[static_cast<size_t>(v)] != v) {
+    (*parent)[static_cast<size_t>(v)] =
+        (*parent)[static_cast<size_t>((*parent)[static_cast<size_t>(v)])];
+    v = (*parent)[static_cast<size_t>(v)];
+  }
+  return v;
+}
+
+// All three vertices covered: the tiler renders the triangle.
+bool Covered(const RayMesh& mesh, size_t triangle) {
+  for (const int v : mesh.triangles[triangle]) {
+    if (!mesh.vertices[static_cast<size_t>(v)].covered) return false;
+  }
+  return true;
+}
+
+// The within-triangle distortion of `triangle` (max/min local scale - 1 over the
+// interior samples), appending the log scales of its samples to `log_scales`; none
+// if a vertex lacks a scene depth, the scene points are collinear, or no sample has
+// a finite scale.
+std::optional<double> TriangleDistortion(const RayMesh& mesh, const SamplingWeights& weights,
+                                         std::span<const std::optional<double>> scene_depths,
+                                         int triangle, std::vector<double>* log_scales) {
+  // Interior sample points (barycentric): away from the edges so that the
+  // central differences below stay inside the triangle.
+  static const std::array<Eigen::Vector3d, 6> kSamples = {
+      Eigen::Vector3d(4, 1, 1) / 6, Eigen::Vector3d(1, 4, 1) / 6, Eigen::Vector3d(1, 1, 4) / 6,
+      Eigen::Vector3d(1, 2, 2) / 5, Eigen::Vector3d(2, 1, 2) / 5, Eigen::Vector3d(2, 2, 1) / 5};
+  constexpr double kStepPx = 0.25;
+  const auto& tri = mesh.triangles[static_cast<size_t>(triangle)];
+  std::array<Eigen::Vector3d, 3> scene_points;
+  std::array<Eigen::Vector2d, 3> corners;
+  for (int i = 0; i < 3; ++i) {
+    const auto v = static_cast<size_t>(tri[static_cast<size_t>(i)]);
+    if (!mesh.vertices[v].covered || !scene_depths[v]) return std::nullopt;
+    scene_points[static_cast<size_t>(i)] = PointAtDepth(mesh.vertices[v].stuv, *scene_depths[v]);
+    corners[static_cast<size_t>(i)] = mesh.positions[v];
+  }
+  // The scene plane through the three scene points (frame coordinates).
+  const Eigen::Vector3d normal =
+      (scene_points[1] - scene_points[0]).cross(scene_points[2] - scene_points[0]);
+  if (normal.norm() < 1e-12 * (scene_points[1] - scene_points[0]).squaredNorm()) {
+    return std::nullopt;
+  }
+  const TriangleSamplingMap map = MakeTriangleSamplingMap(mesh, weights, triangle);
+  auto scene_point = [&](const Eigen::Vector2d& q) -> std::optional<Eigen::Vector3d> {
+    const Eigen::Vector3d h(q.x(), q.y(), 1.0);
+    const Eigen::Vector4d r = map.numerator * h / map.denominator.dot(h);
+    const Eigen::Vector3d origin(r[2], r[3], 0), direction(r[0] - r[2], r[1] - r[3], 1);
+    const double along = normal.dot(direction);
+    if (std::abs(along) < 1e-12 * normal.norm() * direction.norm()) return std::nullopt;
+    const double z = normal.dot(scene_points[0] - origin) / along;
+    return origin + z * direction;
+  };
+  double min_scale = std::numeric_limits<double>::infinity(), max_scale = 0;
+  for (const Eigen::Vector3d& b : kSamples) {
+    const Eigen::Vector2d q = b[0] * corners[0] + b[1] * corners[1] + b[2] * corners[2];
+    const auto px = scene_point(q + Eigen::Vector2d(kStepPx, 0));
+    const auto mx = scene_point(q - Eigen::Vector2d(kStepPx, 0));
+    const auto py = scene_point(q + Eigen::Vector2d(0, kStepPx));
+    const auto my = scene_point(q - Eigen::Vector2d(0, kStepPx));
+    if (!px || !mx || !py || !my) continue;
+    const Eigen::Vector3d jx = (*px - *mx) / (2 * kStepPx), jy = (*py - *my) / (2 * kStepPx);
+    // Frame units -> world metres: frame coordinates are world / spacing.
+    const double scale = std::sqrt(jx.cross(jy).norm()) * mesh.frame.spacing;
+    if (!(scale > 0) || !std::isfinite(scale)) continue;
+    min_scale = std::min(min_scale, scale);
+    max_scale = std::max(max_scale, scale);
+    if (log_scales) log_scales->push_back(std::log(scale));
+  }
+  if (!(max_scale > 0)) return std::nullopt;
+  return max_scale / min_scale - 1;
+}
+
+// Only weight ratios inside a triangle matter, so each applied region's weights
+// may be scaled by one factor k without changing its interior triangles. Its
+// vertices shared with a uniform group (a copy beside it) carry the group's weight;
+// k = the geometric mean of group weight / fitted weight over them makes the
+// region's own vertices next to them agree with it as well as one factor can.
+void ScaleToTheirBorders(const RayMesh& mesh, const std::vector<std::vector<int>>& regions,
+                         const RegionalSampling& result, const std::vector<bool>& uniform,
+                         const SamplingWeights& fitted, SamplingWeights* weights) {
+  std::vector<char> grouped(mesh.vertices.size(), 0), seen(mesh.vertices.size(), 0);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (!uniform[t]) continue;
+    for (const int v : mesh.triangles[t]) grouped[static_cast<size_t>(v)] = 1;
+  }
+  for (size_t r = 0; r < regions.size(); ++r) {
+    if (!result.regions[r].applied) continue;
+    std::vector<size_t> own;
+    double log_sum = 0;
+    int borders = 0;
+    for (const int t : regions[r]) {
+      for (const int vi : mesh.triangles[static_cast<size_t>(t)]) {
+        const auto v = static_cast<size_t>(vi);
+        if (seen[v]) continue;
+        seen[v] = 1;
+        if (grouped[v]) {
+          log_sum += std::log((*weights)[v] / fitted[v]);
+          ++borders;
+        } else {
+          own.push_back(v);
+        }
+      }
+    }
+    if (borders == 0) continue;
+    const double k = std::exp(log_sum / borders);
+    for (const size_t v : own) (*weights)[v] = k * fitted[v];
+  }
+}
+
+}  // namespace
+
+int UniformOverTriangles(const RayMesh& mesh, const std::vector<bool>& uniform,
+                         SamplingWeights* weights) {
   if (weights->empty()) return 0;
   RAYSPACE_CHECK(weights->size() == mesh.vertices.size(), "one weight per vertex");
-  // The fragment whose copy each vertex takes (-1: in no copied triangle).
-  std::vector<int> copied_by(mesh.vertices.size(), -1);
+  RAYSPACE_CHECK(uniform.size() == mesh.triangles.size(), "one flag per triangle");
+  // Vertices joined by the marked triangles: each group takes one weight.
+  std::vector<int> parent(mesh.vertices.size());
+  std::vector<bool> in_group(mesh.vertices.size(), false);
+  for (size_t v = 0; v < parent.size(); ++v) parent[v] = static_cast<int>(v);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const int fragment = CopyFragment(mesh, static_cast<int>(t));
-    if (fragment < 0) continue;
-    for (const int v : mesh.triangles[t]) {
-      if (copied_by[static_cast<size_t>(v)] < 0) copied_by[static_cast<size_t>(v)] = fragment;
+    if (!uniform[t]) continue;
+    const auto& tri = mesh.triangles[t];
+    for (const int v : tri) in_group[static_cast<size_t>(v)] = true;
+    const int root = Root(&parent, tri[0]);
+    for (int i = 1; i < 3; ++i) {
+      const int other = Root(&parent, tri[static_cast<size_t>(i)]);
+      if (other != root) parent[static_cast<size_t>(other)] = root;
     }
   }
-  std::vector<double> sum(mesh.fragments.size(), 0.0);
-  std::vector<int> count(mesh.fragments.size(), 0);
-  for (size_t v = 0; v < copied_by.size(); ++v) {
-    if (copied_by[v] < 0) continue;
-    sum[static_cast<size_t>(copied_by[v])] += (*weights)[v];
-    ++count[static_cast<size_t>(copied_by[v])];
+  std::vector<double> sum(mesh.vertices.size(), 0.0);
+  std::vector<int> count(mesh.vertices.size(), 0);
+  for (size_t v = 0; v < parent.size(); ++v) {
+    if (!in_group[v]) continue;
+    const auto root = static_cast<size_t>(Root(&parent, static_cast<int>(v)));
+    sum[root] += (*weights)[v];
+    ++count[root];
   }
   int set = 0;
-  for (size_t v = 0; v < copied_by.size(); ++v) {
-    if (copied_by[v] < 0) continue;
-    const auto f = static_cast<size_t>(copied_by[v]);
-    (*weights)[v] = sum[f] / count[f];
+  for (size_t v = 0; v < parent.size(); ++v) {
+    if (!in_group[v]) continue;
+    const auto root = static_cast<size_t>(Root(&parent, static_cast<int>(v)));
+    (*weights)[v] = sum[root] / count[root];
     ++set;
   }
   return set;
+}
+
+int UniformOverCopies(const RayMesh& mesh, SamplingWeights* weights) {
+  std::vector<bool> copied(mesh.triangles.size(), false);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    copied[t] = CopyFragment(mesh, static_cast<int>(t)) >= 0;
+  }
+  return UniformOverTriangles(mesh, copied, weights);
+}
+
+std::vector<std::vector<int>> RayLookupRegions(const RayMesh& mesh, bool copy_path) {
+  // A looked-up triangle's source: fragment f if its three vertices take only f's
+  // rays, else -1 (a blend of fragments); -2: not looked up.
+  std::vector<int> source(mesh.triangles.size(), -2);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (!Covered(mesh, t) || (copy_path && CopyFragment(mesh, static_cast<int>(t)) >= 0)) continue;
+    const auto& tri = mesh.triangles[t];
+    const int f = mesh.vertices[static_cast<size_t>(tri[0])].single_fragment;
+    source[t] = f;
+    for (const int v : tri) {
+      if (mesh.vertices[static_cast<size_t>(v)].single_fragment != f) source[t] = -1;
+    }
+  }
+  // Triangles of one source joined by a shared vertex; vertices are keyed by
+  // (vertex, source) so that sources meeting at a vertex stay apart.
+  int sources = static_cast<int>(mesh.fragments.size()) + 1;
+  for (const VertexRay& v : mesh.vertices) sources = std::max(sources, v.single_fragment + 2);
+  auto key = [&](int v, int s) { return v * sources + (s + 1); };
+  std::vector<int> parent(mesh.vertices.size() * static_cast<size_t>(sources));
+  for (size_t k = 0; k < parent.size(); ++k) parent[k] = static_cast<int>(k);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (source[t] < -1) continue;
+    const auto& tri = mesh.triangles[t];
+    const int root = Root(&parent, key(tri[0], source[t]));
+    for (int i = 1; i < 3; ++i) {
+      const int other = Root(&parent, key(tri[static_cast<size_t>(i)], source[t]));
+      if (other != root) parent[static_cast<size_t>(other)] = root;
+    }
+  }
+  // Regions numbered in the order of their first triangle (row-major cells).
+  std::vector<int> region_of_root(parent.size(), -1);
+  std::vector<std::vector<int>> regions;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (source[t] < -1) continue;
+    const auto root = static_cast<size_t>(Root(&parent, key(mesh.triangles[t][0], source[t])));
+    if (region_of_root[root] < 0) {
+      region_of_root[root] = static_cast<int>(regions.size());
+      regions.emplace_back();
+    }
+    regions[static_cast<size_t>(region_of_root[root])].push_back(static_cast<int>(t));
+  }
+  return regions;
+}
+
+RegionalSampling ApplyWhereTheyHelp(const RayMesh& mesh, const SamplingWeights& fitted,
+                                    std::span<const std::optional<double>> scene_depths,
+                                    bool copy_path) {
+  RequireOneFrame(mesh);
+  RAYSPACE_CHECK(fitted.size() == mesh.vertices.size(), "one fitted weight per vertex");
+  RAYSPACE_CHECK(scene_depths.size() == mesh.vertices.size(),
+                 "one scene depth (or none) per vertex");
+  RegionalSampling result;
+  const std::vector<std::vector<int>> regions = RayLookupRegions(mesh, copy_path);
+  // The mean within-triangle distortion of each region under `weights` (ratio and
+  // log ratio), and the number of its triangles that can be measured.
+  struct Means {
+    double ratio = 0, log_ratio = 0;
+    int measured = 0;
+  };
+  auto measure = [&](const SamplingWeights& weights, size_t r) {
+    Means means;
+    for (const int t : regions[r]) {
+      if (const auto within = TriangleDistortion(mesh, weights, scene_depths, t, nullptr)) {
+        means.ratio += *within;
+        means.log_ratio += std::log1p(*within);
+        ++means.measured;
+      }
+    }
+    if (means.measured > 0) {
+      means.ratio /= means.measured;
+      means.log_ratio /= means.measured;
+    }
+    return means;
+  };
+  result.regions.resize(regions.size());
+  for (size_t r = 0; r < regions.size(); ++r) {
+    RegionSampling& region = result.regions[r];
+    region.triangles = regions[r];
+    const Means before = measure({}, r);
+    region.measured_triangles = before.measured;
+    region.within_triangle_mean_before = before.ratio;
+    region.within_triangle_log_mean_before = before.log_ratio;
+    region.applied = region.measured_triangles > 0;
+    for (const int t : regions[r]) {
+      for (const int v : mesh.triangles[static_cast<size_t>(t)]) {
+        region.bounds.extend(mesh.positions[static_cast<size_t>(v)]);
+      }
+    }
+  }
+  // Copied triangles and the regions not applied take one weight per connected
+  // group; the others keep the fitted weights. Making a region uniform can change
+  // the weight of vertices it shares with a copy that borders other regions, so
+  // the regions are measured again until none turns: regions only ever turn off,
+  // so this ends after at most regions + 1 rounds, and every region left applied
+  // reduces its distortion under the final weights.
+  bool turned = true;
+  while (turned) {
+    std::vector<bool> uniform(mesh.triangles.size(), false);
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+      uniform[t] = copy_path && CopyFragment(mesh, static_cast<int>(t)) >= 0;
+    }
+    for (const RegionSampling& region : result.regions) {
+      if (region.applied) continue;
+      for (const int t : region.triangles) uniform[static_cast<size_t>(t)] = true;
+    }
+    result.weights = fitted;
+    result.uniform_vertices = UniformOverTriangles(mesh, uniform, &result.weights);
+    ScaleToTheirBorders(mesh, regions, result, uniform, fitted, &result.weights);
+    turned = false;
+    for (size_t r = 0; r < regions.size(); ++r) {
+      RegionSampling& region = result.regions[r];
+      if (!region.applied) continue;
+      const Means after = measure(result.weights, r);
+      region.within_triangle_mean_fitted = after.ratio;
+      region.within_triangle_log_mean_fitted = after.log_ratio;
+      if (!(after.log_ratio < region.within_triangle_log_mean_before)) {
+        region.applied = false;
+        turned = true;
+      }
+    }
+  }
+  for (RegionSampling& region : result.regions) {
+    result.applied_regions += region.applied ? 1 : 0;
+    // Uniform where not applied: its rays are the affine ones, as before.
+    region.within_triangle_mean_after =
+        region.applied ? region.within_triangle_mean_fitted : region.within_triangle_mean_before;
+    region.within_triangle_log_mean_after = region.applied ? region.within_triangle_log_mean_fitted
+                                                           : region.within_triangle_log_mean_before;
+  }
+  if (result.applied_regions == 0) result.weights.clear();
+  return result;
 }
 
 DistortionStats MeasureDistortion(const RayMesh& mesh, const SamplingWeights& weights,
@@ -510,68 +831,22 @@ DistortionStats MeasureDistortion(const RayMesh& mesh, const SamplingWeights& we
   RequireOneFrame(mesh);
   RAYSPACE_CHECK(scene_depths.size() == mesh.vertices.size(),
                  "one scene depth (or none) per vertex");
-  // Interior sample points (barycentric): away from the edges so that the
-  // central differences below stay inside the triangle.
-  static const std::array<Eigen::Vector3d, 6> kSamples = {
-      Eigen::Vector3d(4, 1, 1) / 6, Eigen::Vector3d(1, 4, 1) / 6, Eigen::Vector3d(1, 1, 4) / 6,
-      Eigen::Vector3d(1, 2, 2) / 5, Eigen::Vector3d(2, 1, 2) / 5, Eigen::Vector3d(2, 2, 1) / 5};
-  constexpr double kStepPx = 0.25;
-
   DistortionStats stats;
   std::vector<double> log_scales;
-  double within_sum = 0;
+  double within_sum = 0, log_sum = 0;
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const auto& tri = mesh.triangles[t];
-    std::array<Eigen::Vector3d, 3> scene_points;
-    std::array<Eigen::Vector2d, 3> corners;
-    bool usable = true;
-    for (int i = 0; i < 3; ++i) {
-      const auto v = static_cast<size_t>(tri[static_cast<size_t>(i)]);
-      if (!mesh.vertices[v].covered || !scene_depths[v]) {
-        usable = false;
-        break;
-      }
-      scene_points[static_cast<size_t>(i)] = PointAtDepth(mesh.vertices[v].stuv, *scene_depths[v]);
-      corners[static_cast<size_t>(i)] = mesh.positions[v];
-    }
-    if (!usable) continue;
-    // The scene plane through the three scene points (frame coordinates).
-    const Eigen::Vector3d normal =
-        (scene_points[1] - scene_points[0]).cross(scene_points[2] - scene_points[0]);
-    if (normal.norm() < 1e-12 * (scene_points[1] - scene_points[0]).squaredNorm()) continue;
-    const TriangleSamplingMap map = MakeTriangleSamplingMap(mesh, weights, static_cast<int>(t));
-    auto scene_point = [&](const Eigen::Vector2d& q) -> std::optional<Eigen::Vector3d> {
-      const Eigen::Vector3d h(q.x(), q.y(), 1.0);
-      const Eigen::Vector4d r = map.numerator * h / map.denominator.dot(h);
-      const Eigen::Vector3d origin(r[2], r[3], 0), direction(r[0] - r[2], r[1] - r[3], 1);
-      const double along = normal.dot(direction);
-      if (std::abs(along) < 1e-12 * normal.norm() * direction.norm()) return std::nullopt;
-      const double z = normal.dot(scene_points[0] - origin) / along;
-      return origin + z * direction;
-    };
-    double min_scale = std::numeric_limits<double>::infinity(), max_scale = 0;
-    for (const Eigen::Vector3d& b : kSamples) {
-      const Eigen::Vector2d q = b[0] * corners[0] + b[1] * corners[1] + b[2] * corners[2];
-      const auto px = scene_point(q + Eigen::Vector2d(kStepPx, 0));
-      const auto mx = scene_point(q - Eigen::Vector2d(kStepPx, 0));
-      const auto py = scene_point(q + Eigen::Vector2d(0, kStepPx));
-      const auto my = scene_point(q - Eigen::Vector2d(0, kStepPx));
-      if (!px || !mx || !py || !my) continue;
-      const Eigen::Vector3d jx = (*px - *mx) / (2 * kStepPx), jy = (*py - *my) / (2 * kStepPx);
-      // Frame units -> world metres: frame coordinates are world / spacing.
-      const double scale = std::sqrt(jx.cross(jy).norm()) * mesh.frame.spacing;
-      if (!(scale > 0) || !std::isfinite(scale)) continue;
-      min_scale = std::min(min_scale, scale);
-      max_scale = std::max(max_scale, scale);
-      log_scales.push_back(std::log(scale));
-    }
-    if (!(max_scale > 0)) continue;
-    const double within = max_scale / min_scale - 1;
-    within_sum += within;
-    stats.within_triangle_max = std::max(stats.within_triangle_max, within);
+    const std::optional<double> within =
+        TriangleDistortion(mesh, weights, scene_depths, static_cast<int>(t), &log_scales);
+    if (!within) continue;
+    within_sum += *within;
+    log_sum += std::log1p(*within);
+    stats.within_triangle_max = std::max(stats.within_triangle_max, *within);
     ++stats.triangles;
   }
-  if (stats.triangles > 0) stats.within_triangle_mean = within_sum / stats.triangles;
+  if (stats.triangles > 0) {
+    stats.within_triangle_mean = within_sum / stats.triangles;
+    stats.within_triangle_log_mean = log_sum / stats.triangles;
+  }
   if (log_scales.size() > 1) {
     double mean = 0;
     for (const double l : log_scales) mean += l;

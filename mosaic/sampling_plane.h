@@ -5,15 +5,15 @@
 // coordinates (a0, a1, a2) in its image triangle takes sum_i a_i r_i. Section 5
 // instead spreads them uniformly on a *sampling plane*: vertex i's ray meets its
 // sampling plane at frame depth z_i (frame coordinates, see glc/ray.h), and the
-// pixel takes the ray whose weights are proportional to a_i (z_i - z_ref):
+// pixel takes the ray whose weights are proportional to a_i (z_i - c_i):
 //
-//   r(pixel) = sum_i a_i w_i r_i / sum_i a_i w_i,   w_i = z_i - z_ref > 0.
+//   r(pixel) = sum_i a_i w_i r_i / sum_i a_i w_i,   w_i = z_i - c_i > 0.
 //
-// z_ref is the frame depth of the centres of projection (the flight's altitude
-// plane; the mosaic frame's uv plane passes through the mean camera centre, so
-// it is usually 0). For a pinhole triangle whose centre lies on z = z_ref this is
-// exactly uniform sampling of the plane through the three points
-// r_i(z_i): the homography of Figure 7(a). The weights depend only on a
+// c_i is the frame depth of vertex i's centre of projection (CentreDepths: where
+// its ray meets its neighbours'; z_ref, the mean depth of the views' centres,
+// where they do not meet). For a pinhole triangle this is exactly uniform
+// sampling of the plane through the three points r_i(z_i): the homography of
+// Figure 7(a). The weights depend only on a
 // triangle's own vertices, so two triangles still produce the same rays along a
 // shared edge (C0 is kept), and every triangle's rays stay in its GLC.
 //
@@ -35,6 +35,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "mosaic/ray_mesh.h"
 #include "scene/radiance.h"
@@ -97,8 +98,9 @@ struct SamplingFit {
   // The chosen model met the tolerances (or was forced). When no model does, the
   // usable one with the smallest 90th-percentile error is chosen and this is false.
   bool within_tolerance = true;
-  std::vector<double> depths;  // z_i per vertex (frame coordinates)
-  SamplingWeights weights;     // w_i = z_i - z_ref per vertex
+  std::vector<double> depths;         // z_i per vertex (frame coordinates)
+  std::vector<double> centre_depths;  // c_i per vertex (CentreDepths)
+  SamplingWeights weights;            // w_i = z_i - c_i per vertex
   // What each model tried reached, in order (single plane first).
   struct Trial {
     SamplingModel model;
@@ -118,8 +120,19 @@ struct SamplingFit {
 std::vector<std::optional<double>> VertexSceneDepths(const RayMesh& mesh,
                                                      const scene::RadianceSource& depth_source);
 
-// Mean frame depth of the sequence's camera centres (the usual z_ref).
+// Mean frame depth of the camera centres of the source views the mesh's fragments
+// show (each view once), or of the whole sequence if no fragment shows a view (the
+// usual z_ref).
 double ReferenceDepth(const RayMesh& mesh, const calib::Sequence& sequence);
+
+// Frame depth c_i where vertex i's ray passes closest to the rays of its grid
+// neighbours (left, right, up, down; the median over those that are not parallel
+// to it), reference_z where none qualifies or the vertex is uncovered. For the
+// rays of one pinhole this is the depth of its centre of projection exactly, so
+// that w_i = z_i - c_i is the homography of Figure 7(a) whichever view a fragment
+// shows (the views of a turntable sit at different depths of the frame); for a
+// cross-slit or pushbroom fragment it lies between or on its slits.
+std::vector<double> CentreDepths(const RayMesh& mesh, double reference_z);
 
 // Fits sampling depths to `scene_depths` (VertexSceneDepths). Throws InputError
 // if no vertex has a scene depth in front of z_ref, std::runtime_error (naming
@@ -136,17 +149,76 @@ struct DistortionStats {
   int triangles = 0;
   double within_triangle_mean = 0;  // mean over triangles of max/min scale - 1
   double within_triangle_max = 0;   // max over triangles of max/min scale - 1
-  double log_scale_stddev = 0;      // spread of log(scale) over all samples
+  // Mean over triangles of log(max/min scale): the same spread, but a few triangles
+  // whose three scene points lie on different surfaces (a silhouette, where the
+  // plane through them is grazing and the ratio can reach 100) do not outweigh the
+  // rest.
+  double within_triangle_log_mean = 0;
+  double log_scale_stddev = 0;  // spread of log(scale) over all samples
 };
+// Gives the vertices of the triangles marked in `uniform` (one flag per triangle)
+// one weight per connected group (triangles joined by a shared vertex): the mean
+// of their weights over the group. Every marked triangle then has three equal
+// weights, so its rays are the affine ones (TriangleRayMap), and a triangle beside
+// the group shares those vertex weights (C0 is kept: a ray on an edge depends on
+// its two end vertices only). Returns the number of vertices it set; does nothing
+// to empty weights.
+int UniformOverTriangles(const RayMesh& mesh, const std::vector<bool>& uniform,
+                         SamplingWeights* weights);
+
 // Copied triangles (CopyFragment >= 0) show their source view's own pixels: the
 // tiler copies them whatever the weights, so weights there would only make the
-// rays of the copy disagree with the pixels shown. Gives every vertex of a copied
-// triangle one weight per fragment (the mean of the fitted weights over the
-// fragment's copied vertices; a vertex copied by two fragments takes the first's),
-// so copied triangles keep the affine rays, and the ray-looked-up triangles
-// beside them share those vertex weights (C0 is kept). Returns the number of
-// vertices it set.
+// rays of the copy disagree with the pixels shown. UniformOverTriangles over the
+// copied triangles: copied triangles keep the affine rays, and the ray-looked-up
+// triangles beside them share those vertex weights.
 int UniformOverCopies(const RayMesh& mesh, SamplingWeights* weights);
+
+// The triangles the tiler looks up by ray (all three vertices covered and, with
+// `copy_path`, CopyFragment < 0), grouped into connected regions (by shared
+// vertices) of one source each: the triangles whose three vertices take only
+// fragment f's rays (a camera fragment, a strip) are apart from those that blend
+// fragments, so that a fragment's interior and the seams beside it are decided
+// separately. In the order of their first triangle; each region's triangle indices
+// ascending.
+std::vector<std::vector<int>> RayLookupRegions(const RayMesh& mesh, bool copy_path);
+
+struct RegionSampling {
+  std::vector<int> triangles;  // RayLookupRegions
+  Eigen::AlignedBox2d bounds;  // of its vertices, output pixels
+  int measured_triangles = 0;  // with a scene depth at all three vertices
+  // Mean within-triangle distortion (DistortionStats: ratio and log ratio) over its
+  // measured triangles, with uniform sampling everywhere (before), with the fitted
+  // weights when last measured (fitted; 0 if never), and with the weights rendered
+  // with (after: fitted if applied, else before).
+  double within_triangle_mean_before = 0, within_triangle_mean_fitted = 0,
+         within_triangle_mean_after = 0;
+  double within_triangle_log_mean_before = 0, within_triangle_log_mean_fitted = 0,
+         within_triangle_log_mean_after = 0;
+  bool applied = false;  // keeps the fitted weights
+};
+struct RegionalSampling {
+  // The weights to render with; empty (uniform) when no region is applied.
+  SamplingWeights weights;
+  std::vector<RegionSampling> regions;
+  int applied_regions = 0;
+  int uniform_vertices = 0;  // vertices given a group's weight (UniformOverTriangles)
+};
+
+// Paper sec. 5 applied only where it helps: keeps the fitted weights in the
+// ray-looked-up regions (RayLookupRegions) whose mean within-triangle log
+// distortion (within_triangle_log_mean) they reduce, and gives the copied
+// triangles (with `copy_path`) and the other regions uniform weights
+// (UniformOverTriangles). An applied region's weights are scaled by one factor (the
+// ratios inside its triangles are kept) so that its vertices meet the uniform
+// group beside it as well as one factor can. A region's border vertices take the
+// group weight, which changes when a region beside the group turns uniform, so the
+// regions are measured again until none turns (regions only ever turn off: at most
+// regions + 1 rounds); every region left applied has within_triangle_log_mean_after
+// < ..._before under the returned weights. A region none of whose triangles can be
+// measured stays uniform. C0 holds for any per-vertex weights, and so for these.
+RegionalSampling ApplyWhereTheyHelp(const RayMesh& mesh, const SamplingWeights& fitted,
+                                    std::span<const std::optional<double>> scene_depths,
+                                    bool copy_path);
 
 DistortionStats MeasureDistortion(const RayMesh& mesh, const SamplingWeights& weights,
                                   std::span<const std::optional<double>> scene_depths);

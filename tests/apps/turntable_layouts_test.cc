@@ -208,16 +208,48 @@ TEST(NeocubistLayout, SamplingPlanesLeaveTheCopiesAlone) {
   const Rendered plain = RenderWithTruth(dir, generated);
   const Rendered planes = RenderWithTruth(dir, generated, /*sampling_planes=*/true);
   const nlohmann::json& s = planes.result.summary.at("sampling_planes");
-  EXPECT_GT(s["copied_vertices_uniform"].get<int>(), 0);
+  EXPECT_GT(s["uniform_vertices"].get<int>(), 0);
   ASSERT_FALSE(s["trials"].empty());
   EXPECT_TRUE(s["trials"][0]["usable"].get<bool>());
-  // Applied only if they reduce the distortion; the image is never worse for it.
-  EXPECT_EQ(s["applied"].get<bool>(), s["within_triangle_mean_after"].get<double>() <
-                                          s["within_triangle_mean_before"].get<double>());
+  // Applied only in the regions where they reduce the distortion.
+  ASSERT_FALSE(s["regions"].empty());
+  int applied = 0;
+  for (const nlohmann::json& region : s["regions"]) {
+    const double before = region["within_triangle_log_mean_before"].get<double>();
+    const double after = region["within_triangle_log_mean_after"].get<double>();
+    if (region["applied"].get<bool>()) {
+      ++applied;
+      EXPECT_LT(after, before) << region.dump();
+    } else {
+      EXPECT_EQ(after, before) << region.dump();
+    }
+  }
+  EXPECT_EQ(s["applied_regions"].get<int>(), applied);
+  EXPECT_EQ(s["applied"].get<bool>(), applied > 0);
   ASSERT_TRUE(planes.result.accuracy && planes.result.accuracy->copied.psnr_db);
   EXPECT_GE(*planes.result.accuracy->copied.psnr_db, 45);
   EXPECT_GE(*planes.result.accuracy->all.psnr_db, *plain.result.accuracy->all.psnr_db - 0.5);
   fs::remove_all(dir);
+}
+
+TEST(NeocubistLayout, SamplingPlanesFieldRendersAsTheFlag) {
+  NeocubistOptions options;
+  options.base_view = "000009";
+  options.regions = {ParseNeocubistRegion("spout=000005:40,45,95,95", "--region")};
+  GeneratedLayout generated = MakeNeocubistLayout(Teapot(36), options);
+  const fs::path flag_dir = TempDir("sampling_flag"), field_dir = TempDir("sampling_field");
+  const Rendered flag = RenderWithTruth(flag_dir, generated, /*sampling_planes=*/true);
+  generated.layout.sampling_planes = true;
+  const Rendered field = RenderWithTruth(field_dir, generated);
+  ASSERT_TRUE(field.result.summary.contains("sampling_planes"));
+  EXPECT_EQ(field.result.summary["sampling_planes"], flag.result.summary["sampling_planes"]);
+  for (const char* file : {"out.png", "truth.png"}) {
+    const cv::Mat a = io::ReadImage(flag_dir / file), b = io::ReadImage(field_dir / file);
+    ASSERT_EQ(a.size(), b.size()) << file;
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0) << file;
+  }
+  fs::remove_all(flag_dir);
+  fs::remove_all(field_dir);
 }
 
 TEST(NeocubistLayout, BadRegionsAndSequences) {

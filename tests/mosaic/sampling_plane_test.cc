@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -136,6 +138,37 @@ TEST(SamplingFitTest, OneTiltedGroundPlaneIsFitWithThreeParametersAndSamplesItUn
   EXPECT_LE((hit - expected).norm(), 1e-6);  // metres, on a ~100 m footprint
 }
 
+TEST(SamplingFitTest, WeightsTakeEachVertexRaysOwnCentreOfProjection) {
+  // The frame's uv plane 30 m behind the camera (frame depth 0.6 at the centre, with
+  // 50 m spacing), as for a turntable view that sits off the frame's mean: the
+  // weights measure depth from the camera's centre, not from z_ref.
+  const calib::Camera camera = ObliqueCamera();
+  const Eigen::Vector3d axis = camera.world_from_cam.linear().col(2);
+  RayMesh mesh =
+      MakeGrid(camera.width, camera.height, 40,
+               glc::MakeTwoPlaneFrame(axis, calib::CameraCenter(camera) - 30 * axis, 50.0));
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    mesh.vertices[v].stuv =
+        glc::ToTwoPlane(mesh.frame, calib::PixelToRay(camera, mesh.positions[v]));
+    mesh.vertices[v].covered = true;
+  }
+  const std::vector<double> centres = CentreDepths(mesh, 0.0);
+  for (const double c : centres) EXPECT_NEAR(c, 0.6, 1e-9);
+  const auto depths = GroundDepths(mesh);
+  const SamplingFit fit = FitSamplingDepths(mesh, depths, 0.0, {});
+  EXPECT_EQ(fit.model, SamplingModel::kSinglePlane);
+  EXPECT_GT(MeasureDistortion(mesh, {}, depths).within_triangle_mean, 0.05);
+  EXPECT_LT(MeasureDistortion(mesh, fit.weights, depths).within_triangle_max, 1e-4);
+  // Parallel neighbours (no centre) keep the reference depth.
+  RayMesh parallel = MakeGrid(80, 80, 40, mesh.frame);
+  for (size_t v = 0; v < parallel.vertices.size(); ++v) {
+    const Eigen::Vector2d p = parallel.positions[v];
+    parallel.vertices[v].stuv = Eigen::Vector4d(p.x() + 0.1, p.y(), p.x(), p.y());
+    parallel.vertices[v].covered = true;
+  }
+  for (const double c : CentreDepths(parallel, 0.25)) EXPECT_EQ(c, 0.25);
+}
+
 TEST(SamplingFitTest, ARaisedBlockNeedsMoreThanOnePlane) {
   const RayMesh mesh = CameraMesh(ObliqueCamera(), 20);
   const auto depths = GroundDepths(mesh, /*step_x=*/5.0, /*step_height=*/20.0);
@@ -194,6 +227,161 @@ TEST(SamplingFitTest, NoSceneDepthIsAnInputError) {
   // Scene behind the reference plane counts as no depth.
   const std::vector<std::optional<double>> behind(mesh.vertices.size(), -1.0);
   EXPECT_THROW(FitSamplingDepths(mesh, behind, 0.0, {}), InputError);
+}
+
+// ObliqueCamera turned 90 degrees about its optical axis: the ground's depth
+// varies along the image's x only, so a column of vertices has one weight.
+calib::Camera RolledCamera() {
+  calib::Camera camera = ObliqueCamera();
+  camera.world_from_cam.linear() =
+      camera.world_from_cam.linear() *
+      Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return camera;
+}
+
+// The camera mesh of CameraMesh (RolledCamera) as one copied source view, except
+// two vertical bands of blended vertices, vertex columns [0, 7] and [11, 13] of the
+// 16 x 12 cells of 20 px, whose triangles the tiler looks up by ray.
+RayMesh BandedMesh() {
+  const calib::Camera camera = RolledCamera();
+  RayMesh mesh = CameraMesh(camera, 20);
+  MeshFragmentInfo view;
+  view.name = "view";
+  view.view_index = 0;
+  view.camera = camera;
+  mesh.fragments = {view};
+  for (int j = 0; j <= mesh.cells_y; ++j) {
+    for (int i = 0; i <= mesh.cells_x; ++i) {
+      if (i <= 7 || (i >= 11 && i <= 13)) {
+        mesh.vertices[static_cast<size_t>(VertexIndex(mesh, i, j))].single_fragment = -1;
+      }
+    }
+  }
+  return mesh;
+}
+
+TEST(RegionalSamplingTest, WeightsAreKeptOnlyWhereTheyHelpAndKeepC0) {
+  const RayMesh mesh = BandedMesh();
+  const auto depths = GroundDepths(mesh);
+  // Fitted weights: the ground plane's (which remove the distortion) in the left
+  // band, random ones (which add distortion) in the right band.
+  SamplingWeights fitted = FitSamplingDepths(mesh, depths, 0.0, {}).weights;
+  std::mt19937 random(11);
+  std::uniform_real_distribution<double> weight(0.2, 5.0);
+  for (size_t v = 0; v < fitted.size(); ++v) {
+    if (mesh.positions[v].x() > 10.5 * 20) fitted[v] = weight(random);
+  }
+  const RegionalSampling result = ApplyWhereTheyHelp(mesh, fitted, depths, /*copy_path=*/true);
+
+  // Two regions: cells 0..7 and 10..13 of every row.
+  ASSERT_EQ(result.regions.size(), 2u);
+  const RegionSampling& left = result.regions[0];
+  const RegionSampling& right = result.regions[1];
+  EXPECT_EQ(left.triangles.size(), 2u * 8 * 12);
+  EXPECT_EQ(right.triangles.size(), 2u * 4 * 12);
+  EXPECT_TRUE(left.applied);
+  // The copy beside it has one weight along its border column, which the scaled
+  // ground weights meet: uniform on the ground up to rounding.
+  EXPECT_GT(left.within_triangle_mean_before, 0.01);
+  EXPECT_LT(left.within_triangle_mean_after, 1e-6);
+  EXPECT_LT(left.within_triangle_log_mean_after, left.within_triangle_log_mean_before);
+  EXPECT_FALSE(right.applied);
+  EXPECT_GT(right.within_triangle_log_mean_fitted, right.within_triangle_log_mean_before);
+  EXPECT_EQ(right.within_triangle_mean_after, right.within_triangle_mean_before);
+  EXPECT_EQ(result.applied_regions, 1);
+  ASSERT_EQ(result.weights.size(), mesh.vertices.size());
+
+  // Copied triangles and the region not applied: three equal weights, so their
+  // rays are the affine ones.
+  std::vector<bool> uniform(mesh.triangles.size(), false);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    uniform[t] = CopyFragment(mesh, static_cast<int>(t)) >= 0;
+  }
+  for (const int t : right.triangles) uniform[static_cast<size_t>(t)] = true;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (!uniform[t]) continue;
+    const auto& tri = mesh.triangles[t];
+    EXPECT_EQ(result.weights[static_cast<size_t>(tri[0])],
+              result.weights[static_cast<size_t>(tri[1])])
+        << t;
+    EXPECT_EQ(result.weights[static_cast<size_t>(tri[0])],
+              result.weights[static_cast<size_t>(tri[2])])
+        << t;
+    const Eigen::Vector2d q =
+        (mesh.positions[static_cast<size_t>(tri[0])] + mesh.positions[static_cast<size_t>(tri[1])] +
+         mesh.positions[static_cast<size_t>(tri[2])]) /
+        3;
+    const Eigen::Vector4d affine =
+        TriangleRayMap(mesh, static_cast<int>(t)) * Eigen::Vector3d(q.x(), q.y(), 1);
+    EXPECT_LE((SampledRay(mesh, result.weights, static_cast<int>(t), q) - affine).norm(), 1e-9)
+        << t;
+  }
+  // The applied region's own vertices (shared with no copy) keep the fitted weights
+  // up to one factor (ScaleToTheirBorders): the ratios inside its triangles.
+  std::optional<double> factor;
+  for (const int t : left.triangles) {
+    for (const int v : mesh.triangles[static_cast<size_t>(t)]) {
+      if (mesh.vertices[static_cast<size_t>(v)].single_fragment >= 0) continue;
+      const double k = result.weights[static_cast<size_t>(v)] / fitted[static_cast<size_t>(v)];
+      if (!factor) factor = k;
+      EXPECT_NEAR(k, *factor, 1e-12 * *factor);
+    }
+  }
+
+  // C0: every edge shared by two triangles gets the same rays from both.
+  std::map<std::pair<int, int>, std::vector<int>> edges;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    for (int i = 0; i < 3; ++i) {
+      const int a = tri[static_cast<size_t>(i)], b = tri[static_cast<size_t>((i + 1) % 3)];
+      edges[{std::min(a, b), std::max(a, b)}].push_back(static_cast<int>(t));
+    }
+  }
+  int shared = 0;
+  for (const auto& [edge, triangles] : edges) {
+    if (triangles.size() != 2) continue;
+    ++shared;
+    const Eigen::Vector2d p0 = mesh.positions[static_cast<size_t>(edge.first)];
+    const Eigen::Vector2d p1 = mesh.positions[static_cast<size_t>(edge.second)];
+    for (const double a : {0.1, 0.5, 0.77}) {
+      const Eigen::Vector2d q = (1 - a) * p0 + a * p1;
+      const Eigen::Vector4d r1 = SampledRay(mesh, result.weights, triangles[0], q);
+      const Eigen::Vector4d r2 = SampledRay(mesh, result.weights, triangles[1], q);
+      EXPECT_LE((r1 - r2).norm(), 1e-9 * (1 + r1.norm()))
+          << "edge " << edge.first << "-" << edge.second;
+    }
+  }
+  EXPECT_GT(shared, 500);
+
+  // Image-wide the distortion drops (the left band), and all-or-nothing weights
+  // (uniform over the copies only) would have raised it.
+  const DistortionStats before = MeasureDistortion(mesh, {}, depths);
+  const DistortionStats after = MeasureDistortion(mesh, result.weights, depths);
+  EXPECT_LT(after.within_triangle_mean, before.within_triangle_mean);
+  SamplingWeights everywhere = fitted;
+  UniformOverCopies(mesh, &everywhere);
+  EXPECT_GT(MeasureDistortion(mesh, everywhere, depths).within_triangle_mean,
+            before.within_triangle_mean);
+}
+
+TEST(RegionalSamplingTest, NoRegionHelpedMeansUniformWeights) {
+  const RayMesh mesh = BandedMesh();
+  const auto depths = GroundDepths(mesh);
+  SamplingWeights fitted(mesh.vertices.size());
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> weight(0.2, 5.0);
+  for (double& w : fitted) w = weight(random);
+  const RegionalSampling result = ApplyWhereTheyHelp(mesh, fitted, depths, /*copy_path=*/true);
+  EXPECT_EQ(result.applied_regions, 0);
+  EXPECT_TRUE(result.weights.empty());  // the uniform render, bit for bit
+  // Without the copy path every covered triangle is looked up: the triangles of
+  // the view alone (cells 8, 9, 14, 15 where all three vertices are the view's)
+  // and the blended ones (the rest), each split where they do not touch.
+  const std::vector<std::vector<int>> regions = RayLookupRegions(mesh, /*copy_path=*/false);
+  size_t triangles = 0;
+  for (const std::vector<int>& region : regions) triangles += region.size();
+  EXPECT_EQ(triangles, mesh.triangles.size());
+  EXPECT_EQ(regions.size(), 4u);  // blended: [0, 7] and [10, 13]; the view's: 8..9, 14..15
 }
 
 }  // namespace
