@@ -126,12 +126,15 @@ std::vector<std::optional<double>> VertexSceneDepths(const RayMesh& mesh,
 double ReferenceDepth(const RayMesh& mesh, const calib::Sequence& sequence);
 
 // Frame depth c_i where vertex i's ray passes closest to the rays of its grid
-// neighbours (left, right, up, down; the median over those that are not parallel
-// to it), reference_z where none qualifies or the vertex is uncovered. For the
-// rays of one pinhole this is the depth of its centre of projection exactly, so
-// that w_i = z_i - c_i is the homography of Figure 7(a) whichever view a fragment
-// shows (the views of a turntable sit at different depths of the frame); for a
-// cross-slit or pushbroom fragment it lies between or on its slits.
+// neighbours (left, right, up, down; those parallel to it left out; a vertex of
+// one fragment counts only neighbours of the same fragment and takes the median, a
+// blended vertex takes the nearest meeting, since its neighbours across the seam
+// come from other views and meet near the scene), reference_z where none
+// qualifies or the vertex is uncovered. For the rays of one pinhole this is the
+// depth of its centre of projection exactly, so that w_i = z_i - c_i is the
+// homography of Figure 7(a) whichever view a fragment shows (the views of a
+// turntable sit at different depths of the frame); for a cross-slit or pushbroom
+// fragment it lies between or on its slits.
 std::vector<double> CentreDepths(const RayMesh& mesh, double reference_z);
 
 // Fits sampling depths to `scene_depths` (VertexSceneDepths). Throws InputError
