@@ -73,7 +73,8 @@ void Write(const fs::path& file, const std::string& text) {
 }
 
 TEST(PovrayFlight, ColmapImportOfAPovrayFlightRendersAsAPanoramaOfTheGround) {
-  if (!HavePovray()) GTEST_SKIP() << "povray is not installed (scripts/install-deps.sh installs it)";
+  if (!HavePovray())
+    GTEST_SKIP() << "povray is not installed (scripts/install-deps.sh installs it)";
   const fs::path dir = TempDir("povray_flight");
   fs::create_directories(dir / "images");
   fs::create_directories(dir / "sparse");
@@ -102,8 +103,7 @@ TEST(PovrayFlight, ColmapImportOfAPovrayFlightRendersAsAPanoramaOfTheGround) {
     Write(pov, PovScene(centre, along, -across, optical));
     const std::string command = "povray +I'" + pov.string() + "' +O'" +
                                 (dir / "images" / name).string() + "' +W" +
-                                std::to_string(kImageWidth) + " +H" +
-                                std::to_string(kImageHeight) +
+                                std::to_string(kImageWidth) + " +H" + std::to_string(kImageHeight) +
                                 " -D -V -GA +FN8 File_Gamma=1.0 > /dev/null 2>&1";
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
 
@@ -123,8 +123,7 @@ TEST(PovrayFlight, ColmapImportOfAPovrayFlightRendersAsAPanoramaOfTheGround) {
         "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n1 PINHOLE " +
             std::to_string(kImageWidth) + " " + std::to_string(kImageHeight) + " " +
             std::to_string(kFocalPx) + " " + std::to_string(kFocalPx) + " " +
-            std::to_string(kImageWidth / 2.0) + " " + std::to_string(kImageHeight / 2.0) +
-            "\n");
+            std::to_string(kImageWidth / 2.0) + " " + std::to_string(kImageHeight / 2.0) + "\n");
   Write(dir / "sparse" / "images.txt", images_txt);
   // The model's sparse points: ground points under the flight, a few centimetres
   // off as triangulated points are.
@@ -132,9 +131,9 @@ TEST(PovrayFlight, ColmapImportOfAPovrayFlightRendersAsAPanoramaOfTheGround) {
   for (int i = 0; i < 400; ++i) {
     const double a = std::fmod(i * 7.31, 64) - 10, b = std::fmod(i * 3.77, 40) - 20;
     const double noise = 0.02 * std::sin(i * 1.7);
-    const Eigen::Vector3d p = world_from_scene * (Eigen::Vector3d(5, -2, kGroundZ + noise) +
-                                                  a * along + b * across) +
-                              world_offset;
+    const Eigen::Vector3d p =
+        world_from_scene * (Eigen::Vector3d(5, -2, kGroundZ + noise) + a * along + b * across) +
+        world_offset;
     char line[256];
     std::snprintf(line, sizeof(line), "%d %.17g %.17g %.17g 128 128 128 0.5 1 0\n", i + 1, p.x(),
                   p.y(), p.z());

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "calib/camera.h"
 #include "depth/accuracy.h"
 #include "io/image_io.h"
 #include "tests/depth/test_util.h"
@@ -70,6 +71,38 @@ TEST(EstimateDepth, CityFlightMatchesRayTracedDepth) {
   EXPECT_GE(a.coverage, 0.65);
   EXPECT_LE(a.median_relative_error, 0.006);
   EXPECT_LE(a.p90_relative_error, 0.135);
+}
+
+// A sequence with sparse scene points (as a COLMAP import has) takes each view's
+// range from the points it sees, not from the coarse sweep.
+TEST(EstimateDepth, SparsePointsGiveTheRange) {
+  testing::TempDir dir;
+  calib::Sequence sequence = testing::SynthesizeCityFlight(dir.path(), 160, 120, 4, 20);
+  std::vector<cv::Mat> truth;
+  for (calib::View& view : sequence.views) {
+    truth.push_back(io::ReadImage(*view.depth, io::PixelType::kFloat));
+    // Every 8th pixel's surface point: the structure-from-motion points.
+    for (int y = 4; y < truth.back().rows; y += 8) {
+      for (int x = 4; x < truth.back().cols; x += 8) {
+        const float z = truth.back().at<float>(y, x);
+        if (!(z > 0)) continue;
+        const glc::Ray ray = calib::PixelToRay(view.camera, Eigen::Vector2d(x, y));
+        sequence.sparse_points.push_back(
+            ray.origin + ray.direction * (z / ray.direction.dot(calib::OpticalAxis(view.camera))));
+      }
+    }
+    view.depth.reset();  // withheld
+  }
+  DepthOptions options;
+  options.quiet = true;
+  const DepthEstimate estimate = EstimateDepth(sequence, options);
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const ViewDepth& view = estimate.views[i];
+    EXPECT_EQ(view.range_source, "sparse points") << i;
+    const cv::Mat surface = truth[i] > 0;
+    const cv::Mat inside = surface & (truth[i] >= view.range.near) & (truth[i] <= view.range.far);
+    EXPECT_GE(cv::countNonZero(inside), 0.98 * cv::countNonZero(surface)) << i;
+  }
 }
 
 }  // namespace
