@@ -70,6 +70,8 @@ BlockPtr ImageCache::Load(int key) const {
       }
     }
     block->bytes = pixels * 3;
+    block->pyramid =
+        std::make_unique<render::MipPyramid>(block->rgb.data(), block->width, block->height);
   }
   return block;
 }

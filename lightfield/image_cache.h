@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 
 #include "calib/sequence.h"
+#include "render/mip_pyramid.h"
 #include "render/source_image.h"
 #include "scene/radiance.h"
 
@@ -28,7 +29,10 @@ struct Block {
   std::vector<uint8_t> rgb;
   std::vector<float> depth;
   float depth_min = 0, depth_max = 0;  // over valid (> 0, finite) depths; 0,0 if none
-  size_t bytes = 0;
+  size_t bytes = 0;  // of rgb or depth (mip levels, when built, add at most a third of rgb's)
+  // Colour: the mip levels over `rgb`, built by the first sample that needs a
+  // level >= 1 (LightFieldOptions::minification), shared by every thread.
+  std::unique_ptr<render::MipPyramid> pyramid;
 };
 using BlockPtr = std::shared_ptr<const Block>;
 

@@ -220,6 +220,8 @@ std::optional<render::PinnedViewImage> LightField::PinViewImage(size_t view_inde
   image.width = block->width;
   image.height = block->height;
   image.kernel = impl_->options.interpolation;
+  if (impl_->options.minification == scene::Minification::kMip)
+    image.pyramid = block->pyramid.get();
   image.hold = block;
   return image;
 }

@@ -67,7 +67,9 @@
 // blocks of the views it blends and, with depth maps, the depth blocks of the
 // views it intersects or checks at infinity (step 4), at most k + 16 per ray of
 // a coherent batch, which shares most of them; a decode's staging
-// Mat is freed as soon as it is copied). Untiled JPEG/PNG sources cannot be read
+// Mat is freed as soon as it is copied). With minification, a colour block's mip
+// levels (at most a third of its bytes) are built once, when a sample first needs
+// them, and are not counted in the budget. Untiled JPEG/PNG sources cannot be read
 // partially without decoding from the top, so a tile cache would thrash; whole
 // blocks are resampled in a tight loop (no per-sample TextureSystem lookups).
 // Rays of one batch that are coherent (the tiler sends tiles) touch the same few
@@ -112,6 +114,12 @@ struct LightFieldOptions {
   // How each view's image is read at a projected position (render::SampleRgb8), for
   // Sample, SampleSpans, SampleView and the pinned images of the copy path alike.
   scene::Interpolation interpolation = scene::Interpolation::kBilinear;
+  // Where a sample's footprint in a view spans more than one of its pixels, kMip
+  // reads the view's mip levels (render/mip_pyramid.h): the pinned images of the
+  // copy path, and SampleSpans over a triangle whose views its vertices agree on
+  // (plane proxy; docs/lightfield.md, "Minification"). Sample, SampleView and the
+  // other spans read level 0 whatever this says (they know no footprint).
+  scene::Minification minification = scene::Minification::kMip;
 };
 
 struct LightFieldStats {

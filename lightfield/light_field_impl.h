@@ -120,6 +120,10 @@ struct LightField::Impl {
     std::array<Affine2, kMaxTriangleViews> weight{};                   // interpolated weights
     std::array<std::array<Quadratic2, 3>, kMaxTriangleViews> pixel{};  // U, V, W per view
     std::array<const Block*, kMaxTriangleViews> images{};
+    // Per view: its pixels per output pixel over the triangle (the larger
+    // singular value of the affine map through the vertices' projections; 0 if
+    // a vertex is behind the view), the footprint minification reads levels by.
+    std::array<double, kMaxTriangleViews> footprint{};
   };
   TrianglePlan PlanTriangle(const render::RaySpan& span, Pinned& pinned) const;
   // Select's views (ascending) and weights at a vertex ray, remembered within

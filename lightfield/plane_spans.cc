@@ -18,6 +18,7 @@
 
 #include "glc/plane.h"
 #include "lightfield/light_field_impl.h"
+#include "render/mip_pyramid.h"
 #include "render/source_image.h"
 
 namespace rayspace::lightfield {
@@ -130,6 +131,31 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
       plan.pixel[j][2][k] = h[2][k];
     }
   }
+  // Each view's footprint: the affine map through the three vertices' projections
+  // (the rational map's secant, exact for an affine camera-to-plane map).
+  Eigen::Matrix2d edges;  // output offsets of vertices 1 and 2 from vertex 0 (columns)
+  edges << span.corners.col(1) - span.corners.col(0), span.corners.col(2) - span.corners.col(0);
+  const Eigen::Matrix2d inverse_edges = edges.inverse();
+  auto at = [](const Quadratic2& f, const Eigen::Vector2d& d) {
+    return f[0] + f[1] * d.x() + f[2] * d.y() + f[3] * d.x() * d.x() + f[4] * d.x() * d.y() +
+           f[5] * d.y() * d.y();
+  };
+  for (size_t j = 0; j < plan.count; ++j) {
+    std::array<Eigen::Vector2d, 3> projected;
+    bool in_front = true;
+    for (int corner = 0; corner < 3; ++corner) {
+      const Eigen::Vector2d d =
+          corner == 0 ? Eigen::Vector2d::Zero() : Eigen::Vector2d(edges.col(corner - 1));
+      const double w = at(plan.pixel[j][2], d);
+      const double s = at(plan.e, d);
+      in_front = in_front && w * s > 0;
+      projected[corner] = Eigen::Vector2d(at(plan.pixel[j][0], d), at(plan.pixel[j][1], d)) / w;
+    }
+    if (!in_front) continue;
+    Eigen::Matrix2d moved;
+    moved << projected[1] - projected[0], projected[2] - projected[0];
+    plan.footprint[j] = render::LargerSingularValue(moved * inverse_edges);
+  }
   plan.usable = true;
   return plan;
 }
@@ -161,6 +187,8 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
     double x_max, y_max;
     const uint8_t* rgb;
     int width, height;
+    bool mip;  // footprint over one pixel: `blend` of the view's mip levels
+    render::MipBlend blend;
   };
   std::array<ViewMap, kMaxTriangleViews> maps;
   const size_t m_count = plan.count;
@@ -174,7 +202,14 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
                g.height - 0.5,
                plan.images[j]->rgb.data(),
                plan.images[j]->width,
-               plan.images[j]->height};
+               plan.images[j]->height,
+               false,
+               {}};
+    const double level = render::MipLevelFor(plan.footprint[j] * span.step);
+    if (options.minification == scene::Minification::kMip && level > 0) {
+      maps[j].mip = true;
+      maps[j].blend = render::BlendFor(*plan.images[j]->pyramid, level);
+    }
   }
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
@@ -194,8 +229,13 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
       seen = w * s > 0 && px >= -0.5 && py >= -0.5 && px <= m.x_max && py <= m.y_max;
       if (!seen) break;
       const double weight = m.weight.At(xi);
-      render::AddSampleRgb8(options.interpolation, m.rgb, m.width, m.height, px, py,
-                            static_cast<float>(weight), rgb);
+      if (m.mip) {
+        render::AddSampleMip(options.interpolation, m.blend, px, py, static_cast<float>(weight),
+                             rgb);
+      } else {
+        render::AddSampleRgb8(options.interpolation, m.rgb, m.width, m.height, px, py,
+                              static_cast<float>(weight), rgb);
+      }
       depth += weight * t;
     }
     scene::RaySample& sample = out[i];

@@ -45,6 +45,10 @@ const PinnedViewImage* PinnedFragments::Get(const mosaic::RayMesh& mesh, const V
   return pinned->has_value() ? &**pinned : nullptr;
 }
 
+double CopyMipLevel(const Eigen::Matrix<double, 2, 3>& source, double spacing) {
+  return MipLevelFor(LargerSingularValue(source.leftCols<2>()) * spacing);
+}
+
 #if !defined(__SSE2__)
 namespace {
 
@@ -346,13 +350,34 @@ void CopyRowSeparable(const PinnedViewImage& image, double a, double c, double b
   }
 }
 
+// CopyRow through the pyramid at `level` > 0: CopySample's rule per pixel, the
+// blend of levels chosen once.
+void CopyRowMip(const PinnedViewImage& image, double a, double c, double bx, double by, int x_begin,
+                int x_end, double level, const cv::Vec4f& outside, cv::Vec4f* out) {
+  const MipBlend blend = BlendFor(*image.pyramid, level);
+  const double x_max = image.width - 0.5, y_max = image.height - 0.5;
+  for (int x = x_begin; x < x_end; ++x, ++out) {
+    const double sx = a * x + bx, sy = c * x + by;
+    if (!(sx >= -0.5 && sy >= -0.5 && sx <= x_max && sy <= y_max)) {
+      *out = outside;
+      continue;
+    }
+    const Eigen::Vector3f value = SampleMip(image.kernel, blend, sx, sy);
+    *out = cv::Vec4f(value.x(), value.y(), value.z(), 1.0f);
+  }
+}
+
 }  // namespace
 
 void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
-             int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out) {
+             int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out, double level) {
   // The source pixel is affine in x along the row: sx = a x + bx, sy = c x + by.
   const double a = source(0, 0), c = source(1, 0);
   const double bx = source(0, 1) * y + source(0, 2), by = source(1, 1) * y + source(1, 2);
+  if (level > 0 && image.pyramid != nullptr) {
+    CopyRowMip(image, a, c, bx, by, x_begin, x_end, level, outside, out);
+    return;
+  }
   const double x_max = image.width - 0.5, y_max = image.height - 0.5;
   const uint8_t* rgb = image.rgb;
   // CopySample's rule and the image's kernel per pixel.

@@ -14,6 +14,7 @@
 #include <opencv2/core.hpp>
 
 #include "mosaic/ray_mesh.h"
+#include "render/mip_pyramid.h"
 #include "render/source_image.h"
 #include "scene/radiance.h"
 
@@ -36,14 +37,26 @@ class PinnedFragments {
   std::vector<std::pair<int, std::optional<PinnedViewImage>>> images_;
 };
 
+// The copy path's mip level for placement `source` (source pixel = source * (x,
+// y, 1)) and samples `spacing` output pixels apart (1 / supersampling):
+// MipLevelFor(the larger singular value of source's 2x2 part times spacing).
+double CopyMipLevel(const Eigen::Matrix<double, 2, 3>& source, double spacing);
+
 // A copied sample at the view's pixel (x, y): SampleRgb8 (the image's kernel) with alpha 1 inside
-// [-0.5, size - 0.5], alpha 0 outside (ViewSampler::SampleView's rule); depth 0.
-inline scene::RaySample CopySample(const PinnedViewImage& image, double x, double y) {
+// [-0.5, size - 0.5], alpha 0 outside (ViewSampler::SampleView's rule); depth 0. With
+// `mip` (BlendFor of the image's pyramid at the samples' level > 0), SampleMip
+// instead of SampleRgb8.
+inline scene::RaySample CopySample(const PinnedViewImage& image, double x, double y,
+                                   const MipBlend* mip = nullptr) {
   if (!(x >= -0.5 && y >= -0.5 && x <= image.width - 0.5 && y <= image.height - 0.5)) {
     return scene::RaySample{};
   }
   scene::RaySample value;
-  value.rgb = SampleRgb8(image.kernel, image.rgb, image.width, image.height, x, y);
+  if (mip != nullptr) {
+    value.rgb = SampleMip(image.kernel, *mip, x, y);
+  } else {
+    value.rgb = SampleRgb8(image.kernel, image.rgb, image.width, image.height, x, y);
+  }
   value.alpha = 1;
   value.depth = 0;
   return value;
@@ -59,8 +72,10 @@ inline scene::RaySample CopySample(const PinnedViewImage& image, double x, doubl
 // once, in the same order, with SSE2, or two pixels at once where the CPU has
 // AVX2 (chosen at run time; no FMA, so the same roundings); bicubic and
 // Lanczos-3: SampleRgb8 per pixel). A pixel's value depends on `source`, y and
-// its x alone, not on x_begin.
+// its x alone, not on x_begin. With the image's pyramid and level > 0 (CopyMipLevel),
+// SampleMip at that level per pixel (the blend chosen once per call); level <= 0
+// or no pyramid: the code above, the same bits.
 void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
-             int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out);
+             int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out, double level = 0);
 
 }  // namespace rayspace::render

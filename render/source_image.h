@@ -294,6 +294,8 @@ inline void AddSampleRgb8(scene::Interpolation kernel, const uint8_t* rgb, int w
   for (int c = 0; c < 3; ++c) acc[c] += weight * value[c];
 }
 
+class MipPyramid;  // render/mip_pyramid.h
+
 // One view's decoded 8-bit RGB image, held in memory (pinned in the
 // sampler's memory) while this object lives. Read with SampleRgb8(kernel, ...).
 struct PinnedViewImage {
@@ -302,6 +304,10 @@ struct PinnedViewImage {
   int width = 0, height = 0;
   // The kernel the sampler's own lookups (SampleView) use on this image.
   scene::Interpolation kernel = scene::Interpolation::kBilinear;
+  // Minification: the image's mip levels (held by `hold`; level 0 is `rgb`), read
+  // where a sample's footprint exceeds one pixel; null: the kernel on `rgb` alone
+  // whatever the footprint (scene::Minification::kNone).
+  const MipPyramid* pyramid = nullptr;
 };
 
 class ViewSampler {

@@ -30,14 +30,16 @@ struct TriangleJob {
   Eigen::RowVector3d denominator = Eigen::RowVector3d(0, 0, 1);
   Matrix23 source;    // kCopy: source-view pixel = source * (x, y, 1)
   int fragment = -1;  // kCopy
+  double level = 0;   // kCopy: the mip level of its samples (CopyMipLevel)
   Matrix23 corners;   // kRay: the triangle's vertices (output pixels, columns)
 };
 
 // Jobs for triangles [first, last) (a strip's cell rows: memory stays bounded
 // by the strip, not the mesh).
+// `spacing`: output pixels between samples (1 / supersampling).
 std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allow_copy,
-                                          const std::vector<double>& weights, size_t first,
-                                          size_t last) {
+                                          const std::vector<double>& weights, double spacing,
+                                          size_t first, size_t last) {
   // FromTwoPlane is affine in (s,t,u,v): world = A stuv + b, per mesh frame
   // (several for a mosaic over several frames; each triangle uses its own).
   const size_t frame_count = std::max<size_t>(1, mesh.frames.size());
@@ -66,6 +68,7 @@ std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allo
       job.kind = TriangleJob::kCopy;
       job.fragment = copy;
       job.source = mesh.fragments[copy].output_from_fragment.inverse().matrix().topRows<2>();
+      job.level = CopyMipLevel(job.source, spacing);
       return;
     }
     // FromTwoPlane is affine in (s,t,u,v), and (s,t,u,v) is affine in the pixel
@@ -310,7 +313,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
             continue;
           }
           CopyRow(*images.Get(mesh, *sampler, job.fragment), job.source, y, x0 + begin, x0 + end,
-                  copy_outside, out + begin);
+                  copy_outside, out + begin, job.level);
           if (out_coverage != nullptr) {
             for (int k = begin; k < end; ++k) out_coverage[k] = cv::Vec2f(1.0f, out[k][3]);
           }
@@ -389,7 +392,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         if (image != nullptr && n == 1) {
           // One affine warp of the pinned image, straight into the output row.
           cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin) + x0;
-          CopyRow(*image, job.source, y, x0 + begin, x0 + end, copy_outside, out + begin);
+          CopyRow(*image, job.source, y, x0 + begin, x0 + end, copy_outside, out + begin,
+                  job.level);
           std::fill(kind.begin() + sample_at(begin), kind.begin() + sample_at(end - 1) + 1,
                     kDirectCopy);
           view_samples += end - begin;
@@ -409,12 +413,17 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
           }
           current_group = it->second;
         }
+        std::optional<MipBlend> mip;  // the pinned image's mip levels at the run's footprint
+        if (image != nullptr && image->pyramid != nullptr && job.level > 0) {
+          mip = BlendFor(*image->pyramid, job.level);
+        }
         Eigen::Vector2d source_value = job.source * Eigen::Vector3d(x_at(begin), y, 1.0);
         for (int k = begin; k < end; ++k) {
           if (k > begin) source_value += step * job.source.col(0);
           const size_t sample = sample_at(k);
           if (image != nullptr) {
-            values[sample] = CopySample(*image, source_value.x(), source_value.y());
+            values[sample] =
+                CopySample(*image, source_value.x(), source_value.y(), mip ? &*mip : nullptr);
             kind[sample] = 1;
             ++view_samples;
           } else if (copy_via_sampler) {
@@ -581,7 +590,8 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
   // A source that takes whole ray runs gets them (the same samples, faster).
   const auto* span_source = dynamic_cast<const RaySpanSource*>(&source);
   const std::vector<TriangleJob> jobs =
-      PrepareTriangles(mesh, options.use_copy_path, options.sampling_weights, first, last);
+      PrepareTriangles(mesh, options.use_copy_path, options.sampling_weights,
+                       1.0 / options.supersampling, first, last);
   RenderResult result;
   const int rows = row_end - row_begin;
   // Every pixel is written by exactly one tile: no zero fill.

@@ -26,8 +26,12 @@
 // pinned through ViewSampler::PinViewImage (render/copy_path.h; with
 // supersampling 1 a run of one copy triangle is one affine warp written straight
 // to the output), else through one ViewSampler::SampleView call per view the
-// tile copies from. Every pixel is a pure function of the mesh and the sources,
-// so the output does not depend on the thread count or on strip boundaries.
+// tile copies from. Where a copy triangle's samples span more than one source
+// pixel (footprint: the larger singular value of its placement's inverse over the
+// supersampling) and the pinned image carries mip levels, they read those
+// (render/mip_pyramid.h); else the image itself. Every pixel is a pure function
+// of the mesh and the sources, so the output does not depend on the thread count
+// or on strip boundaries.
 #pragma once
 
 #include <cstdint>

@@ -38,4 +38,27 @@ constexpr std::optional<Interpolation> ParseInterpolation(std::string_view name)
 // What a message expects.
 inline constexpr std::string_view kInterpolationNames = "bilinear, bicubic or lanczos3";
 
+// Minification: how a source image is read where an output sample's footprint
+// in it spans more than one source pixel (render/mip_pyramid.h).
+enum class Minification {
+  kNone,  // the kernel on the full-resolution image alone (aliases when zoomed out)
+  kMip,   // the kernel on the image's 2x box-filtered levels, trilinear between two
+};
+
+// "none", "mip".
+constexpr std::string_view ToString(Minification minification) {
+  return minification == Minification::kMip ? "mip" : "none";
+}
+
+// The minification ToString names; none for any other name.
+constexpr std::optional<Minification> ParseMinification(std::string_view name) {
+  for (Minification minification : {Minification::kNone, Minification::kMip}) {
+    if (ToString(minification) == name) return minification;
+  }
+  return std::nullopt;
+}
+
+// What a message expects.
+inline constexpr std::string_view kMinificationNames = "mip or none";
+
 }  // namespace rayspace::scene
