@@ -15,6 +15,7 @@ ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& 
   lightfield::LightFieldOptions& options = result.options;
   options.views = layout->radiance.views;
   options.interpolation = layout->radiance.interpolation;
+  options.minification = layout->radiance.minification;
   options.cache_bytes = cache_bytes;
   const auto with_depth = std::count_if(sequence.views.begin(), sequence.views.end(),
                                         [](const calib::View& v) { return v.depth.has_value(); });

@@ -176,8 +176,12 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     if (job.interpolation) {
       throw InputError("--interpolation: reads the sequence's source images; " + what);
     }
+    if (job.minification) {
+      throw InputError("--minification: reads the sequence's source images; " + what);
+    }
   }
   if (job.interpolation) layout.radiance.interpolation = *job.interpolation;
+  if (job.minification) layout.radiance.minification = *job.minification;
   std::optional<int> supersampling = job.supersampling;
   if (job.quality) {
     // The layout's speed/accuracy settings from a measured trade table.
@@ -227,6 +231,9 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     // that the settings of existing parts are unchanged).
     if (layout.radiance.interpolation != scene::Interpolation::kBilinear) {
       settings["interpolation"] = std::string(ToString(layout.radiance.interpolation));
+    }
+    if (layout.radiance.minification != scene::Minification::kMip) {
+      settings["minification"] = std::string(ToString(layout.radiance.minification));
     }
     std::vector<std::filesystem::path> inputs = {job.layout};
     if (!model) inputs.push_back(layout.sequence);
@@ -503,6 +510,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     if (!radiance->warnings.empty()) result.summary["warnings"] = radiance->warnings;
     result.summary["views_per_ray"] = radiance->options.views;
     result.summary["interpolation"] = std::string(ToString(radiance->options.interpolation));
+    result.summary["minification"] = std::string(ToString(radiance->options.minification));
   }
   result.summary["supersampling"] = options.supersampling;
   result.summary["timings"] = timings;

@@ -34,6 +34,8 @@ struct RenderJob {
   // --interpolation: overrides the layout's radiance.interpolation (a sequence's
   // light field and copy path; InputError for a layout that ray traces a model).
   std::optional<scene::Interpolation> interpolation;
+  // --minification: overrides the layout's radiance.minification (the same rule).
+  std::optional<scene::Minification> minification;
   std::optional<io::PixelType> pixel_type;  // output and ground truth; none: by extension
   bool fail_on_violations = false;          // Table 2 violations -> InputError
   // --quality fast|best|auto: cell size, supersampling, views per ray and proxy

@@ -43,6 +43,11 @@ void Add(CLI::App& app) {
                  "Source-image kernel: bilinear, bicubic or lanczos3 (default: the layout's "
                  "radiance.interpolation, else bilinear)")
       ->check(CLI::IsMember({"bilinear", "bicubic", "lanczos3"}));
+  auto* minification = Keep(std::string());
+  app.add_option("--minification", *minification,
+                 "Where an output pixel spans several source pixels: mip (the source images' "
+                 "mip levels) or none (default: the layout's radiance.minification, else mip)")
+      ->check(CLI::IsMember({"mip", "none"}));
   auto* pixel_type = Keep(std::string());
   app.add_option("--pixel-type", *pixel_type,
                  "Output pixel type: uint8, uint16, half, float (default: PNG uint8, TIFF "
@@ -73,7 +78,7 @@ void Add(CLI::App& app) {
   const CommonOptions* common = &AddCommonOptions(app);
   app.callback([job, layout_map, ground_truth, export_rays, samples, samples_option, common,
                 pixel_type, report, quality, trade, target_db, target_option, part, layout_map_by,
-                layout_overlay, interpolation] {
+                layout_overlay, interpolation, minification] {
     job->pixel_type = Library().pixel_type_from_name(*pixel_type);
     if (!report->empty()) job->report = *report;
     if (*quality == "fast") job->quality = apps::Quality::kFast;
@@ -88,6 +93,7 @@ void Add(CLI::App& app) {
     if (!export_rays->empty()) job->export_rays = *export_rays;
     if (samples_option->count() > 0) job->supersampling = *samples;
     if (!interpolation->empty()) job->interpolation = scene::ParseInterpolation(*interpolation);
+    if (!minification->empty()) job->minification = scene::ParseMinification(*minification);
     if (!part->empty()) job->part = Library().parse_part(*part, "--part");
     job->quiet = common->quiet;
     const apps::RenderJobResult result = Library().run_render_job(*job);

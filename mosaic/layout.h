@@ -19,6 +19,7 @@
 //                                                   // optional, not with "frame"
 //     "radiance": {"proxy": "auto"|"depth_maps"|"plane", "views": 2,
 //                  "interpolation": "bilinear"|"bicubic"|"lanczos3",  // optional
+//                  "minification": "mip"|"none",  // optional, default mip
 //                  "plane": {"point": [x,y,z], "normal": [x,y,z]} | "auto"},  // or "plane_z": z
 //     // without "sequence": "radiance": {"model": "scene.obj"} | {"builtin": "teapot",
 //     //                                                          "seed": 1}
@@ -137,6 +138,9 @@ struct RadianceSpec {
   int views = 2;  // k: views blended per ray
   // How source images are read between their pixels ("interpolation").
   scene::Interpolation interpolation = scene::Interpolation::kBilinear;
+  // How they are read where an output sample spans more than one of their pixels
+  // ("minification").
+  scene::Minification minification = scene::Minification::kMip;
   // A 3D model that is ray traced instead of a sequence's light field.
   struct Model {
     std::filesystem::path obj;  // a Wavefront OBJ (+ MTL), absolute after LoadLayout; or

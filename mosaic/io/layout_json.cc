@@ -238,7 +238,8 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
       throw InputError(top + "sequence: a layout renders a sequence or the 3D model of " +
                        std::string(model ? "radiance.model" : "radiance.builtin") + ", not both");
     }
-    for (const char* key : {"proxy", "views", "plane", "plane_z", "interpolation"}) {
+    for (const char* key :
+         {"proxy", "views", "plane", "plane_z", "interpolation", "minification"}) {
       if (radiance->contains(key)) {
         throw InputError(w + "." + key +
                          ": for a sequence's light field; a 3D model is ray traced");
@@ -333,9 +334,10 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
   }
   if (radiance) {
     const std::string w = top + "radiance";
-    RequireKnownKeys(
-        *radiance,
-        {"proxy", "plane", "plane_z", "views", "interpolation", "model", "builtin", "seed"}, w);
+    RequireKnownKeys(*radiance,
+                     {"proxy", "plane", "plane_z", "views", "interpolation", "minification",
+                      "model", "builtin", "seed"},
+                     w);
     if (const json* proxy = io::OptionalField(*radiance, "proxy", w)) {
       const std::string name = io::RequireString(*proxy, w + ".proxy");
       if (name == "auto") {
@@ -378,6 +380,15 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
                          std::string(scene::kInterpolationNames) + ")");
       }
       layout.radiance.interpolation = *parsed;
+    }
+    if (const json* minification = io::OptionalField(*radiance, "minification", w)) {
+      const std::string name = io::RequireString(*minification, w + ".minification");
+      const std::optional<scene::Minification> parsed = scene::ParseMinification(name);
+      if (!parsed) {
+        throw InputError(w + ".minification: unknown minification \"" + name + "\" (expected " +
+                         std::string(scene::kMinificationNames) + ")");
+      }
+      layout.radiance.minification = *parsed;
     }
   }
   if (const json* uncovered = io::OptionalField(value, "uncovered", top)) {
@@ -456,6 +467,9 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
     // unchanged.
     if (layout.radiance.interpolation != scene::Interpolation::kBilinear) {
       out["radiance"]["interpolation"] = std::string(ToString(layout.radiance.interpolation));
+    }
+    if (layout.radiance.minification != scene::Minification::kMip) {
+      out["radiance"]["minification"] = std::string(ToString(layout.radiance.minification));
     }
   }
   if (const auto& plane = layout.radiance.plane) {

@@ -97,5 +97,42 @@ TEST(Interpolation, TheRenderOptionOverridesTheLayout) {
   fs::remove_all(dir);
 }
 
+// radiance.minification and --minification: a view zoomed out 2.5x is copied
+// through its mip levels by default and without them with "none"; the option
+// is the layout field.
+TEST(Interpolation, TheMinificationOptionOverridesTheLayout) {
+  const fs::path dir = TempDir("minification_option");
+  WriteFlight(dir, ZUp(), {-8, 0, 8});
+  const char* const zoomed_out = R"({"source": {"view": "0001"},
+    "placement": {"translate": [20, 10], "scale": 0.4}})";
+  auto render = [&](const fs::path& layout, std::optional<scene::Minification> minification,
+                    const std::string& name) {
+    RenderJob job;
+    job.layout = layout;
+    job.output = dir / name;
+    job.minification = minification;
+    job.quiet = true;
+    const RenderJobResult result = RunRenderJob(job);
+    EXPECT_GT(result.panorama.copy_pixels, 500) << name;
+    return std::pair{result.summary.at("minification").get<std::string>(),
+                     io::ReadImage(dir / name, io::PixelType::kUint8)};
+  };
+  const fs::path mip = WriteLayout(dir, "a.json", R"({"proxy": "plane"})", zoomed_out);
+  const fs::path none =
+      WriteLayout(dir, "b.json", R"({"proxy": "plane", "minification": "none"})", zoomed_out);
+  const auto [name_a, a] = render(mip, std::nullopt, "a.png");
+  const auto [name_b, b] = render(none, std::nullopt, "b.png");
+  const auto [name_c, c] = render(mip, scene::Minification::kNone, "c.png");
+  const auto [name_d, d] = render(none, scene::Minification::kMip, "d.png");
+  EXPECT_EQ(name_a, "mip");
+  EXPECT_EQ(name_b, "none");
+  EXPECT_EQ(name_c, "none");
+  EXPECT_EQ(name_d, "mip");
+  EXPECT_GT(cv::norm(a, b, cv::NORM_INF), 0);  // the levels are read
+  EXPECT_EQ(cv::norm(b, c, cv::NORM_INF), 0);  // the option is the layout field
+  EXPECT_EQ(cv::norm(a, d, cv::NORM_INF), 0);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace rayspace::apps

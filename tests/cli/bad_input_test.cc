@@ -153,6 +153,10 @@ std::vector<Case> Cases() {
        "render in/teapot.json --interpolation nearest -o out/plot.png"},
       {"render: interpolation for a 3D model",
        "render in/teapot.json --interpolation bicubic -o out/plot.png"},
+      {"render: unknown minification",
+       "render in/teapot.json --minification trilinear -o out/plot.png"},
+      {"render: minification for a 3D model",
+       "render in/teapot.json --minification none -o out/plot.png"},
       // Checkerboard options OpenCV would throw on.
       {"subpixel window larger than the image", board + "--subpixel-window 100000 -o out/cam.yml"},
       {"board larger than any image", board + "--board 5000x5000 -o out/cam.yml"},

@@ -137,6 +137,24 @@ TEST(Layout, ParsesEveryFieldAndRoundTrips) {
   EXPECT_EQ(LayoutToJson(a, dir), LayoutToJson(b, dir));
 }
 
+// `plain` (LayoutText) with radiance.`field` = `bad` (JSON): an InputError of one
+// line naming the file and the field.
+void ExpectBadRadianceField(const fs::path& dir, const std::string& plain, const std::string& field,
+                            const std::string& bad) {
+  std::string text = plain;
+  text.replace(text.find(R"("mesh")"), 0, R"("radiance": {")" + field + R"(": )" + bad + "}, ");
+  WriteText(dir / "bad_layout.json", text);
+  try {
+    LoadLayout(dir / "bad_layout.json");
+    ADD_FAILURE() << "no error for " << field << " = " << bad;
+  } catch (const InputError& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("bad_layout.json"), std::string::npos) << message;
+    EXPECT_NE(message.find("radiance." + field), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+}
+
 // radiance.interpolation: each kernel by name, written back only when not the
 // default (bilinear), so layouts without the field read and write unchanged.
 TEST(Layout, InterpolationParsesAndRoundTrips) {
@@ -164,19 +182,7 @@ TEST(Layout, InterpolationParsesAndRoundTrips) {
   }
   // A bad kernel: one line naming the file and the field.
   for (const char* bad : {R"("nearest")", "3", R"("")"}) {
-    std::string text = plain;
-    text.replace(text.find(R"("mesh")"), 0,
-                 std::string(R"("radiance": {"interpolation": )") + bad + "}, ");
-    WriteText(dir / "bad_layout.json", text);
-    try {
-      LoadLayout(dir / "bad_layout.json");
-      ADD_FAILURE() << "no error for " << bad;
-    } catch (const InputError& error) {
-      const std::string message = error.what();
-      EXPECT_NE(message.find("bad_layout.json"), std::string::npos) << message;
-      EXPECT_NE(message.find("radiance.interpolation"), std::string::npos) << message;
-      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
-    }
+    ExpectBadRadianceField(dir, plain, "interpolation", bad);
   }
   ExpectBad(R"({"version": 1, "output": {"width": 64, "height": 48},
               "radiance": {"builtin": "teapot", "interpolation": "bicubic"}, "fragments": []})",
@@ -219,6 +225,37 @@ TEST(Layout, SamplingPlanesParseAndRoundTrip) {
     }
   }
   fs::remove_all(dir);
+}
+
+// radiance.minification: "mip" (the default, not written back) or "none"; a bad
+// value is one line naming the file and the field.
+TEST(Layout, MinificationParsesAndRoundTrips) {
+  const fs::path dir = TempDir("minification");
+  const std::string plain = LayoutText(R"({"source": {"view": "0000"}})");
+  WriteText(dir / "plain.json", plain);
+  const Layout a = LoadLayout(dir / "plain.json");
+  EXPECT_EQ(a.radiance.minification, scene::Minification::kMip);
+  EXPECT_FALSE(LayoutToJson(a, dir).at("radiance").contains("minification"));
+  for (const auto& [name, minification] : {std::pair{"mip", scene::Minification::kMip},
+                                           std::pair{"none", scene::Minification::kNone}}) {
+    std::string text = plain;
+    text.replace(text.find(R"("mesh")"), 0,
+                 std::string(R"("radiance": {"minification": ")") + name + R"("}, )");
+    WriteText(dir / "m.json", text);
+    const Layout b = LoadLayout(dir / "m.json");
+    EXPECT_EQ(b.radiance.minification, minification) << name;
+    SaveLayout(b, dir / "m2.json");
+    EXPECT_EQ(LoadLayout(dir / "m2.json").radiance.minification, minification) << name;
+    EXPECT_EQ(LayoutToJson(b, dir).at("radiance").contains("minification"),
+              minification != scene::Minification::kMip)
+        << name;
+  }
+  for (const char* bad : {R"("trilinear")", "true", R"("")"}) {
+    ExpectBadRadianceField(dir, plain, "minification", bad);
+  }
+  ExpectBad(R"({"version": 1, "output": {"width": 64, "height": 48},
+              "radiance": {"builtin": "teapot", "minification": "none"}, "fragments": []})",
+            {"radiance.minification", "a 3D model is ray traced"});
 }
 
 TEST(Layout, BadLayoutsNameTheField) {
