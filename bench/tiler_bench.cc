@@ -2,6 +2,8 @@
 // output size in the same run: the copy path (a warp of one source view) and
 // light-field lookups with 1, 2 and 4 blended views (plane and depth-map proxy),
 // bilinear; BM_TilerKernel: bicubic and Lanczos-3 on the copy path and the plane;
+// BM_TilerMinified: the copy path with the view zoomed out 4x (its 160x120 output
+// pixels each span 4x4 source pixels) through the view's mip levels and without;
 // BM_TilerThreads: the speed-up of 2 threads over 1 on the same render
 // (threads_2_speedup = time with 1 thread / time with 2).
 // Counters: MPix_per_s (this benchmark), remap_MPix_per_s (cv::remap INTER_LINEAR
@@ -40,11 +42,13 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr int kWidth = 640, kHeight = 480;
+constexpr int kMinifiedWidth = kWidth / 4, kMinifiedHeight = kHeight / 4;
 
 struct Fixture {
   fs::path dir;
   calib::Sequence sequence;
-  mosaic::RayMesh copy_mesh;  // one source view, identity placement: all copy path
+  mosaic::RayMesh copy_mesh;      // one source view, identity placement: all copy path
+  mosaic::RayMesh minified_mesh;  // the same view zoomed out 4x: kMinifiedWidth x kMinifiedHeight
   // cv::remap's input: the same view with the same sub-pixel shift.
   cv::Mat remap_image, map_x, map_y;
   double remap_mpix_per_s = 0;
@@ -84,6 +88,11 @@ struct Fixture {
         {-0.5, -0.5}, {kWidth - 0.5, -0.5}, {kWidth - 0.5, kHeight - 0.5}, {-0.5, kHeight - 0.5}};
     layout.fragments.push_back(fragment);
     copy_mesh = mosaic::BuildMesh(layout, sequence);
+    layout.width = kMinifiedWidth;
+    layout.height = kMinifiedHeight;
+    layout.fragments[0].output_from_fragment =
+        mosaic::MakePlacement(Eigen::Vector2d(0.37, 0.21), 0, Eigen::Vector2d(0.25, 0.25));
+    minified_mesh = mosaic::BuildMesh(layout, sequence);
 
     remap_image = io::ReadImage(sequence.views[2].image, io::PixelType::kUint8);
     map_x.create(kHeight, kWidth, CV_32FC1);
@@ -211,6 +220,38 @@ BENCHMARK(BM_TilerKernel)
     ->Args({1, 1, 2})
     ->Args({1, 2, 1})
     ->Args({1, 2, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The copy path zoomed out 4x (mip: 1 the view's mip levels, 0 none); labels
+// "copy path, minified 4x, mip" and "..., none". The levels are built by the
+// warm-up render (once per view), not timed.
+void BM_TilerMinified(benchmark::State& state) {
+  const Fixture& f = GetFixture();
+  const bool mip = state.range(0) == 1;
+  lightfield::LightFieldOptions options;
+  options.views = 1;
+  options.minification = mip ? scene::Minification::kMip : scene::Minification::kNone;
+  const lightfield::LightField field(f.sequence, options);
+  RenderOptions render;
+  render.quiet = true;
+  (void)Render(f.minified_mesh, field, &field, render);  // warm the image cache and levels
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const RenderResult result = Render(f.minified_mesh, field, &field, render);
+    benchmark::DoNotOptimize(result.rgba.data);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  constexpr int64_t kPixels = int64_t{kMinifiedWidth} * kMinifiedHeight;
+  SetCounters(state, kPixels);
+  FinishRatio(state, kPixels * state.iterations(), seconds);
+  state.SetLabel(mip ? "copy path, minified 4x, mip" : "copy path, minified 4x, none");
+}
+BENCHMARK(BM_TilerMinified)
+    ->ArgNames({"mip"})
+    ->Arg(1)
+    ->Arg(0)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
