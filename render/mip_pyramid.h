@@ -41,9 +41,16 @@ struct MipLevel {
 double LargerSingularValue(const Eigen::Matrix2d& jacobian);
 
 // The level for a footprint of `footprint_px` source pixels: log2 of it where it
-// exceeds 1, else 0 (also for NaN).
+// exceeds 1, else 0 (also for NaN). Within kMipLevelSnap of a whole level it is
+// that level: a footprint of 1 or 4 that the maps' rounding made 1 + 1e-15 or
+// 4 (1 + 1e-15) reads level 0 alone (the bits of "none") or level 2 alone, not
+// a blend with a weight of 1e-15 at twice the cost.
+inline constexpr double kMipLevelSnap = 1e-9;
 inline double MipLevelFor(double footprint_px) {
-  return footprint_px > 1 ? std::log2(footprint_px) : 0.0;
+  if (!(footprint_px > 1)) return 0.0;
+  const double level = std::log2(footprint_px);
+  const double whole = std::round(level);
+  return std::abs(level - whole) < kMipLevelSnap ? whole : level;
 }
 
 class MipPyramid {

@@ -91,6 +91,11 @@ TEST(MipPyramid, FootprintIsTheLargerSingularValue) {
   EXPECT_EQ(MipLevelFor(0.3), 0);
   EXPECT_EQ(MipLevelFor(std::nan("")), 0);
   EXPECT_DOUBLE_EQ(MipLevelFor(4), 2);
+  // The rounding of a map's footprint reads one level, not a blend.
+  EXPECT_EQ(MipLevelFor(1 + 1e-14), 0);
+  EXPECT_EQ(MipLevelFor(4 * (1 + 1e-14)), 2);
+  EXPECT_EQ(MipLevelFor(4 * (1 - 1e-14)), 2);
+  EXPECT_NEAR(MipLevelFor(4 * (1 + 1e-6)), 2 + 1e-6 / std::log(2.0), 1e-12);
 }
 
 }  // namespace
