@@ -12,6 +12,7 @@
 
 #include "base/error.h"
 #include "io/atomic_file.h"
+#include "io/text_file.h"
 
 namespace rayspace::calib {
 namespace {
@@ -142,16 +143,21 @@ std::vector<std::string> Tokens(const std::string& line) {
   return tokens;
 }
 
-// Lines of a text file, '\r' stripped.
+// Lines of a text file (at most limits::kMaxTextFileBytes), '\r' stripped.
 std::vector<std::string> ReadLines(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open file");
+  std::istringstream in(io::ReadTextFile(path));
   std::vector<std::string> lines;
   for (std::string line; std::getline(in, line);) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     lines.push_back(line);
   }
   return lines;
+}
+
+// Of `count` points, every Stride(count)-th is kept (the first among them): at
+// most kMaxSparsePoints, evenly spread over the file's order.
+uint64_t Stride(uint64_t count) {
+  return std::max<uint64_t>(1, (count + kMaxSparsePoints - 1) / kMaxSparsePoints);
 }
 
 bool IsComment(const std::string& line) {
@@ -229,15 +235,21 @@ std::vector<ColmapImage> ReadImagesText(const fs::path& path) {
 std::vector<Eigen::Vector3d> ReadPointsText(const fs::path& path) {
   std::vector<Eigen::Vector3d> points;
   const auto lines = ReadLines(path);
+  const auto data = [&](size_t i) { return !IsComment(lines[i]) && !IsBlank(lines[i]); };
+  uint64_t count = 0;
+  for (size_t i = 0; i < lines.size(); ++i) count += data(i);
+  const uint64_t stride = Stride(count);
+  uint64_t index = 0;
   for (size_t i = 0; i < lines.size(); ++i) {
-    if (IsComment(lines[i]) || IsBlank(lines[i])) continue;
+    if (!data(i)) continue;
     const std::string where = path.string() + ":" + std::to_string(i + 1);
     const auto tokens = Tokens(lines[i]);
     if (tokens.size() < 8) Fail(where, "expected POINT3D_ID X Y Z R G B ERROR TRACK[]");
     ParseInt(tokens[0], where + ": POINT3D_ID");
-    points.emplace_back(ParseDouble(tokens[1], where + ": X"),
-                        ParseDouble(tokens[2], where + ": Y"),
-                        ParseDouble(tokens[3], where + ": Z"));
+    const Eigen::Vector3d p(ParseDouble(tokens[1], where + ": X"),
+                            ParseDouble(tokens[2], where + ": Y"),
+                            ParseDouble(tokens[3], where + ": Z"));
+    if (index++ % stride == 0) points.push_back(p);
   }
   return points;
 }
@@ -247,6 +259,11 @@ std::vector<Eigen::Vector3d> ReadPointsText(const fs::path& path) {
 class BinaryReader {
  public:
   explicit BinaryReader(const fs::path& path) : path_(path) {
+    std::error_code error;
+    const auto size = fs::file_size(path, error);
+    if (!error && static_cast<int64_t>(size) > kMaxColmapBinaryBytes) {
+      Fail(path.string(), "larger than " + std::to_string(kMaxColmapBinaryBytes) + " bytes");
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path.string() + ": cannot open file");
     data_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -348,6 +365,7 @@ std::vector<Eigen::Vector3d> ReadPointsBinary(const fs::path& path) {
   BinaryReader in(path);
   std::vector<Eigen::Vector3d> points;
   const uint64_t count = in.Read<uint64_t>("the point count");
+  const uint64_t stride = Stride(count);
   for (uint64_t i = 0; i < count; ++i) {
     const std::string record = "point record " + std::to_string(i);
     in.Read<uint64_t>(record + " POINT3D_ID");
@@ -358,21 +376,11 @@ std::vector<Eigen::Vector3d> ReadPointsBinary(const fs::path& path) {
     const uint64_t track = in.Read<uint64_t>(record + " track length");
     if (track > (uint64_t(1) << 40)) Fail(path.string() + ": " + record, "impossible track length");
     in.Skip(track * 2 * sizeof(uint32_t), record + " TRACK");
-    points.push_back(p);
+    if (i % stride == 0) points.push_back(p);
   }
   if (!in.AtEnd())
     Fail(path.string(), "unexpected data after " + std::to_string(count) + " points");
   return points;
-}
-
-// At most kMaxSparsePoints of `points`, evenly spread over the file's order.
-std::vector<Eigen::Vector3d> Subsample(const std::vector<Eigen::Vector3d>& points) {
-  if (points.size() <= kMaxSparsePoints) return points;
-  std::vector<Eigen::Vector3d> kept;
-  kept.reserve(kMaxSparsePoints);
-  for (size_t k = 0; k < kMaxSparsePoints; ++k)
-    kept.push_back(points[k * points.size() / kMaxSparsePoints]);
-  return kept;
 }
 
 fs::path DefaultImageDir(const fs::path& model_dir) {
@@ -440,7 +448,7 @@ Sequence ImportColmap(const fs::path& model_dir, const ColmapImportOptions& opti
     if (options.check_files) CheckViewFiles(view, image.where);
     sequence.views.push_back(std::move(view));
   }
-  sequence.sparse_points = Subsample(points);
+  sequence.sparse_points = std::move(points);
   sequence.metadata["source"] = {{"format", "colmap"},
                                  {"model", fs::absolute(model_dir).lexically_normal().string()}};
   return sequence;

@@ -19,11 +19,16 @@
 // up in `image_dir` (NAME is relative to it).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 
 #include "calib/sequence.h"
 
 namespace rayspace::calib {
+
+// The largest binary model file read (cameras.bin, images.bin, points3D.bin;
+// each is read whole). Text files: limits::kMaxTextFileBytes.
+inline constexpr int64_t kMaxColmapBinaryBytes = int64_t{1} << 32;
 
 struct ColmapImportOptions {
   // Folder the image names are relative to. Empty: the first of <model>/images,

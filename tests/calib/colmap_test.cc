@@ -187,6 +187,29 @@ TEST(Colmap, SparsePointsFromTextAndBinaryModels) {
                   "points3D.bin: truncated at byte");
 }
 
+TEST(Colmap, SparsePointsAreSubsampledEvenlyAndFilesAreBounded) {
+  testing::TempDir dir;
+  fs::copy(kTextModel, dir / "text");
+  // 45000 points: every third is kept, from the first (15000 <= kMaxSparsePoints).
+  std::string points = "# 45000 points\n";
+  for (int i = 0; i < 45000; ++i) {
+    points += std::to_string(i + 1) + " " + std::to_string(i) + " 0 1 0 0 0 0.5\n";
+  }
+  testing::WriteText(dir / "text/points3D.txt", points);
+  const Sequence sequence = ImportColmap(dir / "text", NoFileCheck(kTextModel));
+  ASSERT_EQ(sequence.sparse_points.size(), 15000u);
+  for (size_t k = 0; k < sequence.sparse_points.size(); ++k) {
+    ASSERT_EQ(sequence.sparse_points[k].x(), 3.0 * k) << k;
+  }
+  // A binary model file is read whole: one beyond the limit is refused before reading.
+  fs::create_directories(dir / "bin");
+  testing::WriteText(dir / "bin/cameras.bin", "");
+  testing::WriteText(dir / "bin/images.bin", "");
+  fs::resize_file(dir / "bin/cameras.bin", kMaxColmapBinaryBytes + 1);  // sparse: no disk used
+  EXPECT_CONTAINS(ImportError(dir / "bin", NoFileCheck(kTextModel)),
+                  "cameras.bin: larger than 4294967296 bytes");
+}
+
 TEST(Colmap, WriterRoundTrip) {
   testing::TempDir dir;
   const Sequence original = ImportColmap(kTextModel, NoFileCheck());
