@@ -160,14 +160,15 @@ std::optional<PlaneEstimate> FromDepth(const Sequence& sequence) {
 std::optional<PlaneEstimate> FromSparsePoints(const Sequence& sequence) {
   const std::vector<Eigen::Vector3d>& points = sequence.sparse_points;
   if (points.size() < 3) return std::nullopt;
+  std::vector<Eigen::Vector3d> centres;
+  centres.reserve(sequence.views.size());
+  for (const View& view : sequence.views) centres.push_back(CameraCenter(view.camera));
   std::vector<double> depths;
   depths.reserve(points.size());
   for (const Eigen::Vector3d& p : points) {
     double nearest = std::numeric_limits<double>::infinity();
-    for (const View& view : sequence.views) {
-      nearest = std::min(nearest, (p - CameraCenter(view.camera)).norm());
-    }
-    depths.push_back(nearest);
+    for (const Eigen::Vector3d& c : centres) nearest = std::min(nearest, (p - c).squaredNorm());
+    depths.push_back(std::sqrt(nearest));
   }
   std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
   std::optional<PlaneEstimate> estimate = FitToPoints(points, depths[depths.size() / 2], sequence);
