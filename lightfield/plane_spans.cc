@@ -182,67 +182,137 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
   const Along alpha = along_affine(plan.alpha), beta = along_affine(plan.beta);
   const Along e = along_quadratic(plan.e);
   const double beta_min = 1e-9 * std::abs(beta.f0);
+  // (No member initialisers: only the plan's views are filled, per span.)
   struct ViewMap {
     Along u, v, w, weight;
     double x_max, y_max;
     const uint8_t* rgb;
     int width, height;
-    bool mip;  // footprint over one pixel: `blend` of the view's mip levels
-    render::MipBlend blend;
+    const render::MipBlend* mip;  // footprint over one pixel: the view's mip levels; else null
   };
-  std::array<ViewMap, kMaxTriangleViews> maps;
   const size_t m_count = plan.count;
+  ViewMap maps[kMaxTriangleViews];
+  thread_local render::MipBlend blends[kMaxTriangleViews];
+  bool fast = options.interpolation == scene::Interpolation::kBilinear;  // see pass 2
   for (size_t j = 0; j < m_count; ++j) {
     const ViewGeometry& g = geometry[plan.views[j]];
+    const Block& image = *plan.images[j];
     maps[j] = {along_quadratic(plan.pixel[j][0]),
                along_quadratic(plan.pixel[j][1]),
                along_quadratic(plan.pixel[j][2]),
                m_count == 1 ? Along{1, 0, 0} : along_affine(plan.weight[j]),
                g.width - 0.5,
                g.height - 0.5,
-               plan.images[j]->rgb.data(),
-               plan.images[j]->width,
-               plan.images[j]->height,
-               false,
-               {}};
+               image.rgb.data(),
+               image.width,
+               image.height,
+               nullptr};
     const double level = render::MipLevelFor(plan.footprint[j] * span.step);
     if (options.minification == scene::Minification::kMip && level > 0) {
-      maps[j].mip = true;
-      maps[j].blend = render::BlendFor(*plan.images[j]->pyramid, level);
+      blends[j] = render::BlendFor(*image.pyramid, level);
+      maps[j].mip = &blends[j];
+      fast = false;
     }
   }
+  // Pass 1, per view and sample with no dependence between samples (the compiler
+  // vectorises these loops; the same expressions per sample as one sample at a
+  // time, so the same bits): the plane parameter, each view's pixel, whether
+  // every view sees it. Pass 2 reads the images.
+  const size_t n = static_cast<size_t>(span.count);
+  thread_local std::vector<double> xi_of, t_of, s_of, px_of, py_of;
+  thread_local std::vector<uint8_t> seen_of;
+  xi_of.resize(n);
+  t_of.resize(n);
+  s_of.resize(n);
+  seen_of.resize(n);
+  px_of.resize(n * m_count);
+  py_of.resize(n * m_count);
+  double* xi = xi_of.data();
+  double* t = t_of.data();
+  double* s = s_of.data();
+  uint8_t* seen = seen_of.data();
+  for (size_t i = 0; i < n; ++i) {
+    xi[i] = (span.x + static_cast<double>(i) * span.step) - plan.origin.x();
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const double b = beta.At(xi[i]);
+    t[i] = alpha.At(xi[i]) / b;
+    s[i] = e.At(xi[i]);
+    seen[i] = t[i] > 0 && std::abs(b) > beta_min;
+  }
+  for (size_t j = 0; j < m_count; ++j) {
+    const ViewMap& m = maps[j];
+    double* px = px_of.data() + j * n;
+    double* py = py_of.data() + j * n;
+    for (size_t i = 0; i < n; ++i) {
+      const double w = m.w.At(xi[i]);
+      const double inverse = 1 / w;
+      px[i] = m.u.At(xi[i]) * inverse;
+      py[i] = m.v.At(xi[i]) * inverse;
+      seen[i] &=
+          w * s[i] > 0 && px[i] >= -0.5 && py[i] >= -0.5 && px[i] <= m.x_max && py[i] <= m.y_max;
+    }
+  }
+  // Pass 2. A sample some view does not see gets Select. Bilinear without mip
+  // levels, where a view's four taps are inside its image: AddBilinearRgb8's SSE2
+  // arithmetic with the sum kept in a register (the same bits); otherwise the
+  // view's kernel through AddSampleMip / AddSampleRgb8.
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
-  for (int i = 0; i < span.count; ++i) {
-    const double xi = (span.x + i * span.step) - plan.origin.x();
-    const double b = beta.At(xi);
-    const double t = alpha.At(xi) / b;
-    const double s = e.At(xi);
-    bool seen = t > 0 && std::abs(b) > beta_min;
-    alignas(16) float rgb[4] = {0, 0, 0, 0};
+  for (size_t i = 0; i < n; ++i) {
+    scene::RaySample& sample = out[i];
+    if (!seen[i]) {
+      Select(span.Ray(static_cast<int>(i)), pinned, chosen, weights);
+      sample = Blend(pinned, chosen, weights);
+      continue;
+    }
     double depth = 0;
-    for (size_t j = 0; j < m_count && seen; ++j) {
+#if defined(__SSE2__)
+    if (fast) {
+      __m128 sum = _mm_setzero_ps();
+      size_t j = 0;
+      for (; j < m_count; ++j) {
+        const ViewMap& m = maps[j];
+        const double px = px_of[j * n + i], py = py_of[j * n + i];
+        if (!(px >= 0 && py >= 0 && px < m.width - 1 && py < m.height - 1)) break;
+        const int x0 = static_cast<int>(px), y0 = static_cast<int>(py);
+        const size_t row_bytes = static_cast<size_t>(m.width) * 3;
+        const size_t offset = static_cast<size_t>(y0) * row_bytes + static_cast<size_t>(x0) * 3;
+        if (offset + row_bytes + 8 > row_bytes * static_cast<size_t>(m.height)) break;
+        const float ax = static_cast<float>(px - x0), ay = static_cast<float>(py - y0);
+        const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay,
+                    w11 = ax * ay;
+        const __m128 value =
+            render::InteriorBilinearSse2(m.rgb + offset, row_bytes, _mm_set1_ps(w00),
+                                         _mm_set1_ps(w10), _mm_set1_ps(w01), _mm_set1_ps(w11));
+        const double weight = m.weight.At(xi[i]);
+        sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(static_cast<float>(weight)), value));
+        depth += weight * t[i];
+      }
+      if (j == m_count) {
+        alignas(16) float rgb[4];
+        _mm_store_ps(rgb, _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f)));
+        sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]);
+        sample.alpha = 1;
+        sample.depth = static_cast<float>(depth);
+        continue;
+      }
+      depth = 0;  // a view's taps reach the border: all views again, below
+    }
+#endif
+    alignas(16) float rgb[4] = {0, 0, 0, 0};
+    for (size_t j = 0; j < m_count; ++j) {
       const ViewMap& m = maps[j];
-      const double w = m.w.At(xi);
-      const double inverse = 1 / w;
-      const double px = m.u.At(xi) * inverse, py = m.v.At(xi) * inverse;
-      seen = w * s > 0 && px >= -0.5 && py >= -0.5 && px <= m.x_max && py <= m.y_max;
-      if (!seen) break;
-      const double weight = m.weight.At(xi);
-      if (m.mip) {
-        render::AddSampleMip(options.interpolation, m.blend, px, py, static_cast<float>(weight),
+      const double px = px_of[j * n + i], py = py_of[j * n + i];
+      const double weight = m.weight.At(xi[i]);
+      if (m.mip != nullptr) {
+        render::AddSampleMip(options.interpolation, *m.mip, px, py, static_cast<float>(weight),
                              rgb);
       } else {
         render::AddSampleRgb8(options.interpolation, m.rgb, m.width, m.height, px, py,
                               static_cast<float>(weight), rgb);
       }
-      depth += weight * t;
-    }
-    scene::RaySample& sample = out[i];
-    if (!seen) {
-      Select(span.Ray(i), pinned, chosen, weights);
-      sample = Blend(pinned, chosen, weights);
-      continue;
+      depth += weight * t[i];
     }
     sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
     sample.alpha = 1;
