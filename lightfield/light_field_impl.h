@@ -27,6 +27,7 @@
 #include "lightfield/image_cache.h"
 #include "lightfield/light_field.h"
 #include "lightfield/view_geometry.h"
+#include "render/mip_pyramid.h"
 #include "render/ray_span.h"
 #include "scene/radiance.h"
 
@@ -124,6 +125,10 @@ struct LightField::Impl {
     // singular value of the affine map through the vertices' projections; 0 if
     // a vertex is behind the view), the footprint minification reads levels by.
     std::array<double, kMaxTriangleViews> footprint{};
+    // Per view, with minification and a footprint over one pixel at the spans'
+    // sample spacing: the mip levels its samples read (`mip` false: level 0).
+    std::array<bool, kMaxTriangleViews> mip{};
+    std::array<render::MipBlend, kMaxTriangleViews> blend{};
   };
   TrianglePlan PlanTriangle(const render::RaySpan& span, Pinned& pinned) const;
   // Select's views (ascending) and weights at a vertex ray, remembered within

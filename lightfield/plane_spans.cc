@@ -155,6 +155,12 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
     Eigen::Matrix2d moved;
     moved << projected[1] - projected[0], projected[2] - projected[0];
     plan.footprint[j] = render::LargerSingularValue(moved * inverse_edges);
+    // (Every span of a triangle has the same sample spacing.)
+    const double level = render::MipLevelFor(plan.footprint[j] * span.step);
+    if (options.minification == scene::Minification::kMip && level > 0) {
+      plan.mip[j] = true;
+      plan.blend[j] = render::BlendFor(*plan.images[j]->pyramid, level);
+    }
   }
   plan.usable = true;
   return plan;
@@ -192,7 +198,6 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
   };
   const size_t m_count = plan.count;
   ViewMap maps[kMaxTriangleViews];
-  thread_local render::MipBlend blends[kMaxTriangleViews];
   bool fast = options.interpolation == scene::Interpolation::kBilinear;  // see pass 2
   for (size_t j = 0; j < m_count; ++j) {
     const ViewGeometry& g = geometry[plan.views[j]];
@@ -206,35 +211,80 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
                image.rgb.data(),
                image.width,
                image.height,
-               nullptr};
-    const double level = render::MipLevelFor(plan.footprint[j] * span.step);
-    if (options.minification == scene::Minification::kMip && level > 0) {
-      blends[j] = render::BlendFor(*image.pyramid, level);
-      maps[j].mip = &blends[j];
-      fast = false;
-    }
+               plan.mip[j] ? &plan.blend[j] : nullptr};
+    fast = fast && !plan.mip[j];
   }
-  // Pass 1, per view and sample with no dependence between samples (the compiler
-  // vectorises these loops; the same expressions per sample as one sample at a
-  // time, so the same bits): the plane parameter, each view's pixel, whether
-  // every view sees it. Pass 2 reads the images.
+  // Pass 1, per view and sample, two samples at a time in SSE2 lanes (the same
+  // expressions in the same order as one sample at a time, so the same bits):
+  // the plane parameter, each view's pixel, whether every view sees it. Pass 2
+  // reads the images. The arrays hold an even number of samples (the last one
+  // of an odd span is computed and not used).
   const size_t n = static_cast<size_t>(span.count);
+  const size_t padded = (n + 1) & ~size_t{1};
   thread_local std::vector<double> xi_of, t_of, s_of, px_of, py_of;
   thread_local std::vector<uint8_t> seen_of;
-  xi_of.resize(n);
-  t_of.resize(n);
-  s_of.resize(n);
-  seen_of.resize(n);
-  px_of.resize(n * m_count);
-  py_of.resize(n * m_count);
+  auto grow = [](auto& v, size_t size) {
+    if (v.size() < size) v.resize(size);
+  };
+  grow(xi_of, padded);
+  grow(t_of, padded);
+  grow(s_of, padded);
+  grow(seen_of, padded);
+  grow(px_of, padded * m_count);
+  grow(py_of, padded * m_count);
   double* xi = xi_of.data();
   double* t = t_of.data();
   double* s = s_of.data();
   uint8_t* seen = seen_of.data();
-  for (size_t i = 0; i < n; ++i) {
-    xi[i] = (span.x + static_cast<double>(i) * span.step) - plan.origin.x();
+#if defined(__SSE2__)
+  // f0 + x (f1 + x f2), Along::At's operations.
+  auto at = [](const Along& f, __m128d x) {
+    return _mm_add_pd(
+        _mm_set1_pd(f.f0),
+        _mm_mul_pd(x, _mm_add_pd(_mm_set1_pd(f.f1), _mm_mul_pd(x, _mm_set1_pd(f.f2)))));
+  };
+  const __m128d zero = _mm_setzero_pd();
+  const __m128d sign = _mm_set1_pd(-0.0);
+  for (size_t i = 0; i < padded; i += 2) {
+    const __m128d index = _mm_set_pd(static_cast<double>(i + 1), static_cast<double>(i));
+    const __m128d x =
+        _mm_sub_pd(_mm_add_pd(_mm_set1_pd(span.x), _mm_mul_pd(index, _mm_set1_pd(span.step))),
+                   _mm_set1_pd(plan.origin.x()));
+    const __m128d b = at(beta, x);
+    const __m128d plane_t = _mm_div_pd(at(alpha, x), b);
+    _mm_storeu_pd(xi + i, x);
+    _mm_storeu_pd(t + i, plane_t);
+    _mm_storeu_pd(s + i, at(e, x));
+    const int bits = _mm_movemask_pd(_mm_and_pd(
+        _mm_cmpgt_pd(plane_t, zero), _mm_cmpgt_pd(_mm_andnot_pd(sign, b), _mm_set1_pd(beta_min))));
+    seen[i] = bits & 1;
+    seen[i + 1] = bits >> 1;
   }
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t j = 0; j < m_count; ++j) {
+    const ViewMap& m = maps[j];
+    double* px = px_of.data() + j * padded;
+    double* py = py_of.data() + j * padded;
+    const __m128d low = _mm_set1_pd(-0.5);
+    const __m128d x_max = _mm_set1_pd(m.x_max), y_max = _mm_set1_pd(m.y_max);
+    for (size_t i = 0; i < padded; i += 2) {
+      const __m128d x = _mm_loadu_pd(xi + i);
+      const __m128d w = at(m.w, x);
+      const __m128d inverse = _mm_div_pd(_mm_set1_pd(1.0), w);
+      const __m128d u = _mm_mul_pd(at(m.u, x), inverse);
+      const __m128d v = _mm_mul_pd(at(m.v, x), inverse);
+      _mm_storeu_pd(px + i, u);
+      _mm_storeu_pd(py + i, v);
+      __m128d inside = _mm_cmpgt_pd(_mm_mul_pd(w, _mm_loadu_pd(s + i)), zero);
+      inside = _mm_and_pd(inside, _mm_and_pd(_mm_cmpge_pd(u, low), _mm_cmpge_pd(v, low)));
+      inside = _mm_and_pd(inside, _mm_and_pd(_mm_cmple_pd(u, x_max), _mm_cmple_pd(v, y_max)));
+      const int bits = _mm_movemask_pd(inside);
+      seen[i] &= bits & 1;
+      seen[i + 1] &= bits >> 1;
+    }
+  }
+#else
+  for (size_t i = 0; i < padded; ++i) {
+    xi[i] = (span.x + static_cast<double>(i) * span.step) - plan.origin.x();
     const double b = beta.At(xi[i]);
     t[i] = alpha.At(xi[i]) / b;
     s[i] = e.At(xi[i]);
@@ -242,9 +292,9 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
   }
   for (size_t j = 0; j < m_count; ++j) {
     const ViewMap& m = maps[j];
-    double* px = px_of.data() + j * n;
-    double* py = py_of.data() + j * n;
-    for (size_t i = 0; i < n; ++i) {
+    double* px = px_of.data() + j * padded;
+    double* py = py_of.data() + j * padded;
+    for (size_t i = 0; i < padded; ++i) {
       const double w = m.w.At(xi[i]);
       const double inverse = 1 / w;
       px[i] = m.u.At(xi[i]) * inverse;
@@ -253,6 +303,7 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
           w * s[i] > 0 && px[i] >= -0.5 && py[i] >= -0.5 && px[i] <= m.x_max && py[i] <= m.y_max;
     }
   }
+#endif
   // Pass 2. A sample some view does not see gets Select. Bilinear without mip
   // levels, where a view's four taps are inside its image: AddBilinearRgb8's SSE2
   // arithmetic with the sum kept in a register (the same bits); otherwise the
@@ -273,7 +324,7 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
       size_t j = 0;
       for (; j < m_count; ++j) {
         const ViewMap& m = maps[j];
-        const double px = px_of[j * n + i], py = py_of[j * n + i];
+        const double px = px_of[j * padded + i], py = py_of[j * padded + i];
         if (!(px >= 0 && py >= 0 && px < m.width - 1 && py < m.height - 1)) break;
         const int x0 = static_cast<int>(px), y0 = static_cast<int>(py);
         const size_t row_bytes = static_cast<size_t>(m.width) * 3;
@@ -303,7 +354,7 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
     alignas(16) float rgb[4] = {0, 0, 0, 0};
     for (size_t j = 0; j < m_count; ++j) {
       const ViewMap& m = maps[j];
-      const double px = px_of[j * n + i], py = py_of[j * n + i];
+      const double px = px_of[j * padded + i], py = py_of[j * padded + i];
       const double weight = m.weight.At(xi[i]);
       if (m.mip != nullptr) {
         render::AddSampleMip(options.interpolation, *m.mip, px, py, static_cast<float>(weight),

@@ -466,6 +466,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
     if (n == 1) {
       // What the mean below gives for one sample (1.0f / 1 = 1: the same bits).
       const float one = 1.0f / static_cast<float>(samples_per_pixel);
+      const bool finite_background = uncovered_rgb.allFinite() && std::isfinite(uncovered_alpha);
       size_t r = 0;
       for (size_t s = 0; s < spans.size(); ++s) {
         const int sample = span_sample[s];
@@ -474,9 +475,17 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         cv::Vec2f* out_coverage =
             coverage != nullptr ? coverage->ptr<cv::Vec2f>(y0 + py - row_begin) + x0 + px : nullptr;
         for (int i = 0; i < spans[s].count; ++i, ++r) {
+          const scene::RaySample& answer = ray_out[r];
+          if (answer.alpha == 1.0f && finite_background) {
+            // What the lines below give for an opaque answer: 0 + (rgb + 0 * background).
+            out[i] = cv::Vec4f((0.0f + answer.rgb.x()) * one, (0.0f + answer.rgb.y()) * one,
+                               (0.0f + answer.rgb.z()) * one, one);
+            if (out_coverage != nullptr) out_coverage[i] = cv::Vec2f(one, one);
+            continue;
+          }
           Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
           float alpha = 0, seen = 0;
-          add_answer(ray_out[r], rgb, alpha, seen);
+          add_answer(answer, rgb, alpha, seen);
           out[i] = cv::Vec4f(rgb.x() * one, rgb.y() * one, rgb.z() * one, alpha * one);
           if (out_coverage != nullptr) out_coverage[i] = cv::Vec2f(one, seen * one);
           if (seen == 0) ++direct_unseen_pixels;
