@@ -562,6 +562,9 @@ void PrepareFrames(PreparedFrames* prepared, render::Range frames, size_t cache_
     prepared->meshes.push_back(std::move(mesh));
   }
   prepared->light_field.emplace(animation.sequence, prepared->radiance->options);
+  // "views": "auto": chosen on the first frame's mesh, for every frame.
+  ResolveViews(animation.base, prepared->meshes.front().mesh, render::RenderOptions().use_copy_path,
+               &*prepared->light_field, &*prepared->radiance);
   prepared->prepare_s = SecondsSince(start);
 }
 

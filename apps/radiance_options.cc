@@ -90,16 +90,26 @@ ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& 
   return result;
 }
 
+void ResolveViews(const mosaic::Layout& layout, const mosaic::RayMesh& mesh, bool use_copy_path,
+                  lightfield::LightField* field, ResolvedRadiance* radiance) {
+  if (!layout.radiance.views_auto) return;
+  radiance->views = ChooseViewsPerRay(mesh, use_copy_path, field);
+  radiance->probe_counts = field->Stats();
+  radiance->options.views = radiance->views->views;
+}
+
 nlohmann::json RadianceReport(const ResolvedRadiance& radiance,
                               const lightfield::LightFieldStats& stats) {
   const bool depth_maps = radiance.options.proxy == lightfield::DepthProxy::kDepthMaps;
-  nlohmann::json report = {{"used", depth_maps ? "depth_maps" : "plane"},
-                           {"reason", radiance.reason},
-                           {"estimated_depth", radiance.estimated_depth},
-                           {"plane", radiance.plane},
-                           {"plane_fallback_rays", stats.plane_fallbacks},
-                           {"infinity_rays", stats.infinity_rays},
-                           {"unseen_rays", stats.unseen_rays}};
+  nlohmann::json report = {
+      {"used", depth_maps ? "depth_maps" : "plane"},
+      {"reason", radiance.reason},
+      {"estimated_depth", radiance.estimated_depth},
+      {"plane", radiance.plane},
+      {"plane_fallback_rays", stats.plane_fallbacks - radiance.probe_counts.plane_fallbacks},
+      {"infinity_rays", stats.infinity_rays - radiance.probe_counts.infinity_rays},
+      {"unseen_rays", stats.unseen_rays - radiance.probe_counts.unseen_rays}};
+  if (radiance.views) report["views"] = ToJson(*radiance.views);
   return report;
 }
 

@@ -19,17 +19,22 @@
 //    spacing and the light field agree.
 //  - warnings: with the plane proxy, views that look along the plane
 //    (calib::LookingAlongWarning).
+//  - views per ray: the layout's, or for "views": "auto" chosen by ResolveViews
+//    once the mesh is built (apps/views_choice.h; until then the default 2).
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "apps/views_choice.h"
 #include "calib/sequence.h"
 #include "lightfield/light_field.h"
 #include "mosaic/layout.h"
+#include "mosaic/ray_mesh.h"
 
 namespace rayspace::apps {
 
@@ -45,14 +50,25 @@ struct ResolvedRadiance {
   std::string reason;                 // why this proxy, one sentence
   nlohmann::json plane;               // {"point", "normal", "source", "note"}
   std::vector<std::string> warnings;  // one sentence each
+  std::optional<ViewsChoice> views;   // "views": "auto", once ResolveViews chose
+  // The light field's ray counts after ResolveViews' probes, which RadianceReport
+  // leaves out.
+  lightfield::LightFieldStats probe_counts;
 };
 
 // Throws InputError naming layout->where for "depth_maps" without depth maps.
 ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& sequence,
                                  size_t cache_bytes);
 
+// "views": "auto" in the layout: k chosen on `mesh` with `field` (built from
+// radiance->options; ChooseViewsPerRay, use_copy_path as the render will) and set in
+// both. Otherwise nothing.
+void ResolveViews(const mosaic::Layout& layout, const mosaic::RayMesh& mesh, bool use_copy_path,
+                  lightfield::LightField* field, ResolvedRadiance* radiance);
+
 // {"used": "depth_maps"|"plane", "reason", "estimated_depth", "plane",
-//  "plane_fallback_rays", "infinity_rays", "unseen_rays"} after a render (the warnings go to the
+//  "plane_fallback_rays", "infinity_rays", "unseen_rays", "views" (ToJson of the
+//  views choice; only for "views": "auto")} after a render (the warnings go to the
 // summary's top-level "warnings").
 nlohmann::json RadianceReport(const ResolvedRadiance& radiance,
                               const lightfield::LightFieldStats& stats);

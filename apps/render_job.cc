@@ -190,6 +190,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
         ChooseQuality(io::ReadJsonFile(*job.trade_table), *job.quality, job.target_db, where);
     layout.cell_px = choice.config.cell_px;
     layout.radiance.views = choice.config.views;
+    layout.radiance.views_auto = false;
     layout.radiance.proxy = choice.config.proxy == lightfield::DepthProxy::kDepthMaps
                                 ? mosaic::ProxyChoice::kDepthMaps
                                 : mosaic::ProxyChoice::kPlane;
@@ -222,11 +223,13 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   // rows fails at once.
   std::optional<render::Band> band;
   if (job.part) {
-    nlohmann::json settings = {{"samples", supersampling.value_or(layout.supersampling)},
-                               {"cell_px", layout.cell_px},
-                               {"views", layout.radiance.views},
-                               {"proxy", static_cast<int>(layout.radiance.proxy)},
-                               {"sampling_planes", sampling_planes}};
+    nlohmann::json settings = {
+        {"samples", supersampling.value_or(layout.supersampling)},
+        {"cell_px", layout.cell_px},
+        {"views", layout.radiance.views_auto ? nlohmann::json("auto")
+                                             : nlohmann::json(layout.radiance.views)},
+        {"proxy", static_cast<int>(layout.radiance.proxy)},
+        {"sampling_planes", sampling_planes}};
     // Parts of different kernels must not merge (only named when not the default, so
     // that the settings of existing parts are unchanged).
     if (layout.radiance.interpolation != scene::Interpolation::kBilinear) {
@@ -287,7 +290,12 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   }
 
   std::optional<lightfield::LightField> light_field;
-  if (radiance) light_field.emplace(sequence, radiance->options);
+  if (radiance) {
+    light_field.emplace(sequence, radiance->options);
+    start = Clock::now();
+    ResolveViews(layout, mesh, render::RenderOptions().use_copy_path, &*light_field, &*radiance);
+    if (radiance->views) timings["views_s"] = SecondsSince(start);
+  }
   // The light field, or the model ray traced (no source views: no copy path).
   const scene::RadianceSource& source =
       model_scene ? static_cast<const scene::RadianceSource&>(*model_scene) : *light_field;

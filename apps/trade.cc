@@ -232,6 +232,12 @@ TradeResult RunTrade(const TradeOptions& options) {
   own.cell_px = layout.cell_px;
   own.supersampling = layout.supersampling;
   own.views = layout.radiance.views;
+  if (layout.radiance.views_auto) {  // the layout's own row: what render would choose
+    ResolvedRadiance chosen = radiance;
+    lightfield::LightField field(sequence, radiance.options);
+    ResolveViews(layout, mosaic::BuildMesh(layout, sequence), true, &field, &chosen);
+    own.views = chosen.options.views;
+  }
   switch (layout.radiance.proxy) {
     case mosaic::ProxyChoice::kAuto:
       own.proxy = all_depth ? lightfield::DepthProxy::kDepthMaps : lightfield::DepthProxy::kPlane;

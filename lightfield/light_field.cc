@@ -238,6 +238,11 @@ std::vector<LightField::ViewWeight> LightField::SelectViews(const glc::Ray& ray)
   return result;
 }
 
+void LightField::SetViews(int views) {
+  RAYSPACE_CHECK(views >= 1, "views " << views);
+  impl_->options.views = views;
+}
+
 size_t LightField::ViewCount() const { return impl_->geometry.size(); }
 const calib::Sequence& LightField::sequence() const { return impl_->sequence; }
 const LightFieldOptions& LightField::options() const { return impl_->options; }

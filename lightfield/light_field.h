@@ -178,6 +178,12 @@ class LightField : public scene::RadianceSource,
   };
   std::vector<ViewWeight> SelectViews(const glc::Ray& ray) const;
 
+  // Changes k, the views blended per ray (options().views; >= 1, else
+  // RAYSPACE_CHECK), keeping the decoded images: model selection compares
+  // answers for several k on one light field (apps/views_choice.h). Not while a
+  // Sample or SampleSpans call runs.
+  void SetViews(int views);
+
   size_t ViewCount() const;
   const calib::Sequence& sequence() const;
   const LightFieldOptions& options() const;

@@ -136,6 +136,9 @@ struct RadianceSpec {
   // sequence's dominant surface (calib/dominant_plane.h), resolved when rendering.
   std::optional<glc::Plane> plane;
   int views = 2;  // k: views blended per ray
+  // "views": "auto": k chosen when rendering, from the rays the light field
+  // answers (apps/views_choice.h); `views` is then unused.
+  bool views_auto = false;
   // How source images are read between their pixels ("interpolation").
   scene::Interpolation interpolation = scene::Interpolation::kBilinear;
   // How they are read where an output sample spans more than one of their pixels

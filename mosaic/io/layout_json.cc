@@ -370,7 +370,14 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
       layout.radiance.plane = spec;
     }
     if (const json* k = io::OptionalField(*radiance, "views", w)) {
-      layout.radiance.views = io::RequireInt(*k, w + ".views");
+      if (k->is_string() && k->get<std::string>() == "auto") {
+        layout.radiance.views_auto = true;
+      } else if (k->is_string()) {
+        throw InputError(w + ".views: expected a number of views or \"auto\", got \"" +
+                         k->get<std::string>() + "\"");
+      } else {
+        layout.radiance.views = io::RequireInt(*k, w + ".views");
+      }
     }
     if (const json* kernel = io::OptionalField(*radiance, "interpolation", w)) {
       const std::string name = io::RequireString(*kernel, w + ".interpolation");
@@ -461,8 +468,9 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
     out["radiance"] = model->obj.empty() ? json{{"builtin", model->builtin}, {"seed", model->seed}}
                                          : json{{"model", relative(model->obj)}};
   } else {
-    out["radiance"] = {{"proxy", std::string(ToString(layout.radiance.proxy))},
-                       {"views", layout.radiance.views}};
+    out["radiance"] = {
+        {"proxy", std::string(ToString(layout.radiance.proxy))},
+        {"views", layout.radiance.views_auto ? json("auto") : json(layout.radiance.views)}};
     // Written only when not the default, so that existing layouts read and write back
     // unchanged.
     if (layout.radiance.interpolation != scene::Interpolation::kBilinear) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <optional>
 #include <string>
@@ -121,6 +122,20 @@ inline fs::path WriteFlight(const fs::path& dir, const World& world, const std::
   }
   calib::SaveSequence(sequence, dir / "views.json");
   return dir / "views.json";
+}
+
+// dir/layout.json: a 120 x 60 pushbroom from view 0000 to `to_view` over the flight
+// (every pixel goes through the light field), 8 px cells, with the given "radiance".
+inline fs::path WritePushbroomLayout(const fs::path& dir, const std::string& radiance,
+                                     const std::string& to_view = "0002") {
+  const fs::path file = dir / "layout.json";
+  std::ofstream(file) << R"({"version": 1, "sequence": "views.json",
+    "output": {"width": 120, "height": 60}, "mesh": {"cell_px": 8},
+    "radiance": )" << radiance
+                      << R"(,
+    "fragments": [{"source": {"pushbroom": {"from_view": "0000", "to_view": ")"
+                      << to_view << R"(", "size": [120, 60]}}}]})";
+  return file;
 }
 
 // Renders `layout` (rays exported) and measures it against the analytic ground.

@@ -20,16 +20,8 @@ namespace {
 namespace fs = std::filesystem;
 using namespace testing;
 
-// A pushbroom over the flight: every pixel goes through the light field's plane proxy.
 fs::path WriteLayout(const fs::path& dir, const std::string& radiance) {
-  const fs::path file = dir / "layout.json";
-  std::ofstream(file) << R"({"version": 1, "sequence": "views.json",
-    "output": {"width": 120, "height": 60}, "mesh": {"cell_px": 8},
-    "radiance": )" << radiance
-                      << R"(,
-    "fragments": [{"source": {"pushbroom": {"from_view": "0000", "to_view": "0002",
-                   "size": [120, 60]}}}]})";
-  return file;
+  return WritePushbroomLayout(dir, radiance);
 }
 
 TEST(Orientation, YUpFlightWithTheDefaultPlaneIsCoveredAndAccurate) {
