@@ -338,19 +338,29 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
                      {"proxy", "plane", "plane_z", "views", "interpolation", "minification",
                       "model", "builtin", "seed"},
                      w);
-    if (const json* proxy = io::OptionalField(*radiance, "proxy", w)) {
-      const std::string name = io::RequireString(*proxy, w + ".proxy");
-      if (name == "auto") {
-        layout.radiance.proxy = ProxyChoice::kAuto;
-      } else if (name == "depth_maps") {
-        layout.radiance.proxy = ProxyChoice::kDepthMaps;
-      } else if (name == "plane") {
-        layout.radiance.proxy = ProxyChoice::kPlane;
-      } else {
-        throw InputError(w + ".proxy: unknown proxy \"" + name +
-                         "\" (expected auto, depth_maps or plane)");
+    // An enum named by a string field: `parse` gives it, or none for an unknown name.
+    auto read_enum = [&](const char* key, std::string_view what, auto parse, std::string_view names,
+                         auto* value) {
+      const json* field = io::OptionalField(*radiance, key, w);
+      if (field == nullptr) return;
+      const std::string name = io::RequireString(*field, w + "." + key);
+      const auto parsed = parse(name);
+      if (!parsed) {
+        throw InputError(w + "." + key + ": unknown " + std::string(what) + " \"" + name +
+                         "\" (expected " + std::string(names) + ")");
       }
-    }
+      *value = *parsed;
+    };
+    read_enum(
+        "proxy", "proxy",
+        [](const std::string& name) -> std::optional<ProxyChoice> {
+          for (ProxyChoice choice :
+               {ProxyChoice::kAuto, ProxyChoice::kDepthMaps, ProxyChoice::kPlane}) {
+            if (name == ToString(choice)) return choice;
+          }
+          return std::nullopt;
+        },
+        "auto, depth_maps or plane", &layout.radiance.proxy);
     const json* plane = io::OptionalField(*radiance, "plane", w);
     const json* z = io::OptionalField(*radiance, "plane_z", w);
     if (plane && z) throw InputError(w + ": give \"plane\" or its shorthand \"plane_z\", not both");
@@ -379,24 +389,10 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
         layout.radiance.views = io::RequireInt(*k, w + ".views");
       }
     }
-    if (const json* kernel = io::OptionalField(*radiance, "interpolation", w)) {
-      const std::string name = io::RequireString(*kernel, w + ".interpolation");
-      const std::optional<scene::Interpolation> parsed = scene::ParseInterpolation(name);
-      if (!parsed) {
-        throw InputError(w + ".interpolation: unknown kernel \"" + name + "\" (expected " +
-                         std::string(scene::kInterpolationNames) + ")");
-      }
-      layout.radiance.interpolation = *parsed;
-    }
-    if (const json* minification = io::OptionalField(*radiance, "minification", w)) {
-      const std::string name = io::RequireString(*minification, w + ".minification");
-      const std::optional<scene::Minification> parsed = scene::ParseMinification(name);
-      if (!parsed) {
-        throw InputError(w + ".minification: unknown minification \"" + name + "\" (expected " +
-                         std::string(scene::kMinificationNames) + ")");
-      }
-      layout.radiance.minification = *parsed;
-    }
+    read_enum("interpolation", "kernel", scene::ParseInterpolation, scene::kInterpolationNames,
+              &layout.radiance.interpolation);
+    read_enum("minification", "minification", scene::ParseMinification, scene::kMinificationNames,
+              &layout.radiance.minification);
   }
   if (const json* uncovered = io::OptionalField(value, "uncovered", top)) {
     if (uncovered->is_string()) {

@@ -227,6 +227,39 @@ TEST(Layout, SamplingPlanesParseAndRoundTrip) {
   fs::remove_all(dir);
 }
 
+// radiance.proxy: each choice by name, read back as written; a bad value is one
+// line that lists the valid names.
+TEST(Layout, ProxyParsesAndRoundTrips) {
+  const fs::path dir = TempDir("proxy");
+  const std::string plain = LayoutText(R"({"source": {"view": "0000"}})");
+  for (ProxyChoice proxy : {ProxyChoice::kAuto, ProxyChoice::kDepthMaps, ProxyChoice::kPlane}) {
+    std::string text = plain;
+    text.replace(text.find(R"("mesh")"), 0,
+                 R"("radiance": {"proxy": ")" + std::string(ToString(proxy)) + R"("}, )");
+    WriteText(dir / "p.json", text);
+    const Layout layout = LoadLayout(dir / "p.json");
+    EXPECT_EQ(layout.radiance.proxy, proxy) << ToString(proxy);
+    SaveLayout(layout, dir / "p2.json");
+    EXPECT_EQ(LoadLayout(dir / "p2.json").radiance.proxy, proxy) << ToString(proxy);
+  }
+  for (const char* bad : {R"("depth")", "2", R"("")"}) {
+    ExpectBadRadianceField(dir, plain, "proxy", bad);
+  }
+  std::string text = plain;
+  text.replace(text.find(R"("mesh")"), 0, R"("radiance": {"proxy": "mesh"}, )");
+  WriteText(dir / "bad.json", text);
+  try {
+    LoadLayout(dir / "bad.json");
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_NE(
+        std::string(error.what())
+            .find(R"(radiance.proxy: unknown proxy "mesh" (expected auto, depth_maps or plane))"),
+        std::string::npos)
+        << error.what();
+  }
+}
+
 // radiance.minification: "mip" (the default, not written back) or "none"; a bad
 // value is one line naming the file and the field.
 TEST(Layout, MinificationParsesAndRoundTrips) {
