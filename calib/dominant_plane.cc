@@ -142,17 +142,25 @@ std::optional<PlaneEstimate> FitToPoints(const std::vector<Eigen::Vector3d>& poi
   return estimate;
 }
 
+// FitToPoints with the estimate's source and a note: "fitted to N <what> (P% within
+// 1% of their median depth)".
+std::optional<PlaneEstimate> FitNamed(const std::vector<Eigen::Vector3d>& points,
+                                      double median_depth, const Sequence& sequence,
+                                      const std::string& source, const std::string& what) {
+  std::optional<PlaneEstimate> estimate = FitToPoints(points, median_depth, sequence);
+  if (!estimate) return std::nullopt;
+  estimate->source = source;
+  std::ostringstream note;
+  note << "fitted to " << points.size() << " " << what << " ("
+       << std::lround(100 * estimate->inlier_fraction) << "% within 1% of their median depth)";
+  estimate->note = note.str();
+  return estimate;
+}
+
 std::optional<PlaneEstimate> FromDepth(const Sequence& sequence) {
   double median_depth = 0;
   const std::vector<Eigen::Vector3d> points = DepthPoints(sequence, &median_depth);
-  std::optional<PlaneEstimate> estimate = FitToPoints(points, median_depth, sequence);
-  if (!estimate) return std::nullopt;
-  estimate->source = "depth_maps";
-  std::ostringstream note;
-  note << "fitted to " << points.size() << " depth-map points ("
-       << std::lround(100 * estimate->inlier_fraction) << "% within 1% of the median depth)";
-  estimate->note = note.str();
-  return estimate;
+  return FitNamed(points, median_depth, sequence, "depth_maps", "depth-map points");
 }
 
 // The sequence's sparse points; their depth is the distance from the nearest
@@ -171,14 +179,7 @@ std::optional<PlaneEstimate> FromSparsePoints(const Sequence& sequence) {
     depths.push_back(std::sqrt(nearest));
   }
   std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
-  std::optional<PlaneEstimate> estimate = FitToPoints(points, depths[depths.size() / 2], sequence);
-  if (!estimate) return std::nullopt;
-  estimate->source = "sparse_points";
-  std::ostringstream note;
-  note << "fitted to " << points.size() << " sparse points ("
-       << std::lround(100 * estimate->inlier_fraction) << "% within 1% of their median depth)";
-  estimate->note = note.str();
-  return estimate;
+  return FitNamed(points, depths[depths.size() / 2], sequence, "sparse_points", "sparse points");
 }
 
 // The point nearest to all optical axes, if well conditioned and in front of all views.
