@@ -134,7 +134,7 @@ struct LightField::Impl {
   // Select's views (ascending) and weights at a vertex ray, remembered within
   // one SampleSpans call of a thread (triangles share vertices).
   struct VertexViews {
-    std::array<double, 6> ray;
+    std::array<double, 6> ray;  // direction xyz, origin xyz (ViewsAtVertex)
     size_t count = 0;
     std::array<std::pair<int, double>, kMaxTriangleViews> views;
   };

@@ -30,8 +30,10 @@ std::vector<LightField::Impl::VertexViews>& LightField::Impl::VertexCache() {
 
 const LightField::Impl::VertexViews& LightField::Impl::ViewsAtVertex(const glc::Ray& ray,
                                                                      Pinned& pinned) const {
-  const std::array<double, 6> key = {ray.origin.x(),    ray.origin.y(),    ray.origin.z(),
-                                     ray.direction.x(), ray.direction.y(), ray.direction.z()};
+  // Direction first: the rays of a pinhole fragment share their origin, so the
+  // search compares what tells them apart first.
+  const std::array<double, 6> key = {ray.direction.x(), ray.direction.y(), ray.direction.z(),
+                                     ray.origin.x(),    ray.origin.y(),    ray.origin.z()};
   std::vector<VertexViews>& vertex_cache = VertexCache();
   // (The recent entries only: a miss recomputes the same answer.)
   constexpr size_t kSearched = 48;
