@@ -104,6 +104,16 @@ void LightField::Sample(std::span<const glc::Ray> rays, std::span<scene::RaySamp
 void LightField::SampleSpans(std::span<const render::RaySpan> spans,
                              std::span<scene::RaySample> out) const {
   Pinned pinned;
+  if (impl_->options.proxy == DepthProxy::kDepthMaps) {
+    size_t total = 0;
+    for (const render::RaySpan& span : spans) total += span.count;
+    RAYSPACE_CHECK(total == out.size(),
+                   "spans hold " << total << " of " << out.size() << " samples");
+    Impl::FallbackCounts fallbacks;
+    impl_->DepthSpans(spans, pinned, out, fallbacks);
+    impl_->CountBatch(out, fallbacks);
+    return;
+  }
   std::vector<Impl::Candidate> chosen;
   std::vector<double> weights;
   thread_local Impl::Segment segment;

@@ -9,6 +9,8 @@
 //                             Weigh, Blend
 //   plane_spans.cc            the plane proxy along SampleSpans' runs: PlaneSegment,
 //                             PlanTriangle, PlaneTriangleSpan, PlaneGridSpan
+//   depth_spans.cc            the depth-map proxy along SampleSpans' runs: DepthSpans,
+//                             PlanDepthTriangle, DepthTriangleSpan, LocalDepthHit
 #pragma once
 
 #include <array>
@@ -146,6 +148,69 @@ struct LightField::Impl {
   // The samples of a span of a usable triangle.
   void PlaneTriangleSpan(const render::RaySpan& span, const TrianglePlan& plan, Pinned& pinned,
                          std::span<scene::RaySample> out) const;
+
+  // --- The depth-map proxy along SampleSpans' runs (depth_spans.cc) ---
+
+  // The samples of `spans` (one SampleSpans call's, in order) with the depth maps.
+  void DepthSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
+                  std::span<scene::RaySample> out, FallbackCounts& fallbacks) const;
+  // Select's views (ascending), weights and hits at a vertex ray, remembered
+  // within one DepthSpans call of a thread; count 0 unless a surface was hit.
+  struct DepthVertex {
+    std::array<double, 6> ray;
+    size_t count = 0;
+    std::array<int, kMaxTriangleViews> views{};
+    std::array<double, kMaxTriangleViews> weight{}, t{};
+  };
+  const DepthVertex& DepthAtVertex(const glc::Ray& ray, Pinned& pinned) const;
+  static std::vector<DepthVertex>& DepthVertexCache();
+  // A world plane over a triangle's rays: ray parameter alpha / beta, e = s beta,
+  // and the view's homogeneous pixel (U, V, W) of the crossing.
+  struct DepthPlaneMaps {
+    Affine2 alpha{}, beta{};
+    Quadratic2 e{};
+    std::array<Quadratic2, 3> pixel{};
+  };
+  static DepthPlaneMaps MapsOfPlane(const render::RaySpan& span, const Eigen::Vector3d& q0,
+                                    const Eigen::Vector3d& n, double c, const ViewGeometry& g);
+  // Views of a depth triangle plan, at most (more: Select per sample).
+  static constexpr size_t kMaxDepthViews = 4;
+  // One blended view of a depth triangle plan.
+  struct DepthTriangleView {
+    Affine2 weight{};                 // interpolated
+    const Block* image = nullptr;     // colour
+    const Block* depth = nullptr;     // depth map
+    double t_guess = 0;               // the vertices' mean hit
+    bool plane = false;               // a plane through the three hits: maps, surface
+    DepthPlaneMaps maps;              // of that plane
+    std::array<double, 3> surface{};  // its inverse depth a x + b y + e in view pixels
+    std::array<std::array<Eigen::Vector3d, 3>, 2> start_hit;  // hits, march starts (world)
+    // The hits' projections (the anchor's: and its march starts), with a margin,
+    // in the image: `box` (x0, y0, x1, y1, view pixels); the taps SurfaceDepth
+    // reads there, `taps` (x0, y0, x1, y1, at most 64 a side), with bit x - x0 of
+    // mask[y - y0] set where the tap lies on the plane (boxed: all do).
+    bool masked = false, boxed = false;
+    std::array<double, 4> box{};
+    std::array<int, 4> taps{};
+    std::array<uint64_t, 64> mask;  // (rows 0 .. taps[3] - taps[1] set)
+  };
+  struct DepthTrianglePlan {
+    bool usable = false;
+    size_t count = 0;
+    int anchor = -1;  // the view that shows the hit is the ray's first (depth_spans.cc)
+    Eigen::Vector2d origin = Eigen::Vector2d::Zero();  // the first vertex
+    std::array<int, kMaxDepthViews> views{};
+    std::array<DepthTriangleView, kMaxDepthViews> view;
+    DepthPlaneMaps start;  // the anchor's march starts (its plane z = 0.99 depth_min)
+  };
+  // The plan of a span's triangle, into `plan` (storage reused from plan to plan).
+  void PlanDepthTriangle(const render::RaySpan& span, Pinned& pinned,
+                         DepthTrianglePlan& plan) const;
+  void DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan, Pinned& pinned,
+                         std::span<scene::RaySample> out, FallbackCounts& fallbacks) const;
+  // The hit of `ray` in one view by the depth map's local plane (depth_spans.cc).
+  bool LocalDepthHit(const glc::Ray& ray, int view_index, const Block& depth, double t_guess,
+                     bool segment, double* t_hit, Eigen::Vector2d* pixel_hit) const;
 };
 
 }  // namespace rayspace::lightfield

@@ -1,0 +1,603 @@
+// The depth-map proxy along the tiler's scanline runs (LightField::SampleSpans):
+// Select at a mesh triangle's three vertex rays, the views they agree on, and
+// per view the plane through the vertices' hits; each sample's hit is then the
+// ray's crossing of a plane that the view's depth map is shown to hold around it
+// (docs/lightfield.md, "Depth maps along runs"). A sample that cannot be shown so
+// gets Select.
+//
+// What makes a hit the first one (the hit IntersectDepth's march finds). In a view,
+// the depth taps that SurfaceDepth reads over the image segment from the march's
+// start (the ray at 0.99 of the view's nearest depth, or its origin) to the hit's
+// projection all lie on one plane (within kOnPlane of its depth) that the ray
+// crosses from the camera's side: before the crossing the ray is in front of that
+// plane, so in front of the view's surface everywhere the view sees it — in space
+// that the view saw empty. No surface lies there (an exact depth map's surfaces
+// are opaque), so the ray's first surface is at the crossing, to within the
+// plane tolerance. One view (the anchor: the chosen view whose march segment is
+// shortest) proves this; each other blended view only shows that its depth taps
+// around the hit's projection lie on a plane through the hit (it sees the point:
+// not occluded).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include "lightfield/light_field_impl.h"
+#include "render/source_image.h"
+
+namespace rayspace::lightfield {
+namespace {
+
+using Affine2 = std::array<double, 3>;     // LightField::Impl's
+using Quadratic2 = std::array<double, 6>;  // LightField::Impl's
+
+// Depth taps d lie on a plane of inverse depth iz where |d iz - 1| <= kOnPlane:
+// exact depth maps of planar surfaces hold to float rounding (~1e-7) and the
+// vertex hits that define a triangle's plane to their bisection (~1e-4 of the
+// depth range in the worst case, a view's own pixel ray); 5e-4 of 80 m is 4 cm.
+constexpr double kOnPlane = 5e-4;
+// A plane whose inverse depth changes by more than this fraction per pixel
+// would have depth cells that SurfaceDepth treats as discontinuous (3%, with the
+// plane tolerance to spare): such (grazing) surfaces are left to Select.
+constexpr double kMaxSlopePerPx = 0.025;
+// Verified boxes in a view larger than this (pixels per side) are not checked.
+constexpr double kMaxBoxPx = 64;
+// Margin around the vertices' projections (pixels): interior samples of a
+// curved (non-pinhole) ray map bulge slightly past them.
+constexpr double kBoxMarginPx = 0.5;
+// Taps read by the per-sample check of the anchor's march segment, at most.
+constexpr int kMaxSegmentTaps = 36;
+// Vertex rays are rounded to this many significant bits (see DepthAtVertex).
+constexpr int kVertexBits = 24;
+// The march starts at 0.99 of the view's nearest depth (IntersectDepth).
+constexpr double kMarchStart = 0.99;
+
+Affine2 AffineAt(const Eigen::RowVector3d& f, const Eigen::Vector3d& q0) {
+  return {f.dot(q0), f.x(), f.y()};
+}
+
+Quadratic2 Product(const Affine2& f, const Affine2& g) {
+  return {f[0] * g[0], f[0] * g[1] + f[1] * g[0], f[0] * g[2] + f[2] * g[0],
+          f[1] * g[1], f[1] * g[2] + f[2] * g[1], f[2] * g[2]};
+}
+
+double AtOffset(const Affine2& f, const Eigen::Vector2d& d) {
+  return f[0] + f[1] * d.x() + f[2] * d.y();
+}
+
+// A plane in a view's camera frame, m . X = 1 (not through the centre), as the
+// inverse depth over the view's pixels: iz(x, y) = a x + b y + e.
+struct InversePlane {
+  double a = 0, b = 0, e = 0;
+  double At(double x, double y) const { return a * x + b * y + e; }
+};
+
+InversePlane InverseOfCameraPlane(const ViewGeometry& g, const Eigen::Vector3d& m) {
+  InversePlane p;
+  p.a = m.x() / g.fx;
+  p.b = (m.y() - p.a * g.skew) / g.fy;
+  p.e = m.z() - p.a * g.cx - p.b * g.cy;
+  return p;
+}
+
+Eigen::Vector3d CameraPlaneOfInverse(const ViewGeometry& g, const InversePlane& p) {
+  return {p.a * g.fx, p.a * g.skew + p.b * g.fy, p.a * g.cx + p.b * g.cy + p.e};
+}
+
+// The depth taps that SurfaceDepth reads anywhere in [lo, hi] along an axis of `size`.
+void TapRange(double lo, double hi, int size, int* first, int* last) {
+  const double top = static_cast<double>(size - 1);
+  *first = std::min(static_cast<int>(std::clamp(lo, 0.0, top)), std::max(size - 2, 0));
+  *last = std::min(static_cast<int>(std::clamp(hi, 0.0, top)) + 1, size - 1);
+}
+
+// True if the plane's depth changes slowly enough over [x0, x1] x [y0, y1] for
+// SurfaceDepth to interpolate it (and it is in front of the camera there).
+bool Interpolated(const InversePlane& p, int x0, int x1, int y0, int y1) {
+  double iz_min = std::numeric_limits<double>::infinity();
+  for (int y : {y0, y1}) {
+    for (int x : {x0, x1}) iz_min = std::min(iz_min, p.At(x, y));
+  }
+  return iz_min > 0 && std::abs(p.a) + std::abs(p.b) <= kMaxSlopePerPx * iz_min;
+}
+
+// Bit x - x0 set where tap (x, y) of [x0, x1] (at most 64) is a surface on the plane.
+uint64_t RowOnPlane(const Block& depth, const InversePlane& p, int y, int x0, int x1) {
+  const float* row = depth.depth.data() + static_cast<size_t>(y) * depth.width;
+  const float a = static_cast<float>(p.a), row_e = static_cast<float>(p.b * y + p.e);
+  const float tolerance = static_cast<float>(kOnPlane);
+  uint64_t bits = 0;
+  for (int x = x0; x <= x1; ++x) {
+    const bool on = std::abs(row[x] * (a * static_cast<float>(x) + row_e) - 1.0f) <= tolerance;
+    bits |= static_cast<uint64_t>(on) << (x - x0);
+  }
+  return bits;
+}
+
+// The bits of [x0, x1] relative to x_first.
+uint64_t Bits(int x0, int x1, int x_first) {
+  const int n = x1 - x0 + 1;
+  return (n >= 64 ? ~uint64_t{0} : (uint64_t{1} << n) - 1) << (x0 - x_first);
+}
+
+// True if every tap of [x0, x1] x [y0, y1] (rows of at most 64) is a surface
+// on the plane and SurfaceDepth interpolates the plane there.
+bool TapsOnPlane(const Block& depth, const InversePlane& p, int x0, int x1, int y0, int y1) {
+  if (!Interpolated(p, x0, x1, y0, y1) || x1 - x0 >= 64) return false;
+  const uint64_t all = Bits(x0, x1, x0);
+  for (int y = y0; y <= y1; ++y) {
+    if (RowOnPlane(depth, p, y, x0, x1) != all) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+// A world plane n . X = c seen by a triangle's rays: t = alpha / beta, and the
+// view's homogeneous pixel (U, V, W) of the crossing, all over s beta (see
+// PlanTriangle in plane_spans.cc for the algebra), with e = s beta.
+LightField::Impl::DepthPlaneMaps LightField::Impl::MapsOfPlane(const render::RaySpan& span,
+                                                               const Eigen::Vector3d& q0,
+                                                               const Eigen::Vector3d& n, double c,
+                                                               const ViewGeometry& g) {
+  DepthPlaneMaps maps;
+  const Eigen::Matrix3d o_map = span.world_ray.topRows<3>();
+  const Eigen::Matrix3d d_map = span.world_ray.bottomRows<3>();
+  maps.alpha = AffineAt(c * span.denominator - n.transpose() * o_map, q0);
+  maps.beta = AffineAt(n.transpose() * d_map, q0);
+  maps.e = Product(AffineAt(span.denominator, q0), maps.beta);
+  const Eigen::Matrix3d relative = g.cam_from_world * (o_map - g.center * span.denominator);
+  const Eigen::Matrix3d direction = g.cam_from_world * d_map;
+  std::array<Quadratic2, 3> h;
+  for (int r = 0; r < 3; ++r) {
+    const Quadratic2 a = Product(AffineAt(relative.row(r), q0), maps.beta);
+    const Quadratic2 b = Product(maps.alpha, AffineAt(direction.row(r), q0));
+    for (int k = 0; k < 6; ++k) h[r][k] = a[k] + b[k];
+  }
+  for (int k = 0; k < 6; ++k) {
+    maps.pixel[0][k] = g.fx * h[0][k] + g.skew * h[1][k] + g.cx * h[2][k];
+    maps.pixel[1][k] = g.fy * h[1][k] + g.cy * h[2][k];
+    maps.pixel[2][k] = h[2][k];
+  }
+  return maps;
+}
+
+std::vector<LightField::Impl::DepthVertex>& LightField::Impl::DepthVertexCache() {
+  thread_local std::vector<DepthVertex> cache;
+  return cache;
+}
+
+const LightField::Impl::DepthVertex& LightField::Impl::DepthAtVertex(const glc::Ray& ray_in,
+                                                                     Pinned& pinned) const {
+  // The triangles that share a vertex give its ray from their own maps, equal up
+  // to rounding: Select is run on the ray rounded to 24 bits (~6e-8 of each
+  // component, micrometres), which they share but for a rounding boundary
+  // between them. Each plan is thus a pure function of its own triangle, and
+  // the cache below serves the triangles around a vertex with one Select.
+  auto rounded = [](double v) {
+    int exponent = 0;
+    std::frexp(v, &exponent);
+    return std::ldexp(std::round(std::ldexp(v, kVertexBits - exponent)), exponent - kVertexBits);
+  };
+  const std::array<double, 6> key = {
+      rounded(ray_in.origin.x()),    rounded(ray_in.origin.y()),    rounded(ray_in.origin.z()),
+      rounded(ray_in.direction.x()), rounded(ray_in.direction.y()), rounded(ray_in.direction.z())};
+  const glc::Ray ray{Eigen::Vector3d(key[0], key[1], key[2]),
+                     Eigen::Vector3d(key[3], key[4], key[5])};
+  std::vector<DepthVertex>& vertex_cache = DepthVertexCache();
+  // (The recent entries only: a miss recomputes the same answer.)
+  constexpr size_t kSearched = 48;
+  const size_t oldest = vertex_cache.size() > kSearched ? vertex_cache.size() - kSearched : 0;
+  for (size_t i = vertex_cache.size(); i > oldest; --i) {
+    if (vertex_cache[i - 1].ray == key) return vertex_cache[i - 1];
+  }
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  const Fallback fallback = Select(ray, pinned, chosen, weights);
+  DepthVertex& entry = vertex_cache.emplace_back();
+  entry.ray = key;
+  // Only surface hits are planned (count 0 otherwise).
+  if (fallback != Fallback::kNone || chosen.size() > kMaxTriangleViews) return entry;
+  std::array<size_t, kMaxTriangleViews> order{};
+  for (size_t j = 0; j < chosen.size(); ++j) order[j] = j;
+  std::sort(order.begin(), order.begin() + chosen.size(),
+            [&](size_t a, size_t b) { return chosen[a].view < chosen[b].view; });
+  entry.count = chosen.size();
+  for (size_t j = 0; j < chosen.size(); ++j) {
+    entry.views[j] = chosen[order[j]].view;
+    entry.weight[j] = weights[order[j]];
+    entry.t[j] = chosen[order[j]].t;
+  }
+  return entry;
+}
+
+void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pinned,
+                                         DepthTrianglePlan& plan) const {
+  // (Reused storage: only what the flags below declare is read.)
+  plan.usable = false;
+  plan.count = 0;
+  plan.anchor = -1;
+  std::array<const DepthVertex*, 3> at{};
+  std::array<glc::Ray, 3> rays;
+  for (int corner = 0; corner < 3; ++corner) {
+    const Eigen::Vector3d q(span.corners(0, corner), span.corners(1, corner), 1.0);
+    Eigen::Matrix<double, 6, 1> value = span.world_ray * q;
+    if (span.denominator != Eigen::RowVector3d(0, 0, 1)) value /= span.denominator.dot(q);
+    rays[corner] = {value.head<3>(), value.tail<3>()};
+    at[corner] = &DepthAtVertex(rays[corner], pinned);
+    if (at[corner]->count == 0 || at[corner]->count != at[0]->count) return;
+    for (size_t j = 0; j < at[0]->count; ++j) {
+      if (at[corner]->views[j] != at[0]->views[j]) return;
+    }
+  }
+  if (at[0]->count > kMaxDepthViews) return;
+  plan.count = at[0]->count;
+  for (size_t j = 0; j < plan.count; ++j) {
+    plan.view[j].plane = plan.view[j].masked = plan.view[j].boxed = false;
+    plan.views[j] = at[0]->views[j];
+    if (geometry[plan.views[j]].distorted) return;
+  }
+  Eigen::Matrix3d corners;
+  corners.topRows<2>() = span.corners;
+  corners.row(2).setOnes();
+  if (!(std::abs(corners.determinant()) > 1e-9)) return;
+  const Eigen::Matrix3d barycentric = corners.inverse();
+  plan.origin = span.corners.col(0);
+  const Eigen::Vector3d q0(plan.origin.x(), plan.origin.y(), 1.0);
+  const std::array<Eigen::Vector2d, 3> offsets = {
+      Eigen::Vector2d::Zero(), Eigen::Vector2d(span.corners.col(1) - span.corners.col(0)),
+      Eigen::Vector2d(span.corners.col(2) - span.corners.col(0))};
+  for (int corner = 0; corner < 3; ++corner) {
+    if (!(AtOffset(AffineAt(span.denominator, q0), offsets[corner]) > 0)) return;
+  }
+  // Per view: the weights, the plane through the hits and its maps, the guess.
+  double shortest = std::numeric_limits<double>::infinity();
+  for (size_t j = 0; j < plan.count; ++j) {
+    DepthTriangleView& view = plan.view[j];
+    const int v = plan.views[j];
+    const ViewGeometry& g = geometry[v];
+    const Eigen::RowVector3d at_corners(at[0]->weight[j], at[1]->weight[j], at[2]->weight[j]);
+    view.weight = AffineAt(at_corners * barycentric, q0);
+    view.image = &cache.Get(pinned, 2 * v);
+    view.depth = &cache.Get(pinned, 2 * v + 1);
+    view.t_guess = (at[0]->t[j] + at[1]->t[j] + at[2]->t[j]) / 3;
+    std::array<Eigen::Vector3d, 3> hit, start;
+    double segment = 0;
+    bool starts = true;
+    for (int corner = 0; corner < 3; ++corner) {
+      hit[corner] = rays[corner].origin + at[corner]->t[j] * rays[corner].direction;
+      const Eigen::Vector3d a = g.cam_from_world * (rays[corner].origin - g.center);
+      const Eigen::Vector3d b = g.cam_from_world * rays[corner].direction;
+      const double t_start = std::max((kMarchStart * view.depth->depth_min - a.z()) / b.z(), 0.0);
+      start[corner] = rays[corner].origin + t_start * rays[corner].direction;
+      const Eigen::Vector3d hit_in_cam = g.cam_from_world * (hit[corner] - g.center);
+      const Eigen::Vector3d start_in_cam = a + t_start * b;
+      starts = starts && b.z() > 0 && start_in_cam.z() > 0 && hit_in_cam.z() > 0;
+      if (starts) {
+        segment = std::max(segment,
+                           (CamToPixel(g, hit_in_cam) - CamToPixel(g, start_in_cam)).norm());
+      }
+    }
+    if (starts && segment < shortest) {
+      shortest = segment;
+      plan.anchor = static_cast<int>(j);
+    }
+    Eigen::Vector3d n = (hit[1] - hit[0]).cross(hit[2] - hit[0]);
+    if (!(n.norm() > 1e-12 * (hit[1] - hit[0]).norm() * (hit[2] - hit[0]).norm())) continue;
+    n.normalize();
+    const double c = n.dot(hit[0]);
+    const double camera_side = n.dot(g.center) - c;
+    if (!(std::abs(camera_side) > 1e-9 * (hit[0] - g.center).norm())) continue;
+    view.maps = MapsOfPlane(span, q0, n, c, g);
+    // Every ray of the triangle meets the plane coming from the camera's side
+    // (beta and the denominator keep their signs over it: affine).
+    bool crossing = true;
+    for (int corner = 0; corner < 3; ++corner) {
+      crossing = crossing && AtOffset(view.maps.beta, offsets[corner]) * camera_side < 0;
+    }
+    if (!crossing) continue;
+    view.plane = true;
+    const InversePlane surface = InverseOfCameraPlane(g, g.cam_from_world * n / (-camera_side));
+    view.surface = {surface.a, surface.b, surface.e};
+    view.start_hit = {hit, start};
+  }
+  // The boxes: the hits' projections (and for the anchor its march starts), with
+  // a margin, in the image; checked against the plane tap by tap.
+  for (size_t j = 0; j < plan.count; ++j) {
+    DepthTriangleView& view = plan.view[j];
+    if (!view.plane) continue;
+    const ViewGeometry& g = geometry[plan.views[j]];
+    const bool anchor = static_cast<int>(j) == plan.anchor;
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector2d hi = -lo;
+    bool in_front = true;
+    for (int side = 0; side < (anchor ? 2 : 1); ++side) {
+      for (const Eigen::Vector3d& p : view.start_hit[side]) {
+        const Eigen::Vector3d pc = g.cam_from_world * (p - g.center);
+        in_front = in_front && pc.z() > 0;
+        if (!in_front) break;
+        const Eigen::Vector2d px = CamToPixel(g, pc);
+        lo = lo.cwiseMin(px);
+        hi = hi.cwiseMax(px);
+      }
+    }
+    if (!in_front) continue;
+    lo = (lo.array() - kBoxMarginPx).max(-0.5);
+    hi = (hi.array() + kBoxMarginPx).min(Eigen::Array2d(g.width - 0.5, g.height - 0.5));
+    if (!(hi.x() >= lo.x() && hi.y() >= lo.y()) || hi.x() - lo.x() > kMaxBoxPx ||
+        hi.y() - lo.y() > kMaxBoxPx) {
+      continue;
+    }
+    int x0, x1, y0, y1;
+    TapRange(lo.x(), hi.x(), g.width, &x0, &x1);
+    TapRange(lo.y(), hi.y(), g.height, &y0, &y1);
+    const InversePlane surface{view.surface[0], view.surface[1], view.surface[2]};
+    if (x1 - x0 >= 64 || y1 - y0 >= 64 || !Interpolated(surface, x0, x1, y0, y1)) continue;
+    // Which taps lie on the plane: all (boxed), or some (masked: each sample
+    // checks the taps it reads).
+    const uint64_t all = Bits(x0, x1, x0);
+    bool boxed = true;
+    for (int y = y0; y <= y1; ++y) {
+      view.mask[y - y0] = RowOnPlane(*view.depth, surface, y, x0, x1);
+      boxed = boxed && view.mask[y - y0] == all;
+    }
+    view.taps = {x0, y0, x1, y1};
+    view.box = {lo.x(), lo.y(), hi.x(), hi.y()};
+    view.boxed = boxed;
+    view.masked = true;
+  }
+  if (plan.anchor < 0) return;
+  const DepthTriangleView& anchor = plan.view[plan.anchor];
+  if (anchor.masked) {
+    // The anchor's march starts: the plane z = 0.99 depth_min of its camera.
+    const ViewGeometry& g = geometry[plan.views[plan.anchor]];
+    const Eigen::Vector3d axis = g.cam_from_world.row(2).transpose();
+    plan.start = MapsOfPlane(span, q0, axis,
+                             axis.dot(g.center) + kMarchStart * anchor.depth->depth_min, g);
+  }
+  plan.usable = true;
+  return;
+}
+
+// The hit of `ray` in view `view_index` by its depth map's local plane, from a
+// guess: the cell of SurfaceDepth's taps at the guess's projection gives a plane
+// (inverse depth affine in the pixel, its fourth tap checked), the ray's crossing
+// of it a new projection; where that stays in the cell, the cell's plane holds
+// the hit. With `segment`, the taps over the march from its start to the hit
+// are checked against the plane too (the proof of the file comment). False if
+// the view does not show the hit so.
+bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const Block& depth,
+                                     double t_guess, bool segment, double* t_hit,
+                                     Eigen::Vector2d* pixel_hit) const {
+  const ViewGeometry& g = geometry[view_index];
+  if (depth.width < 2 || depth.height < 2 || !(depth.depth_min > 0)) return false;
+  const Eigen::Vector3d a = g.cam_from_world * (ray.origin - g.center);
+  const Eigen::Vector3d b = g.cam_from_world * ray.direction;
+  double t = t_guess;
+  int cell_x = -1, cell_y = -1, cell_x1 = -1, cell_y1 = -1;
+  InversePlane plane;
+  Eigen::Vector2d px;
+  constexpr int kIterations = 4;
+  for (int it = 0;; ++it) {
+    const Eigen::Vector3d x = a + t * b;
+    if (!(x.z() > 0)) return false;
+    px = CamToPixel(g, x);
+    if (!InsideImage(g, px)) return false;
+    int x0, x1, y0, y1;
+    TapRange(px.x(), px.x(), depth.width, &x0, &x1);
+    TapRange(px.y(), px.y(), depth.height, &y0, &y1);
+    if (x0 == cell_x && y0 == cell_y) break;
+    if (it == kIterations) return false;
+    cell_x = x0;
+    cell_y = y0;
+    const float* row0 = depth.depth.data() + static_cast<size_t>(y0) * depth.width;
+    const float* row1 = depth.depth.data() + static_cast<size_t>(y1) * depth.width;
+    const double d00 = row0[x0], d10 = row0[x1], d01 = row1[x0];
+    if (!(d00 > 0 && d10 > 0 && d01 > 0)) return false;
+    plane.a = 1 / d10 - 1 / d00;
+    plane.b = 1 / d01 - 1 / d00;
+    plane.e = 1 / d00 - plane.a * x0 - plane.b * y0;
+    // The fourth tap on the plane, and the plane interpolated (TapsOnPlane for
+    // one cell: three taps are on it by construction).
+    const double iz11 = plane.At(x1, y1);
+    if (!(std::abs(row1[x1] * iz11 - 1) <= kOnPlane)) return false;
+    const double iz_min = std::min(std::min(1 / d00, 1 / d10), std::min(1 / d01, iz11));
+    if (!(iz_min > 0 && std::abs(plane.a) + std::abs(plane.b) <= kMaxSlopePerPx * iz_min))
+      return false;
+    cell_x1 = x1;
+    cell_y1 = y1;
+    const Eigen::Vector3d m = CameraPlaneOfInverse(g, plane);
+    const double mb = m.dot(b);
+    if (!(mb > 0)) return false;  // not a crossing from the camera's side
+    t = (1 - m.dot(a)) / mb;
+    if (!(t > 0)) return false;
+  }
+  if (segment) {
+    if (!(b.z() > 0)) return false;
+    const double t_start = std::max((kMarchStart * depth.depth_min - a.z()) / b.z(), 0.0);
+    if (!(t_start < t)) return false;
+    const Eigen::Vector3d s = a + t_start * b;
+    if (!(s.z() > 0)) return false;
+    const Eigen::Vector2d ps = CamToPixel(g, s);
+    int x0, x1, y0, y1;
+    TapRange(std::min(ps.x(), px.x()), std::max(ps.x(), px.x()), depth.width, &x0, &x1);
+    TapRange(std::min(ps.y(), px.y()), std::max(ps.y(), px.y()), depth.height, &y0, &y1);
+    if (!InsideImage(g, ps) || (x1 - x0 + 1) * (y1 - y0 + 1) > kMaxSegmentTaps) return false;
+    const bool in_cell = x0 == cell_x && y0 == cell_y && x1 == cell_x1 && y1 == cell_y1;
+    if (!in_cell && !TapsOnPlane(depth, plane, x0, x1, y0, y1)) return false;
+  }
+  *t_hit = t;
+  *pixel_hit = px;
+  return true;
+}
+
+void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan,
+                                         Pinned& pinned, std::span<scene::RaySample> out,
+                                         FallbackCounts& fallbacks) const {
+  // As PlaneTriangleSpan: along the row, in xi = x - (the first vertex's x).
+  const double dy = span.y - plan.origin.y();
+  struct Along {
+    double f0, f1, f2;
+    double At(double xi) const { return f0 + xi * (f1 + xi * f2); }
+  };
+  auto along_affine = [&](const Affine2& f) { return Along{f[0] + f[2] * dy, f[1], 0}; };
+  auto along_quadratic = [&](const Quadratic2& f) {
+    return Along{f[0] + f[2] * dy + f[5] * dy * dy, f[1] + f[4] * dy, f[3]};
+  };
+  struct Maps {
+    Along alpha, beta, e, u, v, w;
+  };
+  auto along = [&](const DepthPlaneMaps& m) {
+    return Maps{along_affine(m.alpha),     along_affine(m.beta),      along_quadratic(m.e),
+                along_quadratic(m.pixel[0]), along_quadratic(m.pixel[1]), along_quadratic(m.pixel[2])};
+  };
+  std::array<Maps, kMaxDepthViews> maps;
+  std::array<Along, kMaxDepthViews> weight;
+  for (size_t j = 0; j < plan.count; ++j) {
+    maps[j] = along(plan.view[j].maps);
+    weight[j] = plan.count == 1 ? Along{1, 0, 0} : along_affine(plan.view[j].weight);
+  }
+  const Maps start = along(plan.start);
+  const size_t anchor = static_cast<size_t>(plan.anchor);
+  // True if the taps SurfaceDepth reads over [x0, x1] x [y0, y1] (view pixels,
+  // in the view's box) are all on its plane.
+  auto on_plane = [&](const DepthTriangleView& view, double x0, double y0, double x1,
+                      double y1) {
+    if (view.boxed) return true;
+    const Block& depth = *view.depth;
+    int tx0, tx1, ty0, ty1;
+    TapRange(x0, x1, depth.width, &tx0, &tx1);
+    TapRange(y0, y1, depth.height, &ty0, &ty1);
+    const uint64_t bits = Bits(tx0, tx1, view.taps[0]);
+    for (int y = ty0; y <= ty1; ++y) {
+      if ((view.mask[y - view.taps[1]] & bits) != bits) return false;
+    }
+    return true;
+  };
+  // The crossing of a view's plane at xi where the view's depth map holds the
+  // plane (for the anchor, over its march from the start); false if not shown.
+  auto plane_hit = [&](size_t j, double xi, double* t, Eigen::Vector2d* px) {
+    const DepthTriangleView& view = plan.view[j];
+    if (!view.masked) return false;
+    const Maps& m = maps[j];
+    const double b = m.beta.At(xi);
+    *t = m.alpha.At(xi) / b;
+    const double w = m.w.At(xi);
+    if (!(*t > 0) || !(w * m.e.At(xi) > 0)) return false;
+    const double inverse = 1 / w;
+    *px = Eigen::Vector2d(m.u.At(xi) * inverse, m.v.At(xi) * inverse);
+    const auto& box = view.box;
+    if (!(px->x() >= box[0] && px->y() >= box[1] && px->x() <= box[2] && px->y() <= box[3]))
+      return false;
+    if (j != anchor) return on_plane(view, px->x(), px->y(), px->x(), px->y());
+    // The anchor's march from its start to the hit: in the box as well.
+    const double t_start = start.alpha.At(xi) / start.beta.At(xi);
+    if (!(t_start > 0 && t_start < *t && start.beta.At(xi) > 0)) return false;
+    const double ws = start.w.At(xi);
+    if (!(ws * start.e.At(xi) > 0)) return false;
+    const double sx = start.u.At(xi) / ws, sy = start.v.At(xi) / ws;
+    if (!(sx >= box[0] && sy >= box[1] && sx <= box[2] && sy <= box[3])) return false;
+    return on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
+                    std::max(sy, px->y()));
+  };
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  for (int i = 0; i < span.count; ++i) {
+    const double xi = (span.x + i * span.step) - plan.origin.x();
+    std::array<double, kMaxDepthViews> t;
+    std::array<Eigen::Vector2d, kMaxDepthViews> px;
+    bool shown = true;
+    bool local = false;  // the ray is needed (a view's hit by its local plane)
+    glc::Ray ray;
+    for (size_t j = 0; j < plan.count && shown; ++j) {
+      if (plane_hit(j, xi, &t[j], &px[j])) continue;
+      if (!local) ray = span.Ray(i);
+      local = true;
+      const DepthTriangleView& view = plan.view[j];
+      double guess = view.t_guess;
+      if (view.plane) {
+        const double g = maps[j].alpha.At(xi) / maps[j].beta.At(xi);
+        if (g > 0 && std::isfinite(g)) guess = g;
+      }
+      shown = LocalDepthHit(ray, plan.views[j], *view.depth, guess, j == anchor, &t[j], &px[j]);
+    }
+    // Select would drop a view whose hit is farther than the nearest by over
+    // 1% of its distance: where the views' hits are not that close, Select.
+    if (shown && plan.count > 1) {
+      if (!local) ray = span.Ray(i);
+      const double t_min = *std::min_element(t.begin(), t.begin() + plan.count);
+      const double t_max = *std::max_element(t.begin(), t.begin() + plan.count);
+      const Eigen::Vector3d p = ray.origin + t_min * ray.direction;
+      for (size_t j = 0; j < plan.count && shown; ++j) {
+        shown = (t_max - t_min) * ray.direction.norm() <=
+                0.01 * (p - geometry[plan.views[j]].center).norm();
+      }
+    }
+    scene::RaySample& sample = out[i];
+    if (!shown) {
+      fallbacks.Add(Select(span.Ray(i), pinned, chosen, weights));
+      sample = Blend(pinned, chosen, weights);
+      continue;
+    }
+    alignas(16) float rgb[4] = {0, 0, 0, 0};
+    double depth = 0;
+    for (size_t j = 0; j < plan.count; ++j) {
+      const Block& image = *plan.view[j].image;
+      const double w = weight[j].At(xi);
+      render::AddSampleRgb8(options.interpolation, image.rgb.data(), image.width, image.height,
+                            px[j].x(), px[j].y(), static_cast<float>(w), rgb);
+      depth += w * t[j];
+    }
+    sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
+    sample.alpha = 1;
+    sample.depth = static_cast<float>(depth);
+  }
+}
+
+void LightField::Impl::DepthSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
+                                  std::span<scene::RaySample> out,
+                                  FallbackCounts& fallbacks) const {
+  // The plans of the triangles met in this call (ids name triangles within it).
+  // (Kept from call to call: a plan's storage is reused, not reallocated.)
+  thread_local std::vector<DepthTrianglePlan> plans;
+  thread_local std::vector<int> plan_triangle;  // plans[i] is of triangle plan_triangle[i]
+  plan_triangle.clear();
+  DepthVertexCache().clear();
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  size_t offset = 0;
+  for (const render::RaySpan& span : spans) {
+    const std::span<scene::RaySample> span_out = out.subspan(offset, span.count);
+    offset += span.count;
+    const DepthTrianglePlan* plan = nullptr;
+    if (span.triangle >= 0) {
+      // (Recent triangles first: a tile row meets a few triangles in turn.)
+      size_t index = plan_triangle.size();
+      while (index > 0 && plan_triangle[index - 1] != span.triangle) --index;
+      if (index == 0) {
+        if (plans.size() == plan_triangle.size()) plans.emplace_back();
+        PlanDepthTriangle(span, pinned, plans[plan_triangle.size()]);
+        plan_triangle.push_back(span.triangle);
+        index = plan_triangle.size();
+      }
+      plan = &plans[index - 1];
+    }
+    if (plan != nullptr && plan->usable) {
+      DepthTriangleSpan(span, *plan, pinned, span_out, fallbacks);
+      continue;
+    }
+    for (int i = 0; i < span.count; ++i) {
+      fallbacks.Add(Select(span.Ray(i), pinned, chosen, weights));
+      span_out[i] = Blend(pinned, chosen, weights);
+    }
+  }
+}
+
+}  // namespace rayspace::lightfield
