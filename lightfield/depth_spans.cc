@@ -186,9 +186,9 @@ const LightField::Impl::DepthVertex& LightField::Impl::DepthAtVertex(const glc::
     std::frexp(v, &exponent);
     return std::ldexp(std::round(std::ldexp(v, kVertexBits - exponent)), exponent - kVertexBits);
   };
-  const std::array<double, 6> key = {
-      rounded(ray_in.origin.x()),    rounded(ray_in.origin.y()),    rounded(ray_in.origin.z()),
-      rounded(ray_in.direction.x()), rounded(ray_in.direction.y()), rounded(ray_in.direction.z())};
+  const std::array<double, 6> key = {rounded(ray_in.origin.x()),    rounded(ray_in.origin.y()),
+                                     rounded(ray_in.origin.z()),    rounded(ray_in.direction.x()),
+                                     rounded(ray_in.direction.y()), rounded(ray_in.direction.z())};
   const glc::Ray ray{Eigen::Vector3d(key[0], key[1], key[2]),
                      Eigen::Vector3d(key[3], key[4], key[5])};
   std::vector<DepthVertex>& vertex_cache = DepthVertexCache();
@@ -281,8 +281,8 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
       const Eigen::Vector3d start_in_cam = a + t_start * b;
       starts = starts && b.z() > 0 && start_in_cam.z() > 0 && hit_in_cam.z() > 0;
       if (starts) {
-        segment = std::max(segment,
-                           (CamToPixel(g, hit_in_cam) - CamToPixel(g, start_in_cam)).norm());
+        segment =
+            std::max(segment, (CamToPixel(g, hit_in_cam) - CamToPixel(g, start_in_cam)).norm());
       }
     }
     if (starts && segment < shortest) {
@@ -359,8 +359,8 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
     // The anchor's march starts: the plane z = 0.99 depth_min of its camera.
     const ViewGeometry& g = geometry[plan.views[plan.anchor]];
     const Eigen::Vector3d axis = g.cam_from_world.row(2).transpose();
-    plan.start = MapsOfPlane(span, q0, axis,
-                             axis.dot(g.center) + kMarchStart * anchor.depth->depth_min, g);
+    plan.start =
+        MapsOfPlane(span, q0, axis, axis.dot(g.center) + kMarchStart * anchor.depth->depth_min, g);
   }
   plan.usable = true;
   return;
@@ -455,8 +455,9 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     Along alpha, beta, e, u, v, w;
   };
   auto along = [&](const DepthPlaneMaps& m) {
-    return Maps{along_affine(m.alpha),     along_affine(m.beta),      along_quadratic(m.e),
-                along_quadratic(m.pixel[0]), along_quadratic(m.pixel[1]), along_quadratic(m.pixel[2])};
+    return Maps{along_affine(m.alpha),       along_affine(m.beta),
+                along_quadratic(m.e),        along_quadratic(m.pixel[0]),
+                along_quadratic(m.pixel[1]), along_quadratic(m.pixel[2])};
   };
   std::array<Maps, kMaxDepthViews> maps;
   std::array<Along, kMaxDepthViews> weight;
@@ -468,8 +469,7 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   const size_t anchor = static_cast<size_t>(plan.anchor);
   // True if the taps SurfaceDepth reads over [x0, x1] x [y0, y1] (view pixels,
   // in the view's box) are all on its plane.
-  auto on_plane = [&](const DepthTriangleView& view, double x0, double y0, double x1,
-                      double y1) {
+  auto on_plane = [&](const DepthTriangleView& view, double x0, double y0, double x1, double y1) {
     if (view.boxed) return true;
     const Block& depth = *view.depth;
     int tx0, tx1, ty0, ty1;

@@ -581,6 +581,96 @@ TEST_F(LightFieldTest, SampleSpansMatchSampleWithinTheTolerance) {
   EXPECT_GT(max_difference(two, exact(2, 1)), 2 * kTolerance);
 }
 
+// The depth-map proxy over whole triangles (depth_spans.cc) against Sample: the
+// plateau's rim is a depth discontinuity and occludes the ground from some views,
+// so triangles there fall back to Select (whose vertices disagree) or to per-sample
+// checks. The tolerances docs/lightfield.md states: measured at most 3e-4 in colour
+// (0 for k = 1) and 3.5e-6 of the depth on these tilted-pinhole, pushbroom and
+// weighted maps. A wrong surface is far larger: the plane proxy (the ground
+// where the rays see the plateau) differs by more than 20 times the tolerance.
+TEST_F(LightFieldTest, DepthSpansMatchSampleWithinTheTolerance) {
+  constexpr double kTolerance = 1e-3, kDepthTolerance = 1e-4;
+  auto compare = [](const std::vector<scene::RaySample>& a, const std::vector<scene::RaySample>& b,
+                    double* rgb, double* depth) {
+    *rgb = *depth = 0;
+    int seen = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      if (a[i].alpha != b[i].alpha) {
+        *rgb = *depth = std::numeric_limits<double>::infinity();
+        continue;
+      }
+      if (b[i].alpha == 0) continue;
+      ++seen;
+      *rgb = std::max(*rgb, static_cast<double>((a[i].rgb - b[i].rgb).cwiseAbs().maxCoeff()));
+      *depth = std::max(*depth, std::abs(static_cast<double>(a[i].depth) - b[i].depth) /
+                                    static_cast<double>(b[i].depth));
+    }
+    return seen;
+  };
+  for (int k : {1, 2, 3}) {
+    LightFieldOptions options;
+    options.views = k;
+    options.proxy = DepthProxy::kDepthMaps;
+    const LightField field(*sequence_, options);
+    for (int variant = 0; variant < 3; ++variant) {
+      const auto [by_span, by_ray] = SampleBothWays(field, TriangleSpans(variant));
+      double rgb, depth;
+      const int seen = compare(by_span, by_ray, &rgb, &depth);
+      EXPECT_GT(seen, 3000) << k << " " << variant;
+      EXPECT_LE(rgb, k == 1 ? 1e-6 : kTolerance) << k << " " << variant;
+      EXPECT_LE(depth, kDepthTolerance) << k << " " << variant;
+    }
+  }
+  // Control: the plane proxy's answer for the same rays.
+  std::vector<glc::Ray> rays;
+  for (const render::RaySpan& span : TriangleSpans(0)) {
+    for (int i = 0; i < span.count; ++i) rays.push_back(span.Ray(i));
+  }
+  std::vector<scene::RaySample> depth_maps(rays.size()), plane(rays.size());
+  LightFieldOptions options;
+  options.proxy = DepthProxy::kDepthMaps;
+  LightField(*sequence_, options).Sample(rays, depth_maps);
+  LightField(*sequence_, {}).Sample(rays, plane);
+  double rgb, depth;
+  compare(plane, depth_maps, &rgb, &depth);
+  EXPECT_GT(rgb, 20 * kTolerance);
+  EXPECT_GT(depth, 30 * kDepthTolerance);
+}
+
+// The depth-map proxy's triangle plans do not depend on how the tiler cuts runs
+// and calls (tiles, strips): runs cut in two and the rows sent in two calls give
+// the same bits.
+TEST_F(LightFieldTest, DepthSpansDoNotDependOnTheCuts) {
+  for (int k : {1, 2}) {
+    LightFieldOptions options;
+    options.views = k;
+    options.proxy = DepthProxy::kDepthMaps;
+    const LightField field(*sequence_, options);
+    const std::vector<render::RaySpan> whole = TriangleSpans(1);
+    std::vector<render::RaySpan> cut;
+    for (const render::RaySpan& span : whole) {
+      render::RaySpan first = span, second = span;
+      first.count = span.count / 2;
+      second.count = span.count - first.count;
+      second.x = span.x + first.count * span.step;
+      if (first.count > 0) cut.push_back(first);
+      cut.push_back(second);
+    }
+    std::vector<scene::RaySample> a(3840), b(3840);
+    field.SampleSpans(whole, a);
+    const size_t half = cut.size() / 2;
+    size_t first_samples = 0;
+    for (size_t s = 0; s < half; ++s) first_samples += cut[s].count;
+    field.SampleSpans(std::span(cut).first(half), std::span(b).first(first_samples));
+    field.SampleSpans(std::span(cut).subspan(half), std::span(b).subspan(first_samples));
+    for (size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a[i].alpha, b[i].alpha) << i;
+      ASSERT_EQ(a[i].depth, b[i].depth) << i;
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(a[i].rgb[c], b[i].rgb[c]) << i;
+    }
+  }
+}
+
 TEST_F(LightFieldTest, NoViewSeesTheRayGivesAlphaZero) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     LightFieldOptions options;
