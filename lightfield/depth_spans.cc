@@ -24,11 +24,13 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "lightfield/depth_intersection.h"
 #include "lightfield/light_field_impl.h"
 #include "render/source_image.h"
 
@@ -56,8 +58,17 @@ constexpr double kBoxMarginPx = 0.5;
 constexpr int kMaxSegmentTaps = 36;
 // Vertex rays are rounded to this many significant bits (see DepthAtVertex).
 constexpr int kVertexBits = 24;
-// The march starts at 0.99 of the view's nearest depth (IntersectDepth).
-constexpr double kMarchStart = 0.99;
+// The march starts at 0.99 of the view's nearest depth and ends at 1.01 of
+// its farthest (IntersectDepth).
+constexpr double kMarchStart = 0.99, kMarchEnd = 1.01;
+// A march whose image segment is shorter than this (pixels) reads one point
+// of the depth map: SurfaceDepth changes by at most its slope (< 3% per pixel)
+// times this along it, 3e-8 of the depth.
+constexpr double kPointPx = 1e-6;
+// Along a ray the projection moves with 1 / z, so a march start and a hit
+// (z >= depth_min) closer than kPointShare kPointPx bound the march's whole
+// segment (to 1.01 depth_max) to kPointPx: (1 / 0.99 - 0) / (1 / 0.99 - 1) ~ 100.
+constexpr double kPointShare = 1e-2;
 
 Affine2 AffineAt(const Eigen::RowVector3d& f, const Eigen::Vector3d& q0) {
   return {f.dot(q0), f.x(), f.y()};
@@ -380,6 +391,25 @@ bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const 
   if (depth.width < 2 || depth.height < 2 || !(depth.depth_min > 0)) return false;
   const Eigen::Vector3d a = g.cam_from_world * (ray.origin - g.center);
   const Eigen::Vector3d b = g.cam_from_world * ray.direction;
+  if (segment && b.z() > 0) {
+    // A ray through the view's centre (a source view's own pixel ray): its whole
+    // march projects to one point, where SurfaceDepth is the same at both ends;
+    // the march's crossing is where the ray's z reaches that depth.
+    const double t0 = std::max((kMarchStart * depth.depth_min - a.z()) / b.z(), 0.0);
+    const double t1 = (kMarchEnd * depth.depth_max - a.z()) / b.z();
+    const Eigen::Vector3d x0 = a + t0 * b, x1 = a + t1 * b;
+    if (x0.z() > 0 && t1 > t0) {
+      const Eigen::Vector2d p0 = CamToPixel(g, x0), p1 = CamToPixel(g, x1);
+      if ((p1 - p0).norm() <= kPointPx) {
+        const double d0 = SurfaceDepth(depth, p0.x(), p0.y());
+        const double d1 = SurfaceDepth(depth, p1.x(), p1.y());
+        if (!(std::abs(d1 - d0) <= kOnPlane * d0)) return false;  // (or no surface)
+        *t_hit = (d0 - a.z()) / b.z();
+        *pixel_hit = p0;  // (the march's one point)
+        return *t_hit >= t0 && *t_hit <= t1 && InsideImage(g, p0);
+      }
+    }
+  }
   double t = t_guess;
   int cell_x = -1, cell_y = -1, cell_x1 = -1, cell_y1 = -1;
   InversePlane plane;
@@ -504,60 +534,87 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     if (!(ws * start.e.At(xi) > 0)) return false;
     const double sx = start.u.At(xi) / ws, sy = start.v.At(xi) / ws;
     if (!(sx >= box[0] && sy >= box[1] && sx <= box[2] && sy <= box[3])) return false;
-    return on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
-                    std::max(sy, px->y()));
+    if (on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
+                 std::max(sy, px->y()))) {
+      return true;
+    }
+    if (std::abs(sx - px->x()) + std::abs(sy - px->y()) <= kPointPx * kPointShare) {
+      // A ray through the anchor's centre (see LocalDepthHit): the march reads
+      // one point, and the hit is where the ray's z (affine in t: z_start at
+      // t_start, the plane's depth at *t) reaches its depth.
+      const Block& depth = *view.depth;
+      const double d0 = SurfaceDepth(depth, px->x(), px->y());
+      if (!(std::abs(SurfaceDepth(depth, sx, sy) - d0) <= kOnPlane * d0)) return false;
+      const double z_start = kMarchStart * depth.depth_min;
+      const double z_plane =
+          1 / (view.surface[0] * px->x() + view.surface[1] * px->y() + view.surface[2]);
+      if (!(z_plane > z_start)) return false;
+      *t = t_start + (d0 - z_start) / (z_plane - z_start) * (*t - t_start);
+      return true;
+    }
+    return false;
   };
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
-  for (int i = 0; i < span.count; ++i) {
-    const double xi = (span.x + i * span.step) - plan.origin.x();
-    std::array<double, kMaxDepthViews> t;
-    std::array<Eigen::Vector2d, kMaxDepthViews> px;
-    bool shown = true;
-    bool local = false;  // the ray is needed (a view's hit by its local plane)
-    glc::Ray ray;
-    for (size_t j = 0; j < plan.count && shown; ++j) {
-      if (plane_hit(j, xi, &t[j], &px[j])) continue;
-      if (!local) ray = span.Ray(i);
-      local = true;
-      const DepthTriangleView& view = plan.view[j];
-      double guess = view.t_guess;
-      if (view.plane) {
-        const double g = maps[j].alpha.At(xi) / maps[j].beta.At(xi);
-        if (g > 0 && std::isfinite(g)) guess = g;
+  // (One loop per view count kind: with one view, the compiler drops the
+  // blending loops.)
+  auto samples = [&](auto single) {
+    const size_t count = single ? 1 : plan.count;
+    for (int i = 0; i < span.count; ++i) {
+      const double xi = (span.x + i * span.step) - plan.origin.x();
+      std::array<double, kMaxDepthViews> t;
+      std::array<Eigen::Vector2d, kMaxDepthViews> px;
+      bool shown = true;
+      bool local = false;  // the ray is needed (a view's hit by its local plane)
+      glc::Ray ray;
+      for (size_t j = 0; j < count && shown; ++j) {
+        if (plane_hit(j, xi, &t[j], &px[j])) continue;
+        if (!local) ray = span.Ray(i);
+        local = true;
+        const DepthTriangleView& view = plan.view[j];
+        double guess = view.t_guess;
+        if (view.plane) {
+          const double g = maps[j].alpha.At(xi) / maps[j].beta.At(xi);
+          if (g > 0 && std::isfinite(g)) guess = g;
+        }
+        shown = LocalDepthHit(ray, plan.views[j], *view.depth, guess, j == anchor, &t[j], &px[j]);
       }
-      shown = LocalDepthHit(ray, plan.views[j], *view.depth, guess, j == anchor, &t[j], &px[j]);
-    }
-    // Select would drop a view whose hit is farther than the nearest by over
-    // 1% of its distance: where the views' hits are not that close, Select.
-    if (shown && plan.count > 1) {
-      if (!local) ray = span.Ray(i);
-      const double t_min = *std::min_element(t.begin(), t.begin() + plan.count);
-      const double t_max = *std::max_element(t.begin(), t.begin() + plan.count);
-      const Eigen::Vector3d p = ray.origin + t_min * ray.direction;
-      for (size_t j = 0; j < plan.count && shown; ++j) {
-        shown = (t_max - t_min) * ray.direction.norm() <=
-                0.01 * (p - geometry[plan.views[j]].center).norm();
+      // Select would drop a view whose hit is farther than the nearest by over
+      // 1% of its distance: where the views' hits are not that close, Select.
+      if (shown && count > 1) {
+        if (!local) ray = span.Ray(i);
+        const double t_min = *std::min_element(t.begin(), t.begin() + count);
+        const double t_max = *std::max_element(t.begin(), t.begin() + count);
+        const Eigen::Vector3d p = ray.origin + t_min * ray.direction;
+        for (size_t j = 0; j < count && shown; ++j) {
+          shown = (t_max - t_min) * ray.direction.norm() <=
+                  0.01 * (p - geometry[plan.views[j]].center).norm();
+        }
       }
+      scene::RaySample& sample = out[i];
+      if (!shown) {
+        fallbacks.Add(Select(span.Ray(i), pinned, chosen, weights));
+        sample = Blend(pinned, chosen, weights);
+        continue;
+      }
+      alignas(16) float rgb[4] = {0, 0, 0, 0};
+      double depth = 0;
+      for (size_t j = 0; j < count; ++j) {
+        const Block& image = *plan.view[j].image;
+        const double w = single ? 1.0 : weight[j].At(xi);
+        render::AddSampleRgb8(options.interpolation, image.rgb.data(), image.width, image.height,
+                              px[j].x(), px[j].y(), static_cast<float>(w), rgb);
+        depth += w * t[j];
+      }
+      sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
+      sample.alpha = 1;
+      sample.depth = static_cast<float>(depth);
     }
-    scene::RaySample& sample = out[i];
-    if (!shown) {
-      fallbacks.Add(Select(span.Ray(i), pinned, chosen, weights));
-      sample = Blend(pinned, chosen, weights);
-      continue;
-    }
-    alignas(16) float rgb[4] = {0, 0, 0, 0};
-    double depth = 0;
-    for (size_t j = 0; j < plan.count; ++j) {
-      const Block& image = *plan.view[j].image;
-      const double w = weight[j].At(xi);
-      render::AddSampleRgb8(options.interpolation, image.rgb.data(), image.width, image.height,
-                            px[j].x(), px[j].y(), static_cast<float>(w), rgb);
-      depth += w * t[j];
-    }
-    sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
-    sample.alpha = 1;
-    sample.depth = static_cast<float>(depth);
+  };
+  if (plan.count == 1) {
+    samples(std::true_type{});
+  } else {
+    samples(std::false_type{});
   }
 }
 
