@@ -505,7 +505,8 @@ double MaxSpanDifference(const LightField& field, const std::vector<render::RayS
 }
 
 // Where SampleSpans gives Sample's very bits: one view per ray with the plane
-// (the bounds prove the view of every ray between two anchors) and the depth maps.
+// (the bounds prove the view of every ray between two anchors), and the depth
+// maps along runs without triangles (Select per ray; triangles: below).
 TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     for (int k : {1, 2, 3}) {
@@ -583,10 +584,10 @@ TEST_F(LightFieldTest, SampleSpansMatchSampleWithinTheTolerance) {
 
 // The depth-map proxy over whole triangles (depth_spans.cc) against Sample: the
 // plateau's rim is a depth discontinuity and occludes the ground from some views,
-// so triangles there fall back to Select (whose vertices disagree) or to per-sample
-// checks. The tolerances docs/lightfield.md states: measured at most 3e-4 in colour
-// (0 for k = 1) and 3.5e-6 of the depth on these tilted-pinhole, pushbroom and
-// weighted maps. A wrong surface is far larger: the plane proxy (the ground
+// so samples there fall back to per-sample checks of the depth map or to Select.
+// The tolerances docs/lightfield.md states: measured at most 4.5e-4 in colour (0
+// for k = 1; k > 1 interpolates the vertices' weights) and 2.1e-5 of the depth
+// on these tilted-pinhole, pushbroom and weighted maps. A wrong surface is far larger: the plane proxy (the ground
 // where the rays see the plateau) differs by more than 20 times the tolerance.
 TEST_F(LightFieldTest, DepthSpansMatchSampleWithinTheTolerance) {
   constexpr double kTolerance = 1e-3, kDepthTolerance = 1e-4;
@@ -607,7 +608,7 @@ TEST_F(LightFieldTest, DepthSpansMatchSampleWithinTheTolerance) {
     }
     return seen;
   };
-  for (int k : {1, 2, 3}) {
+  for (int k : {1, 2, 3, 4}) {
     LightFieldOptions options;
     options.views = k;
     options.proxy = DepthProxy::kDepthMaps;
