@@ -6,7 +6,8 @@
 // light_field.cc holds the constructor and this interface; view_selection.cc the
 // per-ray choice and weights (steps 2 to 5); footprints.h the candidate grid (step
 // 1); depth_intersection.h a ray against a view's depth map (steps 2 and 4);
-// plane_spans.cc SampleSpans' plane-proxy shortcuts; image_cache.h the image memory.
+// plane_spans.cc and depth_spans.cc SampleSpans' shortcuts for the plane and the
+// depth-map proxy; image_cache.h the image memory.
 //
 // For a wanted ray r (origin o, direction d):
 //  1. Candidate views, cheaply: the ray's point P0 on the proxy plane is
@@ -32,7 +33,11 @@
 //       Speed: the first view (in pre-rank order) with a valid hit marches the
 //       whole depth range; the others only t in [0.95, 1.05] t_first (the
 //       best view sees along nearly the same ray, so a surface nearer than its
-//       hit would have been its hit).
+//       hit would have been its hit). Along SampleSpans' mesh triangles
+//       (depth_spans.cc) the hits come instead from planes through the
+//       vertices' hits, where each blended view's depth taps are shown to lie
+//       on them (one view over the ray's whole march: its first surface);
+//       the rest are marched as here.
 //  3. Weights (ULR): theta_i = angle between d and the view's ray to P
 //     (P - C_i); the k smallest are kept, w_i = (1 - theta_i / theta_thr) /
 //     max(theta_i, 1e-6) with theta_thr the (k+1)-th smallest angle (or
@@ -152,7 +157,11 @@ class LightField : public scene::RadianceSource,
 
   // Sample of each span's rays, the same samples (render::RaySpanSource). With
   // the plane proxy a run whose two end rays provably bound the views of every
-  // ray in between (see plane_spans.cc) projects only those views.
+  // ray in between (see plane_spans.cc) projects only those views. With depth
+  // maps a mesh triangle's samples take their hits from the planes through its
+  // vertices' hits where each view's depth map is shown to hold them, and the
+  // vertices' interpolated weights (depth_spans.cc; docs/lightfield.md states
+  // the tolerance); the other samples are Sample's.
   void SampleSpans(std::span<const render::RaySpan> spans,
                    std::span<scene::RaySample> out) const override;
 
