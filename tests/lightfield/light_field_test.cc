@@ -587,8 +587,9 @@ TEST_F(LightFieldTest, SampleSpansMatchSampleWithinTheTolerance) {
 // so samples there fall back to per-sample checks of the depth map or to Select.
 // The tolerances docs/lightfield.md states: measured at most 4.5e-4 in colour (0
 // for k = 1; k > 1 interpolates the vertices' weights) and 2.1e-5 of the depth
-// on these tilted-pinhole, pushbroom and weighted maps. A wrong surface is far larger: the plane proxy (the ground
-// where the rays see the plateau) differs by more than 20 times the tolerance.
+// on these tilted-pinhole, pushbroom and weighted maps. A wrong surface is far
+// larger: the plane proxy (the ground where the rays see the plateau) differs by
+// more than 20 times the tolerance.
 TEST_F(LightFieldTest, DepthSpansMatchSampleWithinTheTolerance) {
   constexpr double kTolerance = 1e-3, kDepthTolerance = 1e-4;
   auto compare = [](const std::vector<scene::RaySample>& a, const std::vector<scene::RaySample>& b,
