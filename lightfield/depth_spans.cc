@@ -124,16 +124,11 @@ uint64_t RowOnPlane(const Block& depth, const InversePlane& p, int y, int x0, in
   const float* row = depth.depth.data() + static_cast<size_t>(y) * depth.width;
   const float a = static_cast<float>(p.a), row_e = static_cast<float>(p.b * y + p.e);
   const float tolerance = static_cast<float>(kOnPlane);
-  auto on = [&](int x) {
-    return std::abs(row[x] * (a * static_cast<float>(x) + row_e) - 1.0f) <= tolerance;
-  };
-  // (Mostly all are: a loop the compiler vectorises first.)
-  bool all = true;
-  for (int x = x0; x <= x1; ++x) all &= on(x);
-  const int n = x1 - x0 + 1;
-  if (all) return n >= 64 ? ~uint64_t{0} : (uint64_t{1} << n) - 1;
   uint64_t bits = 0;
-  for (int x = x0; x <= x1; ++x) bits |= static_cast<uint64_t>(on(x)) << (x - x0);
+  for (int x = x0; x <= x1; ++x) {
+    const bool on = std::abs(row[x] * (a * static_cast<float>(x) + row_e) - 1.0f) <= tolerance;
+    bits |= static_cast<uint64_t>(on) << (x - x0);
+  }
   return bits;
 }
 
@@ -212,9 +207,7 @@ const LightField::Impl::DepthVertex& LightField::Impl::DepthAtVertex(const glc::
   constexpr size_t kSearched = 48;
   const size_t oldest = vertex_cache.size() > kSearched ? vertex_cache.size() - kSearched : 0;
   for (size_t i = vertex_cache.size(); i > oldest; --i) {
-    if (vertex_cache[i - 1].ray[3] == key[3] && vertex_cache[i - 1].ray == key) {
-      return vertex_cache[i - 1];
-    }
+    if (vertex_cache[i - 1].ray == key) return vertex_cache[i - 1];
   }
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
@@ -250,42 +243,16 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
     if (span.denominator != Eigen::RowVector3d(0, 0, 1)) value /= span.denominator.dot(q);
     rays[corner] = {value.head<3>(), value.tail<3>()};
     at[corner] = &DepthAtVertex(rays[corner], pinned);
-    if (at[corner]->count == 0) return;
-  }
-  // The views: with one, the same at every vertex (a switch of the one view is
-  // an edge in the image); with more, those of any vertex, weighing 0 at the
-  // others (the ULR weight of a view fades to 0 as it leaves the k best), at
-  // most kMaxDepthViews. At a vertex that does not blend a view, its hit is
-  // taken as the vertex's nearest (the views' hits agree to within the 1% that
-  // Select allows; each sample checks its own).
-  for (int corner = 0; corner < 3; ++corner) {
-    for (size_t j = 0; j < at[corner]->count; ++j) {
-      const int v = at[corner]->views[j];
-      if (std::find(plan.views.begin(), plan.views.begin() + plan.count, v) !=
-          plan.views.begin() + plan.count) {
-        continue;
-      }
-      if (plan.count == kMaxDepthViews) return;
-      plan.views[plan.count++] = v;
+    if (at[corner]->count == 0 || at[corner]->count != at[0]->count) return;
+    for (size_t j = 0; j < at[0]->count; ++j) {
+      if (at[corner]->views[j] != at[0]->views[j]) return;
     }
   }
-  if (options.views == 1 && plan.count > 1) return;
-  std::sort(plan.views.begin(), plan.views.begin() + plan.count);
-  std::array<std::array<double, kMaxDepthViews>, 3> vertex_weight{}, vertex_t{};
-  for (int corner = 0; corner < 3; ++corner) {
-    const DepthVertex& vertex = *at[corner];
-    const double t_nearest = *std::min_element(vertex.t.begin(), vertex.t.begin() + vertex.count);
-    for (size_t j = 0; j < plan.count; ++j) {
-      const auto found =
-          std::find(vertex.views.begin(), vertex.views.begin() + vertex.count, plan.views[j]);
-      const bool blends = found != vertex.views.begin() + vertex.count;
-      const size_t index = static_cast<size_t>(found - vertex.views.begin());
-      vertex_weight[corner][j] = blends ? vertex.weight[index] : 0.0;
-      vertex_t[corner][j] = blends ? vertex.t[index] : t_nearest;
-    }
-  }
+  if (at[0]->count > kMaxDepthViews) return;
+  plan.count = at[0]->count;
   for (size_t j = 0; j < plan.count; ++j) {
     plan.view[j].plane = plan.view[j].masked = plan.view[j].boxed = false;
+    plan.views[j] = at[0]->views[j];
     if (geometry[plan.views[j]].distorted) return;
   }
   Eigen::Matrix3d corners;
@@ -307,17 +274,16 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
     DepthTriangleView& view = plan.view[j];
     const int v = plan.views[j];
     const ViewGeometry& g = geometry[v];
-    const Eigen::RowVector3d at_corners(vertex_weight[0][j], vertex_weight[1][j],
-                                        vertex_weight[2][j]);
+    const Eigen::RowVector3d at_corners(at[0]->weight[j], at[1]->weight[j], at[2]->weight[j]);
     view.weight = AffineAt(at_corners * barycentric, q0);
     view.image = &cache.Get(pinned, 2 * v);
     view.depth = &cache.Get(pinned, 2 * v + 1);
-    view.t_guess = (vertex_t[0][j] + vertex_t[1][j] + vertex_t[2][j]) / 3;
+    view.t_guess = (at[0]->t[j] + at[1]->t[j] + at[2]->t[j]) / 3;
     std::array<Eigen::Vector3d, 3> hit, start;
     double segment = 0;
     bool starts = true;
     for (int corner = 0; corner < 3; ++corner) {
-      hit[corner] = rays[corner].origin + vertex_t[corner][j] * rays[corner].direction;
+      hit[corner] = rays[corner].origin + at[corner]->t[j] * rays[corner].direction;
       const Eigen::Vector3d a = g.cam_from_world * (rays[corner].origin - g.center);
       const Eigen::Vector3d b = g.cam_from_world * rays[corner].direction;
       const double t_start = std::max((kMarchStart * view.depth->depth_min - a.z()) / b.z(), 0.0);
@@ -547,8 +513,7 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   };
   // The crossing of a view's plane at xi where the view's depth map holds the
   // plane (for the anchor, over its march from the start); false if not shown.
-  auto plane_hit = [&](size_t j, double xi, double* t, Eigen::Vector2d* px)
-      __attribute__((always_inline)) {
+  auto plane_hit = [&](size_t j, double xi, double* t, Eigen::Vector2d* px) {
     const DepthTriangleView& view = plan.view[j];
     if (!view.masked) return false;
     const Maps& m = maps[j];

@@ -174,7 +174,7 @@ struct LightField::Impl {
   static DepthPlaneMaps MapsOfPlane(const render::RaySpan& span, const Eigen::Vector3d& q0,
                                     const Eigen::Vector3d& n, double c, const ViewGeometry& g);
   // Views of a depth triangle plan, at most (more: Select per sample).
-  static constexpr size_t kMaxDepthViews = 6;
+  static constexpr size_t kMaxDepthViews = 4;
   // One blended view of a depth triangle plan.
   struct DepthTriangleView {
     Affine2 weight{};                 // interpolated
