@@ -585,8 +585,8 @@ TEST_F(LightFieldTest, SampleSpansMatchSampleWithinTheTolerance) {
 // The depth-map proxy over whole triangles (depth_spans.cc) against Sample: the
 // plateau's rim is a depth discontinuity and occludes the ground from some views,
 // so samples there fall back to per-sample checks of the depth map or to Select.
-// The tolerances docs/lightfield.md states: measured at most 4.5e-4 in colour (0
-// for k = 1; k > 1 interpolates the vertices' weights) and 2.1e-5 of the depth
+// The tolerances docs/lightfield.md states: measured at most 2.9e-4 in colour (0
+// for k = 1; k > 1 interpolates the vertices' weights) and 3.5e-6 of the depth
 // on these tilted-pinhole, pushbroom and weighted maps. A wrong surface is far
 // larger: the plane proxy (the ground where the rays see the plateau) differs by
 // more than 20 times the tolerance.
