@@ -203,12 +203,7 @@ const LightField::Impl::DepthVertex& LightField::Impl::DepthAtVertex(const glc::
   const glc::Ray ray{Eigen::Vector3d(key[0], key[1], key[2]),
                      Eigen::Vector3d(key[3], key[4], key[5])};
   std::vector<DepthVertex>& vertex_cache = DepthVertexCache();
-  // (The recent entries only: a miss recomputes the same answer.)
-  constexpr size_t kSearched = 48;
-  const size_t oldest = vertex_cache.size() > kSearched ? vertex_cache.size() - kSearched : 0;
-  for (size_t i = vertex_cache.size(); i > oldest; --i) {
-    if (vertex_cache[i - 1].ray == key) return vertex_cache[i - 1];
-  }
+  if (const DepthVertex* found = FindRecent(vertex_cache, key)) return *found;
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
   const Fallback fallback = Select(ray, pinned, chosen, weights);

@@ -142,6 +142,19 @@ struct LightField::Impl {
   };
   const VertexViews& ViewsAtVertex(const glc::Ray& ray, Pinned& pinned) const;
   static std::vector<VertexViews>& VertexCache();
+  // The entry of a vertex cache (VertexCache, DepthVertexCache) whose `ray` is
+  // `key`, among its recent entries only (a miss recomputes the same answer);
+  // null if none.
+  template <typename Entry>
+  static const Entry* FindRecent(const std::vector<Entry>& cache,
+                                 const std::array<double, 6>& key) {
+    constexpr size_t kSearched = 48;
+    const size_t oldest = cache.size() > kSearched ? cache.size() - kSearched : 0;
+    for (size_t i = cache.size(); i > oldest; --i) {
+      if (cache[i - 1].ray == key) return &cache[i - 1];
+    }
+    return nullptr;
+  }
   // k > 1: the samples of a span without a usable plan (see plane_spans.cc).
   void PlaneGridSpan(const render::RaySpan& span, Pinned& pinned,
                      std::span<scene::RaySample> out) const;

@@ -35,12 +35,7 @@ const LightField::Impl::VertexViews& LightField::Impl::ViewsAtVertex(const glc::
   const std::array<double, 6> key = {ray.direction.x(), ray.direction.y(), ray.direction.z(),
                                      ray.origin.x(),    ray.origin.y(),    ray.origin.z()};
   std::vector<VertexViews>& vertex_cache = VertexCache();
-  // (The recent entries only: a miss recomputes the same answer.)
-  constexpr size_t kSearched = 48;
-  const size_t oldest = vertex_cache.size() > kSearched ? vertex_cache.size() - kSearched : 0;
-  for (size_t i = vertex_cache.size(); i > oldest; --i) {
-    if (vertex_cache[i - 1].ray == key) return vertex_cache[i - 1];
-  }
+  if (const VertexViews* found = FindRecent(vertex_cache, key)) return *found;
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
   Select(ray, pinned, chosen, weights);
