@@ -9,6 +9,7 @@
 #include "base/error.h"
 #include "depth/consistency.h"
 #include "depth/fill.h"
+#include "depth/median.h"
 #include "depth/plane_sweep.h"
 #include "depth/stereo_view.h"
 #include "io/progress.h"
@@ -260,9 +261,9 @@ DepthEstimate EstimateDepth(const calib::Sequence& sequence, const DepthOptions&
 
   // --- 5. Consistency, then the view's own pixels.
   tbb::parallel_for(begin, end, [&](int i) {
-    const ConsistentDepth checked = FillSmallHoles(
+    const ConsistentDepth checked = MedianFilterDepth(FillSmallHoles(
         CheckConsistency(i, fine_cameras, raw, neighbours[i], {options.consistency, 1}), raw[i],
-        fine[i].grey);
+        fine[i].grey));
     ViewDepth& view = estimate.views[i];
     view.depth = ToViewPixels(checked.depth, fine[i], cameras[i], /*is_depth=*/true);
     view.confidence = ToViewPixels(checked.confidence, fine[i], cameras[i], /*is_depth=*/false);

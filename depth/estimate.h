@@ -17,8 +17,9 @@
 //  4. The plane sweep at `scale` (plane_sweep.h: ZNCC over the window, best half
 //     of the neighbours, semi-global aggregation, sub-hypothesis refinement).
 //  5. The consistency check against the neighbours' maps (consistency.h), the
-//     small holes it leaves filled from their sides (fill.h), then resampling
-//     onto the view's own pixels (and lens distortion).
+//     small holes it leaves filled from their sides (fill.h), a median filter
+//     over the known depths (median.h), then resampling onto the view's own
+//     pixels (and lens distortion).
 // Depth is z along the optical axis in the sequence's units, 0 = unknown, as
 // `rayspace synth` writes it; confidence is the share of the view's neighbours
 // that confirm the depth (half its source's for a filled pixel).

@@ -82,8 +82,8 @@ TEST(EstimateDepth, MiddleburyAloePair) {
   options.smoothing = 0;  // a photograph: band-limited by its lens (docs/depth.md)
   options.quiet = true;
   const AloeResult r = RunAloe(options);
-  // Measured (docs/depth.md): 5.7 % of the estimated pixels off by more than 2 px,
-  // 24.1 % of all ground-truth pixels (missing estimates counted as errors),
+  // Measured (docs/depth.md): 5.3 % of the estimated pixels off by more than 2 px,
+  // 23.8 % of all ground-truth pixels (missing estimates counted as errors),
   // coverage 80.5 %. Bounds with a little headroom.
   EXPECT_LE(r.bad_estimated, 0.06);
   EXPECT_LE(r.bad_share, 0.26);

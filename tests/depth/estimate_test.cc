@@ -64,7 +64,7 @@ TEST(EstimateDepth, CityFlightMatchesRayTracedDepth) {
   const DepthAccuracy a = meter.Summary();
   std::cout << "coverage " << a.coverage << " median " << a.median_relative_error << " p90 "
             << a.p90_relative_error << "\n";
-  // Measured on this flight: coverage 0.675, median 0.44 %, p90 12.5 %. The bars
+  // Measured on this flight: coverage 0.673, median 0.33 %, p90 12.5 %. The bars
   // (coverage >= 0.90, p90 <= 5 %) are not reached on this small wide-baseline
   // flight: checker roofs as wide as the image shift repeat along the flight line
   // and match a whole period off in every neighbour (docs/depth.md).
