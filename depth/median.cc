@@ -13,8 +13,7 @@ namespace rayspace::depth {
 ConsistentDepth MedianFilterDepth(const ConsistentDepth& in, const MedianOptions& options) {
   RAYSPACE_CHECK(in.depth.type() == CV_32FC1 && in.confidence.type() == CV_32FC1 &&
                  in.confidence.size() == in.depth.size());
-  RAYSPACE_CHECK(options.radius >= 1 && options.min_known_share > 0 &&
-                     options.min_known_share <= 1,
+  RAYSPACE_CHECK(options.radius >= 1 && options.min_known_share > 0 && options.min_known_share <= 1,
                  "radius " << options.radius << " share " << options.min_known_share);
   const int width = in.depth.cols, height = in.depth.rows, r = options.radius;
   const int side = 2 * r + 1;

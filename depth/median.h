@@ -19,7 +19,7 @@
 namespace rayspace::depth {
 
 struct MedianOptions {
-  int radius = 4;                 // px; the window is (2 radius + 1)^2
+  int radius = 4;  // px; the window is (2 radius + 1)^2
   // Share of the window known for an unknown pixel to be filled; 1 (the default)
   // fills none (an unknown pixel is in its own window): filling the rims of the
   // holes raised the demo's transition bands by 0.5 dB more but put wrong depths
