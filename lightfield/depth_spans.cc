@@ -230,14 +230,17 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
   plan.usable = false;
   plan.count = 0;
   plan.anchor = -1;
-  std::array<const DepthVertex*, 3> at{};
+  // Copies: the cache may grow, and move its entries, while the next corner is
+  // selected.
+  std::array<DepthVertex, 3> vertices;
+  std::array<const DepthVertex*, 3> at = {&vertices[0], &vertices[1], &vertices[2]};
   std::array<glc::Ray, 3> rays;
   for (int corner = 0; corner < 3; ++corner) {
     const Eigen::Vector3d q(span.corners(0, corner), span.corners(1, corner), 1.0);
     Eigen::Matrix<double, 6, 1> value = span.world_ray * q;
     if (span.denominator != Eigen::RowVector3d(0, 0, 1)) value /= span.denominator.dot(q);
     rays[corner] = {value.head<3>(), value.tail<3>()};
-    at[corner] = &DepthAtVertex(rays[corner], pinned);
+    vertices[corner] = DepthAtVertex(rays[corner], pinned);
     if (at[corner]->count == 0 || at[corner]->count != at[0]->count) return;
     for (size_t j = 0; j < at[0]->count; ++j) {
       if (at[corner]->views[j] != at[0]->views[j]) return;
