@@ -70,15 +70,6 @@ constexpr double kPointPx = 1e-6;
 // segment (to 1.01 depth_max) to kPointPx: (1 / 0.99 - 0) / (1 / 0.99 - 1) ~ 100.
 constexpr double kPointShare = 1e-2;
 
-Affine2 AffineAt(const Eigen::RowVector3d& f, const Eigen::Vector3d& q0) {
-  return {f.dot(q0), f.x(), f.y()};
-}
-
-Quadratic2 Product(const Affine2& f, const Affine2& g) {
-  return {f[0] * g[0], f[0] * g[1] + f[1] * g[0], f[0] * g[2] + f[2] * g[0],
-          f[1] * g[1], f[1] * g[2] + f[2] * g[1], f[2] * g[2]};
-}
-
 double AtOffset(const Affine2& f, const Eigen::Vector2d& d) {
   return f[0] + f[1] * d.x() + f[2] * d.y();
 }
@@ -471,14 +462,9 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
                                          FallbackCounts& fallbacks) const {
   // As PlaneTriangleSpan: along the row, in xi = x - (the first vertex's x).
   const double dy = span.y - plan.origin.y();
-  struct Along {
-    double f0, f1, f2;
-    double At(double xi) const { return f0 + xi * (f1 + xi * f2); }
-  };
-  auto along_affine = [&](const Affine2& f) { return Along{f[0] + f[2] * dy, f[1], 0}; };
-  auto along_quadratic = [&](const Quadratic2& f) {
-    return Along{f[0] + f[2] * dy + f[5] * dy * dy, f[1] + f[4] * dy, f[3]};
-  };
+  using Along = AlongRow;
+  auto along_affine = [&](const Affine2& f) { return AlongAffine(f, dy); };
+  auto along_quadratic = [&](const Quadratic2& f) { return AlongQuadratic(f, dy); };
   struct Maps {
     Along alpha, beta, e, u, v, w;
   };

@@ -113,6 +113,25 @@ struct LightField::Impl {
   // first vertex: affine {c, c_x, c_y} and quadratic {c, c_x, c_y, c_xx, c_xy, c_yy}.
   using Affine2 = std::array<double, 3>;
   using Quadratic2 = std::array<double, 6>;
+  // The affine function f . q of the output pixel q = (x, y, 1), as a function of
+  // the offset from q0; the product of two affine functions.
+  static Affine2 AffineAt(const Eigen::RowVector3d& f, const Eigen::Vector3d& q0) {
+    return {f.dot(q0), f.x(), f.y()};
+  }
+  static Quadratic2 Product(const Affine2& f, const Affine2& g) {
+    return {f[0] * g[0], f[0] * g[1] + f[1] * g[0], f[0] * g[2] + f[2] * g[0],
+            f[1] * g[1], f[1] * g[2] + f[2] * g[1], f[2] * g[2]};
+  }
+  // One of those functions along an output row dy below the first vertex, in
+  // xi = x - (the first vertex's x): f0 + xi (f1 + xi f2).
+  struct AlongRow {
+    double f0, f1, f2;
+    double At(double xi) const { return f0 + xi * (f1 + xi * f2); }
+  };
+  static AlongRow AlongAffine(const Affine2& f, double dy) { return {f[0] + f[2] * dy, f[1], 0}; }
+  static AlongRow AlongQuadratic(const Quadratic2& f, double dy) {
+    return {f[0] + f[2] * dy + f[5] * dy * dy, f[1] + f[4] * dy, f[3]};
+  }
   struct TrianglePlan {
     bool usable = false;
     size_t count = 0;

@@ -84,13 +84,8 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
   const Eigen::Matrix3d barycentric = corners.inverse();
   plan.origin = span.corners.col(0);
   const Eigen::Vector3d q0(plan.origin.x(), plan.origin.y(), 1.0);
-  // An affine function f . q as a function of the offset from the first vertex.
-  auto affine = [&](const Eigen::RowVector3d& f) { return Affine2{f.dot(q0), f.x(), f.y()}; };
-  // The product of two affine (vector) functions as a quadratic.
-  auto product = [](const Affine2& f, const Affine2& g) {
-    return Quadratic2{f[0] * g[0], f[0] * g[1] + f[1] * g[0], f[0] * g[2] + f[2] * g[0],
-                      f[1] * g[1], f[1] * g[2] + f[2] * g[1], f[2] * g[2]};
-  };
+  // Affine functions of the offset from the first vertex.
+  auto affine = [&](const Eigen::RowVector3d& f) { return AffineAt(f, q0); };
   auto add = [](const Quadratic2& f, const Quadratic2& g) {
     Quadratic2 sum;
     for (int c = 0; c < 6; ++c) sum[c] = f[c] + g[c];
@@ -111,7 +106,7 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
   const Eigen::Matrix3d d_map = span.world_ray.bottomRows<3>();
   plan.alpha = affine(c * span.denominator - n.transpose() * o_map);
   plan.beta = affine(n.transpose() * d_map);
-  plan.e = product(affine(span.denominator), plan.beta);
+  plan.e = Product(affine(span.denominator), plan.beta);
   for (size_t j = 0; j < plan.count; ++j) {
     const ViewGeometry& g = geometry[plan.views[j]];
     // The camera frame's (P - C) s (b . q), row by row, then K.
@@ -119,8 +114,8 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
     const Eigen::Matrix3d direction = g.cam_from_world * d_map;
     std::array<Quadratic2, 3> h;
     for (int r = 0; r < 3; ++r) {
-      h[r] = add(product(affine(relative.row(r)), plan.beta),
-                 product(plan.alpha, affine(direction.row(r))));
+      h[r] = add(Product(affine(relative.row(r)), plan.beta),
+                 Product(plan.alpha, affine(direction.row(r))));
     }
     for (int k = 0; k < 6; ++k) {
       plan.pixel[j][0][k] = g.fx * h[0][k] + g.skew * h[1][k] + g.cx * h[2][k];
@@ -174,14 +169,9 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
   // the span starts at (so that tiles do not change the bits): affine f0 + f1 xi,
   // quadratic f0 + xi (f1 + xi f2).
   const double dy = span.y - plan.origin.y();
-  struct Along {
-    double f0, f1, f2;
-    double At(double xi) const { return f0 + xi * (f1 + xi * f2); }
-  };
-  auto along_affine = [&](const Affine2& f) { return Along{f[0] + f[2] * dy, f[1], 0}; };
-  auto along_quadratic = [&](const Quadratic2& f) {
-    return Along{f[0] + f[2] * dy + f[5] * dy * dy, f[1] + f[4] * dy, f[3]};
-  };
+  using Along = AlongRow;
+  auto along_affine = [&](const Affine2& f) { return AlongAffine(f, dy); };
+  auto along_quadratic = [&](const Quadratic2& f) { return AlongQuadratic(f, dy); };
   const Along alpha = along_affine(plan.alpha), beta = along_affine(plan.beta);
   const Along e = along_quadratic(plan.e);
   const double beta_min = 1e-9 * std::abs(beta.f0);
