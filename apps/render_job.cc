@@ -8,6 +8,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@
 #include "io/image_io.h"
 #include "io/json_io.h"
 #include "lightfield/light_field.h"
+#include "mosaic/adaptive_cells.h"
 #include "mosaic/io/layout_json.h"
 #include "mosaic/io/layout_map.h"
 #include "mosaic/io/tiling_report_json.h"
@@ -82,6 +84,24 @@ void OverWhiteRgb8(const cv::Mat& rgba, cv::Mat out) {
       for (int c = 0; c < 3; ++c) rgb[x][c] = cv::saturate_cast<uchar>(255.0f * (in[x][c] + white));
     }
   }
+}
+
+// The summary's mesh.adaptive: what adapting the cells did.
+nlohmann::json AdaptationJson(const mosaic::CellAdaptation& a) {
+  std::ostringstream why;
+  why << a.cells << " cells of " << a.min_cell_px << ".." << a.max_cell_px << " px instead of "
+      << a.fine_cells << " of " << a.fine_cell_px
+      << " px: cells grow where the rays deviate from their linear interpolation by at most "
+      << a.tolerance_px << " px";
+  return {{"cells", a.cells},
+          {"columns", a.columns},
+          {"rows", a.rows},
+          {"cell_px_range", {a.min_cell_px, a.max_cell_px}},
+          {"uniform_cells", a.fine_cells},
+          {"uniform_cell_px", a.fine_cell_px},
+          {"max_error_px", a.max_error_px},
+          {"tolerance_px", a.tolerance_px},
+          {"why", why.str()}};
 }
 
 }  // namespace
@@ -188,7 +208,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
     const std::string where = job.trade_table->string();
     const QualityChoice choice =
         ChooseQuality(io::ReadJsonFile(*job.trade_table), *job.quality, job.target_db, where);
-    layout.cell_px = choice.config.cell_px;
+    layout = WithCells(layout, choice.config.cell_px);
     layout.radiance.views = choice.config.views;
     layout.radiance.views_auto = false;
     layout.radiance.proxy = choice.config.proxy == lightfield::DepthProxy::kDepthMaps
@@ -225,7 +245,7 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   if (job.part) {
     nlohmann::json settings = {
         {"samples", supersampling.value_or(layout.supersampling)},
-        {"cell_px", layout.cell_px},
+        {"cell_px", mosaic::MeshToJson(layout)["cell_px"]},
         {"views", layout.radiance.views_auto ? nlohmann::json("auto")
                                              : nlohmann::json(layout.radiance.views)},
         {"proxy", static_cast<int>(layout.radiance.proxy)},
@@ -500,10 +520,14 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   outputs.Commit();
 
   result.summary["output"] = {{"width", mesh.width}, {"height", mesh.height}};
-  result.summary["mesh"] = {{"cell_px", mesh.cell_px},
-                            {"triangles", mesh.triangles.size()},
-                            {"covered_vertices", builder.stats().covered_vertices},
-                            {"blended_vertices", builder.stats().blended_vertices}};
+  result.summary["mesh"] = {
+      {"cell_px", mesh.cell_px > 0 ? nlohmann::json(mesh.cell_px) : nlohmann::json("auto")},
+      {"triangles", mesh.triangles.size()},
+      {"covered_vertices", builder.stats().covered_vertices},
+      {"blended_vertices", builder.stats().blended_vertices}};
+  if (const mosaic::CellAdaptation* adaptation = builder.adaptation()) {
+    result.summary["mesh"]["adaptive"] = AdaptationJson(*adaptation);
+  }
   result.summary["tiling"] = mosaic::TilingReportToJson(result.tiling, 20);
   result.summary["panorama"] = StatsJson(result.panorama);
   if (result.ground_truth) result.summary["ground_truth"] = StatsJson(*result.ground_truth);

@@ -34,7 +34,7 @@ std::string ProxyName(lightfield::DepthProxy proxy) {
   return proxy == lightfield::DepthProxy::kDepthMaps ? "depth_maps" : "plane";
 }
 
-// Knob values, sorted and unique.
+// Knob values, sorted and unique (cell_px: kAutoCells first).
 struct Grid {
   std::vector<int> cell_px = {8, 16, 32};
   std::vector<int> supersampling = {1, 2};
@@ -81,7 +81,18 @@ void ApplySweep(const std::string& sweep, Grid* grid, std::set<std::string>* swe
   if (!swept->insert(key).second)
     throw InputError("--sweep " + sweep + ": " + key + " given twice");
   if (key == "cell_px") {
-    grid->cell_px = ParseInts(sweep, items, 1, 4096);
+    std::vector<std::string> sizes;
+    grid->cell_px.clear();
+    for (const std::string& item : items) {
+      if (item == "auto") {
+        AddUnique(grid->cell_px, kAutoCells);
+      } else {
+        sizes.push_back(item);
+      }
+    }
+    if (!sizes.empty()) {
+      for (int cell : ParseInts(sweep, sizes, 1, 4096)) AddUnique(grid->cell_px, cell);
+    }
   } else if (key == "supersampling") {
     grid->supersampling = ParseInts(sweep, items, 1, 16);
   } else if (key == "views") {
@@ -134,14 +145,25 @@ std::string CsvNumber(const std::optional<double>& value) {
 
 }  // namespace
 
+mosaic::Layout WithCells(const mosaic::Layout& layout, int cell_px) {
+  mosaic::Layout out = layout;
+  if (cell_px == kAutoCells) {
+    if (!out.adaptive_cells) out.adaptive_cells.emplace();
+  } else {
+    out.cell_px = cell_px;
+    out.adaptive_cells.reset();
+  }
+  return out;
+}
+
 std::string ShortLabel(const TradeConfig& c) {
-  return "c" + std::to_string(c.cell_px) + " s" + std::to_string(c.supersampling) + " k" +
-         std::to_string(c.views) +
+  return "c" + (c.cell_px == kAutoCells ? std::string("auto") : std::to_string(c.cell_px)) + " s" +
+         std::to_string(c.supersampling) + " k" + std::to_string(c.views) +
          (c.proxy == lightfield::DepthProxy::kDepthMaps ? " depth" : " plane");
 }
 
 nlohmann::json ToJson(const TradeConfig& c) {
-  return {{"cell_px", c.cell_px},
+  return {{"cell_px", c.cell_px == kAutoCells ? nlohmann::json("auto") : nlohmann::json(c.cell_px)},
           {"supersampling", c.supersampling},
           {"views", c.views},
           {"proxy", ProxyName(c.proxy)}};
@@ -149,8 +171,8 @@ nlohmann::json ToJson(const TradeConfig& c) {
 
 TradeConfig TradeConfigFromJson(const nlohmann::json& json, const std::string& where) {
   TradeConfig c;
-  c.cell_px =
-      io::RequireInt(io::RequireField(json, "cell_px", where), io::FieldName(where, "cell_px"));
+  const nlohmann::json& cell = io::RequireField(json, "cell_px", where);
+  c.cell_px = cell == "auto" ? kAutoCells : io::RequireInt(cell, io::FieldName(where, "cell_px"));
   c.supersampling = io::RequireInt(io::RequireField(json, "supersampling", where),
                                    io::FieldName(where, "supersampling"));
   c.views = io::RequireInt(io::RequireField(json, "views", where), io::FieldName(where, "views"));
@@ -164,8 +186,10 @@ TradeConfig TradeConfigFromJson(const nlohmann::json& json, const std::string& w
     throw InputError(io::FieldName(where, "proxy") + ": expected plane or depth_maps, got \"" +
                      proxy + "\"");
   }
-  if (c.cell_px < 1 || c.supersampling < 1 || c.supersampling > 16 || c.views < 1) {
-    throw InputError(where + ": expected cell_px >= 1, supersampling 1..16, views >= 1");
+  if ((c.cell_px < 1 && c.cell_px != kAutoCells) || c.supersampling < 1 || c.supersampling > 16 ||
+      c.views < 1) {
+    throw InputError(where +
+                     ": expected cell_px >= 1 or \"auto\", supersampling 1..16, views >= 1");
   }
   return c;
 }
@@ -229,7 +253,7 @@ TradeResult RunTrade(const TradeOptions& options) {
     grid.proxy = {lightfield::DepthProxy::kPlane};
   }
   TradeConfig own;
-  own.cell_px = layout.cell_px;
+  own.cell_px = layout.adaptive_cells ? kAutoCells : layout.cell_px;
   own.supersampling = layout.supersampling;
   own.views = layout.radiance.views;
   if (layout.radiance.views_auto) {  // the layout's own row: what render would choose
@@ -293,8 +317,11 @@ TradeResult RunTrade(const TradeOptions& options) {
                   {"supersampling", truth_supersampling},
                   {"rays", "each row's own mesh (the rays that row renders), no copy path"}};
   } else {
-    TradeConfig best{grid.cell_px.front(), grid.supersampling.back(), grid.views.back(),
-                     grid.proxy.back()};
+    // The smallest uniform cell (adapted cells only approximate the finest grid).
+    const int finest = grid.cell_px.size() > 1 && grid.cell_px.front() == kAutoCells
+                           ? grid.cell_px[1]
+                           : grid.cell_px.front();
+    TradeConfig best{finest, grid.supersampling.back(), grid.views.back(), grid.proxy.back()};
     for (size_t i = 0; i < rows.size(); ++i) {
       if (rows[i].config == best) reference = i;
     }
@@ -310,10 +337,8 @@ TradeResult RunTrade(const TradeOptions& options) {
   // --- Meshes (per cell size) and, for synthetic sequences, their truths.
   std::map<int, MeshEntry> meshes;
   for (int cell : grid.cell_px) {
-    mosaic::Layout with_cell = layout;
-    with_cell.cell_px = cell;
     MeshEntry entry;
-    entry.mesh = mosaic::BuildMesh(with_cell, sequence);
+    entry.mesh = mosaic::BuildMesh(WithCells(layout, cell), sequence);
     entry.tiling = mosaic::CheckTiling(entry.mesh);
     entry.labels = LabelPixels(entry.mesh, entry.tiling, true);
     meshes.emplace(cell, std::move(entry));
@@ -349,9 +374,8 @@ TradeResult RunTrade(const TradeOptions& options) {
     Rendered last;
     for (int r = 0; r < options.repeat; ++r) {
       const auto start = Clock::now();
-      mosaic::Layout with_cell = layout;
-      with_cell.cell_px = row.config.cell_px;
-      const mosaic::RayMesh mesh = mosaic::BuildMesh(with_cell, sequence);
+      const mosaic::RayMesh mesh =
+          mosaic::BuildMesh(WithCells(layout, row.config.cell_px), sequence);
       lightfield::LightFieldOptions light = radiance.options;
       light.views = row.config.views;
       light.proxy = row.config.proxy;
@@ -412,7 +436,9 @@ TradeResult RunTrade(const TradeOptions& options) {
                         {"layout_default", row.layout_default}};
     if (row.reference) r["reference"] = true;
     json["rows"].push_back(r);
-    csv << row.config.cell_px << "," << row.config.supersampling << "," << row.config.views << ","
+    csv << (row.config.cell_px == kAutoCells ? std::string("auto")
+                                             : std::to_string(row.config.cell_px))
+        << "," << row.config.supersampling << "," << row.config.views << ","
         << ProxyName(row.config.proxy) << "," << CsvNumber(row.seconds) << ","
         << CsvNumber(row.psnr_db) << "," << CsvNumber(row.ray_lookup_psnr_db) << ","
         << CsvNumber(row.ssim) << "," << row.unseen_pixels << "," << (row.pareto ? 1 : 0) << ","

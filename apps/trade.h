@@ -13,7 +13,7 @@
 //
 // Knobs (--sweep KEY=V1,V2,... replaces a knob's values; the layout's own value
 // is always added, so that exactly one row is the layout's own configuration):
-//   cell_px        mesh cell size in pixels          default 8,16,32
+//   cell_px        mesh cell size in pixels, or auto default 8,16,32
 //   supersampling  samples per pixel axis            default 1,2
 //   views          light-field views per ray (k)     default 1,2,4
 //   proxy          plane | depth_maps                default both (depth_maps only if
@@ -40,16 +40,24 @@
 #include <nlohmann/json.hpp>
 
 #include "lightfield/light_field.h"
+#include "mosaic/layout.h"
 
 namespace rayspace::apps {
 
+// TradeConfig::cell_px of adapted cells ("cell_px": "auto", mosaic/adaptive_cells.h).
+inline constexpr int kAutoCells = 0;
+
 struct TradeConfig {
-  int cell_px = 16;
+  int cell_px = 16;  // or kAutoCells
   int supersampling = 1;
   int views = 2;
   lightfield::DepthProxy proxy = lightfield::DepthProxy::kPlane;
   bool operator==(const TradeConfig&) const = default;
 };
+// The layout with a configuration's cells: uniform ones of cell_px, or for
+// kAutoCells adapted ones (the layout's own adaptive settings, else the defaults).
+mosaic::Layout WithCells(const mosaic::Layout& layout, int cell_px);
+
 // "c16 s1 k2 depth" (plot labels).
 std::string ShortLabel(const TradeConfig& config);
 nlohmann::json ToJson(const TradeConfig& config);

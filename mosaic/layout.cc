@@ -56,15 +56,29 @@ void ValidateLayout(const Layout& layout) {
                      std::to_string(layout.width) + " x " + std::to_string(layout.height));
   }
   limits::CheckOutputSize(layout.width, layout.height, top + "output");
-  if (layout.cell_px < 1) {
-    throw InputError(top + "mesh.cell_px: must be at least 1, got " +
-                     std::to_string(layout.cell_px));
+  // The finest cell the mesh is built with.
+  int cell_px = layout.cell_px;
+  std::string cell_field = "mesh.cell_px";
+  if (const auto& adaptive = layout.adaptive_cells) {
+    cell_px = adaptive->min_px;
+    cell_field = "mesh.min_px";
+    if (adaptive->max_px < adaptive->min_px) {
+      throw InputError(top + "mesh.max_px: must be at least mesh.min_px (" +
+                       std::to_string(adaptive->min_px) + "), got " +
+                       std::to_string(adaptive->max_px));
+    }
+    if (!(std::isfinite(adaptive->tolerance_px) && adaptive->tolerance_px > 0)) {
+      throw InputError(top + "mesh.tolerance_px: must be a positive number of pixels");
+    }
+  }
+  if (cell_px < 1) {
+    throw InputError(top + cell_field + ": must be at least 1, got " + std::to_string(cell_px));
   }
   // The ray mesh holds a vertex per cell corner (and indexes them with int).
-  const int64_t cells = ((int64_t{layout.width} + layout.cell_px - 1) / layout.cell_px) *
-                        ((int64_t{layout.height} + layout.cell_px - 1) / layout.cell_px);
+  const int64_t cells = ((int64_t{layout.width} + cell_px - 1) / cell_px) *
+                        ((int64_t{layout.height} + cell_px - 1) / cell_px);
   if (cells > limits::kMaxMeshCells) {
-    throw InputError(top + "mesh.cell_px: " + std::to_string(layout.cell_px) + " gives " +
+    throw InputError(top + cell_field + ": " + std::to_string(cell_px) + " gives " +
                      std::to_string(cells) + " mesh cells for the " + std::to_string(layout.width) +
                      " x " + std::to_string(layout.height) + " output, more than " +
                      std::to_string(limits::kMaxMeshCells) + "; use larger cells");

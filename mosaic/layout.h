@@ -13,7 +13,8 @@
 //     "version": 1,
 //     "sequence": "../seq/views.json",            // or a 3D model in "radiance"
 //     "output": {"width": 1600, "height": 600},
-//     "mesh": {"cell_px": 16},                      // optional, default 16
+//     "mesh": {"cell_px": 16},                      // optional, default 16; or
+//     "mesh": {"cell_px": "auto", "min_px": 4, "max_px": 64, "tolerance_px": 0.1},
 //     "frame": {"origin": [x,y,z], "normal": [x,y,z], "spacing": 80},  // optional
 //     "frames": [{"x": [x0, x1], "origin": ..., "normal": ..., "spacing": ...}, ...],
 //                                                   // optional, not with "frame"
@@ -156,10 +157,21 @@ struct RadianceSpec {
   std::optional<Model> model;  // set: Layout::sequence is empty
 };
 
+// "cell_px": "auto": cells adapted to where the rays curve (mosaic/adaptive_cells.h),
+// between min_px and max_px, the ray field's deviation from the cells' linear
+// interpolation at most tolerance_px output pixels.
+struct AdaptiveCellSpec {
+  int min_px = 4;
+  int max_px = 64;
+  double tolerance_px = 0.1;
+  bool operator==(const AdaptiveCellSpec&) const = default;
+};
+
 struct Layout {
   std::filesystem::path sequence;  // absolute after LoadLayout; empty with radiance.model
   int width = 0, height = 0;       // output pixels
   int cell_px = 16;                // mesh cell size in pixels (speed/accuracy knob)
+  std::optional<AdaptiveCellSpec> adaptive_cells;  // set: "cell_px": "auto" (cell_px unused)
   std::optional<FrameSpec> frame;  // none: chosen from the rays (see mosaic_frame.h)
   std::vector<ColumnFrameSpec>
       frames;  // non-empty: several frames by output column (not with frame)

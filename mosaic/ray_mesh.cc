@@ -10,6 +10,7 @@
 
 #include "base/error.h"
 #include "calib/sequence.h"
+#include "mosaic/adaptive_cells.h"
 #include "mosaic/fragment.h"
 #include "mosaic/layout.h"
 #include "mosaic/mosaic_frame.h"
@@ -17,23 +18,18 @@
 
 namespace rayspace::mosaic {
 
-RayMesh MakeGrid(int width, int height, int cell_px, const glc::TwoPlaneFrame& frame) {
-  RAYSPACE_CHECK(width >= 1 && height >= 1 && cell_px >= 1,
-                 width << " x " << height << ", cell " << cell_px);
-  RayMesh mesh;
-  mesh.width = width;
-  mesh.height = height;
-  mesh.frame = frame;
-  mesh.cell_px = cell_px;
-  mesh.cells_x = (width + cell_px - 1) / cell_px;
-  mesh.cells_y = (height + cell_px - 1) / cell_px;
+namespace {
+
+// The vertices and triangles of a grid on mesh.column_x and mesh.row_y.
+void FillGrid(RayMesh& mesh) {
+  mesh.cells_x = static_cast<int>(mesh.column_x.size()) - 1;
+  mesh.cells_y = static_cast<int>(mesh.row_y.size()) - 1;
   const int nx = mesh.cells_x + 1, ny = mesh.cells_y + 1;
   mesh.positions.resize(static_cast<size_t>(nx) * ny);
   mesh.vertices.assign(mesh.positions.size(), VertexRay{});
   for (int j = 0; j < ny; ++j) {
-    const double y = -0.5 + std::min(j * cell_px, height);
     for (int i = 0; i < nx; ++i) {
-      mesh.positions[VertexIndex(mesh, i, j)] = {-0.5 + std::min(i * cell_px, width), y};
+      mesh.positions[VertexIndex(mesh, i, j)] = {mesh.column_x[i], mesh.row_y[j]};
     }
   }
   mesh.triangles.reserve(static_cast<size_t>(mesh.cells_x) * mesh.cells_y * 2);
@@ -45,7 +41,74 @@ RayMesh MakeGrid(int width, int height, int cell_px, const glc::TwoPlaneFrame& f
       mesh.triangles.push_back({v00, v11, v01});
     }
   }
+}
+
+std::vector<double> UniformLines(int size, int cell_px) {
+  std::vector<double> lines = {-0.5};
+  for (int i = 1; lines.back() < size - 0.5; ++i) {
+    lines.push_back(-0.5 + std::min(int64_t{i} * cell_px, int64_t{size}));
+  }
+  return lines;
+}
+
+bool ValidLines(const std::vector<double>& lines, int size) {
+  if (lines.size() < 2 || lines.front() != -0.5 || lines.back() != size - 0.5) return false;
+  for (size_t i = 1; i < lines.size(); ++i) {
+    if (!(lines[i] > lines[i - 1])) return false;
+  }
+  return true;
+}
+
+// The interval of `lines` holding x, clamped to 0..lines.size() - 2.
+int LineInterval(const std::vector<double>& lines, double x) {
+  const auto above = std::upper_bound(lines.begin() + 1, lines.end() - 1, x);
+  return static_cast<int>(above - lines.begin()) - 1;
+}
+
+}  // namespace
+
+RayMesh MakeGrid(int width, int height, int cell_px, const glc::TwoPlaneFrame& frame) {
+  RAYSPACE_CHECK(width >= 1 && height >= 1 && cell_px >= 1,
+                 width << " x " << height << ", cell " << cell_px);
+  RayMesh mesh;
+  mesh.width = width;
+  mesh.height = height;
+  mesh.frame = frame;
+  mesh.cell_px = cell_px;
+  mesh.column_x = UniformLines(width, cell_px);
+  mesh.row_y = UniformLines(height, cell_px);
+  FillGrid(mesh);
   return mesh;
+}
+
+RayMesh MakeGrid(int width, int height, std::vector<double> column_x, std::vector<double> row_y,
+                 const glc::TwoPlaneFrame& frame) {
+  RAYSPACE_CHECK(
+      width >= 1 && height >= 1 && ValidLines(column_x, width) && ValidLines(row_y, height),
+      width << " x " << height << ", " << column_x.size() << " x " << row_y.size()
+            << " grid lines");
+  RayMesh mesh;
+  mesh.width = width;
+  mesh.height = height;
+  mesh.frame = frame;
+  mesh.column_x = std::move(column_x);
+  mesh.row_y = std::move(row_y);
+  FillGrid(mesh);
+  return mesh;
+}
+
+int CellColumnAt(const RayMesh& mesh, double x) {
+  if (mesh.cell_px > 0) {
+    return std::clamp(static_cast<int>(std::floor((x + 0.5) / mesh.cell_px)), 0, mesh.cells_x - 1);
+  }
+  return LineInterval(mesh.column_x, x);
+}
+
+int CellRowAt(const RayMesh& mesh, double y) {
+  if (mesh.cell_px > 0) {
+    return std::clamp(static_cast<int>(std::floor((y + 0.5) / mesh.cell_px)), 0, mesh.cells_y - 1);
+  }
+  return LineInterval(mesh.row_y, y);
 }
 
 Eigen::Matrix3d TriangleBarycentricMap(const RayMesh& mesh, int triangle) {
@@ -102,12 +165,9 @@ Eigen::Matrix<double, 4, 3> TriangleRayMap(const RayMesh& mesh, int triangle) {
 }
 
 int TriangleAt(const RayMesh& mesh, double x, double y) {
-  const double c = mesh.cell_px;
-  const int i = std::clamp(static_cast<int>(std::floor((x + 0.5) / c)), 0, mesh.cells_x - 1);
-  const int j = std::clamp(static_cast<int>(std::floor((y + 0.5) / c)), 0, mesh.cells_y - 1);
-  const double x0 = -0.5 + i * c, y0 = -0.5 + j * c;
-  const double w = std::min((i + 1) * c, static_cast<double>(mesh.width)) - i * c;
-  const double h = std::min((j + 1) * c, static_cast<double>(mesh.height)) - j * c;
+  const int i = CellColumnAt(mesh, x), j = CellRowAt(mesh, y);
+  const double x0 = mesh.column_x[i], y0 = mesh.row_y[j];
+  const double w = mesh.column_x[i + 1] - x0, h = mesh.row_y[j + 1] - y0;
   const bool upper = (y - y0) / h <= (x - x0) / w;
   return 2 * (j * mesh.cells_x + i) + (upper ? 0 : 1);
 }
@@ -138,8 +198,15 @@ struct MeshBuilder::Impl {
   std::vector<std::vector<std::unique_ptr<FragmentRays>>> rays;
   // Per fragment: (vertex, stuv) for every vertex it covers, ascending vertex.
   std::vector<std::vector<std::pair<int, Eigen::Vector4d>>> contributions;
-  RayMesh mesh;
+  RayMesh mesh;  // the uniform grid (the fine one for adaptive cells)
   MeshStats stats;
+  std::optional<AdaptiveCellSpec> adaptive;
+  RayMesh adapted;  // with `adaptive`: AdaptCells(mesh)
+  CellAdaptation adaptation;
+
+  void Adapt() {
+    if (adaptive) adapted = AdaptCells(mesh, *adaptive, &adaptation);
+  }
 
   std::string FragmentWhere(size_t f) const {
     return where + ": fragments[" + std::to_string(f) + "]";
@@ -167,11 +234,9 @@ struct MeshBuilder::Impl {
     const auto placed = PlacedPolygon(f);
     Eigen::AlignedBox2d box;
     for (const auto& p : placed) box.extend(p);
-    const double c = mesh.cell_px;
-    const int i0 = std::max(0, static_cast<int>(std::floor((box.min().x() + 0.5) / c)));
-    const int i1 = std::min(mesh.cells_x, static_cast<int>(std::ceil((box.max().x() + 0.5) / c)));
-    const int j0 = std::max(0, static_cast<int>(std::floor((box.min().y() + 0.5) / c)));
-    const int j1 = std::min(mesh.cells_y, static_cast<int>(std::ceil((box.max().y() + 0.5) / c)));
+    // Every vertex in the box: the grid lines from the cell holding its corner on.
+    const int i0 = CellColumnAt(mesh, box.min().x()), i1 = CellColumnAt(mesh, box.max().x()) + 1;
+    const int j0 = CellRowAt(mesh, box.min().y()), j1 = CellRowAt(mesh, box.max().y()) + 1;
     std::vector<int> covered;
     for (int j = j0; j <= j1; ++j) {
       for (int i = i0; i <= i1; ++i) {
@@ -308,19 +373,20 @@ MeshBuilder::MeshBuilder(const Layout& layout, const calib::Sequence& sequence)
   ValidateLayout(layout);
   Impl& m = *impl_;
   m.where = layout.where;
+  m.adaptive = layout.adaptive_cells;
+  const int cell_px = m.adaptive ? m.adaptive->min_px : layout.cell_px;
   for (size_t f = 0; f < layout.fragments.size(); ++f) {
     m.fragments.push_back(ResolveFragment(layout, f, sequence));
   }
   if (layout.frames.empty()) {
-    m.mesh =
-        MakeGrid(layout.width, layout.height, layout.cell_px, ChooseFrame(layout, m.fragments));
+    m.mesh = MakeGrid(layout.width, layout.height, cell_px, ChooseFrame(layout, m.fragments));
   } else {
     std::vector<glc::TwoPlaneFrame> frames;
     for (const ColumnFrameSpec& spec : layout.frames) {
       frames.push_back(
           glc::MakeTwoPlaneFrame(spec.frame.normal, spec.frame.origin, spec.frame.spacing));
     }
-    m.mesh = MakeGrid(layout.width, layout.height, layout.cell_px, frames.front());
+    m.mesh = MakeGrid(layout.width, layout.height, cell_px, frames.front());
     m.mesh.frames = std::move(frames);
     // A cell column's frame: the interval holding its centre (the last one closed).
     for (int i = 0; i < m.mesh.cells_x; ++i) {
@@ -347,13 +413,17 @@ MeshBuilder::MeshBuilder(const Layout& layout, const calib::Sequence& sequence)
   std::vector<int> all(m.mesh.vertices.size());
   for (size_t v = 0; v < all.size(); ++v) all[v] = static_cast<int>(v);
   m.Blend(all);
+  m.Adapt();
 }
 
 MeshBuilder::~MeshBuilder() = default;
 MeshBuilder::MeshBuilder(MeshBuilder&&) noexcept = default;
 MeshBuilder& MeshBuilder::operator=(MeshBuilder&&) noexcept = default;
 
-const RayMesh& MeshBuilder::mesh() const { return impl_->mesh; }
+const RayMesh& MeshBuilder::mesh() const { return impl_->adaptive ? impl_->adapted : impl_->mesh; }
+const CellAdaptation* MeshBuilder::adaptation() const {
+  return impl_->adaptive ? &impl_->adaptation : nullptr;
+}
 const MeshStats& MeshBuilder::stats() const { return impl_->stats; }
 
 void MeshBuilder::SetPlacement(size_t index, const Eigen::Affine2d& output_from_fragment) {
@@ -409,6 +479,7 @@ void MeshBuilder::SetPlacement(size_t index, const Eigen::Affine2d& output_from_
   }
   m.mesh.fragments[index].output_from_fragment = output_from_fragment;
   m.Blend(std::vector<int>(reblend.begin(), reblend.end()));
+  m.Adapt();
 }
 
 RayMesh BuildMesh(const Layout& layout, const calib::Sequence& sequence) {

@@ -4,9 +4,12 @@
 // ray blending of Algorithm 1.
 //
 // Grid. Output pixels cover [-0.5, width-0.5] x [-0.5, height-0.5] (centre of
-// the top-left pixel at (0,0)). With cell size c (pixels) the vertex columns sit
-// at x_i = -0.5 + min(i c, width), i = 0..nx, nx = ceil(width / c) (the last
-// column is clamped to the image edge); rows likewise. Each cell
+// the top-left pixel at (0,0)). The vertex columns sit at x_i = column_x[i],
+// i = 0..nx, ascending from -0.5 to width - 0.5; rows likewise at y_j = row_y[j].
+// A uniform grid of cell size c (pixels) has x_i = -0.5 + min(i c, width),
+// nx = ceil(width / c) (the last column is clamped to the image edge); an adapted
+// grid (mosaic/adaptive_cells.h) keeps a subset of a uniform grid's lines, so its
+// cells are rectangles of several sizes, small where the rays curve. Each cell
 // [x_i, x_i+1] x [y_j, y_j+1] is split along the diagonal (x_i, y_j)-(x_i+1, y_j+1)
 // into triangle 2 (j nx + i) = (v00, v10, v11) (the part with
 // (y - y_j)/(y_j+1 - y_j) <= (x - x_i)/(x_i+1 - x_i)) and triangle 2 (j nx + i) + 1
@@ -73,7 +76,8 @@ struct Sequence;
 
 namespace rayspace::mosaic {
 
-struct Layout;  // mosaic/layout.h
+struct Layout;          // mosaic/layout.h
+struct CellAdaptation;  // mosaic/adaptive_cells.h
 
 struct VertexRay {                                 // the generator ray attached to one mesh vertex
   Eigen::Vector4d stuv = Eigen::Vector4d::Zero();  // (s,t,u,v) in RayMesh::frame
@@ -95,10 +99,13 @@ struct RayMesh {
   std::vector<Eigen::Vector2d> positions;  // vertex positions in output pixels
   std::vector<VertexRay> vertices;         // same indexing as positions
   std::vector<std::array<int, 3>> triangles;  // vertex indices, see the file comment
-  // Grid: cells_x * cells_y cells of cell_px pixels (the last row/column may be
-  // smaller), (cells_x + 1) * (cells_y + 1) vertices, row-major.
+  // Grid: cells_x * cells_y cells, (cells_x + 1) * (cells_y + 1) vertices,
+  // row-major, on the grid lines column_x (cells_x + 1 of them) and row_y
+  // (cells_y + 1). cell_px > 0: a uniform grid of cell_px pixels (the last
+  // row/column may be smaller); 0: an adapted grid (cells of several sizes).
   int cell_px = 0;
   int cells_x = 0, cells_y = 0;
+  std::vector<double> column_x, row_y;
   std::vector<MeshFragmentInfo> fragments;  // layout order
   // Several frames (see the file comment): column_frame[i] indexes `frames` for
   // cell column i, and `frame` is frames[0]. Empty: every triangle uses `frame`.
@@ -112,6 +119,15 @@ inline int VertexIndex(const RayMesh& mesh, int i, int j) { return j * (mesh.cel
 // An empty grid (all vertices uncovered) of the given size and cell; RAYSPACE_CHECK
 // on width, height or cell_px < 1.
 RayMesh MakeGrid(int width, int height, int cell_px, const glc::TwoPlaneFrame& frame);
+// An empty grid on the given lines (cell_px 0): RAYSPACE_CHECK unless each list
+// ascends strictly from -0.5 to width - 0.5 (height - 0.5).
+RayMesh MakeGrid(int width, int height, std::vector<double> column_x, std::vector<double> row_y,
+                 const glc::TwoPlaneFrame& frame);
+
+// The cell column holding output x (x_i <= x < x_i+1, clamped to 0..cells_x - 1)
+// and the cell row holding y. A uniform grid computes it as floor((x + 0.5) / c).
+int CellColumnAt(const RayMesh& mesh, double x);
+int CellRowAt(const RayMesh& mesh, double y);
 
 // Frames of a mesh (see "Several frames"): frame `index` (mesh.frame for a mesh
 // with one frame), the index of triangle `triangle`'s frame, and of vertex
@@ -172,12 +188,18 @@ class MeshBuilder {
   MeshBuilder(MeshBuilder&&) noexcept;
   MeshBuilder& operator=(MeshBuilder&&) noexcept;
 
+  // The mesh: on the layout's uniform grid, or with "cell_px": "auto" the adapted
+  // grid (mosaic/adaptive_cells.h) of the uniform grid of cell min_px, which the
+  // builder keeps and updates (stats() count its vertices).
   const RayMesh& mesh() const;
   const MeshStats& stats() const;
+  // With "cell_px": "auto": what the adaptation did (last update); else null.
+  const CellAdaptation* adaptation() const;
 
   // Moves fragment `index` (layout order) to a new placement (output pixels from
   // fragment pixels) and updates the mesh: rays of that fragment only are
-  // re-evaluated; vertices whose blend may change are re-blended. Throws
+  // re-evaluated; vertices whose blend may change are re-blended (and adapted
+  // cells adapted again). Throws
   // InputError for a singular or non-finite placement or a fragment moved
   // entirely outside the image (the mesh is then unchanged).
   void SetPlacement(size_t index, const Eigen::Affine2d& output_from_fragment);

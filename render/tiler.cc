@@ -209,28 +209,25 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   // row of the tile) and its y part (per sub-row): the same expressions, so the
   // same triangles.
   const int columns = tw * n;
-  const double c = mesh.cell_px;
   scratch.column_cell.resize(columns);
   scratch.column_sample.resize(columns);
   scratch.column_fraction.resize(columns);
   for (int k = 0, pixel = 0, sub = 0; k < columns; ++k) {  // k = pixel n + sub
     const double x = x0 + (k + 0.5) / n - 0.5;
-    const int i = std::clamp(static_cast<int>(std::floor((x + 0.5) / c)), 0, mesh.cells_x - 1);
-    const double w = std::min((i + 1) * c, static_cast<double>(mesh.width)) - i * c;
+    const int i = mosaic::CellColumnAt(mesh, x);
+    const double w = mesh.column_x[i + 1] - mesh.column_x[i];
     scratch.column_cell[k] = i;
     scratch.column_sample[k] = pixel * samples_per_pixel + sub;
     if (++sub == n) {
       sub = 0;
       ++pixel;
     }
-    scratch.column_fraction[k] = (x - (-0.5 + i * c)) / w;
+    scratch.column_fraction[k] = (x - mesh.column_x[i]) / w;
   }
   const int* column_cell = scratch.column_cell.data();
   const int* column_sample = scratch.column_sample.data();
   const double* column_fraction = scratch.column_fraction.data();
-  auto cell_row = [&](double y) {
-    return std::clamp(static_cast<int>(std::floor((y + 0.5) / c)), 0, mesh.cells_y - 1);
-  };
+  auto cell_row = [&](double y) { return mosaic::CellRowAt(mesh, y); };
 
   // The triangle of sample column k in the (sub-)row at y: TriangleAt's y part
   // once per row.
@@ -240,8 +237,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   };
   auto row_triangles = [&](double y) {
     const int j = cell_row(y);
-    const double h = std::min((j + 1) * c, static_cast<double>(mesh.height)) - j * c;
-    return RowTriangles{2 * j * mesh.cells_x, (y - (-0.5 + j * c)) / h};
+    const double h = mesh.row_y[j + 1] - mesh.row_y[j];
+    return RowTriangles{2 * j * mesh.cells_x, (y - mesh.row_y[j]) / h};
   };
   auto triangle_in_row = [&](const RowTriangles& row, int k) {
     return row.first_triangle + 2 * column_cell[k] + (row.fraction <= column_fraction[k] ? 0 : 1);
@@ -592,8 +589,9 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
   }
   // Cell rows that samples of rows [row_begin, row_end) can fall in (samples lie
   // within half a pixel of the pixel centres; TriangleAt clamps to the grid).
-  const int cell_row_begin = std::clamp(row_begin / mesh.cell_px, 0, mesh.cells_y - 1);
-  const int cell_row_end = std::clamp(row_end / mesh.cell_px + 1, cell_row_begin + 1, mesh.cells_y);
+  const int cell_row_begin = mosaic::CellRowAt(mesh, row_begin - 0.5);
+  const int cell_row_end =
+      std::clamp(mosaic::CellRowAt(mesh, row_end - 0.5) + 1, cell_row_begin + 1, mesh.cells_y);
   const int first = 2 * cell_row_begin * mesh.cells_x;
   const int last = 2 * cell_row_end * mesh.cells_x;
   // A source that takes whole ray runs gets them (the same samples, faster).

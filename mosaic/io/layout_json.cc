@@ -296,9 +296,30 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
   layout.height =
       io::RequireInt(io::RequireField(output, "height", top + "output"), top + "output.height");
   if (const json* mesh = io::OptionalField(value, "mesh", top)) {
-    RequireKnownKeys(*mesh, {"cell_px"}, top + "mesh");
-    if (const json* cell = io::OptionalField(*mesh, "cell_px", top + "mesh")) {
-      layout.cell_px = io::RequireInt(*cell, top + "mesh.cell_px");
+    RequireKnownKeys(*mesh, {"cell_px", "min_px", "max_px", "tolerance_px"}, top + "mesh");
+    const json* cell = io::OptionalField(*mesh, "cell_px", top + "mesh");
+    if (cell != nullptr && cell->is_string()) {
+      if (cell->get<std::string>() != "auto") {
+        throw InputError(top + "mesh.cell_px: expected a cell size in pixels or \"auto\", got \"" +
+                         cell->get<std::string>() + "\"");
+      }
+      AdaptiveCellSpec& spec = layout.adaptive_cells.emplace();
+      if (const json* v = io::OptionalField(*mesh, "min_px", top + "mesh")) {
+        spec.min_px = io::RequireInt(*v, top + "mesh.min_px");
+      }
+      if (const json* v = io::OptionalField(*mesh, "max_px", top + "mesh")) {
+        spec.max_px = io::RequireInt(*v, top + "mesh.max_px");
+      }
+      if (const json* v = io::OptionalField(*mesh, "tolerance_px", top + "mesh")) {
+        spec.tolerance_px = io::RequireFiniteNumber(*v, top + "mesh.tolerance_px");
+      }
+    } else {
+      if (cell != nullptr) layout.cell_px = io::RequireInt(*cell, top + "mesh.cell_px");
+      for (const char* key : {"min_px", "max_px", "tolerance_px"}) {
+        if (mesh->contains(key)) {
+          throw InputError(top + "mesh." + key + ": only with \"cell_px\": \"auto\"");
+        }
+      }
     }
   }
   auto read_frame = [](const json& frame, const std::string& w) {
@@ -448,7 +469,7 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
   };
   if (!layout.radiance.model) out["sequence"] = relative(layout.sequence);
   out["output"] = {{"width", layout.width}, {"height", layout.height}};
-  out["mesh"] = {{"cell_px", layout.cell_px}};
+  out["mesh"] = MeshToJson(layout);
   if (layout.frame) {
     out["frame"] = {{"origin", Vec(layout.frame->origin)},
                     {"normal", Vec(layout.frame->normal)},
@@ -542,6 +563,16 @@ void SaveLayout(const Layout& layout, const std::filesystem::path& file) {
   ValidateLayout(layout);
   io::WriteJsonFileAtomic(file,
                           LayoutToJson(layout, std::filesystem::absolute(file).parent_path()));
+}
+
+json MeshToJson(const Layout& layout) {
+  if (const auto& adaptive = layout.adaptive_cells) {
+    return {{"cell_px", "auto"},
+            {"min_px", adaptive->min_px},
+            {"max_px", adaptive->max_px},
+            {"tolerance_px", adaptive->tolerance_px}};
+  }
+  return {{"cell_px", layout.cell_px}};
 }
 
 }  // namespace rayspace::mosaic

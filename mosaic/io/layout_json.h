@@ -30,4 +30,8 @@ nlohmann::json LayoutToJson(const Layout& layout, const std::filesystem::path& b
 // Validates, then writes atomically (sequence path relative to the file's folder).
 void SaveLayout(const Layout& layout, const std::filesystem::path& file);
 
+// The layout's "mesh" object: {"cell_px": c} or {"cell_px": "auto", "min_px",
+// "max_px", "tolerance_px"}.
+nlohmann::json MeshToJson(const Layout& layout);
+
 }  // namespace rayspace::mosaic

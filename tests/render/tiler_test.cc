@@ -188,8 +188,11 @@ TEST(Tiler, WithoutASamplerCopyTrianglesUseTheViewsExactRays) {
 }
 
 // Two overlapping views blended: a mesh with ray-path triangles.
-mosaic::RayMesh BlendedMesh(const Fixture& fx) {
+// Two overlapping views on a uniform grid of 5 px cells or, with `adaptive`,
+// on cells adapted between 2 and 32 px (mosaic/adaptive_cells.h).
+mosaic::RayMesh BlendedMesh(const Fixture& fx, bool adaptive = false) {
   mosaic::Layout layout = OneViewLayout(Eigen::Affine2d::Identity(), 130, 60, 5);
+  if (adaptive) layout.adaptive_cells = mosaic::AdaptiveCellSpec{2, 32, 0.05};
   mosaic::FragmentSpec second;
   second.kind = mosaic::FragmentKind::kView;
   second.view = "0001";
@@ -201,25 +204,61 @@ mosaic::RayMesh BlendedMesh(const Fixture& fx) {
 
 TEST(Tiler, OutputDoesNotDependOnTheThreadCount) {
   Fixture fx;
-  const mosaic::RayMesh mesh = BlendedMesh(fx);
-  for (int samples : {1, 2}) {  // 1: copied rows written straight to the output
-    RenderOptions options;
-    options.quiet = true;
-    options.supersampling = samples;
-    options.tile_px = 16;
-    options.export_rays = true;
-    RenderResult one, four;
-    tbb::task_arena(1).execute([&] { one = Render(mesh, fx.ground, &fx.views, options); });
-    tbb::task_arena(4).execute([&] { four = Render(mesh, fx.ground, &fx.views, options); });
-    EXPECT_GT(one.stats.ray_pixels, 500);
-    EXPECT_GT(one.stats.copy_pixels, 500);
-    EXPECT_EQ(cv::norm(one.rgba, four.rgba, cv::NORM_INF), 0.0);
-    EXPECT_EQ(cv::norm(one.rays.reshape(1), four.rays.reshape(1), cv::NORM_INF), 0.0);
-    // Tile size is not part of the result either.
-    options.tile_px = 37;
-    const RenderResult other_tiles = Render(mesh, fx.ground, &fx.views, options);
-    EXPECT_EQ(cv::norm(one.rgba, other_tiles.rgba, cv::NORM_INF), 0.0);
-  }
+  for (bool adaptive : {false, true})
+    for (int samples : {1, 2}) {  // 1: copied rows written straight to the output
+      SCOPED_TRACE(adaptive ? "adapted cells" : "uniform cells");
+      const mosaic::RayMesh mesh = BlendedMesh(fx, adaptive);
+      RenderOptions options;
+      options.quiet = true;
+      options.supersampling = samples;
+      options.tile_px = 16;
+      options.export_rays = true;
+      RenderResult one, four;
+      tbb::task_arena(1).execute([&] { one = Render(mesh, fx.ground, &fx.views, options); });
+      tbb::task_arena(4).execute([&] { four = Render(mesh, fx.ground, &fx.views, options); });
+      EXPECT_GT(one.stats.ray_pixels, 500);
+      EXPECT_GT(one.stats.copy_pixels, 500);
+      EXPECT_EQ(cv::norm(one.rgba, four.rgba, cv::NORM_INF), 0.0);
+      EXPECT_EQ(cv::norm(one.rays.reshape(1), four.rays.reshape(1), cv::NORM_INF), 0.0);
+      // Tile size is not part of the result either.
+      options.tile_px = 37;
+      const RenderResult other_tiles = Render(mesh, fx.ground, &fx.views, options);
+      EXPECT_EQ(cv::norm(one.rgba, other_tiles.rgba, cv::NORM_INF), 0.0);
+    }
+}
+
+// Adapted cells render what the fine grid they come from renders, up to their
+// tolerance (0.05 px of displacement on the ground), with far fewer cells.
+TEST(Tiler, AdaptedCellsRenderTheirFineGrid) {
+  Fixture fx;
+  // Two views side by side, their overlap a band across the whole height (a
+  // flight's strips): the blend curves along x only. An adapted grid's lines run
+  // across the whole image, so a slanted border or a blend that curves in both
+  // directions keeps fine lines along its extent.
+  mosaic::Layout layout = OneViewLayout(Eigen::Affine2d::Identity(), 110, 48, 2);
+  mosaic::FragmentSpec second;
+  second.kind = mosaic::FragmentKind::kView;
+  second.view = "0001";
+  second.output_from_fragment = mosaic::MakePlacement({40, 0}, 0, {1.05, 1.0});
+  layout.fragments.push_back(second);
+  const mosaic::RayMesh fine = mosaic::BuildMesh(layout, fx.sequence);
+  layout.adaptive_cells = mosaic::AdaptiveCellSpec{2, 32, 0.05};
+  const mosaic::RayMesh adapted = mosaic::BuildMesh(layout, fx.sequence);
+  EXPECT_LT(adapted.triangles.size() * 4, fine.triangles.size());
+  RenderOptions options;
+  options.quiet = true;
+  options.use_copy_path = false;  // every pixel through its interpolated ray
+  const RenderResult a = Render(fine, fx.ground, nullptr, options);
+  const RenderResult b = Render(adapted, fx.ground, nullptr, options);
+  // The ground's texture changes by at most ~0.1 per pixel: 0.05 px moves a
+  // colour by about 0.005.
+  EXPECT_LT(cv::norm(a.rgba, b.rgba, cv::NORM_INF), 0.02);
+  // Uniform cells of the same count miss that: the bound can fail.
+  layout.adaptive_cells.reset();
+  layout.cell_px = 16;
+  const RenderResult c =
+      Render(mosaic::BuildMesh(layout, fx.sequence), fx.ground, nullptr, options);
+  EXPECT_GT(cv::norm(a.rgba, c.rgba, cv::NORM_INF), 0.02);
 }
 
 // A sampler that cannot pin its images: the copy path goes through SampleView.
@@ -408,6 +447,26 @@ TEST(Tiler, UncoveredPolicy) {
 
 TEST(Tiler, StripOutputEqualsWholeImageOutput) {
   Fixture fx;
+  // Adapted cells: strips start in cells of several heights.
+  const mosaic::RayMesh adapted = BlendedMesh(fx, true);
+  {
+    RenderOptions options;
+    options.quiet = true;
+    ASSERT_EQ(adapted.cell_px, 0);
+    const RenderResult whole = Render(adapted, fx.ground, &fx.views, options);
+    const fs::path dir = TempDir("adapted_strips");
+    io::WriteImage(dir / "whole.exr", whole.rgba, io::DefaultPixelTypeFor("whole.exr"));
+    const cv::Mat a = io::ReadImage(dir / "whole.exr", io::PixelType::kFloat);
+    for (int rows : {1, 7, 13}) {
+      options.strip_rows = rows;
+      RenderFiles files;
+      files.image = dir / "strips.exr";
+      RenderToFiles(adapted, fx.ground, &fx.views, options, files);
+      const cv::Mat b = io::ReadImage(files.image, io::PixelType::kFloat);
+      EXPECT_EQ(cv::norm(a.reshape(1), b.reshape(1), cv::NORM_INF), 0.0) << rows;
+    }
+    fs::remove_all(dir);
+  }
   const mosaic::RayMesh mesh = BlendedMesh(fx);
   const fs::path dir = TempDir("strips");
   RenderOptions options;
