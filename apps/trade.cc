@@ -36,7 +36,7 @@ std::string ProxyName(lightfield::DepthProxy proxy) {
 
 // Knob values, sorted and unique (cell_px: kAutoCells first).
 struct Grid {
-  std::vector<int> cell_px = {8, 16, 32};
+  std::vector<int> cell_px = {kAutoCells, 8, 16, 32};
   std::vector<int> supersampling = {1, 2};
   std::vector<int> views = {1, 2, 4};
   std::vector<lightfield::DepthProxy> proxy = {lightfield::DepthProxy::kPlane,

@@ -13,7 +13,7 @@
 //
 // Knobs (--sweep KEY=V1,V2,... replaces a knob's values; the layout's own value
 // is always added, so that exactly one row is the layout's own configuration):
-//   cell_px        mesh cell size in pixels, or auto default 8,16,32
+//   cell_px        mesh cell size in pixels, or auto default auto,8,16,32
 //   supersampling  samples per pixel axis            default 1,2
 //   views          light-field views per ray (k)     default 1,2,4
 //   proxy          plane | depth_maps                default both (depth_maps only if

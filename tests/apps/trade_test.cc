@@ -112,7 +112,7 @@ class TradeDemoTest : public ::testing::Test {
     options.layout = *dir_ / "demo" / "layout.json";
     options.output = *dir_ / "trade";
     options.repeat = 1;
-    options.sweeps = {"cell_px=8,16", "views=1,2", "supersampling=1"};
+    options.sweeps = {"cell_px=8,16,auto", "views=1,2", "supersampling=1"};
     options.target_db = 10;
     options.quiet = true;
     result_ = new TradeResult(RunTrade(options));
@@ -132,8 +132,8 @@ TradeResult* TradeDemoTest::result_ = nullptr;
 std::string* TradeDemoTest::setup_error_ = nullptr;
 
 TEST_F(TradeDemoTest, GridRowsFrontAndFiles) {
-  // cell 8,16 x views 1,2 x proxy plane,depth_maps (supersampling 1 only).
-  ASSERT_EQ(result_->rows.size(), 8u);
+  // cell 8,16,auto x views 1,2 x proxy plane,depth_maps (supersampling 1 only).
+  ASSERT_EQ(result_->rows.size(), 12u);
   int defaults = 0, front = 0;
   for (const TradeRow& row : result_->rows) {
     defaults += row.layout_default ? 1 : 0;
@@ -148,21 +148,24 @@ TEST_F(TradeDemoTest, GridRowsFrontAndFiles) {
   ASSERT_TRUE(result_->target_row.has_value());
   const nlohmann::json json = io::ReadJsonFile(*dir_ / "trade" / "trade.json");
   EXPECT_EQ(json["truth"]["kind"], "ray_traced");
-  EXPECT_EQ(json["rows"].size(), 8u);
+  EXPECT_EQ(json["rows"].size(), 12u);
+  EXPECT_EQ(json["rows"][0]["config"]["cell_px"], "auto");  // sorted first
   EXPECT_TRUE(json["rows"][0]["config"].contains("proxy"));
   EXPECT_TRUE(json["rows"][0].contains("pareto"));
   EXPECT_TRUE(json["rows"][0].contains("layout_default"));
   std::ifstream csv(*dir_ / "trade" / "trade.csv");
   int lines = 0;
   for (std::string line; std::getline(csv, line);) ++lines;
-  EXPECT_EQ(lines, 9);
+  EXPECT_EQ(lines, 13);
   const io::ImageHeader png = io::ReadImageHeader(*dir_ / "trade" / "trade.png");
   EXPECT_EQ(png.width, 1200);
   EXPECT_EQ(png.height, 800);
-  // Depth maps beat the plane z = 0 over a city at equal settings.
+  // Depth maps beat the plane z = 0 over a city at equal settings, where rays are
+  // looked up (this small demo's key views leave gaps of 8 px, which the 8 and 16 px
+  // cells bridge by ray lookup and the adapted cells, at 4 px there, leave open).
   for (const TradeRow& a : result_->rows) {
     for (const TradeRow& b : result_->rows) {
-      if (a.config.cell_px == b.config.cell_px && a.config.views == b.config.views &&
+      if (a.ray_lookup_psnr_db && a.config.cell_px == b.config.cell_px && a.config.views == b.config.views &&
           a.config.proxy == lightfield::DepthProxy::kDepthMaps &&
           b.config.proxy == lightfield::DepthProxy::kPlane) {
         EXPECT_GT(*a.psnr_db, *b.psnr_db) << ShortLabel(a.config);
@@ -204,6 +207,41 @@ TEST_F(TradeDemoTest, LayoutDefaultAgreesWithRenderGroundTruth) {
   const RegionAccuracy files = CompareRegion(pano, truth, mask);
   EXPECT_NEAR(*files.psnr_db, *own->psnr_db, 0.15) << "8-bit rounding only";
   EXPECT_EQ(files.pixels, report["accuracy"]["pixels"].get<int64_t>());
+}
+
+// The layout with "cell_px": "auto" renders what the trade's auto row measured,
+// and its report says how the cells were adapted.
+TEST_F(TradeDemoTest, AdaptedCellsRowAgreesWithRenderGroundTruth) {
+  const TradeRow* adapted = nullptr;
+  for (const TradeRow& row : result_->rows) {
+    if (row.config.cell_px == kAutoCells && row.config.views == 2 &&
+        row.config.proxy == lightfield::DepthProxy::kDepthMaps) {
+      adapted = &row;
+    }
+  }
+  ASSERT_NE(adapted, nullptr);
+  nlohmann::json layout = io::ReadJsonFile(*dir_ / "demo" / "layout.json");
+  layout["mesh"] = {{"cell_px", "auto"}};
+  const fs::path out = *dir_ / "render_auto";
+  fs::create_directories(out);
+  const fs::path layout_file = *dir_ / "demo" / "layout_auto.json";  // beside its sequence
+  io::WriteJsonFileAtomic(layout_file, layout);
+  std::string err;
+  ASSERT_EQ(RunRayspace("render -q " + layout_file.string() + " -o " +
+                            (out / "pano.png").string() + " --ground-truth " +
+                            (out / "gt.png").string() + " --report " +
+                            (out / "report.json").string(),
+                        out, &err),
+            0)
+      << err;
+  const nlohmann::json report = io::ReadJsonFile(out / "report.json");
+  EXPECT_NEAR(report["accuracy"]["psnr_db"].get<double>(), *adapted->psnr_db, 1e-9);
+  const nlohmann::json& mesh = report["mesh"];
+  EXPECT_EQ(mesh["cell_px"], "auto");
+  EXPECT_LT(mesh["adaptive"]["cells"].get<int>(), mesh["adaptive"]["uniform_cells"].get<int>());
+  EXPECT_LE(mesh["adaptive"]["max_error_px"].get<double>(),
+            mesh["adaptive"]["tolerance_px"].get<double>());
+  EXPECT_NE(mesh["adaptive"]["why"].get<std::string>().find("cells"), std::string::npos);
 }
 
 TEST(TradeInput, BadSweepsAreOneLineErrors) {
