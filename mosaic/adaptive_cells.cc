@@ -86,8 +86,8 @@ class CellJudge {
         const VertexRay& v = Vertex(i, j);
         const bool upper = (fine_.row_y[j] - y0) / h <= (fine_.column_x[i] - x0) / w;
         const int triangle_copy = copy[upper ? 0 : 1];
-        mixed = v.covered != v00.covered ||
-                (triangle_copy >= 0 && v.single_fragment != triangle_copy);
+        mixed =
+            v.covered != v00.covered || (triangle_copy >= 0 && v.single_fragment != triangle_copy);
       }
     }
     if (mixed) {
@@ -121,11 +121,9 @@ class CellJudge {
         const Eigen::Vector4d ray = Ray(i, j, frame);
         const Interpolation cell_ray = Interpolate(r00, r10, r01, r11, fx, fy, w, h);
         error = std::max(error, DisplacementPx(ray - cell_ray.ray, cell_ray));
-        along_x =
-            std::max(along_x, DisplacementPx(ray - ((1 - fx) * left + fx * right), cell_ray));
+        along_x = std::max(along_x, DisplacementPx(ray - ((1 - fx) * left + fx * right), cell_ray));
         const Eigen::Vector4d top = Ray(i, cell.c, frame), bottom = Ray(i, cell.d, frame);
-        along_y =
-            std::max(along_y, DisplacementPx(ray - ((1 - fy) * top + fy * bottom), cell_ray));
+        along_y = std::max(along_y, DisplacementPx(ray - ((1 - fy) * top + fy * bottom), cell_ray));
       }
     }
     if (error <= tolerance_px_) {
@@ -219,8 +217,7 @@ int MinMaxSide(const std::vector<double>& lines, bool largest) {
 
 }  // namespace
 
-RayMesh AdaptCells(const RayMesh& fine, const AdaptiveCellSpec& spec,
-                   CellAdaptation* adaptation) {
+RayMesh AdaptCells(const RayMesh& fine, const AdaptiveCellSpec& spec, CellAdaptation* adaptation) {
   RAYSPACE_CHECK(fine.cell_px == spec.min_px && spec.min_px >= 1 && spec.max_px >= spec.min_px &&
                      spec.tolerance_px > 0,
                  "fine cell " << fine.cell_px << ", spec " << spec.min_px << ".." << spec.max_px);

@@ -38,11 +38,11 @@ namespace rayspace::mosaic {
 
 struct CellAdaptation {
   int fine_cell_px = 0;
-  int fine_cells = 0;          // cells of the fine grid
-  int cells = 0;               // cells of the adapted grid
-  int columns = 0, rows = 0;   // its cell columns and rows
+  int fine_cells = 0;                    // cells of the fine grid
+  int cells = 0;                         // cells of the adapted grid
+  int columns = 0, rows = 0;             // its cell columns and rows
   int min_cell_px = 0, max_cell_px = 0;  // its narrowest and widest cell side
-  double max_error_px = 0;     // the largest accepted cell error (see the file comment)
+  double max_error_px = 0;               // the largest accepted cell error (see the file comment)
   double tolerance_px = 0;
 };
 

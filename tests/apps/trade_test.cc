@@ -165,7 +165,8 @@ TEST_F(TradeDemoTest, GridRowsFrontAndFiles) {
   // cells bridge by ray lookup and the adapted cells, at 4 px there, leave open).
   for (const TradeRow& a : result_->rows) {
     for (const TradeRow& b : result_->rows) {
-      if (a.ray_lookup_psnr_db && a.config.cell_px == b.config.cell_px && a.config.views == b.config.views &&
+      if (a.ray_lookup_psnr_db && a.config.cell_px == b.config.cell_px &&
+          a.config.views == b.config.views &&
           a.config.proxy == lightfield::DepthProxy::kDepthMaps &&
           b.config.proxy == lightfield::DepthProxy::kPlane) {
         EXPECT_GT(*a.psnr_db, *b.psnr_db) << ShortLabel(a.config);
@@ -227,9 +228,8 @@ TEST_F(TradeDemoTest, AdaptedCellsRowAgreesWithRenderGroundTruth) {
   const fs::path layout_file = *dir_ / "demo" / "layout_auto.json";  // beside its sequence
   io::WriteJsonFileAtomic(layout_file, layout);
   std::string err;
-  ASSERT_EQ(RunRayspace("render -q " + layout_file.string() + " -o " +
-                            (out / "pano.png").string() + " --ground-truth " +
-                            (out / "gt.png").string() + " --report " +
+  ASSERT_EQ(RunRayspace("render -q " + layout_file.string() + " -o " + (out / "pano.png").string() +
+                            " --ground-truth " + (out / "gt.png").string() + " --report " +
                             (out / "report.json").string(),
                         out, &err),
             0)

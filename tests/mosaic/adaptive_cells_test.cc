@@ -49,8 +49,7 @@ Layout OverlapLayout() {
   FragmentSpec b = GlcFragment(
       "B", 160, 64,
       {Eigen::Vector3d(1.0, 0, 0), Eigen::Vector3d(2.6, 0, 0), Eigen::Vector3d(1.0, 0.64, 0)},
-      {Eigen::Vector3d(0.2, 0.1, 1), Eigen::Vector3d(-0.2, 0.1, 1),
-       Eigen::Vector3d(0.2, -0.1, 1)});
+      {Eigen::Vector3d(0.2, 0.1, 1), Eigen::Vector3d(-0.2, 0.1, 1), Eigen::Vector3d(0.2, -0.1, 1)});
   b.output_from_fragment = MakePlacement({96, 0});
   layout.fragments.push_back(b);
   return layout;
@@ -174,7 +173,7 @@ TEST(AdaptiveCells, InterpolationStaysWithinToleranceOfTheFineRays) {
 
 TEST(AdaptiveCells, CoverageBordersStayAtTheFineGrid) {
   Layout layout = OverlapLayout();
-  layout.width = 300;  // x 256..299 uncovered
+  layout.width = 300;                                                 // x 256..299 uncovered
   layout.fragments[0].crop = {{0, 0}, {150, 0}, {150, 20}, {0, 63}};  // a slanted bottom edge
   const calib::Sequence none;
   const RayMesh adapted = BuildMesh(layout, none);
@@ -251,7 +250,8 @@ TEST(AdaptiveCells, LayoutFieldsRoundTripAndBadOnesAreOneLineErrors) {
             {{"width", 64},
              {"height", 32},
              {"intrinsics", {{"fx", 50}, {"fy", 50}, {"cx", 32}, {"cy", 16}}},
-             {"look_at", {{"center", {0, -5, 0}}, {"target", {0, 0, 0}}, {"up", {0, 0, 1}}}}}}}}}}}};
+             {"look_at",
+              {{"center", {0, -5, 0}}, {"target", {0, 0, 0}}, {"up", {0, 0, 1}}}}}}}}}}}};
   nlohmann::json auto_cells = base;
   auto_cells["mesh"] = {{"cell_px", "auto"}, {"max_px", 48}, {"tolerance_px", 0.25}};
   const Layout layout = LayoutFromJson(auto_cells, "", "auto.json");
