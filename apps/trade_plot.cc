@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "base/error.h"
@@ -32,6 +34,77 @@ bool HasDevice(const std::string& name) {
 
 // Colour map 0 entries used below.
 enum Colour { kBackground = 0, kInk = 1, kPoint = 2, kFront = 3, kOwn = 4, kGrid = 5 };
+
+// A rectangle in plot (world) coordinates.
+struct Box {
+  double x0, x1, y0, y1;
+  double Overlap(const Box& o) const {
+    return std::max(0.0, std::min(x1, o.x1) - std::max(x0, o.x0)) *
+           std::max(0.0, std::min(y1, o.y1) - std::max(y0, o.y0));
+  }
+};
+
+// Where a point's label goes: next to the point where it covers no other label
+// and no point (right, left, above and below it first, then further up or down
+// with a leader line); where every place is taken, the least covered one.
+class LabelPlacer {
+ public:
+  // char_w, char_h: a character's size in world units; window: the plot's.
+  LabelPlacer(double char_w, double char_h, const Box& window)
+      : char_w_(char_w), char_h_(char_h), window_(window) {}
+
+  void AddPoint(double x, double y) {
+    points_.push_back({x - 0.6 * char_w_, x + 0.6 * char_w_, y - 0.4 * char_h_, y + 0.4 * char_h_});
+  }
+  // A region no label may cover (the legend).
+  void Reserve(const Box& box) { points_.push_back(box); }
+
+  struct Place {
+    double x, y;  // plptex reference point
+    double just;  // 0: text starts at x, 1: ends at x
+    bool leader;  // away from its point: draw a line to it
+  };
+
+  Place Put(double x, double y, size_t chars) {
+    const double w = chars * char_w_, h = 1.3 * char_h_, gap = 1.2 * char_w_;
+    std::vector<Place> candidates = {{x + gap, y, 0, false},     {x - gap, y, 1, false},
+                                     {x + gap, y + h, 0, false}, {x + gap, y - h, 0, false},
+                                     {x - gap, y + h, 1, false}, {x - gap, y - h, 1, false}};
+    for (int k = 2; k <= 8; ++k) {
+      for (const double sign : {1.0, -1.0}) {
+        candidates.push_back({x + gap, y + sign * k * h, 0, true});
+        candidates.push_back({x - gap, y + sign * k * h, 1, true});
+      }
+    }
+    double best_cover = std::numeric_limits<double>::infinity();
+    Place best = candidates.front();
+    Box best_box{};
+    for (const Place& place : candidates) {
+      const double left = place.just == 0 ? place.x : place.x - w;
+      const Box box{left, left + w, place.y - 0.5 * h, place.y + 0.5 * h};
+      double cover = 0;
+      if (box.x0 < window_.x0 || box.x1 > window_.x1 || box.y0 < window_.y0 ||
+          box.y1 > window_.y1) {
+        cover += w * h;  // outside the plot: as bad as a label on top
+      }
+      for (const Box& other : labels_) cover += other.Overlap(box);
+      for (const Box& other : points_) cover += other.Overlap(box);
+      if (cover < best_cover) {
+        best_cover = cover;
+        best = place;
+        best_box = box;
+      }
+      if (cover == 0) break;
+    }
+    labels_.push_back(best_box);
+    return best;
+  }
+
+ private:
+  double char_w_, char_h_;
+  Box window_;
+  std::vector<Box> labels_, points_;
+};
 
 }  // namespace
 
@@ -102,17 +175,43 @@ void PlotTrade(const std::vector<TradeRow>& rows, const std::string& title,
       plline(static_cast<PLINT>(fx.size()), fx.data(), fy.data());
       plwidth(1.0);
     }
-    // Points and labels.
+    // Points, then their labels: the layout's own and the front placed first.
     plschr(0, 0.55);
+    PLFLT default_mm = 0, char_mm = 0, page_x0 = 0, page_x1 = 0, page_y0 = 0, page_y1 = 0;
+    plgchr(&default_mm, &char_mm);
+    plgspa(&page_x0, &page_x1, &page_y0, &page_y1);
+    // World units per mm inside the viewport set above (0.89 x 0.83 of the page);
+    // this font's characters are at most about 0.68 of their height wide.
+    const double x_per_mm = (x_max - x_min) / (0.89 * (page_x1 - page_x0));
+    const double y_per_mm = (y_max - y_min) / (0.83 * (page_y1 - page_y0));
+    LabelPlacer placer(0.68 * char_mm * x_per_mm, char_mm * y_per_mm, {x_min, x_max, y_min, y_max});
+    // The legend's corner (drawn below).
+    placer.Reserve({x_max - 0.45 * (x_max - x_min), x_max, y_min, y_min + 0.14 * (y_max - y_min)});
     for (const TradeRow* row : points) {
       PLFLT x = std::log10(row->seconds), y = *row->psnr_db;
       const Colour colour = row->layout_default ? kOwn : row->pareto ? kFront : kPoint;
       plcol0(colour);
       plssym(0, row->layout_default || row->pareto ? 1.3 : 0.9);
       plpoin(1, &x, &y, row->layout_default ? 6 : 17);
+      placer.AddPoint(x, y);
+    }
+    std::vector<const TradeRow*> order = points;
+    std::stable_sort(order.begin(), order.end(), [](const TradeRow* a, const TradeRow* b) {
+      return std::pair(!a->layout_default, !a->pareto) < std::pair(!b->layout_default, !b->pareto);
+    });
+    for (const TradeRow* row : order) {
+      PLFLT x = std::log10(row->seconds), y = *row->psnr_db;
       std::string label = ShortLabel(row->config);
       if (row->layout_default) label += " (layout)";
-      plptex(x + 0.012 * (x_max - x_min), y, 1, 0, 0, label.c_str());
+      const LabelPlacer::Place place = placer.Put(x, y, label.size());
+      plcol0(row->layout_default ? kOwn : row->pareto ? kFront : kPoint);
+      if (place.leader) {
+        PLFLT lx[2] = {x, place.x}, ly[2] = {y, place.y};
+        plwidth(0.5);
+        plline(2, lx, ly);
+        plwidth(1.0);
+      }
+      plptex(place.x, place.y, 1, 0, place.just, label.c_str());
     }
     // Legend, bottom right (slow and inaccurate: the emptiest corner).
     plschr(0, 0.7);

@@ -2,7 +2,8 @@
 # The speed-accuracy trade of the demo's layout, for docs/trade.md: builds
 # rayspace, runs `rayspace demo` (out/demo) if it has not run, sweeps the default
 # grid with `rayspace trade` (out/trade) and writes docs/trade.md's measured
-# table and docs/figures/trade_demo.png, naming the machine they come from.
+# table, the README's short one (the Pareto front and the layout's own row) and
+# docs/figures/trade_demo.png, naming the machine they come from.
 # Extra arguments go to `rayspace trade` (e.g. --repeat 5).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -50,5 +51,28 @@ lines += ["", "![time against PSNR](figures/trade_demo.png)", "", end]
 head, rest = doc.split(begin, 1)
 _, tail = rest.split(end, 1)
 open(doc_path, "w").write(head + "\n".join(lines) + tail)
+
+# README: the Pareto front and the layout's own row, and the plot.
+readme_path = "README.md"
+readme = open(readme_path).read()
+short = [begin, "",
+         f"The demo's trade, measured by `scripts/trade_demo.sh` on {cpu} ({cores} cores, load "
+         f"average {load}): {len(trade['rows'])} configurations, of which the Pareto front "
+         f"and the layout's own are below (all of them in [docs/trade.md](docs/trade.md)). "
+         f"PSNR against the ray-traced truth of each configuration's own rays; the "
+         f"transition PSNR is over the ray-looked-up bands.", "",
+         "| cell px | samples | views | proxy | seconds | PSNR dB | transition PSNR dB | Pareto | layout |",
+         "| ---: | ---: | ---: | --- | ---: | ---: | ---: | :---: | :---: |"]
+for r in sorted(trade["rows"], key=lambda r: r["seconds"]):
+    if not (r["pareto"] or r["layout_default"]):
+        continue
+    c = r["config"]
+    short.append(f"| {c['cell_px']} | {c['supersampling']} | {c['views']} | {c['proxy']} | "
+                 f"{r['seconds']:.2f} | {f(r['psnr_db'], 2)} | {f(r['ray_lookup_psnr_db'], 2)} | "
+                 f"{'yes' if r['pareto'] else ''} | {'yes' if r['layout_default'] else ''} |")
+short += ["", "![time against PSNR](docs/figures/trade_demo.png)", "", end]
+head, rest = readme.split(begin, 1)
+_, tail = rest.split(end, 1)
+open(readme_path, "w").write(head + "\n".join(short) + tail)
 PY
-echo "trade_demo: wrote docs/trade.md and docs/figures/trade_demo.png" >&2
+echo "trade_demo: wrote docs/trade.md, README.md and docs/figures/trade_demo.png" >&2
