@@ -309,24 +309,24 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
         std::to_string(v.pixel.y()) + ")");
   }
 
-  std::optional<lightfield::LightField> light_field;
-  if (radiance) {
-    light_field.emplace(sequence, radiance->options);
-    start = Clock::now();
-    ResolveViews(layout, mesh, render::RenderOptions().use_copy_path, &*light_field, &*radiance);
-    if (radiance->views) timings["views_s"] = SecondsSince(start);
-  }
-  // The light field, or the model ray traced (no source views: no copy path).
-  const scene::RadianceSource& source =
-      model_scene ? static_cast<const scene::RadianceSource&>(*model_scene) : *light_field;
-  const render::ViewSampler* sampler = light_field ? &*light_field : nullptr;
-
   render::RenderOptions options;
   options.supersampling = supersampling.value_or(layout.supersampling);
   options.uncovered_transparent = layout.uncovered_transparent;
   options.uncovered_rgb = layout.uncovered_rgb;
   options.strip_rows = job.strip_rows;
   options.quiet = job.quiet;
+
+  std::optional<lightfield::LightField> light_field;
+  if (radiance) {
+    light_field.emplace(sequence, radiance->options);
+    start = Clock::now();
+    ResolveViews(layout, mesh, options.use_copy_path, &*light_field, &*radiance);
+    if (radiance->views) timings["views_s"] = SecondsSince(start);
+  }
+  // The light field, or the model ray traced (no source views: no copy path).
+  const scene::RadianceSource& source =
+      model_scene ? static_cast<const scene::RadianceSource&>(*model_scene) : *light_field;
+  const render::ViewSampler* sampler = light_field ? &*light_field : nullptr;
 
   if (sampling_planes) {
     start = Clock::now();
