@@ -171,18 +171,13 @@ LightField::Impl::DepthPlaneMaps LightField::Impl::MapsOfPlane(const render::Ray
   return maps;
 }
 
-std::vector<LightField::Impl::DepthVertex>& LightField::Impl::DepthVertexCache() {
-  thread_local std::vector<DepthVertex> cache;
-  return cache;
-}
-
-const LightField::Impl::DepthVertex& LightField::Impl::DepthAtVertex(const glc::Ray& ray_in,
-                                                                     Pinned& pinned) const {
+LightField::Impl::DepthVertex LightField::Impl::DepthAtVertex(const glc::Ray& ray_in,
+                                                              Pinned& pinned) const {
   // The triangles that share a vertex give its ray from their own maps, equal up
   // to rounding: Select is run on the ray rounded to 24 bits (~6e-8 of each
   // component, micrometres), which they share but for a rounding boundary
   // between them. Each plan is thus a pure function of its own triangle, and
-  // the cache below serves the triangles around a vertex with one Select.
+  // the render's table serves the triangles around a vertex with one Select.
   auto rounded = [](double v) {
     int exponent = 0;
     std::frexp(v, &exponent);
@@ -191,28 +186,27 @@ const LightField::Impl::DepthVertex& LightField::Impl::DepthAtVertex(const glc::
   const std::array<double, 6> key = {rounded(ray_in.origin.x()),    rounded(ray_in.origin.y()),
                                      rounded(ray_in.origin.z()),    rounded(ray_in.direction.x()),
                                      rounded(ray_in.direction.y()), rounded(ray_in.direction.z())};
-  const glc::Ray ray{Eigen::Vector3d(key[0], key[1], key[2]),
-                     Eigen::Vector3d(key[3], key[4], key[5])};
-  std::vector<DepthVertex>& vertex_cache = DepthVertexCache();
-  if (const DepthVertex* found = FindRecent(vertex_cache, key)) return *found;
-  thread_local std::vector<Candidate> chosen;
-  thread_local std::vector<double> weights;
-  const Fallback fallback = Select(ray, pinned, chosen, weights);
-  DepthVertex& entry = vertex_cache.emplace_back();
-  entry.ray = key;
-  // Only surface hits are planned (count 0 otherwise).
-  if (fallback != Fallback::kNone || chosen.size() > kMaxTriangleViews) return entry;
-  std::array<size_t, kMaxTriangleViews> order{};
-  for (size_t j = 0; j < chosen.size(); ++j) order[j] = j;
-  std::sort(order.begin(), order.begin() + chosen.size(),
-            [&](size_t a, size_t b) { return chosen[a].view < chosen[b].view; });
-  entry.count = chosen.size();
-  for (size_t j = 0; j < chosen.size(); ++j) {
-    entry.views[j] = chosen[order[j]].view;
-    entry.weight[j] = weights[order[j]];
-    entry.t[j] = chosen[order[j]].t;
-  }
-  return entry;
+  return depth_vertices.Get(key, [&] {
+    const glc::Ray ray{Eigen::Vector3d(key[0], key[1], key[2]),
+                       Eigen::Vector3d(key[3], key[4], key[5])};
+    thread_local std::vector<Candidate> chosen;
+    thread_local std::vector<double> weights;
+    const Fallback fallback = Select(ray, pinned, chosen, weights);
+    DepthVertex entry;
+    // Only surface hits are planned (count 0 otherwise).
+    if (fallback != Fallback::kNone || chosen.size() > kMaxTriangleViews) return entry;
+    std::array<size_t, kMaxTriangleViews> order{};
+    for (size_t j = 0; j < chosen.size(); ++j) order[j] = j;
+    std::sort(order.begin(), order.begin() + chosen.size(),
+              [&](size_t a, size_t b) { return chosen[a].view < chosen[b].view; });
+    entry.count = chosen.size();
+    for (size_t j = 0; j < chosen.size(); ++j) {
+      entry.views[j] = chosen[order[j]].view;
+      entry.weight[j] = weights[order[j]];
+      entry.t[j] = chosen[order[j]].t;
+    }
+    return entry;
+  });
 }
 
 void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pinned,
@@ -221,8 +215,7 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
   plan.usable = false;
   plan.count = 0;
   plan.anchor = -1;
-  // Copies: the cache may grow, and move its entries, while the next corner is
-  // selected.
+  // (Copies of the table's entries.)
   std::array<DepthVertex, 3> vertices;
   std::array<const DepthVertex*, 3> at = {&vertices[0], &vertices[1], &vertices[2]};
   std::array<glc::Ray, 3> rays;
@@ -481,6 +474,104 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   }
   const Maps start = along(plan.start);
   const size_t anchor = static_cast<size_t>(plan.anchor);
+  // Pass 1, per view with a mask and sample, two samples at a time in SSE2 lanes
+  // (the same expressions in the same order as one sample at a time, so the same
+  // bits): the crossing of the view's plane, its pixel and whether it is in
+  // front; for the anchor, its march start too. Pass 2 (`samples`) checks the
+  // taps. The arrays hold an even number of samples (the last one of an odd
+  // span is computed and not used).
+  const size_t n = static_cast<size_t>(span.count);
+  const size_t padded = (n + 1) & ~size_t{1};
+  // Per view j, at columns [kPerView j, kPerView (j + 1)) of `of` (each padded
+  // long): t, px, py, and for the anchor t_start, sx, sy.
+  enum Column { kT, kPx, kPy, kStart, kSx, kSy, kPerView };
+  thread_local std::vector<double> xi_of, of;
+  thread_local std::vector<uint8_t> front_of, start_of;
+  auto grow = [](auto& v, size_t size) {
+    if (v.size() < size) v.resize(size);
+  };
+  grow(xi_of, padded);
+  grow(of, padded * kPerView * plan.count);
+  grow(front_of, padded * plan.count);
+  grow(start_of, padded);
+  double* xi = xi_of.data();
+  auto column = [&](size_t j, Column c) { return of.data() + (j * kPerView + c) * padded; };
+#if defined(__SSE2__)
+  const __m128d zero = _mm_setzero_pd();
+  for (size_t i = 0; i < padded; i += 2) {
+    const __m128d index = _mm_set_pd(static_cast<double>(i + 1), static_cast<double>(i));
+    _mm_storeu_pd(xi + i, _mm_sub_pd(_mm_add_pd(_mm_set1_pd(span.x),
+                                                _mm_mul_pd(index, _mm_set1_pd(span.step))),
+                                     _mm_set1_pd(plan.origin.x())));
+  }
+#else
+  for (size_t i = 0; i < padded; ++i) {
+    xi[i] = (span.x + static_cast<double>(i) * span.step) - plan.origin.x();
+  }
+#endif
+  for (size_t j = 0; j < plan.count; ++j) {
+    if (!plan.view[j].masked) continue;
+    const Maps& m = maps[j];
+    double* t = column(j, kT);
+    double* px = column(j, kPx);
+    double* py = column(j, kPy);
+    uint8_t* front = front_of.data() + j * padded;
+#if defined(__SSE2__)
+    for (size_t i = 0; i < padded; i += 2) {
+      const __m128d x = _mm_loadu_pd(xi + i);
+      const __m128d plane_t = _mm_div_pd(m.alpha.At(x), m.beta.At(x));
+      const __m128d w = m.w.At(x);
+      const __m128d inverse = _mm_div_pd(_mm_set1_pd(1.0), w);
+      _mm_storeu_pd(t + i, plane_t);
+      _mm_storeu_pd(px + i, _mm_mul_pd(m.u.At(x), inverse));
+      _mm_storeu_pd(py + i, _mm_mul_pd(m.v.At(x), inverse));
+      const int bits = _mm_movemask_pd(
+          _mm_and_pd(_mm_cmpgt_pd(plane_t, zero), _mm_cmpgt_pd(_mm_mul_pd(w, m.e.At(x)), zero)));
+      front[i] = bits & 1;
+      front[i + 1] = bits >> 1;
+    }
+#else
+    for (size_t i = 0; i < padded; ++i) {
+      t[i] = m.alpha.At(xi[i]) / m.beta.At(xi[i]);
+      const double w = m.w.At(xi[i]);
+      const double inverse = 1 / w;
+      px[i] = m.u.At(xi[i]) * inverse;
+      py[i] = m.v.At(xi[i]) * inverse;
+      front[i] = t[i] > 0 && w * m.e.At(xi[i]) > 0;
+    }
+#endif
+    if (j != anchor) continue;
+    double* t_start = column(j, kStart);
+    double* sx = column(j, kSx);
+    double* sy = column(j, kSy);
+#if defined(__SSE2__)
+    for (size_t i = 0; i < padded; i += 2) {
+      const __m128d x = _mm_loadu_pd(xi + i);
+      const __m128d b = start.beta.At(x);
+      const __m128d start_t = _mm_div_pd(start.alpha.At(x), b);
+      const __m128d w = start.w.At(x);
+      _mm_storeu_pd(t_start + i, start_t);
+      _mm_storeu_pd(sx + i, _mm_div_pd(start.u.At(x), w));
+      _mm_storeu_pd(sy + i, _mm_div_pd(start.v.At(x), w));
+      __m128d ok =
+          _mm_and_pd(_mm_cmpgt_pd(start_t, zero), _mm_cmplt_pd(start_t, _mm_loadu_pd(t + i)));
+      ok = _mm_and_pd(ok, _mm_cmpgt_pd(b, zero));
+      ok = _mm_and_pd(ok, _mm_cmpgt_pd(_mm_mul_pd(w, start.e.At(x)), zero));
+      const int bits = _mm_movemask_pd(ok);
+      start_of[i] = bits & 1;
+      start_of[i + 1] = bits >> 1;
+    }
+#else
+    for (size_t i = 0; i < padded; ++i) {
+      const double b = start.beta.At(xi[i]);
+      t_start[i] = start.alpha.At(xi[i]) / b;
+      const double w = start.w.At(xi[i]);
+      sx[i] = start.u.At(xi[i]) / w;
+      sy[i] = start.v.At(xi[i]) / w;
+      start_of[i] = t_start[i] > 0 && t_start[i] < t[i] && b > 0 && w * start.e.At(xi[i]) > 0;
+    }
+#endif
+  }
   // True if the taps SurfaceDepth reads over [x0, x1] x [y0, y1] (view pixels,
   // in the view's box) are all on its plane.
   auto on_plane = [&](const DepthTriangleView& view, double x0, double y0, double x1, double y1) {
@@ -497,26 +588,20 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   };
   // The crossing of a view's plane at xi where the view's depth map holds the
   // plane (for the anchor, over its march from the start); false if not shown.
-  auto plane_hit = [&](size_t j, double xi, double* t, Eigen::Vector2d* px) {
+  // (Pass 1's values of sample i.)
+  auto plane_hit = [&](size_t j, size_t i, double* t, Eigen::Vector2d* px) {
     const DepthTriangleView& view = plan.view[j];
-    if (!view.masked) return false;
-    const Maps& m = maps[j];
-    const double b = m.beta.At(xi);
-    *t = m.alpha.At(xi) / b;
-    const double w = m.w.At(xi);
-    if (!(*t > 0) || !(w * m.e.At(xi) > 0)) return false;
-    const double inverse = 1 / w;
-    *px = Eigen::Vector2d(m.u.At(xi) * inverse, m.v.At(xi) * inverse);
+    if (!view.masked || !front_of[j * padded + i]) return false;
+    *t = column(j, kT)[i];
+    *px = Eigen::Vector2d(column(j, kPx)[i], column(j, kPy)[i]);
     const auto& box = view.box;
     if (!(px->x() >= box[0] && px->y() >= box[1] && px->x() <= box[2] && px->y() <= box[3]))
       return false;
     if (j != anchor) return on_plane(view, px->x(), px->y(), px->x(), px->y());
     // The anchor's march from its start to the hit: in the box as well.
-    const double t_start = start.alpha.At(xi) / start.beta.At(xi);
-    if (!(t_start > 0 && t_start < *t && start.beta.At(xi) > 0)) return false;
-    const double ws = start.w.At(xi);
-    if (!(ws * start.e.At(xi) > 0)) return false;
-    const double sx = start.u.At(xi) / ws, sy = start.v.At(xi) / ws;
+    if (!start_of[i]) return false;
+    const double t_start = column(j, kStart)[i];
+    const double sx = column(j, kSx)[i], sy = column(j, kSy)[i];
     if (!(sx >= box[0] && sy >= box[1] && sx <= box[2] && sy <= box[3])) return false;
     if (on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
                  std::max(sy, px->y()))) {
@@ -545,20 +630,19 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   auto samples = [&](auto single) {
     const size_t count = single ? 1 : plan.count;
     for (int i = 0; i < span.count; ++i) {
-      const double xi = (span.x + i * span.step) - plan.origin.x();
       std::array<double, kMaxDepthViews> t;
       std::array<Eigen::Vector2d, kMaxDepthViews> px;
       bool shown = true;
       bool local = false;  // the ray is needed (a view's hit by its local plane)
       glc::Ray ray;
       for (size_t j = 0; j < count && shown; ++j) {
-        if (plane_hit(j, xi, &t[j], &px[j])) continue;
+        if (plane_hit(j, static_cast<size_t>(i), &t[j], &px[j])) continue;
         if (!local) ray = span.Ray(i);
         local = true;
         const DepthTriangleView& view = plan.view[j];
         double guess = view.t_guess;
         if (view.plane) {
-          const double g = maps[j].alpha.At(xi) / maps[j].beta.At(xi);
+          const double g = maps[j].alpha.At(xi[i]) / maps[j].beta.At(xi[i]);
           if (g > 0 && std::isfinite(g)) guess = g;
         }
         shown = LocalDepthHit(ray, plan.views[j], *view.depth, guess, j == anchor, &t[j], &px[j]);
@@ -585,7 +669,7 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       double depth = 0;
       for (size_t j = 0; j < count; ++j) {
         const Block& image = *plan.view[j].image;
-        const double w = single ? 1.0 : weight[j].At(xi);
+        const double w = single ? 1.0 : weight[j].At(xi[i]);
         render::AddSampleRgb8(options.interpolation, image.rgb.data(), image.width, image.height,
                               px[j].x(), px[j].y(), static_cast<float>(w), rgb);
         depth += w * t[j];
@@ -610,7 +694,6 @@ void LightField::Impl::DepthSpans(std::span<const render::RaySpan> spans, Pinned
   thread_local std::vector<DepthTrianglePlan> plans;
   thread_local std::vector<int> plan_triangle;  // plans[i] is of triangle plan_triangle[i]
   plan_triangle.clear();
-  DepthVertexCache().clear();
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
   size_t offset = 0;

@@ -122,7 +122,6 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
   thread_local std::vector<int> plan_triangle;  // plans[i] is of triangle plan_triangle[i]
   plans.clear();
   plan_triangle.clear();
-  impl_->VertexCache().clear();
   size_t offset = 0;
   Impl::FallbackCounts fallbacks;
   for (size_t first = 0, last; first < spans.size(); first = last) {
@@ -200,6 +199,11 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
   impl_->CountBatch(out, fallbacks);
 }
 
+void LightField::BeginRender() const {
+  impl_->plane_vertices.Clear();
+  impl_->depth_vertices.Clear();
+}
+
 void LightField::SampleView(size_t view_index, std::span<const Eigen::Vector2d> pixels,
                             std::span<scene::RaySample> out) const {
   RAYSPACE_CHECK(view_index < impl_->geometry.size(),
@@ -251,6 +255,7 @@ std::vector<LightField::ViewWeight> LightField::SelectViews(const glc::Ray& ray)
 void LightField::SetViews(int views) {
   RAYSPACE_CHECK(views >= 1, "views " << views);
   impl_->options.views = views;
+  BeginRender();  // (the vertex tables hold answers for the old k)
 }
 
 size_t LightField::ViewCount() const { return impl_->geometry.size(); }

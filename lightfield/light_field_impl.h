@@ -11,6 +11,7 @@
 //                             PlanTriangle, PlaneTriangleSpan, PlaneGridSpan
 //   depth_spans.cc            the depth-map proxy along SampleSpans' runs: DepthSpans,
 //                             PlanDepthTriangle, DepthTriangleSpan, LocalDepthHit
+//   vertex_table.h            Select's answers at mesh-vertex rays over one render
 #pragma once
 
 #include <array>
@@ -22,12 +23,16 @@
 #include <vector>
 
 #include <Eigen/Core>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "calib/sequence.h"
 #include "glc/ray.h"
 #include "lightfield/footprints.h"
 #include "lightfield/image_cache.h"
 #include "lightfield/light_field.h"
+#include "lightfield/vertex_table.h"
 #include "lightfield/view_geometry.h"
 #include "render/mip_pyramid.h"
 #include "render/ray_span.h"
@@ -127,6 +132,14 @@ struct LightField::Impl {
   struct AlongRow {
     double f0, f1, f2;
     double At(double xi) const { return f0 + xi * (f1 + xi * f2); }
+#if defined(__SSE2__)
+    // At of two offsets in SSE2 lanes: the same operations, so the same bits.
+    __m128d At(__m128d xi) const {
+      return _mm_add_pd(
+          _mm_set1_pd(f0),
+          _mm_mul_pd(xi, _mm_add_pd(_mm_set1_pd(f1), _mm_mul_pd(xi, _mm_set1_pd(f2)))));
+    }
+#endif
   };
   static AlongRow AlongAffine(const Affine2& f, double dy) { return {f[0] + f[2] * dy, f[1], 0}; }
   static AlongRow AlongQuadratic(const Quadratic2& f, double dy) {
@@ -152,28 +165,15 @@ struct LightField::Impl {
     std::array<render::MipBlend, kMaxTriangleViews> blend{};
   };
   TrianglePlan PlanTriangle(const render::RaySpan& span, Pinned& pinned) const;
-  // Select's views (ascending) and weights at a vertex ray, remembered within
-  // one SampleSpans call of a thread (triangles share vertices).
+  // Select's views (ascending) and weights at a vertex ray, remembered over a
+  // render (plane_vertices: triangles share vertices).
   struct VertexViews {
-    std::array<double, 6> ray;  // direction xyz, origin xyz (ViewsAtVertex)
     size_t count = 0;
     std::array<std::pair<int, double>, kMaxTriangleViews> views;
   };
-  const VertexViews& ViewsAtVertex(const glc::Ray& ray, Pinned& pinned) const;
-  static std::vector<VertexViews>& VertexCache();
-  // The entry of a vertex cache (VertexCache, DepthVertexCache) whose `ray` is
-  // `key`, among its recent entries only (a miss recomputes the same answer);
-  // null if none.
-  template <typename Entry>
-  static const Entry* FindRecent(const std::vector<Entry>& cache,
-                                 const std::array<double, 6>& key) {
-    constexpr size_t kSearched = 48;
-    const size_t oldest = cache.size() > kSearched ? cache.size() - kSearched : 0;
-    for (size_t i = cache.size(); i > oldest; --i) {
-      if (cache[i - 1].ray == key) return &cache[i - 1];
-    }
-    return nullptr;
-  }
+  VertexViews ViewsAtVertex(const glc::Ray& ray, Pinned& pinned) const;
+  // (Keyed by the exact ray: direction xyz, origin xyz.)
+  mutable VertexTable<VertexViews> plane_vertices;
   // k > 1: the samples of a span without a usable plan (see plane_spans.cc).
   void PlaneGridSpan(const render::RaySpan& span, Pinned& pinned,
                      std::span<scene::RaySample> out) const;
@@ -187,15 +187,15 @@ struct LightField::Impl {
   void DepthSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
                   std::span<scene::RaySample> out, FallbackCounts& fallbacks) const;
   // Select's views (ascending), weights and hits at a vertex ray, remembered
-  // within one DepthSpans call of a thread; count 0 unless a surface was hit.
+  // over a render (depth_vertices); count 0 unless a surface was hit.
   struct DepthVertex {
-    std::array<double, 6> ray;
     size_t count = 0;
     std::array<int, kMaxTriangleViews> views{};
     std::array<double, kMaxTriangleViews> weight{}, t{};
   };
-  const DepthVertex& DepthAtVertex(const glc::Ray& ray, Pinned& pinned) const;
-  static std::vector<DepthVertex>& DepthVertexCache();
+  DepthVertex DepthAtVertex(const glc::Ray& ray, Pinned& pinned) const;
+  // (Keyed by the rounded ray: origin xyz, direction xyz, see DepthAtVertex.)
+  mutable VertexTable<DepthVertex> depth_vertices;
   // A world plane over a triangle's rays: ray parameter alpha / beta, e = s beta,
   // and the view's homogeneous pixel (U, V, W) of the crossing.
   struct DepthPlaneMaps {

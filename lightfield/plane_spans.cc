@@ -23,29 +23,21 @@
 
 namespace rayspace::lightfield {
 
-std::vector<LightField::Impl::VertexViews>& LightField::Impl::VertexCache() {
-  thread_local std::vector<VertexViews> cache;
-  return cache;
-}
-
-const LightField::Impl::VertexViews& LightField::Impl::ViewsAtVertex(const glc::Ray& ray,
-                                                                     Pinned& pinned) const {
-  // Direction first: the rays of a pinhole fragment share their origin, so the
-  // search compares what tells them apart first.
+LightField::Impl::VertexViews LightField::Impl::ViewsAtVertex(const glc::Ray& ray,
+                                                              Pinned& pinned) const {
   const std::array<double, 6> key = {ray.direction.x(), ray.direction.y(), ray.direction.z(),
                                      ray.origin.x(),    ray.origin.y(),    ray.origin.z()};
-  std::vector<VertexViews>& vertex_cache = VertexCache();
-  if (const VertexViews* found = FindRecent(vertex_cache, key)) return *found;
-  thread_local std::vector<Candidate> chosen;
-  thread_local std::vector<double> weights;
-  Select(ray, pinned, chosen, weights);
-  VertexViews& entry = vertex_cache.emplace_back();
-  entry.ray = key;
-  if (chosen.size() > kMaxTriangleViews) return entry;  // count 0: not planned
-  entry.count = chosen.size();
-  for (size_t j = 0; j < chosen.size(); ++j) entry.views[j] = {chosen[j].view, weights[j]};
-  std::sort(entry.views.begin(), entry.views.begin() + entry.count);
-  return entry;
+  return plane_vertices.Get(key, [&] {
+    thread_local std::vector<Candidate> chosen;
+    thread_local std::vector<double> weights;
+    Select(ray, pinned, chosen, weights);
+    VertexViews entry;
+    if (chosen.size() > kMaxTriangleViews) return entry;  // count 0: not planned
+    entry.count = chosen.size();
+    for (size_t j = 0; j < chosen.size(); ++j) entry.views[j] = {chosen[j].view, weights[j]};
+    std::sort(entry.views.begin(), entry.views.begin() + entry.count);
+    return entry;
+  });
 }
 
 // A triangle's plan: Select at its three vertex rays. Usable if every vertex
@@ -59,7 +51,7 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
     const Eigen::Vector3d q(span.corners(0, corner), span.corners(1, corner), 1.0);
     Eigen::Matrix<double, 6, 1> value = span.world_ray * q;
     if (span.denominator != Eigen::RowVector3d(0, 0, 1)) value /= span.denominator.dot(q);
-    const VertexViews& at = ViewsAtVertex({value.head<3>(), value.tail<3>()}, pinned);
+    const VertexViews at = ViewsAtVertex({value.head<3>(), value.tail<3>()}, pinned);
     if (at.count == 0) return plan;
     if (corner == 0) {
       plan.count = at.count;
@@ -224,12 +216,6 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
   double* s = s_of.data();
   uint8_t* seen = seen_of.data();
 #if defined(__SSE2__)
-  // f0 + x (f1 + x f2), Along::At's operations.
-  auto at = [](const Along& f, __m128d x) {
-    return _mm_add_pd(
-        _mm_set1_pd(f.f0),
-        _mm_mul_pd(x, _mm_add_pd(_mm_set1_pd(f.f1), _mm_mul_pd(x, _mm_set1_pd(f.f2)))));
-  };
   const __m128d zero = _mm_setzero_pd();
   const __m128d sign = _mm_set1_pd(-0.0);
   for (size_t i = 0; i < padded; i += 2) {
@@ -237,11 +223,11 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
     const __m128d x =
         _mm_sub_pd(_mm_add_pd(_mm_set1_pd(span.x), _mm_mul_pd(index, _mm_set1_pd(span.step))),
                    _mm_set1_pd(plan.origin.x()));
-    const __m128d b = at(beta, x);
-    const __m128d plane_t = _mm_div_pd(at(alpha, x), b);
+    const __m128d b = beta.At(x);
+    const __m128d plane_t = _mm_div_pd(alpha.At(x), b);
     _mm_storeu_pd(xi + i, x);
     _mm_storeu_pd(t + i, plane_t);
-    _mm_storeu_pd(s + i, at(e, x));
+    _mm_storeu_pd(s + i, e.At(x));
     const int bits = _mm_movemask_pd(_mm_and_pd(
         _mm_cmpgt_pd(plane_t, zero), _mm_cmpgt_pd(_mm_andnot_pd(sign, b), _mm_set1_pd(beta_min))));
     seen[i] = bits & 1;
@@ -255,10 +241,10 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
     const __m128d x_max = _mm_set1_pd(m.x_max), y_max = _mm_set1_pd(m.y_max);
     for (size_t i = 0; i < padded; i += 2) {
       const __m128d x = _mm_loadu_pd(xi + i);
-      const __m128d w = at(m.w, x);
+      const __m128d w = m.w.At(x);
       const __m128d inverse = _mm_div_pd(_mm_set1_pd(1.0), w);
-      const __m128d u = _mm_mul_pd(at(m.u, x), inverse);
-      const __m128d v = _mm_mul_pd(at(m.v, x), inverse);
+      const __m128d u = _mm_mul_pd(m.u.At(x), inverse);
+      const __m128d v = _mm_mul_pd(m.v.At(x), inverse);
       _mm_storeu_pd(px + i, u);
       _mm_storeu_pd(py + i, v);
       __m128d inside = _mm_cmpgt_pd(_mm_mul_pd(w, _mm_loadu_pd(s + i)), zero);

@@ -48,6 +48,10 @@ class RaySpanSource {
   // equals RadianceSource::Sample of span.Ray(i); thread-safe.
   virtual void SampleSpans(std::span<const RaySpan> spans,
                            std::span<scene::RaySample> out) const = 0;
+  // Called once before the SampleSpans calls of one render (RenderRows): a
+  // source may drop what it kept from earlier calls for the ones to come (a
+  // cache of answers, which must not depend on it). Thread-safe; default none.
+  virtual void BeginRender() const {}
 };
 
 }  // namespace rayspace::render

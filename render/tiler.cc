@@ -596,6 +596,7 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
   const int last = 2 * cell_row_end * mesh.cells_x;
   // A source that takes whole ray runs gets them (the same samples, faster).
   const auto* span_source = dynamic_cast<const RaySpanSource*>(&source);
+  if (span_source != nullptr) span_source->BeginRender();
   const std::vector<TriangleJob> jobs =
       PrepareTriangles(mesh, options.use_copy_path, options.sampling_weights,
                        1.0 / options.supersampling, first, last);

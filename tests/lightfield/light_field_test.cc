@@ -11,6 +11,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "base/error.h"
@@ -669,6 +670,63 @@ TEST_F(LightFieldTest, DepthSpansDoNotDependOnTheCuts) {
       ASSERT_EQ(a[i].alpha, b[i].alpha) << i;
       ASSERT_EQ(a[i].depth, b[i].depth) << i;
       for (int c = 0; c < 3; ++c) ASSERT_EQ(a[i].rgb[c], b[i].rgb[c]) << i;
+    }
+  }
+}
+
+// The triangle plans read their vertices' selections from the render's vertex
+// tables (lightfield/vertex_table.h): the same bits whether the tables are
+// empty, hold the vertices from an earlier call, are cleared between calls
+// (BeginRender), or are filled by two threads at once with the triangles in
+// opposite orders.
+TEST_F(LightFieldTest, TriangleSpansDoNotDependOnTheVertexTables) {
+  auto expect_equal = [](const std::vector<scene::RaySample>& a,
+                         const std::vector<scene::RaySample>& b, const std::string& what) {
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a[i].alpha, b[i].alpha) << what << " " << i;
+      ASSERT_EQ(a[i].depth, b[i].depth) << what << " " << i;
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(a[i].rgb[c], b[i].rgb[c]) << what << " " << i;
+    }
+  };
+  for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
+    for (int k : {1, 2}) {
+      LightFieldOptions options;
+      options.views = k;
+      options.proxy = proxy;
+      const std::vector<render::RaySpan> spans = TriangleSpans(1);
+      size_t total = 0;
+      for (const render::RaySpan& span : spans) total += span.count;
+      // Each span in its own call, in the given order or reversed.
+      auto one_by_one = [&](const LightField& field, bool reversed) {
+        std::vector<scene::RaySample> out(total);
+        std::vector<size_t> offsets;
+        for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s++].count) {
+          offsets.push_back(offset);
+        }
+        for (size_t n = 0; n < spans.size(); ++n) {
+          const size_t s = reversed ? spans.size() - 1 - n : n;
+          field.SampleSpans(std::span(spans).subspan(s, 1),
+                            std::span(out).subspan(offsets[s], spans[s].count));
+        }
+        return out;
+      };
+      const LightField fresh(*sequence_, options);
+      std::vector<scene::RaySample> first(total), warm(total), cleared(total);
+      fresh.SampleSpans(spans, first);
+      fresh.SampleSpans(spans, warm);
+      fresh.BeginRender();
+      fresh.SampleSpans(spans, cleared);
+      const std::string what = std::to_string(static_cast<int>(proxy)) + " " + std::to_string(k);
+      expect_equal(first, warm, what + " warm");
+      expect_equal(first, cleared, what + " cleared");
+      const LightField shared(*sequence_, options);
+      std::vector<scene::RaySample> forward, backward;
+      std::thread other([&] { backward = one_by_one(shared, true); });
+      forward = one_by_one(shared, false);
+      other.join();
+      expect_equal(first, forward, what + " forward");
+      expect_equal(first, backward, what + " backward");
     }
   }
 }
