@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <span>
 #include <type_traits>
@@ -29,6 +30,9 @@
 
 #include <Eigen/Core>
 #include <Eigen/LU>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "lightfield/depth_intersection.h"
 #include "lightfield/light_field_impl.h"
@@ -116,7 +120,19 @@ uint64_t RowOnPlane(const Block& depth, const InversePlane& p, int y, int x0, in
   const float a = static_cast<float>(p.a), row_e = static_cast<float>(p.b * y + p.e);
   const float tolerance = static_cast<float>(kOnPlane);
   uint64_t bits = 0;
-  for (int x = x0; x <= x1; ++x) {
+  int x = x0;
+#if defined(__SSE2__)
+  // Four taps at a time in SSE lanes: the same float operations, so the same bits.
+  const __m128 magnitude = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+  for (; x + 3 <= x1; x += 4) {
+    const __m128 xs = _mm_cvtepi32_ps(_mm_setr_epi32(x, x + 1, x + 2, x + 3));
+    const __m128 iz = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(a), xs), _mm_set1_ps(row_e));
+    const __m128 off = _mm_sub_ps(_mm_mul_ps(_mm_loadu_ps(row + x), iz), _mm_set1_ps(1.0f));
+    const __m128 on = _mm_cmple_ps(_mm_and_ps(off, magnitude), _mm_set1_ps(tolerance));
+    bits |= static_cast<uint64_t>(_mm_movemask_ps(on)) << (x - x0);
+  }
+#endif
+  for (; x <= x1; ++x) {
     const bool on = std::abs(row[x] * (a * static_cast<float>(x) + row_e) - 1.0f) <= tolerance;
     bits |= static_cast<uint64_t>(on) << (x - x0);
   }
@@ -171,6 +187,26 @@ LightField::Impl::DepthPlaneMaps LightField::Impl::MapsOfPlane(const render::Ray
   return maps;
 }
 
+double RoundToVertexBits(double v) {
+  uint64_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  const uint64_t exponent = (bits >> 52) & 0x7ff;
+  if (exponent != 0 && exponent != 0x7ff) {
+    // A normal number: its 53-bit significand rounded to the top kVertexBits,
+    // half away from zero (the magnitude's bits plus half the last kept bit,
+    // truncated; a carry moves into the exponent, as the scaling does), the
+    // same as the frexp form below, which the other numbers take.
+    constexpr int kDropped = 53 - kVertexBits;
+    bits += uint64_t{1} << (kDropped - 1);
+    bits &= ~((uint64_t{1} << kDropped) - 1);
+    std::memcpy(&v, &bits, sizeof v);
+    return v;
+  }
+  int e = 0;
+  std::frexp(v, &e);
+  return std::ldexp(std::round(std::ldexp(v, kVertexBits - e)), e - kVertexBits);
+}
+
 LightField::Impl::DepthVertex LightField::Impl::DepthAtVertex(const glc::Ray& ray_in,
                                                               Pinned& pinned) const {
   // The triangles that share a vertex give its ray from their own maps, equal up
@@ -178,11 +214,7 @@ LightField::Impl::DepthVertex LightField::Impl::DepthAtVertex(const glc::Ray& ra
   // component, micrometres), which they share but for a rounding boundary
   // between them. Each plan is thus a pure function of its own triangle, and
   // the render's table serves the triangles around a vertex with one Select.
-  auto rounded = [](double v) {
-    int exponent = 0;
-    std::frexp(v, &exponent);
-    return std::ldexp(std::round(std::ldexp(v, kVertexBits - exponent)), exponent - kVertexBits);
-  };
+  auto rounded = [](double v) { return RoundToVertexBits(v); };
   const std::array<double, 6> key = {rounded(ray_in.origin.x()),    rounded(ray_in.origin.y()),
                                      rounded(ray_in.origin.z()),    rounded(ray_in.direction.x()),
                                      rounded(ray_in.direction.y()), rounded(ray_in.direction.z())};
@@ -627,9 +659,9 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   thread_local std::vector<double> weights;
   // (One loop per view count kind: with one view, the compiler drops the
   // blending loops.)
-  auto samples = [&](auto single) {
+  auto sample_at = [&](auto single, int i) {
     const size_t count = single ? 1 : plan.count;
-    for (int i = 0; i < span.count; ++i) {
+    {
       std::array<double, kMaxDepthViews> t;
       std::array<Eigen::Vector2d, kMaxDepthViews> px;
       bool shown = true;
@@ -663,7 +695,7 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       if (!shown) {
         fallbacks.Add(Select(span.Ray(i), pinned, chosen, weights));
         sample = Blend(pinned, chosen, weights);
-        continue;
+        return;
       }
       alignas(16) float rgb[4] = {0, 0, 0, 0};
       double depth = 0;
@@ -679,10 +711,33 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       sample.depth = static_cast<float>(depth);
     }
   };
-  if (plan.count == 1) {
-    samples(std::true_type{});
-  } else {
-    samples(std::false_type{});
+  if (plan.count > 1) {
+    for (int i = 0; i < span.count; ++i) sample_at(std::false_type{}, i);
+    return;
+  }
+  // One view, bilinear: where plane_hit shows the hit and the view's taps are
+  // inside its image, sample_at's answer directly (AddBilinearRgb8's fast case
+  // with weight 1).
+  const Block& image = *plan.view[0].image;
+  const bool direct = options.interpolation == scene::Interpolation::kBilinear;
+  for (int i = 0; i < span.count; ++i) {
+#if defined(__SSE2__)
+    double t;
+    Eigen::Vector2d px;
+    __m128 value;
+    if (direct && plane_hit(0, static_cast<size_t>(i), &t, &px) &&
+        InteriorBilinear(image.rgb.data(), image.width, image.height, px.x(), px.y(), &value)) {
+      alignas(16) float rgb[4];
+      const __m128 sum = _mm_add_ps(_mm_setzero_ps(), _mm_mul_ps(_mm_set1_ps(1.0f), value));
+      _mm_store_ps(rgb, _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f)));
+      scene::RaySample& sample = out[i];
+      sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]);
+      sample.alpha = 1;
+      sample.depth = static_cast<float>(0.0 + 1.0 * t);
+      continue;
+    }
+#endif
+    sample_at(std::true_type{}, i);
   }
 }
 

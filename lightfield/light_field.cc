@@ -199,10 +199,7 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
   impl_->CountBatch(out, fallbacks);
 }
 
-void LightField::BeginRender() const {
-  impl_->plane_vertices.Clear();
-  impl_->depth_vertices.Clear();
-}
+void LightField::BeginRender() const { impl_->depth_vertices.Clear(); }
 
 void LightField::SampleView(size_t view_index, std::span<const Eigen::Vector2d> pixels,
                             std::span<scene::RaySample> out) const {
@@ -255,7 +252,7 @@ std::vector<LightField::ViewWeight> LightField::SelectViews(const glc::Ray& ray)
 void LightField::SetViews(int views) {
   RAYSPACE_CHECK(views >= 1, "views " << views);
   impl_->options.views = views;
-  BeginRender();  // (the vertex tables hold answers for the old k)
+  BeginRender();  // (the vertex table holds answers for the old k)
 }
 
 size_t LightField::ViewCount() const { return impl_->geometry.size(); }

@@ -164,8 +164,8 @@ class LightField : public scene::RadianceSource,
   // the tolerance); the other samples are Sample's.
   void SampleSpans(std::span<const render::RaySpan> spans,
                    std::span<scene::RaySample> out) const override;
-  // Drops the selections kept at mesh-vertex rays (the render's vertex tables,
-  // lightfield/vertex_table.h; answers do not depend on them).
+  // Drops the selections kept at mesh-vertex rays (the depth-map proxy's vertex
+  // table, lightfield/vertex_table.h; answers do not depend on it).
   void BeginRender() const override;
 
   // Copy path: samples (options().interpolation) of view `view_index`'s image at its pixels

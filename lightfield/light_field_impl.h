@@ -36,9 +36,34 @@
 #include "lightfield/view_geometry.h"
 #include "render/mip_pyramid.h"
 #include "render/ray_span.h"
+#include "render/source_image.h"
 #include "scene/radiance.h"
 
 namespace rayspace::lightfield {
+
+// The depth-map proxy's vertex key (depth_spans.cc): v rounded to 24
+// significant bits, half away from zero: with v = m 2^e, m in [0.5, 1) (frexp),
+// round(m 2^24) 2^(e - 24); 0, inf and NaN unchanged.
+double RoundToVertexBits(double v);
+
+#if defined(__SSE2__)
+// The bilinear colour (lanes r, g, b and scratch) of an 8-bit RGB image at pixel
+// (x, y) where its four taps are inside the image: render::AddBilinearRgb8's
+// fast case, the same bits. False elsewhere (nothing read).
+inline bool InteriorBilinear(const uint8_t* rgb, int width, int height, double x, double y,
+                             __m128* value) {
+  if (!(x >= 0 && y >= 0 && x < width - 1 && y < height - 1)) return false;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const size_t row_bytes = static_cast<size_t>(width) * 3;
+  const size_t offset = static_cast<size_t>(y0) * row_bytes + static_cast<size_t>(x0) * 3;
+  if (offset + row_bytes + 8 > row_bytes * static_cast<size_t>(height)) return false;
+  const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
+  const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay, w11 = ax * ay;
+  *value = render::InteriorBilinearSse2(rgb + offset, row_bytes, _mm_set1_ps(w00), _mm_set1_ps(w10),
+                                        _mm_set1_ps(w01), _mm_set1_ps(w11));
+  return true;
+}
+#endif
 
 struct LightField::Impl {
   // From a validated sequence and options (see LightField's constructor).
@@ -165,15 +190,15 @@ struct LightField::Impl {
     std::array<render::MipBlend, kMaxTriangleViews> blend{};
   };
   TrianglePlan PlanTriangle(const render::RaySpan& span, Pinned& pinned) const;
-  // Select's views (ascending) and weights at a vertex ray, remembered over a
-  // render (plane_vertices: triangles share vertices).
+  // Select's views (ascending) and weights at a vertex ray. (Not kept: the
+  // triangles around a vertex give its ray from their own maps, which differ in
+  // the last bits, so a table keyed by the exact ray serves under a tenth of the
+  // lookups and costs more than it saves.)
   struct VertexViews {
     size_t count = 0;
     std::array<std::pair<int, double>, kMaxTriangleViews> views;
   };
   VertexViews ViewsAtVertex(const glc::Ray& ray, Pinned& pinned) const;
-  // (Keyed by the exact ray: direction xyz, origin xyz.)
-  mutable VertexTable<VertexViews> plane_vertices;
   // k > 1: the samples of a span without a usable plan (see plane_spans.cc).
   void PlaneGridSpan(const render::RaySpan& span, Pinned& pinned,
                      std::span<scene::RaySample> out) const;

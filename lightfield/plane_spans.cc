@@ -25,19 +25,15 @@ namespace rayspace::lightfield {
 
 LightField::Impl::VertexViews LightField::Impl::ViewsAtVertex(const glc::Ray& ray,
                                                               Pinned& pinned) const {
-  const std::array<double, 6> key = {ray.direction.x(), ray.direction.y(), ray.direction.z(),
-                                     ray.origin.x(),    ray.origin.y(),    ray.origin.z()};
-  return plane_vertices.Get(key, [&] {
-    thread_local std::vector<Candidate> chosen;
-    thread_local std::vector<double> weights;
-    Select(ray, pinned, chosen, weights);
-    VertexViews entry;
-    if (chosen.size() > kMaxTriangleViews) return entry;  // count 0: not planned
-    entry.count = chosen.size();
-    for (size_t j = 0; j < chosen.size(); ++j) entry.views[j] = {chosen[j].view, weights[j]};
-    std::sort(entry.views.begin(), entry.views.begin() + entry.count);
-    return entry;
-  });
+  thread_local std::vector<Candidate> chosen;
+  thread_local std::vector<double> weights;
+  Select(ray, pinned, chosen, weights);
+  VertexViews entry;
+  if (chosen.size() > kMaxTriangleViews) return entry;  // count 0: not planned
+  entry.count = chosen.size();
+  for (size_t j = 0; j < chosen.size(); ++j) entry.views[j] = {chosen[j].view, weights[j]};
+  std::sort(entry.views.begin(), entry.views.begin() + entry.count);
+  return entry;
 }
 
 // A triangle's plan: Select at its three vertex rays. Usable if every vertex
@@ -297,18 +293,11 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
       size_t j = 0;
       for (; j < m_count; ++j) {
         const ViewMap& m = maps[j];
-        const double px = px_of[j * padded + i], py = py_of[j * padded + i];
-        if (!(px >= 0 && py >= 0 && px < m.width - 1 && py < m.height - 1)) break;
-        const int x0 = static_cast<int>(px), y0 = static_cast<int>(py);
-        const size_t row_bytes = static_cast<size_t>(m.width) * 3;
-        const size_t offset = static_cast<size_t>(y0) * row_bytes + static_cast<size_t>(x0) * 3;
-        if (offset + row_bytes + 8 > row_bytes * static_cast<size_t>(m.height)) break;
-        const float ax = static_cast<float>(px - x0), ay = static_cast<float>(py - y0);
-        const float w00 = (1 - ax) * (1 - ay), w10 = ax * (1 - ay), w01 = (1 - ax) * ay,
-                    w11 = ax * ay;
-        const __m128 value =
-            render::InteriorBilinearSse2(m.rgb + offset, row_bytes, _mm_set1_ps(w00),
-                                         _mm_set1_ps(w10), _mm_set1_ps(w01), _mm_set1_ps(w11));
+        __m128 value;
+        if (!InteriorBilinear(m.rgb, m.width, m.height, px_of[j * padded + i],
+                              py_of[j * padded + i], &value)) {
+          break;
+        }
         const double weight = m.weight.At(xi[i]);
         sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(static_cast<float>(weight)), value));
         depth += weight * t[i];

@@ -2,7 +2,7 @@
 // selection answered at the rays of mesh vertices, kept over one render's
 // SampleSpans calls on every thread (the triangles of neighbouring tiles share
 // their vertices, so each vertex is selected once per render instead of once per
-// tile).
+// tile; the depth-map proxy's DepthAtVertex).
 #pragma once
 
 #include <array>

@@ -674,12 +674,13 @@ TEST_F(LightFieldTest, DepthSpansDoNotDependOnTheCuts) {
   }
 }
 
-// The triangle plans read their vertices' selections from the render's vertex
-// tables (lightfield/vertex_table.h): the same bits whether the tables are
-// empty, hold the vertices from an earlier call, are cleared between calls
-// (BeginRender), or are filled by two threads at once with the triangles in
-// opposite orders.
-TEST_F(LightFieldTest, TriangleSpansDoNotDependOnTheVertexTables) {
+// The depth-map triangle plans read their vertices' selections from the
+// render's vertex table (lightfield/vertex_table.h): the same bits whether the
+// table is empty, holds the vertices from an earlier call, is cleared between
+// calls (BeginRender), or is filled by two threads at once with the triangles in
+// opposite orders (and the plane proxy's plans, which select their vertices
+// each time, alike).
+TEST_F(LightFieldTest, TriangleSpansDoNotDependOnTheVertexTable) {
   auto expect_equal = [](const std::vector<scene::RaySample>& a,
                          const std::vector<scene::RaySample>& b, const std::string& what) {
     ASSERT_EQ(a.size(), b.size());

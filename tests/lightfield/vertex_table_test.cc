@@ -4,9 +4,14 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
+#include <random>
 #include <thread>
 #include <vector>
+
+#include "lightfield/light_field_impl.h"
 
 namespace rayspace::lightfield {
 namespace {
@@ -64,6 +69,59 @@ TEST(VertexTable, ManyKeysFromTwoThreadsGiveTheirOwnEntries) {
   other.join();
   EXPECT_EQ(wrong_forward, 0);
   EXPECT_EQ(wrong_backward, 0);
+}
+
+}  // namespace
+}  // namespace rayspace::lightfield
+
+namespace rayspace::lightfield {
+namespace {
+
+// The depth-map vertex key's rounding, against its definition by frexp and ldexp:
+// halfway cases, carries into the exponent (and to infinity), the smallest
+// normals, subnormals, zeros, infinities and random numbers over the whole range.
+TEST(VertexRounding, EqualsTheFrexpFormulaBitForBit) {
+  auto reference = [](double v) {
+    int e = 0;
+    std::frexp(v, &e);
+    return std::ldexp(std::round(std::ldexp(v, 24 - e)), e - 24);
+  };
+  auto bits = [](double v) {
+    uint64_t b;
+    std::memcpy(&b, &v, sizeof b);
+    return b;
+  };
+  std::vector<double> values = {0.0,
+                                -0.0,
+                                1.0,
+                                -1.0,
+                                std::numeric_limits<double>::max(),
+                                -std::numeric_limits<double>::max(),
+                                std::numeric_limits<double>::min(),
+                                std::numeric_limits<double>::denorm_min(),
+                                -3 * std::numeric_limits<double>::denorm_min(),
+                                std::numeric_limits<double>::infinity(),
+                                -std::numeric_limits<double>::infinity(),
+                                1 + 0x1p-24,              // halfway: away from zero
+                                -(1 + 0x1p-24),           //
+                                1 + 0x1p-24 - 0x1p-52,    // just below halfway
+                                2 - 0x1p-52,              // rounds up to 2 (carry)
+                                std::nextafter(1.0, 0)};  // rounds up to 1
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> exponent(-1070, 1023), mantissa(1, 2);
+  for (int i = 0; i < 100000; ++i) {
+    const double v = std::ldexp(mantissa(random), static_cast<int>(exponent(random)));
+    values.push_back(i % 2 == 0 ? v : -v);
+  }
+  for (int i = 0; i < 10000; ++i) {  // exact halfway points at random scales
+    const double kept = std::ldexp(static_cast<double>((random() >> 40) | (1u << 23)), -23);
+    values.push_back(std::ldexp(kept + 0x1p-24, static_cast<int>(exponent(random)) / 2));
+  }
+  for (double v : values) {
+    EXPECT_EQ(bits(RoundToVertexBits(v)), bits(reference(v))) << v;
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(std::isnan(RoundToVertexBits(nan)));
 }
 
 }  // namespace
