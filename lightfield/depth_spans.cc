@@ -482,6 +482,49 @@ bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const 
   return true;
 }
 
+RAYSPACE_AVX_CLONES void LightField::Impl::PlaneCrossings(const RowMaps& m, const double* xi,
+                                                          size_t padded, double* t, double* px,
+                                                          double* py, uint8_t* front) {
+  for (size_t i = 0; i < padded; i += 4) {
+    Double4 x;
+    std::memcpy(&x, xi + i, sizeof x);
+    // AlongRow::At: f0 + x (f1 + x f2).
+    const Double4 plane_t = (m.alpha.f0 + x * (m.alpha.f1 + x * m.alpha.f2)) /
+                            (m.beta.f0 + x * (m.beta.f1 + x * m.beta.f2));
+    const Double4 w = m.w.f0 + x * (m.w.f1 + x * m.w.f2);
+    const Double4 inverse = 1.0 / w;
+    const Double4 u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
+    const Double4 v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
+    const Mask4 in_front = (plane_t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0);
+    std::memcpy(t + i, &plane_t, sizeof plane_t);
+    std::memcpy(px + i, &u, sizeof u);
+    std::memcpy(py + i, &v, sizeof v);
+    for (int k = 0; k < 4; ++k) front[i + k] = static_cast<uint8_t>(in_front[k] & 1);
+  }
+}
+
+RAYSPACE_AVX_CLONES void LightField::Impl::MarchStarts(const RowMaps& start, const double* xi,
+                                                       const double* t, size_t padded,
+                                                       double* t_start, double* sx, double* sy,
+                                                       uint8_t* ok) {
+  for (size_t i = 0; i < padded; i += 4) {
+    Double4 x, plane_t;
+    std::memcpy(&x, xi + i, sizeof x);
+    std::memcpy(&plane_t, t + i, sizeof plane_t);
+    const Double4 b = start.beta.f0 + x * (start.beta.f1 + x * start.beta.f2);
+    const Double4 start_t = (start.alpha.f0 + x * (start.alpha.f1 + x * start.alpha.f2)) / b;
+    const Double4 w = start.w.f0 + x * (start.w.f1 + x * start.w.f2);
+    const Double4 u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
+    const Double4 v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
+    const Mask4 shown = (start_t > 0.0) & (start_t < plane_t) & (b > 0.0) &
+                        (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0);
+    std::memcpy(t_start + i, &start_t, sizeof start_t);
+    std::memcpy(sx + i, &u, sizeof u);
+    std::memcpy(sy + i, &v, sizeof v);
+    for (int k = 0; k < 4; ++k) ok[i + k] = static_cast<uint8_t>(shown[k] & 1);
+  }
+}
+
 void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan,
                                          Pinned& pinned, std::span<scene::RaySample> out,
                                          FallbackCounts& fallbacks) const {
@@ -490,9 +533,7 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   using Along = AlongRow;
   auto along_affine = [&](const Affine2& f) { return AlongAffine(f, dy); };
   auto along_quadratic = [&](const Quadratic2& f) { return AlongQuadratic(f, dy); };
-  struct Maps {
-    Along alpha, beta, e, u, v, w;
-  };
+  using Maps = RowMaps;
   auto along = [&](const DepthPlaneMaps& m) {
     return Maps{along_affine(m.alpha),       along_affine(m.beta),
                 along_quadratic(m.e),        along_quadratic(m.pixel[0]),
@@ -506,14 +547,13 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   }
   const Maps start = along(plan.start);
   const size_t anchor = static_cast<size_t>(plan.anchor);
-  // Pass 1, per view with a mask and sample, two samples at a time in SSE2 lanes
-  // (the same expressions in the same order as one sample at a time, so the same
-  // bits): the crossing of the view's plane, its pixel and whether it is in
-  // front; for the anchor, its march start too. Pass 2 (`samples`) checks the
-  // taps. The arrays hold an even number of samples (the last one of an odd
-  // span is computed and not used).
+  // Pass 1, per view with a mask and sample (PlaneCrossings, MarchStarts: four
+  // samples at a time, the same bits as one at a time): the crossing of the
+  // view's plane, its pixel and whether it is in front; for the anchor, its march
+  // start too. Pass 2 (`sample_at`) checks the taps. The arrays hold a multiple
+  // of 4 samples (those past the span are computed and not used).
   const size_t n = static_cast<size_t>(span.count);
-  const size_t padded = (n + 1) & ~size_t{1};
+  const size_t padded = (n + 3) & ~size_t{3};
   // Per view j, at columns [kPerView j, kPerView (j + 1)) of `of` (each padded
   // long): t, px, py, and for the anchor t_start, sx, sy.
   enum Column { kT, kPx, kPy, kStart, kSx, kSy, kPerView };
@@ -529,7 +569,6 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   double* xi = xi_of.data();
   auto column = [&](size_t j, Column c) { return of.data() + (j * kPerView + c) * padded; };
 #if defined(__SSE2__)
-  const __m128d zero = _mm_setzero_pd();
   for (size_t i = 0; i < padded; i += 2) {
     const __m128d index = _mm_set_pd(static_cast<double>(i + 1), static_cast<double>(i));
     _mm_storeu_pd(xi + i, _mm_sub_pd(_mm_add_pd(_mm_set1_pd(span.x),
@@ -543,66 +582,12 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
 #endif
   for (size_t j = 0; j < plan.count; ++j) {
     if (!plan.view[j].masked) continue;
-    const Maps& m = maps[j];
-    double* t = column(j, kT);
-    double* px = column(j, kPx);
-    double* py = column(j, kPy);
-    uint8_t* front = front_of.data() + j * padded;
-#if defined(__SSE2__)
-    for (size_t i = 0; i < padded; i += 2) {
-      const __m128d x = _mm_loadu_pd(xi + i);
-      const __m128d plane_t = _mm_div_pd(m.alpha.At(x), m.beta.At(x));
-      const __m128d w = m.w.At(x);
-      const __m128d inverse = _mm_div_pd(_mm_set1_pd(1.0), w);
-      _mm_storeu_pd(t + i, plane_t);
-      _mm_storeu_pd(px + i, _mm_mul_pd(m.u.At(x), inverse));
-      _mm_storeu_pd(py + i, _mm_mul_pd(m.v.At(x), inverse));
-      const int bits = _mm_movemask_pd(
-          _mm_and_pd(_mm_cmpgt_pd(plane_t, zero), _mm_cmpgt_pd(_mm_mul_pd(w, m.e.At(x)), zero)));
-      front[i] = bits & 1;
-      front[i + 1] = bits >> 1;
+    PlaneCrossings(maps[j], xi, padded, column(j, kT), column(j, kPx), column(j, kPy),
+                   front_of.data() + j * padded);
+    if (j == anchor) {
+      MarchStarts(start, xi, column(j, kT), padded, column(j, kStart), column(j, kSx),
+                  column(j, kSy), start_of.data());
     }
-#else
-    for (size_t i = 0; i < padded; ++i) {
-      t[i] = m.alpha.At(xi[i]) / m.beta.At(xi[i]);
-      const double w = m.w.At(xi[i]);
-      const double inverse = 1 / w;
-      px[i] = m.u.At(xi[i]) * inverse;
-      py[i] = m.v.At(xi[i]) * inverse;
-      front[i] = t[i] > 0 && w * m.e.At(xi[i]) > 0;
-    }
-#endif
-    if (j != anchor) continue;
-    double* t_start = column(j, kStart);
-    double* sx = column(j, kSx);
-    double* sy = column(j, kSy);
-#if defined(__SSE2__)
-    for (size_t i = 0; i < padded; i += 2) {
-      const __m128d x = _mm_loadu_pd(xi + i);
-      const __m128d b = start.beta.At(x);
-      const __m128d start_t = _mm_div_pd(start.alpha.At(x), b);
-      const __m128d w = start.w.At(x);
-      _mm_storeu_pd(t_start + i, start_t);
-      _mm_storeu_pd(sx + i, _mm_div_pd(start.u.At(x), w));
-      _mm_storeu_pd(sy + i, _mm_div_pd(start.v.At(x), w));
-      __m128d ok =
-          _mm_and_pd(_mm_cmpgt_pd(start_t, zero), _mm_cmplt_pd(start_t, _mm_loadu_pd(t + i)));
-      ok = _mm_and_pd(ok, _mm_cmpgt_pd(b, zero));
-      ok = _mm_and_pd(ok, _mm_cmpgt_pd(_mm_mul_pd(w, start.e.At(x)), zero));
-      const int bits = _mm_movemask_pd(ok);
-      start_of[i] = bits & 1;
-      start_of[i + 1] = bits >> 1;
-    }
-#else
-    for (size_t i = 0; i < padded; ++i) {
-      const double b = start.beta.At(xi[i]);
-      t_start[i] = start.alpha.At(xi[i]) / b;
-      const double w = start.w.At(xi[i]);
-      sx[i] = start.u.At(xi[i]) / w;
-      sy[i] = start.v.At(xi[i]) / w;
-      start_of[i] = t_start[i] > 0 && t_start[i] < t[i] && b > 0 && w * start.e.At(xi[i]) > 0;
-    }
-#endif
   }
   // True if the taps SurfaceDepth reads over [x0, x1] x [y0, y1] (view pixels,
   // in the view's box) are all on its plane.

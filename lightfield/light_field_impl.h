@@ -41,6 +41,21 @@
 
 namespace rayspace::lightfield {
 
+// Four doubles (a GCC vector: one AVX register, or two SSE2 ones) and their
+// comparison masks, for the depth-map spans' first pass (PlaneCrossings, MarchStarts):
+// those are compiled for both and take one by the CPU at load time
+// (target_clones; no FMA: the same operations, so the same bits, either way).
+using Double4 = double __attribute__((vector_size(32)));
+using Mask4 = int64_t __attribute__((vector_size(32)));
+// (-DRAYSPACE_AVX_CLONES= builds the SSE2 code alone.)
+#if !defined(RAYSPACE_AVX_CLONES)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define RAYSPACE_AVX_CLONES __attribute__((target_clones("avx", "default")))
+#else
+#define RAYSPACE_AVX_CLONES
+#endif
+#endif
+
 // The depth-map proxy's vertex key (depth_spans.cc): v rounded to 24
 // significant bits, half away from zero: with v = m 2^e, m in [0.5, 1) (frexp),
 // round(m 2^24) 2^(e - 24); 0, inf and NaN unchanged.
@@ -230,6 +245,21 @@ struct LightField::Impl {
   };
   static DepthPlaneMaps MapsOfPlane(const render::RaySpan& span, const Eigen::Vector3d& q0,
                                     const Eigen::Vector3d& n, double c, const ViewGeometry& g);
+  // Those maps along an output row (AlongRow).
+  struct RowMaps {
+    AlongRow alpha, beta, e, u, v, w;
+  };
+  // DepthTriangleSpan's first pass over `padded` samples (a multiple of 4) at
+  // offsets xi along the row, four at a time (AVX lanes where the CPU has them,
+  // else SSE2 pairs: the same operations as one sample at a time, so the same
+  // bits). PlaneCrossings: a view's plane, the crossing t = alpha / beta, its
+  // pixel (u / w, v / w as u (1 / w), v (1 / w)) and `front`: t > 0 and w e > 0.
+  // MarchStarts: the anchor's march starts (t_start, their pixel as u / w, v / w)
+  // and `ok`: 0 < t_start < t, beta > 0 and w e > 0.
+  static void PlaneCrossings(const RowMaps& m, const double* xi, size_t padded, double* t,
+                             double* px, double* py, uint8_t* front);
+  static void MarchStarts(const RowMaps& start, const double* xi, const double* t, size_t padded,
+                          double* t_start, double* sx, double* sy, uint8_t* ok);
   // Views of a depth triangle plan, at most (more: Select per sample).
   static constexpr size_t kMaxDepthViews = 4;
   // One blended view of a depth triangle plan.
