@@ -605,8 +605,10 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   };
   // The crossing of a view's plane at xi where the view's depth map holds the
   // plane (for the anchor, over its march from the start); false if not shown.
-  // (Pass 1's values of sample i.)
-  auto plane_hit = [&](size_t j, size_t i, double* t, Eigen::Vector2d* px) {
+  // (Pass 1's values of sample i. Inlined into the one-view loop below: 5% of
+  // its time was the call.)
+  auto plane_hit = [&](size_t j, size_t i, double* t, Eigen::Vector2d* px)
+      __attribute__((always_inline)) {
     const DepthTriangleView& view = plan.view[j];
     if (!view.masked || !front_of[j * padded + i]) return false;
     *t = column(j, kT)[i];
