@@ -13,23 +13,12 @@
 #include "mosaic/io/layout_json.h"
 #include "mosaic/layout.h"
 #include "mosaic/ray_mesh.h"
+#include "tests/mosaic/test_doubles.h"
 
 namespace rayspace::mosaic {
 namespace {
 
-FragmentSpec GlcFragment(const std::string& name, int w, int h,
-                         const std::array<Eigen::Vector3d, 3>& origins,
-                         const std::array<Eigen::Vector3d, 3>& directions) {
-  FragmentSpec f;
-  f.name = name;
-  f.kind = FragmentKind::kGlc;
-  f.width = w;
-  f.height = h;
-  const std::array<Eigen::Vector2d, 3> pixels = {Eigen::Vector2d(0, 0), Eigen::Vector2d(w - 1, 0),
-                                                 Eigen::Vector2d(0, h - 1)};
-  for (int i = 0; i < 3; ++i) f.generators[i] = {pixels[i], origins[i], directions[i]};
-  return f;
-}
+using testing::GlcFragment;
 
 // A: 160 x 64 at the left, B: 160 x 64 from x = 96; they overlap in x 96..159,
 // where Algorithm 1 blends their rays with weights 1/d (curved in x). Inside each

@@ -20,20 +20,7 @@ namespace {
 // Rounding of (s,t,u,v) sums of a few terms of size <= ~10.
 constexpr double kRayTol = 1e-12;
 
-// A GLC fragment of size w x h with generators at three of its corners.
-FragmentSpec GlcFragment(const std::string& name, int w, int h,
-                         const std::array<Eigen::Vector3d, 3>& origins,
-                         const std::array<Eigen::Vector3d, 3>& directions) {
-  FragmentSpec f;
-  f.name = name;
-  f.kind = FragmentKind::kGlc;
-  f.width = w;
-  f.height = h;
-  const std::array<Eigen::Vector2d, 3> pixels = {Eigen::Vector2d(0, 0), Eigen::Vector2d(w - 1, 0),
-                                                 Eigen::Vector2d(0, h - 1)};
-  for (int i = 0; i < 3; ++i) f.generators[i] = {pixels[i], origins[i], directions[i]};
-  return f;
-}
+using testing::GlcFragment;
 
 // World = frame (normal +z, origin 0, spacing 1): (s,t,u,v) = origin + direction
 // when origins are on z = 0 and directions have z = 1.

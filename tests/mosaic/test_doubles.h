@@ -4,10 +4,12 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -15,11 +17,28 @@
 
 #include "calib/camera.h"
 #include "calib/sequence.h"
+#include "mosaic/layout.h"
 #include "render/source_image.h"
 #include "scene/radiance.h"
 #include "tests/pinhole_camera.h"
 
 namespace rayspace::mosaic::testing {
+
+// A GLC fragment of size w x h with generators at three of its corners (pixels
+// (0, 0), (w - 1, 0), (0, h - 1)).
+inline FragmentSpec GlcFragment(const std::string& name, int w, int h,
+                                const std::array<Eigen::Vector3d, 3>& origins,
+                                const std::array<Eigen::Vector3d, 3>& directions) {
+  FragmentSpec f;
+  f.name = name;
+  f.kind = FragmentKind::kGlc;
+  f.width = w;
+  f.height = h;
+  const std::array<Eigen::Vector2d, 3> pixels = {Eigen::Vector2d(0, 0), Eigen::Vector2d(w - 1, 0),
+                                                 Eigen::Vector2d(0, h - 1)};
+  for (int i = 0; i < 3; ++i) f.generators[i] = {pixels[i], origins[i], directions[i]};
+  return f;
+}
 
 // Smooth colour on the world plane z = 0 (periods of tens of pixels at the
 // test cameras' scale, so bilinear resampling error stays small).
