@@ -1,5 +1,7 @@
 // `rayspace layout KIND SEQUENCE -o LAYOUT.json`: generate a layout from a
 // sequence (apps/layout_generators.h); prints what it chose.
+#include <algorithm>
+#include <exception>
 #include <filesystem>
 #include <functional>
 #include <iostream>
@@ -7,6 +9,7 @@
 #include <vector>
 
 #include "apps/layout_generators.h"
+#include "base/error.h"
 #include "cli/command.h"
 #include "cli/library.h"
 #include "mosaic/io/layout_json.h"
@@ -33,13 +36,36 @@ CLI::App* AddKind(CLI::App& layout, const std::string& name, const std::string& 
 
 // The options every kind ends with (--cell, --views-per-ray, -j, -q), and the
 // callback: `make` builds the layout, which is written to `output`.
+// --cell auto writes "cell_px": "auto" (mosaic/adaptive_cells.h) with min_px the
+// smaller of 4 and the kind's default cell, which the kind's own geometry keeps using.
 void Finish(CLI::App& app, int* cell_px, int* views_per_ray, const fs::path* output,
             std::function<apps::GeneratedLayout()> make) {
-  app.add_option("--cell", *cell_px, "Mesh cell [px]")->capture_default_str();
+  std::string* cell = Keep(std::to_string(*cell_px));
+  app.add_option("--cell", *cell, "Mesh cell [px], or auto: cells adapted to where the rays curve")
+      ->capture_default_str();
   app.add_option("--views-per-ray", *views_per_ray, "Light field views blended per ray")
       ->capture_default_str();
   const CommonOptions* common = &AddCommonOptions(app);
-  app.callback([common, output, make = std::move(make)] { Write(make(), *output, common->quiet); });
+  app.callback([common, output, cell, cell_px, make = std::move(make)] {
+    const bool adaptive = *cell == "auto";
+    if (!adaptive) {
+      size_t used = 0;
+      try {
+        *cell_px = std::stoi(*cell, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != cell->size()) {
+        throw InputError("--cell: expected a cell size in pixels or auto, got \"" + *cell + "\"");
+      }
+    }
+    apps::GeneratedLayout generated = make();
+    if (adaptive) {
+      mosaic::AdaptiveCellSpec& spec = generated.layout.adaptive_cells.emplace();
+      spec.min_px = std::min(spec.min_px, *cell_px);
+    }
+    Write(generated, *output, common->quiet);
+  });
 }
 
 void AddPanorama(CLI::App& layout) {

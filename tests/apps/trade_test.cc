@@ -244,6 +244,42 @@ TEST_F(TradeDemoTest, AdaptedCellsRowAgreesWithRenderGroundTruth) {
   EXPECT_NE(mesh["adaptive"]["why"].get<std::string>().find("cells"), std::string::npos);
 }
 
+// `layout panorama --cell auto` writes adapted cells; a bad --cell is one line,
+// exit 2, and no file.
+TEST_F(TradeDemoTest, GeneratedLayoutTakesAdaptedCells) {
+  const fs::path out = *dir_ / "generated";
+  const std::string sequence = (*dir_ / "demo" / "sequence" / "views.json").string();
+  std::string err;
+  ASSERT_EQ(RunRayspace("layout panorama -q " + sequence + " -o " + (out / "auto.json").string() +
+                            " --cell auto",
+                        out, &err),
+            0)
+      << err;
+  const nlohmann::json layout = io::ReadJsonFile(out / "auto.json");
+  EXPECT_EQ(layout["mesh"]["cell_px"], "auto");
+  EXPECT_EQ(layout["mesh"]["min_px"], 4);
+  ASSERT_EQ(RunRayspace("render -q " + (out / "auto.json").string() + " -o " +
+                            (out / "auto.png").string() + " --report " +
+                            (out / "auto_report.json").string(),
+                        out, &err),
+            0)
+      << err;
+  const nlohmann::json report = io::ReadJsonFile(out / "auto_report.json");
+  EXPECT_EQ(report["mesh"]["cell_px"], "auto");
+  EXPECT_LT(report["mesh"]["adaptive"]["cells"].get<int>(),
+            report["mesh"]["adaptive"]["uniform_cells"].get<int>());
+
+  EXPECT_EQ(RunRayspace("layout panorama -q " + sequence + " -o " + (out / "bad.json").string() +
+                            " --cell big",
+                        out, &err),
+            2);
+  EXPECT_NE(err.find("--cell: expected a cell size in pixels or auto, got \"big\""),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(out / "bad.json"));
+}
+
 TEST(TradeInput, BadSweepsAreOneLineErrors) {
   const fs::path scratch = TempDir("bad");
   fs::remove_all(scratch);
