@@ -245,7 +245,9 @@ RenderJobResult RunRenderJob(const RenderJob& job) {
   if (job.part) {
     nlohmann::json settings = {
         {"samples", supersampling.value_or(layout.supersampling)},
-        {"cell_px", mosaic::MeshToJson(layout)["cell_px"]},
+        // Adapted cells: their whole spec, so parts of different tolerances do not merge.
+        {"cell_px",
+         layout.adaptive_cells ? mosaic::MeshToJson(layout) : nlohmann::json(layout.cell_px)},
         {"views", layout.radiance.views_auto ? nlohmann::json("auto")
                                              : nlohmann::json(layout.radiance.views)},
         {"proxy", static_cast<int>(layout.radiance.proxy)},

@@ -143,6 +143,11 @@ std::string CsvNumber(const std::optional<double>& value) {
   return out.str();
 }
 
+// "auto" or the cell size.
+std::string CellName(int cell_px) {
+  return cell_px == kAutoCells ? std::string("auto") : std::to_string(cell_px);
+}
+
 }  // namespace
 
 mosaic::Layout WithCells(const mosaic::Layout& layout, int cell_px) {
@@ -157,8 +162,8 @@ mosaic::Layout WithCells(const mosaic::Layout& layout, int cell_px) {
 }
 
 std::string ShortLabel(const TradeConfig& c) {
-  return "c" + (c.cell_px == kAutoCells ? std::string("auto") : std::to_string(c.cell_px)) + " s" +
-         std::to_string(c.supersampling) + " k" + std::to_string(c.views) +
+  return "c" + CellName(c.cell_px) + " s" + std::to_string(c.supersampling) + " k" +
+         std::to_string(c.views) +
          (c.proxy == lightfield::DepthProxy::kDepthMaps ? " depth" : " plane");
 }
 
@@ -436,11 +441,9 @@ TradeResult RunTrade(const TradeOptions& options) {
                         {"layout_default", row.layout_default}};
     if (row.reference) r["reference"] = true;
     json["rows"].push_back(r);
-    csv << (row.config.cell_px == kAutoCells ? std::string("auto")
-                                             : std::to_string(row.config.cell_px))
-        << "," << row.config.supersampling << "," << row.config.views << ","
-        << ProxyName(row.config.proxy) << "," << CsvNumber(row.seconds) << ","
-        << CsvNumber(row.psnr_db) << "," << CsvNumber(row.ray_lookup_psnr_db) << ","
+    csv << CellName(row.config.cell_px) << "," << row.config.supersampling << ","
+        << row.config.views << "," << ProxyName(row.config.proxy) << "," << CsvNumber(row.seconds)
+        << "," << CsvNumber(row.psnr_db) << "," << CsvNumber(row.ray_lookup_psnr_db) << ","
         << CsvNumber(row.ssim) << "," << row.unseen_pixels << "," << (row.pareto ? 1 : 0) << ","
         << (row.layout_default ? 1 : 0) << "\n";
   }
