@@ -207,6 +207,12 @@ double RoundToVertexBits(double v) {
   return std::ldexp(std::round(std::ldexp(v, kVertexBits - e)), e - kVertexBits);
 }
 
+std::array<double, 6> VertexKey(const glc::Ray& ray) {
+  return {RoundToVertexBits(ray.origin.x()),    RoundToVertexBits(ray.origin.y()),
+          RoundToVertexBits(ray.origin.z()),    RoundToVertexBits(ray.direction.x()),
+          RoundToVertexBits(ray.direction.y()), RoundToVertexBits(ray.direction.z())};
+}
+
 LightField::Impl::DepthVertex LightField::Impl::DepthAtVertex(const glc::Ray& ray_in,
                                                               Pinned& pinned) const {
   // The triangles that share a vertex give its ray from their own maps, equal up
@@ -214,13 +220,9 @@ LightField::Impl::DepthVertex LightField::Impl::DepthAtVertex(const glc::Ray& ra
   // component, micrometres), which they share but for a rounding boundary
   // between them. Each plan is thus a pure function of its own triangle, and
   // the render's table serves the triangles around a vertex with one Select.
-  auto rounded = [](double v) { return RoundToVertexBits(v); };
-  const std::array<double, 6> key = {rounded(ray_in.origin.x()),    rounded(ray_in.origin.y()),
-                                     rounded(ray_in.origin.z()),    rounded(ray_in.direction.x()),
-                                     rounded(ray_in.direction.y()), rounded(ray_in.direction.z())};
+  const std::array<double, 6> key = VertexKey(ray_in);
   return depth_vertices.Get(key, [&] {
-    const glc::Ray ray{Eigen::Vector3d(key[0], key[1], key[2]),
-                       Eigen::Vector3d(key[3], key[4], key[5])};
+    const glc::Ray ray = RayOfVertexKey(key);
     thread_local std::vector<Candidate> chosen;
     thread_local std::vector<double> weights;
     const Fallback fallback = Select(ray, pinned, chosen, weights);

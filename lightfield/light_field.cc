@@ -101,105 +101,48 @@ void LightField::Sample(std::span<const glc::Ray> rays, std::span<scene::RaySamp
   impl_->CountBatch(out, fallbacks);
 }
 
+namespace {
+
+size_t SampleCount(std::span<const render::RaySpan> spans) {
+  size_t total = 0;
+  for (const render::RaySpan& span : spans) total += static_cast<size_t>(span.count);
+  return total;
+}
+
+}  // namespace
+
 void LightField::SampleSpans(std::span<const render::RaySpan> spans,
                              std::span<scene::RaySample> out) const {
+  const size_t total = SampleCount(spans);
+  RAYSPACE_CHECK(total == out.size(), "spans hold " << total << " of " << out.size() << " samples");
   Pinned pinned;
   if (impl_->options.proxy == DepthProxy::kDepthMaps) {
-    size_t total = 0;
-    for (const render::RaySpan& span : spans) total += span.count;
-    RAYSPACE_CHECK(total == out.size(),
-                   "spans hold " << total << " of " << out.size() << " samples");
     Impl::FallbackCounts fallbacks;
     impl_->DepthSpans(spans, pinned, out, fallbacks);
     impl_->CountBatch(out, fallbacks);
     return;
   }
-  std::vector<Impl::Candidate> chosen;
-  std::vector<double> weights;
-  thread_local Impl::Segment segment;
-  // The plans of the triangles met in this call (ids name triangles within it).
-  thread_local std::vector<Impl::TrianglePlan> plans;
-  thread_local std::vector<int> plan_triangle;  // plans[i] is of triangle plan_triangle[i]
-  plans.clear();
-  plan_triangle.clear();
-  size_t offset = 0;
-  Impl::FallbackCounts fallbacks;
-  for (size_t first = 0, last; first < spans.size(); first = last) {
-    // A segment: spans that continue one another along one sub-row.
-    size_t count = spans[first].count;
-    for (last = first + 1; last < spans.size(); ++last) {
-      const render::RaySpan& previous = spans[last - 1];
-      const render::RaySpan& next = spans[last];
-      if (next.y != previous.y || next.step != previous.step ||
-          std::abs(next.x - (previous.x + previous.count * previous.step)) > 1e-9 * next.step) {
-        break;
-      }
-      count += next.count;
-    }
-    RAYSPACE_CHECK(offset + count <= out.size(), "spans overrun " << out.size() << " samples");
-    const std::span<scene::RaySample> segment_out = out.subspan(offset, count);
-    offset += count;
-    segment.rays.clear();
-    segment.x.clear();
-    if (impl_->options.proxy == DepthProxy::kPlane) {
-      // Spans of triangles whose vertices agree on their views take the
-      // triangle's plan; runs of the others PlaneSegment.
-      size_t done = 0, pending_begin = 0;
-      auto flush = [&] {
-        if (segment.rays.empty()) return;
-        impl_->PlaneSegment(segment, pinned,
-                            segment_out.subspan(pending_begin, segment.rays.size()));
-        segment.rays.clear();
-        segment.x.clear();
-      };
-      for (size_t s = first; s < last; ++s) {
-        const render::RaySpan& span = spans[s];
-        const Impl::TrianglePlan* plan = nullptr;
-        if (span.triangle >= 0) {
-          // (Recent triangles first: a tile row meets a few triangles in turn.)
-          size_t index = plans.size();
-          while (index > 0 && plan_triangle[index - 1] != span.triangle) --index;
-          if (index == 0) {
-            plans.push_back(impl_->PlanTriangle(span, pinned));
-            plan_triangle.push_back(span.triangle);
-            index = plans.size();
-          }
-          plan = &plans[index - 1];
-        }
-        if (plan != nullptr && plan->usable) {
-          flush();
-          impl_->PlaneTriangleSpan(span, *plan, pinned, segment_out.subspan(done, span.count));
-        } else if (impl_->options.views > 1) {
-          impl_->PlaneGridSpan(span, pinned, segment_out.subspan(done, span.count));
-        } else {
-          if (segment.rays.empty()) pending_begin = done;
-          for (int i = 0; i < span.count; ++i) {
-            segment.rays.push_back(span.Ray(i));
-            segment.x.push_back(span.x + i * span.step);
-          }
-        }
-        done += span.count;
-      }
-      flush();
-      continue;
-    }
-    for (size_t s = first; s < last; ++s) {
-      for (int i = 0; i < spans[s].count; ++i) {
-        segment.rays.push_back(spans[s].Ray(i));
-        segment.x.push_back(spans[s].x + i * spans[s].step);
-      }
-    }
-    for (size_t i = 0; i < count; ++i) {
-      fallbacks.Add(impl_->Select(segment.rays[i], pinned, chosen, weights));
-      segment_out[i] = impl_->Blend(pinned, chosen, weights);
-    }
-  }
-  RAYSPACE_CHECK(offset == out.size(),
-                 "spans hold " << offset << " of " << out.size() << " samples");
-  impl_->CountBatch(out, fallbacks);
+  impl_->PlaneSpans(spans, pinned, out, {});
 }
 
-void LightField::BeginRender() const { impl_->depth_vertices.Clear(); }
+void LightField::SampleSpansRgba(std::span<const render::RaySpan> spans,
+                                 std::span<float* const> rgba) const {
+  RAYSPACE_CHECK(rgba.size() == spans.size(), rgba.size()
+                                                  << " rows for " << spans.size() << " spans");
+  if (impl_->options.proxy == DepthProxy::kDepthMaps) {
+    RaySpanSource::SampleSpansRgba(spans, rgba);
+    return;
+  }
+  thread_local std::vector<scene::RaySample> answers;
+  answers.resize(SampleCount(spans));
+  Pinned pinned;
+  impl_->PlaneSpans(spans, pinned, answers, rgba);
+}
+
+void LightField::BeginRender() const {
+  impl_->depth_vertices.Clear();
+  impl_->plane_vertices.Clear();
+}
 
 void LightField::SampleView(size_t view_index, std::span<const Eigen::Vector2d> pixels,
                             std::span<scene::RaySample> out) const {

@@ -56,10 +56,16 @@ using Mask4 = int64_t __attribute__((vector_size(32)));
 #endif
 #endif
 
-// The depth-map proxy's vertex key (depth_spans.cc): v rounded to 24
+// The vertex tables' rounding (depth_spans.cc): v rounded to 24
 // significant bits, half away from zero: with v = m 2^e, m in [0.5, 1) (frexp),
 // round(m 2^24) 2^(e - 24); 0, inf and NaN unchanged.
 double RoundToVertexBits(double v);
+// A vertex ray's key in the vertex tables: its origin xyz and direction xyz,
+// each RoundToVertexBits; and the ray of a key.
+std::array<double, 6> VertexKey(const glc::Ray& ray);
+inline glc::Ray RayOfVertexKey(const std::array<double, 6>& key) {
+  return {Eigen::Vector3d(key[0], key[1], key[2]), Eigen::Vector3d(key[3], key[4], key[5])};
+}
 
 #if defined(__SSE2__)
 // The bilinear colour (lanes r, g, b and scratch) of an 8-bit RGB image at pixel
@@ -205,21 +211,27 @@ struct LightField::Impl {
     std::array<render::MipBlend, kMaxTriangleViews> blend{};
   };
   TrianglePlan PlanTriangle(const render::RaySpan& span, Pinned& pinned) const;
-  // Select's views (ascending) and weights at a vertex ray. (Not kept: the
-  // triangles around a vertex give its ray from their own maps, which differ in
-  // the last bits, so a table keyed by the exact ray serves under a tenth of the
-  // lookups and costs more than it saves.)
+  // Select's views (ascending) and weights at a vertex ray, remembered over a
+  // render (plane_vertices). The triangles around a vertex give its ray from
+  // their own maps, equal up to rounding: Select runs on the ray rounded to
+  // kVertexBits (VertexKey), which they share, so one Select serves them all.
   struct VertexViews {
     size_t count = 0;
     std::array<std::pair<int, double>, kMaxTriangleViews> views;
   };
   VertexViews ViewsAtVertex(const glc::Ray& ray, Pinned& pinned) const;
+  mutable VertexTable<VertexViews> plane_vertices;
   // k > 1: the samples of a span without a usable plan (see plane_spans.cc).
   void PlaneGridSpan(const render::RaySpan& span, Pinned& pinned,
                      std::span<scene::RaySample> out) const;
-  // The samples of a span of a usable triangle.
+  // The samples of a span of a usable triangle: into out, or with rgba as
+  // SampleSpansRgba writes them (rgba[0 .. 4 span.count); out is not used).
   void PlaneTriangleSpan(const render::RaySpan& span, const TrianglePlan& plan, Pinned& pinned,
-                         std::span<scene::RaySample> out) const;
+                         std::span<scene::RaySample> out, float* rgba = nullptr) const;
+  // SampleSpans with the plane proxy (out), and SampleSpansRgba's (rgba not
+  // empty: out holds the answers of the spans that are not written directly).
+  void PlaneSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
+                  std::span<scene::RaySample> out, std::span<float* const> rgba) const;
 
   // --- The depth-map proxy along SampleSpans' runs (depth_spans.cc) ---
 

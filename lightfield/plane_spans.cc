@@ -16,24 +16,35 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "base/error.h"
 #include "glc/plane.h"
 #include "lightfield/light_field_impl.h"
+#include "render/copy_path.h"
 #include "render/mip_pyramid.h"
 #include "render/source_image.h"
 
 namespace rayspace::lightfield {
+namespace {
 
-LightField::Impl::VertexViews LightField::Impl::ViewsAtVertex(const glc::Ray& ray,
+// See PlanTriangle.
+constexpr double kMaxEnteringWeight = 0.25;
+
+}  // namespace
+
+LightField::Impl::VertexViews LightField::Impl::ViewsAtVertex(const glc::Ray& ray_in,
                                                               Pinned& pinned) const {
-  thread_local std::vector<Candidate> chosen;
-  thread_local std::vector<double> weights;
-  Select(ray, pinned, chosen, weights);
-  VertexViews entry;
-  if (chosen.size() > kMaxTriangleViews) return entry;  // count 0: not planned
-  entry.count = chosen.size();
-  for (size_t j = 0; j < chosen.size(); ++j) entry.views[j] = {chosen[j].view, weights[j]};
-  std::sort(entry.views.begin(), entry.views.begin() + entry.count);
-  return entry;
+  const std::array<double, 6> key = VertexKey(ray_in);
+  return plane_vertices.Get(key, [&] {
+    thread_local std::vector<Candidate> chosen;
+    thread_local std::vector<double> weights;
+    Select(RayOfVertexKey(key), pinned, chosen, weights);
+    VertexViews entry;
+    if (chosen.size() > kMaxTriangleViews) return entry;  // count 0: not planned
+    entry.count = chosen.size();
+    for (size_t j = 0; j < chosen.size(); ++j) entry.views[j] = {chosen[j].view, weights[j]};
+    std::sort(entry.views.begin(), entry.views.begin() + entry.count);
+    return entry;
+  });
 }
 
 // A triangle's plan: Select at its three vertex rays. Usable if every vertex
@@ -42,23 +53,49 @@ LightField::Impl::VertexViews LightField::Impl::ViewsAtVertex(const glc::Ray& ra
 LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RaySpan& span,
                                                               Pinned& pinned) const {
   TrianglePlan plan;
-  std::array<std::array<double, kMaxTriangleViews>, 3> vertex_weights{};
+  std::array<VertexViews, 3> vertex;
   for (int corner = 0; corner < 3; ++corner) {
     const Eigen::Vector3d q(span.corners(0, corner), span.corners(1, corner), 1.0);
     Eigen::Matrix<double, 6, 1> value = span.world_ray * q;
     if (span.denominator != Eigen::RowVector3d(0, 0, 1)) value /= span.denominator.dot(q);
-    const VertexViews at = ViewsAtVertex({value.head<3>(), value.tail<3>()}, pinned);
-    if (at.count == 0) return plan;
-    if (corner == 0) {
-      plan.count = at.count;
-      for (size_t j = 0; j < plan.count; ++j) plan.views[j] = at.views[j].first;
-    } else if (at.count != plan.count) {
-      return plan;
+    vertex[corner] = ViewsAtVertex({value.head<3>(), value.tail<3>()}, pinned);
+    if (vertex[corner].count == 0) return plan;
+  }
+  // The views: those of the vertices (ascending). With k = 1 they must agree;
+  // with k > 1 the triangle blends the union of their views, a view weighing 0
+  // at a vertex that does not blend it: ULR's blending field is continuous (a
+  // view's weight falls to 0 as it leaves a ray's k best), and interpolated
+  // from the vertices as where they agree.
+  for (int corner = 0; corner < 3; ++corner) {
+    for (size_t j = 0; j < vertex[corner].count; ++j) {
+      const int view = vertex[corner].views[j].first;
+      const auto end = plan.views.begin() + plan.count;
+      const auto place = std::lower_bound(plan.views.begin(), end, view);
+      if (place != end && *place == view) continue;
+      if (corner > 0 && options.views == 1) return plan;
+      if (plan.count == kMaxTriangleViews) return plan;
+      std::copy_backward(place, end, end + 1);
+      *place = view;
+      ++plan.count;
     }
-    for (size_t j = 0; j < plan.count; ++j) {
-      if (at.views[j].first != plan.views[j]) return plan;
-      vertex_weights[corner][j] = at.views[j].second;
+  }
+  std::array<std::array<double, kMaxTriangleViews>, 3> vertex_weights{};
+  for (int corner = 0; corner < 3; ++corner) {
+    for (size_t j = 0, i = 0; j < plan.count; ++j) {
+      const bool blended =
+          i < vertex[corner].count && vertex[corner].views[i].first == plan.views[j];
+      vertex_weights[corner][j] = blended ? vertex[corner].views[i++].second : 0.0;
     }
+  }
+  // A view that some vertex does not blend weighs at most kMaxEnteringWeight
+  // at the others: where a heavier view leaves the k best inside the triangle
+  // (the blend's dominant view changes) the field is far from linear, and
+  // interpolating it blurs the seam (-0.28 dB in the demo's plane-proxy bands
+  // without this bound; none with it).
+  for (size_t j = 0; j < plan.count; ++j) {
+    const double w0 = vertex_weights[0][j], w1 = vertex_weights[1][j], w2 = vertex_weights[2][j];
+    const bool everywhere = w0 > 0 && w1 > 0 && w2 > 0;
+    if (!everywhere && std::max({w0, w1, w2}) > kMaxEnteringWeight) return plan;
   }
   for (size_t j = 0; j < plan.count; ++j) {
     if (geometry[plan.views[j]].distorted) return plan;
@@ -152,7 +189,16 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
 // vertices' interpolated. A sample that a blended view does not see (or that
 // misses the plane) gets Select.
 void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const TrianglePlan& plan,
-                                         Pinned& pinned, std::span<scene::RaySample> out) const {
+                                         Pinned& pinned, std::span<scene::RaySample> out,
+                                         float* rgba) const {
+  // A sample's answer: into out, or as SampleSpansRgba's RGBA into rgba.
+  auto answer = [&](size_t i, const scene::RaySample& sample) {
+    if (rgba != nullptr) {
+      render::RaySpanSource::WriteRgba(sample, rgba + 4 * i);
+    } else {
+      out[i] = sample;
+    }
+  };
   // Along the span's row, in xi = x - (the first vertex's x), whatever sample
   // the span starts at (so that tiles do not change the bits): affine f0 + f1 xi,
   // quadratic f0 + xi (f1 + xi f2).
@@ -205,8 +251,9 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
   grow(t_of, padded);
   grow(s_of, padded);
   grow(seen_of, padded);
-  grow(px_of, padded * m_count);
-  grow(py_of, padded * m_count);
+  // (+ 2: InteriorBilinearAt reads up to a multiple of 4 entries.)
+  grow(px_of, padded * m_count + 2);
+  grow(py_of, padded * m_count + 2);
   double* xi = xi_of.data();
   double* t = t_of.data();
   double* s = s_of.data();
@@ -279,12 +326,11 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
   // view's kernel through AddSampleMip / AddSampleRgb8.
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
-  for (size_t i = 0; i < n; ++i) {
-    scene::RaySample& sample = out[i];
+  auto sample_at = [&](size_t i) {
     if (!seen[i]) {
       Select(span.Ray(static_cast<int>(i)), pinned, chosen, weights);
-      sample = Blend(pinned, chosen, weights);
-      continue;
+      answer(i, Blend(pinned, chosen, weights));
+      return;
     }
     double depth = 0;
 #if defined(__SSE2__)
@@ -303,12 +349,20 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
         depth += weight * t[i];
       }
       if (j == m_count) {
+        const __m128 clamped = _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f));
+        if (rgba != nullptr) {  // (r, g, b, 1): alpha 1 times each channel
+          const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
+          _mm_storeu_ps(rgba + 4 * i,
+                        _mm_or_ps(_mm_and_ps(clamped, rgb_lanes), _mm_set_ps(1, 0, 0, 0)));
+          return;
+        }
         alignas(16) float rgb[4];
-        _mm_store_ps(rgb, _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f)));
+        _mm_store_ps(rgb, clamped);
+        scene::RaySample& sample = out[i];
         sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]);
         sample.alpha = 1;
         sample.depth = static_cast<float>(depth);
-        continue;
+        return;
       }
       depth = 0;  // a view's taps reach the border: all views again, below
     }
@@ -327,10 +381,127 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
       }
       depth += weight * t[i];
     }
+    scene::RaySample sample;
     sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
     sample.alpha = 1;
     sample.depth = static_cast<float>(depth);
+    answer(i, sample);
+  };
+  if (rgba != nullptr && m_count == 1 && fast) {
+    // One view, bilinear: CopyRow's kernel over the span's pixels into the row
+    // (the same bits as the lines above), clamped as they clamp; the samples it
+    // leaves and those the view does not see as above.
+    const ViewMap& m = maps[0];
+    auto* row = reinterpret_cast<cv::Vec4f*>(rgba);
+    for (size_t begin = 0; begin < n; begin += render::kBilinearAtMax) {
+      const int count = static_cast<int>(std::min<size_t>(render::kBilinearAtMax, n - begin));
+      const uint32_t left = render::InteriorBilinearAt(
+          m.rgb, m.width, m.height, px_of.data() + begin, py_of.data() + begin, count, row + begin);
+      for (int k = 0; k < count; ++k) {
+        const size_t i = begin + k;
+        if (!seen[i] || ((left >> k) & 1) != 0) {
+          sample_at(i);
+          continue;
+        }
+        cv::Vec4f& pixel = row[i];
+        for (int c = 0; c < 3; ++c) pixel[c] = std::min(std::max(pixel[c], 0.0f), 1.0f);
+      }
+    }
+    return;
   }
+  for (size_t i = 0; i < n; ++i) sample_at(i);
+}
+
+void LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
+                                  std::span<scene::RaySample> out,
+                                  std::span<float* const> rgba) const {
+  const bool direct = !rgba.empty();
+  thread_local Segment segment;
+  // The plans of the triangles met in this call (ids name triangles within it).
+  thread_local std::vector<TrianglePlan> plans;
+  thread_local std::vector<int> plan_triangle;  // plans[i] is of triangle plan_triangle[i]
+  thread_local std::vector<uint8_t> written;    // direct: span s written to rgba[s]
+  plans.clear();
+  plan_triangle.clear();
+  written.assign(spans.size(), 0);
+  size_t offset = 0;
+  for (size_t first = 0, last; first < spans.size(); first = last) {
+    // A segment: spans that continue one another along one sub-row.
+    size_t count = spans[first].count;
+    for (last = first + 1; last < spans.size(); ++last) {
+      const render::RaySpan& previous = spans[last - 1];
+      const render::RaySpan& next = spans[last];
+      if (next.y != previous.y || next.step != previous.step ||
+          std::abs(next.x - (previous.x + previous.count * previous.step)) > 1e-9 * next.step) {
+        break;
+      }
+      count += next.count;
+    }
+    RAYSPACE_CHECK(offset + count <= out.size(), "spans overrun " << out.size() << " samples");
+    const std::span<scene::RaySample> segment_out = out.subspan(offset, count);
+    offset += count;
+    // Spans of triangles whose vertices agree on their views (k = 1; any with
+    // k > 1) take the triangle's plan; runs of the others PlaneSegment (k = 1)
+    // or PlaneGridSpan.
+    segment.rays.clear();
+    segment.x.clear();
+    size_t done = 0, pending_begin = 0;
+    auto flush = [&] {
+      if (segment.rays.empty()) return;
+      PlaneSegment(segment, pinned, segment_out.subspan(pending_begin, segment.rays.size()));
+      segment.rays.clear();
+      segment.x.clear();
+    };
+    for (size_t s = first; s < last; ++s) {
+      const render::RaySpan& span = spans[s];
+      const TrianglePlan* plan = nullptr;
+      if (span.triangle >= 0) {
+        // (Recent triangles first: a tile row meets a few triangles in turn.)
+        size_t index = plans.size();
+        while (index > 0 && plan_triangle[index - 1] != span.triangle) --index;
+        if (index == 0) {
+          plans.push_back(PlanTriangle(span, pinned));
+          plan_triangle.push_back(span.triangle);
+          index = plans.size();
+        }
+        plan = &plans[index - 1];
+      }
+      const std::span<scene::RaySample> span_out = segment_out.subspan(done, span.count);
+      if (plan != nullptr && plan->usable) {
+        flush();
+        PlaneTriangleSpan(span, *plan, pinned, span_out, direct ? rgba[s] : nullptr);
+        written[s] = direct;
+      } else if (options.views > 1) {
+        PlaneGridSpan(span, pinned, span_out);
+      } else {
+        if (segment.rays.empty()) pending_begin = done;
+        for (int i = 0; i < span.count; ++i) {
+          segment.rays.push_back(span.Ray(i));
+          segment.x.push_back(span.x + i * span.step);
+        }
+      }
+      done += span.count;
+    }
+    flush();
+  }
+  RAYSPACE_CHECK(offset == out.size(),
+                 "spans hold " << offset << " of " << out.size() << " samples");
+  if (!direct) {
+    CountBatch(out, FallbackCounts{});
+    return;
+  }
+  // The other spans' answers into their rows; the samples no view sees.
+  int64_t unseen = 0;
+  offset = 0;
+  for (size_t s = 0; s < spans.size(); ++s) {
+    float* row = rgba[s];
+    for (int i = 0; i < spans[s].count; ++i) {
+      if (!written[s]) render::RaySpanSource::WriteRgba(out[offset + i], row + 4 * i);
+      unseen += row[4 * i + 3] == 0;
+    }
+    offset += spans[s].count;
+  }
+  if (unseen > 0) unseen_rays += unseen;
 }
 
 // k > 1, a span without a usable triangle plan: anchors at the multiples of 16

@@ -18,6 +18,8 @@
 #include <immintrin.h>
 #endif
 
+#include "base/error.h"
+
 namespace rayspace::render {
 
 int64_t CountCopyTriangles(const mosaic::RayMesh& mesh) {
@@ -102,6 +104,38 @@ inline uint32_t FirstBits(int count) {
   return count >= 32 ? ~uint32_t{0} : (uint32_t{1} << count) - 1;
 }
 
+// Chunk lanes i and i + 1 at source pixels (sx, sy): their weights and
+// offsets, their border bits into *border.
+inline void PrepareLanesSse2(const RowMap& map, __m128d sx, __m128d sy, int i, Chunk* chunk,
+                             uint32_t* border) {
+  const __m128d zero = _mm_setzero_pd();
+  const __m128d x_inner = _mm_set1_pd(map.x_inner), y_inner = _mm_set1_pd(map.y_inner);
+  const __m128 ones = _mm_set1_ps(1.0f);
+  const int inside =
+      _mm_movemask_pd(_mm_and_pd(_mm_and_pd(_mm_cmpge_pd(sx, zero), _mm_cmplt_pd(sx, x_inner)),
+                                 _mm_and_pd(_mm_cmpge_pd(sy, zero), _mm_cmplt_pd(sy, y_inner))));
+  const __m128i ix = _mm_cvttpd_epi32(sx), iy = _mm_cvttpd_epi32(sy);  // floor for s >= 0
+  const __m128 f = _mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(sx, _mm_cvtepi32_pd(ix))),
+                                 _mm_cvtpd_ps(_mm_sub_pd(sy, _mm_cvtepi32_pd(iy))));
+  const __m128 g = _mm_sub_ps(ones, f);
+  const __m128 u = _mm_unpacklo_ps(g, f);  // (1 - ax0, ax0, 1 - ax1, ax1)
+  const __m128 v = _mm_unpackhi_ps(g, f);  // (1 - ay0, ay0, 1 - ay1, ay1)
+  _mm_store_ps(chunk->weights[i], _mm_mul_ps(_mm_shuffle_ps(u, u, _MM_SHUFFLE(1, 0, 1, 0)),
+                                             _mm_shuffle_ps(v, v, _MM_SHUFFLE(1, 1, 0, 0))));
+  _mm_store_ps(chunk->weights[i + 1], _mm_mul_ps(_mm_shuffle_ps(u, u, _MM_SHUFFLE(3, 2, 3, 2)),
+                                                 _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 3, 2, 2))));
+  const size_t offset0 = static_cast<size_t>(_mm_cvtsi128_si32(iy)) * map.row_bytes +
+                         static_cast<size_t>(_mm_cvtsi128_si32(ix)) * 3;
+  const size_t offset1 =
+      static_cast<size_t>(_mm_cvtsi128_si32(_mm_srli_si128(iy, 4))) * map.row_bytes +
+      static_cast<size_t>(_mm_cvtsi128_si32(_mm_srli_si128(ix, 4))) * 3;
+  const bool interior0 = (inside & 1) != 0 && offset0 <= map.last_read;
+  const bool interior1 = (inside & 2) != 0 && offset1 <= map.last_read;
+  chunk->offsets[i] = interior0 ? offset0 : kBorder;
+  chunk->offsets[i + 1] = interior1 ? offset1 : kBorder;
+  *border |= (interior0 ? 0u : 1u) << i | (interior1 ? 0u : 2u) << i;
+}
+
 // Weights and offsets of pixels x .. x + count - 1 (and of the lanes up to the
 // next multiple of 4, ignored), two at a time: (sx, sy) by the scalar
 // expressions lane by lane (x exact in double), (ax, ay) = (float) (s - floor s),
@@ -110,37 +144,23 @@ inline uint32_t FirstBits(int count) {
 uint32_t PrepareSse2(const RowMap& map, int x, int count, Chunk* chunk) {
   const __m128d a = _mm_set1_pd(map.a), c = _mm_set1_pd(map.c);
   const __m128d bx = _mm_set1_pd(map.bx), by = _mm_set1_pd(map.by);
-  const __m128d zero = _mm_setzero_pd(), two = _mm_set1_pd(2.0);
-  const __m128d x_inner = _mm_set1_pd(map.x_inner), y_inner = _mm_set1_pd(map.y_inner);
-  const __m128 ones = _mm_set1_ps(1.0f);
+  const __m128d two = _mm_set1_pd(2.0);
   __m128d xs = _mm_set_pd(x + 1.0, static_cast<double>(x));
   uint32_t border = 0;
   for (int i = 0; i < count; i += 2, xs = _mm_add_pd(xs, two)) {
-    const __m128d sx = _mm_add_pd(_mm_mul_pd(a, xs), bx);
-    const __m128d sy = _mm_add_pd(_mm_mul_pd(c, xs), by);
-    const int inside =
-        _mm_movemask_pd(_mm_and_pd(_mm_and_pd(_mm_cmpge_pd(sx, zero), _mm_cmplt_pd(sx, x_inner)),
-                                   _mm_and_pd(_mm_cmpge_pd(sy, zero), _mm_cmplt_pd(sy, y_inner))));
-    const __m128i ix = _mm_cvttpd_epi32(sx), iy = _mm_cvttpd_epi32(sy);  // floor for s >= 0
-    const __m128 f = _mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(sx, _mm_cvtepi32_pd(ix))),
-                                   _mm_cvtpd_ps(_mm_sub_pd(sy, _mm_cvtepi32_pd(iy))));
-    const __m128 g = _mm_sub_ps(ones, f);
-    const __m128 u = _mm_unpacklo_ps(g, f);  // (1 - ax0, ax0, 1 - ax1, ax1)
-    const __m128 v = _mm_unpackhi_ps(g, f);  // (1 - ay0, ay0, 1 - ay1, ay1)
-    _mm_store_ps(chunk->weights[i], _mm_mul_ps(_mm_shuffle_ps(u, u, _MM_SHUFFLE(1, 0, 1, 0)),
-                                               _mm_shuffle_ps(v, v, _MM_SHUFFLE(1, 1, 0, 0))));
-    _mm_store_ps(chunk->weights[i + 1], _mm_mul_ps(_mm_shuffle_ps(u, u, _MM_SHUFFLE(3, 2, 3, 2)),
-                                                   _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 3, 2, 2))));
-    const size_t offset0 = static_cast<size_t>(_mm_cvtsi128_si32(iy)) * map.row_bytes +
-                           static_cast<size_t>(_mm_cvtsi128_si32(ix)) * 3;
-    const size_t offset1 =
-        static_cast<size_t>(_mm_cvtsi128_si32(_mm_srli_si128(iy, 4))) * map.row_bytes +
-        static_cast<size_t>(_mm_cvtsi128_si32(_mm_srli_si128(ix, 4))) * 3;
-    const bool interior0 = (inside & 1) != 0 && offset0 <= map.last_read;
-    const bool interior1 = (inside & 2) != 0 && offset1 <= map.last_read;
-    chunk->offsets[i] = interior0 ? offset0 : kBorder;
-    chunk->offsets[i + 1] = interior1 ? offset1 : kBorder;
-    border |= (interior0 ? 0u : 1u) << i | (interior1 ? 0u : 2u) << i;
+    PrepareLanesSse2(map, _mm_add_pd(_mm_mul_pd(a, xs), bx), _mm_add_pd(_mm_mul_pd(c, xs), by), i,
+                     chunk, &border);
+  }
+  return border & FirstBits(count);
+}
+
+// PrepareSse2 at given source pixels sx[i], sy[i] (count rounded up to even
+// entries readable).
+uint32_t PrepareAtSse2(const RowMap& map, const double* sx, const double* sy, int count,
+                       Chunk* chunk) {
+  uint32_t border = 0;
+  for (int i = 0; i < count; i += 2) {
+    PrepareLanesSse2(map, _mm_loadu_pd(sx + i), _mm_loadu_pd(sy + i), i, chunk, &border);
   }
   return border & FirstBits(count);
 }
@@ -172,51 +192,71 @@ bool HasAvx2() {
   return has;
 }
 
+// Chunk lanes i .. i + 3 at source pixels (sx, sy), four in 256-bit registers:
+// their weights and offsets, their border bits into *border_bits.
+__attribute__((target("avx2"), always_inline)) inline void PrepareLanesAvx2(const RowMap& map,
+                                                                            __m256d sx, __m256d sy,
+                                                                            int i, Chunk* chunk,
+                                                                            uint32_t* border_bits) {
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d x_inner = _mm256_set1_pd(map.x_inner), y_inner = _mm256_set1_pd(map.y_inner);
+  const __m128 ones = _mm_set1_ps(1.0f);
+  const __m256i row_bytes = _mm256_set1_epi64x(static_cast<int64_t>(map.row_bytes));
+  const __m256i last_read = _mm256_set1_epi64x(static_cast<int64_t>(map.last_read));
+  const __m256i border = _mm256_set1_epi64x(-1);  // kBorder
+  const __m256d inside = _mm256_and_pd(
+      _mm256_and_pd(_mm256_cmp_pd(sx, zero, _CMP_GE_OQ), _mm256_cmp_pd(sx, x_inner, _CMP_LT_OQ)),
+      _mm256_and_pd(_mm256_cmp_pd(sy, zero, _CMP_GE_OQ), _mm256_cmp_pd(sy, y_inner, _CMP_LT_OQ)));
+  const __m128i ix = _mm256_cvttpd_epi32(sx), iy = _mm256_cvttpd_epi32(sy);  // floor for s >= 0
+  const __m128 ax = _mm256_cvtpd_ps(_mm256_sub_pd(sx, _mm256_cvtepi32_pd(ix)));
+  const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(sy, _mm256_cvtepi32_pd(iy)));
+  const __m128 gx = _mm_sub_ps(ones, ax), gy = _mm_sub_ps(ones, ay);
+  __m128 w00 = _mm_mul_ps(gx, gy), w10 = _mm_mul_ps(ax, gy);
+  __m128 w01 = _mm_mul_ps(gx, ay), w11 = _mm_mul_ps(ax, ay);
+  _MM_TRANSPOSE4_PS(w00, w10, w01, w11);  // now pixel i + k's (w00, w10, w01, w11) in row k
+  _mm_store_ps(chunk->weights[i], w00);
+  _mm_store_ps(chunk->weights[i + 1], w10);
+  _mm_store_ps(chunk->weights[i + 2], w01);
+  _mm_store_ps(chunk->weights[i + 3], w11);
+  const __m256i x0 = _mm256_cvtepi32_epi64(ix);
+  const __m256i offset = _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepi32_epi64(iy), row_bytes),
+                                          _mm256_add_epi64(x0, _mm256_add_epi64(x0, x0)));
+  const __m256i interior =
+      _mm256_andnot_si256(_mm256_cmpgt_epi64(offset, last_read), _mm256_castpd_si256(inside));
+  _mm256_store_si256(reinterpret_cast<__m256i*>(chunk->offsets + i),
+                     _mm256_blendv_epi8(border, offset, interior));
+  *border_bits |= static_cast<uint32_t>(~_mm256_movemask_pd(_mm256_castsi256_pd(interior)) & 15)
+                  << i;
+}
+
 // PrepareSse2 four pixels at a time in 256-bit registers: the same double and
 // float operations per lane (the target is AVX2 alone, without FMA: nothing is
 // contracted), the offsets in 64-bit lanes (row_bytes < 2^32). kConstantY: c = 0
-// and by != 0, so c x + by = by exactly and what depends on sy alone is hoisted
-// out of the loop.
+// and by != 0, so c x + by = by exactly.
 template <bool kConstantY>
 __attribute__((target("avx2"), always_inline)) inline uint32_t PrepareAvx2Loop(const RowMap& map,
                                                                                int x, int count,
                                                                                Chunk* chunk) {
   const __m256d a = _mm256_set1_pd(map.a), c = _mm256_set1_pd(map.c);
   const __m256d bx = _mm256_set1_pd(map.bx), by = _mm256_set1_pd(map.by);
-  const __m256d zero = _mm256_setzero_pd(), four = _mm256_set1_pd(4.0);
-  const __m256d x_inner = _mm256_set1_pd(map.x_inner), y_inner = _mm256_set1_pd(map.y_inner);
-  const __m128 ones = _mm_set1_ps(1.0f);
-  const __m256i row_bytes = _mm256_set1_epi64x(static_cast<int64_t>(map.row_bytes));
-  const __m256i last_read = _mm256_set1_epi64x(static_cast<int64_t>(map.last_read));
-  const __m256i border = _mm256_set1_epi64x(-1);  // kBorder
+  const __m256d four = _mm256_set1_pd(4.0);
   __m256d xs = _mm256_setr_pd(x, x + 1.0, x + 2.0, x + 3.0);
   uint32_t border_bits = 0;
   for (int i = 0; i < count; i += 4, xs = _mm256_add_pd(xs, four)) {
     const __m256d sx = _mm256_add_pd(_mm256_mul_pd(a, xs), bx);
     const __m256d sy = kConstantY ? by : _mm256_add_pd(_mm256_mul_pd(c, xs), by);
-    const __m256d inside = _mm256_and_pd(
-        _mm256_and_pd(_mm256_cmp_pd(sx, zero, _CMP_GE_OQ), _mm256_cmp_pd(sx, x_inner, _CMP_LT_OQ)),
-        _mm256_and_pd(_mm256_cmp_pd(sy, zero, _CMP_GE_OQ), _mm256_cmp_pd(sy, y_inner, _CMP_LT_OQ)));
-    const __m128i ix = _mm256_cvttpd_epi32(sx), iy = _mm256_cvttpd_epi32(sy);  // floor for s >= 0
-    const __m128 ax = _mm256_cvtpd_ps(_mm256_sub_pd(sx, _mm256_cvtepi32_pd(ix)));
-    const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(sy, _mm256_cvtepi32_pd(iy)));
-    const __m128 gx = _mm_sub_ps(ones, ax), gy = _mm_sub_ps(ones, ay);
-    __m128 w00 = _mm_mul_ps(gx, gy), w10 = _mm_mul_ps(ax, gy);
-    __m128 w01 = _mm_mul_ps(gx, ay), w11 = _mm_mul_ps(ax, ay);
-    _MM_TRANSPOSE4_PS(w00, w10, w01, w11);  // now pixel i + k's (w00, w10, w01, w11) in row k
-    _mm_store_ps(chunk->weights[i], w00);
-    _mm_store_ps(chunk->weights[i + 1], w10);
-    _mm_store_ps(chunk->weights[i + 2], w01);
-    _mm_store_ps(chunk->weights[i + 3], w11);
-    const __m256i x0 = _mm256_cvtepi32_epi64(ix);
-    const __m256i offset = _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepi32_epi64(iy), row_bytes),
-                                            _mm256_add_epi64(x0, _mm256_add_epi64(x0, x0)));
-    const __m256i interior =
-        _mm256_andnot_si256(_mm256_cmpgt_epi64(offset, last_read), _mm256_castpd_si256(inside));
-    _mm256_store_si256(reinterpret_cast<__m256i*>(chunk->offsets + i),
-                       _mm256_blendv_epi8(border, offset, interior));
-    border_bits |= static_cast<uint32_t>(~_mm256_movemask_pd(_mm256_castsi256_pd(interior)) & 15)
-                   << i;
+    PrepareLanesAvx2(map, sx, sy, i, chunk, &border_bits);
+  }
+  return border_bits & FirstBits(count);
+}
+
+// PrepareAvx2 at given source pixels sx[i], sy[i] (count rounded up to a
+// multiple of 4 entries readable).
+__attribute__((target("avx2"))) uint32_t PrepareAtAvx2(const RowMap& map, const double* sx,
+                                                       const double* sy, int count, Chunk* chunk) {
+  uint32_t border_bits = 0;
+  for (int i = 0; i < count; i += 4) {
+    PrepareLanesAvx2(map, _mm256_loadu_pd(sx + i), _mm256_loadu_pd(sy + i), i, chunk, &border_bits);
   }
   return border_bits & FirstBits(count);
 }
@@ -455,6 +495,52 @@ void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& so
     }
     border(sx, sy, out);
   }
+#endif
+}
+
+uint32_t InteriorBilinearAt(const uint8_t* rgb, int width, int height, const double* sx,
+                            const double* sy, int count, cv::Vec4f* out) {
+  RAYSPACE_CHECK(count >= 0 && count <= kBilinearAtMax, "InteriorBilinearAt of " << count);
+  const uint32_t all = count >= 32 ? ~uint32_t{0} : (uint32_t{1} << count) - 1;
+  const size_t row_bytes = static_cast<size_t>(width) * 3;
+  const size_t total_bytes = row_bytes * static_cast<size_t>(height);
+  if (width < 2 || height < 2 || total_bytes < row_bytes + 8) return all;
+  const size_t last_read = total_bytes - row_bytes - 8;
+  const double x_inner = width - 1, y_inner = height - 1;
+#if defined(__SSE2__)
+  bool avx2 = false;
+#if defined(RAYSPACE_COPY_PATH_AVX2)
+  avx2 = HasAvx2() && total_bytes >= row_bytes + 16 && row_bytes <= 0xffffffffu;
+#endif
+  const RowMap map{0,       0,   0,         0,         x_inner,
+                   y_inner, rgb, row_bytes, last_read, avx2 ? total_bytes - row_bytes - 16 : 0};
+  Chunk chunk;
+  uint32_t border;
+#if defined(RAYSPACE_COPY_PATH_AVX2)
+  if (avx2) {
+    border = PrepareAtAvx2(map, sx, sy, count, &chunk);
+    InteriorAvx2(map, chunk, count, out);
+    return border;
+  }
+#endif
+  border = PrepareAtSse2(map, sx, sy, count, &chunk);
+  InteriorSse2(map, chunk, count, out);
+  return border;
+#else
+  uint32_t border = 0;
+  for (int i = 0; i < count; ++i) {
+    if (sx[i] >= 0 && sy[i] >= 0 && sx[i] < x_inner && sy[i] < y_inner) {
+      const int x0 = static_cast<int>(sx[i]), y0 = static_cast<int>(sy[i]);
+      const size_t offset = static_cast<size_t>(y0) * row_bytes + static_cast<size_t>(x0) * 3;
+      if (offset <= last_read) {
+        InteriorBilinearScalar(rgb + offset, row_bytes, static_cast<float>(sx[i] - x0),
+                               static_cast<float>(sy[i] - y0), &out[i][0]);
+        continue;
+      }
+    }
+    border |= uint32_t{1} << i;
+  }
+  return border;
 #endif
 }
 

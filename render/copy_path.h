@@ -78,4 +78,17 @@ inline scene::RaySample CopySample(const PinnedViewImage& image, double x, doubl
 void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& source, double y,
              int x_begin, int x_end, const cv::Vec4f& outside, cv::Vec4f* out, double level = 0);
 
+// Most pixels of one InteriorBilinearAt call.
+constexpr int kBilinearAtMax = 32;
+
+// CopyRow's bilinear kernel at given source pixels: for i < count <=
+// kBilinearAtMax, (r, g, b, 1) of the 8-bit RGB image (width x height, rows
+// packed) at (sx[i], sy[i]) into out[i] where its four taps lie inside the
+// image and the kernel's wide reads do, the same bits as SampleRgb8's bilinear
+// there. Returns the pixels it did not write (bit i), which the caller samples
+// otherwise. sx and sy hold count rounded up to a multiple of 4 entries (the
+// extra lanes are read and not used).
+uint32_t InteriorBilinearAt(const uint8_t* rgb, int width, int height, const double* sx,
+                            const double* sy, int count, cv::Vec4f* out);
+
 }  // namespace rayspace::render

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <span>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -48,6 +49,30 @@ class RaySpanSource {
   // equals RadianceSource::Sample of span.Ray(i); thread-safe.
   virtual void SampleSpans(std::span<const RaySpan> spans,
                            std::span<scene::RaySample> out) const = 0;
+  // SampleSpans' answers as associated-alpha RGBA, written straight to the
+  // caller's rows: span s's sample i at rgba[s][4 i .. 4 i + 3] = (alpha r,
+  // alpha g, alpha b, alpha) of SampleSpans' answer, the same bits (float
+  // products). The tiler's supersampling-1 path, which needs no depth and no
+  // intermediate samples. Default: SampleSpans, then those products; a source
+  // may write them directly (lightfield::LightField). Thread-safe.
+  virtual void SampleSpansRgba(std::span<const RaySpan> spans, std::span<float* const> rgba) const {
+    size_t total = 0;
+    for (const RaySpan& span : spans) total += static_cast<size_t>(span.count);
+    thread_local std::vector<scene::RaySample> answers;
+    answers.resize(total);
+    SampleSpans(spans, answers);
+    const scene::RaySample* answer = answers.data();
+    for (size_t s = 0; s < spans.size(); ++s) {
+      for (int i = 0; i < spans[s].count; ++i, ++answer) WriteRgba(*answer, rgba[s] + 4 * i);
+    }
+  }
+  // One answer as SampleSpansRgba writes it.
+  static void WriteRgba(const scene::RaySample& answer, float* rgba) {
+    rgba[0] = answer.alpha * answer.rgb.x();
+    rgba[1] = answer.alpha * answer.rgb.y();
+    rgba[2] = answer.alpha * answer.rgb.z();
+    rgba[3] = answer.alpha;
+  }
   // Called once before the SampleSpans calls of one render (RenderRows): a
   // source may drop what it kept from earlier calls for the ones to come (a
   // cache of answers, which must not depend on it). Thread-safe; default none.

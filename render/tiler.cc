@@ -115,8 +115,9 @@ struct TileScratch {
   std::vector<glc::Ray> ray_batch;
   std::vector<int> ray_sample;  // sample of each ray in ray_batch
   std::vector<scene::RaySample> ray_out;
-  std::vector<RaySpan> spans;                              // RaySpanSource: the ray runs
-  std::vector<int> span_sample;                            // sample of each of their rays
+  std::vector<RaySpan> spans;     // RaySpanSource: the ray runs
+  std::vector<int> span_sample;   // sample of each of their rays
+  std::vector<float*> span_rows;  // supersampling 1: each span's first output pixel
   std::vector<std::vector<Eigen::Vector2d>> group_pixels;  // generic ViewSampler
   std::vector<std::vector<int>> group_sample;
   std::vector<scene::RaySample> group_out;
@@ -457,41 +458,43 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
     seen += answer.alpha;
   };
   int64_t direct_ray_pixels = 0, direct_unseen_pixels = 0;
-  if (!spans.empty()) {
+  if (!spans.empty() && n == 1) {
+    // The answers' associated-alpha RGBA straight into the output rows, then
+    // what the mean below gives for one sample of that answer (1.0f / 1 = 1, and
+    // 0 + a rgb: the same bits), the background added where alpha < 1.
+    std::vector<float*>& span_rows = scratch.span_rows;
+    span_rows.resize(spans.size());
+    for (size_t s = 0; s < spans.size(); ++s) {
+      const int sample = span_sample[s];
+      span_rows[s] = &rgba->ptr<cv::Vec4f>(y0 + sample / tw - row_begin)[x0 + sample % tw][0];
+    }
+    span_source->SampleSpansRgba(spans, span_rows);
+    const bool finite_background = uncovered_rgb.allFinite() && std::isfinite(uncovered_alpha);
+    for (size_t s = 0; s < spans.size(); ++s) {
+      const int sample = span_sample[s];
+      const int py = sample / tw, px = sample % tw;
+      cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin) + x0 + px;
+      cv::Vec2f* out_coverage =
+          coverage != nullptr ? coverage->ptr<cv::Vec2f>(y0 + py - row_begin) + x0 + px : nullptr;
+      for (int i = 0; i < spans[s].count; ++i) {
+        cv::Vec4f& pixel = out[i];
+        const float seen = pixel[3];
+        if (seen == 1.0f && finite_background) {  // opaque: as written (+ 0 x background)
+          if (out_coverage != nullptr) out_coverage[i] = cv::Vec2f(1.0f, 1.0f);
+          continue;
+        }
+        const float rest = (1.0f - seen) * uncovered_alpha;
+        for (int c = 0; c < 3; ++c) pixel[c] = 0.0f + (pixel[c] + rest * uncovered_rgb[c]);
+        pixel[3] = 0.0f + (seen + rest);
+        if (out_coverage != nullptr) out_coverage[i] = cv::Vec2f(1.0f, 0.0f + seen);
+        if (seen == 0) ++direct_unseen_pixels;
+      }
+      direct_ray_pixels += spans[s].count;
+    }
+  } else if (!spans.empty()) {
     ray_out.resize(span_samples);
     span_source->SampleSpans(spans, ray_out);
-    if (n == 1) {
-      // What the mean below gives for one sample (1.0f / 1 = 1: the same bits).
-      const float one = 1.0f / static_cast<float>(samples_per_pixel);
-      const bool finite_background = uncovered_rgb.allFinite() && std::isfinite(uncovered_alpha);
-      size_t r = 0;
-      for (size_t s = 0; s < spans.size(); ++s) {
-        const int sample = span_sample[s];
-        const int py = sample / tw, px = sample % tw;
-        cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin) + x0 + px;
-        cv::Vec2f* out_coverage =
-            coverage != nullptr ? coverage->ptr<cv::Vec2f>(y0 + py - row_begin) + x0 + px : nullptr;
-        for (int i = 0; i < spans[s].count; ++i, ++r) {
-          const scene::RaySample& answer = ray_out[r];
-          if (answer.alpha == 1.0f && finite_background) {
-            // What the lines below give for an opaque answer: 0 + (rgb + 0 * background).
-            out[i] = cv::Vec4f((0.0f + answer.rgb.x()) * one, (0.0f + answer.rgb.y()) * one,
-                               (0.0f + answer.rgb.z()) * one, one);
-            if (out_coverage != nullptr) out_coverage[i] = cv::Vec2f(one, one);
-            continue;
-          }
-          Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
-          float alpha = 0, seen = 0;
-          add_answer(answer, rgb, alpha, seen);
-          out[i] = cv::Vec4f(rgb.x() * one, rgb.y() * one, rgb.z() * one, alpha * one);
-          if (out_coverage != nullptr) out_coverage[i] = cv::Vec2f(one, seen * one);
-          if (seen == 0) ++direct_unseen_pixels;
-        }
-        direct_ray_pixels += spans[s].count;
-      }
-    } else {
-      for (size_t r = 0; r < span_sample.size(); ++r) values[span_sample[r]] = ray_out[r];
-    }
+    for (size_t r = 0; r < span_sample.size(); ++r) values[span_sample[r]] = ray_out[r];
   }
   std::vector<scene::RaySample>& group_out = scratch.group_out;
   for (size_t g = 0; g < groups; ++g) {

@@ -36,3 +36,15 @@ add_test(NAME slurm.single_node_cluster
   COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm_test.sh $<TARGET_FILE:rayspace>)
 set_tests_properties(slurm.single_node_cluster PROPERTIES LABELS slurm SKIP_RETURN_CODE 77
   TIMEOUT 420)
+
+# The SSE2 forms of the copy path's kernel (chosen at run time where the CPU has
+# AVX2) against the same expectations: the kernel tests, and the plane proxy
+# rows written with the kernel, again without AVX2.
+add_test(NAME render.kernels_without_avx2
+  COMMAND render_tests --gtest_filter=SourceImage.*:Tiler.*Copy*)
+set_tests_properties(render.kernels_without_avx2 PROPERTIES LABELS render
+  ENVIRONMENT RAYSPACE_NO_AVX2=1)
+add_test(NAME lightfield.kernels_without_avx2
+  COMMAND lightfield_tests --gtest_filter=LightFieldTest.SampleSpansRgba*)
+set_tests_properties(lightfield.kernels_without_avx2 PROPERTIES LABELS lightfield
+  ENVIRONMENT RAYSPACE_NO_AVX2=1)

@@ -165,13 +165,18 @@ TEST_F(LightFieldTest, SelectsTheViewWithTheSmallestAngle) {
   }
 }
 
+// Options blending k views with `proxy` (the rest the defaults).
+LightFieldOptions OptionsFor(DepthProxy proxy, int k) {
+  LightFieldOptions options;
+  options.views = k;
+  options.proxy = proxy;
+  return options;
+}
+
 TEST_F(LightFieldTest, SourcePixelRayReturnsThatPixel) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     for (int k : {1, 2}) {
-      LightFieldOptions options;
-      options.views = k;
-      options.proxy = proxy;
-      const LightField field(*sequence_, options);
+      const LightField field(*sequence_, OptionsFor(proxy, k));
       const size_t view = 5;
       const calib::Camera& camera = sequence_->views[view].camera;
       const cv::Mat image = io::ReadImage(sequence_->views[view].image, io::PixelType::kUint8);
@@ -512,10 +517,7 @@ TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     for (int k : {1, 2, 3}) {
       if (proxy == DepthProxy::kPlane && k > 1) continue;  // interpolated weights: below
-      LightFieldOptions options;
-      options.views = k;
-      options.proxy = proxy;
-      const LightField field(*sequence_, options);
+      const LightField field(*sequence_, OptionsFor(proxy, k));
       for (int variant = 0; variant < 3; ++variant) {
         if (proxy == DepthProxy::kDepthMaps && variant != 0) continue;  // (slow; same code)
         const auto [by_span, by_ray] = SampleBothWays(field, TestSpans(variant));
@@ -532,11 +534,45 @@ TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
   }
 }
 
+// SampleSpansRgba (the tiler's supersampling-1 entry point, which writes a
+// one-view plane triangle's samples straight into the row) gives the
+// associated-alpha RGBA of SampleSpans' answers bit for bit, for every proxy
+// and k, over whole triangles and runs without them.
+TEST_F(LightFieldTest, SampleSpansRgbaIsSampleSpansAsRgba) {
+  for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
+    for (int k : {1, 2}) {
+      const LightField field(*sequence_, OptionsFor(proxy, k));
+      for (const bool triangles : {true, false}) {
+        const std::vector<render::RaySpan> spans = triangles ? TriangleSpans(1) : TestSpans(0);
+        size_t total = 0;
+        for (const render::RaySpan& span : spans) total += span.count;
+        std::vector<scene::RaySample> answers(total);
+        field.SampleSpans(spans, answers);
+        std::vector<float> rgba(4 * total, -7.0f);
+        std::vector<float*> rows;
+        for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
+          rows.push_back(rgba.data() + 4 * offset);
+        }
+        field.SampleSpansRgba(spans, rows);
+        int opaque = 0;
+        for (size_t i = 0; i < total; ++i) {
+          const scene::RaySample& a = answers[i];
+          const float want[4] = {a.alpha * a.rgb.x(), a.alpha * a.rgb.y(), a.alpha * a.rgb.z(),
+                                 a.alpha};
+          for (int c = 0; c < 4; ++c) ASSERT_EQ(rgba[4 * i + c], want[c]) << i << " " << c;
+          opaque += a.alpha == 1;
+        }
+        EXPECT_GT(opaque, static_cast<int>(total) / 2) << k;
+      }
+    }
+  }
+}
+
 // The plane proxy's fast paths against Sample (the exact per-ray path): spans of
 // whole triangles (views chosen at the vertices, each view's pixel from the
 // triangle's rational map, weights interpolated) and, for k > 1, spans without
 // triangles (weights interpolated between anchors 16 pixels apart). The
-// tolerance docs/lightfield.md states: measured at most 0.009 (2.3 levels of
+// tolerance docs/lightfield.md states: measured at most 0.0104 (2.7 levels of
 // 8 bits; 0 for k = 1) on these tilted-pinhole, pushbroom and weighted maps.
 // A real error is larger: a view fewer, or the plane 1 m off (40 m below the
 // cameras), changes these smooth colours by more than twice the tolerance.

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "render/copy_path.h"
+
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -184,6 +186,56 @@ TEST(SourceImage, BicubicAndLanczosAreCloserToASmoothTextureThanBilinear) {
               bilinear, bicubic, lanczos);
   EXPECT_GT(bicubic, bilinear + 5);
   EXPECT_GT(lanczos, bilinear + 5);
+}
+
+// The copy path's kernel at given positions (render::InteriorBilinearAt, which
+// the plane proxy writes rows with): where it writes, SampleRgb8's bilinear bit
+// for bit with alpha 1; it leaves exactly the positions whose taps leave the
+// image (or are not finite), and at most kBilinearAtMax a call.
+TEST(SourceImage, InteriorBilinearAtIsBilinearRgb8WhereItWrites) {
+  const Image image(23, 11, [](int x, int y, int c) { return (x * 37 + y * 91 + c * 53) % 256; });
+  std::vector<double> sx, sy;
+  for (double y = -0.9; y <= image.height; y += 0.37) {
+    for (double x = -0.9; x <= image.width; x += 0.29) {
+      sx.push_back(x);
+      sy.push_back(y);
+    }
+  }
+  sx.push_back(std::nan(""));
+  sy.push_back(3);
+  while (sx.size() % kBilinearAtMax != 0) {
+    sx.push_back(5.25);
+    sy.push_back(4.5);
+  }
+  int written = 0, left = 0;
+  for (size_t begin = 0; begin < sx.size(); begin += kBilinearAtMax) {
+    std::vector<cv::Vec4f> out(kBilinearAtMax, cv::Vec4f(-1, -1, -1, -1));
+    const uint32_t rest =
+        InteriorBilinearAt(image.rgb.data(), image.width, image.height, sx.data() + begin,
+                           sy.data() + begin, kBilinearAtMax, out.data());
+    for (int i = 0; i < kBilinearAtMax; ++i) {
+      const double x = sx[begin + i], y = sy[begin + i];
+      const bool interior = x >= 0 && y >= 0 && x < image.width - 1 && y < image.height - 1;
+      // The last row's interior taps may be left (the kernel's 8-byte reads).
+      if (!interior || static_cast<int>(y) < image.height - 2) {
+        EXPECT_EQ(((rest >> i) & 1) != 0, !interior) << x << " " << y;
+      }
+      if (((rest >> i) & 1) != 0) {
+        EXPECT_EQ(out[i], cv::Vec4f(-1, -1, -1, -1)) << "left, but written";
+        ++left;
+        continue;
+      }
+      const Eigen::Vector3f want = BilinearRgb8(image.rgb.data(), image.width, image.height, x, y);
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(out[i][c], want[c]) << x << " " << y;
+      EXPECT_EQ(out[i][3], 1.0f);
+      ++written;
+    }
+  }
+  EXPECT_GT(written, 1000);
+  EXPECT_GT(left, 100);
+  EXPECT_THROW(InteriorBilinearAt(image.rgb.data(), image.width, image.height, sx.data(), sy.data(),
+                                  kBilinearAtMax + 1, nullptr),
+               std::exception);
 }
 
 }  // namespace
