@@ -36,6 +36,7 @@
 
 #include "lightfield/depth_intersection.h"
 #include "lightfield/light_field_impl.h"
+#include "render/copy_path.h"
 #include "render/source_image.h"
 
 namespace rayspace::lightfield {
@@ -527,9 +528,9 @@ RAYSPACE_AVX_CLONES void LightField::Impl::MarchStarts(const RowMaps& start, con
   }
 }
 
-void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan,
+bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan,
                                          Pinned& pinned, std::span<scene::RaySample> out,
-                                         FallbackCounts& fallbacks) const {
+                                         FallbackCounts& fallbacks, float* rgba) const {
   // As PlaneTriangleSpan: along the row, in xi = x - (the first vertex's x).
   const double dy = span.y - plan.origin.y();
   using Along = AlongRow;
@@ -684,6 +685,7 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       if (!shown) {
         fallbacks.Add(Select(span.Ray(i), pinned, chosen, weights));
         sample = Blend(pinned, chosen, weights);
+        if (rgba != nullptr) render::RaySpanSource::WriteRgba(sample, rgba + 4 * i);
         return;
       }
       alignas(16) float rgb[4] = {0, 0, 0, 0};
@@ -698,17 +700,54 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
       sample.alpha = 1;
       sample.depth = static_cast<float>(depth);
+      if (rgba != nullptr) render::RaySpanSource::WriteRgba(sample, rgba + 4 * i);
     }
   };
   if (plan.count > 1) {
+    rgba = nullptr;
     for (int i = 0; i < span.count; ++i) sample_at(std::false_type{}, i);
-    return;
+    return false;
   }
   // One view, bilinear: where plane_hit shows the hit and the view's taps are
   // inside its image, sample_at's answer directly (AddBilinearRgb8's fast case
   // with weight 1).
   const Block& image = *plan.view[0].image;
   const bool direct = options.interpolation == scene::Interpolation::kBilinear;
+  if (direct && rgba != nullptr) {
+    // Into the row: the hits plane_hit shows (their pixels), CopyRow's kernel
+    // over them (the same bits as below), sample_at for the rest.
+    thread_local std::vector<double> hx_of, hy_of;
+    thread_local std::vector<uint8_t> hit_of;
+    grow(hx_of, padded);
+    grow(hy_of, padded);
+    grow(hit_of, padded);
+    for (size_t i = 0; i < n; ++i) {
+      double t;
+      Eigen::Vector2d px;
+      hit_of[i] = plane_hit(0, i, &t, &px);
+      hx_of[i] = hit_of[i] ? px.x() : -1.0;  // (not a hit: left by the kernel)
+      hy_of[i] = hit_of[i] ? px.y() : -1.0;
+    }
+    for (size_t i = n; i < padded; ++i) hx_of[i] = hy_of[i] = -1.0;
+    auto* row = reinterpret_cast<cv::Vec4f*>(rgba);
+    for (size_t begin = 0; begin < n; begin += render::kBilinearAtMax) {
+      const int count = static_cast<int>(std::min<size_t>(render::kBilinearAtMax, n - begin));
+      const uint32_t left = render::InteriorBilinearAt(image.rgb.data(), image.width, image.height,
+                                                       hx_of.data() + begin, hy_of.data() + begin,
+                                                       count, row + begin);
+      for (int k = 0; k < count; ++k) {
+        const size_t i = begin + k;
+        if (!hit_of[i] || ((left >> k) & 1) != 0) {
+          sample_at(std::true_type{}, static_cast<int>(i));
+          continue;
+        }
+        cv::Vec4f& pixel = row[i];
+        for (int c = 0; c < 3; ++c) pixel[c] = std::min(std::max(pixel[c], 0.0f), 1.0f);
+      }
+    }
+    return true;
+  }
+  rgba = nullptr;
   for (int i = 0; i < span.count; ++i) {
 #if defined(__SSE2__)
     double t;
@@ -728,11 +767,12 @@ void LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
 #endif
     sample_at(std::true_type{}, i);
   }
+  return false;
 }
 
 void LightField::Impl::DepthSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
-                                  std::span<scene::RaySample> out,
-                                  FallbackCounts& fallbacks) const {
+                                  std::span<scene::RaySample> out, FallbackCounts& fallbacks,
+                                  std::span<float* const> rgba, std::span<uint8_t> written) const {
   // The plans of the triangles met in this call (ids name triangles within it).
   // (Kept from call to call: a plan's storage is reused, not reallocated.)
   thread_local std::vector<DepthTrianglePlan> plans;
@@ -741,7 +781,8 @@ void LightField::Impl::DepthSpans(std::span<const render::RaySpan> spans, Pinned
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
   size_t offset = 0;
-  for (const render::RaySpan& span : spans) {
+  for (size_t s = 0; s < spans.size(); ++s) {
+    const render::RaySpan& span = spans[s];
     const std::span<scene::RaySample> span_out = out.subspan(offset, span.count);
     offset += span.count;
     const DepthTrianglePlan* plan = nullptr;
@@ -758,7 +799,9 @@ void LightField::Impl::DepthSpans(std::span<const render::RaySpan> spans, Pinned
       plan = &plans[index - 1];
     }
     if (plan != nullptr && plan->usable) {
-      DepthTriangleSpan(span, *plan, pinned, span_out, fallbacks);
+      const bool direct = DepthTriangleSpan(span, *plan, pinned, span_out, fallbacks,
+                                            rgba.empty() ? nullptr : rgba[s]);
+      if (!written.empty()) written[s] = direct;
       continue;
     }
     for (int i = 0; i < span.count; ++i) {

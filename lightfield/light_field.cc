@@ -72,13 +72,34 @@ LightField::Impl::Impl(const calib::Sequence& sequence_in, const LightFieldOptio
   footprints = FootprintGrid(sequence, options.plane);
 }
 
-void LightField::Impl::CountBatch(std::span<const scene::RaySample> out,
-                                  const FallbackCounts& counts) const {
-  const auto unseen =
-      std::count_if(out.begin(), out.end(), [](const scene::RaySample& s) { return s.alpha == 0; });
+void LightField::Impl::AddToTotals(int64_t unseen, const FallbackCounts& counts) const {
   if (unseen > 0) unseen_rays += unseen;
   if (counts.plane > 0) plane_fallbacks += counts.plane;
   if (counts.infinity > 0) infinity_rays += counts.infinity;
+}
+
+void LightField::Impl::CountBatch(std::span<const scene::RaySample> out,
+                                  const FallbackCounts& counts) const {
+  AddToTotals(
+      std::count_if(out.begin(), out.end(), [](const scene::RaySample& s) { return s.alpha == 0; }),
+      counts);
+}
+
+void LightField::Impl::FinishRgba(std::span<const render::RaySpan> spans,
+                                  std::span<const scene::RaySample> out,
+                                  std::span<float* const> rgba, std::span<const uint8_t> written,
+                                  const FallbackCounts& fallbacks) const {
+  int64_t unseen = 0;
+  size_t offset = 0;
+  for (size_t s = 0; s < spans.size(); ++s) {
+    float* row = rgba[s];
+    for (int i = 0; i < spans[s].count; ++i) {
+      if (!written[s]) render::RaySpanSource::WriteRgba(out[offset + i], row + 4 * i);
+      unseen += row[4 * i + 3] == 0;
+    }
+    offset += spans[s].count;
+  }
+  AddToTotals(unseen, fallbacks);
 }
 
 LightField::LightField(const calib::Sequence& sequence, const LightFieldOptions& options) {
@@ -129,13 +150,17 @@ void LightField::SampleSpansRgba(std::span<const render::RaySpan> spans,
                                  std::span<float* const> rgba) const {
   RAYSPACE_CHECK(rgba.size() == spans.size(), rgba.size()
                                                   << " rows for " << spans.size() << " spans");
-  if (impl_->options.proxy == DepthProxy::kDepthMaps) {
-    RaySpanSource::SampleSpansRgba(spans, rgba);
-    return;
-  }
   thread_local std::vector<scene::RaySample> answers;
   answers.resize(SampleCount(spans));
   Pinned pinned;
+  if (impl_->options.proxy == DepthProxy::kDepthMaps) {
+    thread_local std::vector<uint8_t> written;
+    written.assign(spans.size(), 0);
+    Impl::FallbackCounts fallbacks;
+    impl_->DepthSpans(spans, pinned, answers, fallbacks, rgba, written);
+    impl_->FinishRgba(spans, answers, rgba, written, fallbacks);
+    return;
+  }
   impl_->PlaneSpans(spans, pinned, answers, rgba);
 }
 

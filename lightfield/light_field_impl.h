@@ -145,6 +145,12 @@ struct LightField::Impl {
   };
   // Adds a batch's fallbacks and its samples that no view sees to the totals.
   void CountBatch(std::span<const scene::RaySample> out, const FallbackCounts& counts) const;
+  void AddToTotals(int64_t unseen, const FallbackCounts& counts) const;
+  // SampleSpansRgba's end: the answers in out of the spans not written into
+  // their rows (written[s] = 0), and the batch's counts (CountBatch's, of the rows).
+  void FinishRgba(std::span<const render::RaySpan> spans, std::span<const scene::RaySample> out,
+                  std::span<float* const> rgba, std::span<const uint8_t> written,
+                  const FallbackCounts& fallbacks) const;
   mutable std::atomic<int64_t> plane_fallbacks{0}, infinity_rays{0}, unseen_rays{0};
 
   // --- The plane proxy along SampleSpans' runs (plane_spans.cc) ---
@@ -236,8 +242,12 @@ struct LightField::Impl {
   // --- The depth-map proxy along SampleSpans' runs (depth_spans.cc) ---
 
   // The samples of `spans` (one SampleSpans call's, in order) with the depth maps.
+  // With rgba (SampleSpansRgba's rows), a one-view bilinear triangle's span is
+  // written straight to its row and written[s] set; the others go to out.
   void DepthSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
-                  std::span<scene::RaySample> out, FallbackCounts& fallbacks) const;
+                  std::span<scene::RaySample> out, FallbackCounts& fallbacks,
+                  std::span<float* const> rgba = {}, std::span<uint8_t> written = {}) const;
+
   // Select's views (ascending), weights and hits at a vertex ray, remembered
   // over a render (depth_vertices); count 0 unless a surface was hit.
   struct DepthVertex {
@@ -305,8 +315,10 @@ struct LightField::Impl {
   // The plan of a span's triangle, into `plan` (storage reused from plan to plan).
   void PlanDepthTriangle(const render::RaySpan& span, Pinned& pinned,
                          DepthTrianglePlan& plan) const;
-  void DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan, Pinned& pinned,
-                         std::span<scene::RaySample> out, FallbackCounts& fallbacks) const;
+  // (rgba: as PlaneTriangleSpan; false if the span's samples went to out.)
+  bool DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan, Pinned& pinned,
+                         std::span<scene::RaySample> out, FallbackCounts& fallbacks,
+                         float* rgba = nullptr) const;
   // The hit of `ray` in one view by the depth map's local plane (depth_spans.cc).
   bool LocalDepthHit(const glc::Ray& ray, int view_index, const Block& depth, double t_guess,
                      bool segment, double* t_hit, Eigen::Vector2d* pixel_hit) const;

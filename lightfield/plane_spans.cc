@@ -486,22 +486,11 @@ void LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned
   }
   RAYSPACE_CHECK(offset == out.size(),
                  "spans hold " << offset << " of " << out.size() << " samples");
-  if (!direct) {
+  if (direct) {
+    FinishRgba(spans, out, rgba, written, FallbackCounts{});
+  } else {
     CountBatch(out, FallbackCounts{});
-    return;
   }
-  // The other spans' answers into their rows; the samples no view sees.
-  int64_t unseen = 0;
-  offset = 0;
-  for (size_t s = 0; s < spans.size(); ++s) {
-    float* row = rgba[s];
-    for (int i = 0; i < spans[s].count; ++i) {
-      if (!written[s]) render::RaySpanSource::WriteRgba(out[offset + i], row + 4 * i);
-      unseen += row[4 * i + 3] == 0;
-    }
-    offset += spans[s].count;
-  }
-  if (unseen > 0) unseen_rays += unseen;
 }
 
 // k > 1, a span without a usable triangle plan: anchors at the multiples of 16
