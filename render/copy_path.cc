@@ -192,35 +192,55 @@ bool HasAvx2() {
   return has;
 }
 
-// Chunk lanes i .. i + 3 at source pixels (sx, sy), four in 256-bit registers:
-// their weights and offsets, their border bits into *border_bits.
+// What four lanes' source rows give (PrepareLanesAvx2): whether they lie in
+// [0, y_inner), their fractions ay and 1 - ay, and the rows' byte offsets.
+struct RowsAvx2 {
+  __m256d inside;
+  __m128 ay, gy;
+  __m256i offset;
+};
+
+__attribute__((target("avx2"), always_inline)) inline RowsAvx2 RowsOfAvx2(const RowMap& map,
+                                                                          __m256d sy) {
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d y_inner = _mm256_set1_pd(map.y_inner);
+  const __m256i row_bytes = _mm256_set1_epi64x(static_cast<int64_t>(map.row_bytes));
+  const __m128i iy = _mm256_cvttpd_epi32(sy);  // floor for s >= 0
+  const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(sy, _mm256_cvtepi32_pd(iy)));
+  return {
+      _mm256_and_pd(_mm256_cmp_pd(sy, zero, _CMP_GE_OQ), _mm256_cmp_pd(sy, y_inner, _CMP_LT_OQ)),
+      ay, _mm_sub_ps(_mm_set1_ps(1.0f), ay),
+      _mm256_mul_epu32(_mm256_cvtepi32_epi64(iy), row_bytes)};
+}
+
+// Chunk lanes i .. i + 3 at source pixels (sx, rows' sy), four in 256-bit
+// registers: their weights and offsets, their border bits into *border_bits.
 __attribute__((target("avx2"), always_inline)) inline void PrepareLanesAvx2(const RowMap& map,
-                                                                            __m256d sx, __m256d sy,
+                                                                            __m256d sx,
+                                                                            const RowsAvx2& rows,
                                                                             int i, Chunk* chunk,
                                                                             uint32_t* border_bits) {
   const __m256d zero = _mm256_setzero_pd();
-  const __m256d x_inner = _mm256_set1_pd(map.x_inner), y_inner = _mm256_set1_pd(map.y_inner);
+  const __m256d x_inner = _mm256_set1_pd(map.x_inner);
   const __m128 ones = _mm_set1_ps(1.0f);
-  const __m256i row_bytes = _mm256_set1_epi64x(static_cast<int64_t>(map.row_bytes));
   const __m256i last_read = _mm256_set1_epi64x(static_cast<int64_t>(map.last_read));
   const __m256i border = _mm256_set1_epi64x(-1);  // kBorder
   const __m256d inside = _mm256_and_pd(
       _mm256_and_pd(_mm256_cmp_pd(sx, zero, _CMP_GE_OQ), _mm256_cmp_pd(sx, x_inner, _CMP_LT_OQ)),
-      _mm256_and_pd(_mm256_cmp_pd(sy, zero, _CMP_GE_OQ), _mm256_cmp_pd(sy, y_inner, _CMP_LT_OQ)));
-  const __m128i ix = _mm256_cvttpd_epi32(sx), iy = _mm256_cvttpd_epi32(sy);  // floor for s >= 0
+      rows.inside);
+  const __m128i ix = _mm256_cvttpd_epi32(sx);  // floor for s >= 0
   const __m128 ax = _mm256_cvtpd_ps(_mm256_sub_pd(sx, _mm256_cvtepi32_pd(ix)));
-  const __m128 ay = _mm256_cvtpd_ps(_mm256_sub_pd(sy, _mm256_cvtepi32_pd(iy)));
-  const __m128 gx = _mm_sub_ps(ones, ax), gy = _mm_sub_ps(ones, ay);
-  __m128 w00 = _mm_mul_ps(gx, gy), w10 = _mm_mul_ps(ax, gy);
-  __m128 w01 = _mm_mul_ps(gx, ay), w11 = _mm_mul_ps(ax, ay);
+  const __m128 gx = _mm_sub_ps(ones, ax);
+  __m128 w00 = _mm_mul_ps(gx, rows.gy), w10 = _mm_mul_ps(ax, rows.gy);
+  __m128 w01 = _mm_mul_ps(gx, rows.ay), w11 = _mm_mul_ps(ax, rows.ay);
   _MM_TRANSPOSE4_PS(w00, w10, w01, w11);  // now pixel i + k's (w00, w10, w01, w11) in row k
   _mm_store_ps(chunk->weights[i], w00);
   _mm_store_ps(chunk->weights[i + 1], w10);
   _mm_store_ps(chunk->weights[i + 2], w01);
   _mm_store_ps(chunk->weights[i + 3], w11);
   const __m256i x0 = _mm256_cvtepi32_epi64(ix);
-  const __m256i offset = _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepi32_epi64(iy), row_bytes),
-                                          _mm256_add_epi64(x0, _mm256_add_epi64(x0, x0)));
+  const __m256i offset =
+      _mm256_add_epi64(rows.offset, _mm256_add_epi64(x0, _mm256_add_epi64(x0, x0)));
   const __m256i interior =
       _mm256_andnot_si256(_mm256_cmpgt_epi64(offset, last_read), _mm256_castpd_si256(inside));
   _mm256_store_si256(reinterpret_cast<__m256i*>(chunk->offsets + i),
@@ -232,7 +252,8 @@ __attribute__((target("avx2"), always_inline)) inline void PrepareLanesAvx2(cons
 // PrepareSse2 four pixels at a time in 256-bit registers: the same double and
 // float operations per lane (the target is AVX2 alone, without FMA: nothing is
 // contracted), the offsets in 64-bit lanes (row_bytes < 2^32). kConstantY: c = 0
-// and by != 0, so c x + by = by exactly.
+// and by != 0, so c x + by = by exactly and what depends on sy alone is computed
+// once.
 template <bool kConstantY>
 __attribute__((target("avx2"), always_inline)) inline uint32_t PrepareAvx2Loop(const RowMap& map,
                                                                                int x, int count,
@@ -242,10 +263,15 @@ __attribute__((target("avx2"), always_inline)) inline uint32_t PrepareAvx2Loop(c
   const __m256d four = _mm256_set1_pd(4.0);
   __m256d xs = _mm256_setr_pd(x, x + 1.0, x + 2.0, x + 3.0);
   uint32_t border_bits = 0;
+  const RowsAvx2 constant_rows = RowsOfAvx2(map, by);  // (used with kConstantY)
   for (int i = 0; i < count; i += 4, xs = _mm256_add_pd(xs, four)) {
     const __m256d sx = _mm256_add_pd(_mm256_mul_pd(a, xs), bx);
-    const __m256d sy = kConstantY ? by : _mm256_add_pd(_mm256_mul_pd(c, xs), by);
-    PrepareLanesAvx2(map, sx, sy, i, chunk, &border_bits);
+    if (kConstantY) {
+      PrepareLanesAvx2(map, sx, constant_rows, i, chunk, &border_bits);
+    } else {
+      const __m256d sy = _mm256_add_pd(_mm256_mul_pd(c, xs), by);
+      PrepareLanesAvx2(map, sx, RowsOfAvx2(map, sy), i, chunk, &border_bits);
+    }
   }
   return border_bits & FirstBits(count);
 }
@@ -256,7 +282,8 @@ __attribute__((target("avx2"))) uint32_t PrepareAtAvx2(const RowMap& map, const 
                                                        const double* sy, int count, Chunk* chunk) {
   uint32_t border_bits = 0;
   for (int i = 0; i < count; i += 4) {
-    PrepareLanesAvx2(map, _mm256_loadu_pd(sx + i), _mm256_loadu_pd(sy + i), i, chunk, &border_bits);
+    PrepareLanesAvx2(map, _mm256_loadu_pd(sx + i), RowsOfAvx2(map, _mm256_loadu_pd(sy + i)), i,
+                     chunk, &border_bits);
   }
   return border_bits & FirstBits(count);
 }

@@ -55,6 +55,18 @@ std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allo
       affine[f].col(k) -= offset[f];
     }
   }
+  // A copy triangle's source map and mip level are its fragment's: once per fragment.
+  struct FragmentCopy {
+    Matrix23 source;
+    double level = 0;
+  };
+  std::vector<FragmentCopy> fragment_copy(allow_copy ? mesh.fragments.size() : 0);
+  for (size_t f = 0; f < fragment_copy.size(); ++f) {
+    if (mesh.fragments[f].view_index < 0) continue;
+    fragment_copy[f].source =
+        mesh.fragments[f].output_from_fragment.inverse().matrix().topRows<2>();
+    fragment_copy[f].level = CopyMipLevel(fragment_copy[f].source, spacing);
+  }
   std::vector<TriangleJob> jobs(last - first);
   tbb::parallel_for(first, last, [&](size_t t) {
     const auto& tri = mesh.triangles[t];
@@ -67,8 +79,8 @@ std::vector<TriangleJob> PrepareTriangles(const mosaic::RayMesh& mesh, bool allo
     if (copy >= 0) {
       job.kind = TriangleJob::kCopy;
       job.fragment = copy;
-      job.source = mesh.fragments[copy].output_from_fragment.inverse().matrix().topRows<2>();
-      job.level = CopyMipLevel(job.source, spacing);
+      job.source = fragment_copy[copy].source;
+      job.level = fragment_copy[copy].level;
       return;
     }
     // FromTwoPlane is affine in (s,t,u,v), and (s,t,u,v) is affine in the pixel
@@ -633,7 +645,14 @@ RenderResult RenderRows(const mosaic::RayMesh& mesh, const scene::RadianceSource
     progress.Advance();
   });
   for (const RenderStats& s : tile_stats) result.stats += s;
-  result.stats.copy_triangles = options.use_copy_path ? CountCopyTriangles(mesh) : 0;
+  if (options.use_copy_path) {
+    // (The jobs of a whole render are the mesh's triangles: counted there.)
+    const bool whole = first == 0 && static_cast<size_t>(last) == mesh.triangles.size();
+    result.stats.copy_triangles =
+        whole ? std::count_if(jobs.begin(), jobs.end(),
+                              [](const TriangleJob& job) { return job.kind == TriangleJob::kCopy; })
+              : CountCopyTriangles(mesh);
+  }
   return result;
 }
 

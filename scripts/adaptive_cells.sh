@@ -13,10 +13,7 @@
 # time, the least of 3 runs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DRAYSPACE_WERROR=ON >/dev/null
-cmake --build build -j "$(nproc)" --target rayspace
-[ -f out/demo/layout.json ] || build/cli/rayspace demo -q -o out/demo
+scripts/build-release.sh --demo rayspace
 work=out/adaptive_cells
 mkdir -p "$work"
 cells=(2 4 8 16 32 auto)

@@ -26,10 +26,6 @@ while [ $# -gt 0 ]; do
   esac
 done
 
-scripts/install-deps.sh
-# Same configuration as scripts/test.sh and scripts/demo.sh: one shared build.
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DRAYSPACE_WERROR=ON >/dev/null
-
 names=()
 for source in bench/*_bench.cc; do
   name=$(basename "$source" .cc)
@@ -37,7 +33,7 @@ for source in bench/*_bench.cc; do
   names+=("$name")
 done
 [ ${#names[@]} -eq 0 ] && { echo "bench.sh: no bench/*_bench.cc matches '$filter'" >&2; exit 2; }
-cmake --build build -j "$(nproc)" --target rayspace "${names[@]}" >/dev/null
+scripts/build-release.sh rayspace "${names[@]}" >/dev/null
 
 results=$(mktemp -d)
 trap 'rm -rf "$results"' EXIT

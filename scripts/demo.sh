@@ -4,8 +4,5 @@
 # the procedural city, written to out/demo.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
-# Same configuration as scripts/test.sh, so the two commands share one build.
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DRAYSPACE_WERROR=ON >/dev/null
-cmake --build build -j "$(nproc)" --target rayspace
+scripts/build-release.sh rayspace
 build/cli/rayspace demo -o out/demo "$@"

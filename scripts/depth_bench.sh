@@ -4,8 +4,7 @@
 # Extra arguments go to the benchmark (e.g. --benchmark_filter=Flight31).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build -j 2 --target depth_bench >/dev/null
+scripts/build-release.sh depth_bench >/dev/null
 echo "machine: $(uname -n), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores," \
   "load average $(cut -d' ' -f1-3 /proc/loadavg)"
 taskset -c 0,1 build/bench/depth_bench --benchmark_counters_tabular=true "$@"

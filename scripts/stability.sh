@@ -7,8 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 page=docs/stability.md
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DRAYSPACE_WERROR=ON >/dev/null
-cmake --build build -j "$(nproc)" --target apps_tests >/dev/null
+scripts/build-release.sh apps_tests
 lines=$(build/tests/apps_tests --gtest_filter='Stability.*' | sed -n 's/^stability: //p')
 if [ -z "$lines" ]; then
   echo "stability.sh: the Stability tests printed no measurement" >&2

@@ -7,10 +7,7 @@
 # Extra arguments go to `rayspace trade` (e.g. --repeat 5).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DRAYSPACE_WERROR=ON >/dev/null
-cmake --build build -j "$(nproc)" --target rayspace
-[ -f out/demo/layout.json ] || build/cli/rayspace demo -q -o out/demo
+scripts/build-release.sh --demo rayspace
 build/cli/rayspace trade out/demo/layout.json -o out/trade --target-db 35 "$@"
 mkdir -p docs/figures
 cp out/trade/trade.png docs/figures/trade_demo.png
