@@ -252,7 +252,6 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
   plan.anchor = -1;
   // (Copies of the table's entries.)
   std::array<DepthVertex, 3> vertices;
-  std::array<const DepthVertex*, 3> at = {&vertices[0], &vertices[1], &vertices[2]};
   std::array<glc::Ray, 3> rays;
   for (int corner = 0; corner < 3; ++corner) {
     const Eigen::Vector3d q(span.corners(0, corner), span.corners(1, corner), 1.0);
@@ -260,16 +259,60 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
     if (span.denominator != Eigen::RowVector3d(0, 0, 1)) value /= span.denominator.dot(q);
     rays[corner] = {value.head<3>(), value.tail<3>()};
     vertices[corner] = DepthAtVertex(rays[corner], pinned);
-    if (at[corner]->count == 0 || at[corner]->count != at[0]->count) return;
-    for (size_t j = 0; j < at[0]->count; ++j) {
-      if (at[corner]->views[j] != at[0]->views[j]) return;
+    if (vertices[corner].count == 0) return;
+  }
+  // The views: those of the vertices (ascending). With k = 1 they must agree;
+  // with k > 1 the union of their views, as for the plane proxy (PlanTriangle):
+  // a view weighs 0 at a vertex that does not blend it, where its hit is the
+  // vertex ray's by the view's local plane (LocalDepthHit from the vertex's own
+  // hits), and a view entering weighs at most kMaxEnteringWeight at the others.
+  // Each sample still checks every view's hit (plane_hit, the 1 % rule of
+  // Select in sample_at) and falls back to Select where they do not hold.
+  for (int corner = 0; corner < 3; ++corner) {
+    const DepthVertex& at = vertices[corner];
+    for (size_t j = 0; j < at.count; ++j) {
+      const auto end = plan.views.begin() + plan.count;
+      const auto place = std::lower_bound(plan.views.begin(), end, at.views[j]);
+      if (place != end && *place == at.views[j]) continue;
+      if ((corner > 0 && options.views == 1) || plan.count == kMaxDepthViews) {
+        plan.count = 0;
+        return;
+      }
+      std::copy_backward(place, end, end + 1);
+      *place = at.views[j];
+      ++plan.count;
     }
   }
-  if (at[0]->count > kMaxDepthViews) return;
-  plan.count = at[0]->count;
+  // Per corner and view: weight and hit.
+  std::array<std::array<double, kMaxDepthViews>, 3> vertex_weight{}, vertex_t{};
+  for (int corner = 0; corner < 3; ++corner) {
+    const DepthVertex& at = vertices[corner];
+    double t_mean = 0;
+    for (size_t i = 0; i < at.count; ++i) t_mean += at.t[i] / static_cast<double>(at.count);
+    for (size_t j = 0, i = 0; j < plan.count; ++j) {
+      if (i < at.count && at.views[i] == plan.views[j]) {
+        vertex_weight[corner][j] = at.weight[i];
+        vertex_t[corner][j] = at.t[i++];
+        continue;
+      }
+      Eigen::Vector2d pixel;
+      if (!LocalDepthHit(rays[corner], plan.views[j], cache.Get(pinned, 2 * plan.views[j] + 1),
+                         t_mean, false, &vertex_t[corner][j], &pixel)) {
+        plan.count = 0;
+        return;
+      }
+    }
+  }
+  for (size_t j = 0; j < plan.count; ++j) {
+    const double w0 = vertex_weight[0][j], w1 = vertex_weight[1][j], w2 = vertex_weight[2][j];
+    const bool everywhere = w0 > 0 && w1 > 0 && w2 > 0;
+    if (!everywhere && std::max({w0, w1, w2}) > kMaxEnteringWeight) {
+      plan.count = 0;
+      return;
+    }
+  }
   for (size_t j = 0; j < plan.count; ++j) {
     plan.view[j].plane = plan.view[j].masked = plan.view[j].boxed = false;
-    plan.views[j] = at[0]->views[j];
     if (geometry[plan.views[j]].distorted) return;
   }
   Eigen::Matrix3d corners;
@@ -291,16 +334,17 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
     DepthTriangleView& view = plan.view[j];
     const int v = plan.views[j];
     const ViewGeometry& g = geometry[v];
-    const Eigen::RowVector3d at_corners(at[0]->weight[j], at[1]->weight[j], at[2]->weight[j]);
+    const Eigen::RowVector3d at_corners(vertex_weight[0][j], vertex_weight[1][j],
+                                        vertex_weight[2][j]);
     view.weight = AffineAt(at_corners * barycentric, q0);
     view.image = &cache.Get(pinned, 2 * v);
     view.depth = &cache.Get(pinned, 2 * v + 1);
-    view.t_guess = (at[0]->t[j] + at[1]->t[j] + at[2]->t[j]) / 3;
+    view.t_guess = (vertex_t[0][j] + vertex_t[1][j] + vertex_t[2][j]) / 3;
     std::array<Eigen::Vector3d, 3> hit, start;
     double segment = 0;
     bool starts = true;
     for (int corner = 0; corner < 3; ++corner) {
-      hit[corner] = rays[corner].origin + at[corner]->t[j] * rays[corner].direction;
+      hit[corner] = rays[corner].origin + vertex_t[corner][j] * rays[corner].direction;
       const Eigen::Vector3d a = g.cam_from_world * (rays[corner].origin - g.center);
       const Eigen::Vector3d b = g.cam_from_world * rays[corner].direction;
       const double t_start = std::max((kMarchStart * view.depth->depth_min - a.z()) / b.z(), 0.0);

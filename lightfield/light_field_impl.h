@@ -163,9 +163,14 @@ struct LightField::Impl {
   // The plane proxy along a segment (see SampleSpans).
   void PlaneSegment(const Segment& segment, Pinned& pinned, std::span<scene::RaySample> out) const;
   // The plane proxy over a whole mesh triangle (see SampleSpans): the views its
-  // three vertices blend, if they agree, with their weights as linear functions
-  // of the output pixel (barycentric interpolation of the vertices' weights).
+  // three vertices blend (k = 1: if they agree; k > 1: their union, see
+  // PlanTriangle), with their weights as linear functions of the output pixel
+  // (barycentric interpolation of the vertices' weights).
   static constexpr size_t kMaxTriangleViews = 8;
+  // With k > 1 a triangle blends the union of its vertices' views while a view
+  // that some vertex does not blend weighs at most this at the others
+  // (PlanTriangle, PlanDepthTriangle).
+  static constexpr double kMaxEnteringWeight = 0.25;
   // Functions of the offset (dx, dy) of an output pixel from the triangle's
   // first vertex: affine {c, c_x, c_y} and quadratic {c, c_x, c_y, c_xx, c_xy, c_yy}.
   using Affine2 = std::array<double, 3>;

@@ -1,9 +1,11 @@
 // The plane proxy along the tiler's scanline runs (LightField::SampleSpans):
 // the views of a mesh triangle chosen once from its three vertex rays
-// (PlanTriangle, PlaneTriangleSpan), anchors every 16 pixels with interpolated
-// weights for k > 1 (PlaneGridSpan), and for k = 1 anchor rays whose angle bounds
-// prove one view blended in between (PlaneSegment). Every shortcut falls back to
-// Select for a sample it cannot answer (docs/lightfield.md, "Plane proxy").
+// (PlanTriangle, PlaneTriangleSpan; with SampleSpansRgba one view's samples go
+// straight into the output row), anchors every 16 pixels with interpolated
+// weights for k > 1 where no triangle plan serves (PlaneGridSpan), and for k = 1
+// anchor rays whose angle bounds prove one view blended in between
+// (PlaneSegment). Every shortcut falls back to Select for a sample it cannot
+// answer (docs/lightfield.md, "Plane proxy").
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -24,12 +26,6 @@
 #include "render/source_image.h"
 
 namespace rayspace::lightfield {
-namespace {
-
-// See PlanTriangle.
-constexpr double kMaxEnteringWeight = 0.25;
-
-}  // namespace
 
 LightField::Impl::VertexViews LightField::Impl::ViewsAtVertex(const glc::Ray& ray_in,
                                                               Pinned& pinned) const {

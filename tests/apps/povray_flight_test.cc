@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -28,6 +29,12 @@ constexpr int kImageWidth = 160, kImageHeight = 120;
 constexpr double kFocalPx = 100, kGroundZ = 3, kHeightAboveGround = 40;
 
 bool HavePovray() { return std::system("command -v povray > /dev/null 2>&1") == 0; }
+
+// The text of a log file (empty if there is none).
+std::string ReadLog(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
 
 // POV-Ray is left-handed with y up: scene point (X, Y, Z) is POV's <X, Z, Y>.
 std::string Pov(const Eigen::Vector3d& v) {
@@ -101,11 +108,17 @@ TEST(PovrayFlight, ColmapImportOfAPovrayFlightRendersAsAPanoramaOfTheGround) {
     std::snprintf(name, sizeof(name), "shot_%02d.png", i);
     const fs::path pov = dir / (std::string(name) + ".pov");
     Write(pov, PovScene(centre, along, -across, optical));
+    const fs::path log = dir / (std::string(name) + ".log");
     const std::string command = "povray +I'" + pov.string() + "' +O'" +
                                 (dir / "images" / name).string() + "' +W" +
                                 std::to_string(kImageWidth) + " +H" + std::to_string(kImageHeight) +
-                                " -D -V -GA +FN8 File_Gamma=1.0 > /dev/null 2>&1";
-    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+                                " -D -V -GA +FN8 File_Gamma=1.0 > '" + log.string() + "' 2>&1";
+    // POV-Ray (an external renderer) has failed once in many runs on a loaded
+    // machine without a message we kept: one more try, then its own output.
+    if (std::system(command.c_str()) != 0) {
+      std::fprintf(stderr, "povray failed once, again: %s\n", command.c_str());
+      ASSERT_EQ(std::system(command.c_str()), 0) << command << "\n" << ReadLog(log);
+    }
 
     // COLMAP's cam_from_world of that camera (camera x, y, z = image x, image y, optical).
     Eigen::Matrix3d scene_from_cam;

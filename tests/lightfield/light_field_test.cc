@@ -623,7 +623,7 @@ TEST_F(LightFieldTest, SampleSpansMatchSampleWithinTheTolerance) {
 // plateau's rim is a depth discontinuity and occludes the ground from some views,
 // so samples there fall back to per-sample checks of the depth map or to Select.
 // The tolerances docs/lightfield.md states: measured at most 2.9e-4 in colour (0
-// for k = 1; k > 1 interpolates the vertices' weights) and 3.5e-6 of the depth
+// for k = 1; k > 1 interpolates the vertices' weights) and 3.7e-6 of the depth
 // on these tilted-pinhole, pushbroom and weighted maps. A wrong surface is far
 // larger: the plane proxy (the ground where the rays see the plateau) differs by
 // more than 20 times the tolerance.
