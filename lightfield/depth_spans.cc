@@ -271,16 +271,12 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
   for (int corner = 0; corner < 3; ++corner) {
     const DepthVertex& at = vertices[corner];
     for (size_t j = 0; j < at.count; ++j) {
-      const auto end = plan.views.begin() + plan.count;
-      const auto place = std::lower_bound(plan.views.begin(), end, at.views[j]);
-      if (place != end && *place == at.views[j]) continue;
-      if ((corner > 0 && options.views == 1) || plan.count == kMaxDepthViews) {
+      const size_t before = plan.count;
+      if (!AddToViewUnion(at.views[j], plan.views, &plan.count) ||
+          (corner > 0 && options.views == 1 && plan.count != before)) {
         plan.count = 0;
         return;
       }
-      std::copy_backward(place, end, end + 1);
-      *place = at.views[j];
-      ++plan.count;
     }
   }
   // Per corner and view: weight and hit.
@@ -303,13 +299,9 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
       }
     }
   }
-  for (size_t j = 0; j < plan.count; ++j) {
-    const double w0 = vertex_weight[0][j], w1 = vertex_weight[1][j], w2 = vertex_weight[2][j];
-    const bool everywhere = w0 > 0 && w1 > 0 && w2 > 0;
-    if (!everywhere && std::max({w0, w1, w2}) > kMaxEnteringWeight) {
-      plan.count = 0;
-      return;
-    }
+  if (!EnteringViewsAreLight(vertex_weight, plan.count, kMaxEnteringWeight)) {
+    plan.count = 0;
+    return;
   }
   for (size_t j = 0; j < plan.count; ++j) {
     plan.view[j].plane = plan.view[j].masked = plan.view[j].boxed = false;
@@ -773,22 +765,9 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       hy_of[i] = hit_of[i] ? px.y() : -1.0;
     }
     for (size_t i = n; i < padded; ++i) hx_of[i] = hy_of[i] = -1.0;
-    auto* row = reinterpret_cast<cv::Vec4f*>(rgba);
-    for (size_t begin = 0; begin < n; begin += render::kBilinearAtMax) {
-      const int count = static_cast<int>(std::min<size_t>(render::kBilinearAtMax, n - begin));
-      const uint32_t left = render::InteriorBilinearAt(image.rgb.data(), image.width, image.height,
-                                                       hx_of.data() + begin, hy_of.data() + begin,
-                                                       count, row + begin);
-      for (int k = 0; k < count; ++k) {
-        const size_t i = begin + k;
-        if (!hit_of[i] || ((left >> k) & 1) != 0) {
-          sample_at(std::true_type{}, static_cast<int>(i));
-          continue;
-        }
-        cv::Vec4f& pixel = row[i];
-        for (int c = 0; c < 3; ++c) pixel[c] = std::min(std::max(pixel[c], 0.0f), 1.0f);
-      }
-    }
+    BilinearIntoRow(image.rgb.data(), image.width, image.height, hx_of.data(), hy_of.data(),
+                    hit_of.data(), n, reinterpret_cast<cv::Vec4f*>(rgba),
+                    [&](size_t i) { sample_at(std::true_type{}, static_cast<int>(i)); });
     return true;
   }
   rgba = nullptr;

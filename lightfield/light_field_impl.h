@@ -34,6 +34,7 @@
 #include "lightfield/light_field.h"
 #include "lightfield/vertex_table.h"
 #include "lightfield/view_geometry.h"
+#include "render/copy_path.h"
 #include "render/mip_pyramid.h"
 #include "render/ray_span.h"
 #include "render/source_image.h"
@@ -85,6 +86,57 @@ inline bool InteriorBilinear(const uint8_t* rgb, int width, int height, double x
   return true;
 }
 #endif
+
+// One view's bilinear samples of a run straight into its output row (the
+// RGBA rows of SampleSpansRgba): CopyRow's kernel (render::InteriorBilinearAt)
+// at view pixels (sx[i], sy[i]) for i < n where use[i], clamped to [0, 1] as
+// the per-sample path clamps (the same bits), and other(i) for the samples it
+// does not write. sx and sy hold n rounded up to a multiple of 4 entries.
+template <typename Other>
+void BilinearIntoRow(const uint8_t* rgb, int width, int height, const double* sx, const double* sy,
+                     const uint8_t* use, size_t n, cv::Vec4f* row, Other&& other) {
+  for (size_t begin = 0; begin < n; begin += render::kBilinearAtMax) {
+    const int count = static_cast<int>(std::min<size_t>(render::kBilinearAtMax, n - begin));
+    const uint32_t left =
+        render::InteriorBilinearAt(rgb, width, height, sx + begin, sy + begin, count, row + begin);
+    for (int k = 0; k < count; ++k) {
+      const size_t i = begin + k;
+      if (!use[i] || ((left >> k) & 1) != 0) {
+        other(i);
+        continue;
+      }
+      cv::Vec4f& pixel = row[i];
+      for (int c = 0; c < 3; ++c) pixel[c] = std::min(std::max(pixel[c], 0.0f), 1.0f);
+    }
+  }
+}
+
+// A triangle's views with k > 1 (PlanTriangle, PlanDepthTriangle): `view`
+// into the ascending views[0 .. *count); false if that needs more than N.
+template <size_t N>
+bool AddToViewUnion(int view, std::array<int, N>& views, size_t* count) {
+  const auto end = views.begin() + *count;
+  const auto place = std::lower_bound(views.begin(), end, view);
+  if (place != end && *place == view) return true;
+  if (*count == N) return false;
+  std::copy_backward(place, end, end + 1);
+  *place = view;
+  ++*count;
+  return true;
+}
+
+// True if every view of a union that some vertex does not blend (weight 0
+// there) weighs at most `bound` at the others (weights[corner][view]).
+template <size_t N>
+bool EnteringViewsAreLight(const std::array<std::array<double, N>, 3>& weights, size_t count,
+                           double bound) {
+  for (size_t j = 0; j < count; ++j) {
+    const double w0 = weights[0][j], w1 = weights[1][j], w2 = weights[2][j];
+    const bool everywhere = w0 > 0 && w1 > 0 && w2 > 0;
+    if (!everywhere && std::max({w0, w1, w2}) > bound) return false;
+  }
+  return true;
+}
 
 struct LightField::Impl {
   // From a validated sequence and options (see LightField's constructor).

@@ -64,15 +64,9 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
   // from the vertices as where they agree.
   for (int corner = 0; corner < 3; ++corner) {
     for (size_t j = 0; j < vertex[corner].count; ++j) {
-      const int view = vertex[corner].views[j].first;
-      const auto end = plan.views.begin() + plan.count;
-      const auto place = std::lower_bound(plan.views.begin(), end, view);
-      if (place != end && *place == view) continue;
-      if (corner > 0 && options.views == 1) return plan;
-      if (plan.count == kMaxTriangleViews) return plan;
-      std::copy_backward(place, end, end + 1);
-      *place = view;
-      ++plan.count;
+      const size_t before = plan.count;
+      if (!AddToViewUnion(vertex[corner].views[j].first, plan.views, &plan.count)) return plan;
+      if (corner > 0 && options.views == 1 && plan.count != before) return plan;
     }
   }
   std::array<std::array<double, kMaxTriangleViews>, 3> vertex_weights{};
@@ -88,11 +82,7 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
   // (the blend's dominant view changes) the field is far from linear, and
   // interpolating it blurs the seam (-0.28 dB in the demo's plane-proxy bands
   // without this bound; none with it).
-  for (size_t j = 0; j < plan.count; ++j) {
-    const double w0 = vertex_weights[0][j], w1 = vertex_weights[1][j], w2 = vertex_weights[2][j];
-    const bool everywhere = w0 > 0 && w1 > 0 && w2 > 0;
-    if (!everywhere && std::max({w0, w1, w2}) > kMaxEnteringWeight) return plan;
-  }
+  if (!EnteringViewsAreLight(vertex_weights, plan.count, kMaxEnteringWeight)) return plan;
   for (size_t j = 0; j < plan.count; ++j) {
     if (geometry[plan.views[j]].distorted) return plan;
   }
@@ -388,21 +378,8 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
     // (the same bits as the lines above), clamped as they clamp; the samples it
     // leaves and those the view does not see as above.
     const ViewMap& m = maps[0];
-    auto* row = reinterpret_cast<cv::Vec4f*>(rgba);
-    for (size_t begin = 0; begin < n; begin += render::kBilinearAtMax) {
-      const int count = static_cast<int>(std::min<size_t>(render::kBilinearAtMax, n - begin));
-      const uint32_t left = render::InteriorBilinearAt(
-          m.rgb, m.width, m.height, px_of.data() + begin, py_of.data() + begin, count, row + begin);
-      for (int k = 0; k < count; ++k) {
-        const size_t i = begin + k;
-        if (!seen[i] || ((left >> k) & 1) != 0) {
-          sample_at(i);
-          continue;
-        }
-        cv::Vec4f& pixel = row[i];
-        for (int c = 0; c < 3; ++c) pixel[c] = std::min(std::max(pixel[c], 0.0f), 1.0f);
-      }
-    }
+    BilinearIntoRow(m.rgb, m.width, m.height, px_of.data(), py_of.data(), seen, n,
+                    reinterpret_cast<cv::Vec4f*>(rgba), sample_at);
     return;
   }
   for (size_t i = 0; i < n; ++i) sample_at(i);
