@@ -366,6 +366,7 @@ DemoResult RunDemo(const DemoOptions& options) {
                            {"proxy", estimated ? "estimated depth maps" : "depth_maps"},
                            {"plane_fallback_rays", depth_stats.plane_fallbacks},
                            {"infinity_rays", depth_stats.infinity_rays},
+                           {"filled_depth_pixels", depth_stats.filled_depth_pixels},
                            {"peak_resident_bytes", depth_stats.peak_resident_bytes},
                            {"block_loads", depth_stats.loads}};
   report["render_stats"] = {{"copy_pixels", panorama.stats.copy_pixels},

@@ -108,7 +108,9 @@ nlohmann::json RadianceReport(const ResolvedRadiance& radiance,
       {"plane", radiance.plane},
       {"plane_fallback_rays", stats.plane_fallbacks - radiance.probe_counts.plane_fallbacks},
       {"infinity_rays", stats.infinity_rays - radiance.probe_counts.infinity_rays},
-      {"unseen_rays", stats.unseen_rays - radiance.probe_counts.unseen_rays}};
+      {"unseen_rays", stats.unseen_rays - radiance.probe_counts.unseen_rays},
+      // (Per decode of a map, the probe's included: a map is decoded once while it fits.)
+      {"filled_depth_pixels", stats.filled_depth_pixels}};
   if (radiance.views) report["views"] = ToJson(*radiance.views);
   return report;
 }

@@ -67,7 +67,8 @@ void ResolveViews(const mosaic::Layout& layout, const mosaic::RayMesh& mesh, boo
                   lightfield::LightField* field, ResolvedRadiance* radiance);
 
 // {"used": "depth_maps"|"plane", "reason", "estimated_depth", "plane",
-//  "plane_fallback_rays", "infinity_rays", "unseen_rays", "views" (ToJson of the
+//  "plane_fallback_rays", "infinity_rays", "unseen_rays", "filled_depth_pixels"
+//  (unknown pixels of estimated maps filled as they were decoded), "views" (ToJson of the
 //  views choice; only for "views": "auto")} after a render (the warnings go to the
 // summary's top-level "warnings").
 nlohmann::json RadianceReport(const ResolvedRadiance& radiance,

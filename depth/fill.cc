@@ -40,8 +40,10 @@ ConsistentDepth FillSmallHoles(const ConsistentDepth& checked, const cv::Mat& sw
       };
       std::array<Candidate, 8> candidates;
       int found = 0;
+      unsigned sides = 0;  // bit d: direction d found a known pixel
       const float g = grey.ptr<float>(y)[x];
-      for (const auto& [dx, dy] : kDirections) {
+      for (size_t d = 0; d < kDirections.size(); ++d) {
+        const auto& [dx, dy] = kDirections[d];
         const float step = (dx != 0 && dy != 0) ? 1.41421356f : 1.0f;
         for (int r = 1; r <= options.max_reach; ++r) {
           const int u = x + r * dx, v = y + r * dy;
@@ -51,10 +53,15 @@ ConsistentDepth FillSmallHoles(const ConsistentDepth& checked, const cv::Mat& sw
           const float difference = std::abs(grey.ptr<float>(v)[u] - g);
           candidates[found++] = {z, std::exp(-difference / options.grey_sigma) / (r * step),
                                  checked.confidence.ptr<float>(v)[u]};
+          sides |= 1u << d;
           break;
         }
       }
       if (found == 0) continue;
+      // (kDirections lists each axis's two directions in turn: bits 2a, 2a + 1.)
+      const bool between = (sides & 0x03u) == 0x03u || (sides & 0x0cu) == 0x0cu ||
+                           (sides & 0x30u) == 0x30u || (sides & 0xc0u) == 0xc0u;
+      if (options.between_known && !between) continue;
       // Weighted median (ties broken by depth, so the result is unique).
       for (int i = 1; i < found; ++i) {  // insertion sort of <= 8 candidates by depth
         for (int j = i; j > 0 && candidates[j].depth < candidates[j - 1].depth; --j) {

@@ -32,6 +32,11 @@ struct FillOptions {
   int max_reach = 64;              // px searched along each direction
   float grey_sigma = 0.05f;        // grey-level difference (of [0, 1]) that weighs 1/e
   double agreement = 0.02;         // relative agreement of the sweep depth with the fill
+  // Only pixels with a known pixel on both sides along at least one of the four
+  // axes (horizontal, vertical, the two diagonals; within max_reach) are filled:
+  // a hole is closed between its rims, and a surface is never extended past its
+  // outline (into the unknown sky beside a roof, around an isolated blob).
+  bool between_known = false;
 };
 
 // `checked`: the consistent depth and confidence (CV_32FC1, 0 = unknown);

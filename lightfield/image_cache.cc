@@ -7,13 +7,59 @@
 #include <limits>
 #include <string>
 
+#include <opencv2/imgproc.hpp>
+
 #include "base/error.h"
+#include "depth/fill.h"
 #include "io/image_io.h"
 
 namespace rayspace::lightfield {
 
-ImageCache::ImageCache(const calib::Sequence& sequence, size_t budget_bytes)
-    : sequence_(sequence), budget_bytes_(budget_bytes) {
+namespace {
+
+// The view's grey levels in [0, 1] (CV_32FC1), for the fill's edge weights.
+cv::Mat GreyOf(const calib::View& v, int view) {
+  cv::Mat image;
+  try {
+    image = io::ReadImage(v.image, io::PixelType::kUint8);
+  } catch (const InputError& error) {
+    throw InputError(std::string(error.what()) + " (views[" + std::to_string(view) + "].image)");
+  }
+  cv::Mat grey;
+  if (image.channels() >= 3) {
+    cv::cvtColor(image, grey, image.channels() == 4 ? cv::COLOR_RGBA2GRAY : cv::COLOR_RGB2GRAY);
+  } else if (image.channels() == 2) {
+    cv::extractChannel(image, grey, 0);
+  } else {
+    grey = image;
+  }
+  grey.convertTo(grey, CV_32F, 1.0 / 255);
+  return grey;
+}
+
+// Fills the unknown (0) pixels of `depth` (width x height) as the class comment
+// says; returns how many it filled.
+int64_t FillHoles(const calib::View& v, int view, int width, int height,
+                  std::vector<float>& depth) {
+  const cv::Mat known(height, width, CV_32FC1, depth.data());
+  if (cv::countNonZero(known) == static_cast<int>(known.total())) return 0;
+  const cv::Mat grey = GreyOf(v, view);
+  if (grey.cols != width || grey.rows != height) return 0;  // (Load's size check names it)
+  const cv::Mat none = cv::Mat::zeros(height, width, CV_32FC1);
+  depth::FillOptions options;
+  options.max_hole_share = 1;
+  options.between_known = true;
+  const depth::ConsistentDepth filled =
+      depth::FillSmallHoles({known.clone(), none}, none, grey, options);
+  const int64_t count = cv::countNonZero(filled.depth) - cv::countNonZero(known);
+  filled.depth.copyTo(known);
+  return count;
+}
+
+}  // namespace
+
+ImageCache::ImageCache(const calib::Sequence& sequence, size_t budget_bytes, bool fill_holes)
+    : sequence_(sequence), budget_bytes_(budget_bytes), fill_holes_(fill_holes) {
   for (size_t i = 0; i < 2 * sequence.views.size(); ++i) {
     load_mutex_.push_back(std::make_unique<std::mutex>());
   }
@@ -53,6 +99,11 @@ BlockPtr ImageCache::Load(int key) const {
       float d = source[i * channels];
       if (!(d > 0) || !std::isfinite(d)) d = 0;
       block->depth[i] = d;
+    }
+    if (fill_holes_ && v.confidence) {
+      block->filled_pixels = FillHoles(v, view, image.cols, image.rows, block->depth);
+    }
+    for (float d : block->depth) {
       if (d == 0) continue;
       lo = std::min(lo, d);
       hi = std::max(hi, d);
@@ -94,6 +145,7 @@ BlockPtr ImageCache::Acquire(int key) const {
   BlockPtr block = Load(key);
   std::lock_guard lock(mutex_);
   ++loads_;
+  filled_ += block->filled_pixels;
   lru_.push_front(key);
   entries_[key] = Entry{block, lru_.begin()};
   resident_ += block->bytes;
@@ -117,7 +169,7 @@ BlockPtr ImageCache::Acquire(int key) const {
 
 ImageCache::CacheStats ImageCache::Stats() const {
   std::lock_guard lock(mutex_);
-  return {resident_, peak_, loads_, hits_};
+  return {resident_, peak_, loads_, hits_, filled_};
 }
 
 }  // namespace rayspace::lightfield

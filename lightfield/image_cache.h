@@ -29,6 +29,7 @@ struct Block {
   std::vector<uint8_t> rgb;
   std::vector<float> depth;
   float depth_min = 0, depth_max = 0;  // over valid (> 0, finite) depths; 0,0 if none
+  int64_t filled_pixels = 0;  // depth: unknown pixels filled at decode (ImageCache's fill_holes)
   size_t bytes = 0;  // of rgb or depth (mip levels, when built, add at most a third of rgb's)
   // Colour: the mip levels over `rgb`, built by the first sample that needs a
   // level >= 1 (LightFieldOptions::minification), shared by every thread.
@@ -48,10 +49,17 @@ struct Pinned {
 
 // The LRU of decoded blocks of a sequence's views. A block's key is 2 * view + 0
 // for its colour image, 2 * view + 1 for its depth map. Thread-safe.
+//
+// With `fill_holes`, the depth map of a view with a confidence map (estimated
+// depth: 0 = unknown) has its unknown pixels filled when it is decoded, by
+// depth::FillSmallHoles from the known depths around them (any hole size,
+// between_known: closed between its rims, never extended past a surface's
+// outline; the view's grey levels guide it along image edges). The file is not
+// changed.
 class ImageCache {
  public:
   // Keeps a reference to `sequence`, which must outlive the cache. budget_bytes > 0.
-  ImageCache(const calib::Sequence& sequence, size_t budget_bytes);
+  ImageCache(const calib::Sequence& sequence, size_t budget_bytes, bool fill_holes = false);
   ImageCache(const ImageCache&) = delete;
   ImageCache& operator=(const ImageCache&) = delete;
 
@@ -71,10 +79,11 @@ class ImageCache {
   }
 
   struct CacheStats {
-    size_t resident_bytes = 0;       // decoded blocks held now
-    size_t peak_resident_bytes = 0;  // maximum ever held
-    int64_t loads = 0;               // blocks decoded (misses)
-    int64_t hits = 0;                // block requests served from the LRU
+    size_t resident_bytes = 0;        // decoded blocks held now
+    size_t peak_resident_bytes = 0;   // maximum ever held
+    int64_t loads = 0;                // blocks decoded (misses)
+    int64_t hits = 0;                 // block requests served from the LRU
+    int64_t filled_depth_pixels = 0;  // summed over the depth blocks decoded (fill_holes)
   };
   CacheStats Stats() const;
 
@@ -84,6 +93,7 @@ class ImageCache {
 
   const calib::Sequence& sequence_;
   size_t budget_bytes_;
+  bool fill_holes_;
   mutable std::mutex mutex_;
   mutable std::list<int> lru_;  // front = most recent
   struct Entry {
@@ -93,7 +103,7 @@ class ImageCache {
   mutable std::unordered_map<int, Entry> entries_;
   mutable std::vector<std::unique_ptr<std::mutex>> load_mutex_;  // per key
   mutable size_t resident_ = 0, peak_ = 0;
-  mutable int64_t loads_ = 0, hits_ = 0;
+  mutable int64_t loads_ = 0, hits_ = 0, filled_ = 0;
 };
 
 }  // namespace rayspace::lightfield

@@ -54,7 +54,10 @@ void Validate(const calib::Sequence& sequence, const LightFieldOptions& options)
 }  // namespace
 
 LightField::Impl::Impl(const calib::Sequence& sequence_in, const LightFieldOptions& options_in)
-    : sequence(sequence_in), options(options_in), cache(sequence, options_in.cache_bytes) {
+    : sequence(sequence_in),
+      options(options_in),
+      cache(sequence, options_in.cache_bytes,
+            options_in.proxy == DepthProxy::kDepthMaps && options_in.fill_depth_holes) {
   options.plane.normal.normalize();
   for (const calib::View& view : sequence.views) geometry.push_back(FlattenCamera(view.camera));
   if (options.proxy == DepthProxy::kDepthMaps) {
@@ -235,7 +238,8 @@ LightFieldStats LightField::Stats() const {
           cache.hits,
           impl_->plane_fallbacks.load(),
           impl_->infinity_rays.load(),
-          impl_->unseen_rays.load()};
+          impl_->unseen_rays.load(),
+          cache.filled_depth_pixels};
 }
 
 }  // namespace rayspace::lightfield

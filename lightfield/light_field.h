@@ -115,6 +115,13 @@ struct LightFieldOptions {
   // (step 4 of the file comment; whatever the option, only from views without a
   // confidence map, and only where the plane found nothing).
   bool plane_fallback = false;
+  // kDepthMaps: the unknown pixels of each estimated map (a view with a
+  // confidence map) are filled when it is decoded, between the known depths
+  // around them (ImageCache, depth/fill.h), so a ray meets a surface there
+  // instead of marching through the hole to whatever lies behind it; the files
+  // are not changed. Holes open to the image border or to a surface's outside
+  // stay unknown (plane_fallback answers there).
+  bool fill_depth_holes = true;
   size_t cache_bytes = size_t{512} << 20;  // LRU budget for decoded images (> 0)
   // How each view's image is read at a projected position (render::SampleRgb8), for
   // Sample, SampleSpans, SampleView and the pinned images of the copy path alike.
@@ -128,13 +135,14 @@ struct LightFieldOptions {
 };
 
 struct LightFieldStats {
-  size_t resident_bytes = 0;       // decoded blocks held now
-  size_t peak_resident_bytes = 0;  // maximum ever held
-  int64_t loads = 0;               // blocks decoded (misses)
-  int64_t hits = 0;                // block requests served from the LRU
-  int64_t plane_fallbacks = 0;     // kDepthMaps rays answered by the plane (plane_fallback)
-  int64_t infinity_rays = 0;       // kDepthMaps rays that meet no surface, answered at infinity
-  int64_t unseen_rays = 0;         // rays that no view sees (alpha 0)
+  size_t resident_bytes = 0;        // decoded blocks held now
+  size_t peak_resident_bytes = 0;   // maximum ever held
+  int64_t loads = 0;                // blocks decoded (misses)
+  int64_t hits = 0;                 // block requests served from the LRU
+  int64_t plane_fallbacks = 0;      // kDepthMaps rays answered by the plane (plane_fallback)
+  int64_t infinity_rays = 0;        // kDepthMaps rays that meet no surface, answered at infinity
+  int64_t unseen_rays = 0;          // rays that no view sees (alpha 0)
+  int64_t filled_depth_pixels = 0;  // unknown pixels of estimated maps filled (fill_depth_holes)
 };
 
 class LightField : public scene::RadianceSource,

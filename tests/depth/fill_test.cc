@@ -55,6 +55,39 @@ TEST(FillSmallHoles, KeepsTheSweepDepthWhereItAgreesAndLeavesLargeHoles) {
   EXPECT_EQ(cv::countNonZero(filled.depth(cv::Rect(60, 10, 30, 30))), 0);
 }
 
+// between_known: a hole is closed between its rims; a surface is not extended
+// past its outline.
+TEST(FillSmallHoles, BetweenKnownClosesHolesButDoesNotGrowASurface) {
+  const cv::Mat grey(60, 100, CV_32FC1, cv::Scalar(0.5f));
+  const cv::Mat sweep(60, 100, CV_32FC1, cv::Scalar(0));
+  FillOptions options;
+  options.max_hole_share = 1;
+  options.between_known = true;
+  // An isolated known blob in an unknown map: left as it is.
+  ConsistentDepth blob{cv::Mat(60, 100, CV_32FC1, cv::Scalar(0)),
+                       cv::Mat(60, 100, CV_32FC1, cv::Scalar(0))};
+  blob.depth(cv::Rect(40, 20, 10, 10)).setTo(7.0f);
+  blob.confidence(cv::Rect(40, 20, 10, 10)).setTo(1.0f);
+  const ConsistentDepth kept = FillSmallHoles(blob, sweep, grey, options);
+  EXPECT_EQ(cv::countNonZero(kept.depth), 100);
+  // Without it the blob spreads over its surroundings.
+  options.between_known = false;
+  EXPECT_GT(cv::countNonZero(FillSmallHoles(blob, sweep, grey, options).depth), 1000);
+  options.between_known = true;
+  // A large hole (40 % of the image) inside a known frame: closed.
+  ConsistentDepth framed{cv::Mat(60, 100, CV_32FC1, cv::Scalar(9.0f)),
+                         cv::Mat(60, 100, CV_32FC1, cv::Scalar(1.0f))};
+  framed.depth(cv::Rect(10, 5, 80, 50)).setTo(0.0f);
+  const ConsistentDepth closed = FillSmallHoles(framed, sweep, grey, options);
+  EXPECT_EQ(cv::countNonZero(closed.depth != 9.0f), 0);
+  // A hole open to the right border: its pixels with known depth on both sides
+  // along some axis (here the vertical one) are filled, all of them here.
+  ConsistentDepth open = framed;
+  open.depth = framed.depth.clone();
+  open.depth(cv::Rect(10, 5, 90, 50)).setTo(0.0f);
+  EXPECT_EQ(cv::countNonZero(FillSmallHoles(open, sweep, grey, options).depth != 9.0f), 0);
+}
+
 TEST(RangeFromPoints, ExtendsOverADenseClusterBeyondTheQuantileButNotOverOutliers) {
   calib::Camera camera;
   camera.width = 100;

@@ -949,6 +949,82 @@ TEST_F(LightFieldTest, PlaneFallbackAnswersWhereNoDepthIsKnown) {
   EXPECT_EQ(with.Stats().unseen_rays, 0);
 }
 
+// Estimated maps with a hole that every view shares (the same patch of the
+// plateau unknown in all of them): filled at decode from the plateau around it,
+// the rays through the hole meet the plateau; without the fill they march
+// through the hole to a wrong surface, or meet nothing and the plane z = 0
+// answers them.
+TEST_F(LightFieldTest, EstimatedMapsHaveTheirHolesFilledAtDecode) {
+  const Eigen::Vector2d centre(2, 1);  // on the plateau
+  constexpr double kRadius = 2;
+  calib::Sequence holed = *sequence_;
+  const fs::path folder = *dir_ / "holed_depth";
+  fs::create_directories(folder);
+  for (auto& view : holed.views) {
+    cv::Mat depth = io::ReadImage(*view.depth, io::PixelType::kFloat);
+    cv::Mat confidence(depth.size(), CV_32FC1, cv::Scalar(1.0f));
+    for (int y = 0; y < depth.rows; ++y) {
+      for (int x = 0; x < depth.cols; ++x) {
+        const Truth truth = TraceAnalytic(calib::PixelToRay(view.camera, Eigen::Vector2d(x, y)));
+        const glc::Ray ray = calib::PixelToRay(view.camera, Eigen::Vector2d(x, y));
+        const Eigen::Vector3d p = ray.origin + truth.t * ray.direction;
+        if (truth.plateau && (p.head<2>() - centre).norm() < kRadius) {
+          depth.at<float>(y, x) = 0;
+          confidence.at<float>(y, x) = 0;
+        }
+      }
+    }
+    view.depth = folder / (view.id + ".exr");
+    view.confidence = folder / (view.id + "_confidence.exr");
+    io::WriteImage(*view.depth, depth, io::PixelType::kFloat);
+    io::WriteImage(*view.confidence, confidence, io::PixelType::kFloat);
+  }
+  // Rays from the middle view's centre into the hole.
+  const calib::Camera& camera = holed.views[4].camera;
+  std::vector<glc::Ray> rays;
+  std::vector<Truth> truths;
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) {
+      const glc::Ray ray = calib::PixelToRay(camera, Eigen::Vector2d(x + 0.25, y + 0.5));
+      const Truth truth = TraceAnalytic(ray);
+      const Eigen::Vector3d p = ray.origin + truth.t * ray.direction;
+      if (!truth.plateau || (p.head<2>() - centre).norm() > 0.5 * kRadius) continue;
+      rays.push_back(ray);
+      truths.push_back(truth);
+    }
+  }
+  ASSERT_GT(rays.size(), 10u);
+  LightFieldOptions options;
+  options.proxy = DepthProxy::kDepthMaps;
+  options.plane_fallback = true;
+  std::vector<scene::RaySample> out(rays.size());
+  const LightField filled(holed, options);
+  filled.Sample(rays, out);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    ASSERT_EQ(out[i].alpha, 1.0f) << i;
+    EXPECT_NEAR(out[i].depth, truths[i].t, 1e-3 * truths[i].t) << i;
+    EXPECT_LT((out[i].rgb - truths[i].rgb).cwiseAbs().maxCoeff(), 0.05f) << i;
+  }
+  EXPECT_EQ(filled.Stats().plane_fallbacks, 0);
+  EXPECT_GT(filled.Stats().filled_depth_pixels, 0);
+
+  options.fill_depth_holes = false;
+  const LightField unfilled(holed, options);
+  unfilled.Sample(rays, out);
+  EXPECT_EQ(unfilled.Stats().filled_depth_pixels, 0);
+  EXPECT_GT(unfilled.Stats().plane_fallbacks, 0);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    // The plane 15 m below, or a surface behind the hole that a farther view sees.
+    EXPECT_GT(std::abs(out[i].depth - truths[i].t), 1.0) << i;
+  }
+  // Exact maps (no confidence map) are never filled.
+  LightFieldOptions exact;
+  exact.proxy = DepthProxy::kDepthMaps;
+  const LightField field(*sequence_, exact);
+  field.Sample(rays, out);
+  EXPECT_EQ(field.Stats().filled_depth_pixels, 0);
+}
+
 // Rays that meet no surface see what lies at infinity in their direction. Five
 // cameras on the y axis look along +x at an empty world whose background colour
 // is a smooth function of the direction (SkyRgb); exact depth maps are 0 (no
