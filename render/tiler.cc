@@ -221,25 +221,32 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   // TriangleAt, split into its x part (per sample column, the same for every
   // row of the tile) and its y part (per sub-row): the same expressions, so the
   // same triangles.
+  // (Built on first use: a tile copied whole from one fragment needs none.)
   const int columns = tw * n;
-  scratch.column_cell.resize(columns);
-  scratch.column_sample.resize(columns);
-  scratch.column_fraction.resize(columns);
-  for (int k = 0, pixel = 0, sub = 0; k < columns; ++k) {  // k = pixel n + sub
-    const double x = x0 + (k + 0.5) / n - 0.5;
-    const int i = mosaic::CellColumnAt(mesh, x);
-    const double w = mesh.column_x[i + 1] - mesh.column_x[i];
-    scratch.column_cell[k] = i;
-    scratch.column_sample[k] = pixel * samples_per_pixel + sub;
-    if (++sub == n) {
-      sub = 0;
-      ++pixel;
+  auto sample_column_x = [&](int k) { return x0 + (k + 0.5) / n - 0.5; };
+  const int* column_cell = nullptr;
+  const int* column_sample = nullptr;
+  const double* column_fraction = nullptr;
+  auto build_columns = [&] {
+    scratch.column_cell.resize(columns);
+    scratch.column_sample.resize(columns);
+    scratch.column_fraction.resize(columns);
+    for (int k = 0, pixel = 0, sub = 0; k < columns; ++k) {  // k = pixel n + sub
+      const double x = sample_column_x(k);
+      const int i = mosaic::CellColumnAt(mesh, x);
+      const double w = mesh.column_x[i + 1] - mesh.column_x[i];
+      scratch.column_cell[k] = i;
+      scratch.column_sample[k] = pixel * samples_per_pixel + sub;
+      if (++sub == n) {
+        sub = 0;
+        ++pixel;
+      }
+      scratch.column_fraction[k] = (x - mesh.column_x[i]) / w;
     }
-    scratch.column_fraction[k] = (x - mesh.column_x[i]) / w;
-  }
-  const int* column_cell = scratch.column_cell.data();
-  const int* column_sample = scratch.column_sample.data();
-  const double* column_fraction = scratch.column_fraction.data();
+    column_cell = scratch.column_cell.data();
+    column_sample = scratch.column_sample.data();
+    column_fraction = scratch.column_fraction.data();
+  };
   auto cell_row = [&](double y) { return mosaic::CellRowAt(mesh, y); };
 
   // The triangle of sample column k in the (sub-)row at y: TriangleAt's y part
@@ -266,7 +273,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   // CopyRow.
   if (n == 1 && copy_via_sampler) {
     const int j0 = cell_row(y0), j1 = cell_row(y1 - 1);
-    const int i0 = column_cell[0], i1 = column_cell[columns - 1];
+    const int i0 = mosaic::CellColumnAt(mesh, sample_column_x(0));
+    const int i1 = mosaic::CellColumnAt(mesh, sample_column_x(columns - 1));
     const TriangleJob* single = &jobs[2 * (j0 * mesh.cells_x + i0) - first];
     bool direct = true;
     for (int j = j0; j <= j1 && direct; ++j) {
@@ -295,25 +303,33 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         return a.kind == b.kind &&
                (a.kind != TriangleJob::kCopy || (a.fragment == b.fragment && a.source == b.source));
       };
+      if (single == nullptr) build_columns();
+      // Every triangle copied from `single`'s fragment with its placement: a row
+      // is one CopyRow (the triangles' jobs agree in all CopyRow reads).
+      const PinnedViewImage* single_image =
+          single != nullptr ? images.Get(mesh, *sampler, single->fragment) : nullptr;
       for (int py = 0; py < th; ++py) {
         const double y = y0 + py;
         cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin) + x0;
         cv::Vec2f* out_coverage =
             coverage != nullptr ? coverage->ptr<cv::Vec2f>(y0 + py - row_begin) + x0 : nullptr;
+        if (single != nullptr) {
+          CopyRow(*single_image, single->source, y, x0, x1, copy_outside, out, single->level);
+          if (out_coverage != nullptr) {
+            for (int k = 0; k < columns; ++k) out_coverage[k] = cv::Vec2f(1.0f, out[k][3]);
+          }
+          copied += columns;
+          continue;
+        }
         const RowTriangles row = row_triangles(y);
         for (int begin = 0, end; begin < columns; begin = end) {
           int triangle = triangle_in_row(row, begin);
           const TriangleJob& job = jobs[triangle - first];
-          end = begin + 1;
-          if (single != nullptr) {
-            end = columns;
-          } else {
-            for (; end < columns; ++end) {
-              const int next = triangle_in_row(row, end);
-              if (next == triangle) continue;
-              if (!same_warp(job, jobs[next - first])) break;
-              triangle = next;
-            }
+          for (end = begin + 1; end < columns; ++end) {
+            const int next = triangle_in_row(row, end);
+            if (next == triangle) continue;
+            if (!same_warp(job, jobs[next - first])) break;
+            triangle = next;
           }
           if (job.kind == TriangleJob::kUncovered) {
             std::fill(out + begin, out + end, uncovered);
@@ -341,6 +357,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
     }
   }
 
+  if (column_cell == nullptr) build_columns();
   for (int py = 0; py < th; ++py) {
     for (int sy = 0; sy < n; ++sy) {
       const double y = y0 + py + (sy + 0.5) / n - 0.5;
@@ -348,7 +365,6 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
       auto triangle_at = [&](int k) { return triangle_in_row(row, k); };
       const size_t row_sample = static_cast<size_t>(py) * tw * samples_per_pixel + sy * n;
       auto sample_at = [&](int k) { return row_sample + column_sample[k]; };
-      auto x_at = [&](int k) { return x0 + (k + 0.5) / n - 0.5; };
       const double step = 1.0 / n;
       // Walk the sub-row in runs of samples of one triangle, left to right,
       // stepping the triangle's affine maps within a run.
@@ -359,8 +375,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         const TriangleJob& job = jobs[triangle - first];
         if (job.kind == TriangleJob::kUncovered) continue;
         if (job.kind == TriangleJob::kRay && span_source != nullptr) {
-          spans.push_back({job.world_ray, job.denominator, x_at(begin), y, step, end - begin,
-                           triangle, job.corners});
+          spans.push_back({job.world_ray, job.denominator, sample_column_x(begin), y, step,
+                           end - begin, triangle, job.corners});
           if (n == 1) {  // one entry per span: its samples are consecutive
             std::fill(kind.begin() + sample_at(begin), kind.begin() + sample_at(end - 1) + 1,
                       kDirectRay);
@@ -378,8 +394,9 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         }
         if (job.kind == TriangleJob::kRay) {
           Eigen::Matrix<double, 6, 1> ray_value =
-              job.world_ray * Eigen::Vector3d(x_at(begin), y, 1.0);
-          double ray_denominator = job.denominator.dot(Eigen::Vector3d(x_at(begin), y, 1.0));
+              job.world_ray * Eigen::Vector3d(sample_column_x(begin), y, 1.0);
+          double ray_denominator =
+              job.denominator.dot(Eigen::Vector3d(sample_column_x(begin), y, 1.0));
           for (int k = begin; k < end; ++k) {
             if (k > begin) {
               ray_value += step * job.world_ray.col(0);
@@ -427,7 +444,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
         if (image != nullptr && image->pyramid != nullptr && job.level > 0) {
           mip = BlendFor(*image->pyramid, job.level);
         }
-        Eigen::Vector2d source_value = job.source * Eigen::Vector3d(x_at(begin), y, 1.0);
+        Eigen::Vector2d source_value = job.source * Eigen::Vector3d(sample_column_x(begin), y, 1.0);
         for (int k = begin; k < end; ++k) {
           if (k > begin) source_value += step * job.source.col(0);
           const size_t sample = sample_at(k);
