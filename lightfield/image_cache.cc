@@ -17,34 +17,18 @@ namespace rayspace::lightfield {
 
 namespace {
 
-// The view's grey levels in [0, 1] (CV_32FC1), for the fill's edge weights.
-cv::Mat GreyOf(const calib::View& v, int view) {
-  cv::Mat image;
-  try {
-    image = io::ReadImage(v.image, io::PixelType::kUint8);
-  } catch (const InputError& error) {
-    throw InputError(std::string(error.what()) + " (views[" + std::to_string(view) + "].image)");
-  }
-  cv::Mat grey;
-  if (image.channels() >= 3) {
-    cv::cvtColor(image, grey, image.channels() == 4 ? cv::COLOR_RGBA2GRAY : cv::COLOR_RGB2GRAY);
-  } else if (image.channels() == 2) {
-    cv::extractChannel(image, grey, 0);
-  } else {
-    grey = image;
-  }
-  grey.convertTo(grey, CV_32F, 1.0 / 255);
-  return grey;
-}
-
-// Fills the unknown (0) pixels of `depth` (width x height) as the class comment
-// says; returns how many it filled.
-int64_t FillHoles(const calib::View& v, int view, int width, int height,
-                  std::vector<float>& depth) {
-  const cv::Mat known(height, width, CV_32FC1, depth.data());
+// Fills the unknown (0) pixels of `depth` as the class comment says, guided by
+// the grey levels of the view's colour block `colour` (its size); returns how
+// many it filled.
+int64_t FillHoles(const Block& colour, std::vector<float>& depth) {
+  const int width = colour.width, height = colour.height;
+  RAYSPACE_CHECK(depth.size() == static_cast<size_t>(width) * height);
+  cv::Mat known(height, width, CV_32FC1, depth.data());  // (wraps `depth`)
   if (cv::countNonZero(known) == static_cast<int>(known.total())) return 0;
-  const cv::Mat grey = GreyOf(v, view);
-  if (grey.cols != width || grey.rows != height) return 0;  // (Load's size check names it)
+  const cv::Mat rgb(height, width, CV_8UC3, const_cast<uint8_t*>(colour.rgb.data()));
+  cv::Mat grey;
+  cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+  grey.convertTo(grey, CV_32F, 1.0 / 255);
   const cv::Mat none = cv::Mat::zeros(height, width, CV_32FC1);
   depth::FillOptions options;
   options.max_hole_share = 1;
@@ -101,7 +85,10 @@ BlockPtr ImageCache::Load(int key) const {
       block->depth[i] = d;
     }
     if (fill_holes_ && v.confidence) {
-      block->filled_pixels = FillHoles(v, view, image.cols, image.rows, block->depth);
+      // The view's colour block, through the cache (decoded once, needed by the
+      // render anyway; its own loader, so no lock of this key is taken again).
+      const BlockPtr colour = Acquire(2 * view);
+      block->filled_pixels = FillHoles(*colour, block->depth);
     }
     for (float d : block->depth) {
       if (d == 0) continue;
