@@ -250,6 +250,9 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
   plan.usable = false;
   plan.count = 0;
   plan.anchor = -1;
+  // The plans prove that every sample gets the nearest-hit rule's answer; the
+  // consensus of estimated maps is taken per ray.
+  if (consensus) return;
   // (Copies of the table's entries.)
   std::array<DepthVertex, 3> vertices;
   std::array<glc::Ray, 3> rays;

@@ -64,6 +64,7 @@ LightField::Impl::Impl(const calib::Sequence& sequence_in, const LightFieldOptio
     for (size_t i = 0; i < sequence.views.size(); ++i) {
       if (!sequence.views[i].confidence) exact_depth_views.push_back(static_cast<int>(i));
     }
+    consensus = exact_depth_views.empty() && options.consensus_views > 0;
   }
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const ViewGeometry& g : geometry) mean += g.center;

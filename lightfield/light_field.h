@@ -38,6 +38,14 @@
 //       vertices' hits, where each blended view's depth taps are shown to lie
 //       on them (one view over the ray's whole march: its first surface);
 //       the rest are marched as here.
+//       Estimated maps (every view has a confidence map) are wrong in places,
+//       and the best view's wrong hit would decide the ray alone. There the
+//       best LightFieldOptions::consensus_views views with a hit (of the 16
+//       best) each march the ray's whole range; a hit's support is the number
+//       of those hits within consensus_tolerance of its view's distance from
+//       it; the hit with the most support (ties: the earlier view) gives the
+//       surface, and the views whose hits agree with it are the ones weighed.
+//       SampleSpans takes this per ray (no triangle plans).
 //  3. Weights (ULR): theta_i = angle between d and the view's ray to P
 //     (P - C_i); the k smallest are kept, w_i = (1 - theta_i / theta_thr) /
 //     max(theta_i, 1e-6) with theta_thr the (k+1)-th smallest angle (or
@@ -122,6 +130,12 @@ struct LightFieldOptions {
   // are not changed. Holes open to the image border or to a surface's outside
   // stay unknown (plane_fallback answers there).
   bool fill_depth_holes = true;
+  // kDepthMaps with estimated maps only (every view has a confidence map): the
+  // ray's surface is the hit that most of the best `consensus_views` views with a
+  // hit agree on, within `consensus_tolerance` of the view's distance (step 2 of
+  // the file comment); 0 views: the nearest hit, as for exact maps.
+  int consensus_views = 6;
+  double consensus_tolerance = 0.06;
   size_t cache_bytes = size_t{512} << 20;  // LRU budget for decoded images (> 0)
   // How each view's image is read at a projected position (render::SampleRgb8), for
   // Sample, SampleSpans, SampleView and the pinned images of the copy path alike.

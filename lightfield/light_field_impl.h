@@ -168,6 +168,17 @@ struct LightField::Impl {
   // The candidates that see the ray's intersection with the plane, into `ranked`.
   void RankOnPlane(const glc::Ray& ray, std::span<const int> candidates,
                    std::vector<Candidate>& ranked) const;
+  // kDepthMaps, step 2: the views (in pre-rank `order`, best first) that see the
+  // ray's first surface, with their hits, into `ranked`. RankOnNearestHit (exact
+  // maps): the nearest valid hit wins; RankByConsensus (estimated maps): the hit
+  // that most of the best views agree on.
+  void RankOnNearestHit(const glc::Ray& ray, std::span<const std::pair<double, int>> order,
+                        Pinned& pinned, std::vector<Candidate>& ranked) const;
+  void RankByConsensus(const glc::Ray& ray, std::span<const std::pair<double, int>> order,
+                       Pinned& pinned, std::vector<Candidate>& ranked) const;
+  // Whether the depth-map proxy takes the consensus of the views' hits (every
+  // view's map is estimated, and options.consensus_views > 0).
+  bool consensus = false;
   // kDepthMaps, a ray that meets no surface: the views that saw nothing where the
   // point at infinity in the ray's direction projects, into `ranked` (see the
   // file comment of light_field.h, step 4).

@@ -21,6 +21,8 @@ namespace {
 
 // Views after the first with a valid hit search only t in [1 -+ kHitWindow] t_first.
 constexpr double kHitWindow = 0.05;
+// Views whose depth surfaces a ray is intersected with, at most.
+constexpr size_t kMaxIntersections = 16;
 
 }  // namespace
 
@@ -29,7 +31,6 @@ LightField::Impl::Fallback LightField::Impl::Select(const glc::Ray& ray, Pinned&
                                                     std::vector<double>& weights) const {
   chosen.clear();
   weights.clear();
-  const int k = options.views;
   const std::span<const int> scratch = footprints.Candidates(ray);
   const Eigen::Vector3d d = ray.direction;
   if (!(d.squaredNorm() > 0) || !d.allFinite() || !ray.origin.allFinite()) return Fallback::kNone;
@@ -56,38 +57,12 @@ LightField::Impl::Fallback LightField::Impl::Select(const glc::Ray& ray, Pinned&
       if (!((g.cam_from_world * (reference - g.center)).z() > 0)) continue;
       order.emplace_back(AngleBetween(d, reference - g.center), v);
     }
-    // Intersect in order of the pre-rank: at least the best k + 2; more (up to
-    // kMaxIntersections) while fewer than k + 1 views have a valid hit, so that
-    // a point hidden from the nearest views is still found in farther ones.
     std::sort(order.begin(), order.end());
-    constexpr size_t kMaxIntersections = 16;
-    const size_t wanted_hits = static_cast<size_t>(k) + 1;
-    double t_first = std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i < order.size() && i < kMaxIntersections; ++i) {
-      if (i >= static_cast<size_t>(k) + 2 && ranked.size() >= wanted_hits) break;
-      const int v = order[i].second;
-      double t;
-      Eigen::Vector2d px;
-      // After the first valid hit, the other views only search a window of
-      // +-kHitWindow around it (the best view sees along nearly the same ray, so
-      // a nearer surface would have been its hit): a short epipolar march.
-      const bool have_hit = std::isfinite(t_first);
-      const double t_min = have_hit ? (1 - kHitWindow) * t_first : 0.0;
-      const double t_max =
-          have_hit ? (1 + kHitWindow) * t_first : std::numeric_limits<double>::infinity();
-      if (!IntersectDepth(ray, geometry[v], cache.Get(pinned, 2 * v + 1), t_min, t_max, &t, &px))
-        continue;
-      const Eigen::Vector3d p = ray.origin + t * d;
-      ranked.push_back({v, AngleBetween(d, p - geometry[v].center), t, px});
-      t_first = std::min(t_first, t);
+    if (consensus) {
+      RankByConsensus(ray, order, pinned, ranked);
+    } else {
+      RankOnNearestHit(ray, order, pinned, ranked);
     }
-    // Keep the views that see the ray's first surface: a farther hit means that
-    // view sees past an occluder that the ray meets (1% of the view distance).
-    const Eigen::Vector3d p_first = ray.origin + t_first * d;
-    std::erase_if(ranked, [&](const Candidate& c) {
-      const double tolerance = 0.01 * (p_first - geometry[c.view].center).norm();
-      return (c.t - t_first) * d.norm() > tolerance;
-    });
     if (ranked.empty() && options.plane_fallback) {
       RankOnPlane(ray, scratch, ranked);
       if (!ranked.empty()) fallback = Fallback::kPlane;
@@ -99,6 +74,92 @@ LightField::Impl::Fallback LightField::Impl::Select(const glc::Ray& ray, Pinned&
   }
   Weigh(ranked, chosen, weights);
   return fallback;
+}
+
+void LightField::Impl::RankOnNearestHit(const glc::Ray& ray,
+                                        std::span<const std::pair<double, int>> order,
+                                        Pinned& pinned, std::vector<Candidate>& ranked) const {
+  const Eigen::Vector3d& d = ray.direction;
+  const int k = options.views;
+  // Intersect in order of the pre-rank: at least the best k + 2; more (up to
+  // kMaxIntersections) while fewer than k + 1 views have a valid hit, so that
+  // a point hidden from the nearest views is still found in farther ones.
+  const size_t wanted_hits = static_cast<size_t>(k) + 1;
+  double t_first = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < order.size() && i < kMaxIntersections; ++i) {
+    if (i >= static_cast<size_t>(k) + 2 && ranked.size() >= wanted_hits) break;
+    const int v = order[i].second;
+    double t;
+    Eigen::Vector2d px;
+    // After the first valid hit, the other views only search a window of
+    // +-kHitWindow around it (the best view sees along nearly the same ray, so
+    // a nearer surface would have been its hit): a short epipolar march.
+    const bool have_hit = std::isfinite(t_first);
+    const double t_min = have_hit ? (1 - kHitWindow) * t_first : 0.0;
+    const double t_max =
+        have_hit ? (1 + kHitWindow) * t_first : std::numeric_limits<double>::infinity();
+    if (!IntersectDepth(ray, geometry[v], cache.Get(pinned, 2 * v + 1), t_min, t_max, &t, &px))
+      continue;
+    const Eigen::Vector3d p = ray.origin + t * d;
+    ranked.push_back({v, AngleBetween(d, p - geometry[v].center), t, px});
+    t_first = std::min(t_first, t);
+  }
+  // Keep the views that see the ray's first surface: a farther hit means that
+  // view sees past an occluder that the ray meets (1% of the view distance).
+  const Eigen::Vector3d p_first = ray.origin + t_first * d;
+  std::erase_if(ranked, [&](const Candidate& c) {
+    const double tolerance = 0.01 * (p_first - geometry[c.view].center).norm();
+    return (c.t - t_first) * d.norm() > tolerance;
+  });
+}
+
+// Estimated maps are wrong in places (periodic texture along the epipolar lines
+// matches one period off; a hole filled from the wrong rim), and a wrong hit in
+// the best view would otherwise decide the ray alone (the nearest-hit rule also
+// confines the other views to a window around it). Here each of the first
+// consensus_views views with a hit marches the ray's whole range; a hit's
+// support is the number of these hits within consensus_tolerance of its own
+// view's distance from it (itself included). The hit with the most support
+// wins (ties: the earlier in the pre-rank), and the views whose hits agree with
+// it are ranked. Occlusion is left to the majority: a view that sees past an
+// occluder, or is blocked by one the ray misses, is outvoted.
+void LightField::Impl::RankByConsensus(const glc::Ray& ray,
+                                       std::span<const std::pair<double, int>> order,
+                                       Pinned& pinned, std::vector<Candidate>& ranked) const {
+  const Eigen::Vector3d& d = ray.direction;
+  const size_t wanted = static_cast<size_t>(options.consensus_views);
+  thread_local std::vector<Candidate> hits;  // reused from ray to ray, like Select's
+  hits.clear();
+  for (size_t i = 0; i < order.size() && i < kMaxIntersections && hits.size() < wanted; ++i) {
+    const int v = order[i].second;
+    double t;
+    Eigen::Vector2d px;
+    if (!IntersectDepth(ray, geometry[v], cache.Get(pinned, 2 * v + 1), 0.0,
+                        std::numeric_limits<double>::infinity(), &t, &px)) {
+      continue;
+    }
+    const Eigen::Vector3d p = ray.origin + t * d;
+    hits.push_back({v, AngleBetween(d, p - geometry[v].center), t, px});
+  }
+  auto agrees = [&](const Candidate& other, const Candidate& hit) {
+    const Eigen::Vector3d p = ray.origin + hit.t * d;
+    return std::abs(other.t - hit.t) * d.norm() <=
+           options.consensus_tolerance * (p - geometry[hit.view].center).norm();
+  };
+  const Candidate* best = nullptr;
+  int best_support = 0;
+  for (const Candidate& hit : hits) {
+    const auto support = std::count_if(hits.begin(), hits.end(),
+                                       [&](const Candidate& other) { return agrees(other, hit); });
+    if (support > best_support) {
+      best_support = static_cast<int>(support);
+      best = &hit;
+    }
+  }
+  if (best == nullptr) return;
+  for (const Candidate& hit : hits) {
+    if (agrees(hit, *best)) ranked.push_back(hit);
+  }
 }
 
 void LightField::Impl::RankOnPlane(const glc::Ray& ray, std::span<const int> candidates,

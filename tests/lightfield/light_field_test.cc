@@ -949,6 +949,22 @@ TEST_F(LightFieldTest, PlaneFallbackAnswersWhereNoDepthIsKnown) {
   EXPECT_EQ(with.Stats().unseen_rays, 0);
 }
 
+// The rays from `camera`'s centre through pixel + (0.25, 0.5), every `step`
+// pixels, that meet the plateau at a point `keep` accepts, and their truths.
+template <typename Keep>
+void PlateauRays(const calib::Camera& camera, int step, Keep keep, std::vector<glc::Ray>& rays,
+                 std::vector<Truth>& truths) {
+  for (int y = 0; y < camera.height; y += step) {
+    for (int x = 0; x < camera.width; x += step) {
+      const glc::Ray ray = calib::PixelToRay(camera, Eigen::Vector2d(x + 0.25, y + 0.5));
+      const Truth truth = TraceAnalytic(ray);
+      if (!truth.plateau || !keep(Eigen::Vector3d(ray.origin + truth.t * ray.direction))) continue;
+      rays.push_back(ray);
+      truths.push_back(truth);
+    }
+  }
+}
+
 // Estimated maps with a hole that every view shares (the same patch of the
 // plateau unknown in all of them): filled at decode from the plateau around it,
 // the rays through the hole meet the plateau; without the fill they march
@@ -983,16 +999,10 @@ TEST_F(LightFieldTest, EstimatedMapsHaveTheirHolesFilledAtDecode) {
   const calib::Camera& camera = holed.views[4].camera;
   std::vector<glc::Ray> rays;
   std::vector<Truth> truths;
-  for (int y = 0; y < camera.height; ++y) {
-    for (int x = 0; x < camera.width; ++x) {
-      const glc::Ray ray = calib::PixelToRay(camera, Eigen::Vector2d(x + 0.25, y + 0.5));
-      const Truth truth = TraceAnalytic(ray);
-      const Eigen::Vector3d p = ray.origin + truth.t * ray.direction;
-      if (!truth.plateau || (p.head<2>() - centre).norm() > 0.5 * kRadius) continue;
-      rays.push_back(ray);
-      truths.push_back(truth);
-    }
-  }
+  PlateauRays(
+      camera, 1,
+      [&](const Eigen::Vector3d& p) { return (p.head<2>() - centre).norm() <= 0.5 * kRadius; },
+      rays, truths);
   ASSERT_GT(rays.size(), 10u);
   LightFieldOptions options;
   options.proxy = DepthProxy::kDepthMaps;
@@ -1023,6 +1033,62 @@ TEST_F(LightFieldTest, EstimatedMapsHaveTheirHolesFilledAtDecode) {
   const LightField field(*sequence_, exact);
   field.Sample(rays, out);
   EXPECT_EQ(field.Stats().filled_depth_pixels, 0);
+}
+
+// Estimated maps are wrong in places: here the middle view's map puts the
+// plateau 20 % too far (as a periodic texture matched one period off would). For
+// rays from that view's centre it is the best view, and the nearest-hit rule
+// (consensus_views 0) takes its hit: the others are only searched near it, find
+// nothing there, and the ray's depth is the wrong one. The consensus of the best
+// views outvotes it: the ray meets the plateau where the other views see it.
+TEST_F(LightFieldTest, EstimatedMapsTakeTheHitTheViewsAgreeOn) {
+  calib::Sequence estimated = *sequence_;
+  const fs::path folder = *dir_ / "one_wrong_depth";
+  fs::create_directories(folder);
+  for (size_t v = 0; v < estimated.views.size(); ++v) {
+    calib::View& view = estimated.views[v];
+    cv::Mat depth = io::ReadImage(*view.depth, io::PixelType::kFloat);
+    if (v == 4) {
+      for (int y = 0; y < depth.rows; ++y) {
+        for (int x = 0; x < depth.cols; ++x) {
+          if (TraceAnalytic(calib::PixelToRay(view.camera, Eigen::Vector2d(x, y))).plateau) {
+            depth.at<float>(y, x) *= 1.2f;
+          }
+        }
+      }
+    }
+    view.depth = folder / (view.id + ".exr");
+    view.confidence = folder / (view.id + "_confidence.exr");
+    io::WriteImage(*view.depth, depth, io::PixelType::kFloat);
+    io::WriteImage(*view.confidence, cv::Mat(depth.size(), CV_32FC1, cv::Scalar(1.0f)),
+                   io::PixelType::kFloat);
+  }
+  // Rays from the middle view's centre to the plateau, away from its edge.
+  const calib::Camera& camera = estimated.views[4].camera;
+  std::vector<glc::Ray> rays;
+  std::vector<Truth> truths;
+  PlateauRays(
+      camera, 3,
+      [](const Eigen::Vector3d& p) {
+        return p.head<2>().cwiseAbs().maxCoeff() <= kPlateauHalf - 2;
+      },
+      rays, truths);
+  ASSERT_GT(rays.size(), 50u);
+  LightFieldOptions options;
+  options.proxy = DepthProxy::kDepthMaps;
+  options.plane_fallback = true;
+  std::vector<scene::RaySample> out(rays.size());
+  LightField(estimated, options).Sample(rays, out);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    ASSERT_EQ(out[i].alpha, 1.0f) << i;
+    EXPECT_NEAR(out[i].depth, truths[i].t, 1e-3 * truths[i].t) << i;
+    EXPECT_LT((out[i].rgb - truths[i].rgb).cwiseAbs().maxCoeff(), 0.05f) << i;
+  }
+  options.consensus_views = 0;
+  LightField(estimated, options).Sample(rays, out);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    EXPECT_GT(std::abs(out[i].depth - truths[i].t), 0.1 * truths[i].t) << i;
+  }
 }
 
 // Rays that meet no surface see what lies at infinity in their direction. Five
