@@ -23,8 +23,8 @@ namespace rayspace::depth {
 
 struct SemiGlobalOptions {
   int p1 = 24;                 // cost units (1/1024 of the matching cost range)
-  int p2 = 256;                // cost units, >= p1
-  float edge_contrast = 0.1f;  // grey-level step at which P2 halves
+  int p2 = 512;                // cost units, >= p1
+  float edge_contrast = 0.3f;  // grey-level step at which P2 halves
 };
 
 // S for a cost volume of `width` x `height` pixels and `count` hypotheses;

@@ -5,8 +5,8 @@
 //   image_cache.h/.cc         decoded colour and depth blocks in an LRU (ImageCache, Pinned)
 //   footprints.h/.cc          step 1, candidate views from footprints on the plane
 //   depth_intersection.h/.cc  steps 2 and 4, a ray against one view's depth map
-//   view_selection.cc         steps 2 to 5 per ray: Select, RankOnPlane, RankAtInfinity,
-//                             Weigh, Blend
+//   view_selection.cc         steps 2 to 5 per ray: Select, RankOnPlane, RankOnNearestHit,
+//                             RankByConsensus, RankAtInfinity, Weigh, Blend
 //   plane_spans.cc            the plane proxy along SampleSpans' runs: PlaneSegment,
 //                             PlanTriangle, PlaneTriangleSpan, PlaneGridSpan
 //   depth_spans.cc            the depth-map proxy along SampleSpans' runs: DepthSpans,
