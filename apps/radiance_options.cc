@@ -16,6 +16,7 @@ ResolvedRadiance ResolveRadiance(mosaic::Layout* layout, const calib::Sequence& 
   options.views = layout->radiance.views;
   options.interpolation = layout->radiance.interpolation;
   options.minification = layout->radiance.minification;
+  options.consensus_views = layout->radiance.consensus_views;
   options.cache_bytes = cache_bytes;
   const auto with_depth = std::count_if(sequence.views.begin(), sequence.views.end(),
                                         [](const calib::View& v) { return v.depth.has_value(); });

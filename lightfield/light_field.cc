@@ -25,6 +25,13 @@ void Validate(const calib::Sequence& sequence, const LightFieldOptions& options)
     throw InputError("light field: views: expected 1 or more, got " +
                      std::to_string(options.views));
   }
+  if (options.consensus_views < 0 || options.consensus_views > 16) {
+    throw InputError("light field: consensus_views: expected 0 to 16, got " +
+                     std::to_string(options.consensus_views));
+  }
+  if (!(options.consensus_tolerance > 0 && options.consensus_tolerance < 1)) {
+    throw InputError("light field: consensus_tolerance: expected a fraction in (0, 1)");
+  }
   if (options.cache_bytes == 0) throw InputError("light field: cache_bytes: expected > 0");
   if (!options.plane.point.allFinite() || !options.plane.normal.allFinite()) {
     throw InputError("light field: plane: expected finite numbers");

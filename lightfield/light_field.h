@@ -133,7 +133,7 @@ struct LightFieldOptions {
   // kDepthMaps with estimated maps only (every view has a confidence map): the
   // ray's surface is the hit that most of the best `consensus_views` views with a
   // hit agree on, within `consensus_tolerance` of the view's distance (step 2 of
-  // the file comment); 0 views: the nearest hit, as for exact maps.
+  // the file comment); 0 views: the nearest hit, as for exact maps. At most 16.
   int consensus_views = 6;
   double consensus_tolerance = 0.06;
   size_t cache_bytes = size_t{512} << 20;  // LRU budget for decoded images (> 0)

@@ -21,6 +21,7 @@
 //     "radiance": {"proxy": "auto"|"depth_maps"|"plane", "views": 2,
 //                  "interpolation": "bilinear"|"bicubic"|"lanczos3",  // optional
 //                  "minification": "mip"|"none",  // optional, default mip
+//                  "consensus_views": 6,          // optional, 0-16 (estimated depth)
 //                  "plane": {"point": [x,y,z], "normal": [x,y,z]} | "auto"},  // or "plane_z": z
 //     // without "sequence": "radiance": {"model": "scene.obj"} | {"builtin": "teapot",
 //     //                                                          "seed": 1}
@@ -145,6 +146,11 @@ struct RadianceSpec {
   // How they are read where an output sample spans more than one of their pixels
   // ("minification").
   scene::Minification minification = scene::Minification::kMip;
+  // Estimated depth maps: the views whose hits vote on a ray's surface
+  // ("consensus_views", lightfield::LightFieldOptions::consensus_views, whose
+  // default this is); 0: the nearest hit, as for exact maps.
+  int consensus_views = 6;
+  static constexpr int kMaxConsensusViews = 16;  // as LightFieldOptions allows
   // A 3D model that is ray traced instead of a sequence's light field.
   struct Model {
     std::filesystem::path obj;  // a Wavefront OBJ (+ MTL), absolute after LoadLayout; or

@@ -238,8 +238,8 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
       throw InputError(top + "sequence: a layout renders a sequence or the 3D model of " +
                        std::string(model ? "radiance.model" : "radiance.builtin") + ", not both");
     }
-    for (const char* key :
-         {"proxy", "views", "plane", "plane_z", "interpolation", "minification"}) {
+    for (const char* key : {"proxy", "views", "plane", "plane_z", "interpolation", "minification",
+                            "consensus_views"}) {
       if (radiance->contains(key)) {
         throw InputError(w + "." + key +
                          ": for a sequence's light field; a 3D model is ray traced");
@@ -357,7 +357,7 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
     const std::string w = top + "radiance";
     RequireKnownKeys(*radiance,
                      {"proxy", "plane", "plane_z", "views", "interpolation", "minification",
-                      "model", "builtin", "seed"},
+                      "consensus_views", "model", "builtin", "seed"},
                      w);
     // An enum named by a string field: `parse` gives it, or none for an unknown name.
     auto read_enum = [&](const char* key, std::string_view what, auto parse, std::string_view names,
@@ -414,6 +414,15 @@ Layout LayoutFromJson(const json& value, const std::filesystem::path& base_dir,
               &layout.radiance.interpolation);
     read_enum("minification", "minification", scene::ParseMinification, scene::kMinificationNames,
               &layout.radiance.minification);
+    if (const json* n = io::OptionalField(*radiance, "consensus_views", w)) {
+      const int views = io::RequireInt(*n, w + ".consensus_views");
+      if (views < 0 || views > RadianceSpec::kMaxConsensusViews) {
+        throw InputError(w + ".consensus_views: expected 0 (the nearest hit) to " +
+                         std::to_string(RadianceSpec::kMaxConsensusViews) + " views, got " +
+                         std::to_string(views));
+      }
+      layout.radiance.consensus_views = views;
+    }
   }
   if (const json* uncovered = io::OptionalField(value, "uncovered", top)) {
     if (uncovered->is_string()) {
@@ -495,6 +504,9 @@ json LayoutToJson(const Layout& layout, const std::filesystem::path& base_dir) {
     }
     if (layout.radiance.minification != scene::Minification::kMip) {
       out["radiance"]["minification"] = std::string(ToString(layout.radiance.minification));
+    }
+    if (layout.radiance.consensus_views != RadianceSpec{}.consensus_views) {
+      out["radiance"]["consensus_views"] = layout.radiance.consensus_views;
     }
   }
   if (const auto& plane = layout.radiance.plane) {

@@ -1296,6 +1296,16 @@ TEST_F(LightFieldTest, BadInputsAreInputErrors) {
   LightFieldOptions zero_normal;
   zero_normal.plane.normal.setZero();
   expect_error(*sequence_, zero_normal, "plane.normal");
+  for (int bad : {-1, 17}) {
+    LightFieldOptions consensus;
+    consensus.consensus_views = bad;
+    expect_error(*sequence_, consensus, "consensus_views");
+  }
+  for (double bad : {0.0, 1.0, std::nan("")}) {
+    LightFieldOptions tolerance;
+    tolerance.consensus_tolerance = bad;
+    expect_error(*sequence_, tolerance, "consensus_tolerance");
+  }
 
   calib::Sequence no_depth = *sequence_;
   no_depth.views[3].depth.reset();

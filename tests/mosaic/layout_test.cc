@@ -291,6 +291,33 @@ TEST(Layout, MinificationParsesAndRoundTrips) {
             {"radiance.minification", "a 3D model is ray traced"});
 }
 
+// radiance.consensus_views: 6 (the default, not written back) or 0 to 16; a bad
+// value is one line naming the file and the field.
+TEST(Layout, ConsensusViewsParsesAndRoundTrips) {
+  const fs::path dir = TempDir("consensus_views");
+  const std::string plain = LayoutText(R"({"source": {"view": "0000"}})");
+  WriteText(dir / "plain.json", plain);
+  const Layout a = LoadLayout(dir / "plain.json");
+  EXPECT_EQ(a.radiance.consensus_views, 6);
+  EXPECT_FALSE(LayoutToJson(a, dir).at("radiance").contains("consensus_views"));
+  for (int views : {0, 3, 16}) {
+    std::string text = plain;
+    text.replace(text.find(R"("mesh")"), 0,
+                 R"("radiance": {"consensus_views": )" + std::to_string(views) + "}, ");
+    WriteText(dir / "c.json", text);
+    const Layout b = LoadLayout(dir / "c.json");
+    EXPECT_EQ(b.radiance.consensus_views, views);
+    SaveLayout(b, dir / "c2.json");
+    EXPECT_EQ(LoadLayout(dir / "c2.json").radiance.consensus_views, views);
+  }
+  for (const char* bad : {"-1", "17", "2.5", R"("auto")", "true"}) {
+    ExpectBadRadianceField(dir, plain, "consensus_views", bad);
+  }
+  ExpectBad(R"({"version": 1, "output": {"width": 64, "height": 48},
+              "radiance": {"builtin": "teapot", "consensus_views": 4}, "fragments": []})",
+            {"radiance.consensus_views", "a 3D model is ray traced"});
+}
+
 TEST(Layout, BadLayoutsNameTheField) {
   const std::string view = R"({"source": {"view": "0000"}})";
   ExpectBad(R"({"sequence": "s.json", "output": {"width": 1, "height": 1}, "fragments": []})",
