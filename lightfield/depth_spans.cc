@@ -522,8 +522,10 @@ bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const 
 }
 
 RAYSPACE_AVX_CLONES void LightField::Impl::PlaneCrossings(const RowMaps& m, const double* xi,
-                                                          size_t padded, double* t, double* px,
-                                                          double* py, uint8_t* front) {
+                                                          size_t padded,
+                                                          const std::array<double, 4>& box,
+                                                          double* t, double* px, double* py,
+                                                          uint8_t* front) {
   for (size_t i = 0; i < padded; i += 4) {
     Double4 x;
     std::memcpy(&x, xi + i, sizeof x);
@@ -534,7 +536,8 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneCrossings(const RowMaps& m, cons
     const Double4 inverse = 1.0 / w;
     const Double4 u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
     const Double4 v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
-    const Mask4 in_front = (plane_t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0);
+    const Mask4 in_front = (plane_t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0) &
+                           (u >= box[0]) & (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
     std::memcpy(t + i, &plane_t, sizeof plane_t);
     std::memcpy(px + i, &u, sizeof u);
     std::memcpy(py + i, &v, sizeof v);
@@ -544,6 +547,7 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneCrossings(const RowMaps& m, cons
 
 RAYSPACE_AVX_CLONES void LightField::Impl::MarchStarts(const RowMaps& start, const double* xi,
                                                        const double* t, size_t padded,
+                                                       const std::array<double, 4>& box,
                                                        double* t_start, double* sx, double* sy,
                                                        uint8_t* ok) {
   for (size_t i = 0; i < padded; i += 4) {
@@ -556,7 +560,8 @@ RAYSPACE_AVX_CLONES void LightField::Impl::MarchStarts(const RowMaps& start, con
     const Double4 u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
     const Double4 v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
     const Mask4 shown = (start_t > 0.0) & (start_t < plane_t) & (b > 0.0) &
-                        (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0);
+                        (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0) &
+                        (u >= box[0]) & (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
     std::memcpy(t_start + i, &start_t, sizeof start_t);
     std::memcpy(sx + i, &u, sizeof u);
     std::memcpy(sy + i, &v, sizeof v);
@@ -588,9 +593,10 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   const size_t anchor = static_cast<size_t>(plan.anchor);
   // Pass 1, per view with a mask and sample (PlaneCrossings, MarchStarts: four
   // samples at a time, the same bits as one at a time): the crossing of the
-  // view's plane, its pixel and whether it is in front; for the anchor, its march
-  // start too. Pass 2 (`sample_at`) checks the taps. The arrays hold a multiple
-  // of 4 samples (those past the span are computed and not used).
+  // view's plane, its pixel and whether it is in front with that pixel in the
+  // view's box; for the anchor, its march start too. Pass 2 (`sample_at`)
+  // checks the taps. The arrays hold a multiple of 4 samples (those past the
+  // span are computed and not used).
   const size_t n = static_cast<size_t>(span.count);
   const size_t padded = (n + 3) & ~size_t{3};
   // Per view j, at columns [kPerView j, kPerView (j + 1)) of `of` (each padded
@@ -621,11 +627,11 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
 #endif
   for (size_t j = 0; j < plan.count; ++j) {
     if (!plan.view[j].masked) continue;
-    PlaneCrossings(maps[j], xi, padded, column(j, kT), column(j, kPx), column(j, kPy),
-                   front_of.data() + j * padded);
+    PlaneCrossings(maps[j], xi, padded, plan.view[j].box, column(j, kT), column(j, kPx),
+                   column(j, kPy), front_of.data() + j * padded);
     if (j == anchor) {
-      MarchStarts(start, xi, column(j, kT), padded, column(j, kStart), column(j, kSx),
-                  column(j, kSy), start_of.data());
+      MarchStarts(start, xi, column(j, kT), padded, plan.view[j].box, column(j, kStart),
+                  column(j, kSx), column(j, kSy), start_of.data());
     }
   }
   // True if the taps SurfaceDepth reads over [x0, x1] x [y0, y1] (view pixels,
@@ -652,15 +658,11 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     if (!view.masked || !front_of[j * padded + i]) return false;
     *t = column(j, kT)[i];
     *px = Eigen::Vector2d(column(j, kPx)[i], column(j, kPy)[i]);
-    const auto& box = view.box;
-    if (!(px->x() >= box[0] && px->y() >= box[1] && px->x() <= box[2] && px->y() <= box[3]))
-      return false;
     if (j != anchor) return on_plane(view, px->x(), px->y(), px->x(), px->y());
-    // The anchor's march from its start to the hit: in the box as well.
+    // The anchor's march from its start (shown, in the box) to the hit.
     if (!start_of[i]) return false;
     const double t_start = column(j, kStart)[i];
     const double sx = column(j, kSx)[i], sy = column(j, kSy)[i];
-    if (!(sx >= box[0] && sy >= box[1] && sx <= box[2] && sy <= box[3])) return false;
     if (on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
                  std::max(sy, px->y()))) {
       return true;
@@ -757,12 +759,27 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     grow(hx_of, padded);
     grow(hy_of, padded);
     grow(hit_of, padded);
-    for (size_t i = 0; i < n; ++i) {
-      double t;
-      Eigen::Vector2d px;
-      hit_of[i] = plane_hit(0, i, &t, &px);
-      hx_of[i] = hit_of[i] ? px.x() : -1.0;  // (not a hit: left by the kernel)
-      hy_of[i] = hit_of[i] ? px.y() : -1.0;
+    const DepthTriangleView& view = plan.view[0];
+    if (view.masked && view.boxed) {
+      // plane_hit of the (anchor) view with all its taps on the plane: in front
+      // and its march start shown, both in the box (no branches: vectorised).
+      const uint8_t* front = front_of.data();
+      const double* hit_x = column(0, kPx);
+      const double* hit_y = column(0, kPy);
+      for (size_t i = 0; i < n; ++i) {
+        const bool hit = (front[i] & start_of[i]) != 0;
+        hit_of[i] = hit;
+        hx_of[i] = hit ? hit_x[i] : -1.0;
+        hy_of[i] = hit ? hit_y[i] : -1.0;
+      }
+    } else {
+      for (size_t i = 0; i < n; ++i) {
+        double t;
+        Eigen::Vector2d px;
+        hit_of[i] = plane_hit(0, i, &t, &px);
+        hx_of[i] = hit_of[i] ? px.x() : -1.0;  // (not a hit: left by the kernel)
+        hy_of[i] = hit_of[i] ? px.y() : -1.0;
+      }
     }
     for (size_t i = n; i < padded; ++i) hx_of[i] = hy_of[i] = -1.0;
     BilinearIntoRow(image.rgb.data(), image.width, image.height, hx_of.data(), hy_of.data(),
