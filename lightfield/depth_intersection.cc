@@ -15,33 +15,92 @@ namespace {
 // grazing continuous (their per-pixel depth step is < 2% at 50 m and f = 550 px).
 constexpr float kDiscontinuity = 0.03f;
 
-// SurfaceDepth, inlined into the march.
-inline float SurfaceDepthAt(const Block& b, double x, double y) {
-  if (x < -0.5 || y < -0.5 || x > b.width - 0.5 || y > b.height - 0.5) {
-    return std::numeric_limits<float>::infinity();
-  }
+// Where SurfaceDepthAt reads the map at (x, y): the cell of its four taps and
+// the offsets in it. Two points with the same cell and the same sides of the
+// cell's middle (ax, ay < 0.5) are read from the same taps in the same way.
+struct Reading {
+  int x0, y0, x1, y1;
+  float ax, ay;
+};
+
+inline bool InsideMap(const Block& b, double x, double y) {
+  return !(x < -0.5 || y < -0.5 || x > b.width - 0.5 || y > b.height - 0.5);
+}
+
+inline Reading ReadingAt(const Block& b, double x, double y) {
   const double xc = std::clamp(x, 0.0, static_cast<double>(b.width - 1));
   const double yc = std::clamp(y, 0.0, static_cast<double>(b.height - 1));
-  const int x0 = std::min(static_cast<int>(xc), std::max(b.width - 2, 0));
-  const int y0 = std::min(static_cast<int>(yc), std::max(b.height - 2, 0));
-  const int x1 = std::min(x0 + 1, b.width - 1), y1 = std::min(y0 + 1, b.height - 1);
-  const float d00 = b.depth[static_cast<size_t>(y0) * b.width + x0];
-  const float d10 = b.depth[static_cast<size_t>(y0) * b.width + x1];
-  const float d01 = b.depth[static_cast<size_t>(y1) * b.width + x0];
-  const float d11 = b.depth[static_cast<size_t>(y1) * b.width + x1];
-  const float ax = static_cast<float>(xc - x0), ay = static_cast<float>(yc - y0);
+  Reading r;
+  r.x0 = std::min(static_cast<int>(xc), std::max(b.width - 2, 0));
+  r.y0 = std::min(static_cast<int>(yc), std::max(b.height - 2, 0));
+  r.x1 = std::min(r.x0 + 1, b.width - 1);
+  r.y1 = std::min(r.y0 + 1, b.height - 1);
+  r.ax = static_cast<float>(xc - r.x0);
+  r.ay = static_cast<float>(yc - r.y0);
+  return r;
+}
+
+// SurfaceDepthAt of a reading inside the map; *bilinear: the cell is continuous.
+inline float DepthOfReading(const Block& b, const Reading& r, bool* bilinear) {
+  const float d00 = b.depth[static_cast<size_t>(r.y0) * b.width + r.x0];
+  const float d10 = b.depth[static_cast<size_t>(r.y0) * b.width + r.x1];
+  const float d01 = b.depth[static_cast<size_t>(r.y1) * b.width + r.x0];
+  const float d11 = b.depth[static_cast<size_t>(r.y1) * b.width + r.x1];
+  const float ax = r.ax, ay = r.ay;
   const float lo = std::min(std::min(d00, d10), std::min(d01, d11));
   const float hi = std::max(std::max(d00, d10), std::max(d01, d11));
-  if (lo > 0 && hi - lo <= kDiscontinuity * lo) {
+  *bilinear = lo > 0 && hi - lo <= kDiscontinuity * lo;
+  if (*bilinear) {
     return (1 - ay) * ((1 - ax) * d00 + ax * d10) + ay * ((1 - ax) * d01 + ax * d11);
   }
   const float nearest = ay < 0.5f ? (ax < 0.5f ? d00 : d10) : (ax < 0.5f ? d01 : d11);
   return nearest > 0 ? nearest : std::numeric_limits<float>::infinity();
 }
 
+// SurfaceDepth, inlined into the march.
+inline float SurfaceDepthAt(const Block& b, double x, double y) {
+  if (!InsideMap(b, x, y)) return std::numeric_limits<float>::infinity();
+  bool bilinear;
+  return DepthOfReading(b, ReadingAt(b, x, y), &bilinear);
+}
+
+bool SameCell(const Reading& a, const Reading& b) { return a.x0 == b.x0 && a.y0 == b.y0; }
+
+bool SameSides(const Reading& a, const Reading& b) {
+  return (a.ax < 0.5f) == (b.ax < 0.5f) && (a.ay < 0.5f) == (b.ay < 0.5f);
+}
+
+// Two points of one cell at most kNearPx apart (pixels, |dx| + |dy|) where the
+// cell interpolates: their SurfaceDepths differ by at most kNearSpread of either.
+// The cell's slope (< 3% of its nearest depth per pixel, kDiscontinuity) moves
+// the depth by 3e-7 of it over 1e-5 pixels (the offsets' rounding to float,
+// 2^-25 each, adds 4e-9); the float evaluation of the bilinear sum of positive
+// terms rounds each of the two by at most 6 x 2^-24 of it, 3.6e-7: 1.03e-6 in all.
+constexpr double kNearPx = 1e-5;
+constexpr double kNearSpread = 2e-6;
+
 }  // namespace
 
 float SurfaceDepth(const Block& b, double x, double y) { return SurfaceDepthAt(b, x, y); }
+
+bool SurfaceDepthsClose(const Block& b, double x, double y, double x1, double y1, double tolerance,
+                        float* depth) {
+  const bool inside = InsideMap(b, x, y);
+  const Reading r = ReadingAt(b, x, y);
+  bool bilinear = false;
+  *depth = inside ? DepthOfReading(b, r, &bilinear) : std::numeric_limits<float>::infinity();
+  const double d0 = *depth;
+  if (inside && InsideMap(b, x1, y1) && std::abs(x1 - x) + std::abs(y1 - y) <= kNearPx) {
+    const Reading r1 = ReadingAt(b, x1, y1);
+    if (SameCell(r, r1)) {
+      // The same taps: interpolated, finite and within kNearSpread of each
+      // other; or the same nearest tap, the same bits.
+      if (bilinear && tolerance >= kNearSpread && std::isfinite(d0)) return true;
+      if (!bilinear && SameSides(r, r1)) return std::abs(d0 - d0) <= tolerance * d0;
+    }
+  }
+  return std::abs(SurfaceDepthAt(b, x1, y1) - d0) <= tolerance * d0;
+}
 
 bool NothingAround(const Block& b, double x, double y) {
   const double xc = std::clamp(x, 0.0, static_cast<double>(b.width - 1));

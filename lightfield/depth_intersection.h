@@ -33,6 +33,14 @@ int MarchSteps(const Eigen::Vector2d& pa, const Eigen::Vector2d& pb);
 // (0 = miss) or outside the image.
 float SurfaceDepth(const Block& b, double x, double y);
 
+// *depth = SurfaceDepth(b, x, y); true if |SurfaceDepth(b, x1, y1) - *depth| <=
+// tolerance *depth (in double). Where the two points are within 1e-5 pixels and
+// SurfaceDepth reads them from the same taps, the answer is known without the
+// second: the same tap (the same bits), or an interpolating cell (within 2e-6 of
+// each other, for a tolerance of at least that).
+bool SurfaceDepthsClose(const Block& b, double x, double y, double x1, double y1, double tolerance,
+                        float* depth);
+
 // True if the depth map has no surface (0) at the four pixels that bilinear
 // sampling at (x, y) reads (BilinearRgb8's clamped taps) and at the pixels next
 // to them: a 4 x 4 window, clipped to the image.

@@ -454,9 +454,10 @@ bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const 
     if (x0.z() > 0 && t1 > t0) {
       const Eigen::Vector2d p0 = CamToPixel(g, x0), p1 = CamToPixel(g, x1);
       if ((p1 - p0).norm() <= kPointPx) {
-        const double d0 = SurfaceDepth(depth, p0.x(), p0.y());
-        const double d1 = SurfaceDepth(depth, p1.x(), p1.y());
-        if (!(std::abs(d1 - d0) <= kOnPlane * d0)) return false;  // (or no surface)
+        float depth_at_start;
+        if (!SurfaceDepthsClose(depth, p0.x(), p0.y(), p1.x(), p1.y(), kOnPlane, &depth_at_start))
+          return false;  // (or no surface)
+        const double d0 = depth_at_start;
         *t_hit = (d0 - a.z()) / b.z();
         *pixel_hit = p0;  // (the march's one point)
         return *t_hit >= t0 && *t_hit <= t1 && InsideImage(g, p0);
@@ -672,8 +673,10 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       // one point, and the hit is where the ray's z (affine in t: z_start at
       // t_start, the plane's depth at *t) reaches its depth.
       const Block& depth = *view.depth;
-      const double d0 = SurfaceDepth(depth, px->x(), px->y());
-      if (!(std::abs(SurfaceDepth(depth, sx, sy) - d0) <= kOnPlane * d0)) return false;
+      float depth_at_hit;
+      if (!SurfaceDepthsClose(depth, px->x(), px->y(), sx, sy, kOnPlane, &depth_at_hit))
+        return false;
+      const double d0 = depth_at_hit;
       const double z_start = kMarchStart * depth.depth_min;
       const double z_plane =
           1 / (view.surface[0] * px->x() + view.surface[1] * px->y() + view.surface[2]);

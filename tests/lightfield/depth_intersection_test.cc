@@ -188,6 +188,50 @@ TEST(IntersectDepth, EqualsThePlainMarchBitForBit) {
   EXPECT_GT(misses, kMaps * kRaysPerMap / 10);
 }
 
+// SurfaceDepthsClose answers what its two SurfaceDepths would, bit for bit, for
+// pairs of points at every distance it distinguishes: the same point, within and
+// past 1e-5 pixels, on both sides of a cell's middle and border, near the image
+// border and outside it; in interpolating cells, nearest-tap ones and at unknown
+// pixels; with tolerances above and below the 2e-6 it may rely on.
+TEST(SurfaceDepthsClose, AnswersAsTheTwoSurfaceDepths) {
+  std::mt19937 rng(20261224);
+  std::uniform_real_distribution<double> unit(0, 1);
+  const Block depth = RandomDepthMap(rng, 61, 47, 10, 30);
+  const std::vector<double> offsets = {0, 1e-13, 1e-9, 1e-7, 4e-6, 9.9e-6, 2e-5, 1e-3, 0.3};
+  const std::vector<double> tolerances = {5e-4, 2e-6, 1e-6, 0};
+  int shortcut_close = 0, evaluated = 0, far = 0;
+  for (int p = 0; p < 6000; ++p) {
+    // A point anywhere in or just outside the map, or at a cell's border or middle.
+    double x = unit(rng) * 62 - 1, y = unit(rng) * 48 - 1;
+    if (p % 3 == 1) x = std::round(x) + (p % 2 == 0 ? 0.5 : 0.0) - 1e-8 * unit(rng);
+    if (p % 5 == 2) y = std::round(y) + 0.5 - 1e-9 * unit(rng);
+    const double offset = offsets[static_cast<size_t>(p) % offsets.size()];
+    const double angle = 6.283185307179586 * unit(rng);
+    const double x1 = x + offset * std::cos(angle), y1 = y + offset * std::sin(angle);
+    for (double tolerance : tolerances) {
+      const float d0 = SurfaceDepth(depth, x, y);
+      const double d = d0;
+      const bool expected = std::abs(SurfaceDepth(depth, x1, y1) - d) <= tolerance * d;
+      float got_depth = -1;
+      const bool got = SurfaceDepthsClose(depth, x, y, x1, y1, tolerance, &got_depth);
+      ASSERT_EQ(got, expected) << x << " " << y << " -> " << x1 << " " << y1 << " tol "
+                               << tolerance;
+      ASSERT_TRUE(got_depth == d0 || (std::isnan(got_depth) && std::isnan(d0)));
+      if (offset > 1e-5) {
+        ++far;
+      } else if (expected && std::isfinite(d0)) {
+        ++shortcut_close;
+      } else {
+        ++evaluated;
+      }
+    }
+  }
+  // Each kind of pair occurs in number.
+  EXPECT_GT(shortcut_close, 5000);
+  EXPECT_GT(evaluated, 500);
+  EXPECT_GT(far, 2000);
+}
+
 TEST(IntersectDepth, NoSurfaceGivesNoHit) {
   Block empty;
   empty.width = 8;
