@@ -79,6 +79,33 @@ bool SameSides(const Reading& a, const Reading& b) {
 constexpr double kNearPx = 1e-5;
 constexpr double kNearSpread = 2e-6;
 
+// True if SurfaceDepthAt reads every point of the image segment pa -> pb (at
+// most kNearPx long, |dx| + |dy|; widened by 1e-9 pixels for the rounding of
+// the march's points on it) from one cell in one way, to a finite depth: *d,
+// the depth at pa, and *margin, a bound on |SurfaceDepth - *d| over the
+// segment: kNearSpread *d in an interpolating cell, -1 at one nearest tap
+// (the same bits everywhere).
+bool OneReading(const Block& b, const Eigen::Vector2d& pa, const Eigen::Vector2d& pb, double* d,
+                double* margin) {
+  constexpr double kWiden = 1e-9;
+  if (!(std::abs(pb.x() - pa.x()) + std::abs(pb.y() - pa.y()) + 4 * kWiden <= kNearPx)) {
+    return false;
+  }
+  const double x_lo = std::min(pa.x(), pb.x()) - kWiden, x_hi = std::max(pa.x(), pb.x()) + kWiden;
+  const double y_lo = std::min(pa.y(), pb.y()) - kWiden, y_hi = std::max(pa.y(), pb.y()) + kWiden;
+  if (!InsideMap(b, x_lo, y_lo) || !InsideMap(b, x_hi, y_hi)) return false;
+  // (The cell and the sides of its middle are monotone in x and y.)
+  const Reading lo = ReadingAt(b, x_lo, y_lo), hi = ReadingAt(b, x_hi, y_hi);
+  if (!SameCell(lo, hi)) return false;
+  bool bilinear;
+  const float depth = DepthOfReading(b, ReadingAt(b, pa.x(), pa.y()), &bilinear);
+  if (!std::isfinite(depth)) return false;
+  if (!bilinear && !SameSides(lo, hi)) return false;
+  *d = depth;
+  *margin = bilinear ? kNearSpread * depth : -1.0;
+  return true;
+}
+
 }  // namespace
 
 float SurfaceDepth(const Block& b, double x, double y) { return SurfaceDepthAt(b, x, y); }
@@ -162,67 +189,97 @@ bool IntersectDepth(const glc::Ray& ray, const ViewGeometry& g, const Block& dep
     s.f = s.z - SurfaceDepthAt(depth, s.px.x(), s.px.y());
     return s;
   };
-  double previous_lambda = 0;
-  // in_front: the previous step was in front of the view's surface. Behind it
-  // (at the start, or after a curtain) the view does not know what the ray
-  // meets; we continue to where the ray comes out in front again and take the
-  // next crossing (a surface hidden from this view may be missed there; other
-  // views that see it report a nearer hit, which wins).
-  bool in_front = f(0).f < 0;
-  for (int i = 1; i <= steps; ++i) {
-    const double lambda = static_cast<double>(i) / steps;
-    const Sample at_lambda = f(lambda);
-    if (!(at_lambda.f >= 0)) {  // in front (or no surface: -inf)
-      previous_lambda = lambda;
-      in_front = true;
-      continue;
-    }
-    if (!in_front) {
-      previous_lambda = lambda;
-      continue;
-    }
-    in_front = false;
-    // Refine the crossing by bisection: 12 halvings of <= 1 pixel, keeping the
-    // sample at the upper end (its f is the crossing's residual). Two halvings
-    // per round: the midpoint and both midpoints of its halves are evaluated
-    // together (independent divisions, not one chain of dependent ones), and
-    // the halving picks the one that a single halving would evaluate next —
-    // the same points, so the same bits.
-    double lo = previous_lambda, hi = lambda;
-    Sample at_hi = at_lambda;
-    for (int it = 0; it < 12; it += 2) {
-      const double mid = 0.5 * (lo + hi);
-      const double left = 0.5 * (lo + mid), right = 0.5 * (mid + hi);
-      const Sample at_mid = f(mid), at_left = f(left), at_right = f(right);
-      if (at_mid.f >= 0) {
-        hi = mid;
-        at_hi = at_mid;
-        if (at_left.f >= 0) {
-          hi = left;
-          at_hi = at_left;
+  // The march: `at` gives each step's and halving's sample (its f decides),
+  // `exact` whether those are the samples themselves (else the crossing's is
+  // evaluated in full: the residual, pixel and z that the answer reports).
+  // 1 hit, 0 none, -1 left undecided (at's `undecided` set: see below).
+  bool undecided = false;
+  auto march = [&](auto&& at, bool exact) {
+    double previous_lambda = 0;
+    // in_front: the previous step was in front of the view's surface. Behind it
+    // (at the start, or after a curtain) the view does not know what the ray
+    // meets; we continue to where the ray comes out in front again and take the
+    // next crossing (a surface hidden from this view may be missed there; other
+    // views that see it report a nearer hit, which wins).
+    bool in_front = at(0.0).f < 0;
+    for (int i = 1; i <= steps; ++i) {
+      const double lambda = static_cast<double>(i) / steps;
+      const Sample at_lambda = at(lambda);
+      if (!exact && undecided) return -1;
+      if (!(at_lambda.f >= 0)) {  // in front (or no surface: -inf)
+        previous_lambda = lambda;
+        in_front = true;
+        continue;
+      }
+      if (!in_front) {
+        previous_lambda = lambda;
+        continue;
+      }
+      in_front = false;
+      // Refine the crossing by bisection: 12 halvings of <= 1 pixel, keeping the
+      // sample at the upper end (its f is the crossing's residual). Two halvings
+      // per round: the midpoint and both midpoints of its halves are evaluated
+      // together (independent divisions, not one chain of dependent ones), and
+      // the halving picks the one that a single halving would evaluate next —
+      // the same points, so the same bits.
+      double lo = previous_lambda, hi = lambda;
+      Sample at_hi = at_lambda;
+      for (int it = 0; it < 12; it += 2) {
+        const double mid = 0.5 * (lo + hi);
+        const double left = 0.5 * (lo + mid), right = 0.5 * (mid + hi);
+        const Sample at_mid = at(mid), at_left = at(left), at_right = at(right);
+        if (at_mid.f >= 0) {
+          hi = mid;
+          at_hi = at_mid;
+          if (at_left.f >= 0) {
+            hi = left;
+            at_hi = at_left;
+          } else {
+            lo = left;
+          }
         } else {
-          lo = left;
-        }
-      } else {
-        lo = mid;
-        if (at_right.f >= 0) {
-          hi = right;
-          at_hi = at_right;
-        } else {
-          lo = right;
+          lo = mid;
+          if (at_right.f >= 0) {
+            hi = right;
+            at_hi = at_right;
+          } else {
+            lo = right;
+          }
         }
       }
+      if (!exact && undecided) return -1;
+      if (!exact) at_hi = f(hi);
+      previous_lambda = lambda;
+      // A crossing with a jump (the ray passes behind a discontinuity "curtain"
+      // at an edge) is not a surface this view sees: march on.
+      if (!(std::abs(at_hi.f) <= 0.01 * at_hi.z)) continue;
+      if (!InsideImage(g, at_hi.px)) return 0;
+      *t_hit = (at_hi.z - a.z()) / b.z();
+      *pixel_hit = at_hi.px;
+      return 1;
     }
-    previous_lambda = lambda;
-    // A crossing with a jump (the ray passes behind a discontinuity "curtain"
-    // at an edge) is not a surface this view sees: march on.
-    if (!(std::abs(at_hi.f) <= 0.01 * at_hi.z)) continue;
-    if (!InsideImage(g, at_hi.px)) return false;
-    *t_hit = (at_hi.z - a.z()) / b.z();
-    *pixel_hit = at_hi.px;
-    return true;
+    return 0;
+  };
+  // A segment that SurfaceDepth reads as one depth d (a ray through the view's
+  // centre projects to a point): the march's decisions need only the ray's z,
+  // f = z - d, wherever z is farther from d than SurfaceDepth moves over the
+  // segment (`margin`; none for a nearest tap: the same bits). A z that close
+  // leaves the march undecided, and it is run in full. Either way the same
+  // points decide the same way: the same answer.
+  double point_depth = 0, margin = 0;
+  if (!g.distorted && OneReading(depth, pa, pb, &point_depth, &margin)) {
+    auto at_z = [&](double lambda) {
+      Sample s;
+      s.z = 1 / ((1 - lambda) * ia + lambda * ib);  // point()'s z
+      s.px.setZero();                               // (not read: the crossing is evaluated in full)
+      s.f = s.z - point_depth;
+      if (std::abs(s.f) <= margin) undecided = true;
+      return s;
+    };
+    const int answer = march(at_z, false);
+    if (answer >= 0) return answer == 1;
   }
-  return false;
+  return march(f, true) == 1;
 }
 
 }  // namespace rayspace::lightfield
