@@ -14,8 +14,10 @@
 //   vertex_table.h            Select's answers at mesh-vertex rays over one render
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -92,21 +94,29 @@ inline bool InteriorBilinear(const uint8_t* rgb, int width, int height, double x
 // at view pixels (sx[i], sy[i]) for i < n where use[i], clamped to [0, 1] as
 // the per-sample path clamps (the same bits), and other(i) for the samples it
 // does not write. sx and sy hold n rounded up to a multiple of 4 entries.
+// other(i) writes row[i] with values in [0, 1] (or NaN): the clamp, applied to
+// every pixel of the run after it, leaves them as they are (and the kernel's
+// alpha, 1).
 template <typename Other>
 void BilinearIntoRow(const uint8_t* rgb, int width, int height, const double* sx, const double* sy,
                      const uint8_t* use, size_t n, cv::Vec4f* row, Other&& other) {
   for (size_t begin = 0; begin < n; begin += render::kBilinearAtMax) {
     const int count = static_cast<int>(std::min<size_t>(render::kBilinearAtMax, n - begin));
-    const uint32_t left =
+    uint32_t others =
         render::InteriorBilinearAt(rgb, width, height, sx + begin, sy + begin, count, row + begin);
+    for (int k = 0; k < count; ++k) others |= static_cast<uint32_t>(use[begin + k] == 0) << k;
+    for (uint32_t left = others; left != 0; left &= left - 1) {
+      other(begin + static_cast<size_t>(std::countr_zero(left)));
+    }
     for (int k = 0; k < count; ++k) {
-      const size_t i = begin + k;
-      if (!use[i] || ((left >> k) & 1) != 0) {
-        other(i);
-        continue;
-      }
-      cv::Vec4f& pixel = row[i];
-      for (int c = 0; c < 3; ++c) pixel[c] = std::min(std::max(pixel[c], 0.0f), 1.0f);
+      float* pixel = &row[begin + k][0];
+#if defined(__SSE2__)
+      // max(0, v), min(1, v): v < 0 ? 0 : v, 1 < v ? 1 : v (NaN kept), as below.
+      const __m128 v = _mm_max_ps(_mm_setzero_ps(), _mm_loadu_ps(pixel));
+      _mm_storeu_ps(pixel, _mm_min_ps(_mm_set1_ps(1.0f), v));
+#else
+      for (int c = 0; c < 4; ++c) pixel[c] = std::min(std::max(pixel[c], 0.0f), 1.0f);
+#endif
     }
   }
 }
