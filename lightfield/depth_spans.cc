@@ -99,7 +99,9 @@ Eigen::Vector3d CameraPlaneOfInverse(const ViewGeometry& g, const InversePlane& 
 }
 
 // The depth taps that SurfaceDepth reads anywhere in [lo, hi] along an axis of `size`.
-void TapRange(double lo, double hi, int size, int* first, int* last) {
+// (Always inlined: the per-sample tap checks call it, 2% of the render as a call.)
+__attribute__((always_inline)) inline void TapRange(double lo, double hi, int size, int* first,
+                                                    int* last) {
   const double top = static_cast<double>(size - 1);
   *first = std::min(static_cast<int>(std::clamp(lo, 0.0, top)), std::max(size - 2, 0));
   *last = std::min(static_cast<int>(std::clamp(hi, 0.0, top)) + 1, size - 1);
@@ -637,7 +639,8 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   }
   // True if the taps SurfaceDepth reads over [x0, x1] x [y0, y1] (view pixels,
   // in the view's box) are all on its plane.
-  auto on_plane = [&](const DepthTriangleView& view, double x0, double y0, double x1, double y1) {
+  auto on_plane = [&](const DepthTriangleView& view, double x0, double y0, double x1, double y1)
+      __attribute__((always_inline)) {
     if (view.boxed) return true;
     const Block& depth = *view.depth;
     int tx0, tx1, ty0, ty1;
