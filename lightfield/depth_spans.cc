@@ -524,51 +524,76 @@ bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const 
   return true;
 }
 
+namespace {
+
+// PlaneCrossings of the four samples at xi[i, i + 4): x (RowMaps: LightField::Impl's);
+// *plane_t their t.
+template <typename RowMaps>
+__attribute__((always_inline)) inline void CrossingsAt(const RowMaps& m, const Double4& x,
+                                                       const std::array<double, 4>& box, size_t i,
+                                                       double* t, double* px, double* py,
+                                                       uint8_t* front, Double4* plane_t) {
+  // AlongRow::At: f0 + x (f1 + x f2).
+  *plane_t = (m.alpha.f0 + x * (m.alpha.f1 + x * m.alpha.f2)) /
+             (m.beta.f0 + x * (m.beta.f1 + x * m.beta.f2));
+  const Double4 w = m.w.f0 + x * (m.w.f1 + x * m.w.f2);
+  const Double4 inverse = 1.0 / w;
+  const Double4 u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
+  const Double4 v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
+  const Mask4 in_front = (*plane_t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0) &
+                         (u >= box[0]) & (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
+  std::memcpy(t + i, plane_t, sizeof *plane_t);
+  std::memcpy(px + i, &u, sizeof u);
+  std::memcpy(py + i, &v, sizeof v);
+  for (int k = 0; k < 4; ++k) front[i + k] = static_cast<uint8_t>(in_front[k] & 1);
+}
+
+// The march starts of AnchorCrossings for those samples, with their plane_t.
+template <typename RowMaps>
+__attribute__((always_inline)) inline void StartsAt(const RowMaps& start, const Double4& x,
+                                                    const Double4& plane_t,
+                                                    const std::array<double, 4>& box, size_t i,
+                                                    double* t_start, double* sx, double* sy,
+                                                    uint8_t* ok) {
+  const Double4 b = start.beta.f0 + x * (start.beta.f1 + x * start.beta.f2);
+  const Double4 start_t = (start.alpha.f0 + x * (start.alpha.f1 + x * start.alpha.f2)) / b;
+  const Double4 w = start.w.f0 + x * (start.w.f1 + x * start.w.f2);
+  const Double4 u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
+  const Double4 v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
+  const Mask4 shown = (start_t > 0.0) & (start_t < plane_t) & (b > 0.0) &
+                      (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0) & (u >= box[0]) &
+                      (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
+  std::memcpy(t_start + i, &start_t, sizeof start_t);
+  std::memcpy(sx + i, &u, sizeof u);
+  std::memcpy(sy + i, &v, sizeof v);
+  for (int k = 0; k < 4; ++k) ok[i + k] = static_cast<uint8_t>(shown[k] & 1);
+}
+
+}  // namespace
+
 RAYSPACE_AVX_CLONES void LightField::Impl::PlaneCrossings(const RowMaps& m, const double* xi,
                                                           size_t padded,
                                                           const std::array<double, 4>& box,
                                                           double* t, double* px, double* py,
                                                           uint8_t* front) {
   for (size_t i = 0; i < padded; i += 4) {
-    Double4 x;
+    Double4 x, plane_t;
     std::memcpy(&x, xi + i, sizeof x);
-    // AlongRow::At: f0 + x (f1 + x f2).
-    const Double4 plane_t = (m.alpha.f0 + x * (m.alpha.f1 + x * m.alpha.f2)) /
-                            (m.beta.f0 + x * (m.beta.f1 + x * m.beta.f2));
-    const Double4 w = m.w.f0 + x * (m.w.f1 + x * m.w.f2);
-    const Double4 inverse = 1.0 / w;
-    const Double4 u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
-    const Double4 v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
-    const Mask4 in_front = (plane_t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0) &
-                           (u >= box[0]) & (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
-    std::memcpy(t + i, &plane_t, sizeof plane_t);
-    std::memcpy(px + i, &u, sizeof u);
-    std::memcpy(py + i, &v, sizeof v);
-    for (int k = 0; k < 4; ++k) front[i + k] = static_cast<uint8_t>(in_front[k] & 1);
+    CrossingsAt(m, x, box, i, t, px, py, front, &plane_t);
   }
 }
 
-RAYSPACE_AVX_CLONES void LightField::Impl::MarchStarts(const RowMaps& start, const double* xi,
-                                                       const double* t, size_t padded,
-                                                       const std::array<double, 4>& box,
-                                                       double* t_start, double* sx, double* sy,
-                                                       uint8_t* ok) {
+RAYSPACE_AVX_CLONES void LightField::Impl::AnchorCrossings(const RowMaps& m, const RowMaps& start,
+                                                           const double* xi, size_t padded,
+                                                           const std::array<double, 4>& box,
+                                                           double* t, double* px, double* py,
+                                                           uint8_t* front, double* t_start,
+                                                           double* sx, double* sy, uint8_t* ok) {
   for (size_t i = 0; i < padded; i += 4) {
     Double4 x, plane_t;
     std::memcpy(&x, xi + i, sizeof x);
-    std::memcpy(&plane_t, t + i, sizeof plane_t);
-    const Double4 b = start.beta.f0 + x * (start.beta.f1 + x * start.beta.f2);
-    const Double4 start_t = (start.alpha.f0 + x * (start.alpha.f1 + x * start.alpha.f2)) / b;
-    const Double4 w = start.w.f0 + x * (start.w.f1 + x * start.w.f2);
-    const Double4 u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
-    const Double4 v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
-    const Mask4 shown = (start_t > 0.0) & (start_t < plane_t) & (b > 0.0) &
-                        (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0) &
-                        (u >= box[0]) & (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
-    std::memcpy(t_start + i, &start_t, sizeof start_t);
-    std::memcpy(sx + i, &u, sizeof u);
-    std::memcpy(sy + i, &v, sizeof v);
-    for (int k = 0; k < 4; ++k) ok[i + k] = static_cast<uint8_t>(shown[k] & 1);
+    CrossingsAt(m, x, box, i, t, px, py, front, &plane_t);
+    StartsAt(start, x, plane_t, box, i, t_start, sx, sy, ok);
   }
 }
 
@@ -594,7 +619,7 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   }
   const Maps start = along(plan.start);
   const size_t anchor = static_cast<size_t>(plan.anchor);
-  // Pass 1, per view with a mask and sample (PlaneCrossings, MarchStarts: four
+  // Pass 1, per view with a mask and sample (PlaneCrossings, AnchorCrossings: four
   // samples at a time, the same bits as one at a time): the crossing of the
   // view's plane, its pixel and whether it is in front with that pixel in the
   // view's box; for the anchor, its march start too. Pass 2 (`sample_at`)
@@ -630,12 +655,14 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
 #endif
   for (size_t j = 0; j < plan.count; ++j) {
     if (!plan.view[j].masked) continue;
+    if (j == anchor) {
+      AnchorCrossings(maps[j], start, xi, padded, plan.view[j].box, column(j, kT), column(j, kPx),
+                      column(j, kPy), front_of.data() + j * padded, column(j, kStart),
+                      column(j, kSx), column(j, kSy), start_of.data());
+      continue;
+    }
     PlaneCrossings(maps[j], xi, padded, plan.view[j].box, column(j, kT), column(j, kPx),
                    column(j, kPy), front_of.data() + j * padded);
-    if (j == anchor) {
-      MarchStarts(start, xi, column(j, kT), padded, plan.view[j].box, column(j, kStart),
-                  column(j, kSx), column(j, kSy), start_of.data());
-    }
   }
   // True if the taps SurfaceDepth reads over [x0, x1] x [y0, y1] (view pixels,
   // in the view's box) are all on its plane.

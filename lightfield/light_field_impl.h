@@ -45,7 +45,7 @@
 namespace rayspace::lightfield {
 
 // Four doubles (a GCC vector: one AVX register, or two SSE2 ones) and their
-// comparison masks, for the depth-map spans' first pass (PlaneCrossings, MarchStarts):
+// comparison masks, for the depth-map spans' first pass (PlaneCrossings, AnchorCrossings):
 // those are compiled for both and take one by the CPU at load time
 // (target_clones; no FMA: the same operations, so the same bits, either way).
 using Double4 = double __attribute__((vector_size(32)));
@@ -343,15 +343,16 @@ struct LightField::Impl {
   // else SSE2 pairs: the same operations as one sample at a time, so the same
   // bits). PlaneCrossings: a view's plane, the crossing t = alpha / beta, its
   // pixel (u / w, v / w as u (1 / w), v (1 / w)) and `front`: t > 0, w e > 0 and
-  // the pixel in `box` (x0, y0, x1, y1, inclusive). MarchStarts: the anchor's
-  // march starts (t_start, their pixel as u / w, v / w) and `ok`: 0 < t_start < t,
-  // beta > 0, w e > 0 and the pixel in `box`.
+  // the pixel in `box` (x0, y0, x1, y1, inclusive). AnchorCrossings: those, and
+  // the anchor's march starts (t_start, their pixel as u / w, v / w) and `ok`:
+  // 0 < t_start < t, beta > 0, w e > 0 and the pixel in `box`.
   static void PlaneCrossings(const RowMaps& m, const double* xi, size_t padded,
                              const std::array<double, 4>& box, double* t, double* px, double* py,
                              uint8_t* front);
-  static void MarchStarts(const RowMaps& start, const double* xi, const double* t, size_t padded,
-                          const std::array<double, 4>& box, double* t_start, double* sx, double* sy,
-                          uint8_t* ok);
+  static void AnchorCrossings(const RowMaps& m, const RowMaps& start, const double* xi,
+                              size_t padded, const std::array<double, 4>& box, double* t,
+                              double* px, double* py, uint8_t* front, double* t_start, double* sx,
+                              double* sy, uint8_t* ok);
   // Views of a depth triangle plan, at most (more: Select per sample).
   static constexpr size_t kMaxDepthViews = 4;
   // One blended view of a depth triangle plan.
