@@ -99,7 +99,9 @@ Eigen::Vector3d CameraPlaneOfInverse(const ViewGeometry& g, const InversePlane& 
 }
 
 // The depth taps that SurfaceDepth reads anywhere in [lo, hi] along an axis of `size`.
-void TapRange(double lo, double hi, int size, int* first, int* last) {
+// (Always inlined: the per-sample tap checks call it, 2% of the render as a call.)
+__attribute__((always_inline)) inline void TapRange(double lo, double hi, int size, int* first,
+                                                    int* last) {
   const double top = static_cast<double>(size - 1);
   *first = std::min(static_cast<int>(std::clamp(lo, 0.0, top)), std::max(size - 2, 0));
   *last = std::min(static_cast<int>(std::clamp(hi, 0.0, top)) + 1, size - 1);
@@ -457,9 +459,10 @@ bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const 
     if (x0.z() > 0 && t1 > t0) {
       const Eigen::Vector2d p0 = CamToPixel(g, x0), p1 = CamToPixel(g, x1);
       if ((p1 - p0).norm() <= kPointPx) {
-        const double d0 = SurfaceDepth(depth, p0.x(), p0.y());
-        const double d1 = SurfaceDepth(depth, p1.x(), p1.y());
-        if (!(std::abs(d1 - d0) <= kOnPlane * d0)) return false;  // (or no surface)
+        float depth_at_start;
+        if (!SurfaceDepthsClose(depth, p0.x(), p0.y(), p1.x(), p1.y(), kOnPlane, &depth_at_start))
+          return false;  // (or no surface)
+        const double d0 = depth_at_start;
         *t_hit = (d0 - a.z()) / b.z();
         *pixel_hit = p0;  // (the march's one point)
         return *t_hit >= t0 && *t_hit <= t1 && InsideImage(g, p0);
@@ -524,46 +527,76 @@ bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const 
   return true;
 }
 
-RAYSPACE_AVX_CLONES void LightField::Impl::PlaneCrossings(const RowMaps& m, const double* xi,
-                                                          size_t padded, double* t, double* px,
-                                                          double* py, uint8_t* front) {
-  for (size_t i = 0; i < padded; i += 4) {
-    Double4 x;
-    std::memcpy(&x, xi + i, sizeof x);
-    // AlongRow::At: f0 + x (f1 + x f2).
-    const Double4 plane_t = (m.alpha.f0 + x * (m.alpha.f1 + x * m.alpha.f2)) /
-                            (m.beta.f0 + x * (m.beta.f1 + x * m.beta.f2));
-    const Double4 w = m.w.f0 + x * (m.w.f1 + x * m.w.f2);
-    const Double4 inverse = 1.0 / w;
-    const Double4 u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
-    const Double4 v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
-    const Mask4 in_front = (plane_t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0);
-    std::memcpy(t + i, &plane_t, sizeof plane_t);
-    std::memcpy(px + i, &u, sizeof u);
-    std::memcpy(py + i, &v, sizeof v);
-    for (int k = 0; k < 4; ++k) front[i + k] = static_cast<uint8_t>(in_front[k] & 1);
-  }
+namespace {
+
+// PlaneCrossings of the four samples at xi[i, i + 4): x (RowMaps: LightField::Impl's);
+// *plane_t their t.
+template <typename RowMaps>
+__attribute__((always_inline)) inline void CrossingsAt(const RowMaps& m, const Double4& x,
+                                                       const std::array<double, 4>& box, size_t i,
+                                                       double* t, double* px, double* py,
+                                                       uint8_t* front, Double4* plane_t) {
+  // AlongRow::At: f0 + x (f1 + x f2).
+  *plane_t = (m.alpha.f0 + x * (m.alpha.f1 + x * m.alpha.f2)) /
+             (m.beta.f0 + x * (m.beta.f1 + x * m.beta.f2));
+  const Double4 w = m.w.f0 + x * (m.w.f1 + x * m.w.f2);
+  const Double4 inverse = 1.0 / w;
+  const Double4 u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
+  const Double4 v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
+  const Mask4 in_front = (*plane_t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0) &
+                         (u >= box[0]) & (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
+  std::memcpy(t + i, plane_t, sizeof *plane_t);
+  std::memcpy(px + i, &u, sizeof u);
+  std::memcpy(py + i, &v, sizeof v);
+  for (int k = 0; k < 4; ++k) front[i + k] = static_cast<uint8_t>(in_front[k] & 1);
 }
 
-RAYSPACE_AVX_CLONES void LightField::Impl::MarchStarts(const RowMaps& start, const double* xi,
-                                                       const double* t, size_t padded,
-                                                       double* t_start, double* sx, double* sy,
-                                                       uint8_t* ok) {
+// The march starts of AnchorCrossings for those samples, with their plane_t.
+template <typename RowMaps>
+__attribute__((always_inline)) inline void StartsAt(const RowMaps& start, const Double4& x,
+                                                    const Double4& plane_t,
+                                                    const std::array<double, 4>& box, size_t i,
+                                                    double* t_start, double* sx, double* sy,
+                                                    uint8_t* ok) {
+  const Double4 b = start.beta.f0 + x * (start.beta.f1 + x * start.beta.f2);
+  const Double4 start_t = (start.alpha.f0 + x * (start.alpha.f1 + x * start.alpha.f2)) / b;
+  const Double4 w = start.w.f0 + x * (start.w.f1 + x * start.w.f2);
+  const Double4 u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
+  const Double4 v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
+  const Mask4 shown = (start_t > 0.0) & (start_t < plane_t) & (b > 0.0) &
+                      (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0) & (u >= box[0]) &
+                      (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
+  std::memcpy(t_start + i, &start_t, sizeof start_t);
+  std::memcpy(sx + i, &u, sizeof u);
+  std::memcpy(sy + i, &v, sizeof v);
+  for (int k = 0; k < 4; ++k) ok[i + k] = static_cast<uint8_t>(shown[k] & 1);
+}
+
+}  // namespace
+
+RAYSPACE_AVX_CLONES void LightField::Impl::PlaneCrossings(const RowMaps& m, const double* xi,
+                                                          size_t padded,
+                                                          const std::array<double, 4>& box,
+                                                          double* t, double* px, double* py,
+                                                          uint8_t* front) {
   for (size_t i = 0; i < padded; i += 4) {
     Double4 x, plane_t;
     std::memcpy(&x, xi + i, sizeof x);
-    std::memcpy(&plane_t, t + i, sizeof plane_t);
-    const Double4 b = start.beta.f0 + x * (start.beta.f1 + x * start.beta.f2);
-    const Double4 start_t = (start.alpha.f0 + x * (start.alpha.f1 + x * start.alpha.f2)) / b;
-    const Double4 w = start.w.f0 + x * (start.w.f1 + x * start.w.f2);
-    const Double4 u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
-    const Double4 v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
-    const Mask4 shown = (start_t > 0.0) & (start_t < plane_t) & (b > 0.0) &
-                        (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0);
-    std::memcpy(t_start + i, &start_t, sizeof start_t);
-    std::memcpy(sx + i, &u, sizeof u);
-    std::memcpy(sy + i, &v, sizeof v);
-    for (int k = 0; k < 4; ++k) ok[i + k] = static_cast<uint8_t>(shown[k] & 1);
+    CrossingsAt(m, x, box, i, t, px, py, front, &plane_t);
+  }
+}
+
+RAYSPACE_AVX_CLONES void LightField::Impl::AnchorCrossings(const RowMaps& m, const RowMaps& start,
+                                                           const double* xi, size_t padded,
+                                                           const std::array<double, 4>& box,
+                                                           double* t, double* px, double* py,
+                                                           uint8_t* front, double* t_start,
+                                                           double* sx, double* sy, uint8_t* ok) {
+  for (size_t i = 0; i < padded; i += 4) {
+    Double4 x, plane_t;
+    std::memcpy(&x, xi + i, sizeof x);
+    CrossingsAt(m, x, box, i, t, px, py, front, &plane_t);
+    StartsAt(start, x, plane_t, box, i, t_start, sx, sy, ok);
   }
 }
 
@@ -589,11 +622,12 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   }
   const Maps start = along(plan.start);
   const size_t anchor = static_cast<size_t>(plan.anchor);
-  // Pass 1, per view with a mask and sample (PlaneCrossings, MarchStarts: four
+  // Pass 1, per view with a mask and sample (PlaneCrossings, AnchorCrossings: four
   // samples at a time, the same bits as one at a time): the crossing of the
-  // view's plane, its pixel and whether it is in front; for the anchor, its march
-  // start too. Pass 2 (`sample_at`) checks the taps. The arrays hold a multiple
-  // of 4 samples (those past the span are computed and not used).
+  // view's plane, its pixel and whether it is in front with that pixel in the
+  // view's box; for the anchor, its march start too. Pass 2 (`sample_at`)
+  // checks the taps. The arrays hold a multiple of 4 samples (those past the
+  // span are computed and not used).
   const size_t n = static_cast<size_t>(span.count);
   const size_t padded = (n + 3) & ~size_t{3};
   // Per view j, at columns [kPerView j, kPerView (j + 1)) of `of` (each padded
@@ -624,16 +658,19 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
 #endif
   for (size_t j = 0; j < plan.count; ++j) {
     if (!plan.view[j].masked) continue;
-    PlaneCrossings(maps[j], xi, padded, column(j, kT), column(j, kPx), column(j, kPy),
-                   front_of.data() + j * padded);
     if (j == anchor) {
-      MarchStarts(start, xi, column(j, kT), padded, column(j, kStart), column(j, kSx),
-                  column(j, kSy), start_of.data());
+      AnchorCrossings(maps[j], start, xi, padded, plan.view[j].box, column(j, kT), column(j, kPx),
+                      column(j, kPy), front_of.data() + j * padded, column(j, kStart),
+                      column(j, kSx), column(j, kSy), start_of.data());
+      continue;
     }
+    PlaneCrossings(maps[j], xi, padded, plan.view[j].box, column(j, kT), column(j, kPx),
+                   column(j, kPy), front_of.data() + j * padded);
   }
   // True if the taps SurfaceDepth reads over [x0, x1] x [y0, y1] (view pixels,
   // in the view's box) are all on its plane.
-  auto on_plane = [&](const DepthTriangleView& view, double x0, double y0, double x1, double y1) {
+  auto on_plane = [&](const DepthTriangleView& view, double x0, double y0, double x1, double y1)
+      __attribute__((always_inline)) {
     if (view.boxed) return true;
     const Block& depth = *view.depth;
     int tx0, tx1, ty0, ty1;
@@ -655,15 +692,11 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     if (!view.masked || !front_of[j * padded + i]) return false;
     *t = column(j, kT)[i];
     *px = Eigen::Vector2d(column(j, kPx)[i], column(j, kPy)[i]);
-    const auto& box = view.box;
-    if (!(px->x() >= box[0] && px->y() >= box[1] && px->x() <= box[2] && px->y() <= box[3]))
-      return false;
     if (j != anchor) return on_plane(view, px->x(), px->y(), px->x(), px->y());
-    // The anchor's march from its start to the hit: in the box as well.
+    // The anchor's march from its start (shown, in the box) to the hit.
     if (!start_of[i]) return false;
     const double t_start = column(j, kStart)[i];
     const double sx = column(j, kSx)[i], sy = column(j, kSy)[i];
-    if (!(sx >= box[0] && sy >= box[1] && sx <= box[2] && sy <= box[3])) return false;
     if (on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
                  std::max(sy, px->y()))) {
       return true;
@@ -673,8 +706,10 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       // one point, and the hit is where the ray's z (affine in t: z_start at
       // t_start, the plane's depth at *t) reaches its depth.
       const Block& depth = *view.depth;
-      const double d0 = SurfaceDepth(depth, px->x(), px->y());
-      if (!(std::abs(SurfaceDepth(depth, sx, sy) - d0) <= kOnPlane * d0)) return false;
+      float depth_at_hit;
+      if (!SurfaceDepthsClose(depth, px->x(), px->y(), sx, sy, kOnPlane, &depth_at_hit))
+        return false;
+      const double d0 = depth_at_hit;
       const double z_start = kMarchStart * depth.depth_min;
       const double z_plane =
           1 / (view.surface[0] * px->x() + view.surface[1] * px->y() + view.surface[2]);
@@ -760,12 +795,27 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     grow(hx_of, padded);
     grow(hy_of, padded);
     grow(hit_of, padded);
-    for (size_t i = 0; i < n; ++i) {
-      double t;
-      Eigen::Vector2d px;
-      hit_of[i] = plane_hit(0, i, &t, &px);
-      hx_of[i] = hit_of[i] ? px.x() : -1.0;  // (not a hit: left by the kernel)
-      hy_of[i] = hit_of[i] ? px.y() : -1.0;
+    const DepthTriangleView& view = plan.view[0];
+    if (view.masked && view.boxed) {
+      // plane_hit of the (anchor) view with all its taps on the plane: in front
+      // and its march start shown, both in the box (no branches: vectorised).
+      const uint8_t* front = front_of.data();
+      const double* hit_x = column(0, kPx);
+      const double* hit_y = column(0, kPy);
+      for (size_t i = 0; i < n; ++i) {
+        const bool hit = (front[i] & start_of[i]) != 0;
+        hit_of[i] = hit;
+        hx_of[i] = hit ? hit_x[i] : -1.0;
+        hy_of[i] = hit ? hit_y[i] : -1.0;
+      }
+    } else {
+      for (size_t i = 0; i < n; ++i) {
+        double t;
+        Eigen::Vector2d px;
+        hit_of[i] = plane_hit(0, i, &t, &px);
+        hx_of[i] = hit_of[i] ? px.x() : -1.0;  // (not a hit: left by the kernel)
+        hy_of[i] = hit_of[i] ? px.y() : -1.0;
+      }
     }
     for (size_t i = n; i < padded; ++i) hx_of[i] = hy_of[i] = -1.0;
     BilinearIntoRow(image.rgb.data(), image.width, image.height, hx_of.data(), hy_of.data(),
