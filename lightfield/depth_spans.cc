@@ -600,6 +600,26 @@ RAYSPACE_AVX_CLONES void LightField::Impl::AnchorCrossings(const RowMaps& m, con
   }
 }
 
+RAYSPACE_AVX_CLONES void LightField::Impl::AnchorHits(const RowMaps& m, const RowMaps& start,
+                                                      const double* xi, size_t padded,
+                                                      const std::array<double, 4>& box, double* t,
+                                                      double* hx, double* hy, uint8_t* hit) {
+  alignas(32) double px[4], py[4], t_start[4], sx[4], sy[4];
+  alignas(4) uint8_t front[4], ok[4];
+  for (size_t i = 0; i < padded; i += 4) {
+    Double4 x, plane_t;
+    std::memcpy(&x, xi + i, sizeof x);
+    CrossingsAt(m, x, box, 0, t + i, px, py, front, &plane_t);
+    StartsAt(start, x, plane_t, box, 0, t_start, sx, sy, ok);
+    for (int k = 0; k < 4; ++k) {
+      const bool shown = (front[k] & ok[k]) != 0;
+      hit[i + k] = shown;
+      hx[i + k] = shown ? px[k] : -1.0;
+      hy[i + k] = shown ? py[k] : -1.0;
+    }
+  }
+}
+
 bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan,
                                          Pinned& pinned, std::span<scene::RaySample> out,
                                          FallbackCounts& fallbacks, float* rgba) const {
@@ -656,7 +676,19 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     xi[i] = (span.x + static_cast<double>(i) * span.step) - plan.origin.x();
   }
 #endif
-  for (size_t j = 0; j < plan.count; ++j) {
+  // One boxed (anchor) view into the row: plane_hit is front and march start
+  // both shown, so pass 1 keeps just that and the hits' t and pixels
+  // (AnchorHits: -1 where not a hit, as the kernel below takes them), in
+  // front_of and start_of alike.
+  const bool direct = options.interpolation == scene::Interpolation::kBilinear;
+  const bool boxed_row =
+      direct && rgba != nullptr && plan.count == 1 && plan.view[0].masked && plan.view[0].boxed;
+  if (boxed_row) {
+    AnchorHits(maps[0], start, xi, padded, plan.view[0].box, column(0, kT), column(0, kPx),
+               column(0, kPy), front_of.data());
+    std::memcpy(start_of.data(), front_of.data(), padded);
+  }
+  for (size_t j = 0; j < plan.count && !boxed_row; ++j) {
     if (!plan.view[j].masked) continue;
     if (j == anchor) {
       AnchorCrossings(maps[j], start, xi, padded, plan.view[j].box, column(j, kT), column(j, kPx),
@@ -786,7 +818,13 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   // inside its image, sample_at's answer directly (AddBilinearRgb8's fast case
   // with weight 1).
   const Block& image = *plan.view[0].image;
-  const bool direct = options.interpolation == scene::Interpolation::kBilinear;
+  if (boxed_row) {
+    for (size_t i = n; i < padded; ++i) column(0, kPx)[i] = column(0, kPy)[i] = -1.0;
+    BilinearIntoRow(image.rgb.data(), image.width, image.height, column(0, kPx), column(0, kPy),
+                    front_of.data(), n, reinterpret_cast<cv::Vec4f*>(rgba),
+                    [&](size_t i) { sample_at(std::true_type{}, static_cast<int>(i)); });
+    return true;
+  }
   if (direct && rgba != nullptr) {
     // Into the row: the hits plane_hit shows (their pixels), CopyRow's kernel
     // over them (the same bits as below), sample_at for the rest.
@@ -795,27 +833,12 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     grow(hx_of, padded);
     grow(hy_of, padded);
     grow(hit_of, padded);
-    const DepthTriangleView& view = plan.view[0];
-    if (view.masked && view.boxed) {
-      // plane_hit of the (anchor) view with all its taps on the plane: in front
-      // and its march start shown, both in the box (no branches: vectorised).
-      const uint8_t* front = front_of.data();
-      const double* hit_x = column(0, kPx);
-      const double* hit_y = column(0, kPy);
-      for (size_t i = 0; i < n; ++i) {
-        const bool hit = (front[i] & start_of[i]) != 0;
-        hit_of[i] = hit;
-        hx_of[i] = hit ? hit_x[i] : -1.0;
-        hy_of[i] = hit ? hit_y[i] : -1.0;
-      }
-    } else {
-      for (size_t i = 0; i < n; ++i) {
-        double t;
-        Eigen::Vector2d px;
-        hit_of[i] = plane_hit(0, i, &t, &px);
-        hx_of[i] = hit_of[i] ? px.x() : -1.0;  // (not a hit: left by the kernel)
-        hy_of[i] = hit_of[i] ? px.y() : -1.0;
-      }
+    for (size_t i = 0; i < n; ++i) {
+      double t;
+      Eigen::Vector2d px;
+      hit_of[i] = plane_hit(0, i, &t, &px);
+      hx_of[i] = hit_of[i] ? px.x() : -1.0;  // (not a hit: left by the kernel)
+      hy_of[i] = hit_of[i] ? px.y() : -1.0;
     }
     for (size_t i = n; i < padded; ++i) hx_of[i] = hy_of[i] = -1.0;
     BilinearIntoRow(image.rgb.data(), image.width, image.height, hx_of.data(), hy_of.data(),

@@ -364,6 +364,11 @@ struct LightField::Impl {
                               size_t padded, const std::array<double, 4>& box, double* t,
                               double* px, double* py, uint8_t* front, double* t_start, double* sx,
                               double* sy, uint8_t* ok);
+  // AnchorCrossings' t and pixel where front and ok both hold (hit: 1), else
+  // pixel -1 (hit: 0); the same bits.
+  static void AnchorHits(const RowMaps& m, const RowMaps& start, const double* xi, size_t padded,
+                         const std::array<double, 4>& box, double* t, double* hx, double* hy,
+                         uint8_t* hit);
   // Views of a depth triangle plan, at most (more: Select per sample).
   static constexpr size_t kMaxDepthViews = 4;
   // One blended view of a depth triangle plan.
