@@ -123,7 +123,8 @@ bool SurfaceDepthsClose(const Block& b, double x, double y, double x1, double y1
       // The same taps: interpolated, finite and within kNearSpread of each
       // other; or the same nearest tap, the same bits.
       if (bilinear && tolerance >= kNearSpread && std::isfinite(d0)) return true;
-      if (!bilinear && SameSides(r, r1)) return std::abs(d0 - d0) <= tolerance * d0;
+      // (A nearest tap is > 0 or, unknown, infinite: its own difference is 0.)
+      if (!bilinear && SameSides(r, r1)) return std::isfinite(d0) && tolerance >= 0;
     }
   }
   return std::abs(SurfaceDepthAt(b, x1, y1) - d0) <= tolerance * d0;
