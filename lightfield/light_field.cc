@@ -96,21 +96,23 @@ void LightField::Impl::CountBatch(std::span<const scene::RaySample> out,
       counts);
 }
 
-void LightField::Impl::FinishRgba(std::span<const render::RaySpan> spans,
+bool LightField::Impl::FinishRgba(std::span<const render::RaySpan> spans,
                                   std::span<const scene::RaySample> out,
                                   std::span<float* const> rgba, std::span<const uint8_t> written,
                                   const FallbackCounts& fallbacks) const {
-  int64_t unseen = 0;
+  int64_t unseen = 0, translucent = 0;
   size_t offset = 0;
   for (size_t s = 0; s < spans.size(); ++s) {
     float* row = rgba[s];
     for (int i = 0; i < spans[s].count; ++i) {
       if (!written[s]) render::RaySpanSource::WriteRgba(out[offset + i], row + 4 * i);
       unseen += row[4 * i + 3] == 0;
+      translucent += row[4 * i + 3] != 1.0f;
     }
     offset += spans[s].count;
   }
   AddToTotals(unseen, fallbacks);
+  return translucent == 0;
 }
 
 LightField::LightField(const calib::Sequence& sequence, const LightFieldOptions& options) {
@@ -157,7 +159,7 @@ void LightField::SampleSpans(std::span<const render::RaySpan> spans,
   impl_->PlaneSpans(spans, pinned, out, {});
 }
 
-void LightField::SampleSpansRgba(std::span<const render::RaySpan> spans,
+bool LightField::SampleSpansRgba(std::span<const render::RaySpan> spans,
                                  std::span<float* const> rgba) const {
   RAYSPACE_CHECK(rgba.size() == spans.size(), rgba.size()
                                                   << " rows for " << spans.size() << " spans");
@@ -169,10 +171,9 @@ void LightField::SampleSpansRgba(std::span<const render::RaySpan> spans,
     written.assign(spans.size(), 0);
     Impl::FallbackCounts fallbacks;
     impl_->DepthSpans(spans, pinned, answers, fallbacks, rgba, written);
-    impl_->FinishRgba(spans, answers, rgba, written, fallbacks);
-    return;
+    return impl_->FinishRgba(spans, answers, rgba, written, fallbacks);
   }
-  impl_->PlaneSpans(spans, pinned, answers, rgba);
+  return impl_->PlaneSpans(spans, pinned, answers, rgba);
 }
 
 void LightField::BeginRender() const {

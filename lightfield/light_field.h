@@ -188,7 +188,7 @@ class LightField : public scene::RadianceSource,
                    std::span<scene::RaySample> out) const override;
   // SampleSpans' answers as RGBA (render::RaySpanSource): with the plane proxy a
   // span of a planned triangle is written straight to its row.
-  void SampleSpansRgba(std::span<const render::RaySpan> spans,
+  bool SampleSpansRgba(std::span<const render::RaySpan> spans,
                        std::span<float* const> rgba) const override;
   // Drops the selections kept at mesh-vertex rays (the depth-map proxy's vertex
   // table, lightfield/vertex_table.h; answers do not depend on it).

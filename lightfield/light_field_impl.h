@@ -8,7 +8,7 @@
 //   view_selection.cc         steps 2 to 5 per ray: Select, RankOnPlane, RankOnNearestHit,
 //                             RankByConsensus, RankAtInfinity, Weigh, Blend
 //   plane_spans.cc            the plane proxy along SampleSpans' runs: PlaneSegment,
-//                             PlanTriangle, PlaneTriangleSpan, PlaneGridSpan
+//                             PlanTriangle, PlaneTriangleRun, PlaneGridSpan
 //   depth_spans.cc            the depth-map proxy along SampleSpans' runs: DepthSpans,
 //                             PlanDepthTriangle, DepthTriangleSpan, LocalDepthHit
 //   vertex_table.h            Select's answers at mesh-vertex rays over one render
@@ -220,8 +220,9 @@ struct LightField::Impl {
   void CountBatch(std::span<const scene::RaySample> out, const FallbackCounts& counts) const;
   void AddToTotals(int64_t unseen, const FallbackCounts& counts) const;
   // SampleSpansRgba's end: the answers in out of the spans not written into
-  // their rows (written[s] = 0), and the batch's counts (CountBatch's, of the rows).
-  void FinishRgba(std::span<const render::RaySpan> spans, std::span<const scene::RaySample> out,
+  // their rows (written[s] = 0), and the batch's counts (CountBatch's, of the
+  // rows); true if every row's alpha is 1 (SampleSpansRgba's result).
+  bool FinishRgba(std::span<const render::RaySpan> spans, std::span<const scene::RaySample> out,
                   std::span<float* const> rgba, std::span<const uint8_t> written,
                   const FallbackCounts& fallbacks) const;
   mutable std::atomic<int64_t> plane_fallbacks{0}, infinity_rays{0}, unseen_rays{0};
@@ -280,7 +281,7 @@ struct LightField::Impl {
     size_t count = 0;
     Eigen::Vector2d origin = Eigen::Vector2d::Zero();  // the first vertex
     Affine2 alpha{}, beta{};                           // plane parameter t = alpha / beta
-    Quadratic2 e{};                                    // s beta (see PlaneTriangleSpan)
+    Quadratic2 e{};                                    // s beta (see PlaneTriangleRun)
     std::array<int, kMaxTriangleViews> views{};
     std::array<Affine2, kMaxTriangleViews> weight{};                   // interpolated weights
     std::array<std::array<Quadratic2, 3>, kMaxTriangleViews> pixel{};  // U, V, W per view
@@ -308,13 +309,35 @@ struct LightField::Impl {
   // k > 1: the samples of a span without a usable plan (see plane_spans.cc).
   void PlaneGridSpan(const render::RaySpan& span, Pinned& pinned,
                      std::span<scene::RaySample> out) const;
-  // The samples of a span of a usable triangle: into out, or with rgba as
-  // SampleSpansRgba writes them (rgba[0 .. 4 span.count); out is not used).
-  void PlaneTriangleSpan(const render::RaySpan& span, const TrianglePlan& plan, Pinned& pinned,
-                         std::span<scene::RaySample> out, float* rgba = nullptr) const;
+  // A usable triangle's maps along one span's row (PlaneTriangleRun): the
+  // plane parameter alpha / beta (a sample with |beta| <= beta_min misses the
+  // plane), e = s beta, in xi = x - origin_x.
+  struct PlaneRow {
+    AlongRow alpha, beta, e;
+    double beta_min, origin_x;
+  };
+  // One view of it: its pixel (u / w, v / w), weight, image (and mip levels
+  // where the footprint is over one pixel; else null).
+  struct PlaneViewRow {
+    AlongRow u, v, w, weight;
+    double x_max, y_max;
+    const uint8_t* rgb;
+    int width, height;
+    const render::MipBlend* mip;
+  };
+  static void PlaneRowPass(const PlaneRow& row, const PlaneViewRow* views, size_t view_count,
+                           double x, double step, size_t padded, size_t stride, double* xi,
+                           double* t, uint8_t* seen, double* px, double* py);
+  // The samples of consecutive spans of one sub-row whose triangles have usable
+  // plans (plans[s] of spans[s]): into out (the spans' samples in order), or
+  // with rgba (one row per span) as SampleSpansRgba writes them (out not used).
+  void PlaneTriangleRun(std::span<const render::RaySpan> spans,
+                        std::span<const TrianglePlan* const> plans, Pinned& pinned,
+                        std::span<scene::RaySample> out, std::span<float* const> rgba) const;
   // SampleSpans with the plane proxy (out), and SampleSpansRgba's (rgba not
   // empty: out holds the answers of the spans that are not written directly).
-  void PlaneSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
+  // Returns FinishRgba's result with rgba (else true).
+  bool PlaneSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
                   std::span<scene::RaySample> out, std::span<float* const> rgba) const;
 
   // --- The depth-map proxy along SampleSpans' runs (depth_spans.cc) ---

@@ -1,6 +1,6 @@
 // The plane proxy along the tiler's scanline runs (LightField::SampleSpans):
 // the views of a mesh triangle chosen once from its three vertex rays
-// (PlanTriangle, PlaneTriangleSpan; with SampleSpansRgba one view's samples go
+// (PlanTriangle, PlaneTriangleRun; with SampleSpansRgba one view's samples go
 // straight into the output row), anchors every 16 pixels with interpolated
 // weights for k > 1 where no triangle plan serves (PlaneGridSpan), and for k = 1
 // anchor rays whose angle bounds prove one view blended in between
@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <span>
 #include <vector>
@@ -169,165 +170,156 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
   return plan;
 }
 
-// A usable triangle's span: a view's pixel is a ratio of quadratics in the
-// output pixel (PlanTriangle), evaluated per sample by Horner's rule in the
-// offset from the span's start (double precision); the weights are the
-// vertices' interpolated. A sample that a blended view does not see (or that
-// misses the plane) gets Select.
-void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const TrianglePlan& plan,
-                                         Pinned& pinned, std::span<scene::RaySample> out,
-                                         float* rgba) const {
-  // A sample's answer: into out, or as SampleSpansRgba's RGBA into rgba.
-  auto answer = [&](size_t i, const scene::RaySample& sample) {
-    if (rgba != nullptr) {
-      render::RaySpanSource::WriteRgba(sample, rgba + 4 * i);
-    } else {
-      out[i] = sample;
+// The first pass of PlaneTriangleRun over one span's `padded` samples (a
+// multiple of 4), four at a time (AVX lanes where the CPU has them, else SSE2
+// pairs: the same operations as one sample at a time, so the same bits): the
+// offsets xi = (x + i step) - origin_x, the plane parameter t = alpha / beta,
+// each view's pixel (u (1 / w), v (1 / w)) into px, py + j stride, and `seen`:
+// t > 0, |beta| > beta_min and, for every view, w e > 0 and the pixel within
+// half a pixel of the image.
+RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(
+    const PlaneRow& row, const PlaneViewRow* views, size_t view_count, double x, double step,
+    size_t padded, size_t stride, double* xi, double* t, uint8_t* seen, double* px, double* py) {
+  const AlongRow &alpha = row.alpha, &beta = row.beta, &e = row.e;
+  for (size_t i = 0; i < padded; i += 4) {
+    const double index[4] = {static_cast<double>(i), static_cast<double>(i + 1),
+                             static_cast<double>(i + 2), static_cast<double>(i + 3)};
+    Double4 at;
+    std::memcpy(&at, index, sizeof at);
+    const Double4 offset = (x + at * step) - row.origin_x;
+    // AlongRow::At: f0 + x (f1 + x f2).
+    const Double4 b = beta.f0 + offset * (beta.f1 + offset * beta.f2);
+    const Double4 plane_t = (alpha.f0 + offset * (alpha.f1 + offset * alpha.f2)) / b;
+    const Double4 s = e.f0 + offset * (e.f1 + offset * e.f2);
+    Mask4 shown = (plane_t > 0.0) & ((b > row.beta_min) | (b < -row.beta_min));
+    for (size_t j = 0; j < view_count; ++j) {
+      const PlaneViewRow& m = views[j];
+      const Double4 w = m.w.f0 + offset * (m.w.f1 + offset * m.w.f2);
+      const Double4 inverse = 1.0 / w;
+      const Double4 u = (m.u.f0 + offset * (m.u.f1 + offset * m.u.f2)) * inverse;
+      const Double4 v = (m.v.f0 + offset * (m.v.f1 + offset * m.v.f2)) * inverse;
+      shown &= (w * s > 0.0) & (u >= -0.5) & (v >= -0.5) & (u <= m.x_max) & (v <= m.y_max);
+      std::memcpy(px + j * stride + i, &u, sizeof u);
+      std::memcpy(py + j * stride + i, &v, sizeof v);
     }
-  };
-  // Along the span's row, in xi = x - (the first vertex's x), whatever sample
-  // the span starts at (so that tiles do not change the bits): affine f0 + f1 xi,
-  // quadratic f0 + xi (f1 + xi f2).
-  const double dy = span.y - plan.origin.y();
-  using Along = AlongRow;
-  auto along_affine = [&](const Affine2& f) { return AlongAffine(f, dy); };
-  auto along_quadratic = [&](const Quadratic2& f) { return AlongQuadratic(f, dy); };
-  const Along alpha = along_affine(plan.alpha), beta = along_affine(plan.beta);
-  const Along e = along_quadratic(plan.e);
-  const double beta_min = 1e-9 * std::abs(beta.f0);
-  // (No member initialisers: only the plan's views are filled, per span.)
-  struct ViewMap {
-    Along u, v, w, weight;
-    double x_max, y_max;
-    const uint8_t* rgb;
-    int width, height;
-    const render::MipBlend* mip;  // footprint over one pixel: the view's mip levels; else null
-  };
-  const size_t m_count = plan.count;
-  ViewMap maps[kMaxTriangleViews];
-  bool fast = options.interpolation == scene::Interpolation::kBilinear;  // see pass 2
-  for (size_t j = 0; j < m_count; ++j) {
-    const ViewGeometry& g = geometry[plan.views[j]];
-    const Block& image = *plan.images[j];
-    maps[j] = {along_quadratic(plan.pixel[j][0]),
-               along_quadratic(plan.pixel[j][1]),
-               along_quadratic(plan.pixel[j][2]),
-               m_count == 1 ? Along{1, 0, 0} : along_affine(plan.weight[j]),
-               g.width - 0.5,
-               g.height - 0.5,
-               image.rgb.data(),
-               image.width,
-               image.height,
-               plan.mip[j] ? &plan.blend[j] : nullptr};
-    fast = fast && !plan.mip[j];
+    std::memcpy(xi + i, &offset, sizeof offset);
+    std::memcpy(t + i, &plane_t, sizeof plane_t);
+    for (int k = 0; k < 4; ++k) seen[i + k] = static_cast<uint8_t>(shown[k] & 1);
   }
-  // Pass 1, per view and sample, two samples at a time in SSE2 lanes (the same
-  // expressions in the same order as one sample at a time, so the same bits):
-  // the plane parameter, each view's pixel, whether every view sees it. Pass 2
-  // reads the images. The arrays hold an even number of samples (the last one
-  // of an odd span is computed and not used).
-  const size_t n = static_cast<size_t>(span.count);
-  const size_t padded = (n + 1) & ~size_t{1};
-  thread_local std::vector<double> xi_of, t_of, s_of, px_of, py_of;
+}
+
+// Spans of usable triangles, one after another along a sub-row: a view's pixel
+// is a ratio of quadratics in the output pixel (PlanTriangle), evaluated per
+// sample by Horner's rule in the offset from the triangle's first vertex
+// (double precision; whatever sample a span starts at, so that tiles do not
+// change the bits); the weights are the vertices' interpolated. A sample that a
+// blended view does not see (or that misses the plane) gets Select. Pass 1 per
+// span (PlaneRowPass) into arrays over the whole run, pass 2 reads the images:
+// spans that one bilinear view writes straight into consecutive pixels of one
+// row take CopyRow's kernel together.
+void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
+                                        std::span<const TrianglePlan* const> plans, Pinned& pinned,
+                                        std::span<scene::RaySample> out,
+                                        std::span<float* const> rgba) const {
+  const size_t span_count = spans.size();
+  thread_local std::vector<size_t> first_sample;  // per span, and the run's total
+  thread_local std::vector<PlaneViewRow> view_rows;
+  thread_local std::vector<size_t> first_view;  // per span: its views in view_rows
+  thread_local std::vector<uint8_t> fast_of;    // per span: bilinear, no mip levels
+  first_sample.resize(span_count + 1);
+  first_view.resize(span_count + 1);
+  fast_of.resize(span_count);
+  first_sample[0] = 0;
+  size_t most_views = 0;
+  for (size_t s = 0; s < span_count; ++s) {
+    first_sample[s + 1] = first_sample[s] + static_cast<size_t>(spans[s].count);
+    most_views = std::max(most_views, plans[s]->count);
+  }
+  const size_t total = first_sample[span_count];
+  // Each span's pass writes up to 3 samples past its end (into the next span's,
+  // which its own pass then writes); InteriorBilinearAt reads up to a multiple
+  // of 4 entries.
+  const size_t stride = (total + 7) & ~size_t{3};
+  thread_local std::vector<double> xi_of, t_of, px_of, py_of;
   thread_local std::vector<uint8_t> seen_of;
   auto grow = [](auto& v, size_t size) {
     if (v.size() < size) v.resize(size);
   };
-  grow(xi_of, padded);
-  grow(t_of, padded);
-  grow(s_of, padded);
-  grow(seen_of, padded);
-  // (+ 2: InteriorBilinearAt reads up to a multiple of 4 entries.)
-  grow(px_of, padded * m_count + 2);
-  grow(py_of, padded * m_count + 2);
+  grow(xi_of, stride);
+  grow(t_of, stride);
+  grow(seen_of, stride);
+  grow(px_of, stride * most_views);
+  grow(py_of, stride * most_views);
   double* xi = xi_of.data();
   double* t = t_of.data();
-  double* s = s_of.data();
   uint8_t* seen = seen_of.data();
-#if defined(__SSE2__)
-  const __m128d zero = _mm_setzero_pd();
-  const __m128d sign = _mm_set1_pd(-0.0);
-  for (size_t i = 0; i < padded; i += 2) {
-    const __m128d index = _mm_set_pd(static_cast<double>(i + 1), static_cast<double>(i));
-    const __m128d x =
-        _mm_sub_pd(_mm_add_pd(_mm_set1_pd(span.x), _mm_mul_pd(index, _mm_set1_pd(span.step))),
-                   _mm_set1_pd(plan.origin.x()));
-    const __m128d b = beta.At(x);
-    const __m128d plane_t = _mm_div_pd(alpha.At(x), b);
-    _mm_storeu_pd(xi + i, x);
-    _mm_storeu_pd(t + i, plane_t);
-    _mm_storeu_pd(s + i, e.At(x));
-    const int bits = _mm_movemask_pd(_mm_and_pd(
-        _mm_cmpgt_pd(plane_t, zero), _mm_cmpgt_pd(_mm_andnot_pd(sign, b), _mm_set1_pd(beta_min))));
-    seen[i] = bits & 1;
-    seen[i + 1] = bits >> 1;
-  }
-  for (size_t j = 0; j < m_count; ++j) {
-    const ViewMap& m = maps[j];
-    double* px = px_of.data() + j * padded;
-    double* py = py_of.data() + j * padded;
-    const __m128d low = _mm_set1_pd(-0.5);
-    const __m128d x_max = _mm_set1_pd(m.x_max), y_max = _mm_set1_pd(m.y_max);
-    for (size_t i = 0; i < padded; i += 2) {
-      const __m128d x = _mm_loadu_pd(xi + i);
-      const __m128d w = m.w.At(x);
-      const __m128d inverse = _mm_div_pd(_mm_set1_pd(1.0), w);
-      const __m128d u = _mm_mul_pd(m.u.At(x), inverse);
-      const __m128d v = _mm_mul_pd(m.v.At(x), inverse);
-      _mm_storeu_pd(px + i, u);
-      _mm_storeu_pd(py + i, v);
-      __m128d inside = _mm_cmpgt_pd(_mm_mul_pd(w, _mm_loadu_pd(s + i)), zero);
-      inside = _mm_and_pd(inside, _mm_and_pd(_mm_cmpge_pd(u, low), _mm_cmpge_pd(v, low)));
-      inside = _mm_and_pd(inside, _mm_and_pd(_mm_cmple_pd(u, x_max), _mm_cmple_pd(v, y_max)));
-      const int bits = _mm_movemask_pd(inside);
-      seen[i] &= bits & 1;
-      seen[i + 1] &= bits >> 1;
+  const bool bilinear = options.interpolation == scene::Interpolation::kBilinear;
+  view_rows.clear();
+  for (size_t s = 0; s < span_count; ++s) {
+    const render::RaySpan& span = spans[s];
+    const TrianglePlan& plan = *plans[s];
+    // Along the span's row, in xi = x - (the first vertex's x): affine f0 + f1
+    // xi, quadratic f0 + xi (f1 + xi f2).
+    const double dy = span.y - plan.origin.y();
+    PlaneRow row;
+    row.alpha = AlongAffine(plan.alpha, dy);
+    row.beta = AlongAffine(plan.beta, dy);
+    row.e = AlongQuadratic(plan.e, dy);
+    row.beta_min = 1e-9 * std::abs(row.beta.f0);
+    row.origin_x = plan.origin.x();
+    first_view[s] = view_rows.size();
+    bool fast = bilinear;  // see pass 2
+    for (size_t j = 0; j < plan.count; ++j) {
+      const ViewGeometry& g = geometry[plan.views[j]];
+      const Block& image = *plan.images[j];
+      view_rows.push_back({AlongQuadratic(plan.pixel[j][0], dy),
+                           AlongQuadratic(plan.pixel[j][1], dy),
+                           AlongQuadratic(plan.pixel[j][2], dy),
+                           plan.count == 1 ? AlongRow{1, 0, 0} : AlongAffine(plan.weight[j], dy),
+                           g.width - 0.5, g.height - 0.5, image.rgb.data(), image.width,
+                           image.height, plan.mip[j] ? &plan.blend[j] : nullptr});
+      fast = fast && !plan.mip[j];
     }
+    fast_of[s] = fast;
+    const size_t o = first_sample[s];
+    const size_t padded = (static_cast<size_t>(span.count) + 3) & ~size_t{3};
+    PlaneRowPass(row, view_rows.data() + first_view[s], plan.count, span.x, span.step, padded,
+                 stride, xi + o, t + o, seen + o, px_of.data() + o, py_of.data() + o);
   }
-#else
-  for (size_t i = 0; i < padded; ++i) {
-    xi[i] = (span.x + static_cast<double>(i) * span.step) - plan.origin.x();
-    const double b = beta.At(xi[i]);
-    t[i] = alpha.At(xi[i]) / b;
-    s[i] = e.At(xi[i]);
-    seen[i] = t[i] > 0 && std::abs(b) > beta_min;
-  }
-  for (size_t j = 0; j < m_count; ++j) {
-    const ViewMap& m = maps[j];
-    double* px = px_of.data() + j * padded;
-    double* py = py_of.data() + j * padded;
-    for (size_t i = 0; i < padded; ++i) {
-      const double w = m.w.At(xi[i]);
-      const double inverse = 1 / w;
-      px[i] = m.u.At(xi[i]) * inverse;
-      py[i] = m.v.At(xi[i]) * inverse;
-      seen[i] &=
-          w * s[i] > 0 && px[i] >= -0.5 && py[i] >= -0.5 && px[i] <= m.x_max && py[i] <= m.y_max;
-    }
-  }
-#endif
+  first_view[span_count] = view_rows.size();
+
   // Pass 2. A sample some view does not see gets Select. Bilinear without mip
-  // levels, where a view's four taps are inside its image: AddBilinearRgb8's SSE2
-  // arithmetic with the sum kept in a register (the same bits); otherwise the
-  // view's kernel through AddSampleMip / AddSampleRgb8.
+  // levels, where a view's four taps are inside its image: AddBilinearRgb8's
+  // SSE2 arithmetic with the sum kept in a register (the same bits); otherwise
+  // the view's kernel through AddSampleMip / AddSampleRgb8. Sample i of the run
+  // (of span s) into out[i], or as SampleSpansRgba's RGBA into rgba[s].
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
-  auto sample_at = [&](size_t i) {
+  auto answer = [&](size_t s, size_t i, const scene::RaySample& sample) {
+    if (!rgba.empty()) {
+      render::RaySpanSource::WriteRgba(sample, rgba[s] + 4 * (i - first_sample[s]));
+    } else {
+      out[i] = sample;
+    }
+  };
+  auto sample_at = [&](size_t s, size_t i) {
     if (!seen[i]) {
-      Select(span.Ray(static_cast<int>(i)), pinned, chosen, weights);
-      answer(i, Blend(pinned, chosen, weights));
+      Select(spans[s].Ray(static_cast<int>(i - first_sample[s])), pinned, chosen, weights);
+      answer(s, i, Blend(pinned, chosen, weights));
       return;
     }
+    const PlaneViewRow* maps = view_rows.data() + first_view[s];
+    const size_t m_count = first_view[s + 1] - first_view[s];
     double depth = 0;
 #if defined(__SSE2__)
-    if (fast) {
+    if (fast_of[s]) {
       __m128 sum = _mm_setzero_ps();
       size_t j = 0;
       for (; j < m_count; ++j) {
-        const ViewMap& m = maps[j];
+        const PlaneViewRow& m = maps[j];
         __m128 value;
-        if (!InteriorBilinear(m.rgb, m.width, m.height, px_of[j * padded + i],
-                              py_of[j * padded + i], &value)) {
+        if (!InteriorBilinear(m.rgb, m.width, m.height, px_of[j * stride + i],
+                              py_of[j * stride + i], &value)) {
           break;
         }
         const double weight = m.weight.At(xi[i]);
@@ -336,9 +328,9 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
       }
       if (j == m_count) {
         const __m128 clamped = _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f));
-        if (rgba != nullptr) {  // (r, g, b, 1): alpha 1 times each channel
+        if (!rgba.empty()) {  // (r, g, b, 1): alpha 1 times each channel
           const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
-          _mm_storeu_ps(rgba + 4 * i,
+          _mm_storeu_ps(rgba[s] + 4 * (i - first_sample[s]),
                         _mm_or_ps(_mm_and_ps(clamped, rgb_lanes), _mm_set_ps(1, 0, 0, 0)));
           return;
         }
@@ -355,8 +347,8 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
 #endif
     alignas(16) float rgb[4] = {0, 0, 0, 0};
     for (size_t j = 0; j < m_count; ++j) {
-      const ViewMap& m = maps[j];
-      const double px = px_of[j * padded + i], py = py_of[j * padded + i];
+      const PlaneViewRow& m = maps[j];
+      const double px = px_of[j * stride + i], py = py_of[j * stride + i];
       const double weight = m.weight.At(xi[i]);
       if (m.mip != nullptr) {
         render::AddSampleMip(options.interpolation, *m.mip, px, py, static_cast<float>(weight),
@@ -371,21 +363,39 @@ void LightField::Impl::PlaneTriangleSpan(const render::RaySpan& span, const Tria
     sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
     sample.alpha = 1;
     sample.depth = static_cast<float>(depth);
-    answer(i, sample);
+    answer(s, i, sample);
   };
-  if (rgba != nullptr && m_count == 1 && fast) {
-    // One view, bilinear: CopyRow's kernel over the span's pixels into the row
-    // (the same bits as the lines above), clamped as they clamp; the samples it
-    // leaves and those the view does not see as above.
-    const ViewMap& m = maps[0];
-    BilinearIntoRow(m.rgb, m.width, m.height, px_of.data(), py_of.data(), seen, n,
-                    reinterpret_cast<cv::Vec4f*>(rgba), sample_at);
-    return;
+  // One bilinear view written straight to the row: CopyRow's kernel over the
+  // pixels of consecutive such spans of one view and one row (the same bits as
+  // sample_at), clamped as sample_at clamps; the samples it leaves and those the
+  // view does not see through sample_at.
+  auto one_view_row = [&](size_t s) {
+    return !rgba.empty() && fast_of[s] && first_view[s + 1] - first_view[s] == 1;
+  };
+  for (size_t s = 0, last; s < span_count; s = last) {
+    last = s + 1;
+    if (!one_view_row(s)) {
+      for (size_t i = first_sample[s]; i < first_sample[s + 1]; ++i) sample_at(s, i);
+      continue;
+    }
+    const PlaneViewRow& m = view_rows[first_view[s]];
+    while (last < span_count && one_view_row(last) && view_rows[first_view[last]].rgb == m.rgb &&
+           rgba[last] == rgba[last - 1] + 4 * spans[last - 1].count) {
+      ++last;
+    }
+    size_t owner = s;  // the span of the sample `other` is given (ascending)
+    auto other = [&](size_t k) {
+      const size_t i = first_sample[s] + k;
+      while (first_sample[owner + 1] <= i) ++owner;
+      sample_at(owner, i);
+    };
+    const size_t o = first_sample[s];
+    BilinearIntoRow(m.rgb, m.width, m.height, px_of.data() + o, py_of.data() + o, seen + o,
+                    first_sample[last] - o, reinterpret_cast<cv::Vec4f*>(rgba[s]), other);
   }
-  for (size_t i = 0; i < n; ++i) sample_at(i);
 }
 
-void LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
+bool LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned& pinned,
                                   std::span<scene::RaySample> out,
                                   std::span<float* const> rgba) const {
   const bool direct = !rgba.empty();
@@ -425,26 +435,48 @@ void LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned
       segment.rays.clear();
       segment.x.clear();
     };
+    // Consecutive spans of usable triangles: spans [run_first, s) of the
+    // segment, from sample run_begin, with their plans (indices into plans).
+    thread_local std::vector<size_t> run_plan;
+    thread_local std::vector<const TrianglePlan*> run_plans;
+    size_t run_first = first, run_begin = 0;
+    run_plan.clear();
+    auto flush_run = [&](size_t s) {
+      if (run_plan.empty()) return;
+      run_plans.clear();
+      for (size_t index : run_plan) run_plans.push_back(&plans[index]);
+      PlaneTriangleRun(spans.subspan(run_first, s - run_first), run_plans, pinned,
+                       segment_out.subspan(run_begin, done - run_begin),
+                       direct ? rgba.subspan(run_first, s - run_first) : std::span<float* const>{});
+      std::fill(written.begin() + run_first, written.begin() + s, direct);
+      run_plan.clear();
+    };
     for (size_t s = first; s < last; ++s) {
       const render::RaySpan& span = spans[s];
-      const TrianglePlan* plan = nullptr;
+      size_t index = 0;  // its plan is plans[index - 1]; 0: none
       if (span.triangle >= 0) {
         // (Recent triangles first: a tile row meets a few triangles in turn.)
-        size_t index = plans.size();
+        index = plans.size();
         while (index > 0 && plan_triangle[index - 1] != span.triangle) --index;
         if (index == 0) {
           plans.push_back(PlanTriangle(span, pinned));
           plan_triangle.push_back(span.triangle);
           index = plans.size();
         }
-        plan = &plans[index - 1];
       }
-      const std::span<scene::RaySample> span_out = segment_out.subspan(done, span.count);
-      if (plan != nullptr && plan->usable) {
+      if (index > 0 && plans[index - 1].usable) {
         flush();
-        PlaneTriangleSpan(span, *plan, pinned, span_out, direct ? rgba[s] : nullptr);
-        written[s] = direct;
-      } else if (options.views > 1) {
+        if (run_plan.empty()) {
+          run_first = s;
+          run_begin = done;
+        }
+        run_plan.push_back(index - 1);
+        done += span.count;
+        continue;
+      }
+      flush_run(s);
+      const std::span<scene::RaySample> span_out = segment_out.subspan(done, span.count);
+      if (options.views > 1) {
         PlaneGridSpan(span, pinned, span_out);
       } else {
         if (segment.rays.empty()) pending_begin = done;
@@ -456,14 +488,13 @@ void LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned
       done += span.count;
     }
     flush();
+    flush_run(last);
   }
   RAYSPACE_CHECK(offset == out.size(),
                  "spans hold " << offset << " of " << out.size() << " samples");
-  if (direct) {
-    FinishRgba(spans, out, rgba, written, FallbackCounts{});
-  } else {
-    CountBatch(out, FallbackCounts{});
-  }
+  if (direct) return FinishRgba(spans, out, rgba, written, FallbackCounts{});
+  CountBatch(out, FallbackCounts{});
+  return true;
 }
 
 // k > 1, a span without a usable triangle plan: anchors at the multiples of 16

@@ -54,17 +54,24 @@ class RaySpanSource {
   // alpha g, alpha b, alpha) of SampleSpans' answer, the same bits (float
   // products). The tiler's supersampling-1 path, which needs no depth and no
   // intermediate samples. Default: SampleSpans, then those products; a source
-  // may write them directly (lightfield::LightField). Thread-safe.
-  virtual void SampleSpansRgba(std::span<const RaySpan> spans, std::span<float* const> rgba) const {
+  // may write them directly (lightfield::LightField). Returns true if every
+  // answer is opaque (alpha exactly 1: the caller has nothing to add behind
+  // them). Thread-safe.
+  virtual bool SampleSpansRgba(std::span<const RaySpan> spans, std::span<float* const> rgba) const {
     size_t total = 0;
     for (const RaySpan& span : spans) total += static_cast<size_t>(span.count);
     thread_local std::vector<scene::RaySample> answers;
     answers.resize(total);
     SampleSpans(spans, answers);
     const scene::RaySample* answer = answers.data();
+    bool opaque = true;
     for (size_t s = 0; s < spans.size(); ++s) {
-      for (int i = 0; i < spans[s].count; ++i, ++answer) WriteRgba(*answer, rgba[s] + 4 * i);
+      for (int i = 0; i < spans[s].count; ++i, ++answer) {
+        WriteRgba(*answer, rgba[s] + 4 * i);
+        opaque = opaque && answer->alpha == 1.0f;
+      }
     }
+    return opaque;
   }
   // One answer as SampleSpansRgba writes it.
   static void WriteRgba(const scene::RaySample& answer, float* rgba) {

@@ -209,6 +209,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   const bool copy_via_sampler = sampler != nullptr;
   const bool weighted = !options.sampling_weights.empty();
   int64_t view_samples = 0;
+  int64_t direct_copy_pixels = 0;  // supersampling 1: pixels written by CopyRow below
   const Eigen::Vector3f uncovered_rgb =
       options.uncovered_transparent ? Eigen::Vector3f::Zero() : options.uncovered_rgb;
   const float uncovered_alpha = options.uncovered_transparent ? 0.0f : 1.0f;
@@ -424,6 +425,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
           std::fill(kind.begin() + sample_at(begin), kind.begin() + sample_at(end - 1) + 1,
                     kDirectCopy);
           view_samples += end - begin;
+          direct_copy_pixels += end - begin;
           continue;
         }
         int current_group = -1;  // view group of this copy triangle (generic ViewSampler)
@@ -497,9 +499,13 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
       const int sample = span_sample[s];
       span_rows[s] = &rgba->ptr<cv::Vec4f>(y0 + sample / tw - row_begin)[x0 + sample % tw][0];
     }
-    span_source->SampleSpansRgba(spans, span_rows);
+    const bool opaque = span_source->SampleSpansRgba(spans, span_rows);
     const bool finite_background = uncovered_rgb.allFinite() && std::isfinite(uncovered_alpha);
-    for (size_t s = 0; s < spans.size(); ++s) {
+    // Every answer opaque: the rows stand as written (the loop below would keep
+    // each pixel), only counted.
+    const bool as_written = opaque && finite_background && coverage == nullptr;
+    for (size_t s = 0; s < spans.size() && as_written; ++s) direct_ray_pixels += spans[s].count;
+    for (size_t s = 0; s < spans.size() && !as_written; ++s) {
       const int sample = span_sample[s];
       const int py = sample / tw, px = sample % tw;
       cv::Vec4f* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin) + x0 + px;
@@ -539,7 +545,12 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   // Counted locally (kind is int8_t: stores through it may alias *stats).
   int64_t copy_pixels = 0, ray_pixels = direct_ray_pixels, uncovered_pixels = 0,
           unseen_pixels = direct_unseen_pixels;
-  for (int py = 0; py < th; ++py) {
+  // Every pixel written straight to the output above (and no coverage to write):
+  // nothing left but the count.
+  const bool all_direct = coverage == nullptr &&
+                          direct_copy_pixels + direct_ray_pixels == static_cast<int64_t>(tw) * th;
+  if (all_direct) copy_pixels = direct_copy_pixels;
+  for (int py = 0; py < th && !all_direct; ++py) {
     auto* out = rgba->ptr<cv::Vec4f>(y0 + py - row_begin);
     auto* out_coverage =
         coverage != nullptr ? coverage->ptr<cv::Vec2f>(y0 + py - row_begin) : nullptr;
