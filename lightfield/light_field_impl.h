@@ -327,7 +327,7 @@ struct LightField::Impl {
   };
   static void PlaneRowPass(const PlaneRow& row, const PlaneViewRow* views, size_t view_count,
                            double x, double step, size_t padded, size_t stride, double* xi,
-                           double* t, uint8_t* seen, double* px, double* py);
+                           uint8_t* seen, double* px, double* py);
   // The samples of consecutive spans of one sub-row whose triangles have usable
   // plans (plans[s] of spans[s]): into out (the spans' samples in order), or
   // with rgba (one row per span) as SampleSpansRgba writes them (out not used).

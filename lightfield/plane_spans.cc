@@ -173,13 +173,15 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
 // The first pass of PlaneTriangleRun over one span's `padded` samples (a
 // multiple of 4), four at a time (AVX lanes where the CPU has them, else SSE2
 // pairs: the same operations as one sample at a time, so the same bits): the
-// offsets xi = (x + i step) - origin_x, the plane parameter t = alpha / beta,
-// each view's pixel (u (1 / w), v (1 / w)) into px, py + j stride, and `seen`:
-// t > 0, |beta| > beta_min and, for every view, w e > 0 and the pixel within
-// half a pixel of the image.
-RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(
-    const PlaneRow& row, const PlaneViewRow* views, size_t view_count, double x, double step,
-    size_t padded, size_t stride, double* xi, double* t, uint8_t* seen, double* px, double* py) {
+// offsets xi = (x + i step) - origin_x, each view's pixel (u (1 / w), v (1 / w))
+// into px, py + j stride, and `seen`: the plane in front (t = alpha / beta > 0,
+// see below), |beta| > beta_min and, for every view, w e > 0 and the pixel
+// within half a pixel of the image.
+RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(const PlaneRow& row,
+                                                        const PlaneViewRow* views,
+                                                        size_t view_count, double x, double step,
+                                                        size_t padded, size_t stride, double* xi,
+                                                        uint8_t* seen, double* px, double* py) {
   const AlongRow &alpha = row.alpha, &beta = row.beta, &e = row.e;
   for (size_t i = 0; i < padded; i += 4) {
     const double index[4] = {static_cast<double>(i), static_cast<double>(i + 1),
@@ -188,10 +190,17 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(
     std::memcpy(&at, index, sizeof at);
     const Double4 offset = (x + at * step) - row.origin_x;
     // AlongRow::At: f0 + x (f1 + x f2).
+    const Double4 a = alpha.f0 + offset * (alpha.f1 + offset * alpha.f2);
     const Double4 b = beta.f0 + offset * (beta.f1 + offset * beta.f2);
-    const Double4 plane_t = (alpha.f0 + offset * (alpha.f1 + offset * alpha.f2)) / b;
     const Double4 s = e.f0 + offset * (e.f1 + offset * e.f2);
-    Mask4 shown = (plane_t > 0.0) & ((b > row.beta_min) | (b < -row.beta_min));
+    // t = a / b > 0 without the division: a and b of one sign, b finite and
+    // |a| >= 2^-1000 |b| (so that t does not round to 0; a plane closer than
+    // that to the ray's origin is left to Select).
+    const Double4 abs_a = a < 0.0 ? -a : a, abs_b = b < 0.0 ? -b : b;
+    const Mask4 in_front = (((a > 0.0) & (b > 0.0)) | ((a < 0.0) & (b < 0.0))) &
+                           (abs_b < std::numeric_limits<double>::infinity()) &
+                           (abs_a >= abs_b * 0x1p-1000);
+    Mask4 shown = in_front & (abs_b > row.beta_min);
     for (size_t j = 0; j < view_count; ++j) {
       const PlaneViewRow& m = views[j];
       const Double4 w = m.w.f0 + offset * (m.w.f1 + offset * m.w.f2);
@@ -203,7 +212,6 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(
       std::memcpy(py + j * stride + i, &v, sizeof v);
     }
     std::memcpy(xi + i, &offset, sizeof offset);
-    std::memcpy(t + i, &plane_t, sizeof plane_t);
     for (int k = 0; k < 4; ++k) seen[i + k] = static_cast<uint8_t>(shown[k] & 1);
   }
 }
@@ -226,7 +234,9 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
   thread_local std::vector<PlaneViewRow> view_rows;
   thread_local std::vector<size_t> first_view;  // per span: its views in view_rows
   thread_local std::vector<uint8_t> fast_of;    // per span: bilinear, no mip levels
+  thread_local std::vector<PlaneRow> rows;      // per span
   first_sample.resize(span_count + 1);
+  rows.resize(span_count);
   first_view.resize(span_count + 1);
   fast_of.resize(span_count);
   first_sample[0] = 0;
@@ -240,18 +250,16 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
   // which its own pass then writes); InteriorBilinearAt reads up to a multiple
   // of 4 entries.
   const size_t stride = (total + 7) & ~size_t{3};
-  thread_local std::vector<double> xi_of, t_of, px_of, py_of;
+  thread_local std::vector<double> xi_of, px_of, py_of;
   thread_local std::vector<uint8_t> seen_of;
   auto grow = [](auto& v, size_t size) {
     if (v.size() < size) v.resize(size);
   };
   grow(xi_of, stride);
-  grow(t_of, stride);
   grow(seen_of, stride);
   grow(px_of, stride * most_views);
   grow(py_of, stride * most_views);
   double* xi = xi_of.data();
-  double* t = t_of.data();
   uint8_t* seen = seen_of.data();
   const bool bilinear = options.interpolation == scene::Interpolation::kBilinear;
   view_rows.clear();
@@ -261,7 +269,7 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
     // Along the span's row, in xi = x - (the first vertex's x): affine f0 + f1
     // xi, quadratic f0 + xi (f1 + xi f2).
     const double dy = span.y - plan.origin.y();
-    PlaneRow row;
+    PlaneRow& row = rows[s];
     row.alpha = AlongAffine(plan.alpha, dy);
     row.beta = AlongAffine(plan.beta, dy);
     row.e = AlongQuadratic(plan.e, dy);
@@ -284,7 +292,7 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
     const size_t o = first_sample[s];
     const size_t padded = (static_cast<size_t>(span.count) + 3) & ~size_t{3};
     PlaneRowPass(row, view_rows.data() + first_view[s], plan.count, span.x, span.step, padded,
-                 stride, xi + o, t + o, seen + o, px_of.data() + o, py_of.data() + o);
+                 stride, xi + o, seen + o, px_of.data() + o, py_of.data() + o);
   }
   first_view[span_count] = view_rows.size();
 
@@ -310,6 +318,8 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
     }
     const PlaneViewRow* maps = view_rows.data() + first_view[s];
     const size_t m_count = first_view[s + 1] - first_view[s];
+    // The plane parameter (AlongRow::At as in PlaneRowPass).
+    const double t = rows[s].alpha.At(xi[i]) / rows[s].beta.At(xi[i]);
     double depth = 0;
 #if defined(__SSE2__)
     if (fast_of[s]) {
@@ -324,7 +334,7 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
         }
         const double weight = m.weight.At(xi[i]);
         sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(static_cast<float>(weight)), value));
-        depth += weight * t[i];
+        depth += weight * t;
       }
       if (j == m_count) {
         const __m128 clamped = _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f));
@@ -357,7 +367,7 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
         render::AddSampleRgb8(options.interpolation, m.rgb, m.width, m.height, px, py,
                               static_cast<float>(weight), rgb);
       }
-      depth += weight * t[i];
+      depth += weight * t;
     }
     scene::RaySample sample;
     sample.rgb = Eigen::Vector3f(rgb[0], rgb[1], rgb[2]).cwiseMax(0.0f).cwiseMin(1.0f);
@@ -372,9 +382,54 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
   auto one_view_row = [&](size_t s) {
     return !rgba.empty() && fast_of[s] && first_view[s + 1] - first_view[s] == 1;
   };
+#if defined(__SSE2__)
+  // Several bilinear views written straight to the row: each view's colours by
+  // CopyRow's kernel (the InteriorBilinear colours of sample_at), then per
+  // sample sample_at's weighted sum in the same order, clamped, alpha 1; the
+  // samples some view's kernel leaves, and those not seen, through sample_at.
+  auto blended_row = [&](size_t s) {
+    const PlaneViewRow* maps = view_rows.data() + first_view[s];
+    const size_t m_count = first_view[s + 1] - first_view[s];
+    const size_t o = first_sample[s], n = first_sample[s + 1] - o;
+    alignas(16) cv::Vec4f colour[kMaxTriangleViews][render::kBilinearAtMax];
+    for (size_t begin = 0; begin < n; begin += render::kBilinearAtMax) {
+      const int count = static_cast<int>(std::min<size_t>(render::kBilinearAtMax, n - begin));
+      uint32_t others = 0;
+      for (size_t j = 0; j < m_count; ++j) {
+        const PlaneViewRow& m = maps[j];
+        others |= render::InteriorBilinearAt(
+            m.rgb, m.width, m.height, px_of.data() + j * stride + o + begin,
+            py_of.data() + j * stride + o + begin, count, colour[j]);
+      }
+      for (int k = 0; k < count; ++k) {
+        const size_t i = o + begin + k;
+        if (((others >> k) & 1) != 0 || !seen[i]) {
+          sample_at(s, i);
+          continue;
+        }
+        __m128 sum = _mm_setzero_ps();
+        for (size_t j = 0; j < m_count; ++j) {
+          const double weight = maps[j].weight.At(xi[i]);
+          sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(static_cast<float>(weight)),
+                                           _mm_load_ps(&colour[j][k][0])));
+        }
+        const __m128 clamped = _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f));
+        const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
+        _mm_storeu_ps(rgba[s] + 4 * (begin + k),
+                      _mm_or_ps(_mm_and_ps(clamped, rgb_lanes), _mm_set_ps(1, 0, 0, 0)));
+      }
+    }
+  };
+#endif
   for (size_t s = 0, last; s < span_count; s = last) {
     last = s + 1;
     if (!one_view_row(s)) {
+#if defined(__SSE2__)
+      if (!rgba.empty() && fast_of[s]) {
+        blended_row(s);
+        continue;
+      }
+#endif
       for (size_t i = first_sample[s]; i < first_sample[s + 1]; ++i) sample_at(s, i);
       continue;
     }
