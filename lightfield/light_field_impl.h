@@ -94,29 +94,33 @@ inline bool InteriorBilinear(const uint8_t* rgb, int width, int height, double x
 // at view pixels (sx[i], sy[i]) for i < n where use[i], clamped to [0, 1] as
 // the per-sample path clamps (the same bits), and other(i) for the samples it
 // does not write. sx and sy hold n rounded up to a multiple of 4 entries.
-// other(i) writes row[i] with values in [0, 1] (or NaN): the clamp, applied to
-// every pixel of the run after it, leaves them as they are (and the kernel's
-// alpha, 1).
+// other(i) writes row[i] with values in [0, 1] (or NaN): what a clamp after it
+// would leave as they are.
 template <typename Other>
 void BilinearIntoRow(const uint8_t* rgb, int width, int height, const double* sx, const double* sy,
                      const uint8_t* use, size_t n, cv::Vec4f* row, Other&& other) {
+  static_assert(render::kBilinearAtMax == 32);
   for (size_t begin = 0; begin < n; begin += render::kBilinearAtMax) {
     const int count = static_cast<int>(std::min<size_t>(render::kBilinearAtMax, n - begin));
-    uint32_t others =
-        render::InteriorBilinearAt(rgb, width, height, sx + begin, sy + begin, count, row + begin);
+    uint32_t others = render::InteriorBilinearAt(rgb, width, height, sx + begin, sy + begin, count,
+                                                 row + begin, /*clamp=*/true);
+#if defined(__SSE2__)
+    if (count == 32) {  // the samples not used: bytes equal to 0
+      const __m128i zero = _mm_setzero_si128();
+      const auto* bytes = reinterpret_cast<const __m128i*>(use + begin);
+      const uint32_t low =
+          static_cast<uint32_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_loadu_si128(bytes), zero)));
+      const uint32_t high = static_cast<uint32_t>(
+          _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_loadu_si128(bytes + 1), zero)));
+      others |= low | high << 16;
+    } else {
+      for (int k = 0; k < count; ++k) others |= static_cast<uint32_t>(use[begin + k] == 0) << k;
+    }
+#else
     for (int k = 0; k < count; ++k) others |= static_cast<uint32_t>(use[begin + k] == 0) << k;
+#endif
     for (uint32_t left = others; left != 0; left &= left - 1) {
       other(begin + static_cast<size_t>(std::countr_zero(left)));
-    }
-    for (int k = 0; k < count; ++k) {
-      float* pixel = &row[begin + k][0];
-#if defined(__SSE2__)
-      // max(0, v), min(1, v): v < 0 ? 0 : v, 1 < v ? 1 : v (NaN kept), as below.
-      const __m128 v = _mm_max_ps(_mm_setzero_ps(), _mm_loadu_ps(pixel));
-      _mm_storeu_ps(pixel, _mm_min_ps(_mm_set1_ps(1.0f), v));
-#else
-      for (int c = 0; c < 4; ++c) pixel[c] = std::min(std::max(pixel[c], 0.0f), 1.0f);
-#endif
     }
   }
 }
@@ -327,7 +331,7 @@ struct LightField::Impl {
   };
   static void PlaneRowPass(const PlaneRow& row, const PlaneViewRow* views, size_t view_count,
                            double x, double step, size_t padded, size_t stride, double* xi,
-                           uint8_t* seen, double* px, double* py);
+                           uint8_t* seen, double* px, double* py, double* weight);
   // The samples of consecutive spans of one sub-row whose triangles have usable
   // plans (plans[s] of spans[s]): into out (the spans' samples in order), or
   // with rgba (one row per span) as SampleSpansRgba writes them (out not used).

@@ -174,14 +174,16 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
 // multiple of 4), four at a time (AVX lanes where the CPU has them, else SSE2
 // pairs: the same operations as one sample at a time, so the same bits): the
 // offsets xi = (x + i step) - origin_x, each view's pixel (u (1 / w), v (1 / w))
-// into px, py + j stride, and `seen`: the plane in front (t = alpha / beta > 0,
+// into px, py + j stride (with several views: its weight into weight + j
+// stride), and `seen`: the plane in front (t = alpha / beta > 0,
 // see below), |beta| > beta_min and, for every view, w e > 0 and the pixel
 // within half a pixel of the image.
 RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(const PlaneRow& row,
                                                         const PlaneViewRow* views,
                                                         size_t view_count, double x, double step,
                                                         size_t padded, size_t stride, double* xi,
-                                                        uint8_t* seen, double* px, double* py) {
+                                                        uint8_t* seen, double* px, double* py,
+                                                        double* weight) {
   const AlongRow &alpha = row.alpha, &beta = row.beta, &e = row.e;
   for (size_t i = 0; i < padded; i += 4) {
     const double index[4] = {static_cast<double>(i), static_cast<double>(i + 1),
@@ -210,6 +212,10 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(const PlaneRow& row,
       shown &= (w * s > 0.0) & (u >= -0.5) & (v >= -0.5) & (u <= m.x_max) & (v <= m.y_max);
       std::memcpy(px + j * stride + i, &u, sizeof u);
       std::memcpy(py + j * stride + i, &v, sizeof v);
+      if (view_count > 1) {
+        const Double4 w_j = m.weight.f0 + offset * (m.weight.f1 + offset * m.weight.f2);
+        std::memcpy(weight + j * stride + i, &w_j, sizeof w_j);
+      }
     }
     std::memcpy(xi + i, &offset, sizeof offset);
     for (int k = 0; k < 4; ++k) seen[i + k] = static_cast<uint8_t>(shown[k] & 1);
@@ -250,7 +256,7 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
   // which its own pass then writes); InteriorBilinearAt reads up to a multiple
   // of 4 entries.
   const size_t stride = (total + 7) & ~size_t{3};
-  thread_local std::vector<double> xi_of, px_of, py_of;
+  thread_local std::vector<double> xi_of, px_of, py_of, weight_of;
   thread_local std::vector<uint8_t> seen_of;
   auto grow = [](auto& v, size_t size) {
     if (v.size() < size) v.resize(size);
@@ -259,6 +265,7 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
   grow(seen_of, stride);
   grow(px_of, stride * most_views);
   grow(py_of, stride * most_views);
+  if (most_views > 1) grow(weight_of, stride * most_views);
   double* xi = xi_of.data();
   uint8_t* seen = seen_of.data();
   const bool bilinear = options.interpolation == scene::Interpolation::kBilinear;
@@ -292,7 +299,8 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
     const size_t o = first_sample[s];
     const size_t padded = (static_cast<size_t>(span.count) + 3) & ~size_t{3};
     PlaneRowPass(row, view_rows.data() + first_view[s], plan.count, span.x, span.step, padded,
-                 stride, xi + o, seen + o, px_of.data() + o, py_of.data() + o);
+                 stride, xi + o, seen + o, px_of.data() + o, py_of.data() + o,
+                 plan.count > 1 ? weight_of.data() + o : nullptr);
   }
   first_view[span_count] = view_rows.size();
 
@@ -383,15 +391,17 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
     return !rgba.empty() && fast_of[s] && first_view[s + 1] - first_view[s] == 1;
   };
 #if defined(__SSE2__)
-  // Several bilinear views written straight to the row: each view's colours by
-  // CopyRow's kernel (the InteriorBilinear colours of sample_at), then per
-  // sample sample_at's weighted sum in the same order, clamped, alpha 1; the
-  // samples some view's kernel leaves, and those not seen, through sample_at.
-  auto blended_row = [&](size_t s) {
+  // Several bilinear views written straight to consecutive pixels of one row,
+  // spans [s, last) blending the same views: each view's colours by CopyRow's
+  // kernel (the InteriorBilinear colours of sample_at), then per sample
+  // sample_at's weighted sum in the same order, clamped, alpha 1; the samples
+  // some view's kernel leaves, and those not seen, through sample_at.
+  auto blended_rows = [&](size_t s, size_t last) {
     const PlaneViewRow* maps = view_rows.data() + first_view[s];
     const size_t m_count = first_view[s + 1] - first_view[s];
-    const size_t o = first_sample[s], n = first_sample[s + 1] - o;
+    const size_t o = first_sample[s], n = first_sample[last] - o;
     alignas(16) cv::Vec4f colour[kMaxTriangleViews][render::kBilinearAtMax];
+    size_t owner = s;  // the span of sample i (ascending)
     for (size_t begin = 0; begin < n; begin += render::kBilinearAtMax) {
       const int count = static_cast<int>(std::min<size_t>(render::kBilinearAtMax, n - begin));
       uint32_t others = 0;
@@ -401,24 +411,37 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
             m.rgb, m.width, m.height, px_of.data() + j * stride + o + begin,
             py_of.data() + j * stride + o + begin, count, colour[j]);
       }
+      float* row = rgba[s] + 4 * begin;
       for (int k = 0; k < count; ++k) {
         const size_t i = o + begin + k;
+        while (first_sample[owner + 1] <= i) ++owner;
         if (((others >> k) & 1) != 0 || !seen[i]) {
-          sample_at(s, i);
+          sample_at(owner, i);
           continue;
         }
         __m128 sum = _mm_setzero_ps();
         for (size_t j = 0; j < m_count; ++j) {
-          const double weight = maps[j].weight.At(xi[i]);
-          sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(static_cast<float>(weight)),
-                                           _mm_load_ps(&colour[j][k][0])));
+          const float weight = static_cast<float>(weight_of[j * stride + i]);
+          sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(weight), _mm_load_ps(&colour[j][k][0])));
         }
         const __m128 clamped = _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f));
         const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
-        _mm_storeu_ps(rgba[s] + 4 * (begin + k),
+        _mm_storeu_ps(row + 4 * k,
                       _mm_or_ps(_mm_and_ps(clamped, rgb_lanes), _mm_set_ps(1, 0, 0, 0)));
       }
     }
+  };
+  // Whether span b continues span a's row with the same bilinear views.
+  auto same_blend = [&](size_t a, size_t b) {
+    const size_t m_count = first_view[a + 1] - first_view[a];
+    if (!fast_of[b] || first_view[b + 1] - first_view[b] != m_count ||
+        rgba[b] != rgba[a] + 4 * spans[a].count) {
+      return false;
+    }
+    for (size_t j = 0; j < m_count; ++j) {
+      if (view_rows[first_view[a] + j].rgb != view_rows[first_view[b] + j].rgb) return false;
+    }
+    return true;
   };
 #endif
   for (size_t s = 0, last; s < span_count; s = last) {
@@ -426,7 +449,8 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
     if (!one_view_row(s)) {
 #if defined(__SSE2__)
       if (!rgba.empty() && fast_of[s]) {
-        blended_row(s);
+        while (last < span_count && same_blend(last - 1, last)) ++last;
+        blended_rows(s, last);
         continue;
       }
 #endif

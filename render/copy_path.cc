@@ -90,6 +90,7 @@ struct RowMap {
   const uint8_t* rgb;
   size_t row_bytes;
   size_t last_read, last_read16;
+  bool clamp = false;  // the colours clamped to [0, 1] (InteriorBilinearAt's `clamp`)
 };
 
 // Per pixel of a chunk: BilinearRgb8's weights (w00, w10, w01, w11) and the
@@ -173,7 +174,9 @@ inline void InteriorPixelSse2(const RowMap& map, const Chunk& chunk, int i, cv::
       _mm_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)), _mm_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)),
       _mm_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)));
   const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
-  _mm_storeu_ps(&(*out)[0], _mm_or_ps(_mm_and_ps(sum, rgb_lanes), _mm_set_ps(1, 0, 0, 0)));
+  __m128 value = _mm_or_ps(_mm_and_ps(sum, rgb_lanes), _mm_set_ps(1, 0, 0, 0));
+  if (map.clamp) value = _mm_min_ps(_mm_set1_ps(1.0f), _mm_max_ps(_mm_setzero_ps(), value));
+  _mm_storeu_ps(&(*out)[0], value);
 }
 
 // out[i] for the chunk's interior pixels i < count.
@@ -334,7 +337,9 @@ __attribute__((target("avx2"))) void InteriorAvx2(const RowMap& map, const Chunk
     sum = _mm256_add_ps(sum, _mm256_mul_ps(_mm256_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)), t10));
     sum = _mm256_add_ps(sum, _mm256_mul_ps(_mm256_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)), t01));
     sum = _mm256_add_ps(sum, _mm256_mul_ps(_mm256_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)), t11));
-    _mm256_storeu_ps(&out[i][0], _mm256_blend_ps(_mm256_mul_ps(sum, scale), ones, 0x88));
+    __m256 value = _mm256_blend_ps(_mm256_mul_ps(sum, scale), ones, 0x88);
+    if (map.clamp) value = _mm256_min_ps(ones, _mm256_max_ps(_mm256_setzero_ps(), value));
+    _mm256_storeu_ps(&out[i][0], value);
   }
   if (i < count && chunk.offsets[i] != kBorder) InteriorPixelSse2(map, chunk, i, out + i);
 }
@@ -526,7 +531,7 @@ void CopyRow(const PinnedViewImage& image, const Eigen::Matrix<double, 2, 3>& so
 }
 
 uint32_t InteriorBilinearAt(const uint8_t* rgb, int width, int height, const double* sx,
-                            const double* sy, int count, cv::Vec4f* out) {
+                            const double* sy, int count, cv::Vec4f* out, bool clamp) {
   RAYSPACE_CHECK(count >= 0 && count <= kBilinearAtMax, "InteriorBilinearAt of " << count);
   const uint32_t all = count >= 32 ? ~uint32_t{0} : (uint32_t{1} << count) - 1;
   const size_t row_bytes = static_cast<size_t>(width) * 3;
@@ -540,7 +545,8 @@ uint32_t InteriorBilinearAt(const uint8_t* rgb, int width, int height, const dou
   avx2 = HasAvx2() && total_bytes >= row_bytes + 16 && row_bytes <= 0xffffffffu;
 #endif
   const RowMap map{0,       0,   0,         0,         x_inner,
-                   y_inner, rgb, row_bytes, last_read, avx2 ? total_bytes - row_bytes - 16 : 0};
+                   y_inner, rgb, row_bytes, last_read, avx2 ? total_bytes - row_bytes - 16 : 0,
+                   clamp};
   Chunk chunk;
   uint32_t border;
 #if defined(RAYSPACE_COPY_PATH_AVX2)
@@ -562,6 +568,7 @@ uint32_t InteriorBilinearAt(const uint8_t* rgb, int width, int height, const dou
       if (offset <= last_read) {
         InteriorBilinearScalar(rgb + offset, row_bytes, static_cast<float>(sx[i] - x0),
                                static_cast<float>(sy[i] - y0), &out[i][0]);
+        for (int c = 0; c < 4 && clamp; ++c) out[i][c] = std::min(std::max(out[i][c], 0.0f), 1.0f);
         continue;
       }
     }

@@ -87,8 +87,9 @@ constexpr int kBilinearAtMax = 32;
 // image and the kernel's wide reads do, the same bits as SampleRgb8's bilinear
 // there. Returns the pixels it did not write (bit i), which the caller samples
 // otherwise. sx and sy hold count rounded up to a multiple of 4 entries (the
-// extra lanes are read and not used).
+// extra lanes are read and not used). With `clamp`, each colour as
+// min(1, max(0, c)) (the light field's clamp; alpha stays 1).
 uint32_t InteriorBilinearAt(const uint8_t* rgb, int width, int height, const double* sx,
-                            const double* sy, int count, cv::Vec4f* out);
+                            const double* sy, int count, cv::Vec4f* out, bool clamp = false);
 
 }  // namespace rayspace::render
