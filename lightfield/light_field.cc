@@ -99,11 +99,20 @@ void LightField::Impl::CountBatch(std::span<const scene::RaySample> out,
 bool LightField::Impl::FinishRgba(std::span<const render::RaySpan> spans,
                                   std::span<const scene::RaySample> out,
                                   std::span<float* const> rgba, std::span<const uint8_t> written,
-                                  const FallbackCounts& fallbacks) const {
+                                  const FallbackCounts& fallbacks,
+                                  const RowTally* written_tally) const {
   int64_t unseen = 0, translucent = 0;
+  if (written_tally != nullptr) {
+    unseen = written_tally->unseen;
+    translucent = written_tally->translucent;
+  }
   size_t offset = 0;
   for (size_t s = 0; s < spans.size(); ++s) {
     float* row = rgba[s];
+    if (written[s] && written_tally != nullptr) {
+      offset += spans[s].count;
+      continue;
+    }
     for (int i = 0; i < spans[s].count; ++i) {
       if (!written[s]) render::RaySpanSource::WriteRgba(out[offset + i], row + 4 * i);
       unseen += row[4 * i + 3] == 0;

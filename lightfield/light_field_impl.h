@@ -223,12 +223,18 @@ struct LightField::Impl {
   // Adds a batch's fallbacks and its samples that no view sees to the totals.
   void CountBatch(std::span<const scene::RaySample> out, const FallbackCounts& counts) const;
   void AddToTotals(int64_t unseen, const FallbackCounts& counts) const;
+  // What FinishRgba counts of rows: samples of alpha 0 (unseen) and of alpha
+  // other than 1 (translucent).
+  struct RowTally {
+    int64_t unseen = 0, translucent = 0;
+  };
   // SampleSpansRgba's end: the answers in out of the spans not written into
   // their rows (written[s] = 0), and the batch's counts (CountBatch's, of the
-  // rows); true if every row's alpha is 1 (SampleSpansRgba's result).
+  // rows; with `written_tally`, the written spans' are that, not counted
+  // again); true if every row's alpha is 1 (SampleSpansRgba's result).
   bool FinishRgba(std::span<const render::RaySpan> spans, std::span<const scene::RaySample> out,
                   std::span<float* const> rgba, std::span<const uint8_t> written,
-                  const FallbackCounts& fallbacks) const;
+                  const FallbackCounts& fallbacks, const RowTally* written_tally = nullptr) const;
   mutable std::atomic<int64_t> plane_fallbacks{0}, infinity_rays{0}, unseen_rays{0};
 
   // --- The plane proxy along SampleSpans' runs (plane_spans.cc) ---
@@ -299,7 +305,7 @@ struct LightField::Impl {
     std::array<bool, kMaxTriangleViews> mip{};
     std::array<render::MipBlend, kMaxTriangleViews> blend{};
   };
-  TrianglePlan PlanTriangle(const render::RaySpan& span, Pinned& pinned) const;
+  void PlanTriangle(const render::RaySpan& span, Pinned& pinned, TrianglePlan* out) const;
   // Select's views (ascending) and weights at a vertex ray, remembered over a
   // render (plane_vertices). The triangles around a vertex give its ray from
   // their own maps, equal up to rounding: Select runs on the ray rounded to
@@ -335,9 +341,11 @@ struct LightField::Impl {
   // The samples of consecutive spans of one sub-row whose triangles have usable
   // plans (plans[s] of spans[s]): into out (the spans' samples in order), or
   // with rgba (one row per span) as SampleSpansRgba writes them (out not used).
+  // With rgba, what it writes is counted into *tally.
   void PlaneTriangleRun(std::span<const render::RaySpan> spans,
                         std::span<const TrianglePlan* const> plans, Pinned& pinned,
-                        std::span<scene::RaySample> out, std::span<float* const> rgba) const;
+                        std::span<scene::RaySample> out, std::span<float* const> rgba,
+                        RowTally* tally) const;
   // SampleSpans with the plane proxy (out), and SampleSpansRgba's (rgba not
   // empty: out holds the answers of the spans that are not written directly).
   // Returns FinishRgba's result with rgba (else true).

@@ -47,16 +47,20 @@ LightField::Impl::VertexViews LightField::Impl::ViewsAtVertex(const glc::Ray& ra
 // A triangle's plan: Select at its three vertex rays. Usable if every vertex
 // blends the same views (at most kMaxTriangleViews, none with lens distortion:
 // the triangle's projection into the view is then the rational map below).
-LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RaySpan& span,
-                                                              Pinned& pinned) const {
-  TrianglePlan plan;
+// Written over *out, an earlier plan (what it reads of a usable plan is set
+// here: the first `count` views' entries).
+void LightField::Impl::PlanTriangle(const render::RaySpan& span, Pinned& pinned,
+                                    TrianglePlan* out) const {
+  TrianglePlan& plan = *out;
+  plan.usable = false;
+  plan.count = 0;
   std::array<VertexViews, 3> vertex;
   for (int corner = 0; corner < 3; ++corner) {
     const Eigen::Vector3d q(span.corners(0, corner), span.corners(1, corner), 1.0);
     Eigen::Matrix<double, 6, 1> value = span.world_ray * q;
     if (span.denominator != Eigen::RowVector3d(0, 0, 1)) value /= span.denominator.dot(q);
     vertex[corner] = ViewsAtVertex({value.head<3>(), value.tail<3>()}, pinned);
-    if (vertex[corner].count == 0) return plan;
+    if (vertex[corner].count == 0) return;
   }
   // The views: those of the vertices (ascending). With k = 1 they must agree;
   // with k > 1 the triangle blends the union of their views, a view weighing 0
@@ -66,8 +70,8 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
   for (int corner = 0; corner < 3; ++corner) {
     for (size_t j = 0; j < vertex[corner].count; ++j) {
       const size_t before = plan.count;
-      if (!AddToViewUnion(vertex[corner].views[j].first, plan.views, &plan.count)) return plan;
-      if (corner > 0 && options.views == 1 && plan.count != before) return plan;
+      if (!AddToViewUnion(vertex[corner].views[j].first, plan.views, &plan.count)) return;
+      if (corner > 0 && options.views == 1 && plan.count != before) return;
     }
   }
   std::array<std::array<double, kMaxTriangleViews>, 3> vertex_weights{};
@@ -83,16 +87,16 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
   // (the blend's dominant view changes) the field is far from linear, and
   // interpolating it blurs the seam (-0.28 dB in the demo's plane-proxy bands
   // without this bound; none with it).
-  if (!EnteringViewsAreLight(vertex_weights, plan.count, kMaxEnteringWeight)) return plan;
+  if (!EnteringViewsAreLight(vertex_weights, plan.count, kMaxEnteringWeight)) return;
   for (size_t j = 0; j < plan.count; ++j) {
-    if (geometry[plan.views[j]].distorted) return plan;
+    if (geometry[plan.views[j]].distorted) return;
   }
   // Barycentric coordinates = B (x, y, 1).
   Eigen::Matrix3d corners;
   corners.topRows<2>() = span.corners;
   corners.row(2).setOnes();
   const double det = corners.determinant();
-  if (!(std::abs(det) > 1e-9)) return plan;
+  if (!(std::abs(det) > 1e-9)) return;
   const Eigen::Matrix3d barycentric = corners.inverse();
   plan.origin = span.corners.col(0);
   const Eigen::Vector3d q0(plan.origin.x(), plan.origin.y(), 1.0);
@@ -145,6 +149,8 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
            f[5] * d.y() * d.y();
   };
   for (size_t j = 0; j < plan.count; ++j) {
+    plan.footprint[j] = 0;
+    plan.mip[j] = false;
     std::array<Eigen::Vector2d, 3> projected;
     bool in_front = true;
     for (int corner = 0; corner < 3; ++corner) {
@@ -167,7 +173,6 @@ LightField::Impl::TrianglePlan LightField::Impl::PlanTriangle(const render::RayS
     }
   }
   plan.usable = true;
-  return plan;
 }
 
 // The first pass of PlaneTriangleRun over one span's `padded` samples (a
@@ -234,7 +239,7 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(const PlaneRow& row,
 void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
                                         std::span<const TrianglePlan* const> plans, Pinned& pinned,
                                         std::span<scene::RaySample> out,
-                                        std::span<float* const> rgba) const {
+                                        std::span<float* const> rgba, RowTally* tally) const {
   const size_t span_count = spans.size();
   thread_local std::vector<size_t> first_sample;  // per span, and the run's total
   thread_local std::vector<PlaneViewRow> view_rows;
@@ -314,6 +319,8 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
   auto answer = [&](size_t s, size_t i, const scene::RaySample& sample) {
     if (!rgba.empty()) {
       render::RaySpanSource::WriteRgba(sample, rgba[s] + 4 * (i - first_sample[s]));
+      tally->unseen += sample.alpha == 0;
+      tally->translucent += sample.alpha != 1.0f;
     } else {
       out[i] = sample;
     }
@@ -480,10 +487,12 @@ bool LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned
   const bool direct = !rgba.empty();
   thread_local Segment segment;
   // The plans of the triangles met in this call (ids name triangles within it).
+  // (plans[0, plan_triangle.size()) are this call's; the others are kept to be
+  // written over: a plan is large.)
   thread_local std::vector<TrianglePlan> plans;
   thread_local std::vector<int> plan_triangle;  // plans[i] is of triangle plan_triangle[i]
   thread_local std::vector<uint8_t> written;    // direct: span s written to rgba[s]
-  plans.clear();
+  RowTally tally;                               // of the written spans
   plan_triangle.clear();
   written.assign(spans.size(), 0);
   size_t offset = 0;
@@ -526,7 +535,8 @@ bool LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned
       for (size_t index : run_plan) run_plans.push_back(&plans[index]);
       PlaneTriangleRun(spans.subspan(run_first, s - run_first), run_plans, pinned,
                        segment_out.subspan(run_begin, done - run_begin),
-                       direct ? rgba.subspan(run_first, s - run_first) : std::span<float* const>{});
+                       direct ? rgba.subspan(run_first, s - run_first) : std::span<float* const>{},
+                       &tally);
       std::fill(written.begin() + run_first, written.begin() + s, direct);
       run_plan.clear();
     };
@@ -535,12 +545,13 @@ bool LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned
       size_t index = 0;  // its plan is plans[index - 1]; 0: none
       if (span.triangle >= 0) {
         // (Recent triangles first: a tile row meets a few triangles in turn.)
-        index = plans.size();
+        index = plan_triangle.size();
         while (index > 0 && plan_triangle[index - 1] != span.triangle) --index;
         if (index == 0) {
-          plans.push_back(PlanTriangle(span, pinned));
+          if (plans.size() == plan_triangle.size()) plans.emplace_back();
+          PlanTriangle(span, pinned, &plans[plan_triangle.size()]);
           plan_triangle.push_back(span.triangle);
-          index = plans.size();
+          index = plan_triangle.size();
         }
       }
       if (index > 0 && plans[index - 1].usable) {
@@ -571,7 +582,7 @@ bool LightField::Impl::PlaneSpans(std::span<const render::RaySpan> spans, Pinned
   }
   RAYSPACE_CHECK(offset == out.size(),
                  "spans hold " << offset << " of " << out.size() << " samples");
-  if (direct) return FinishRgba(spans, out, rgba, written, FallbackCounts{});
+  if (direct) return FinishRgba(spans, out, rgba, written, FallbackCounts{}, &tally);
   CountBatch(out, FallbackCounts{});
   return true;
 }

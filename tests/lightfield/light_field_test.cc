@@ -537,32 +537,61 @@ TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
 // SampleSpansRgba (the tiler's supersampling-1 entry point, which writes a
 // one-view plane triangle's samples straight into the row) gives the
 // associated-alpha RGBA of SampleSpans' answers bit for bit, for every proxy
-// and k, over whole triangles and runs without them.
+// and k, over whole triangles and runs without them; it counts the same samples
+// as unseen, and says whether every answer is opaque.
 TEST_F(LightFieldTest, SampleSpansRgbaIsSampleSpansAsRgba) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     for (int k : {1, 2}) {
       const LightField field(*sequence_, OptionsFor(proxy, k));
       for (const bool triangles : {true, false}) {
-        const std::vector<render::RaySpan> spans = triangles ? TriangleSpans(1) : TestSpans(0);
+        std::vector<render::RaySpan> spans = triangles ? TriangleSpans(1) : TestSpans(0);
+        // And a row of rays up, away from every view (alpha 0).
+        render::RaySpan up = spans.front();
+        up.world_ray(5, 2) = 1;
+        up.y = 100;
+        up.triangle = -1;
+        spans.push_back(up);
         size_t total = 0;
         for (const render::RaySpan& span : spans) total += span.count;
         std::vector<scene::RaySample> answers(total);
+        const int64_t unseen_before = field.Stats().unseen_rays;
         field.SampleSpans(spans, answers);
+        const int64_t unseen = field.Stats().unseen_rays - unseen_before;
         std::vector<float> rgba(4 * total, -7.0f);
         std::vector<float*> rows;
         for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
           rows.push_back(rgba.data() + 4 * offset);
         }
-        field.SampleSpansRgba(spans, rows);
-        int opaque = 0;
+        const bool all_opaque = field.SampleSpansRgba(spans, rows);
+        // The same samples counted as unseen as SampleSpans counts.
+        EXPECT_EQ(field.Stats().unseen_rays - unseen_before - unseen, unseen) << k;
+        int opaque = 0, none = 0;
         for (size_t i = 0; i < total; ++i) {
           const scene::RaySample& a = answers[i];
           const float want[4] = {a.alpha * a.rgb.x(), a.alpha * a.rgb.y(), a.alpha * a.rgb.z(),
                                  a.alpha};
           for (int c = 0; c < 4; ++c) ASSERT_EQ(rgba[4 * i + c], want[c]) << i << " " << c;
           opaque += a.alpha == 1;
+          none += a.alpha == 0;
         }
+        EXPECT_EQ(unseen, none) << k;
+        EXPECT_GE(none, up.count) << k;
+        EXPECT_FALSE(all_opaque) << k;
         EXPECT_GT(opaque, static_cast<int>(total) / 2) << k;
+        // The spans' samples that every view sees: all opaque.
+        std::vector<render::RaySpan> seen_spans;
+        for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
+          bool all = true;
+          for (int i = 0; i < spans[s].count; ++i) all = all && answers[offset + i].alpha == 1;
+          if (all) seen_spans.push_back(spans[s]);
+        }
+        ASSERT_FALSE(seen_spans.empty());
+        std::vector<float> seen_rgba(4 * total);
+        std::vector<float*> seen_rows;
+        for (size_t s = 0, offset = 0; s < seen_spans.size(); offset += seen_spans[s].count, ++s) {
+          seen_rows.push_back(seen_rgba.data() + 4 * offset);
+        }
+        EXPECT_TRUE(field.SampleSpansRgba(seen_spans, seen_rows)) << k;
       }
     }
   }
