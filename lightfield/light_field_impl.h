@@ -335,9 +335,10 @@ struct LightField::Impl {
     int width, height;
     const render::MipBlend* mip;
   };
-  static void PlaneRowPass(const PlaneRow& row, const PlaneViewRow* views, size_t view_count,
-                           double x, double step, size_t padded, size_t stride, double* xi,
-                           uint8_t* seen, double* px, double* py, double* weight);
+  static void PlaneRunPass(std::span<const render::RaySpan> spans, const PlaneRow* rows,
+                           const PlaneViewRow* views, const size_t* first_view,
+                           const size_t* first_sample, size_t stride, double* xi, uint8_t* seen,
+                           double* px, double* py, double* weight);
   // The samples of consecutive spans of one sub-row whose triangles have usable
   // plans (plans[s] of spans[s]): into out (the spans' samples in order), or
   // with rgba (one row per span) as SampleSpansRgba writes them (out not used).

@@ -175,55 +175,60 @@ void LightField::Impl::PlanTriangle(const render::RaySpan& span, Pinned& pinned,
   plan.usable = true;
 }
 
-// The first pass of PlaneTriangleRun over one span's `padded` samples (a
-// multiple of 4), four at a time (AVX lanes where the CPU has them, else SSE2
-// pairs: the same operations as one sample at a time, so the same bits): the
-// offsets xi = (x + i step) - origin_x, each view's pixel (u (1 / w), v (1 / w))
-// into px, py + j stride (with several views: its weight into weight + j
-// stride), and `seen`: the plane in front (t = alpha / beta > 0,
-// see below), |beta| > beta_min and, for every view, w e > 0 and the pixel
-// within half a pixel of the image.
-RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(const PlaneRow& row,
-                                                        const PlaneViewRow* views,
-                                                        size_t view_count, double x, double step,
-                                                        size_t padded, size_t stride, double* xi,
-                                                        uint8_t* seen, double* px, double* py,
-                                                        double* weight) {
-  const AlongRow &alpha = row.alpha, &beta = row.beta, &e = row.e;
-  for (size_t i = 0; i < padded; i += 4) {
-    const double index[4] = {static_cast<double>(i), static_cast<double>(i + 1),
-                             static_cast<double>(i + 2), static_cast<double>(i + 3)};
-    Double4 at;
-    std::memcpy(&at, index, sizeof at);
-    const Double4 offset = (x + at * step) - row.origin_x;
-    // AlongRow::At: f0 + x (f1 + x f2).
-    const Double4 a = alpha.f0 + offset * (alpha.f1 + offset * alpha.f2);
-    const Double4 b = beta.f0 + offset * (beta.f1 + offset * beta.f2);
-    const Double4 s = e.f0 + offset * (e.f1 + offset * e.f2);
-    // t = a / b > 0 without the division: a and b of one sign, b finite and
-    // |a| >= 2^-1000 |b| (so that t does not round to 0; a plane closer than
-    // that to the ray's origin is left to Select).
-    const Double4 abs_a = a < 0.0 ? -a : a, abs_b = b < 0.0 ? -b : b;
-    const Mask4 in_front = (((a > 0.0) & (b > 0.0)) | ((a < 0.0) & (b < 0.0))) &
-                           (abs_b < std::numeric_limits<double>::infinity()) &
-                           (abs_a >= abs_b * 0x1p-1000);
-    Mask4 shown = in_front & (abs_b > row.beta_min);
-    for (size_t j = 0; j < view_count; ++j) {
-      const PlaneViewRow& m = views[j];
-      const Double4 w = m.w.f0 + offset * (m.w.f1 + offset * m.w.f2);
-      const Double4 inverse = 1.0 / w;
-      const Double4 u = (m.u.f0 + offset * (m.u.f1 + offset * m.u.f2)) * inverse;
-      const Double4 v = (m.v.f0 + offset * (m.v.f1 + offset * m.v.f2)) * inverse;
-      shown &= (w * s > 0.0) & (u >= -0.5) & (v >= -0.5) & (u <= m.x_max) & (v <= m.y_max);
-      std::memcpy(px + j * stride + i, &u, sizeof u);
-      std::memcpy(py + j * stride + i, &v, sizeof v);
-      if (view_count > 1) {
-        const Double4 w_j = m.weight.f0 + offset * (m.weight.f1 + offset * m.weight.f2);
-        std::memcpy(weight + j * stride + i, &w_j, sizeof w_j);
+// The first pass of PlaneTriangleRun over the samples of its spans (span s's
+// samples from first_sample[s], its maps rows[s] and its views
+// views[first_view[s] .. first_view[s + 1])), four at a time (AVX lanes where
+// the CPU has them, else SSE2 pairs: the same operations as one sample at a
+// time, so the same bits): the offsets xi = (x + i step) - origin_x, each
+// view's pixel (u (1 / w), v (1 / w)) into px, py + j stride (with several
+// views: its weight into weight + j stride), and `seen`: the plane in front
+// (t = alpha / beta > 0, see below), |beta| > beta_min and, for every view,
+// w e > 0 and the pixel within half a pixel of the image. A span's last lanes
+// write up to 3 entries past it (the next span's, written after).
+RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRunPass(
+    std::span<const render::RaySpan> spans, const PlaneRow* rows, const PlaneViewRow* views,
+    const size_t* first_view, const size_t* first_sample, size_t stride, double* xi, uint8_t* seen,
+    double* px, double* py, double* weight) {
+  for (size_t span = 0; span < spans.size(); ++span) {
+    const PlaneRow& row = rows[span];
+    const AlongRow &alpha = row.alpha, &beta = row.beta, &e = row.e;
+    const double x = spans[span].x, step = spans[span].step;
+    const size_t o = first_sample[span];
+    const size_t view_count = first_view[span + 1] - first_view[span];
+    const PlaneViewRow* maps = views + first_view[span];
+    const size_t end = o + static_cast<size_t>(spans[span].count);
+    Double4 at = {0.0, 1.0, 2.0, 3.0};  // sample indices along the span (exact)
+    for (size_t i = o; i < end; i += 4, at += 4.0) {
+      const Double4 offset = (x + at * step) - row.origin_x;
+      // AlongRow::At: f0 + x (f1 + x f2).
+      const Double4 a = alpha.f0 + offset * (alpha.f1 + offset * alpha.f2);
+      const Double4 b = beta.f0 + offset * (beta.f1 + offset * beta.f2);
+      const Double4 s = e.f0 + offset * (e.f1 + offset * e.f2);
+      // t = a / b > 0 without the division: a and b of one sign, b finite and
+      // |a| >= 2^-1000 |b| (so that t does not round to 0; a plane closer than
+      // that to the ray's origin is left to Select).
+      const Double4 abs_a = a < 0.0 ? -a : a, abs_b = b < 0.0 ? -b : b;
+      const Mask4 in_front = (((a > 0.0) & (b > 0.0)) | ((a < 0.0) & (b < 0.0))) &
+                             (abs_b < std::numeric_limits<double>::infinity()) &
+                             (abs_a >= abs_b * 0x1p-1000);
+      Mask4 shown = in_front & (abs_b > row.beta_min);
+      for (size_t j = 0; j < view_count; ++j) {
+        const PlaneViewRow& m = maps[j];
+        const Double4 w = m.w.f0 + offset * (m.w.f1 + offset * m.w.f2);
+        const Double4 inverse = 1.0 / w;
+        const Double4 u = (m.u.f0 + offset * (m.u.f1 + offset * m.u.f2)) * inverse;
+        const Double4 v = (m.v.f0 + offset * (m.v.f1 + offset * m.v.f2)) * inverse;
+        shown &= (w * s > 0.0) & (u >= -0.5) & (v >= -0.5) & (u <= m.x_max) & (v <= m.y_max);
+        std::memcpy(px + j * stride + i, &u, sizeof u);
+        std::memcpy(py + j * stride + i, &v, sizeof v);
+        if (view_count > 1) {
+          const Double4 w_j = m.weight.f0 + offset * (m.weight.f1 + offset * m.weight.f2);
+          std::memcpy(weight + j * stride + i, &w_j, sizeof w_j);
+        }
       }
+      std::memcpy(xi + i, &offset, sizeof offset);
+      for (int k = 0; k < 4; ++k) seen[i + k] = static_cast<uint8_t>(shown[k] & 1);
     }
-    std::memcpy(xi + i, &offset, sizeof offset);
-    for (int k = 0; k < 4; ++k) seen[i + k] = static_cast<uint8_t>(shown[k] & 1);
   }
 }
 
@@ -233,7 +238,7 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRowPass(const PlaneRow& row,
 // (double precision; whatever sample a span starts at, so that tiles do not
 // change the bits); the weights are the vertices' interpolated. A sample that a
 // blended view does not see (or that misses the plane) gets Select. Pass 1 per
-// span (PlaneRowPass) into arrays over the whole run, pass 2 reads the images:
+// (PlaneRunPass) into arrays over the whole run, pass 2 reads the images:
 // spans that one bilinear view writes straight into consecutive pixels of one
 // row take CopyRow's kernel together.
 void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
@@ -301,13 +306,10 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
       fast = fast && !plan.mip[j];
     }
     fast_of[s] = fast;
-    const size_t o = first_sample[s];
-    const size_t padded = (static_cast<size_t>(span.count) + 3) & ~size_t{3};
-    PlaneRowPass(row, view_rows.data() + first_view[s], plan.count, span.x, span.step, padded,
-                 stride, xi + o, seen + o, px_of.data() + o, py_of.data() + o,
-                 plan.count > 1 ? weight_of.data() + o : nullptr);
   }
   first_view[span_count] = view_rows.size();
+  PlaneRunPass(spans, rows.data(), view_rows.data(), first_view.data(), first_sample.data(), stride,
+               xi, seen, px_of.data(), py_of.data(), most_views > 1 ? weight_of.data() : nullptr);
 
   // Pass 2. A sample some view does not see gets Select. Bilinear without mip
   // levels, where a view's four taps are inside its image: AddBilinearRgb8's
@@ -333,7 +335,7 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
     }
     const PlaneViewRow* maps = view_rows.data() + first_view[s];
     const size_t m_count = first_view[s + 1] - first_view[s];
-    // The plane parameter (AlongRow::At as in PlaneRowPass).
+    // The plane parameter (AlongRow::At as in PlaneRunPass).
     const double t = rows[s].alpha.At(xi[i]) / rows[s].beta.At(xi[i]);
     double depth = 0;
 #if defined(__SSE2__)
