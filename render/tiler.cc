@@ -124,6 +124,7 @@ struct TileScratch {
   std::vector<int> column_cell;          // per sample column: grid cell column i
   std::vector<int> column_sample;        // per sample column k: (k / n) n^2 + k % n
   std::vector<double> column_fraction;   // per sample column: (x - x_i) / w_i
+  std::vector<int> column_cell_end;      // per sample column: the first column of the next cell
   std::vector<glc::Ray> ray_batch;
   std::vector<int> ray_sample;  // sample of each ray in ray_batch
   std::vector<scene::RaySample> ray_out;
@@ -194,6 +195,8 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   spans.clear();
   std::vector<int>& span_sample = scratch.span_sample;  // supersampling 1: per span, its first
   span_sample.clear();
+  std::vector<float*>& span_rows = scratch.span_rows;  // supersampling 1: per span, its first
+  span_rows.clear();
   size_t span_samples = 0;
   std::map<int, int> group_of_fragment;  // fragment -> view group (ordered: deterministic)
   std::vector<int> group_fragment;
@@ -228,6 +231,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   const int* column_cell = nullptr;
   const int* column_sample = nullptr;
   const double* column_fraction = nullptr;
+  const int* column_cell_end = nullptr;
   auto build_columns = [&] {
     scratch.column_cell.resize(columns);
     scratch.column_sample.resize(columns);
@@ -247,6 +251,12 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
     column_cell = scratch.column_cell.data();
     column_sample = scratch.column_sample.data();
     column_fraction = scratch.column_fraction.data();
+    scratch.column_cell_end.resize(columns);
+    for (int k = columns - 1; k >= 0; --k) {
+      const bool last = k == columns - 1 || column_cell[k + 1] != column_cell[k];
+      scratch.column_cell_end[k] = last ? k + 1 : scratch.column_cell_end[k + 1];
+    }
+    column_cell_end = scratch.column_cell_end.data();
   };
   auto cell_row = [&](double y) { return mosaic::CellRowAt(mesh, y); };
 
@@ -368,10 +378,22 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
       auto sample_at = [&](int k) { return row_sample + column_sample[k]; };
       const double step = 1.0 / n;
       // Walk the sub-row in runs of samples of one triangle, left to right,
-      // stepping the triangle's affine maps within a run.
+      // stepping the triangle's affine maps within a run. Within a cell the
+      // column fraction grows with the column, so its first triangle (odd:
+      // fraction above the row's) gives way to the second at most once: the
+      // run ends there (a binary search) or at the cell's end.
       for (int begin = 0, end; begin < columns; begin = end) {
         const int triangle = triangle_at(begin);
-        for (end = begin + 1; end < columns && triangle_at(end) == triangle; ++end) {
+        end = column_cell_end[begin];
+        if (triangle % 2 == 1) {
+          for (int low = begin + 1; low < end;) {  // first column of the second triangle
+            const int mid = low + (end - low) / 2;
+            if (row.fraction <= column_fraction[mid]) {
+              end = mid;
+            } else {
+              low = mid + 1;
+            }
+          }
         }
         const TriangleJob& job = jobs[triangle - first];
         if (job.kind == TriangleJob::kUncovered) continue;
@@ -382,6 +404,7 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
             std::fill(kind.begin() + sample_at(begin), kind.begin() + sample_at(end - 1) + 1,
                       kDirectRay);
             span_sample.push_back(static_cast<int>(sample_at(begin)));
+            span_rows.push_back(&rgba->ptr<cv::Vec4f>(y0 + py - row_begin)[x0 + begin][0]);
             span_samples += end - begin;
             continue;
           }
@@ -493,12 +516,6 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
     // The answers' associated-alpha RGBA straight into the output rows, then
     // what the mean below gives for one sample of that answer (1.0f / 1 = 1, and
     // 0 + a rgb: the same bits), the background added where alpha < 1.
-    std::vector<float*>& span_rows = scratch.span_rows;
-    span_rows.resize(spans.size());
-    for (size_t s = 0; s < spans.size(); ++s) {
-      const int sample = span_sample[s];
-      span_rows[s] = &rgba->ptr<cv::Vec4f>(y0 + sample / tw - row_begin)[x0 + sample % tw][0];
-    }
     const bool opaque = span_source->SampleSpansRgba(spans, span_rows);
     const bool finite_background = uncovered_rgb.allFinite() && std::isfinite(uncovered_alpha);
     // Every answer opaque: the rows stand as written (the loop below would keep
