@@ -5,12 +5,13 @@
 // of once per tile; DepthAtVertex and ViewsAtVertex).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
-#include <unordered_map>
+#include <vector>
 
 namespace rayspace::lightfield {
 
@@ -34,44 +35,83 @@ class VertexTable {
     Local& local = ThreadEntries();
     const uint64_t generation = generation_.load(std::memory_order_acquire);
     if (local.generation != generation) {
-      local.entries.clear();
+      local.Empty();
       local.generation = generation;
     }
-    const auto found = local.entries.find(key);
-    if (found != local.entries.end()) return found->second;
+    if (const Entry* found = local.Find(key)) return *found;
     Entry entry = make();
-    // Bounded memory: a full table starts again (a miss recomputes the same entry).
-    if (local.entries.size() >= kCapacity) local.entries.clear();
-    local.entries.emplace(key, entry);
+    local.Insert(key, entry);
     return entry;
   }
 
   void Clear() { generation_.store(NextGeneration(), std::memory_order_release); }
 
  private:
-  struct BitHash {
-    size_t operator()(const Key& key) const {
-      uint64_t hash = 0xcbf29ce484222325u;
-      for (double v : key) {
-        uint64_t bits;
-        std::memcpy(&bits, &v, sizeof bits);
-        hash = (hash ^ bits) * 0x100000001b3u;
-        hash ^= hash >> 29;
-      }
-      return static_cast<size_t>(hash);
+  static size_t Hash(const Key& key) {
+    uint64_t hash = 0xcbf29ce484222325u;
+    for (double v : key) {
+      uint64_t bits;
+      std::memcpy(&bits, &v, sizeof bits);
+      hash = (hash ^ bits) * 0x100000001b3u;
+      hash ^= hash >> 29;
     }
-  };
-  struct BitEqual {
-    bool operator()(const Key& a, const Key& b) const {
-      return std::memcmp(a.data(), b.data(), sizeof(Key)) == 0;
-    }
-  };
+    return static_cast<size_t>(hash);
+  }
   // 65536 entries per thread: the vertices of a mesh of about 8000 x 8000
   // pixels at 32 pixels per cell, a few hundred bytes each.
   static constexpr size_t kCapacity = 65536;
+  // Open addressing with linear probing over a power-of-two array of slots,
+  // at most half full. A slot is in use if its stamp is the table's: emptying
+  // the table is a new stamp (its slots are kept, not freed).
+  struct Slot {
+    uint64_t stamp = 0;
+    Key key;
+    Entry entry;
+  };
   struct Local {
     uint64_t generation = 0;  // (0: no table's)
-    std::unordered_map<Key, Entry, BitHash, BitEqual> entries;
+    uint64_t stamp = 1;
+    size_t size = 0;
+    std::vector<Slot> slots;
+
+    void Empty() {
+      ++stamp;
+      size = 0;
+    }
+    // The slot of `key`, or the empty slot where it would go.
+    Slot& SlotOf(const Key& key) {
+      const size_t mask = slots.size() - 1;
+      for (size_t i = Hash(key) & mask;; i = (i + 1) & mask) {
+        Slot& slot = slots[i];
+        if (slot.stamp != stamp || std::memcmp(slot.key.data(), key.data(), sizeof(Key)) == 0) {
+          return slot;
+        }
+      }
+    }
+    const Entry* Find(const Key& key) {
+      if (slots.empty()) return nullptr;
+      const Slot& slot = SlotOf(key);
+      return slot.stamp == stamp ? &slot.entry : nullptr;
+    }
+    void Insert(const Key& key, const Entry& entry) {
+      // Bounded memory: a full table starts again (a miss recomputes the same entry).
+      if (size >= kCapacity) Empty();
+      if (2 * (size + 1) > slots.size()) Grow();
+      Slot& slot = SlotOf(key);
+      slot = {stamp, key, entry};
+      ++size;
+    }
+    void Grow() {
+      std::vector<Slot> old(std::max<size_t>(1024, 2 * slots.size()));
+      old.swap(slots);
+      const uint64_t in_use = stamp;
+      size = 0;
+      for (Slot& slot : old) {
+        if (slot.stamp != in_use) continue;
+        SlotOf(slot.key) = slot;
+        ++size;
+      }
+    }
   };
   static Local& ThreadEntries() {
     thread_local Local local;

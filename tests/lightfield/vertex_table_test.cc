@@ -55,7 +55,7 @@ TEST(VertexTable, KeysCompareBitForBit) {
 // More keys than the table holds, from two threads: every answer is its key's.
 TEST(VertexTable, ManyKeysFromTwoThreadsGiveTheirOwnEntries) {
   Table table;
-  constexpr int kKeys = 100000;  // over the 16 x 4096 the shards hold
+  constexpr int kKeys = 100000;  // over the 65536 a thread holds
   auto run = [&](bool reversed, int* wrong) {
     for (int n = 0; n < kKeys; ++n) {
       const int i = reversed ? kKeys - 1 - n : n;
