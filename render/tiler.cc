@@ -193,9 +193,10 @@ void RenderTile(const mosaic::RayMesh& mesh, const std::vector<TriangleJob>& job
   ray_sample.clear();
   std::vector<RaySpan>& spans = scratch.spans;
   spans.clear();
-  std::vector<int>& span_sample = scratch.span_sample;  // supersampling 1: per span, its first
+  // Supersampling 1: per span, its first sample and its first output pixel.
+  std::vector<int>& span_sample = scratch.span_sample;
   span_sample.clear();
-  std::vector<float*>& span_rows = scratch.span_rows;  // supersampling 1: per span, its first
+  std::vector<float*>& span_rows = scratch.span_rows;
   span_rows.clear();
   size_t span_samples = 0;
   std::map<int, int> group_of_fragment;  // fragment -> view group (ordered: deterministic)
