@@ -717,8 +717,10 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   // The crossing of a view's plane at xi where the view's depth map holds the
   // plane (for the anchor, over its march from the start); false if not shown.
   // (Pass 1's values of sample i. Inlined into the one-view loop below: 5% of
-  // its time was the call.)
-  auto plane_hit = [&](size_t j, size_t i, double* t, Eigen::Vector2d* px)
+  // its time was the call.) With hit_only (constant: the caller reads only the
+  // answer and *px) the anchor's two shows are tried in the cheaper order: the
+  // same answer (both are pure), and *t is not set.
+  auto plane_hit = [&](size_t j, size_t i, double* t, Eigen::Vector2d* px, auto hit_only)
       __attribute__((always_inline)) {
     const DepthTriangleView& view = plan.view[j];
     if (!view.masked || !front_of[j * padded + i]) return false;
@@ -729,14 +731,15 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     if (!start_of[i]) return false;
     const double t_start = column(j, kStart)[i];
     const double sx = column(j, kSx)[i], sy = column(j, kSy)[i];
-    if (on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
-                 std::max(sy, px->y()))) {
-      return true;
-    }
-    if (std::abs(sx - px->x()) + std::abs(sy - px->y()) <= kPointPx * kPointShare) {
-      // A ray through the anchor's centre (see LocalDepthHit): the march reads
-      // one point, and the hit is where the ray's z (affine in t: z_start at
-      // t_start, the plane's depth at *t) reaches its depth.
+    auto taps_on_plane = [&] {
+      return on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
+                      std::max(sy, px->y()));
+    };
+    // A ray through the anchor's centre (see LocalDepthHit): the march reads
+    // one point, and the hit is where the ray's z (affine in t: z_start at
+    // t_start, the plane's depth at *t) reaches its depth.
+    const bool point = std::abs(sx - px->x()) + std::abs(sy - px->y()) <= kPointPx * kPointShare;
+    auto point_hit = [&] {
       const Block& depth = *view.depth;
       float depth_at_hit;
       if (!SurfaceDepthsClose(depth, px->x(), px->y(), sx, sy, kOnPlane, &depth_at_hit))
@@ -746,10 +749,13 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       const double z_plane =
           1 / (view.surface[0] * px->x() + view.surface[1] * px->y() + view.surface[2]);
       if (!(z_plane > z_start)) return false;
-      *t = t_start + (d0 - z_start) / (z_plane - z_start) * (*t - t_start);
+      if (!hit_only) *t = t_start + (d0 - z_start) / (z_plane - z_start) * (*t - t_start);
       return true;
-    }
-    return false;
+    };
+    // (Of a masked anchor's rays through its centre, most that are shown are
+    // shown by the point's reading, not by the taps: it goes first.)
+    if (hit_only) return (point && point_hit()) || taps_on_plane();
+    return taps_on_plane() || (point && point_hit());
   };
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
@@ -764,7 +770,7 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       bool local = false;  // the ray is needed (a view's hit by its local plane)
       glc::Ray ray;
       for (size_t j = 0; j < count && shown; ++j) {
-        if (plane_hit(j, static_cast<size_t>(i), &t[j], &px[j])) continue;
+        if (plane_hit(j, static_cast<size_t>(i), &t[j], &px[j], std::false_type{})) continue;
         if (!local) ray = span.Ray(i);
         local = true;
         const DepthTriangleView& view = plan.view[j];
@@ -836,7 +842,7 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     for (size_t i = 0; i < n; ++i) {
       double t;
       Eigen::Vector2d px;
-      hit_of[i] = plane_hit(0, i, &t, &px);
+      hit_of[i] = plane_hit(0, i, &t, &px, std::true_type{});
       hx_of[i] = hit_of[i] ? px.x() : -1.0;  // (not a hit: left by the kernel)
       hy_of[i] = hit_of[i] ? px.y() : -1.0;
     }
@@ -852,7 +858,7 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     double t;
     Eigen::Vector2d px;
     __m128 value;
-    if (direct && plane_hit(0, static_cast<size_t>(i), &t, &px) &&
+    if (direct && plane_hit(0, static_cast<size_t>(i), &t, &px, std::false_type{}) &&
         InteriorBilinear(image.rgb.data(), image.width, image.height, px.x(), px.y(), &value)) {
       alignas(16) float rgb[4];
       const __m128 sum = _mm_add_ps(_mm_setzero_ps(), _mm_mul_ps(_mm_set1_ps(1.0f), value));
