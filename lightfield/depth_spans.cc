@@ -19,6 +19,7 @@
 // not occluded).
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -529,47 +530,60 @@ bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const 
 
 namespace {
 
-// PlaneCrossings of the four samples at xi[i, i + 4): x (RowMaps: LightField::Impl's);
-// *plane_t their t.
+// The crossings of four samples at offsets x along a row (RowMaps: LightField::Impl's):
+// PlaneCrossings' t, pixel (u, v) and `shown` (its front: all lanes set or clear).
+struct Crossings4 {
+  Double4 t, u, v;
+  Mask4 shown;
+};
+
 template <typename RowMaps>
-__attribute__((always_inline)) inline void CrossingsAt(const RowMaps& m, const Double4& x,
-                                                       const std::array<double, 4>& box, size_t i,
-                                                       double* t, double* px, double* py,
-                                                       uint8_t* front, Double4* plane_t) {
+__attribute__((always_inline)) inline Crossings4 CrossingsAt(const RowMaps& m, const Double4& x,
+                                                             const std::array<double, 4>& box) {
   // AlongRow::At: f0 + x (f1 + x f2).
-  *plane_t = (m.alpha.f0 + x * (m.alpha.f1 + x * m.alpha.f2)) /
-             (m.beta.f0 + x * (m.beta.f1 + x * m.beta.f2));
+  Crossings4 c;
+  c.t = (m.alpha.f0 + x * (m.alpha.f1 + x * m.alpha.f2)) /
+        (m.beta.f0 + x * (m.beta.f1 + x * m.beta.f2));
   const Double4 w = m.w.f0 + x * (m.w.f1 + x * m.w.f2);
   const Double4 inverse = 1.0 / w;
-  const Double4 u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
-  const Double4 v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
-  const Mask4 in_front = (*plane_t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0) &
-                         (u >= box[0]) & (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
-  std::memcpy(t + i, plane_t, sizeof *plane_t);
-  std::memcpy(px + i, &u, sizeof u);
-  std::memcpy(py + i, &v, sizeof v);
-  for (int k = 0; k < 4; ++k) front[i + k] = static_cast<uint8_t>(in_front[k] & 1);
+  c.u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
+  c.v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
+  c.shown = (c.t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0) & (c.u >= box[0]) &
+            (c.v >= box[1]) & (c.u <= box[2]) & (c.v <= box[3]);
+  return c;
 }
 
-// The march starts of AnchorCrossings for those samples, with their plane_t.
+// The march starts of AnchorCrossings for those samples, with their plane_t:
+// t_start, its pixel and `ok`.
 template <typename RowMaps>
-__attribute__((always_inline)) inline void StartsAt(const RowMaps& start, const Double4& x,
-                                                    const Double4& plane_t,
-                                                    const std::array<double, 4>& box, size_t i,
-                                                    double* t_start, double* sx, double* sy,
-                                                    uint8_t* ok) {
+__attribute__((always_inline)) inline Crossings4 StartsAt(const RowMaps& start, const Double4& x,
+                                                          const Double4& plane_t,
+                                                          const std::array<double, 4>& box) {
+  Crossings4 c;
   const Double4 b = start.beta.f0 + x * (start.beta.f1 + x * start.beta.f2);
-  const Double4 start_t = (start.alpha.f0 + x * (start.alpha.f1 + x * start.alpha.f2)) / b;
+  c.t = (start.alpha.f0 + x * (start.alpha.f1 + x * start.alpha.f2)) / b;
   const Double4 w = start.w.f0 + x * (start.w.f1 + x * start.w.f2);
-  const Double4 u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
-  const Double4 v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
-  const Mask4 shown = (start_t > 0.0) & (start_t < plane_t) & (b > 0.0) &
-                      (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0) & (u >= box[0]) &
-                      (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
-  std::memcpy(t_start + i, &start_t, sizeof start_t);
-  std::memcpy(sx + i, &u, sizeof u);
-  std::memcpy(sy + i, &v, sizeof v);
-  for (int k = 0; k < 4; ++k) ok[i + k] = static_cast<uint8_t>(shown[k] & 1);
+  c.u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
+  c.v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
+  c.shown = (c.t > 0.0) & (c.t < plane_t) & (b > 0.0) &
+            (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0) & (c.u >= box[0]) &
+            (c.v >= box[1]) & (c.u <= box[2]) & (c.v <= box[3]);
+  return c;
+}
+
+// Four doubles, and a mask's lanes as bytes 0 / 1 (one reduction of the lanes,
+// not four extractions; lane k is byte k of the little-endian sum).
+__attribute__((always_inline)) inline void Store(const Double4& value, double* to) {
+  std::memcpy(to, &value, sizeof value);
+}
+__attribute__((always_inline)) inline void Store(const Mask4& mask, uint8_t* to) {
+  static_assert(std::endian::native == std::endian::little);
+  using Mask2 = int64_t __attribute__((vector_size(16)));
+  const Mask4 bytes = mask & Mask4{1, 1 << 8, 1 << 16, 1 << 24};
+  const Mask2 halves =
+      __builtin_shufflevector(bytes, bytes, 0, 1) | __builtin_shufflevector(bytes, bytes, 2, 3);
+  const uint32_t four = static_cast<uint32_t>(halves[0] | halves[1]);
+  std::memcpy(to, &four, sizeof four);
 }
 
 }  // namespace
@@ -580,9 +594,13 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneCrossings(const RowMaps& m, cons
                                                           double* t, double* px, double* py,
                                                           uint8_t* front) {
   for (size_t i = 0; i < padded; i += 4) {
-    Double4 x, plane_t;
+    Double4 x;
     std::memcpy(&x, xi + i, sizeof x);
-    CrossingsAt(m, x, box, i, t, px, py, front, &plane_t);
+    const Crossings4 c = CrossingsAt(m, x, box);
+    Store(c.t, t + i);
+    Store(c.u, px + i);
+    Store(c.v, py + i);
+    Store(c.shown, front + i);
   }
 }
 
@@ -593,10 +611,18 @@ RAYSPACE_AVX_CLONES void LightField::Impl::AnchorCrossings(const RowMaps& m, con
                                                            uint8_t* front, double* t_start,
                                                            double* sx, double* sy, uint8_t* ok) {
   for (size_t i = 0; i < padded; i += 4) {
-    Double4 x, plane_t;
+    Double4 x;
     std::memcpy(&x, xi + i, sizeof x);
-    CrossingsAt(m, x, box, i, t, px, py, front, &plane_t);
-    StartsAt(start, x, plane_t, box, i, t_start, sx, sy, ok);
+    const Crossings4 c = CrossingsAt(m, x, box);
+    const Crossings4 s = StartsAt(start, x, c.t, box);
+    Store(c.t, t + i);
+    Store(c.u, px + i);
+    Store(c.v, py + i);
+    Store(c.shown, front + i);
+    Store(s.t, t_start + i);
+    Store(s.u, sx + i);
+    Store(s.v, sy + i);
+    Store(s.shown, ok + i);
   }
 }
 
@@ -604,19 +630,16 @@ RAYSPACE_AVX_CLONES void LightField::Impl::AnchorHits(const RowMaps& m, const Ro
                                                       const double* xi, size_t padded,
                                                       const std::array<double, 4>& box, double* t,
                                                       double* hx, double* hy, uint8_t* hit) {
-  alignas(32) double px[4], py[4], t_start[4], sx[4], sy[4];
-  alignas(4) uint8_t front[4], ok[4];
+  const Double4 none = {-1.0, -1.0, -1.0, -1.0};
   for (size_t i = 0; i < padded; i += 4) {
-    Double4 x, plane_t;
+    Double4 x;
     std::memcpy(&x, xi + i, sizeof x);
-    CrossingsAt(m, x, box, 0, t + i, px, py, front, &plane_t);
-    StartsAt(start, x, plane_t, box, 0, t_start, sx, sy, ok);
-    for (int k = 0; k < 4; ++k) {
-      const bool shown = (front[k] & ok[k]) != 0;
-      hit[i + k] = shown;
-      hx[i + k] = shown ? px[k] : -1.0;
-      hy[i + k] = shown ? py[k] : -1.0;
-    }
+    const Crossings4 c = CrossingsAt(m, x, box);
+    const Mask4 shown = c.shown & StartsAt(start, x, c.t, box).shown;
+    Store(c.t, t + i);
+    Store(shown ? c.u : none, hx + i);
+    Store(shown ? c.v : none, hy + i);
+    Store(shown, hit + i);
   }
 }
 
