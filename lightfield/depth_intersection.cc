@@ -3,8 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <utility>
+
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 
 namespace rayspace::lightfield {
 namespace {
@@ -128,6 +133,43 @@ bool SurfaceDepthsClose(const Block& b, double x, double y, double x1, double y1
     }
   }
   return std::abs(SurfaceDepthAt(b, x1, y1) - d0) <= tolerance * d0;
+}
+
+uint64_t InterpolatedCells(const Block& b, int y, int x0, int x1) {
+  const float* row0 = b.depth.data() + static_cast<size_t>(y) * b.width;
+  const float* row1 = row0 + b.width;
+  // Taps in (0, FLT_MAX / 4] (no NaN: min and max are exact in any order, as
+  // DepthOfReading's; the bilinear sum of such taps stays finite).
+  constexpr float kLargest = std::numeric_limits<float>::max() / 4;
+  uint64_t bits = 0;
+  int x = x0;
+#if defined(__SSE2__)
+  // Four cells at a time in SSE lanes: the same float operations, so the same bits.
+  auto valid = [&](__m128 d) {
+    return _mm_and_ps(_mm_cmpgt_ps(d, _mm_setzero_ps()), _mm_cmple_ps(d, _mm_set1_ps(kLargest)));
+  };
+  for (; x + 3 <= x1; x += 4) {
+    const __m128 d00 = _mm_loadu_ps(row0 + x), d10 = _mm_loadu_ps(row0 + x + 1);
+    const __m128 d01 = _mm_loadu_ps(row1 + x), d11 = _mm_loadu_ps(row1 + x + 1);
+    const __m128 lo = _mm_min_ps(_mm_min_ps(d00, d10), _mm_min_ps(d01, d11));
+    const __m128 hi = _mm_max_ps(_mm_max_ps(d00, d10), _mm_max_ps(d01, d11));
+    const __m128 all_valid =
+        _mm_and_ps(_mm_and_ps(valid(d00), valid(d10)), _mm_and_ps(valid(d01), valid(d11)));
+    const __m128 close =
+        _mm_cmple_ps(_mm_sub_ps(hi, lo), _mm_mul_ps(_mm_set1_ps(kDiscontinuity), lo));
+    bits |= static_cast<uint64_t>(_mm_movemask_ps(_mm_and_ps(all_valid, close))) << (x - x0);
+  }
+#endif
+  for (; x <= x1; ++x) {
+    const float d[4] = {row0[x], row0[x + 1], row1[x], row1[x + 1]};
+    bool all_valid = true;
+    for (float v : d) all_valid = all_valid && v > 0 && v <= kLargest;
+    const float lo = std::min(std::min(d[0], d[1]), std::min(d[2], d[3]));
+    const float hi = std::max(std::max(d[0], d[1]), std::max(d[2], d[3]));
+    const bool close = hi - lo <= kDiscontinuity * lo;
+    bits |= static_cast<uint64_t>(all_valid && close) << (x - x0);
+  }
+  return bits;
 }
 
 bool NothingAround(const Block& b, double x, double y) {

@@ -2,6 +2,8 @@
 // view's depth map, the depth-map proxy of light_field.h (steps 2 and 4).
 #pragma once
 
+#include <cstdint>
+
 #include <Eigen/Core>
 
 #include "glc/ray.h"
@@ -40,6 +42,15 @@ float SurfaceDepth(const Block& b, double x, double y);
 // each other, for a tolerance of at least that).
 bool SurfaceDepthsClose(const Block& b, double x, double y, double x1, double y1, double tolerance,
                         float* depth);
+
+// The cells of row y (taps y, y + 1) that SurfaceDepth interpolates to a finite
+// depth: bit x - x0 set, for x in [x0, x1] (at most 64 cells; taps x1 + 1 and
+// y + 1 in the map), where the cell of taps (x, y) .. (x + 1, y + 1) has its
+// four depths in (0, FLT_MAX / 4] and within 3% of the nearest (kDiscontinuity,
+// the same float operations as SurfaceDepth). Two points within 1e-5 pixels
+// that SurfaceDepth reads from one such cell are SurfaceDepthsClose for any
+// tolerance of at least 2e-6 (its first case), without reading the map.
+uint64_t InterpolatedCells(const Block& b, int y, int x0, int x1);
 
 // True if the depth map has no surface (0) at the four pixels that bilinear
 // sampling at (x, y) reads (BilinearRgb8's clamped taps) and at the pixels next

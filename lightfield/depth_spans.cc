@@ -108,6 +108,31 @@ __attribute__((always_inline)) inline void TapRange(double lo, double hi, int si
   *last = std::min(static_cast<int>(std::clamp(hi, 0.0, top)) + 1, size - 1);
 }
 
+// True if SurfaceDepth reads the anchor view's points (x, y) and (x1, y1) (at
+// most kPointPx kPointShare apart, |dx| + |dy|) from one cell of its `cells`,
+// inside the map: then they are SurfaceDepthsClose (InterpolatedCells).
+template <typename DepthTriangleView>
+__attribute__((always_inline)) inline bool ReadFromInterpolatedCell(const DepthTriangleView& view,
+                                                                    double x, double y, double x1,
+                                                                    double y1) {
+  // (SurfaceDepthsClose's first case needs them within 1e-5 pixels.)
+  static_assert(kPointPx * kPointShare <= 1e-5);
+  const Block& depth = *view.depth;
+  auto inside = [&](double u, double v) {
+    return !(u < -0.5 || v < -0.5 || u > depth.width - 0.5 || v > depth.height - 0.5);
+  };
+  if (!inside(x, y) || !inside(x1, y1)) return false;
+  int cx, cy, cx1, cy1, last;
+  TapRange(x, x, depth.width, &cx, &last);
+  TapRange(y, y, depth.height, &cy, &last);
+  TapRange(x1, x1, depth.width, &cx1, &last);
+  TapRange(y1, y1, depth.height, &cy1, &last);
+  if (cx != cx1 || cy != cy1) return false;
+  const int column = cx - view.taps[0], row = cy - view.taps[1];
+  if (column < 0 || row < 0 || cx >= view.taps[2] || cy >= view.taps[3]) return false;
+  return ((view.cells[row] >> column) & 1) != 0;
+}
+
 // True if the plane's depth changes slowly enough over [x0, x1] x [y0, y1] for
 // SurfaceDepth to interpolate it (and it is in front of the camera there).
 bool Interpolated(const InversePlane& p, int x0, int x1, int y0, int y1) {
@@ -422,6 +447,10 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
     view.box = {lo.x(), lo.y(), hi.x(), hi.y()};
     view.boxed = boxed;
     view.masked = true;
+    if (anchor && !boxed) {
+      for (int y = y0; y < y1; ++y)
+        view.cells[y - y0] = InterpolatedCells(*view.depth, y, x0, x1 - 1);
+    }
   }
   if (plan.anchor < 0) return;
   const DepthTriangleView& anchor = plan.view[plan.anchor];
@@ -764,10 +793,15 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     const bool point = std::abs(sx - px->x()) + std::abs(sy - px->y()) <= kPointPx * kPointShare;
     auto point_hit = [&] {
       const Block& depth = *view.depth;
-      float depth_at_hit;
-      if (!SurfaceDepthsClose(depth, px->x(), px->y(), sx, sy, kOnPlane, &depth_at_hit))
-        return false;
-      const double d0 = depth_at_hit;
+      // (Only the answer wanted: a point in one of the anchor's interpolated
+      // cells needs no reading of the map.)
+      double d0 = 0;
+      if (!hit_only || !ReadFromInterpolatedCell(view, px->x(), px->y(), sx, sy)) {
+        float depth_at_hit;
+        if (!SurfaceDepthsClose(depth, px->x(), px->y(), sx, sy, kOnPlane, &depth_at_hit))
+          return false;
+        d0 = depth_at_hit;
+      }
       const double z_start = kMarchStart * depth.depth_min;
       const double z_plane =
           1 / (view.surface[0] * px->x() + view.surface[1] * px->y() + view.surface[2]);
@@ -777,7 +811,7 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     };
     // (Of a masked anchor's rays through its centre, most that are shown are
     // shown by the point's reading, not by the taps: it goes first.)
-    if (hit_only) return (point && point_hit()) || taps_on_plane();
+    if (hit_only) return view.boxed || (point && point_hit()) || taps_on_plane();
     return taps_on_plane() || (point && point_hit());
   };
   thread_local std::vector<Candidate> chosen;

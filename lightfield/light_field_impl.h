@@ -389,6 +389,10 @@ struct LightField::Impl {
     std::array<double, 4> box{};
     std::array<int, 4> taps{};
     std::array<uint64_t, 64> mask;  // (rows 0 .. taps[3] - taps[1] set)
+    // The anchor, masked and not boxed: bit x - x0 of cells[y - y0] set where
+    // SurfaceDepth interpolates the cell of taps (x, y) .. (x + 1, y + 1)
+    // (InterpolatedCells; rows 0 .. taps[3] - taps[1] - 1 set).
+    std::array<uint64_t, 64> cells;
   };
   struct DepthTrianglePlan {
     bool usable = false;

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <random>
 #include <utility>
@@ -230,6 +231,63 @@ TEST(SurfaceDepthsClose, AnswersAsTheTwoSurfaceDepths) {
   EXPECT_GT(shortcut_close, 5000);
   EXPECT_GT(evaluated, 500);
   EXPECT_GT(far, 2000);
+}
+
+// InterpolatedCells marks the cells where SurfaceDepthsClose needs no reading:
+// every pair of points within 1e-5 pixels in a marked cell is close (at the
+// tolerances the depth spans use and at the 2e-6 it may rely on), each marked
+// cell interpolates (a point and one 0.4 pixels away agree within its 3%), and
+// the marks are the same read four cells at a time or one by one, from any
+// first cell. The map has discontinuities, unknown (0) pixels, and infinite,
+// NaN and huge depths, which are never marked.
+TEST(InterpolatedCells, MarkCellsWhoseClosePointsAgree) {
+  std::mt19937 rng(20261225);
+  std::uniform_real_distribution<double> unit(0, 1);
+  Block depth = RandomDepthMap(rng, 61, 47, 10, 30);
+  const std::vector<float> odd = {std::numeric_limits<float>::infinity(),
+                                  std::numeric_limits<float>::quiet_NaN(),
+                                  std::numeric_limits<float>::max(), -5.0f};
+  for (size_t i = 0; i < 40; ++i) {
+    depth.depth[static_cast<size_t>(unit(rng) * static_cast<double>(depth.depth.size()))] =
+        odd[i % odd.size()];
+  }
+  int marked = 0, unmarked = 0;
+  for (int y = 0; y + 1 < depth.height; ++y) {
+    const uint64_t row = InterpolatedCells(depth, y, 0, 59);
+    const uint64_t shifted = InterpolatedCells(depth, y, 3, 59);
+    for (int x = 0; x + 1 < depth.width; ++x) {
+      const bool bit = ((row >> x) & 1) != 0;
+      ASSERT_EQ(bit, InterpolatedCells(depth, y, x, x) == 1) << x << " " << y;
+      if (x >= 3) {
+        ASSERT_EQ(bit, ((shifted >> (x - 3)) & 1) != 0) << x << " " << y;
+      }
+      if (!bit) {
+        ++unmarked;
+        continue;
+      }
+      ++marked;
+      for (int p = 0; p < 20; ++p) {
+        const double px = x + unit(rng), py = y + unit(rng);
+        const double angle = 6.283185307179586 * unit(rng);
+        const double r = 1e-5 * unit(rng) / 1.5;
+        const double qx = std::clamp(px + r * std::cos(angle), x + 1e-12, x + 1 - 1e-12);
+        const double qy = std::clamp(py + r * std::sin(angle), y + 1e-12, y + 1 - 1e-12);
+        if (std::floor(qx) != std::floor(px) || std::floor(qy) != std::floor(py)) continue;
+        for (double tolerance : {5e-4, 2e-6}) {
+          float d0;
+          ASSERT_TRUE(SurfaceDepthsClose(depth, px, py, qx, qy, tolerance, &d0))
+              << px << " " << py << " -> " << qx << " " << qy;
+          ASSERT_TRUE(std::isfinite(d0));
+        }
+        float d0;
+        // (3% of the nearest tap, and the float sums' rounding.)
+        const double fx = std::clamp(px + 0.4, x + 0.0, x + 1 - 1e-9);
+        EXPECT_TRUE(SurfaceDepthsClose(depth, px, py, fx, py, 0.0301, &d0)) << px << " " << py;
+      }
+    }
+  }
+  EXPECT_GT(marked, 1500);
+  EXPECT_GT(unmarked, 100);
 }
 
 TEST(IntersectDepth, NoSurfaceGivesNoHit) {
