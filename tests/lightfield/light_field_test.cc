@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <string>
 #include <thread>
@@ -68,9 +69,11 @@ calib::Camera NadirCamera(double x, double y, int width = 96, int height = 72) {
   return camera;
 }
 
-// Renders the analytic scene into DIR/images, DIR/depth for cameras at x = xs.
+// Renders the analytic scene into DIR/images, DIR/depth for cameras at x = xs;
+// the depth maps unknown (0) at the pixels `unknown` selects.
 calib::Sequence WriteSequence(const fs::path& dir, const std::vector<double>& xs,
-                              bool with_depth = true) {
+                              bool with_depth = true,
+                              const std::function<bool(int x, int y)>& unknown = nullptr) {
   fs::create_directories(dir / "images");
   fs::create_directories(dir / "depth");
   calib::Sequence sequence;
@@ -89,6 +92,7 @@ calib::Sequence WriteSequence(const fs::path& dir, const std::vector<double>& xs
         // z along the optical axis (unit direction: t is the distance).
         depth.at<float>(y, x) =
             static_cast<float>(truth.t * ray.direction.dot(calib::OpticalAxis(view.camera)));
+        if (unknown && unknown(x, y)) depth.at<float>(y, x) = 0;
       }
     }
     view.image = dir / "images" / (view.id + ".png");
@@ -476,6 +480,23 @@ std::vector<render::RaySpan> TriangleSpans(int variant) {
   return spans;
 }
 
+// TriangleSpans' cuts of view 4's own pixel rays (x = 0), shifted by (0.37,
+// 0.21) pixels: every ray passes through that view's centre, so its march
+// projects to one point (the depth spans' point reading in that view), and the
+// plateau's rim crosses the triangles.
+std::vector<render::RaySpan> CentreTriangleSpans() {
+  std::vector<render::RaySpan> spans = TriangleSpans(0);
+  const calib::Camera camera = NadirCamera(0, 0);
+  const double f = camera.intrinsics.fx;
+  const double cx = camera.intrinsics.cx + 0.37, cy = camera.intrinsics.cy + 0.21;
+  for (render::RaySpan& span : spans) {
+    span.world_ray.setZero();
+    span.world_ray.block<3, 1>(0, 2) << 0, 0, kAltitude;
+    span.world_ray.block<3, 3>(3, 0) << 1 / f, 0, -cx / f, 0, -1 / f, cy / f, 0, 0, -1;
+  }
+  return spans;
+}
+
 // The rays of `spans` sampled twice: by SampleSpans and by Sample, ray by ray.
 struct SpanAndRaySamples {
   std::vector<scene::RaySample> by_span, by_ray;
@@ -534,38 +555,65 @@ TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
   }
 }
 
+// How many of SampleSpansRgba's samples differ from the associated-alpha RGBA
+// of SampleSpans' answers (bitwise), and how many of those answers are opaque.
+struct RgbaComparison {
+  int differences = 0, opaque = 0, total = 0;
+};
+
+RgbaComparison CompareRgba(const LightField& field, const std::vector<render::RaySpan>& spans) {
+  size_t total = 0;
+  for (const render::RaySpan& span : spans) total += span.count;
+  std::vector<scene::RaySample> answers(total);
+  field.SampleSpans(spans, answers);
+  std::vector<float> rgba(4 * total, -7.0f);
+  std::vector<float*> rows;
+  for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
+    rows.push_back(rgba.data() + 4 * offset);
+  }
+  field.SampleSpansRgba(spans, rows);
+  RgbaComparison result;
+  result.total = static_cast<int>(total);
+  for (size_t i = 0; i < total; ++i) {
+    const scene::RaySample& a = answers[i];
+    const float want[4] = {a.alpha * a.rgb.x(), a.alpha * a.rgb.y(), a.alpha * a.rgb.z(), a.alpha};
+    bool same = true;
+    for (int c = 0; c < 4; ++c) same = same && rgba[4 * i + c] == want[c];
+    result.differences += same ? 0 : 1;
+    result.opaque += a.alpha == 1;
+  }
+  return result;
+}
+
 // SampleSpansRgba (the tiler's supersampling-1 entry point, which writes a
 // one-view plane triangle's samples straight into the row) gives the
 // associated-alpha RGBA of SampleSpans' answers bit for bit, for every proxy
-// and k, over whole triangles and runs without them.
+// and k, over whole triangles, runs without them, and triangles of rays
+// through a view's centre (whose hits the depth maps' rows show in another
+// order), also where that view's depth map is unknown in places.
 TEST_F(LightFieldTest, SampleSpansRgbaIsSampleSpansAsRgba) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     for (int k : {1, 2}) {
       const LightField field(*sequence_, OptionsFor(proxy, k));
-      for (const bool triangles : {true, false}) {
-        const std::vector<render::RaySpan> spans = triangles ? TriangleSpans(1) : TestSpans(0);
-        size_t total = 0;
-        for (const render::RaySpan& span : spans) total += span.count;
-        std::vector<scene::RaySample> answers(total);
-        field.SampleSpans(spans, answers);
-        std::vector<float> rgba(4 * total, -7.0f);
-        std::vector<float*> rows;
-        for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
-          rows.push_back(rgba.data() + 4 * offset);
-        }
-        field.SampleSpansRgba(spans, rows);
-        int opaque = 0;
-        for (size_t i = 0; i < total; ++i) {
-          const scene::RaySample& a = answers[i];
-          const float want[4] = {a.alpha * a.rgb.x(), a.alpha * a.rgb.y(), a.alpha * a.rgb.z(),
-                                 a.alpha};
-          for (int c = 0; c < 4; ++c) ASSERT_EQ(rgba[4 * i + c], want[c]) << i << " " << c;
-          opaque += a.alpha == 1;
-        }
-        EXPECT_GT(opaque, static_cast<int>(total) / 2) << k;
+      for (const int kind : {0, 1, 2}) {
+        const std::vector<render::RaySpan> spans = kind == 0   ? TriangleSpans(1)
+                                                   : kind == 1 ? TestSpans(0)
+                                                               : CentreTriangleSpans();
+        const RgbaComparison rgba = CompareRgba(field, spans);
+        EXPECT_EQ(rgba.differences, 0) << k << " " << kind;
+        EXPECT_GT(rgba.opaque, rgba.total / 2) << k << " " << kind;
       }
     }
   }
+  // Unknown depths (0) in a disc and at every 7th pixel of a row: there the
+  // point's reading does not show the hit.
+  const calib::Sequence holed = WriteSequence(*dir_ / "holed", {-4, 0, 4}, true, [](int x, int y) {
+    return std::hypot(x - 40, y - 20) < 6 || (y == 30 && x % 7 == 0);
+  });
+  const LightField field(holed, OptionsFor(DepthProxy::kDepthMaps, 1));
+  const RgbaComparison rgba = CompareRgba(field, CentreTriangleSpans());
+  EXPECT_EQ(rgba.differences, 0);
+  EXPECT_GT(rgba.opaque, rgba.total / 2);
 }
 
 // The plane proxy's fast paths against Sample (the exact per-ray path): spans of
@@ -624,9 +672,10 @@ TEST_F(LightFieldTest, SampleSpansMatchSampleWithinTheTolerance) {
 // so samples there fall back to per-sample checks of the depth map or to Select.
 // The tolerances docs/lightfield.md states: measured at most 2.9e-4 in colour (0
 // for k = 1; k > 1 interpolates the vertices' weights) and 3.7e-6 of the depth
-// on these tilted-pinhole, pushbroom and weighted maps. A wrong surface is far
-// larger: the plane proxy (the ground where the rays see the plateau) differs by
-// more than 20 times the tolerance.
+// on these tilted-pinhole, pushbroom and weighted maps; a view's own pixel rays
+// (CentreTriangleSpans: the point reading) are held to the same bounds. A wrong
+// surface is far larger: the plane proxy (the ground where the rays see the
+// plateau) differs by more than 20 times the tolerance.
 TEST_F(LightFieldTest, DepthSpansMatchSampleWithinTheTolerance) {
   constexpr double kTolerance = 1e-3, kDepthTolerance = 1e-4;
   auto compare = [](const std::vector<scene::RaySample>& a, const std::vector<scene::RaySample>& b,
@@ -651,8 +700,9 @@ TEST_F(LightFieldTest, DepthSpansMatchSampleWithinTheTolerance) {
     options.views = k;
     options.proxy = DepthProxy::kDepthMaps;
     const LightField field(*sequence_, options);
-    for (int variant = 0; variant < 3; ++variant) {
-      const auto [by_span, by_ray] = SampleBothWays(field, TriangleSpans(variant));
+    for (int variant = 0; variant < 4; ++variant) {
+      const auto [by_span, by_ray] =
+          SampleBothWays(field, variant < 3 ? TriangleSpans(variant) : CentreTriangleSpans());
       double rgb, depth;
       const int seen = compare(by_span, by_ray, &rgb, &depth);
       EXPECT_GT(seen, 3000) << k << " " << variant;
