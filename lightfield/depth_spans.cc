@@ -108,20 +108,18 @@ __attribute__((always_inline)) inline void TapRange(double lo, double hi, int si
   *last = std::min(static_cast<int>(std::clamp(hi, 0.0, top)) + 1, size - 1);
 }
 
-// True if SurfaceDepth reads the anchor view's points (x, y) and (x1, y1) (at
-// most kPointPx kPointShare apart, |dx| + |dy|) from one cell of its `cells`,
-// inside the map: then they are SurfaceDepthsClose (InterpolatedCells).
+// True if SurfaceDepth reads the anchor view's points (x, y) and (x1, y1) (in
+// its box, at most kPointPx kPointShare apart, |dx| + |dy|) from one cell of its
+// `cells`: then they are SurfaceDepthsClose (InterpolatedCells).
 template <typename DepthTriangleView>
 __attribute__((always_inline)) inline bool ReadFromInterpolatedCell(const DepthTriangleView& view,
                                                                     double x, double y, double x1,
                                                                     double y1) {
   // (SurfaceDepthsClose's first case needs them within 1e-5 pixels.)
   static_assert(kPointPx * kPointShare <= 1e-5);
+  // (Both points are in the view's box, and cells are marked only where the
+  // box is inside the map: so are they.)
   const Block& depth = *view.depth;
-  auto inside = [&](double u, double v) {
-    return !(u < -0.5 || v < -0.5 || u > depth.width - 0.5 || v > depth.height - 0.5);
-  };
-  if (!inside(x, y) || !inside(x1, y1)) return false;
   int cx, cy, cx1, cy1, last;
   TapRange(x, x, depth.width, &cx, &last);
   TapRange(y, y, depth.height, &cy, &last);
@@ -131,6 +129,25 @@ __attribute__((always_inline)) inline bool ReadFromInterpolatedCell(const DepthT
   const int column = cx - view.taps[0], row = cy - view.taps[1];
   if (column < 0 || row < 0 || cx >= view.taps[2] || cy >= view.taps[3]) return false;
   return ((view.cells[row] >> column) & 1) != 0;
+}
+
+// True if 1 / p.At(x, y), evaluated in double at any (x, y) of `box` (x0, y0,
+// x1, y1), exceeds z > 0. The exact inverse depth is affine: its extremes are
+// at the corners. An evaluation is within a few roundings (2^-53) of
+// |a x| + |b y| + |e| of the exact value, and 1 / iz within one of its own:
+// 1e-12 of them is ample.
+bool PlaneDepthPast(const InversePlane& p, const std::array<double, 4>& box, double z) {
+  double iz_min = std::numeric_limits<double>::infinity(), iz_max = -iz_min, magnitude = 0;
+  for (double y : {box[1], box[3]}) {
+    for (double x : {box[0], box[2]}) {
+      const double iz = p.At(x, y);
+      iz_min = std::min(iz_min, iz);
+      iz_max = std::max(iz_max, iz);
+      magnitude = std::max(magnitude, std::abs(p.a * x) + std::abs(p.b * y) + std::abs(p.e));
+    }
+  }
+  constexpr double kSlack = 1e-12;
+  return iz_min - kSlack * magnitude > 0 && z * (iz_max + kSlack * magnitude) < 1 - kSlack;
 }
 
 // True if the plane's depth changes slowly enough over [x0, x1] x [y0, y1] for
@@ -448,8 +465,16 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
     view.boxed = boxed;
     view.masked = true;
     if (anchor && !boxed) {
-      for (int y = y0; y < y1; ++y)
-        view.cells[y - y0] = InterpolatedCells(*view.depth, y, x0, x1 - 1);
+      // For the point's reading of rays through its centre (DepthTriangleSpan):
+      // the interpolated cells where the box lies in the map, and whether the
+      // plane is past the march start over the box.
+      const Block& depth = *view.depth;
+      const bool in_map = lo.x() >= -0.5 && lo.y() >= -0.5 && hi.x() <= depth.width - 0.5 &&
+                          hi.y() <= depth.height - 0.5;
+      for (int y = y0; y < y1; ++y) {
+        view.cells[y - y0] = in_map ? InterpolatedCells(depth, y, x0, x1 - 1) : 0;
+      }
+      view.past_start = PlaneDepthPast(surface, view.box, kMarchStart * depth.depth_min);
     }
   }
   if (plan.anchor < 0) return;
@@ -802,6 +827,7 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
           return false;
         d0 = depth_at_hit;
       }
+      if (hit_only && view.past_start) return true;
       const double z_start = kMarchStart * depth.depth_min;
       const double z_plane =
           1 / (view.surface[0] * px->x() + view.surface[1] * px->y() + view.surface[2]);

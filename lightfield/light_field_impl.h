@@ -391,8 +391,11 @@ struct LightField::Impl {
     std::array<uint64_t, 64> mask;  // (rows 0 .. taps[3] - taps[1] set)
     // The anchor, masked and not boxed: bit x - x0 of cells[y - y0] set where
     // SurfaceDepth interpolates the cell of taps (x, y) .. (x + 1, y + 1)
-    // (InterpolatedCells; rows 0 .. taps[3] - taps[1] - 1 set).
+    // (InterpolatedCells; rows 0 .. taps[3] - taps[1] - 1 set; none if the box
+    // is not inside the map), and past_start: the plane's depth exceeds the
+    // march start's (0.99 depth_min) everywhere in the box.
     std::array<uint64_t, 64> cells;
+    bool past_start = false;
   };
   struct DepthTrianglePlan {
     bool usable = false;
