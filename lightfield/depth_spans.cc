@@ -451,13 +451,18 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
     TapRange(lo.x(), hi.x(), g.width, &x0, &x1);
     TapRange(lo.y(), hi.y(), g.height, &y0, &y1);
     const InversePlane surface{view.surface[0], view.surface[1], view.surface[2]};
-    if (x1 - x0 >= 64 || y1 - y0 >= 64 || !Interpolated(surface, x0, x1, y0, y1)) continue;
+    if (x1 - x0 >= 64 || y1 - y0 >= 64) continue;
     // Which taps lie on the plane: all (boxed), or some (masked: each sample
-    // checks the taps it reads).
+    // checks the taps it reads); none where SurfaceDepth would not interpolate
+    // the plane. (The anchor is masked even then: its rays through its centre
+    // are shown by the point's reading, for which the plane only names the
+    // crossing.)
+    const bool interpolated = Interpolated(surface, x0, x1, y0, y1);
+    if (!interpolated && !anchor) continue;
     const uint64_t all = Bits(x0, x1, x0);
-    bool boxed = true;
+    bool boxed = interpolated;
     for (int y = y0; y <= y1; ++y) {
-      view.mask[y - y0] = RowOnPlane(*view.depth, surface, y, x0, x1);
+      view.mask[y - y0] = interpolated ? RowOnPlane(*view.depth, surface, y, x0, x1) : 0;
       boxed = boxed && view.mask[y - y0] == all;
     }
     view.taps = {x0, y0, x1, y1};
