@@ -702,6 +702,48 @@ RAYSPACE_AVX_CLONES void LightField::Impl::AnchorHits(const RowMaps& m, const Ro
   }
 }
 
+RAYSPACE_AVX_CLONES void LightField::Impl::PointCells(const double* px, const double* py,
+                                                      const double* sx, const double* sy,
+                                                      size_t padded, int width, int height,
+                                                      const std::array<int, 4>& taps, double point,
+                                                      int32_t* cell) {
+  using Int4 = int32_t __attribute__((vector_size(16)));
+  // TapRange's first tap of a point: min(int(clamp(v, 0, size - 1)), max(size - 2, 0)),
+  // the same comparisons as std::clamp and the same truncation.
+  auto first = [](const Double4& v, int size) {
+    const double top = static_cast<double>(size - 1);
+    const Double4 zero = {0, 0, 0, 0}, high = {top, top, top, top};
+    const Double4 clamped = v < zero ? zero : (high < v ? high : v);
+    const Int4 tap = __builtin_convertvector(clamped, Int4);
+    const int cap = std::max(size - 2, 0);
+    const Int4 caps = {cap, cap, cap, cap};
+    return tap < caps ? tap : caps;
+  };
+  const Mask4 magnitude = {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MAX};
+  for (size_t i = 0; i < padded; i += 4) {
+    Double4 x, y, x1, y1;
+    std::memcpy(&x, px + i, sizeof x);
+    std::memcpy(&y, py + i, sizeof y);
+    std::memcpy(&x1, sx + i, sizeof x1);
+    std::memcpy(&y1, sy + i, sizeof y1);
+    // (As plane_hit's test: |sx - px| + |sy - py|, the magnitudes by their bits.)
+    const Double4 dx = reinterpret_cast<Double4>(reinterpret_cast<Mask4>(x1 - x) & magnitude);
+    const Double4 dy = reinterpret_cast<Double4>(reinterpret_cast<Mask4>(y1 - y) & magnitude);
+    const Mask4 near = dx + dy <= point;
+    const Int4 cx = first(x, width), cy = first(y, height);
+    const Int4 same =
+        (cx == first(x1, width)) & (cy == first(y1, height)) & __builtin_convertvector(near, Int4);
+    // (Unsigned: a lane of no point, any value, wraps instead of overflowing.)
+    using Unsigned4 = uint32_t __attribute__((vector_size(16)));
+    const Unsigned4 column = reinterpret_cast<Unsigned4>(cx) - static_cast<uint32_t>(taps[0]);
+    const Unsigned4 row = reinterpret_cast<Unsigned4>(cy) - static_cast<uint32_t>(taps[1]);
+    const Int4 inside = (column < 64u) & (row < 64u);
+    const Int4 code =
+        (same & inside) != 0 ? reinterpret_cast<Int4>(row * 64u + column) : Int4{-1, -1, -1, -1};
+    std::memcpy(cell + i, &code, sizeof code);
+  }
+}
+
 bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan,
                                          Pinned& pinned, std::span<scene::RaySample> out,
                                          FallbackCounts& fallbacks, float* rgba) const {
@@ -927,7 +969,28 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     grow(hx_of, padded);
     grow(hy_of, padded);
     grow(hit_of, padded);
+    // (A masked anchor past its march start over its box: a hit and march
+    // start in one of its marked cells is shown by the point's reading, as
+    // plane_hit finds it; PointCells gives their cells four at a time.)
+    const DepthTriangleView& view = plan.view[0];
+    const bool cells = view.masked && anchor == 0 && !view.boxed && view.past_start;
+    thread_local std::vector<int32_t> cell_of;
+    if (cells) {
+      grow(cell_of, padded);
+      PointCells(column(0, kPx), column(0, kPy), column(0, kSx), column(0, kSy), padded,
+                 view.depth->width, view.depth->height, view.taps, kPointPx * kPointShare,
+                 cell_of.data());
+    }
+    const int rows = view.taps[3] - view.taps[1], columns = view.taps[2] - view.taps[0];
     for (size_t i = 0; i < n; ++i) {
+      const int32_t cell = cells ? cell_of[i] : -1;
+      if (cell >= 0 && (front_of[i] & start_of[i]) != 0 && cell / 64 < rows &&
+          cell % 64 < columns && ((view.cells[cell / 64] >> (cell % 64)) & 1) != 0) {
+        hit_of[i] = 1;
+        hx_of[i] = column(0, kPx)[i];
+        hy_of[i] = column(0, kPy)[i];
+        continue;
+      }
       double t;
       Eigen::Vector2d px;
       hit_of[i] = plane_hit(0, i, &t, &px, std::true_type{});

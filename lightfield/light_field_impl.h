@@ -369,6 +369,14 @@ struct LightField::Impl {
   static void AnchorHits(const RowMaps& m, const RowMaps& start, const double* xi, size_t padded,
                          const std::array<double, 4>& box, double* t, double* hx, double* hy,
                          uint8_t* hit);
+  // Per sample of AnchorCrossings' hit pixels (px, py) and march starts (sx,
+  // sy) in a view's depth map of `width` x `height`, four at a time: the cell
+  // (x, y) of taps that SurfaceDepth reads both points from, as
+  // 64 (y - taps[1]) + x - taps[0], where they are at most `point` apart
+  // (|dx| + |dy|) and read from one cell; else -1 (TapRange's cells).
+  static void PointCells(const double* px, const double* py, const double* sx, const double* sy,
+                         size_t padded, int width, int height, const std::array<int, 4>& taps,
+                         double point, int32_t* cell);
   // Views of a depth triangle plan, at most (more: Select per sample).
   static constexpr size_t kMaxDepthViews = 4;
   // One blended view of a depth triangle plan.

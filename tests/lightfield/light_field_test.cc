@@ -483,15 +483,16 @@ std::vector<render::RaySpan> TriangleSpans(int variant) {
 // TriangleSpans' cuts of view 4's own pixel rays (x = 0), shifted by (0.37,
 // 0.21) pixels: every ray passes through that view's centre, so its march
 // projects to one point (the depth spans' point reading in that view), and the
-// plateau's rim crosses the triangles.
-std::vector<render::RaySpan> CentreTriangleSpans() {
+// plateau's rim crosses the triangles. With `beside` (metres) the rays start
+// that far beside the centre: their marches are short segments, not points.
+std::vector<render::RaySpan> CentreTriangleSpans(double beside = 0) {
   std::vector<render::RaySpan> spans = TriangleSpans(0);
   const calib::Camera camera = NadirCamera(0, 0);
   const double f = camera.intrinsics.fx;
   const double cx = camera.intrinsics.cx + 0.37, cy = camera.intrinsics.cy + 0.21;
   for (render::RaySpan& span : spans) {
     span.world_ray.setZero();
-    span.world_ray.block<3, 1>(0, 2) << 0, 0, kAltitude;
+    span.world_ray.block<3, 1>(0, 2) << beside, 0, kAltitude;
     span.world_ray.block<3, 3>(3, 0) << 1 / f, 0, -cx / f, 0, -1 / f, cy / f, 0, 0, -1;
   }
   return spans;
@@ -590,15 +591,17 @@ RgbaComparison CompareRgba(const LightField& field, const std::vector<render::Ra
 // associated-alpha RGBA of SampleSpans' answers bit for bit, for every proxy
 // and k, over whole triangles, runs without them, and triangles of rays
 // through a view's centre (whose hits the depth maps' rows show in another
-// order), also where that view's depth map is unknown in places.
+// order), also where that view's depth map is unknown in places, and just
+// beside it (1 cm: rays whose marches are not points).
 TEST_F(LightFieldTest, SampleSpansRgbaIsSampleSpansAsRgba) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     for (int k : {1, 2}) {
       const LightField field(*sequence_, OptionsFor(proxy, k));
-      for (const int kind : {0, 1, 2}) {
+      for (const int kind : {0, 1, 2, 3}) {
         const std::vector<render::RaySpan> spans = kind == 0   ? TriangleSpans(1)
                                                    : kind == 1 ? TestSpans(0)
-                                                               : CentreTriangleSpans();
+                                                   : kind == 2 ? CentreTriangleSpans()
+                                                               : CentreTriangleSpans(0.01);
         const RgbaComparison rgba = CompareRgba(field, spans);
         EXPECT_EQ(rgba.differences, 0) << k << " " << kind;
         EXPECT_GT(rgba.opaque, rgba.total / 2) << k << " " << kind;
