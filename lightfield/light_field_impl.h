@@ -373,7 +373,8 @@ struct LightField::Impl {
   // sy) in a view's depth map of `width` x `height`, four at a time: the cell
   // (x, y) of taps that SurfaceDepth reads both points from, as
   // 64 (y - taps[1]) + x - taps[0], where they are at most `point` apart
-  // (|dx| + |dy|) and read from one cell; else -1 (TapRange's cells).
+  // (|dx| + |dy|), read from one cell, and that cell is within 64 of taps'
+  // first in x and y; else -1 (TapRange's cells).
   static void PointCells(const double* px, const double* py, const double* sx, const double* sy,
                          size_t padded, int width, int height, const std::array<int, 4>& taps,
                          double point, int32_t* cell);
