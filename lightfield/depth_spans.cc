@@ -19,6 +19,7 @@
 // not occluded).
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -105,6 +106,48 @@ __attribute__((always_inline)) inline void TapRange(double lo, double hi, int si
   const double top = static_cast<double>(size - 1);
   *first = std::min(static_cast<int>(std::clamp(lo, 0.0, top)), std::max(size - 2, 0));
   *last = std::min(static_cast<int>(std::clamp(hi, 0.0, top)) + 1, size - 1);
+}
+
+// True if SurfaceDepth reads the anchor view's points (x, y) and (x1, y1) (in
+// its box, at most kPointPx kPointShare apart, |dx| + |dy|) from one cell of its
+// `cells`: then they are SurfaceDepthsClose (InterpolatedCells).
+template <typename DepthTriangleView>
+__attribute__((always_inline)) inline bool ReadFromInterpolatedCell(const DepthTriangleView& view,
+                                                                    double x, double y, double x1,
+                                                                    double y1) {
+  // (SurfaceDepthsClose's first case needs them within 1e-5 pixels.)
+  static_assert(kPointPx * kPointShare <= 1e-5);
+  // (Both points are in the view's box, and cells are marked only where the
+  // box is inside the map: so are they.)
+  const Block& depth = *view.depth;
+  int cx, cy, cx1, cy1, last;
+  TapRange(x, x, depth.width, &cx, &last);
+  TapRange(y, y, depth.height, &cy, &last);
+  TapRange(x1, x1, depth.width, &cx1, &last);
+  TapRange(y1, y1, depth.height, &cy1, &last);
+  if (cx != cx1 || cy != cy1) return false;
+  const int column = cx - view.taps[0], row = cy - view.taps[1];
+  if (column < 0 || row < 0 || cx >= view.taps[2] || cy >= view.taps[3]) return false;
+  return ((view.cells[row] >> column) & 1) != 0;
+}
+
+// True if 1 / p.At(x, y), evaluated in double at any (x, y) of `box` (x0, y0,
+// x1, y1), exceeds z > 0. The exact inverse depth is affine: its extremes are
+// at the corners. An evaluation is within a few roundings (2^-53) of
+// |a x| + |b y| + |e| of the exact value, and 1 / iz within one of its own:
+// 1e-12 of them is ample.
+bool PlaneDepthPast(const InversePlane& p, const std::array<double, 4>& box, double z) {
+  double iz_min = std::numeric_limits<double>::infinity(), iz_max = -iz_min, magnitude = 0;
+  for (double y : {box[1], box[3]}) {
+    for (double x : {box[0], box[2]}) {
+      const double iz = p.At(x, y);
+      iz_min = std::min(iz_min, iz);
+      iz_max = std::max(iz_max, iz);
+      magnitude = std::max(magnitude, std::abs(p.a * x) + std::abs(p.b * y) + std::abs(p.e));
+    }
+  }
+  constexpr double kSlack = 1e-12;
+  return iz_min - kSlack * magnitude > 0 && z * (iz_max + kSlack * magnitude) < 1 - kSlack;
 }
 
 // True if the plane's depth changes slowly enough over [x0, x1] x [y0, y1] for
@@ -408,19 +451,36 @@ void LightField::Impl::PlanDepthTriangle(const render::RaySpan& span, Pinned& pi
     TapRange(lo.x(), hi.x(), g.width, &x0, &x1);
     TapRange(lo.y(), hi.y(), g.height, &y0, &y1);
     const InversePlane surface{view.surface[0], view.surface[1], view.surface[2]};
-    if (x1 - x0 >= 64 || y1 - y0 >= 64 || !Interpolated(surface, x0, x1, y0, y1)) continue;
+    if (x1 - x0 >= 64 || y1 - y0 >= 64) continue;
     // Which taps lie on the plane: all (boxed), or some (masked: each sample
-    // checks the taps it reads).
+    // checks the taps it reads); none where SurfaceDepth would not interpolate
+    // the plane. (The anchor is masked even then: its rays through its centre
+    // are shown by the point's reading, for which the plane only names the
+    // crossing.)
+    const bool interpolated = Interpolated(surface, x0, x1, y0, y1);
+    if (!interpolated && !anchor) continue;
     const uint64_t all = Bits(x0, x1, x0);
-    bool boxed = true;
+    bool boxed = interpolated;
     for (int y = y0; y <= y1; ++y) {
-      view.mask[y - y0] = RowOnPlane(*view.depth, surface, y, x0, x1);
+      view.mask[y - y0] = interpolated ? RowOnPlane(*view.depth, surface, y, x0, x1) : 0;
       boxed = boxed && view.mask[y - y0] == all;
     }
     view.taps = {x0, y0, x1, y1};
     view.box = {lo.x(), lo.y(), hi.x(), hi.y()};
     view.boxed = boxed;
     view.masked = true;
+    if (anchor && !boxed) {
+      // For the point's reading of rays through its centre (DepthTriangleSpan):
+      // the interpolated cells where the box lies in the map, and whether the
+      // plane is past the march start over the box.
+      const Block& depth = *view.depth;
+      const bool in_map = lo.x() >= -0.5 && lo.y() >= -0.5 && hi.x() <= depth.width - 0.5 &&
+                          hi.y() <= depth.height - 0.5;
+      for (int y = y0; y < y1; ++y) {
+        view.cells[y - y0] = in_map ? InterpolatedCells(depth, y, x0, x1 - 1) : 0;
+      }
+      view.past_start = PlaneDepthPast(surface, view.box, kMarchStart * depth.depth_min);
+    }
   }
   if (plan.anchor < 0) return;
   const DepthTriangleView& anchor = plan.view[plan.anchor];
@@ -529,47 +589,60 @@ bool LightField::Impl::LocalDepthHit(const glc::Ray& ray, int view_index, const 
 
 namespace {
 
-// PlaneCrossings of the four samples at xi[i, i + 4): x (RowMaps: LightField::Impl's);
-// *plane_t their t.
+// The crossings of four samples at offsets x along a row (RowMaps: LightField::Impl's):
+// PlaneCrossings' t, pixel (u, v) and `shown` (its front: all lanes set or clear).
+struct Crossings4 {
+  Double4 t, u, v;
+  Mask4 shown;
+};
+
 template <typename RowMaps>
-__attribute__((always_inline)) inline void CrossingsAt(const RowMaps& m, const Double4& x,
-                                                       const std::array<double, 4>& box, size_t i,
-                                                       double* t, double* px, double* py,
-                                                       uint8_t* front, Double4* plane_t) {
+__attribute__((always_inline)) inline Crossings4 CrossingsAt(const RowMaps& m, const Double4& x,
+                                                             const std::array<double, 4>& box) {
   // AlongRow::At: f0 + x (f1 + x f2).
-  *plane_t = (m.alpha.f0 + x * (m.alpha.f1 + x * m.alpha.f2)) /
-             (m.beta.f0 + x * (m.beta.f1 + x * m.beta.f2));
+  Crossings4 c;
+  c.t = (m.alpha.f0 + x * (m.alpha.f1 + x * m.alpha.f2)) /
+        (m.beta.f0 + x * (m.beta.f1 + x * m.beta.f2));
   const Double4 w = m.w.f0 + x * (m.w.f1 + x * m.w.f2);
   const Double4 inverse = 1.0 / w;
-  const Double4 u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
-  const Double4 v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
-  const Mask4 in_front = (*plane_t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0) &
-                         (u >= box[0]) & (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
-  std::memcpy(t + i, plane_t, sizeof *plane_t);
-  std::memcpy(px + i, &u, sizeof u);
-  std::memcpy(py + i, &v, sizeof v);
-  for (int k = 0; k < 4; ++k) front[i + k] = static_cast<uint8_t>(in_front[k] & 1);
+  c.u = (m.u.f0 + x * (m.u.f1 + x * m.u.f2)) * inverse;
+  c.v = (m.v.f0 + x * (m.v.f1 + x * m.v.f2)) * inverse;
+  c.shown = (c.t > 0.0) & (w * (m.e.f0 + x * (m.e.f1 + x * m.e.f2)) > 0.0) & (c.u >= box[0]) &
+            (c.v >= box[1]) & (c.u <= box[2]) & (c.v <= box[3]);
+  return c;
 }
 
-// The march starts of AnchorCrossings for those samples, with their plane_t.
+// The march starts of AnchorCrossings for those samples, with their plane_t:
+// t_start, its pixel and `ok`.
 template <typename RowMaps>
-__attribute__((always_inline)) inline void StartsAt(const RowMaps& start, const Double4& x,
-                                                    const Double4& plane_t,
-                                                    const std::array<double, 4>& box, size_t i,
-                                                    double* t_start, double* sx, double* sy,
-                                                    uint8_t* ok) {
+__attribute__((always_inline)) inline Crossings4 StartsAt(const RowMaps& start, const Double4& x,
+                                                          const Double4& plane_t,
+                                                          const std::array<double, 4>& box) {
+  Crossings4 c;
   const Double4 b = start.beta.f0 + x * (start.beta.f1 + x * start.beta.f2);
-  const Double4 start_t = (start.alpha.f0 + x * (start.alpha.f1 + x * start.alpha.f2)) / b;
+  c.t = (start.alpha.f0 + x * (start.alpha.f1 + x * start.alpha.f2)) / b;
   const Double4 w = start.w.f0 + x * (start.w.f1 + x * start.w.f2);
-  const Double4 u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
-  const Double4 v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
-  const Mask4 shown = (start_t > 0.0) & (start_t < plane_t) & (b > 0.0) &
-                      (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0) & (u >= box[0]) &
-                      (v >= box[1]) & (u <= box[2]) & (v <= box[3]);
-  std::memcpy(t_start + i, &start_t, sizeof start_t);
-  std::memcpy(sx + i, &u, sizeof u);
-  std::memcpy(sy + i, &v, sizeof v);
-  for (int k = 0; k < 4; ++k) ok[i + k] = static_cast<uint8_t>(shown[k] & 1);
+  c.u = (start.u.f0 + x * (start.u.f1 + x * start.u.f2)) / w;
+  c.v = (start.v.f0 + x * (start.v.f1 + x * start.v.f2)) / w;
+  c.shown = (c.t > 0.0) & (c.t < plane_t) & (b > 0.0) &
+            (w * (start.e.f0 + x * (start.e.f1 + x * start.e.f2)) > 0.0) & (c.u >= box[0]) &
+            (c.v >= box[1]) & (c.u <= box[2]) & (c.v <= box[3]);
+  return c;
+}
+
+// Four doubles, and a mask's lanes as bytes 0 / 1 (one reduction of the lanes,
+// not four extractions; lane k is byte k of the little-endian sum).
+__attribute__((always_inline)) inline void Store(const Double4& value, double* to) {
+  std::memcpy(to, &value, sizeof value);
+}
+__attribute__((always_inline)) inline void Store(const Mask4& mask, uint8_t* to) {
+  static_assert(std::endian::native == std::endian::little);
+  using Mask2 = int64_t __attribute__((vector_size(16)));
+  const Mask4 bytes = mask & Mask4{1, 1 << 8, 1 << 16, 1 << 24};
+  const Mask2 halves =
+      __builtin_shufflevector(bytes, bytes, 0, 1) | __builtin_shufflevector(bytes, bytes, 2, 3);
+  const uint32_t four = static_cast<uint32_t>(halves[0] | halves[1]);
+  std::memcpy(to, &four, sizeof four);
 }
 
 }  // namespace
@@ -580,9 +653,13 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneCrossings(const RowMaps& m, cons
                                                           double* t, double* px, double* py,
                                                           uint8_t* front) {
   for (size_t i = 0; i < padded; i += 4) {
-    Double4 x, plane_t;
+    Double4 x;
     std::memcpy(&x, xi + i, sizeof x);
-    CrossingsAt(m, x, box, i, t, px, py, front, &plane_t);
+    const Crossings4 c = CrossingsAt(m, x, box);
+    Store(c.t, t + i);
+    Store(c.u, px + i);
+    Store(c.v, py + i);
+    Store(c.shown, front + i);
   }
 }
 
@@ -593,10 +670,18 @@ RAYSPACE_AVX_CLONES void LightField::Impl::AnchorCrossings(const RowMaps& m, con
                                                            uint8_t* front, double* t_start,
                                                            double* sx, double* sy, uint8_t* ok) {
   for (size_t i = 0; i < padded; i += 4) {
-    Double4 x, plane_t;
+    Double4 x;
     std::memcpy(&x, xi + i, sizeof x);
-    CrossingsAt(m, x, box, i, t, px, py, front, &plane_t);
-    StartsAt(start, x, plane_t, box, i, t_start, sx, sy, ok);
+    const Crossings4 c = CrossingsAt(m, x, box);
+    const Crossings4 s = StartsAt(start, x, c.t, box);
+    Store(c.t, t + i);
+    Store(c.u, px + i);
+    Store(c.v, py + i);
+    Store(c.shown, front + i);
+    Store(s.t, t_start + i);
+    Store(s.u, sx + i);
+    Store(s.v, sy + i);
+    Store(s.shown, ok + i);
   }
 }
 
@@ -604,26 +689,65 @@ RAYSPACE_AVX_CLONES void LightField::Impl::AnchorHits(const RowMaps& m, const Ro
                                                       const double* xi, size_t padded,
                                                       const std::array<double, 4>& box, double* t,
                                                       double* hx, double* hy, uint8_t* hit) {
-  alignas(32) double px[4], py[4], t_start[4], sx[4], sy[4];
-  alignas(4) uint8_t front[4], ok[4];
+  const Double4 none = {-1.0, -1.0, -1.0, -1.0};
   for (size_t i = 0; i < padded; i += 4) {
-    Double4 x, plane_t;
+    Double4 x;
     std::memcpy(&x, xi + i, sizeof x);
-    CrossingsAt(m, x, box, 0, t + i, px, py, front, &plane_t);
-    StartsAt(start, x, plane_t, box, 0, t_start, sx, sy, ok);
-    for (int k = 0; k < 4; ++k) {
-      const bool shown = (front[k] & ok[k]) != 0;
-      hit[i + k] = shown;
-      hx[i + k] = shown ? px[k] : -1.0;
-      hy[i + k] = shown ? py[k] : -1.0;
-    }
+    const Crossings4 c = CrossingsAt(m, x, box);
+    const Mask4 shown = c.shown & StartsAt(start, x, c.t, box).shown;
+    Store(c.t, t + i);
+    Store(shown ? c.u : none, hx + i);
+    Store(shown ? c.v : none, hy + i);
+    Store(shown, hit + i);
+  }
+}
+
+RAYSPACE_AVX_CLONES void LightField::Impl::PointCells(const double* px, const double* py,
+                                                      const double* sx, const double* sy,
+                                                      size_t padded, int width, int height,
+                                                      const std::array<int, 4>& taps, double point,
+                                                      int32_t* cell) {
+  using Int4 = int32_t __attribute__((vector_size(16)));
+  // TapRange's first tap of a point: min(int(clamp(v, 0, size - 1)), max(size - 2, 0)),
+  // the same comparisons as std::clamp and the same truncation.
+  auto first = [](const Double4& v, int size) {
+    const double top = static_cast<double>(size - 1);
+    const Double4 zero = {0, 0, 0, 0}, high = {top, top, top, top};
+    const Double4 clamped = v < zero ? zero : (high < v ? high : v);
+    const Int4 tap = __builtin_convertvector(clamped, Int4);
+    const int cap = std::max(size - 2, 0);
+    const Int4 caps = {cap, cap, cap, cap};
+    return tap < caps ? tap : caps;
+  };
+  const Mask4 magnitude = {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MAX};
+  for (size_t i = 0; i < padded; i += 4) {
+    Double4 x, y, x1, y1;
+    std::memcpy(&x, px + i, sizeof x);
+    std::memcpy(&y, py + i, sizeof y);
+    std::memcpy(&x1, sx + i, sizeof x1);
+    std::memcpy(&y1, sy + i, sizeof y1);
+    // (As plane_hit's test: |sx - px| + |sy - py|, the magnitudes by their bits.)
+    const Double4 dx = reinterpret_cast<Double4>(reinterpret_cast<Mask4>(x1 - x) & magnitude);
+    const Double4 dy = reinterpret_cast<Double4>(reinterpret_cast<Mask4>(y1 - y) & magnitude);
+    const Mask4 near = dx + dy <= point;
+    const Int4 cx = first(x, width), cy = first(y, height);
+    const Int4 same =
+        (cx == first(x1, width)) & (cy == first(y1, height)) & __builtin_convertvector(near, Int4);
+    // (Unsigned: a lane of no point, any value, wraps instead of overflowing.)
+    using Unsigned4 = uint32_t __attribute__((vector_size(16)));
+    const Unsigned4 column = reinterpret_cast<Unsigned4>(cx) - static_cast<uint32_t>(taps[0]);
+    const Unsigned4 row = reinterpret_cast<Unsigned4>(cy) - static_cast<uint32_t>(taps[1]);
+    const Int4 inside = (column < 64u) & (row < 64u);
+    const Int4 code =
+        (same & inside) != 0 ? reinterpret_cast<Int4>(row * 64u + column) : Int4{-1, -1, -1, -1};
+    std::memcpy(cell + i, &code, sizeof code);
   }
 }
 
 bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan,
                                          Pinned& pinned, std::span<scene::RaySample> out,
                                          FallbackCounts& fallbacks, float* rgba) const {
-  // As PlaneTriangleSpan: along the row, in xi = x - (the first vertex's x).
+  // As PlaneTriangleRun: along the row, in xi = x - (the first vertex's x).
   const double dy = span.y - plan.origin.y();
   using Along = AlongRow;
   auto along_affine = [&](const Affine2& f) { return AlongAffine(f, dy); };
@@ -717,8 +841,10 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
   // The crossing of a view's plane at xi where the view's depth map holds the
   // plane (for the anchor, over its march from the start); false if not shown.
   // (Pass 1's values of sample i. Inlined into the one-view loop below: 5% of
-  // its time was the call.)
-  auto plane_hit = [&](size_t j, size_t i, double* t, Eigen::Vector2d* px)
+  // its time was the call.) With hit_only (constant: the caller reads only the
+  // answer and *px) the anchor's two shows are tried in the cheaper order: the
+  // same answer (both are pure), and *t is not set.
+  auto plane_hit = [&](size_t j, size_t i, double* t, Eigen::Vector2d* px, auto hit_only)
       __attribute__((always_inline)) {
     const DepthTriangleView& view = plan.view[j];
     if (!view.masked || !front_of[j * padded + i]) return false;
@@ -729,27 +855,37 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     if (!start_of[i]) return false;
     const double t_start = column(j, kStart)[i];
     const double sx = column(j, kSx)[i], sy = column(j, kSy)[i];
-    if (on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
-                 std::max(sy, px->y()))) {
-      return true;
-    }
-    if (std::abs(sx - px->x()) + std::abs(sy - px->y()) <= kPointPx * kPointShare) {
-      // A ray through the anchor's centre (see LocalDepthHit): the march reads
-      // one point, and the hit is where the ray's z (affine in t: z_start at
-      // t_start, the plane's depth at *t) reaches its depth.
+    auto taps_on_plane = [&] {
+      return on_plane(view, std::min(sx, px->x()), std::min(sy, px->y()), std::max(sx, px->x()),
+                      std::max(sy, px->y()));
+    };
+    // A ray through the anchor's centre (see LocalDepthHit): the march reads
+    // one point, and the hit is where the ray's z (affine in t: z_start at
+    // t_start, the plane's depth at *t) reaches its depth.
+    const bool point = std::abs(sx - px->x()) + std::abs(sy - px->y()) <= kPointPx * kPointShare;
+    auto point_hit = [&] {
       const Block& depth = *view.depth;
-      float depth_at_hit;
-      if (!SurfaceDepthsClose(depth, px->x(), px->y(), sx, sy, kOnPlane, &depth_at_hit))
-        return false;
-      const double d0 = depth_at_hit;
+      // (Only the answer wanted: a point in one of the anchor's interpolated
+      // cells needs no reading of the map.)
+      double d0 = 0;
+      if (!hit_only || !ReadFromInterpolatedCell(view, px->x(), px->y(), sx, sy)) {
+        float depth_at_hit;
+        if (!SurfaceDepthsClose(depth, px->x(), px->y(), sx, sy, kOnPlane, &depth_at_hit))
+          return false;
+        d0 = depth_at_hit;
+      }
+      if (hit_only && view.past_start) return true;
       const double z_start = kMarchStart * depth.depth_min;
       const double z_plane =
           1 / (view.surface[0] * px->x() + view.surface[1] * px->y() + view.surface[2]);
       if (!(z_plane > z_start)) return false;
-      *t = t_start + (d0 - z_start) / (z_plane - z_start) * (*t - t_start);
+      if (!hit_only) *t = t_start + (d0 - z_start) / (z_plane - z_start) * (*t - t_start);
       return true;
-    }
-    return false;
+    };
+    // (Of a masked anchor's rays through its centre, most that are shown are
+    // shown by the point's reading, not by the taps: it goes first.)
+    if (hit_only) return view.boxed || (point && point_hit()) || taps_on_plane();
+    return taps_on_plane() || (point && point_hit());
   };
   thread_local std::vector<Candidate> chosen;
   thread_local std::vector<double> weights;
@@ -764,7 +900,7 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
       bool local = false;  // the ray is needed (a view's hit by its local plane)
       glc::Ray ray;
       for (size_t j = 0; j < count && shown; ++j) {
-        if (plane_hit(j, static_cast<size_t>(i), &t[j], &px[j])) continue;
+        if (plane_hit(j, static_cast<size_t>(i), &t[j], &px[j], std::false_type{})) continue;
         if (!local) ray = span.Ray(i);
         local = true;
         const DepthTriangleView& view = plan.view[j];
@@ -833,10 +969,31 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     grow(hx_of, padded);
     grow(hy_of, padded);
     grow(hit_of, padded);
+    // (A masked anchor past its march start over its box: a hit and march
+    // start in one of its marked cells is shown by the point's reading, as
+    // plane_hit finds it; PointCells gives their cells four at a time.)
+    const DepthTriangleView& view = plan.view[0];
+    const bool cells = view.masked && anchor == 0 && !view.boxed && view.past_start;
+    thread_local std::vector<int32_t> cell_of;
+    if (cells) {
+      grow(cell_of, padded);
+      PointCells(column(0, kPx), column(0, kPy), column(0, kSx), column(0, kSy), padded,
+                 view.depth->width, view.depth->height, view.taps, kPointPx * kPointShare,
+                 cell_of.data());
+    }
+    const int rows = view.taps[3] - view.taps[1], columns = view.taps[2] - view.taps[0];
     for (size_t i = 0; i < n; ++i) {
+      const int32_t cell = cells ? cell_of[i] : -1;
+      if (cell >= 0 && (front_of[i] & start_of[i]) != 0 && cell / 64 < rows &&
+          cell % 64 < columns && ((view.cells[cell / 64] >> (cell % 64)) & 1) != 0) {
+        hit_of[i] = 1;
+        hx_of[i] = column(0, kPx)[i];
+        hy_of[i] = column(0, kPy)[i];
+        continue;
+      }
       double t;
       Eigen::Vector2d px;
-      hit_of[i] = plane_hit(0, i, &t, &px);
+      hit_of[i] = plane_hit(0, i, &t, &px, std::true_type{});
       hx_of[i] = hit_of[i] ? px.x() : -1.0;  // (not a hit: left by the kernel)
       hy_of[i] = hit_of[i] ? px.y() : -1.0;
     }
@@ -852,7 +1009,7 @@ bool LightField::Impl::DepthTriangleSpan(const render::RaySpan& span, const Dept
     double t;
     Eigen::Vector2d px;
     __m128 value;
-    if (direct && plane_hit(0, static_cast<size_t>(i), &t, &px) &&
+    if (direct && plane_hit(0, static_cast<size_t>(i), &t, &px, std::false_type{}) &&
         InteriorBilinear(image.rgb.data(), image.width, image.height, px.x(), px.y(), &value)) {
       alignas(16) float rgb[4];
       const __m128 sum = _mm_add_ps(_mm_setzero_ps(), _mm_mul_ps(_mm_set1_ps(1.0f), value));

@@ -405,6 +405,15 @@ struct LightField::Impl {
   static void AnchorHits(const RowMaps& m, const RowMaps& start, const double* xi, size_t padded,
                          const std::array<double, 4>& box, double* t, double* hx, double* hy,
                          uint8_t* hit);
+  // Per sample of AnchorCrossings' hit pixels (px, py) and march starts (sx,
+  // sy) in a view's depth map of `width` x `height`, four at a time: the cell
+  // (x, y) of taps that SurfaceDepth reads both points from, as
+  // 64 (y - taps[1]) + x - taps[0], where they are at most `point` apart
+  // (|dx| + |dy|), read from one cell, and that cell is within 64 of taps'
+  // first in x and y; else -1 (TapRange's cells).
+  static void PointCells(const double* px, const double* py, const double* sx, const double* sy,
+                         size_t padded, int width, int height, const std::array<int, 4>& taps,
+                         double point, int32_t* cell);
   // Views of a depth triangle plan, at most (more: Select per sample).
   static constexpr size_t kMaxDepthViews = 4;
   // One blended view of a depth triangle plan.
@@ -425,6 +434,13 @@ struct LightField::Impl {
     std::array<double, 4> box{};
     std::array<int, 4> taps{};
     std::array<uint64_t, 64> mask;  // (rows 0 .. taps[3] - taps[1] set)
+    // The anchor, masked and not boxed: bit x - x0 of cells[y - y0] set where
+    // SurfaceDepth interpolates the cell of taps (x, y) .. (x + 1, y + 1)
+    // (InterpolatedCells; rows 0 .. taps[3] - taps[1] - 1 set; none if the box
+    // is not inside the map), and past_start: the plane's depth exceeds the
+    // march start's (0.99 depth_min) everywhere in the box.
+    std::array<uint64_t, 64> cells;
+    bool past_start = false;
   };
   struct DepthTrianglePlan {
     bool usable = false;
@@ -438,7 +454,7 @@ struct LightField::Impl {
   // The plan of a span's triangle, into `plan` (storage reused from plan to plan).
   void PlanDepthTriangle(const render::RaySpan& span, Pinned& pinned,
                          DepthTrianglePlan& plan) const;
-  // (rgba: as PlaneTriangleSpan; false if the span's samples went to out.)
+  // (rgba: the span's row of SampleSpansRgba; false if the span's samples went to out.)
   bool DepthTriangleSpan(const render::RaySpan& span, const DepthTrianglePlan& plan, Pinned& pinned,
                          std::span<scene::RaySample> out, FallbackCounts& fallbacks,
                          float* rgba = nullptr) const;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <string>
 #include <thread>
@@ -68,9 +69,11 @@ calib::Camera NadirCamera(double x, double y, int width = 96, int height = 72) {
   return camera;
 }
 
-// Renders the analytic scene into DIR/images, DIR/depth for cameras at x = xs.
+// Renders the analytic scene into DIR/images, DIR/depth for cameras at x = xs;
+// the depth maps unknown (0) at the pixels `unknown` selects.
 calib::Sequence WriteSequence(const fs::path& dir, const std::vector<double>& xs,
-                              bool with_depth = true) {
+                              bool with_depth = true,
+                              const std::function<bool(int x, int y)>& unknown = nullptr) {
   fs::create_directories(dir / "images");
   fs::create_directories(dir / "depth");
   calib::Sequence sequence;
@@ -89,6 +92,7 @@ calib::Sequence WriteSequence(const fs::path& dir, const std::vector<double>& xs
         // z along the optical axis (unit direction: t is the distance).
         depth.at<float>(y, x) =
             static_cast<float>(truth.t * ray.direction.dot(calib::OpticalAxis(view.camera)));
+        if (unknown && unknown(x, y)) depth.at<float>(y, x) = 0;
       }
     }
     view.image = dir / "images" / (view.id + ".png");
@@ -476,6 +480,24 @@ std::vector<render::RaySpan> TriangleSpans(int variant) {
   return spans;
 }
 
+// TriangleSpans' cuts of view 4's own pixel rays (x = 0), shifted by (0.37,
+// 0.21) pixels: every ray passes through that view's centre, so its march
+// projects to one point (the depth spans' point reading in that view), and the
+// plateau's rim crosses the triangles. With `beside` (metres) the rays start
+// that far beside the centre: their marches are short segments, not points.
+std::vector<render::RaySpan> CentreTriangleSpans(double beside = 0) {
+  std::vector<render::RaySpan> spans = TriangleSpans(0);
+  const calib::Camera camera = NadirCamera(0, 0);
+  const double f = camera.intrinsics.fx;
+  const double cx = camera.intrinsics.cx + 0.37, cy = camera.intrinsics.cy + 0.21;
+  for (render::RaySpan& span : spans) {
+    span.world_ray.setZero();
+    span.world_ray.block<3, 1>(0, 2) << beside, 0, kAltitude;
+    span.world_ray.block<3, 3>(3, 0) << 1 / f, 0, -cx / f, 0, -1 / f, cy / f, 0, 0, -1;
+  }
+  return spans;
+}
+
 // The rays of `spans` sampled twice: by SampleSpans and by Sample, ray by ray.
 struct SpanAndRaySamples {
   std::vector<scene::RaySample> by_span, by_ray;
@@ -534,65 +556,112 @@ TEST_F(LightFieldTest, SampleSpansEqualsSampleOfEveryRay) {
   }
 }
 
+// How many of SampleSpansRgba's samples differ from the associated-alpha RGBA
+// of SampleSpans' answers (bitwise), and how many of those answers are opaque.
+struct RgbaComparison {
+  int differences = 0, opaque = 0, total = 0;
+};
+
+RgbaComparison CompareRgba(const LightField& field, const std::vector<render::RaySpan>& spans) {
+  size_t total = 0;
+  for (const render::RaySpan& span : spans) total += span.count;
+  std::vector<scene::RaySample> answers(total);
+  field.SampleSpans(spans, answers);
+  std::vector<float> rgba(4 * total, -7.0f);
+  std::vector<float*> rows;
+  for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
+    rows.push_back(rgba.data() + 4 * offset);
+  }
+  field.SampleSpansRgba(spans, rows);
+  RgbaComparison result;
+  result.total = static_cast<int>(total);
+  for (size_t i = 0; i < total; ++i) {
+    const scene::RaySample& a = answers[i];
+    const float want[4] = {a.alpha * a.rgb.x(), a.alpha * a.rgb.y(), a.alpha * a.rgb.z(), a.alpha};
+    bool same = true;
+    for (int c = 0; c < 4; ++c) same = same && rgba[4 * i + c] == want[c];
+    result.differences += same ? 0 : 1;
+    result.opaque += a.alpha == 1;
+  }
+  return result;
+}
+
 // SampleSpansRgba (the tiler's supersampling-1 entry point, which writes a
 // one-view plane triangle's samples straight into the row) gives the
 // associated-alpha RGBA of SampleSpans' answers bit for bit, for every proxy
-// and k, over whole triangles and runs without them; it counts the same samples
-// as unseen, and says whether every answer is opaque.
+// and k, over whole triangles, runs without them, and triangles of rays
+// through a view's centre (whose hits the depth maps' rows show in another
+// order), also where that view's depth map is unknown in places, and just
+// beside it (1 cm: rays whose marches are not points).
 TEST_F(LightFieldTest, SampleSpansRgbaIsSampleSpansAsRgba) {
   for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
     for (int k : {1, 2}) {
       const LightField field(*sequence_, OptionsFor(proxy, k));
-      for (const bool triangles : {true, false}) {
-        std::vector<render::RaySpan> spans = triangles ? TriangleSpans(1) : TestSpans(0);
-        // And a row of rays up, away from every view (alpha 0).
-        render::RaySpan up = spans.front();
-        up.world_ray(5, 2) = 1;
-        up.y = 100;
-        up.triangle = -1;
-        spans.push_back(up);
-        size_t total = 0;
-        for (const render::RaySpan& span : spans) total += span.count;
-        std::vector<scene::RaySample> answers(total);
-        const int64_t unseen_before = field.Stats().unseen_rays;
-        field.SampleSpans(spans, answers);
-        const int64_t unseen = field.Stats().unseen_rays - unseen_before;
-        std::vector<float> rgba(4 * total, -7.0f);
-        std::vector<float*> rows;
-        for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
-          rows.push_back(rgba.data() + 4 * offset);
-        }
-        const bool all_opaque = field.SampleSpansRgba(spans, rows);
-        // The same samples counted as unseen as SampleSpans counts.
-        EXPECT_EQ(field.Stats().unseen_rays - unseen_before - unseen, unseen) << k;
-        int opaque = 0, none = 0;
-        for (size_t i = 0; i < total; ++i) {
-          const scene::RaySample& a = answers[i];
-          const float want[4] = {a.alpha * a.rgb.x(), a.alpha * a.rgb.y(), a.alpha * a.rgb.z(),
-                                 a.alpha};
-          for (int c = 0; c < 4; ++c) ASSERT_EQ(rgba[4 * i + c], want[c]) << i << " " << c;
-          opaque += a.alpha == 1;
-          none += a.alpha == 0;
-        }
-        EXPECT_EQ(unseen, none) << k;
-        EXPECT_GE(none, up.count) << k;
-        EXPECT_FALSE(all_opaque) << k;
-        EXPECT_GT(opaque, static_cast<int>(total) / 2) << k;
-        // The spans' samples that every view sees: all opaque.
-        std::vector<render::RaySpan> seen_spans;
-        for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
-          bool all = true;
-          for (int i = 0; i < spans[s].count; ++i) all = all && answers[offset + i].alpha == 1;
-          if (all) seen_spans.push_back(spans[s]);
-        }
-        ASSERT_FALSE(seen_spans.empty());
-        std::vector<float> seen_rgba(4 * total);
-        std::vector<float*> seen_rows;
-        for (size_t s = 0, offset = 0; s < seen_spans.size(); offset += seen_spans[s].count, ++s) {
-          seen_rows.push_back(seen_rgba.data() + 4 * offset);
-        }
-        EXPECT_TRUE(field.SampleSpansRgba(seen_spans, seen_rows)) << k;
+      for (const int kind : {0, 1, 2, 3}) {
+        const std::vector<render::RaySpan> spans = kind == 0   ? TriangleSpans(1)
+                                                   : kind == 1 ? TestSpans(0)
+                                                   : kind == 2 ? CentreTriangleSpans()
+                                                               : CentreTriangleSpans(0.01);
+        const RgbaComparison rgba = CompareRgba(field, spans);
+        EXPECT_EQ(rgba.differences, 0) << k << " " << kind;
+        EXPECT_GT(rgba.opaque, rgba.total / 2) << k << " " << kind;
       }
+    }
+  }
+  // Unknown depths (0) in a disc and at every 7th pixel of a row: there the
+  // point's reading does not show the hit.
+  const calib::Sequence holed = WriteSequence(*dir_ / "holed", {-4, 0, 4}, true, [](int x, int y) {
+    return std::hypot(x - 40, y - 20) < 6 || (y == 30 && x % 7 == 0);
+  });
+  const LightField field(holed, OptionsFor(DepthProxy::kDepthMaps, 1));
+  const RgbaComparison rgba = CompareRgba(field, CentreTriangleSpans());
+  EXPECT_EQ(rgba.differences, 0);
+  EXPECT_GT(rgba.opaque, rgba.total / 2);
+}
+
+// SampleSpansRgba counts the same samples as unseen as SampleSpans does and says
+// whether every answer is opaque: spans with a row of rays up, away from every
+// view (alpha 0), then the spans whose answers are all opaque.
+TEST_F(LightFieldTest, SampleSpansRgbaCountsTheUnseenAndSaysIfAllAreOpaque) {
+  for (DepthProxy proxy : {DepthProxy::kPlane, DepthProxy::kDepthMaps}) {
+    for (int k : {1, 2}) {
+      const LightField field(*sequence_, OptionsFor(proxy, k));
+      std::vector<render::RaySpan> spans = TriangleSpans(1);
+      render::RaySpan up = spans.front();
+      up.world_ray(5, 2) = 1;
+      up.y = 100;
+      up.triangle = -1;
+      spans.push_back(up);
+      size_t total = 0;
+      for (const render::RaySpan& span : spans) total += span.count;
+      std::vector<scene::RaySample> answers(total);
+      const int64_t before = field.Stats().unseen_rays;
+      field.SampleSpans(spans, answers);
+      const int64_t unseen = field.Stats().unseen_rays - before;
+      int none = 0;
+      for (const scene::RaySample& a : answers) none += a.alpha == 0;
+      EXPECT_EQ(unseen, none) << k;
+      EXPECT_GE(none, up.count) << k;
+      std::vector<float> rgba(4 * total);
+      std::vector<float*> rows;
+      for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
+        rows.push_back(rgba.data() + 4 * offset);
+      }
+      EXPECT_FALSE(field.SampleSpansRgba(spans, rows)) << k;
+      EXPECT_EQ(field.Stats().unseen_rays - before - unseen, unseen) << k;
+      // The spans whose answers are all opaque.
+      std::vector<render::RaySpan> seen_spans;
+      for (size_t s = 0, offset = 0; s < spans.size(); offset += spans[s].count, ++s) {
+        bool all = true;
+        for (int i = 0; i < spans[s].count; ++i) all = all && answers[offset + i].alpha == 1;
+        if (all) seen_spans.push_back(spans[s]);
+      }
+      ASSERT_GT(seen_spans.size(), spans.size() / 2);
+      rows.clear();
+      for (size_t s = 0, offset = 0; s < seen_spans.size(); offset += seen_spans[s].count, ++s) {
+        rows.push_back(rgba.data() + 4 * offset);
+      }
+      EXPECT_TRUE(field.SampleSpansRgba(seen_spans, rows)) << k;
     }
   }
 }
@@ -653,9 +722,10 @@ TEST_F(LightFieldTest, SampleSpansMatchSampleWithinTheTolerance) {
 // so samples there fall back to per-sample checks of the depth map or to Select.
 // The tolerances docs/lightfield.md states: measured at most 2.9e-4 in colour (0
 // for k = 1; k > 1 interpolates the vertices' weights) and 3.7e-6 of the depth
-// on these tilted-pinhole, pushbroom and weighted maps. A wrong surface is far
-// larger: the plane proxy (the ground where the rays see the plateau) differs by
-// more than 20 times the tolerance.
+// on these tilted-pinhole, pushbroom and weighted maps; a view's own pixel rays
+// (CentreTriangleSpans: the point reading) are held to the same bounds. A wrong
+// surface is far larger: the plane proxy (the ground where the rays see the
+// plateau) differs by more than 20 times the tolerance.
 TEST_F(LightFieldTest, DepthSpansMatchSampleWithinTheTolerance) {
   constexpr double kTolerance = 1e-3, kDepthTolerance = 1e-4;
   auto compare = [](const std::vector<scene::RaySample>& a, const std::vector<scene::RaySample>& b,
@@ -680,8 +750,9 @@ TEST_F(LightFieldTest, DepthSpansMatchSampleWithinTheTolerance) {
     options.views = k;
     options.proxy = DepthProxy::kDepthMaps;
     const LightField field(*sequence_, options);
-    for (int variant = 0; variant < 3; ++variant) {
-      const auto [by_span, by_ray] = SampleBothWays(field, TriangleSpans(variant));
+    for (int variant = 0; variant < 4; ++variant) {
+      const auto [by_span, by_ray] =
+          SampleBothWays(field, variant < 3 ? TriangleSpans(variant) : CentreTriangleSpans());
       double rgb, depth;
       const int seen = compare(by_span, by_ray, &rgb, &depth);
       EXPECT_GT(seen, 3000) << k << " " << variant;
