@@ -237,10 +237,10 @@ RAYSPACE_AVX_CLONES void LightField::Impl::PlaneRunPass(
 // sample by Horner's rule in the offset from the triangle's first vertex
 // (double precision; whatever sample a span starts at, so that tiles do not
 // change the bits); the weights are the vertices' interpolated. A sample that a
-// blended view does not see (or that misses the plane) gets Select. Pass 1 per
-// (PlaneRunPass) into arrays over the whole run, pass 2 reads the images:
-// spans that one bilinear view writes straight into consecutive pixels of one
-// row take CopyRow's kernel together.
+// blended view does not see (or that misses the plane) gets Select. Pass 1
+// (PlaneRunPass) fills arrays over the whole run; pass 2 reads the images:
+// consecutive spans that one bilinear view, or the same several bilinear views,
+// write straight into one row take CopyRow's kernel together.
 void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
                                         std::span<const TrianglePlan* const> plans, Pinned& pinned,
                                         std::span<scene::RaySample> out,
