@@ -28,6 +28,19 @@
 
 namespace rayspace::lightfield {
 
+#if defined(__SSE2__)
+namespace {
+
+// An opaque answer as SampleSpansRgba writes it: (r, g, b, 1), alpha 1 times
+// each channel of `rgb` (its fourth lane ignored).
+inline void StoreOpaque(__m128 rgb, float* rgba) {
+  const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
+  _mm_storeu_ps(rgba, _mm_or_ps(_mm_and_ps(rgb, rgb_lanes), _mm_set_ps(1, 0, 0, 0)));
+}
+
+}  // namespace
+#endif
+
 LightField::Impl::VertexViews LightField::Impl::ViewsAtVertex(const glc::Ray& ray_in,
                                                               Pinned& pinned) const {
   const std::array<double, 6> key = VertexKey(ray_in);
@@ -355,10 +368,8 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
       }
       if (j == m_count) {
         const __m128 clamped = _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f));
-        if (!rgba.empty()) {  // (r, g, b, 1): alpha 1 times each channel
-          const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
-          _mm_storeu_ps(rgba[s] + 4 * (i - first_sample[s]),
-                        _mm_or_ps(_mm_and_ps(clamped, rgb_lanes), _mm_set_ps(1, 0, 0, 0)));
+        if (!rgba.empty()) {
+          StoreOpaque(clamped, rgba[s] + 4 * (i - first_sample[s]));
           return;
         }
         alignas(16) float rgb[4];
@@ -433,10 +444,7 @@ void LightField::Impl::PlaneTriangleRun(std::span<const render::RaySpan> spans,
           const float weight = static_cast<float>(weight_of[j * stride + i]);
           sum = _mm_add_ps(sum, _mm_mul_ps(_mm_set1_ps(weight), _mm_load_ps(&colour[j][k][0])));
         }
-        const __m128 clamped = _mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f));
-        const __m128 rgb_lanes = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
-        _mm_storeu_ps(row + 4 * k,
-                      _mm_or_ps(_mm_and_ps(clamped, rgb_lanes), _mm_set_ps(1, 0, 0, 0)));
+        StoreOpaque(_mm_min_ps(_mm_max_ps(sum, _mm_setzero_ps()), _mm_set1_ps(1.0f)), row + 4 * k);
       }
     }
   };
